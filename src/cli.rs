@@ -1,0 +1,152 @@
+//! Command-line flags (clap derive). Only the binary uses these; the library has none.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// artuga: design fiducial markers, write the files to fabricate them, detect them back.
+#[derive(Debug, Parser)]
+#[command(name = "artuga", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write print and fabrication files (no design: the default kit into out/).
+    Make(MakeArgs),
+    /// List, show and generate dictionaries.
+    Dict {
+        /// The dictionary command.
+        #[command(subcommand)]
+        command: DictCommand,
+    },
+}
+
+/// `artuga make [DESIGN] [--config FILE] [--out DIR] [--force]`.
+#[derive(Debug, Args)]
+pub struct MakeArgs {
+    /// The design; without one, the template given by --config, or the default kit.
+    #[command(subcommand)]
+    pub design: Option<MakeDesign>,
+    /// A TOML template whose keys are this command's flags (flags given override it).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub config: Option<String>,
+    /// Output folder (default: out/ for the kit, out/<design-name>/ for one design).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write into a folder that already holds files.
+    #[arg(long, global = true)]
+    pub force: bool,
+}
+
+/// The designs `make` writes.
+#[derive(Debug, Subcommand)]
+pub enum MakeDesign {
+    /// One printed marker (SVG, PDF, PNG).
+    Marker(MarkerArgs),
+    /// Several markers on 1:1 pages with cut guides.
+    Sheet(SheetArgs),
+}
+
+/// Flags of `make marker`; each is also a template key of the same name.
+#[derive(Debug, Args)]
+pub struct MarkerArgs {
+    /// Dictionary name (see `artuga dict list`) or dictionary file path [default: 4x4_50].
+    #[arg(long)]
+    pub dict: Option<String>,
+    /// Marker id [default: 0].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// Outer edge of the black border with a unit: mm, cm, m, in [default: 220mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub size: Option<String>,
+    /// Black border width in cells [default: 1].
+    #[arg(long)]
+    pub border: Option<usize>,
+    /// White quiet zone in cells [default: 1].
+    #[arg(long)]
+    pub quiet_zone: Option<usize>,
+    /// Formats, comma-separated: svg, pdf, png [default: svg,pdf,png].
+    #[arg(long)]
+    pub format: Option<String>,
+    /// PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit [default: A4].
+    #[arg(long)]
+    pub page: Option<String>,
+    /// PNG resolution in dots per inch [default: 300].
+    #[arg(long)]
+    pub dpi: Option<f64>,
+}
+
+/// Flags of `make sheet`; each is also a template key of the same name.
+#[derive(Debug, Args)]
+pub struct SheetArgs {
+    /// Dictionary name or file path [default: 4x4_50].
+    #[arg(long)]
+    pub dict: Option<String>,
+    /// Ids, e.g. 0-11 or 0,3,5-9 [default: 0-11].
+    #[arg(long)]
+    pub ids: Option<String>,
+    /// Outer edge of each marker's black border with a unit [default: 50mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub size: Option<String>,
+    /// Black border width in cells [default: 1].
+    #[arg(long)]
+    pub border: Option<usize>,
+    /// White quiet zone in cells [default: 1].
+    #[arg(long)]
+    pub quiet_zone: Option<usize>,
+    /// Formats, comma-separated: pdf, svg, png [default: pdf,svg].
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Page: A4, A3, A2, A1, A0, Letter, WxHmm, fit [default: A4].
+    #[arg(long)]
+    pub page: Option<String>,
+    /// PNG resolution in dots per inch [default: 300].
+    #[arg(long)]
+    pub dpi: Option<f64>,
+}
+
+/// Dictionary commands.
+#[derive(Debug, Subcommand)]
+pub enum DictCommand {
+    /// Every predefined dictionary with its bits, size and minimum distance.
+    List {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The bit grid of one code, or every code of a dictionary.
+    Show {
+        /// Dictionary name or file path.
+        dict: String,
+        /// The id to show; without it, every code.
+        id: Option<usize>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a dictionary that maximises the minimum distance (rotations included).
+    Generate {
+        /// Marker side in bits (2..=8).
+        #[arg(long)]
+        bits: usize,
+        /// Number of codes.
+        #[arg(long)]
+        count: usize,
+        /// Seed of the random search.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// File to write (artuga's dictionary format).
+        #[arg(long)]
+        out: PathBuf,
+        /// Name written in the file [default: the file's stem].
+        #[arg(long)]
+        name: Option<String>,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
+    },
+}

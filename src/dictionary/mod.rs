@@ -1,0 +1,227 @@
+//! Marker dictionaries: codes, rotations, minimum distance, lookup with error correction.
+//!
+//! A dictionary is a list of square binary codes of `bits × bits` cells. **Bit convention**
+//! (OpenCV's): cells are numbered row-major from the top-left cell of the marker as printed,
+//! top row first, and 1 = white, 0 = black. A [`Code`] packs the cells into a `u64` with the
+//! first cell in the most significant of its `bits²` bits, so the code reads like its bit
+//! string. The black border is not part of the code.
+//!
+//! The 22 OpenCV predefined dictionaries are embedded from `dictionaries/*.txt` (produced by
+//! `scripts/export_dictionaries.py` from OpenCV's own tables) and parsed by the one parser in
+//! [`format`], which also reads users' files of the same format and OpenCV's dictionary YAML.
+
+mod builtin;
+pub mod format;
+pub mod generate;
+mod lookup;
+
+pub use builtin::{BUILTIN_NAMES, builtin, builtin_all};
+pub use format::DictionaryError;
+pub use lookup::{Lookup, Match};
+
+/// The largest marker side in bits a [`Code`] can hold (7 × 7 = 49 bits ≤ 64; 8 × 8 = 64).
+pub const MAX_BITS: usize = 8;
+
+/// One code: `bits²` cells packed into a `u64`, first cell (top-left) most significant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Code(pub u64);
+
+impl Code {
+    /// Builds a code from a row-major grid of cells (`true` = white), top row first.
+    pub fn from_cells(cells: &[bool]) -> Code {
+        Code(cells.iter().fold(0u64, |acc, &white| (acc << 1) | u64::from(white)))
+    }
+
+    /// The value of cell (`row`, `col`) of a `bits × bits` code: `true` = white.
+    pub fn cell(self, bits: usize, row: usize, col: usize) -> bool {
+        let index = row * bits + col;
+        (self.0 >> (bits * bits - 1 - index)) & 1 == 1
+    }
+
+    /// The cells as a row-major bit string, top row first, `'1'` = white.
+    pub fn to_bit_string(self, bits: usize) -> String {
+        (0..bits * bits)
+            .map(|i| if self.cell(bits, i / bits, i % bits) { '1' } else { '0' })
+            .collect()
+    }
+
+    /// The code as seen after the printed marker is turned 90° clockwise `quarter_turns` times.
+    ///
+    /// Turning the marker clockwise once moves the cell at (row, col) to (col, bits − 1 − row).
+    pub fn rotated(self, bits: usize, quarter_turns: usize) -> Code {
+        let mut code = self;
+        for _ in 0..quarter_turns % 4 {
+            let mut cells = vec![false; bits * bits];
+            for row in 0..bits {
+                for col in 0..bits {
+                    cells[col * bits + (bits - 1 - row)] = code.cell(bits, row, col);
+                }
+            }
+            code = Code::from_cells(&cells);
+        }
+        code
+    }
+
+    /// The number of cells in which two codes differ.
+    pub fn hamming(self, other: Code) -> u32 {
+        (self.0 ^ other.0).count_ones()
+    }
+}
+
+/// A dictionary of square codes, as OpenCV's `cv::aruco::Dictionary`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dictionary {
+    name: String,
+    bits: usize,
+    codes: Vec<Code>,
+    min_distance: u32,
+    max_correction_bits: Option<u32>,
+}
+
+impl Dictionary {
+    /// Builds a dictionary from codes; computes its minimum distance (rotations included).
+    ///
+    /// Fails when `bits` is 0 or larger than [`MAX_BITS`], when there are no codes, or when a
+    /// code has bits set beyond `bits²`.
+    pub fn new(name: &str, bits: usize, codes: Vec<Code>) -> Result<Dictionary, DictionaryError> {
+        if bits == 0 || bits > MAX_BITS {
+            return Err(DictionaryError::Invalid {
+                source_name: name.to_string(),
+                reason: format!("bits {bits} is out of range; allowed 1..={MAX_BITS}"),
+            });
+        }
+        if codes.is_empty() {
+            return Err(DictionaryError::Invalid {
+                source_name: name.to_string(),
+                reason: "the dictionary has no codes".to_string(),
+            });
+        }
+        let n = bits * bits;
+        if n < 64 && codes.iter().any(|c| c.0 >> n != 0) {
+            return Err(DictionaryError::Invalid {
+                source_name: name.to_string(),
+                reason: format!("a code has more than {n} bits"),
+            });
+        }
+        let min_distance = min_distance(bits, &codes);
+        Ok(Dictionary {
+            name: name.to_string(),
+            bits,
+            codes,
+            min_distance,
+            max_correction_bits: None,
+        })
+    }
+
+    /// Records the `maxCorrectionBits` OpenCV states for this dictionary (informational).
+    pub fn with_max_correction_bits(mut self, bits: Option<u32>) -> Dictionary {
+        self.max_correction_bits = bits;
+        self
+    }
+
+    /// The dictionary's name (`4x4_50`, `apriltag_36h11`, or a user's name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Marker side in bits (cells), border excluded.
+    pub fn bits(&self) -> usize {
+        self.bits
+    }
+
+    /// The number of codes (ids `0..len()`).
+    pub fn len(&self) -> usize {
+        self.codes.len()
+    }
+
+    /// Whether the dictionary has no codes (never true for a constructed dictionary).
+    pub fn is_empty(&self) -> bool {
+        self.codes.is_empty()
+    }
+
+    /// The code of `id`, if the dictionary has it.
+    pub fn code(&self, id: usize) -> Option<Code> {
+        self.codes.get(id).copied()
+    }
+
+    /// All codes, id 0 first.
+    pub fn codes(&self) -> &[Code] {
+        &self.codes
+    }
+
+    /// Minimum Hamming distance including rotations (see [`min_distance`]).
+    pub fn min_distance(&self) -> u32 {
+        self.min_distance
+    }
+
+    /// The number of bit errors any code can suffer and still decode uniquely:
+    /// ⌊(d − 1) / 2⌋ for minimum distance d.
+    pub fn correctable_bits(&self) -> u32 {
+        self.min_distance.saturating_sub(1) / 2
+    }
+
+    /// OpenCV's `maxCorrectionBits` for this dictionary, where the source stated it.
+    pub fn max_correction_bits(&self) -> Option<u32> {
+        self.max_correction_bits
+    }
+
+    /// A lookup that decodes observed codes back to ids (all rotations, error correction).
+    pub fn lookup(&self) -> Lookup {
+        Lookup::new(self)
+    }
+}
+
+/// Minimum Hamming distance of a set of codes, rotations included.
+///
+/// The minimum over (a) every pair of distinct codes and every rotation of one of them, and (b)
+/// every code against its own three non-trivial rotations (a code that looks like itself turned
+/// cannot tell its orientation). A dictionary of one code reports (b) alone.
+pub fn min_distance(bits: usize, codes: &[Code]) -> u32 {
+    let rotations: Vec<[Code; 4]> = codes
+        .iter()
+        .map(|c| std::array::from_fn(|k| c.rotated(bits, k)))
+        .collect();
+    let mut best = u32::MAX;
+    for (i, rot_i) in rotations.iter().enumerate() {
+        for r in &rot_i[1..] {
+            best = best.min(rot_i[0].hamming(*r));
+        }
+        for other in &codes[i + 1..] {
+            for r in rot_i {
+                best = best.min(r.hamming(*other));
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn code_round_trips_through_its_bit_string() {
+        let cells: Vec<bool> = "1011000011001010".chars().map(|c| c == '1').collect();
+        let code = Code::from_cells(&cells);
+        assert_eq!(code.to_bit_string(4), "1011000011001010");
+        assert!(code.cell(4, 0, 0));
+        assert!(!code.cell(4, 0, 1));
+    }
+
+    #[test]
+    fn four_quarter_turns_are_the_identity_and_one_turn_moves_top_left_to_top_right() {
+        let code = Code::from_cells(&[true, false, false, false, false, false, false, false, false]);
+        let turned = code.rotated(3, 1);
+        assert!(turned.cell(3, 0, 2), "top-left cell goes to top-right after a clockwise turn");
+        assert_eq!(code.rotated(3, 4), code);
+        assert_eq!(code.rotated(3, 1).rotated(3, 3), code);
+    }
+
+    #[test]
+    fn min_distance_counts_rotations() {
+        // Two codes that are rotations of each other have distance 0.
+        let a = Code::from_cells(&[true, false, false, false]);
+        let b = a.rotated(2, 1);
+        assert_eq!(min_distance(2, &[a, b]), 0);
+    }
+}

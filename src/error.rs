@@ -1,0 +1,81 @@
+//! The crate's top-level error: every module's error, plus the few that belong to commands.
+//! Every message is one line that names the field or file and says what is allowed.
+
+use thiserror::Error;
+
+/// Any error a library call made on a user's behalf can return.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A length could not be read.
+    #[error(transparent)]
+    Length(#[from] crate::units::LengthError),
+    /// A dictionary could not be read or built.
+    #[error(transparent)]
+    Dictionary(#[from] crate::dictionary::DictionaryError),
+    /// A marker could not be built.
+    #[error(transparent)]
+    Marker(#[from] crate::marker::MarkerError),
+    /// A page could not hold a design.
+    #[error(transparent)]
+    Print(#[from] crate::print::PrintError),
+    /// A raster could not be made.
+    #[error(transparent)]
+    Png(#[from] crate::export::png::PngError),
+    /// Files could not be written.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+    /// No dictionary has that name and no file has that path.
+    #[error("dict: unknown dictionary '{name}'; allowed: {allowed}, or the path of a dictionary file (artuga .txt or OpenCV .yml)")]
+    UnknownDictionary {
+        /// The name as given.
+        name: String,
+        /// The predefined names, comma-separated.
+        allowed: String,
+    },
+    /// A configuration file is malformed.
+    #[error("{path}: line {line}, column {column}: {message}")]
+    Config {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A parameter has a value outside what is allowed.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// The flag or field.
+        field: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// An input file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// The process exit code for this error: 2 for bad input, 1 for a failure to write.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Output(crate::output::OutputError::Io { .. }) => 1,
+            _ => 2,
+        }
+    }
+
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: &str, message: impl Into<String>) -> Error {
+        Error::Invalid {
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+}

@@ -1,0 +1,15 @@
+#![doc = include_str!("../README.md")]
+#![deny(missing_docs)]
+
+pub mod dictionary;
+pub mod drawing;
+pub mod error;
+pub mod export;
+pub mod geometry;
+pub mod make;
+pub mod marker;
+pub mod output;
+pub mod print;
+pub mod units;
+
+pub use error::Error;

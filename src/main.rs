@@ -1,0 +1,253 @@
+//! The `artuga` binary: flags → library parameters → files and an exit code.
+
+mod cli;
+
+use artuga::error::Error;
+use artuga::make::config::{self, DesignKind};
+use artuga::make::{self, Made};
+use clap::Parser;
+use cli::{Cli, Command, DictCommand, MakeArgs, MakeDesign};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
+                || matches!(e.kind(), ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand)
+            {
+                let _ = e.print();
+                return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            }
+            // One line: clap's first line names the flag and the problem.
+            let text = e.to_string();
+            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Make(args) => run_make(args),
+        Command::Dict { command } => run_dict(command),
+    }
+}
+
+/// Reads the template, if any, checking that it describes `expected` (when given).
+fn template(args: &MakeArgs, expected: Option<DesignKind>) -> Result<Option<(String, String, DesignKind)>, Error> {
+    let Some(path) = &args.config else { return Ok(None) };
+    let text = config::read(path)?;
+    let kind = config::design_of(path, &text)?;
+    if let Some(expected) = expected
+        && expected != kind
+    {
+        return Err(Error::invalid(
+            "config",
+            format!("{path} describes a {kind:?} design (key 'design'); use it with the matching make command or plain 'artuga make --config'"),
+        ));
+    }
+    Ok(Some((path.clone(), text, kind)))
+}
+
+fn marker_params(args: &MakeArgs, flags: Option<&cli::MarkerArgs>) -> Result<make::marker::MarkerParams, Error> {
+    let mut p = match template(args, Some(DesignKind::Marker))? {
+        Some((path, text, _)) => config::parse(&path, &text)?,
+        None => make::marker::MarkerParams::default(),
+    };
+    if let Some(f) = flags {
+        overlay(&mut p.dict, &f.dict);
+        overlay(&mut p.id, &f.id);
+        overlay(&mut p.size, &f.size);
+        overlay(&mut p.border, &f.border);
+        overlay(&mut p.quiet_zone, &f.quiet_zone);
+        overlay(&mut p.page, &f.page);
+        overlay(&mut p.dpi, &f.dpi);
+        if let Some(format) = &f.format {
+            p.format = make::FormatList::Text(format.clone());
+        }
+    }
+    Ok(p)
+}
+
+fn sheet_params(args: &MakeArgs, flags: Option<&cli::SheetArgs>) -> Result<make::sheet::SheetParams, Error> {
+    let mut p = match template(args, Some(DesignKind::Sheet))? {
+        Some((path, text, _)) => config::parse(&path, &text)?,
+        None => make::sheet::SheetParams::default(),
+    };
+    if let Some(f) = flags {
+        overlay(&mut p.dict, &f.dict);
+        overlay(&mut p.ids, &f.ids);
+        overlay(&mut p.size, &f.size);
+        overlay(&mut p.border, &f.border);
+        overlay(&mut p.quiet_zone, &f.quiet_zone);
+        overlay(&mut p.page, &f.page);
+        overlay(&mut p.dpi, &f.dpi);
+        if let Some(format) = &f.format {
+            p.format = make::FormatList::Text(format.clone());
+        }
+    }
+    Ok(p)
+}
+
+fn overlay<T: Clone>(value: &mut T, flag: &Option<T>) {
+    if let Some(v) = flag {
+        *value = v.clone();
+    }
+}
+
+fn run_make(args: MakeArgs) -> Result<(), Error> {
+    let (made, default_dir): (Made, PathBuf) = match &args.design {
+        Some(MakeDesign::Marker(flags)) => {
+            let p = marker_params(&args, Some(flags))?;
+            let made = make::marker::make(&p)?;
+            let dir = PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
+            (made, dir)
+        }
+        Some(MakeDesign::Sheet(flags)) => {
+            let p = sheet_params(&args, Some(flags))?;
+            let made = make::sheet::make(&p)?;
+            let dir = PathBuf::from("out").join(format!("sheet-{}", dict_label(&made)));
+            (made, dir)
+        }
+        None => match template(&args, None)?.map(|t| t.2) {
+            Some(DesignKind::Marker) => {
+                let p = marker_params(&args, None)?;
+                let made = make::marker::make(&p)?;
+                let dir = PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
+                (made, dir)
+            }
+            Some(DesignKind::Sheet) => {
+                let p = sheet_params(&args, None)?;
+                let made = make::sheet::make(&p)?;
+                let dir = PathBuf::from("out").join(format!("sheet-{}", dict_label(&made)));
+                (made, dir)
+            }
+            Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),
+        },
+    };
+    let made = made.with_manifest();
+    let dir = args.out.clone().unwrap_or(default_dir);
+    artuga::output::write_all(&dir, &made.files, args.force)?;
+    println!("wrote {} files to {}", made.files.len(), dir.display());
+    for f in &made.files {
+        println!("  {}", Path::new(&f.path).display());
+    }
+    Ok(())
+}
+
+/// The dictionary name recorded in a design entry, for default folder names.
+fn dict_label(made: &Made) -> String {
+    made.designs
+        .first()
+        .and_then(|d| d["parameters"]["dictionary"].as_str())
+        .unwrap_or("custom")
+        .to_string()
+}
+
+fn run_dict(command: DictCommand) -> Result<(), Error> {
+    use artuga::dictionary;
+    match command {
+        DictCommand::List { json } => {
+            let all = dictionary::builtin_all();
+            if json {
+                let rows: Vec<_> = all
+                    .iter()
+                    .map(|d| {
+                        serde_json::json!({"name": d.name(), "bits": d.bits(), "codes": d.len(),
+                            "min_distance": d.min_distance(), "correctable_bits": d.correctable_bits()})
+                    })
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&rows).expect("JSON"));
+            } else {
+                println!("{:<18} {:>4} {:>6} {:>13} {:>12}", "name", "bits", "codes", "min_distance", "correctable");
+                for d in all {
+                    println!(
+                        "{:<18} {:>4} {:>6} {:>13} {:>12}",
+                        d.name(),
+                        d.bits(),
+                        d.len(),
+                        d.min_distance(),
+                        d.correctable_bits()
+                    );
+                }
+            }
+        }
+        DictCommand::Show { dict, id, json } => {
+            let d = make::resolve_dictionary(&dict)?;
+            let bits = d.bits();
+            match id {
+                Some(id) => {
+                    let code = d.code(id).ok_or_else(|| {
+                        Error::invalid("id", format!("{id} is not in dictionary {}; allowed 0..={}", d.name(), d.len() - 1))
+                    })?;
+                    let rows: Vec<String> = (0..bits)
+                        .map(|r| (0..bits).map(|c| if code.cell(bits, r, c) { '1' } else { '0' }).collect())
+                        .collect();
+                    if json {
+                        let v = serde_json::json!({"dictionary": d.name(), "id": id, "bits": bits, "rows": rows});
+                        println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+                    } else {
+                        println!("{} id {}: {}x{} bits, row-major from the top-left, 1 = white (border not shown)", d.name(), id, bits, bits);
+                        for row in rows {
+                            let spaced: Vec<String> = row.chars().map(String::from).collect();
+                            println!("{}", spaced.join(" "));
+                        }
+                    }
+                }
+                None => {
+                    let codes: Vec<String> = d.codes().iter().map(|c| c.to_bit_string(bits)).collect();
+                    if json {
+                        let v = serde_json::json!({"name": d.name(), "bits": bits, "min_distance": d.min_distance(), "codes": codes});
+                        println!("{}", serde_json::to_string(&v).expect("JSON"));
+                    } else {
+                        println!("# {}: {} codes of {}x{} bits, minimum distance {}", d.name(), d.len(), bits, bits, d.min_distance());
+                        for (i, c) in codes.iter().enumerate() {
+                            println!("{i:>5} {c}");
+                        }
+                    }
+                }
+            }
+        }
+        DictCommand::Generate {
+            bits,
+            count,
+            seed,
+            out,
+            name,
+            force,
+        } => {
+            if out.exists() && !force {
+                return Err(Error::invalid(
+                    "out",
+                    format!("{} already exists; pass --force to overwrite", out.display()),
+                ));
+            }
+            let name = name.unwrap_or_else(|| {
+                out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "generated".into())
+            });
+            let config = dictionary::generate::GenerateConfig::new(&name, bits, count, seed);
+            let d = dictionary::generate::generate(&config)?;
+            let source = format!("artuga {} dict generate --bits {bits} --count {count} --seed {seed}", env!("CARGO_PKG_VERSION"));
+            artuga::output::write_atomic(&out, dictionary::format::write_text(&d, &source).as_bytes())?;
+            println!(
+                "generated {} codes of {}x{} bits with minimum distance {} (rotations included) -> {}",
+                d.len(),
+                bits,
+                bits,
+                d.min_distance(),
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
