@@ -124,7 +124,11 @@ impl Drawing {
     pub fn place(&mut self, other: &Drawing, dx: f64, dy: f64) {
         for layer in &other.layers {
             let items = layer.items.iter().map(|item| item.translated(dx, dy));
-            match self.layers.iter_mut().find(|l| l.name == layer.name && l.role == layer.role) {
+            match self
+                .layers
+                .iter_mut()
+                .find(|l| l.name == layer.name && l.role == layer.role)
+            {
                 Some(existing) => existing.items.extend(items),
                 None => self.layers.push(Layer {
                     name: layer.name.clone(),

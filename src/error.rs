@@ -25,7 +25,9 @@ pub enum Error {
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
     /// No dictionary has that name and no file has that path.
-    #[error("dict: unknown dictionary '{name}'; allowed: {allowed}, or the path of a dictionary file (artuga .txt or OpenCV .yml)")]
+    #[error(
+        "dict: unknown dictionary '{name}'; allowed: {allowed}, or the path of a dictionary file (artuga .txt or OpenCV .yml)"
+    )]
     UnknownDictionary {
         /// The name as given.
         name: String,

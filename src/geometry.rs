@@ -40,7 +40,11 @@ impl Region {
 
     /// The same region moved by (`dx`, `dy`).
     pub fn translated(&self, dx: f64, dy: f64) -> Region {
-        let shift = |ring: &Vec<Point>| ring.iter().map(|p| Point::new(p.x + dx, p.y + dy)).collect();
+        let shift = |ring: &Vec<Point>| {
+            ring.iter()
+                .map(|p| Point::new(p.x + dx, p.y + dy))
+                .collect()
+        };
         Region {
             outer: shift(&self.outer),
             holes: self.holes.iter().map(shift).collect(),
@@ -189,7 +193,9 @@ fn take_edge(
     from: (i64, i64),
     arriving: Option<(i64, i64)>,
 ) -> (i64, i64) {
-    let outs = edges.get_mut(&from).expect("boundary edges form closed loops");
+    let outs = edges
+        .get_mut(&from)
+        .expect("boundary edges form closed loops");
     let pick = match arriving {
         Some((dx, dy)) if outs.len() > 1 => {
             let left = (from.0 - dy, from.1 + dx);
@@ -245,7 +251,11 @@ mod tests {
         let rows = ["#.", ".#"];
         let regions = grid_regions(2, 2, 0.0, 0.0, 1.0, grid(&rows));
         assert_eq!(regions.len(), 2);
-        assert!(regions.iter().all(|r| r.outer.len() == 4 && r.holes.is_empty()));
+        assert!(
+            regions
+                .iter()
+                .all(|r| r.outer.len() == 4 && r.holes.is_empty())
+        );
     }
 
     #[test]
@@ -262,7 +272,10 @@ mod tests {
         let rows = ["#.", ".."];
         let regions = grid_regions(2, 2, 0.0, 0.0, 1.0, grid(&rows));
         let ys: Vec<f64> = regions[0].outer.iter().map(|p| p.y).collect();
-        assert!(ys.iter().all(|&y| y >= 1.0), "top-left cell spans y in [1, 2]: {ys:?}");
+        assert!(
+            ys.iter().all(|&y| y >= 1.0),
+            "top-left cell spans y in [1, 2]: {ys:?}"
+        );
     }
 
     proptest::proptest! {

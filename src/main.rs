@@ -16,10 +16,17 @@ fn main() -> ExitCode {
         Err(e) => {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
-                || matches!(e.kind(), ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand)
+                || matches!(
+                    e.kind(),
+                    ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+                )
             {
                 let _ = e.print();
-                return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+                return if e.use_stderr() {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                };
             }
             // One line: clap's first line names the flag and the problem.
             let text = e.to_string();
@@ -44,8 +51,13 @@ fn run(cli: Cli) -> Result<(), Error> {
 }
 
 /// Reads the template, if any, checking that it describes `expected` (when given).
-fn template(args: &MakeArgs, expected: Option<DesignKind>) -> Result<Option<(String, String, DesignKind)>, Error> {
-    let Some(path) = &args.config else { return Ok(None) };
+fn template(
+    args: &MakeArgs,
+    expected: Option<DesignKind>,
+) -> Result<Option<(String, String, DesignKind)>, Error> {
+    let Some(path) = &args.config else {
+        return Ok(None);
+    };
     let text = config::read(path)?;
     let kind = config::design_of(path, &text)?;
     if let Some(expected) = expected
@@ -53,13 +65,18 @@ fn template(args: &MakeArgs, expected: Option<DesignKind>) -> Result<Option<(Str
     {
         return Err(Error::invalid(
             "config",
-            format!("{path} describes a {kind:?} design (key 'design'); use it with the matching make command or plain 'artuga make --config'"),
+            format!(
+                "{path} describes a {kind:?} design (key 'design'); use it with the matching make command or plain 'artuga make --config'"
+            ),
         ));
     }
     Ok(Some((path.clone(), text, kind)))
 }
 
-fn marker_params(args: &MakeArgs, flags: Option<&cli::MarkerArgs>) -> Result<make::marker::MarkerParams, Error> {
+fn marker_params(
+    args: &MakeArgs,
+    flags: Option<&cli::MarkerArgs>,
+) -> Result<make::marker::MarkerParams, Error> {
     let mut p = match template(args, Some(DesignKind::Marker))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
         None => make::marker::MarkerParams::default(),
@@ -79,7 +96,10 @@ fn marker_params(args: &MakeArgs, flags: Option<&cli::MarkerArgs>) -> Result<mak
     Ok(p)
 }
 
-fn sheet_params(args: &MakeArgs, flags: Option<&cli::SheetArgs>) -> Result<make::sheet::SheetParams, Error> {
+fn sheet_params(
+    args: &MakeArgs,
+    flags: Option<&cli::SheetArgs>,
+) -> Result<make::sheet::SheetParams, Error> {
     let mut p = match template(args, Some(DesignKind::Sheet))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
         None => make::sheet::SheetParams::default(),
@@ -123,7 +143,8 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
             Some(DesignKind::Marker) => {
                 let p = marker_params(&args, None)?;
                 let made = make::marker::make(&p)?;
-                let dir = PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
+                let dir =
+                    PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
                 (made, dir)
             }
             Some(DesignKind::Sheet) => {
@@ -169,7 +190,10 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
                     .collect();
                 println!("{}", serde_json::to_string_pretty(&rows).expect("JSON"));
             } else {
-                println!("{:<18} {:>4} {:>6} {:>13} {:>12}", "name", "bits", "codes", "min_distance", "correctable");
+                println!(
+                    "{:<18} {:>4} {:>6} {:>13} {:>12}",
+                    "name", "bits", "codes", "min_distance", "correctable"
+                );
                 for d in all {
                     println!(
                         "{:<18} {:>4} {:>6} {:>13} {:>12}",
@@ -188,16 +212,33 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
             match id {
                 Some(id) => {
                     let code = d.code(id).ok_or_else(|| {
-                        Error::invalid("id", format!("{id} is not in dictionary {}; allowed 0..={}", d.name(), d.len() - 1))
+                        Error::invalid(
+                            "id",
+                            format!(
+                                "{id} is not in dictionary {}; allowed 0..={}",
+                                d.name(),
+                                d.len() - 1
+                            ),
+                        )
                     })?;
                     let rows: Vec<String> = (0..bits)
-                        .map(|r| (0..bits).map(|c| if code.cell(bits, r, c) { '1' } else { '0' }).collect())
+                        .map(|r| {
+                            (0..bits)
+                                .map(|c| if code.cell(bits, r, c) { '1' } else { '0' })
+                                .collect()
+                        })
                         .collect();
                     if json {
                         let v = serde_json::json!({"dictionary": d.name(), "id": id, "bits": bits, "rows": rows});
                         println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
                     } else {
-                        println!("{} id {}: {}x{} bits, row-major from the top-left, 1 = white (border not shown)", d.name(), id, bits, bits);
+                        println!(
+                            "{} id {}: {}x{} bits, row-major from the top-left, 1 = white (border not shown)",
+                            d.name(),
+                            id,
+                            bits,
+                            bits
+                        );
                         for row in rows {
                             let spaced: Vec<String> = row.chars().map(String::from).collect();
                             println!("{}", spaced.join(" "));
@@ -205,12 +246,20 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
                     }
                 }
                 None => {
-                    let codes: Vec<String> = d.codes().iter().map(|c| c.to_bit_string(bits)).collect();
+                    let codes: Vec<String> =
+                        d.codes().iter().map(|c| c.to_bit_string(bits)).collect();
                     if json {
                         let v = serde_json::json!({"name": d.name(), "bits": bits, "min_distance": d.min_distance(), "codes": codes});
                         println!("{}", serde_json::to_string(&v).expect("JSON"));
                     } else {
-                        println!("# {}: {} codes of {}x{} bits, minimum distance {}", d.name(), d.len(), bits, bits, d.min_distance());
+                        println!(
+                            "# {}: {} codes of {}x{} bits, minimum distance {}",
+                            d.name(),
+                            d.len(),
+                            bits,
+                            bits,
+                            d.min_distance()
+                        );
                         for (i, c) in codes.iter().enumerate() {
                             println!("{i:>5} {c}");
                         }
@@ -229,16 +278,27 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
             if out.exists() && !force {
                 return Err(Error::invalid(
                     "out",
-                    format!("{} already exists; pass --force to overwrite", out.display()),
+                    format!(
+                        "{} already exists; pass --force to overwrite",
+                        out.display()
+                    ),
                 ));
             }
             let name = name.unwrap_or_else(|| {
-                out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "generated".into())
+                out.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "generated".into())
             });
             let config = dictionary::generate::GenerateConfig::new(&name, bits, count, seed);
             let d = dictionary::generate::generate(&config)?;
-            let source = format!("artuga {} dict generate --bits {bits} --count {count} --seed {seed}", env!("CARGO_PKG_VERSION"));
-            artuga::output::write_atomic(&out, dictionary::format::write_text(&d, &source).as_bytes())?;
+            let source = format!(
+                "artuga {} dict generate --bits {bits} --count {count} --seed {seed}",
+                env!("CARGO_PKG_VERSION")
+            );
+            artuga::output::write_atomic(
+                &out,
+                dictionary::format::write_text(&d, &source).as_bytes(),
+            )?;
             println!(
                 "generated {} codes of {}x{} bits with minimum distance {} (rotations included) -> {}",
                 d.len(),

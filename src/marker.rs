@@ -78,11 +78,13 @@ impl Marker {
         border_cells: usize,
         quiet_zone_cells: usize,
     ) -> Result<Marker, MarkerError> {
-        let code = dictionary.code(id).ok_or_else(|| MarkerError::IdOutOfRange {
-            id,
-            dictionary: dictionary.name().to_string(),
-            max: dictionary.len() - 1,
-        })?;
+        let code = dictionary
+            .code(id)
+            .ok_or_else(|| MarkerError::IdOutOfRange {
+                id,
+                dictionary: dictionary.name().to_string(),
+                max: dictionary.len() - 1,
+            })?;
         if !side_mm.is_finite() || side_mm <= 0.0 {
             return Err(MarkerError::Size { side_mm });
         }
@@ -213,10 +215,12 @@ impl Marker {
             region: Region::rectangle(0.0, 0.0, e, e),
             fill: Tone::White,
         });
-        layer.items.extend(self.black_regions().into_iter().map(|r| Item::Region {
-            region: r.translated(e / 2.0, e / 2.0),
-            fill: Tone::Black,
-        }));
+        layer
+            .items
+            .extend(self.black_regions().into_iter().map(|r| Item::Region {
+                region: r.translated(e / 2.0, e / 2.0),
+                fill: Tone::Black,
+            }));
         drawing
     }
 
@@ -262,7 +266,10 @@ mod tests {
     #[test]
     fn corners_are_in_opencv_order_with_y_up() {
         let c = marker(0).corners_mm();
-        assert!(c[0].x < c[1].x && c[0].y == c[1].y, "top-left then top-right");
+        assert!(
+            c[0].x < c[1].x && c[0].y == c[1].y,
+            "top-left then top-right"
+        );
         assert!(c[1].y > c[2].y, "then bottom-right, below");
         assert!(c[3].x < c[2].x, "then bottom-left");
         assert_eq!(c[0], Point::new(-30.0, 30.0));
@@ -274,7 +281,8 @@ mod tests {
         let code = builtin("4x4_50").unwrap().code(0).unwrap();
         for r in 0..6 {
             for c in 0..6 {
-                let expected = (1..5).contains(&r) && (1..5).contains(&c) && code.cell(4, r - 1, c - 1);
+                let expected =
+                    (1..5).contains(&r) && (1..5).contains(&c) && code.cell(4, r - 1, c - 1);
                 assert_eq!(m.is_white(r, c), expected);
             }
         }
@@ -287,7 +295,10 @@ mod tests {
     fn out_of_range_inputs_are_refused_with_the_field_name() {
         let d = builtin("4x4_50").unwrap();
         let e = Marker::new(d.clone(), 50, 60.0, 1, 1).unwrap_err();
-        assert_eq!(e.to_string(), "id: 50 is not in dictionary 4x4_50; allowed 0..=49");
+        assert_eq!(
+            e.to_string(),
+            "id: 50 is not in dictionary 4x4_50; allowed 0..=49"
+        );
         assert!(Marker::new(d.clone(), 0, 0.0, 1, 1).is_err());
         assert!(Marker::new(d.clone(), 0, 60.0, 0, 1).is_err());
         assert!(Marker::new(d, 0, 60.0, 1, 17).is_err());

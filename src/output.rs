@@ -62,7 +62,9 @@ pub struct OutputFile {
 #[derive(Debug, Error)]
 pub enum OutputError {
     /// The folder already holds files and `--force` was not given.
-    #[error("out: {dir} already holds files; choose an empty or new folder, or pass --force to overwrite")]
+    #[error(
+        "out: {dir} already holds files; choose an empty or new folder, or pass --force to overwrite"
+    )]
     NotEmpty {
         /// The folder.
         dir: String,
@@ -136,7 +138,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.artuga-partial"))
 }
 
@@ -193,7 +198,10 @@ mod tests {
         std::fs::write(dir.path().join(".gitkeep"), "").unwrap();
         write_all(dir.path(), &[file("a/b.txt")], false).unwrap();
         assert!(dir.path().join("a/b.txt").is_file());
-        assert!(matches!(write_all(dir.path(), &[file("c.txt")], false), Err(OutputError::NotEmpty { .. })));
+        assert!(matches!(
+            write_all(dir.path(), &[file("c.txt")], false),
+            Err(OutputError::NotEmpty { .. })
+        ));
         assert!(!dir.path().join("c.txt").exists());
         write_all(dir.path(), &[file("c.txt")], true).unwrap();
         let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("a"))

@@ -36,13 +36,17 @@ pub const PAPER_SIZES: [(&str, f64, f64); 6] = [
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PrintError {
     /// The page name or size is not understood.
-    #[error("page: '{text}' is not a page; allowed A4, A3, A2, A1, A0, Letter, WxHmm (e.g. 300x400mm), auto or fit")]
+    #[error(
+        "page: '{text}' is not a page; allowed A4, A3, A2, A1, A0, Letter, WxHmm (e.g. 300x400mm), auto or fit"
+    )]
     UnknownPage {
         /// The text as given.
         text: String,
     },
     /// The page is too small.
-    #[error("page: {page} ({page_w} x {page_h} mm) is too small; the design with its margins, crop marks and caption needs {need_w} x {need_h} mm; choose a larger page, auto or fit")]
+    #[error(
+        "page: {page} ({page_w} x {page_h} mm) is too small; the design with its margins, crop marks and caption needs {need_w} x {need_h} mm; choose a larger page, auto or fit"
+    )]
     TooSmall {
         /// Page name.
         page: String,
@@ -87,7 +91,10 @@ impl PageSpec {
             "fit" => return Ok(PageSpec::Fit),
             _ => {}
         }
-        if let Some((name, w, h)) = PAPER_SIZES.iter().find(|(n, _, _)| n.eq_ignore_ascii_case(t)) {
+        if let Some((name, w, h)) = PAPER_SIZES
+            .iter()
+            .find(|(n, _, _)| n.eq_ignore_ascii_case(t))
+        {
             return Ok(PageSpec::Size {
                 name: name.to_string(),
                 width_mm: *w,
@@ -96,7 +103,11 @@ impl PageSpec {
         }
         let (w, h) = t.split_once(['x', 'X']).ok_or_else(unknown)?;
         // The unit may be written once at the end (300x400mm) or on both sides.
-        let unit: String = h.trim().chars().skip_while(|c| c.is_ascii_digit() || *c == '.').collect();
+        let unit: String = h
+            .trim()
+            .chars()
+            .skip_while(|c| c.is_ascii_digit() || *c == '.')
+            .collect();
         let w_text = if w.trim().ends_with(|c: char| c.is_ascii_alphabetic()) {
             w.trim().to_string()
         } else {
@@ -157,11 +168,17 @@ fn caption_block(layer: &mut Vec<Item>, x: f64, top: f64, lines: &[String]) {
         width_mm,
         dash_mm: None,
     };
-    layer.push(line(vec![Point::new(x, bar_y), Point::new(x + SCALE_BAR_MM, bar_y)], 0.3));
+    layer.push(line(
+        vec![Point::new(x, bar_y), Point::new(x + SCALE_BAR_MM, bar_y)],
+        0.3,
+    ));
     for k in 0..=10 {
         let tx = x + k as f64 * SCALE_BAR_MM / 10.0;
         let tick = if k % 5 == 0 { 3.0 } else { 1.5 };
-        layer.push(line(vec![Point::new(tx, bar_y), Point::new(tx, bar_y + tick)], 0.2));
+        layer.push(line(
+            vec![Point::new(tx, bar_y), Point::new(tx, bar_y + tick)],
+            0.2,
+        ));
     }
     let text = |at: Point, text: &str| Item::Text {
         at,
@@ -175,14 +192,22 @@ fn caption_block(layer: &mut Vec<Item>, x: f64, top: f64, lines: &[String]) {
     layer.push(text(Point::new(x, bar_y - 4.5), "0"));
     layer.push(text(Point::new(x + SCALE_BAR_MM - 3.0, bar_y - 4.5), "100"));
     for (i, l) in lines.iter().enumerate() {
-        layer.push(text(Point::new(x, bar_y - 4.5 - (i + 1) as f64 * CAPTION_PITCH_MM), l));
+        layer.push(text(
+            Point::new(x, bar_y - 4.5 - (i + 1) as f64 * CAPTION_PITCH_MM),
+            l,
+        ));
     }
 }
 
 /// Crop marks just outside the rectangle (x, y, w, h).
 fn crop_marks(items: &mut Vec<Item>, x: f64, y: f64, w: f64, h: f64) {
     let (g, l) = (CROP_GAP_MM, CROP_LENGTH_MM);
-    for (cx, cy, sx, sy) in [(x, y, -1.0, -1.0), (x + w, y, 1.0, -1.0), (x + w, y + h, 1.0, 1.0), (x, y + h, -1.0, 1.0)] {
+    for (cx, cy, sx, sy) in [
+        (x, y, -1.0, -1.0),
+        (x + w, y, 1.0, -1.0),
+        (x + w, y + h, 1.0, 1.0),
+        (x, y + h, -1.0, 1.0),
+    ] {
         for (dx, dy) in [(sx, 0.0), (0.0, sy)] {
             items.push(Item::Line {
                 points: vec![
@@ -200,12 +225,19 @@ fn crop_marks(items: &mut Vec<Item>, x: f64, y: f64, w: f64, h: f64) {
 /// One page with `design` at 1:1, crop marks, the scale bar and `caption` lines.
 ///
 /// The design is centred horizontally; design and caption together are centred vertically.
-pub fn print_page(design: &Drawing, caption: &[String], page: &PageSpec) -> Result<Drawing, PrintError> {
+pub fn print_page(
+    design: &Drawing,
+    caption: &[String],
+    page: &PageSpec,
+) -> Result<Drawing, PrintError> {
     let frame = CROP_GAP_MM + CROP_LENGTH_MM;
     let caption_w = SCALE_BAR_MM + 40.0;
     let block_w = (design.width_mm + 2.0 * frame).max(caption_w);
     let block_h = design.height_mm + 2.0 * frame + caption_height(caption.len());
-    let (_, page_w, page_h) = page.resolve(block_w + 2.0 * PAGE_MARGIN_MM, block_h + 2.0 * PAGE_MARGIN_MM)?;
+    let (_, page_w, page_h) = page.resolve(
+        block_w + 2.0 * PAGE_MARGIN_MM,
+        block_h + 2.0 * PAGE_MARGIN_MM,
+    )?;
     let mut out = Drawing::new(page_w, page_h, &design.title);
     out.description = design.description.clone();
     let x = (page_w - design.width_mm) / 2.0;
@@ -215,7 +247,12 @@ pub fn print_page(design: &Drawing, caption: &[String], page: &PageSpec) -> Resu
     let mut marks = Vec::new();
     crop_marks(&mut marks, x, y, design.width_mm, design.height_mm);
     let caption_x = (page_w - block_w) / 2.0 + (block_w - caption_w).max(0.0) / 2.0;
-    caption_block(&mut marks, caption_x.max(PAGE_MARGIN_MM), y - frame, caption);
+    caption_block(
+        &mut marks,
+        caption_x.max(PAGE_MARGIN_MM),
+        y - frame,
+        caption,
+    );
     out.layers.push(crate::drawing::Layer {
         name: "marks".to_string(),
         role: Role::Label,
@@ -248,7 +285,11 @@ pub fn sheet_pages(
     let (_, page_w, page_h) = page.resolve(need_w, need_h)?;
     let cols = (((page_w - 2.0 * PAGE_MARGIN_MM) / tile_w).floor() as usize).max(1);
     let rows = (((page_h - 2.0 * PAGE_MARGIN_MM - footer_h) / tile_h).floor() as usize).max(1);
-    let per_page = if matches!(page, PageSpec::Fit) { 1 } else { cols * rows };
+    let per_page = if matches!(page, PageSpec::Fit) {
+        1
+    } else {
+        cols * rows
+    };
     let (cols, rows) = if per_page == 1 { (1, 1) } else { (cols, rows) };
     let grid_w = cols as f64 * tile_w;
     let grid_h = rows as f64 * tile_h;
@@ -256,7 +297,11 @@ pub fn sheet_pages(
     let top = page_h - PAGE_MARGIN_MM;
     let mut pages = Vec::new();
     for (page_index, chunk) in designs.chunks(per_page).enumerate() {
-        let mut out = Drawing::new(page_w, page_h, &format!("{} (page {})", first.title, page_index + 1));
+        let mut out = Drawing::new(
+            page_w,
+            page_h,
+            &format!("{} (page {})", first.title, page_index + 1),
+        );
         let mut marks = Vec::new();
         for (k, (design, label)) in chunk.iter().enumerate() {
             let (r, c) = (k / cols, k % cols);
@@ -264,7 +309,10 @@ pub fn sheet_pages(
             let tile_top = top - r as f64 * tile_h;
             out.place(design, tile_left + pad, tile_top - pad - design.height_mm);
             marks.push(Item::Text {
-                at: Point::new(tile_left + pad, tile_top - pad - design.height_mm - label_h + 1.0),
+                at: Point::new(
+                    tile_left + pad,
+                    tile_top - pad - design.height_mm - label_h + 1.0,
+                ),
                 size_mm: CAPTION_SIZE_MM,
                 text: label.clone(),
             });
@@ -312,11 +360,19 @@ mod tests {
             }
         );
         match PageSpec::parse("300x400mm").unwrap() {
-            PageSpec::Size { width_mm, height_mm, .. } => assert_eq!((width_mm, height_mm), (300.0, 400.0)),
+            PageSpec::Size {
+                width_mm,
+                height_mm,
+                ..
+            } => assert_eq!((width_mm, height_mm), (300.0, 400.0)),
             other => panic!("{other:?}"),
         }
         match PageSpec::parse("30cmx40cm").unwrap() {
-            PageSpec::Size { width_mm, height_mm, .. } => assert_eq!((width_mm, height_mm), (300.0, 400.0)),
+            PageSpec::Size {
+                width_mm,
+                height_mm,
+                ..
+            } => assert_eq!((width_mm, height_mm), (300.0, 400.0)),
             other => panic!("{other:?}"),
         }
         assert_eq!(PageSpec::parse("fit").unwrap(), PageSpec::Fit);
@@ -327,8 +383,14 @@ mod tests {
     #[test]
     fn a_design_too_wide_for_a4_is_refused_and_auto_picks_a_larger_sheet() {
         let design = Drawing::new(293.3, 293.3, "big");
-        let error = print_page(&design, &["x".to_string()], &PageSpec::parse("A4").unwrap()).unwrap_err();
-        assert!(error.to_string().starts_with("page: A4 (210 x 297 mm) is too small"), "{error}");
+        let error =
+            print_page(&design, &["x".to_string()], &PageSpec::parse("A4").unwrap()).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .starts_with("page: A4 (210 x 297 mm) is too small"),
+            "{error}"
+        );
         let page = print_page(&design, &["x".to_string()], &PageSpec::Auto).unwrap();
         assert_eq!((page.width_mm, page.height_mm), (420.0, 594.0));
     }
@@ -341,10 +403,16 @@ mod tests {
             fill: crate::drawing::Tone::Black,
         });
         let page = print_page(&design, &[], &PageSpec::parse("A4").unwrap()).unwrap();
-        let Item::Region { region, .. } = &page.layers[0].items[0] else { panic!() };
+        let Item::Region { region, .. } = &page.layers[0].items[0] else {
+            panic!()
+        };
         let xs: Vec<f64> = region.outer.iter().map(|p| p.x).collect();
-        let width = xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
+        let width = xs.iter().cloned().fold(f64::MIN, f64::max)
+            - xs.iter().cloned().fold(f64::MAX, f64::min);
         assert!((width - 50.0).abs() < 1e-9);
-        assert!((xs.iter().cloned().fold(f64::MAX, f64::min) - 80.0).abs() < 1e-9, "centred on 210 mm");
+        assert!(
+            (xs.iter().cloned().fold(f64::MAX, f64::min) - 80.0).abs() < 1e-9,
+            "centred on 210 mm"
+        );
     }
 }

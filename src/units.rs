@@ -9,7 +9,9 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum LengthError {
     /// The text has no unit or an unknown one.
-    #[error("{field}: '{text}' has no known unit; write a number followed by mm, cm, m or in (e.g. 220mm)")]
+    #[error(
+        "{field}: '{text}' has no known unit; write a number followed by mm, cm, m or in (e.g. 220mm)"
+    )]
     Unit {
         /// The field or flag being read.
         field: String,
@@ -17,7 +19,9 @@ pub enum LengthError {
         text: String,
     },
     /// The number part is not a number.
-    #[error("{field}: '{text}' is not a number with a unit; write e.g. 220mm, 22cm, 0.22m or 8.66in")]
+    #[error(
+        "{field}: '{text}' is not a number with a unit; write e.g. 220mm, 22cm, 0.22m or 8.66in"
+    )]
     Number {
         /// The field or flag being read.
         field: String,
@@ -90,11 +94,26 @@ mod tests {
 
     #[test]
     fn missing_unit_non_numeric_and_non_positive_are_refused() {
-        assert!(matches!(parse_length_mm("size", "220"), Err(LengthError::Unit { .. })));
-        assert!(matches!(parse_length_mm("size", "abcmm"), Err(LengthError::Number { .. })));
-        assert!(matches!(parse_length_mm("size", "0mm"), Err(LengthError::NotPositive { .. })));
-        assert!(matches!(parse_length_mm("size", "-5cm"), Err(LengthError::NotPositive { .. })));
-        assert!(matches!(parse_length_mm("size", "infmm"), Err(LengthError::NotPositive { .. })));
+        assert!(matches!(
+            parse_length_mm("size", "220"),
+            Err(LengthError::Unit { .. })
+        ));
+        assert!(matches!(
+            parse_length_mm("size", "abcmm"),
+            Err(LengthError::Number { .. })
+        ));
+        assert!(matches!(
+            parse_length_mm("size", "0mm"),
+            Err(LengthError::NotPositive { .. })
+        ));
+        assert!(matches!(
+            parse_length_mm("size", "-5cm"),
+            Err(LengthError::NotPositive { .. })
+        ));
+        assert!(matches!(
+            parse_length_mm("size", "infmm"),
+            Err(LengthError::NotPositive { .. })
+        ));
         let message = parse_length_mm("size", "220").unwrap_err().to_string();
         assert!(message.starts_with("size:"), "{message}");
     }

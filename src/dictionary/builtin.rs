@@ -21,12 +21,30 @@ const FILES: [(&str, &str); 22] = [
     ("7x7_100", include_str!("../../dictionaries/7x7_100.txt")),
     ("7x7_250", include_str!("../../dictionaries/7x7_250.txt")),
     ("7x7_1000", include_str!("../../dictionaries/7x7_1000.txt")),
-    ("aruco_original", include_str!("../../dictionaries/aruco_original.txt")),
-    ("aruco_mip_36h12", include_str!("../../dictionaries/aruco_mip_36h12.txt")),
-    ("apriltag_16h5", include_str!("../../dictionaries/apriltag_16h5.txt")),
-    ("apriltag_25h9", include_str!("../../dictionaries/apriltag_25h9.txt")),
-    ("apriltag_36h10", include_str!("../../dictionaries/apriltag_36h10.txt")),
-    ("apriltag_36h11", include_str!("../../dictionaries/apriltag_36h11.txt")),
+    (
+        "aruco_original",
+        include_str!("../../dictionaries/aruco_original.txt"),
+    ),
+    (
+        "aruco_mip_36h12",
+        include_str!("../../dictionaries/aruco_mip_36h12.txt"),
+    ),
+    (
+        "apriltag_16h5",
+        include_str!("../../dictionaries/apriltag_16h5.txt"),
+    ),
+    (
+        "apriltag_25h9",
+        include_str!("../../dictionaries/apriltag_25h9.txt"),
+    ),
+    (
+        "apriltag_36h10",
+        include_str!("../../dictionaries/apriltag_36h10.txt"),
+    ),
+    (
+        "apriltag_36h11",
+        include_str!("../../dictionaries/apriltag_36h11.txt"),
+    ),
 ];
 
 /// The names of the predefined dictionaries (OpenCV's, lower case, without `DICT_`).

@@ -75,7 +75,10 @@ fn parse_bits(
             source_name,
             line,
             first_column,
-            format!("a code has {} bits; expected {expected} (bits × bits)", cells.len()),
+            format!(
+                "a code has {} bits; expected {expected} (bits × bits)",
+                cells.len()
+            ),
         ));
     }
     Ok(Code::from_cells(&cells))
@@ -93,7 +96,10 @@ fn parse_number<T: std::str::FromStr>(
             source_name,
             line,
             column,
-            format!("{key} must be a non-negative integer, found '{}'", value.trim()),
+            format!(
+                "{key} must be a non-negative integer, found '{}'",
+                value.trim()
+            ),
         )
     })
 }
@@ -149,7 +155,10 @@ pub fn parse_text(source_name: &str, text: &str) -> Result<Dictionary, Dictionar
         if bits == 0 || bits > super::MAX_BITS {
             return Err(DictionaryError::Invalid {
                 source_name: source_name.to_string(),
-                reason: format!("bits {bits} is out of range; allowed 1..={}", super::MAX_BITS),
+                reason: format!(
+                    "bits {bits} is out of range; allowed 1..={}",
+                    super::MAX_BITS
+                ),
             });
         }
         codes.push(parse_bits(
@@ -169,7 +178,10 @@ pub fn parse_text(source_name: &str, text: &str) -> Result<Dictionary, Dictionar
     {
         return Err(DictionaryError::Invalid {
             source_name: source_name.to_string(),
-            reason: format!("header says codes: {count} but the file holds {}", codes.len()),
+            reason: format!(
+                "header says codes: {count} but the file holds {}",
+                codes.len()
+            ),
         });
     }
     let name = name.unwrap_or_else(|| stem(source_name));
@@ -201,7 +213,11 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
         let line_no = index + 1;
         let line = raw.trim_end_matches('\r');
         let content = line.trim();
-        if content.is_empty() || content.starts_with('#') || content.starts_with('%') || content == "---" {
+        if content.is_empty()
+            || content.starts_with('#')
+            || content.starts_with('%')
+            || content == "---"
+        {
             continue;
         }
         let Some((key, value)) = content.split_once(':') else {
@@ -209,7 +225,8 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
                 source_name,
                 line_no,
                 column_of(line, content),
-                "expected 'key: value' (nmarkers, markersize, maxCorrectionBits or marker_<i>)".to_string(),
+                "expected 'key: value' (nmarkers, markersize, maxCorrectionBits or marker_<i>)"
+                    .to_string(),
             ));
         };
         let key = key.trim();
@@ -222,7 +239,13 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
             }
             _ => {
                 if let Some(i) = key.strip_prefix("marker_") {
-                    let id: usize = parse_number(source_name, line_no, column_of(line, key), "marker index", i)?;
+                    let id: usize = parse_number(
+                        source_name,
+                        line_no,
+                        column_of(line, key),
+                        "marker index",
+                        i,
+                    )?;
                     let unquoted = value.trim().trim_matches('"');
                     markers.push((id, line_no, column_of(line, unquoted), unquoted.to_string()));
                 }
@@ -237,7 +260,10 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
     if bits == 0 || bits > super::MAX_BITS {
         return Err(DictionaryError::Invalid {
             source_name: source_name.to_string(),
-            reason: format!("markersize {bits} is out of range; allowed 1..={}", super::MAX_BITS),
+            reason: format!(
+                "markersize {bits} is out of range; allowed 1..={}",
+                super::MAX_BITS
+            ),
         });
     }
     let count = count.ok_or_else(|| DictionaryError::Invalid {
@@ -252,7 +278,10 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
                 source_name,
                 *line_no,
                 1,
-                format!("marker_{id} is beyond nmarkers: {count}; allowed marker_0..marker_{}", count.saturating_sub(1)),
+                format!(
+                    "marker_{id} is beyond nmarkers: {count}; allowed marker_0..marker_{}",
+                    count.saturating_sub(1)
+                ),
             )
         })?;
         *slot = Some(code);
@@ -293,7 +322,10 @@ pub fn write_text(dictionary: &Dictionary, source: &str) -> String {
     out.push_str(&format!("# bits: {}\n", dictionary.bits()));
     out.push_str(&format!("# codes: {}\n", dictionary.len()));
     out.push_str(&format!("# min_distance: {}\n", dictionary.min_distance()));
-    out.push_str(&format!("# max_correction_bits: {}\n", dictionary.correctable_bits()));
+    out.push_str(&format!(
+        "# max_correction_bits: {}\n",
+        dictionary.correctable_bits()
+    ));
     out.push_str(&format!("# source: {source}\n"));
     out.push_str("# One code per line, id 0 first: bits*bits characters '0'/'1', row-major from the top-left\n");
     out.push_str("# cell (top row first), 1 = white, as cv2.aruco.generateImageMarker draws the id inside its border.\n");

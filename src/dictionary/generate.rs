@@ -65,13 +65,20 @@ pub fn generate(config: &GenerateConfig) -> Result<Dictionary, DictionaryError> 
         reason,
     };
     if !(2..=MAX_BITS).contains(&config.bits) {
-        return Err(invalid(format!("bits {} is out of range; allowed 2..={MAX_BITS}", config.bits)));
+        return Err(invalid(format!(
+            "bits {} is out of range; allowed 2..={MAX_BITS}",
+            config.bits
+        )));
     }
     if config.count == 0 {
         return Err(invalid("count must be at least 1".to_string()));
     }
     let n = config.bits * config.bits;
-    let cap = if n >= 64 { usize::MAX } else { (1usize << n) / 4 };
+    let cap = if n >= 64 {
+        usize::MAX
+    } else {
+        (1usize << n) / 4
+    };
     if config.count > cap {
         return Err(invalid(format!(
             "count {} is more than {bits}x{bits} codes can hold distinct under rotation; allowed 1..={cap}",

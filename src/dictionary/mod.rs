@@ -29,7 +29,11 @@ pub struct Code(pub u64);
 impl Code {
     /// Builds a code from a row-major grid of cells (`true` = white), top row first.
     pub fn from_cells(cells: &[bool]) -> Code {
-        Code(cells.iter().fold(0u64, |acc, &white| (acc << 1) | u64::from(white)))
+        Code(
+            cells
+                .iter()
+                .fold(0u64, |acc, &white| (acc << 1) | u64::from(white)),
+        )
     }
 
     /// The value of cell (`row`, `col`) of a `bits × bits` code: `true` = white.
@@ -41,7 +45,13 @@ impl Code {
     /// The cells as a row-major bit string, top row first, `'1'` = white.
     pub fn to_bit_string(self, bits: usize) -> String {
         (0..bits * bits)
-            .map(|i| if self.cell(bits, i / bits, i % bits) { '1' } else { '0' })
+            .map(|i| {
+                if self.cell(bits, i / bits, i % bits) {
+                    '1'
+                } else {
+                    '0'
+                }
+            })
             .collect()
     }
 
@@ -210,9 +220,13 @@ mod tests {
 
     #[test]
     fn four_quarter_turns_are_the_identity_and_one_turn_moves_top_left_to_top_right() {
-        let code = Code::from_cells(&[true, false, false, false, false, false, false, false, false]);
+        let code =
+            Code::from_cells(&[true, false, false, false, false, false, false, false, false]);
         let turned = code.rotated(3, 1);
-        assert!(turned.cell(3, 0, 2), "top-left cell goes to top-right after a clockwise turn");
+        assert!(
+            turned.cell(3, 0, 2),
+            "top-left cell goes to top-right after a clockwise turn"
+        );
         assert_eq!(code.rotated(3, 4), code);
         assert_eq!(code.rotated(3, 1).rotated(3, 3), code);
     }

@@ -102,12 +102,17 @@ fn page_ops(drawing: &Drawing) -> Vec<Op> {
         for item in &layer.items {
             let polygon = |rings: Vec<PolygonRing>| Polygon {
                 rings,
-                mode: if outline { PaintMode::Stroke } else { PaintMode::Fill },
+                mode: if outline {
+                    PaintMode::Stroke
+                } else {
+                    PaintMode::Fill
+                },
                 winding_order: WindingOrder::EvenOdd,
             };
             match item {
                 Item::Region { region, fill } => {
-                    let mut rings: Vec<PolygonRing> = region.holes.iter().map(|h| ring(h)).collect();
+                    let mut rings: Vec<PolygonRing> =
+                        region.holes.iter().map(|h| ring(h)).collect();
                     rings.push(ring(&region.outer));
                     if !outline {
                         ops.push(Op::SetFillColor { col: tone(*fill) });
@@ -134,7 +139,11 @@ fn page_ops(drawing: &Drawing) -> Vec<Op> {
                     width_mm,
                     dash_mm,
                 } => {
-                    let width = if *width_mm > 0.0 { *width_mm } else { HAIRLINE_MM };
+                    let width = if *width_mm > 0.0 {
+                        *width_mm
+                    } else {
+                        HAIRLINE_MM
+                    };
                     ops.push(Op::SetOutlineThickness {
                         pt: Mm(width as f32).into_pt(),
                     });
@@ -189,7 +198,9 @@ fn page_ops(drawing: &Drawing) -> Vec<Op> {
 
 /// A 64-bit FNV-1a hash, for a content-derived document id.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// Serialises pages (one drawing each, page size = drawing size) into a PDF.

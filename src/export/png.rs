@@ -68,10 +68,16 @@ fn add_ring(builder: &mut PathBuilder, ring: &[Point]) {
 /// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs).
 pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
     let (width, height) = pixel_size(drawing, dpi);
-    if !(dpi.is_finite() && dpi > 0.0) || width == 0 || height == 0 || width > MAX_SIDE_PX || height > MAX_SIDE_PX {
+    if !(dpi.is_finite() && dpi > 0.0)
+        || width == 0
+        || height == 0
+        || width > MAX_SIDE_PX
+        || height > MAX_SIDE_PX
+    {
         return Err(PngError::Size { dpi, width, height });
     }
-    let mut pixmap = Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
+    let mut pixmap =
+        Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
     pixmap.fill(tiny_skia::Color::WHITE);
     let scale = (dpi / 25.4) as f32;
     // mm, y up → pixels, y down.
@@ -116,7 +122,9 @@ pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
                 }
                 Item::Text { .. } => continue,
             };
-            let Some(path) = builder.finish() else { continue };
+            let Some(path) = builder.finish() else {
+                continue;
+            };
             match fill {
                 Some(tone) if !outline => {
                     pixmap.fill_path(&path, &tone_paint(tone), FillRule::EvenOdd, transform, None);
@@ -146,10 +154,15 @@ fn encode_gray(pixmap: &Pixmap, dpi: f64) -> Vec<u8> {
     let (colour_type, pixels): (png::ColorType, Vec<u8>) = if coloured {
         (
             png::ColorType::Rgb,
-            data.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+            data.chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect(),
         )
     } else {
-        (png::ColorType::Grayscale, data.chunks_exact(4).map(|p| p[0]).collect())
+        (
+            png::ColorType::Grayscale,
+            data.chunks_exact(4).map(|p| p[0]).collect(),
+        )
     };
     let mut bytes = Vec::new();
     {

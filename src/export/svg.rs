@@ -51,7 +51,8 @@ pub fn to_svg(drawing: &Drawing) -> String {
         )
         .add(Title::new(drawing.title.as_str()));
     if !drawing.description.is_empty() {
-        document = document.add(Description::new().add(svg::node::Text::new(drawing.description.as_str())));
+        document = document
+            .add(Description::new().add(svg::node::Text::new(drawing.description.as_str())));
     }
     for layer in &drawing.layers {
         let outline = matches!(layer.role, Role::Cut | Role::Score);
@@ -59,7 +60,9 @@ pub fn to_svg(drawing: &Drawing) -> String {
             .ok()
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
-        let mut group = Group::new().set("id", layer.name.as_str()).set("data-role", role);
+        let mut group = Group::new()
+            .set("id", layer.name.as_str())
+            .set("data-role", role);
         let paint = |element: Path, fill: Tone| {
             if outline {
                 element
@@ -78,7 +81,10 @@ pub fn to_svg(drawing: &Drawing) -> String {
                         d.push_str(&ring(hole));
                     }
                     d.push_str(&ring(&region.outer));
-                    group.add(paint(Path::new().set("d", d).set("fill-rule", "evenodd"), *fill))
+                    group.add(paint(
+                        Path::new().set("d", d).set("fill-rule", "evenodd"),
+                        *fill,
+                    ))
                 }
                 Item::Circle {
                     centre,
@@ -108,14 +114,19 @@ pub fn to_svg(drawing: &Drawing) -> String {
                     if *closed && let Some(first) = pts.first().cloned() {
                         pts.push(first);
                     }
-                    let width = if *width_mm > 0.0 { *width_mm } else { HAIRLINE_MM };
+                    let width = if *width_mm > 0.0 {
+                        *width_mm
+                    } else {
+                        HAIRLINE_MM
+                    };
                     let mut line = Polyline::new()
                         .set("points", pts.join(" "))
                         .set("fill", "none")
                         .set("stroke", stroke_colour(layer.role))
                         .set("stroke-width", num(width));
                     if let Some(dash) = dash_mm {
-                        line = line.set("stroke-dasharray", format!("{} {}", num(*dash), num(*dash)));
+                        line =
+                            line.set("stroke-dasharray", format!("{} {}", num(*dash), num(*dash)));
                     }
                     group.add(line)
                 }
@@ -159,7 +170,12 @@ mod tests {
     fn cut_layers_are_red_hairlines_with_holes_first() {
         let mut drawing = Drawing::new(10.0, 10.0, "t");
         let mut region = Region::rectangle(0.0, 0.0, 10.0, 10.0);
-        region.holes.push(vec![Point::new(4.0, 4.0), Point::new(4.0, 6.0), Point::new(6.0, 6.0), Point::new(6.0, 4.0)]);
+        region.holes.push(vec![
+            Point::new(4.0, 4.0),
+            Point::new(4.0, 6.0),
+            Point::new(6.0, 6.0),
+            Point::new(6.0, 4.0),
+        ]);
         drawing.layer("cut", Role::Cut).items.push(Item::Region {
             region,
             fill: Tone::Black,

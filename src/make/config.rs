@@ -55,7 +55,9 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
                 path: path.to_string(),
                 line,
                 column,
-                message: format!("design = {other} is not a design; allowed: \"marker\", \"sheet\", \"kit\""),
+                message: format!(
+                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"kit\""
+                ),
             })
         }
     }
@@ -74,20 +76,30 @@ mod tests {
     #[test]
     fn a_type_error_names_line_and_column() {
         let text = "design = \"marker\"\ndict = \"4x4_50\"\nid = \"seven\"\n";
-        let error = parse::<MarkerParams>("t.toml", text).unwrap_err().to_string();
+        let error = parse::<MarkerParams>("t.toml", text)
+            .unwrap_err()
+            .to_string();
         assert!(error.starts_with("t.toml: line 3, column 6:"), "{error}");
         assert!(!error.contains('\n'));
     }
 
     #[test]
     fn an_unknown_key_is_refused() {
-        let error = parse::<MarkerParams>("t.toml", "colour = 3\n").unwrap_err().to_string();
-        assert!(error.contains("line 1, column 1") && error.contains("colour"), "{error}");
+        let error = parse::<MarkerParams>("t.toml", "colour = 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("line 1, column 1") && error.contains("colour"),
+            "{error}"
+        );
     }
 
     #[test]
     fn the_design_key_selects_the_design() {
-        assert_eq!(design_of("t", "design = \"sheet\"\n").unwrap(), DesignKind::Sheet);
+        assert_eq!(
+            design_of("t", "design = \"sheet\"\n").unwrap(),
+            DesignKind::Sheet
+        );
         assert_eq!(design_of("t", "id = 3\n").unwrap(), DesignKind::Marker);
         assert!(design_of("t", "design = \"boat\"\n").is_err());
         assert!(design_of("t", "design = \n").is_err());

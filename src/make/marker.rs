@@ -86,7 +86,13 @@ impl MarkerParams {
     pub fn marker(&self) -> Result<Marker, Error> {
         let dictionary = resolve_dictionary(&self.dict)?;
         let side_mm = parse_length_mm("size", &self.size)?;
-        Ok(Marker::new(dictionary, self.id, side_mm, self.border, self.quiet_zone)?)
+        Ok(Marker::new(
+            dictionary,
+            self.id,
+            side_mm,
+            self.border,
+            self.quiet_zone,
+        )?)
     }
 }
 
@@ -142,7 +148,11 @@ pub fn make(params: &MarkerParams) -> Result<Made, Error> {
             "svg" => (export::svg::to_svg(&design).into_bytes(), Format::Svg, "mm"),
             "pdf" => {
                 let page = print_page(&design, &caption(&marker), &page)?;
-                (export::pdf::to_pdf(&design.title, &[page]), Format::Pdf, "mm")
+                (
+                    export::pdf::to_pdf(&design.title, &[page]),
+                    Format::Pdf,
+                    "mm",
+                )
             }
             _ => (export::png::to_png(&design, dpi)?, Format::Png, "px"),
         };

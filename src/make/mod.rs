@@ -82,7 +82,10 @@ pub fn resolve_dictionary(name_or_path: &str) -> Result<Arc<Dictionary>, Error> 
             path: name_or_path.to_string(),
             source,
         })?;
-        return Ok(Arc::new(dictionary::format::parse_any(name_or_path, &text)?));
+        return Ok(Arc::new(dictionary::format::parse_any(
+            name_or_path,
+            &text,
+        )?));
     }
     Err(Error::UnknownDictionary {
         name: name_or_path.to_string(),
@@ -104,7 +107,10 @@ impl FormatList {
     /// The formats, checked against `allowed`, in the order given, without repeats.
     pub fn resolve(&self, allowed: &[&str]) -> Result<Vec<String>, Error> {
         let items: Vec<String> = match self {
-            FormatList::Text(t) => t.split(',').map(|s| s.trim().to_ascii_lowercase()).collect(),
+            FormatList::Text(t) => t
+                .split(',')
+                .map(|s| s.trim().to_ascii_lowercase())
+                .collect(),
             FormatList::List(l) => l.iter().map(|s| s.trim().to_ascii_lowercase()).collect(),
         };
         let mut out: Vec<String> = Vec::new();
@@ -112,7 +118,10 @@ impl FormatList {
             if !allowed.contains(&item.as_str()) {
                 return Err(Error::invalid(
                     "format",
-                    format!("'{item}' is not a format of this design; allowed: {}", allowed.join(", ")),
+                    format!(
+                        "'{item}' is not a format of this design; allowed: {}",
+                        allowed.join(", ")
+                    ),
                 ));
             }
             if !out.contains(&item) {
@@ -120,7 +129,10 @@ impl FormatList {
             }
         }
         if out.is_empty() {
-            return Err(Error::invalid("format", format!("no format given; allowed: {}", allowed.join(", "))));
+            return Err(Error::invalid(
+                "format",
+                format!("no format given; allowed: {}", allowed.join(", ")),
+            ));
         }
         Ok(out)
     }
@@ -131,6 +143,9 @@ pub(crate) fn check_dpi(dpi: f64) -> Result<f64, Error> {
     if dpi.is_finite() && (10.0..=4800.0).contains(&dpi) {
         Ok(dpi)
     } else {
-        Err(Error::invalid("dpi", format!("{dpi} is out of range; allowed 10..=4800")))
+        Err(Error::invalid(
+            "dpi",
+            format!("{dpi} is out of range; allowed 10..=4800"),
+        ))
     }
 }

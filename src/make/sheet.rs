@@ -125,14 +125,27 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
     let dpi = check_dpi(params.dpi)?;
     let markers = ids
         .iter()
-        .map(|&id| Marker::new(dictionary.clone(), id, side_mm, params.border, params.quiet_zone))
+        .map(|&id| {
+            Marker::new(
+                dictionary.clone(),
+                id,
+                side_mm,
+                params.border,
+                params.quiet_zone,
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let designs: Vec<_> = markers
         .iter()
         .map(|m| {
             (
                 m.drawing(),
-                format!("{} id {}  ({} mm)", dictionary.name(), m.id(), format_mm(m.side_mm())),
+                format!(
+                    "{} id {}  ({} mm)",
+                    dictionary.name(),
+                    m.id(),
+                    format_mm(m.side_mm())
+                ),
             )
         })
         .collect();
