@@ -51,16 +51,14 @@ pub enum MakeDesign {
     Sheet(SheetArgs),
 }
 
-/// Flags of `make marker`; each is also a template key of the same name.
+/// Flags shared by every printed design; each is also a template key of the same name.
 #[derive(Debug, Args)]
-pub struct MarkerArgs {
+pub struct PrintArgs {
     /// Dictionary name (see `artuga dict list`) or dictionary file path [default: 4x4_50].
     #[arg(long)]
     pub dict: Option<String>,
-    /// Marker id [default: 0].
-    #[arg(long)]
-    pub id: Option<usize>,
-    /// Outer edge of the black border with a unit: mm, cm, m, in [default: 220mm].
+    /// Outer edge of the black border with a unit: mm, cm, m, in
+    /// [default: 220mm for a marker, 50mm on a sheet].
     #[arg(long, allow_hyphen_values = true)]
     pub size: Option<String>,
     /// Black border width in cells [default: 1].
@@ -69,7 +67,7 @@ pub struct MarkerArgs {
     /// White quiet zone in cells [default: 1].
     #[arg(long)]
     pub quiet_zone: Option<usize>,
-    /// Formats, comma-separated: svg, pdf, png [default: svg,pdf,png].
+    /// Formats, comma-separated: svg, pdf, png [default: svg,pdf,png for a marker, pdf,svg on a sheet].
     #[arg(long)]
     pub format: Option<String>,
     /// PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit [default: A4].
@@ -80,33 +78,26 @@ pub struct MarkerArgs {
     pub dpi: Option<f64>,
 }
 
-/// Flags of `make sheet`; each is also a template key of the same name.
+/// Flags of `make marker`.
+#[derive(Debug, Args)]
+pub struct MarkerArgs {
+    /// Marker id [default: 0].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// The flags every printed design has.
+    #[command(flatten)]
+    pub print: PrintArgs,
+}
+
+/// Flags of `make sheet`.
 #[derive(Debug, Args)]
 pub struct SheetArgs {
-    /// Dictionary name or file path [default: 4x4_50].
-    #[arg(long)]
-    pub dict: Option<String>,
     /// Ids, e.g. 0-11 or 0,3,5-9 [default: 0-11].
     #[arg(long)]
     pub ids: Option<String>,
-    /// Outer edge of each marker's black border with a unit [default: 50mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub size: Option<String>,
-    /// Black border width in cells [default: 1].
-    #[arg(long)]
-    pub border: Option<usize>,
-    /// White quiet zone in cells [default: 1].
-    #[arg(long)]
-    pub quiet_zone: Option<usize>,
-    /// Formats, comma-separated: pdf, svg, png [default: pdf,svg].
-    #[arg(long)]
-    pub format: Option<String>,
-    /// Page: A4, A3, A2, A1, A0, Letter, WxHmm, fit [default: A4].
-    #[arg(long)]
-    pub page: Option<String>,
-    /// PNG resolution in dots per inch [default: 300].
-    #[arg(long)]
-    pub dpi: Option<f64>,
+    /// The flags every printed design has.
+    #[command(flatten)]
+    pub print: PrintArgs,
 }
 
 /// Dictionary commands.

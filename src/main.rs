@@ -82,16 +82,8 @@ fn marker_params(
         None => make::marker::MarkerParams::default(),
     };
     if let Some(f) = flags {
-        overlay(&mut p.dict, &f.dict);
         overlay(&mut p.id, &f.id);
-        overlay(&mut p.size, &f.size);
-        overlay(&mut p.border, &f.border);
-        overlay(&mut p.quiet_zone, &f.quiet_zone);
-        overlay(&mut p.page, &f.page);
-        overlay(&mut p.dpi, &f.dpi);
-        if let Some(format) = &f.format {
-            p.format = make::FormatList::Text(format.clone());
-        }
+        overlay_print(&mut p, &f.print);
     }
     Ok(p)
 }
@@ -105,18 +97,24 @@ fn sheet_params(
         None => make::sheet::SheetParams::default(),
     };
     if let Some(f) = flags {
-        overlay(&mut p.dict, &f.dict);
         overlay(&mut p.ids, &f.ids);
-        overlay(&mut p.size, &f.size);
-        overlay(&mut p.border, &f.border);
-        overlay(&mut p.quiet_zone, &f.quiet_zone);
-        overlay(&mut p.page, &f.page);
-        overlay(&mut p.dpi, &f.dpi);
-        if let Some(format) = &f.format {
-            p.format = make::FormatList::Text(format.clone());
-        }
+        overlay_print(&mut p, &f.print);
     }
     Ok(p)
+}
+
+/// Lays the flags given on the command line over a design's parameters.
+fn overlay_print(design: &mut impl make::PrintDesign, flags: &cli::PrintArgs) {
+    let fields = design.print_fields();
+    overlay(fields.dict, &flags.dict);
+    overlay(fields.size, &flags.size);
+    overlay(fields.border, &flags.border);
+    overlay(fields.quiet_zone, &flags.quiet_zone);
+    overlay(fields.page, &flags.page);
+    overlay(fields.dpi, &flags.dpi);
+    if let Some(format) = &flags.format {
+        *fields.format = make::FormatList::Text(format.clone());
+    }
 }
 
 fn overlay<T: Clone>(value: &mut T, flag: &Option<T>) {

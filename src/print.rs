@@ -43,6 +43,18 @@ pub enum PrintError {
         /// The text as given.
         text: String,
     },
+    /// The page is larger than a PDF page may be.
+    #[error(
+        "page: {width} x {height} mm is larger than a PDF page may be ({max} mm per side); choose a smaller design or page"
+    )]
+    TooLarge {
+        /// Width (mm, formatted).
+        width: String,
+        /// Height (mm, formatted).
+        height: String,
+        /// The limit (mm).
+        max: f64,
+    },
     /// The page is too small.
     #[error(
         "page: {page} ({page_w} x {page_h} mm) is too small; the design with its margins, crop marks and caption needs {need_w} x {need_h} mm; choose a larger page, auto or fit"
@@ -60,6 +72,9 @@ pub enum PrintError {
         need_h: String,
     },
 }
+
+/// The largest page side PDF allows: 14 400 pt = 200 in (ISO 32000-1, Annex C).
+pub const MAX_PAGE_MM: f64 = 5080.0;
 
 /// Which page to print on.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,6 +147,24 @@ impl PageSpec {
             need_w: format_mm(need_w),
             need_h: format_mm(need_h),
         };
+        let resolved = self.resolve_unchecked(need_w, need_h, fits, too_small)?;
+        if resolved.1 > MAX_PAGE_MM || resolved.2 > MAX_PAGE_MM {
+            return Err(PrintError::TooLarge {
+                width: format_mm(resolved.1),
+                height: format_mm(resolved.2),
+                max: MAX_PAGE_MM,
+            });
+        }
+        Ok(resolved)
+    }
+
+    fn resolve_unchecked(
+        &self,
+        need_w: f64,
+        need_h: f64,
+        fits: impl Fn(f64, f64) -> bool,
+        too_small: impl Fn(&str, f64, f64) -> PrintError,
+    ) -> Result<(String, f64, f64), PrintError> {
         match self {
             PageSpec::Size {
                 name,
@@ -292,7 +325,6 @@ pub fn sheet_pages(
     };
     let (cols, rows) = if per_page == 1 { (1, 1) } else { (cols, rows) };
     let grid_w = cols as f64 * tile_w;
-    let grid_h = rows as f64 * tile_h;
     let left = (page_w - grid_w) / 2.0;
     let top = page_h - PAGE_MARGIN_MM;
     let mut pages = Vec::new();
@@ -333,7 +365,6 @@ pub fn sheet_pages(
             let gy = top - r as f64 * tile_h;
             marks.push(guide(Point::new(left, gy), Point::new(left + grid_w, gy)));
         }
-        let _ = grid_h;
         caption_block(&mut marks, left.max(PAGE_MARGIN_MM), bottom, footer);
         out.layers.push(crate::drawing::Layer {
             name: "marks".to_string(),

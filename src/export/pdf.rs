@@ -155,13 +155,7 @@ fn page_ops(drawing: &Drawing) -> Vec<Op> {
                     }
                     ops.push(Op::DrawLine {
                         line: Line {
-                            points: points
-                                .iter()
-                                .map(|p| LinePoint {
-                                    p: pt(p),
-                                    bezier: false,
-                                })
-                                .collect(),
+                            points: ring(points).points,
                             is_closed: *closed,
                         },
                     });

@@ -1,6 +1,9 @@
 //! `artuga make marker`: print files (SVG, PDF, PNG) of one marker.
 
-use super::{FormatList, Made, check_dpi, resolve_dictionary};
+use super::{
+    FormatList, Made, PrintDesign, PrintFields, check_dpi, default_dict, default_dpi, default_page,
+    one, resolve_dictionary,
+};
 use crate::error::Error;
 use crate::export;
 use crate::marker::Marker;
@@ -43,23 +46,25 @@ pub struct MarkerParams {
     pub dpi: f64,
 }
 
-fn default_dict() -> String {
-    "4x4_50".to_string()
-}
 fn default_size() -> String {
     "220mm".to_string()
-}
-fn one() -> usize {
-    1
 }
 fn default_formats() -> FormatList {
     FormatList::Text("svg,pdf,png".to_string())
 }
-fn default_page() -> String {
-    "A4".to_string()
-}
-fn default_dpi() -> f64 {
-    300.0
+
+impl PrintDesign for MarkerParams {
+    fn print_fields(&mut self) -> PrintFields<'_> {
+        PrintFields {
+            dict: &mut self.dict,
+            size: &mut self.size,
+            border: &mut self.border,
+            quiet_zone: &mut self.quiet_zone,
+            format: &mut self.format,
+            page: &mut self.page,
+            dpi: &mut self.dpi,
+        }
+    }
 }
 
 impl Default for MarkerParams {

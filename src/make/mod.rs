@@ -138,6 +138,44 @@ impl FormatList {
     }
 }
 
+/// Mutable access to the fields every printed design shares, so that one function can lay
+/// command-line flags over a template for any of them.
+pub struct PrintFields<'a> {
+    /// Dictionary name or path.
+    pub dict: &'a mut String,
+    /// Marker side with a unit.
+    pub size: &'a mut String,
+    /// Border in cells.
+    pub border: &'a mut usize,
+    /// Quiet zone in cells.
+    pub quiet_zone: &'a mut usize,
+    /// Formats.
+    pub format: &'a mut FormatList,
+    /// Page.
+    pub page: &'a mut String,
+    /// PNG resolution.
+    pub dpi: &'a mut f64,
+}
+
+/// Designs printed from dictionary markers.
+pub trait PrintDesign {
+    /// The shared fields.
+    fn print_fields(&mut self) -> PrintFields<'_>;
+}
+
+pub(crate) fn default_dict() -> String {
+    "4x4_50".to_string()
+}
+pub(crate) fn one() -> usize {
+    1
+}
+pub(crate) fn default_page() -> String {
+    "A4".to_string()
+}
+pub(crate) fn default_dpi() -> f64 {
+    300.0
+}
+
 /// Validates a raster resolution.
 pub(crate) fn check_dpi(dpi: f64) -> Result<f64, Error> {
     if dpi.is_finite() && (10.0..=4800.0).contains(&dpi) {

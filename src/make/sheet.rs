@@ -1,6 +1,9 @@
 //! `artuga make sheet`: many markers on 1:1 pages with cut guides, each captioned with its id.
 
-use super::{FormatList, Made, check_dpi, resolve_dictionary};
+use super::{
+    FormatList, Made, PrintDesign, PrintFields, check_dpi, default_dict, default_dpi, default_page,
+    one, resolve_dictionary,
+};
 use crate::error::Error;
 use crate::export;
 use crate::marker::Marker;
@@ -43,26 +46,28 @@ pub struct SheetParams {
     pub dpi: f64,
 }
 
-fn default_dict() -> String {
-    "4x4_50".to_string()
-}
 fn default_ids() -> String {
     "0-11".to_string()
 }
 fn default_size() -> String {
     "50mm".to_string()
 }
-fn one() -> usize {
-    1
-}
 fn default_formats() -> FormatList {
     FormatList::Text("pdf,svg".to_string())
 }
-fn default_page() -> String {
-    "A4".to_string()
-}
-fn default_dpi() -> f64 {
-    300.0
+
+impl PrintDesign for SheetParams {
+    fn print_fields(&mut self) -> PrintFields<'_> {
+        PrintFields {
+            dict: &mut self.dict,
+            size: &mut self.size,
+            border: &mut self.border,
+            quiet_zone: &mut self.quiet_zone,
+            format: &mut self.format,
+            page: &mut self.page,
+            dpi: &mut self.dpi,
+        }
+    }
 }
 
 impl Default for SheetParams {
@@ -90,6 +95,7 @@ pub fn parse_ids(text: &str) -> Result<Vec<usize>, Error> {
         )
     };
     let mut ids = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (a, b) = match part.split_once('-') {
             Some((a, b)) => (a.trim(), b.trim()),
@@ -97,14 +103,16 @@ pub fn parse_ids(text: &str) -> Result<Vec<usize>, Error> {
         };
         let a: usize = a.parse().map_err(|_| bad(part))?;
         let b: usize = b.parse().map_err(|_| bad(part))?;
-        if b < a || b - a > 100_000 {
+        if b < a {
             return Err(bad(part));
         }
-        for id in a..=b {
-            if !ids.contains(&id) {
-                ids.push(id);
-            }
+        if ids.len() + (b - a) > 100_000 {
+            return Err(Error::invalid(
+                "ids",
+                "more than 100000 ids; a sheet takes at most 100000",
+            ));
         }
+        ids.extend((a..=b).filter(|id| seen.insert(*id)));
     }
     if ids.is_empty() {
         return Err(bad(text));

@@ -1,0 +1,58 @@
+//! Property tests: the parsers of user data return a value or an error, never panic, whatever
+//! the text (random strings, and random edits of valid files).
+
+use artuga::dictionary::format::{parse_any, parse_opencv_yaml, parse_text};
+use artuga::make::config;
+use artuga::make::marker::MarkerParams;
+use artuga::print::PageSpec;
+use artuga::units::parse_length_mm;
+use proptest::prelude::*;
+
+const VALID_TEXT: &str =
+    "# name: t\n# bits: 3\n# codes: 2\n# min_distance: 3\n101010101\n111000111\n";
+const VALID_YAML: &str =
+    "%YAML:1.0\nnmarkers: 2\nmarkersize: 3\nmarker_0: \"101010101\"\nmarker_1: \"111000111\"\n";
+const VALID_TOML: &str =
+    "design = \"marker\"\ndict = \"4x4_50\"\nid = 3\nsize = \"50mm\"\nquiet-zone = 1\n";
+
+/// `text` with the byte range `[at, at + len)` replaced by `insert` (on char boundaries).
+fn mutate(text: &str, at: usize, len: usize, insert: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let at = at % (chars.len() + 1);
+    let end = (at + len).min(chars.len());
+    let mut out: String = chars[..at].iter().collect();
+    out.push_str(insert);
+    out.extend(&chars[end..]);
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn dictionary_parsers_never_panic(text in "\\PC{0,200}") {
+        let _ = parse_text("f.txt", &text);
+        let _ = parse_opencv_yaml("f.yml", &text);
+        let _ = parse_any("f", &text);
+    }
+
+    #[test]
+    fn edited_dictionary_files_never_panic(at in 0usize..200, len in 0usize..8, insert in "[0-9a-z:#\"_ \\n-]{0,8}") {
+        let _ = parse_text("f.txt", &mutate(VALID_TEXT, at, len, &insert));
+        let _ = parse_any("f.yml", &mutate(VALID_YAML, at, len, &insert));
+    }
+
+    #[test]
+    fn config_parsing_never_panics(at in 0usize..200, len in 0usize..8, insert in "\\PC{0,8}") {
+        let text = mutate(VALID_TOML, at, len, &insert);
+        let _ = config::design_of("c.toml", &text);
+        let _ = config::parse::<MarkerParams>("c.toml", &text);
+    }
+
+    #[test]
+    fn lengths_pages_and_ids_never_panic(text in "\\PC{0,24}") {
+        let _ = parse_length_mm("size", &text);
+        let _ = PageSpec::parse(&text);
+        let _ = artuga::make::sheet::parse_ids(&text);
+    }
+}
