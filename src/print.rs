@@ -323,7 +323,7 @@ pub fn sheet_pages(
     } else {
         cols * rows
     };
-    let (cols, rows) = if per_page == 1 { (1, 1) } else { (cols, rows) };
+    let cols = if per_page == 1 { 1 } else { cols };
     let grid_w = cols as f64 * tile_w;
     let left = (page_w - grid_w) / 2.0;
     let top = page_h - PAGE_MARGIN_MM;

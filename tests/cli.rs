@@ -23,9 +23,19 @@ fn refused(args: &[&str], needle: &str) {
     let out = artuga(dir.path(), args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: one line expected, got {stderr}");
-    assert!(stderr.contains(needle), "{args:?}: '{needle}' not in {stderr}");
-    let leftovers: Vec<PathBuf> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: one line expected, got {stderr}"
+    );
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: '{needle}' not in {stderr}"
+    );
+    let leftovers: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     assert!(leftovers.is_empty(), "{args:?} wrote {leftovers:?}");
 }
 
@@ -54,14 +64,29 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 #[test]
 fn make_marker_writes_the_print_files_and_a_manifest() {
     let dir = tempfile::tempdir().unwrap();
-    let out = artuga(dir.path(), &["make", "marker", "--dict", "4x4_50", "--id", "7", "--size", "50mm", "--out", "m"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = artuga(
+        dir.path(),
+        &[
+            "make", "marker", "--dict", "4x4_50", "--id", "7", "--size", "50mm", "--out", "m",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(
         files_in(&dir.path().join("m")),
-        vec!["manifest.json", "marker-4x4_50-7.pdf", "marker-4x4_50-7.png", "marker-4x4_50-7.svg"]
+        vec![
+            "manifest.json",
+            "marker-4x4_50-7.pdf",
+            "marker-4x4_50-7.png",
+            "marker-4x4_50-7.svg"
+        ]
     );
     let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("m/manifest.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.path().join("m/manifest.json")).unwrap())
+            .unwrap();
     let files = manifest["files"].as_array().unwrap();
     assert_eq!(files.len(), 3);
     for f in files {
@@ -80,13 +105,23 @@ fn plain_make_writes_the_default_kit_into_out() {
     std::fs::create_dir(dir.path().join("out")).unwrap();
     std::fs::write(dir.path().join("out/.gitkeep"), "").unwrap();
     let out = artuga(dir.path(), &["make"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let files = files_in(&dir.path().join("out"));
-    for expected in ["artuga/marker-4x4_50-0.svg", "artuga/marker-4x4_50-0.pdf", "artuga/marker-4x4_50-0.png", "manifest.json"] {
+    for expected in [
+        "artuga/marker-4x4_50-0.svg",
+        "artuga/marker-4x4_50-0.pdf",
+        "artuga/marker-4x4_50-0.png",
+        "manifest.json",
+    ] {
         assert!(files.contains(&expected.to_string()), "{files:?}");
     }
     let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("out/manifest.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/manifest.json")).unwrap())
+            .unwrap();
     assert_eq!(manifest["designs"][0]["parameters"]["side_mm"], 220.0);
     assert_eq!(manifest["designs"][0]["folder"], "artuga");
     // A second run refuses to overwrite; --force does.
@@ -100,10 +135,40 @@ fn plain_make_writes_the_default_kit_into_out() {
 fn the_same_inputs_give_byte_identical_files() {
     let dir = tempfile::tempdir().unwrap();
     for folder in ["a", "b"] {
-        let out = artuga(dir.path(), &["make", "marker", "--dict", "apriltag_36h11", "--id", "586", "--size", "80mm", "--out", folder]);
+        let out = artuga(
+            dir.path(),
+            &[
+                "make",
+                "marker",
+                "--dict",
+                "apriltag_36h11",
+                "--id",
+                "586",
+                "--size",
+                "80mm",
+                "--out",
+                folder,
+            ],
+        );
         assert!(out.status.success());
-        let sheet = artuga(dir.path(), &["make", "sheet", "--ids", "0-30", "--format", "pdf,svg,png", "--out", &format!("s{folder}")]);
-        assert!(sheet.status.success(), "{}", String::from_utf8_lossy(&sheet.stderr));
+        let sheet = artuga(
+            dir.path(),
+            &[
+                "make",
+                "sheet",
+                "--ids",
+                "0-30",
+                "--format",
+                "pdf,svg,png",
+                "--out",
+                &format!("s{folder}"),
+            ],
+        );
+        assert!(
+            sheet.status.success(),
+            "{}",
+            String::from_utf8_lossy(&sheet.stderr)
+        );
     }
     for (a, b) in [("a", "b"), ("sa", "sb")] {
         let names = files_in(&dir.path().join(a));
@@ -120,35 +185,79 @@ fn the_same_inputs_give_byte_identical_files() {
 fn templates_give_the_same_design_as_flags_and_flags_override_them() {
     let dir = tempfile::tempdir().unwrap();
     let template = repo("templates/artuga-220.toml");
-    assert!(artuga(dir.path(), &["make", "--config", &template, "--out", "t"]).status.success());
     assert!(
-        artuga(dir.path(), &["make", "marker", "--dict", "4x4_50", "--id", "0", "--size", "220mm", "--page", "auto", "--out", "f"])
+        artuga(dir.path(), &["make", "--config", &template, "--out", "t"])
             .status
             .success()
     );
-    for name in ["marker-4x4_50-0.svg", "marker-4x4_50-0.pdf", "marker-4x4_50-0.png"] {
+    assert!(
+        artuga(
+            dir.path(),
+            &[
+                "make", "marker", "--dict", "4x4_50", "--id", "0", "--size", "220mm", "--page",
+                "auto", "--out", "f"
+            ]
+        )
+        .status
+        .success()
+    );
+    for name in [
+        "marker-4x4_50-0.svg",
+        "marker-4x4_50-0.pdf",
+        "marker-4x4_50-0.png",
+    ] {
         assert_eq!(
             std::fs::read(dir.path().join("t").join(name)).unwrap(),
             std::fs::read(dir.path().join("f").join(name)).unwrap(),
             "{name}"
         );
     }
-    let over = artuga(dir.path(), &["make", "marker", "--config", &template, "--id", "3", "--out", "o"]);
-    assert!(over.status.success(), "{}", String::from_utf8_lossy(&over.stderr));
+    let over = artuga(
+        dir.path(),
+        &[
+            "make", "marker", "--config", &template, "--id", "3", "--out", "o",
+        ],
+    );
+    assert!(
+        over.status.success(),
+        "{}",
+        String::from_utf8_lossy(&over.stderr)
+    );
     assert!(dir.path().join("o/marker-4x4_50-3.svg").is_file());
-    let sheet = artuga(dir.path(), &["make", "--config", &repo("templates/sheet-a4-50mm.toml"), "--out", "s"]);
-    assert!(sheet.status.success(), "{}", String::from_utf8_lossy(&sheet.stderr));
+    let sheet = artuga(
+        dir.path(),
+        &[
+            "make",
+            "--config",
+            &repo("templates/sheet-a4-50mm.toml"),
+            "--out",
+            "s",
+        ],
+    );
+    assert!(
+        sheet.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sheet.stderr)
+    );
     assert!(dir.path().join("s/sheet-4x4_50.pdf").is_file());
 }
 
 #[test]
 fn an_unknown_dictionary_is_refused() {
-    refused(&["make", "marker", "--dict", "4x4_51", "--out", "o"], "dict: unknown dictionary '4x4_51'");
+    refused(
+        &["make", "marker", "--dict", "4x4_51", "--out", "o"],
+        "dict: unknown dictionary '4x4_51'",
+    );
 }
 
 #[test]
 fn an_id_beyond_the_dictionary_is_refused() {
-    refused(&["make", "marker", "--dict", "4x4_50", "--id", "50", "--out", "o"], "id: 50 is not in dictionary 4x4_50; allowed 0..=49");
+    refused(
+        &[
+            "make", "marker", "--dict", "4x4_50", "--id", "50", "--out", "o",
+        ],
+        "id: 50 is not in dictionary 4x4_50; allowed 0..=49",
+    );
     refused(&["dict", "show", "4x4_50", "50"], "id:");
 }
 
@@ -157,19 +266,38 @@ fn bad_sizes_are_refused() {
     refused(&["make", "marker", "--size", "0mm", "--out", "o"], "size:");
     refused(&["make", "marker", "--size", "-3cm", "--out", "o"], "size:");
     refused(&["make", "marker", "--size", "abc", "--out", "o"], "size:");
-    refused(&["make", "marker", "--size", "220", "--out", "o"], "size: '220' has no known unit");
-    refused(&["make", "marker", "--size", "twomm", "--out", "o"], "size:");
+    refused(
+        &["make", "marker", "--size", "220", "--out", "o"],
+        "size: '220' has no known unit",
+    );
+    refused(
+        &["make", "marker", "--size", "twomm", "--out", "o"],
+        "size:",
+    );
 }
 
 #[test]
 fn a_page_too_small_for_the_design_is_refused() {
-    refused(&["make", "marker", "--size", "220mm", "--page", "A4", "--out", "o"], "page: A4 (210 x 297 mm) is too small");
-    refused(&["make", "marker", "--size", "50mm", "--page", "B7", "--out", "o"], "page: 'B7' is not a page");
+    refused(
+        &[
+            "make", "marker", "--size", "220mm", "--page", "A4", "--out", "o",
+        ],
+        "page: A4 (210 x 297 mm) is too small",
+    );
+    refused(
+        &[
+            "make", "marker", "--size", "50mm", "--page", "B7", "--out", "o",
+        ],
+        "page: 'B7' is not a page",
+    );
 }
 
 #[test]
 fn an_unknown_format_is_refused() {
-    refused(&["make", "marker", "--format", "svg,tiff", "--out", "o"], "format: 'tiff'");
+    refused(
+        &["make", "marker", "--format", "svg,tiff", "--out", "o"],
+        "format: 'tiff'",
+    );
 }
 
 #[test]
@@ -177,13 +305,22 @@ fn a_folder_that_holds_files_is_kept_unless_forced() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("o")).unwrap();
     std::fs::write(dir.path().join("o/keep.txt"), "mine").unwrap();
-    let out = artuga(dir.path(), &["make", "marker", "--size", "50mm", "--out", "o"]);
+    let out = artuga(
+        dir.path(),
+        &["make", "marker", "--size", "50mm", "--out", "o"],
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("out: o already holds files"));
     assert_eq!(files_in(&dir.path().join("o")), vec!["keep.txt"]);
-    let forced = artuga(dir.path(), &["make", "marker", "--size", "50mm", "--out", "o", "--force"]);
+    let forced = artuga(
+        dir.path(),
+        &["make", "marker", "--size", "50mm", "--out", "o", "--force"],
+    );
     assert!(forced.status.success());
-    assert_eq!(std::fs::read_to_string(dir.path().join("o/keep.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("o/keep.txt")).unwrap(),
+        "mine"
+    );
 }
 
 #[test]
@@ -191,13 +328,27 @@ fn a_malformed_dictionary_file_is_refused_with_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("mine.txt");
     std::fs::write(&path, "# bits: 3\n101010101\n10101z101\n").unwrap();
-    let out = artuga(dir.path(), &["make", "marker", "--dict", path.to_str().unwrap(), "--out", "o"]);
+    let out = artuga(
+        dir.path(),
+        &[
+            "make",
+            "marker",
+            "--dict",
+            path.to_str().unwrap(),
+            "--out",
+            "o",
+        ],
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr.contains("line 3, column 6"), "{stderr}");
     assert!(!dir.path().join("o").exists());
     let yaml = dir.path().join("cv.yml");
-    std::fs::write(&yaml, "%YAML:1.0\nnmarkers: 2\nmarkersize: 2\nmarker_0: \"1000\"\nmarker_1: \"11\"\n").unwrap();
+    std::fs::write(
+        &yaml,
+        "%YAML:1.0\nnmarkers: 2\nmarkersize: 2\nmarker_0: \"1000\"\nmarker_1: \"11\"\n",
+    )
+    .unwrap();
     let out = artuga(dir.path(), &["dict", "show", yaml.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
@@ -207,16 +358,27 @@ fn a_malformed_dictionary_file_is_refused_with_line_and_column() {
 #[test]
 fn a_malformed_config_is_refused_with_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("bad.toml"), "design = \"marker\"\nid = 3\nsize = 220mm\n").unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "design = \"marker\"\nid = 3\nsize = 220mm\n",
+    )
+    .unwrap();
     let out = artuga(dir.path(), &["make", "--config", "bad.toml", "--out", "o"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("bad.toml: line 3, column"), "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-    std::fs::write(dir.path().join("typo.toml"), "design = \"marker\"\nquietzone = 2\n").unwrap();
+    std::fs::write(
+        dir.path().join("typo.toml"),
+        "design = \"marker\"\nquietzone = 2\n",
+    )
+    .unwrap();
     let out = artuga(dir.path(), &["make", "--config", "typo.toml", "--out", "o"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("line 2, column 1") && stderr.contains("quietzone"), "{stderr}");
+    assert!(
+        stderr.contains("line 2, column 1") && stderr.contains("quietzone"),
+        "{stderr}"
+    );
     assert!(!dir.path().join("o").exists());
 }
 
@@ -226,7 +388,11 @@ fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
     let yaml = "../shared/realdata/opencv_contrib_aruco/tutorial_dict.yml";
     let path = repo(yaml);
     let out = artuga(dir.path(), &["dict", "show", &path, "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["bits"], 6);
     assert_eq!(v["codes"].as_array().unwrap().len(), 35);
@@ -236,18 +402,69 @@ fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
 #[test]
 fn dict_generate_writes_a_loadable_dictionary_and_reports_its_distance() {
     let dir = tempfile::tempdir().unwrap();
-    let out = artuga(dir.path(), &["dict", "generate", "--bits", "5", "--count", "100", "--seed", "1", "--out", "my5x5.txt"]);
+    let out = artuga(
+        dir.path(),
+        &[
+            "dict",
+            "generate",
+            "--bits",
+            "5",
+            "--count",
+            "100",
+            "--seed",
+            "1",
+            "--out",
+            "my5x5.txt",
+        ],
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(dir.path().join("my5x5.txt")).unwrap();
     let d = artuga::dictionary::format::parse_text("my5x5.txt", &text).unwrap();
     assert_eq!((d.bits(), d.len()), (5, 100));
-    assert!(stdout.contains(&format!("minimum distance {}", d.min_distance())), "{stdout}");
+    assert!(
+        stdout.contains(&format!("minimum distance {}", d.min_distance())),
+        "{stdout}"
+    );
     // The generated file works as a --dict for make.
-    assert!(artuga(dir.path(), &["make", "marker", "--dict", "my5x5.txt", "--id", "99", "--size", "40mm", "--out", "g"]).status.success());
+    assert!(
+        artuga(
+            dir.path(),
+            &[
+                "make",
+                "marker",
+                "--dict",
+                "my5x5.txt",
+                "--id",
+                "99",
+                "--size",
+                "40mm",
+                "--out",
+                "g"
+            ]
+        )
+        .status
+        .success()
+    );
     assert!(dir.path().join("g/marker-my5x5-99.svg").is_file());
     // It is not overwritten without --force.
-    let again = artuga(dir.path(), &["dict", "generate", "--bits", "5", "--count", "10", "--out", "my5x5.txt"]);
+    let again = artuga(
+        dir.path(),
+        &[
+            "dict",
+            "generate",
+            "--bits",
+            "5",
+            "--count",
+            "10",
+            "--out",
+            "my5x5.txt",
+        ],
+    );
     assert_eq!(again.status.code(), Some(2));
 }
 
@@ -258,11 +475,19 @@ fn dict_list_shows_every_dictionary() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
     for name in artuga::dictionary::BUILTIN_NAMES {
-        assert!(stdout.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name}");
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
+            "{name}"
+        );
     }
     let show = artuga(dir.path(), &["dict", "show", "4x4_50", "0"]);
     let text = String::from_utf8_lossy(&show.stdout);
-    assert!(text.contains("1 0 1 1\n0 1 0 1\n0 0 1 1\n0 0 1 0"), "{text}");
+    assert!(
+        text.contains("1 0 1 1\n0 1 0 1\n0 0 1 1\n0 0 1 0"),
+        "{text}"
+    );
 }
 
 #[test]

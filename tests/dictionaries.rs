@@ -34,7 +34,11 @@ fn every_header_states_the_recomputed_minimum_distance_and_code_count() {
             .map(|l| Code::from_cells(&l.trim().chars().map(|c| c == '1').collect::<Vec<_>>()))
             .collect();
         let bits = header(&text, "bits").unwrap() as usize;
-        assert_eq!(header(&text, "codes").unwrap() as usize, codes.len(), "{name}");
+        assert_eq!(
+            header(&text, "codes").unwrap() as usize,
+            codes.len(),
+            "{name}"
+        );
         // Independent recomputation, not the parser's cached value.
         assert_eq!(
             header(&text, "min_distance").unwrap() as u32,
@@ -42,7 +46,11 @@ fn every_header_states_the_recomputed_minimum_distance_and_code_count() {
             "{name}"
         );
         let parsed = dictionary::builtin(name).unwrap();
-        assert_eq!(parsed.codes(), &codes[..], "{name}: the parser reads what the file says");
+        assert_eq!(
+            parsed.codes(),
+            &codes[..],
+            "{name}: the parser reads what the file says"
+        );
     }
 }
 
@@ -66,12 +74,25 @@ fn known_opencv_facts_hold() {
         assert_eq!((d.bits(), d.len()), (bits, len), "{name}");
     }
     // The AprilTag families' names state their minimum distance.
-    for (name, distance) in [("apriltag_16h5", 5), ("apriltag_25h9", 9), ("apriltag_36h10", 10), ("apriltag_36h11", 11)] {
-        assert_eq!(dictionary::builtin(name).unwrap().min_distance(), distance, "{name}");
+    for (name, distance) in [
+        ("apriltag_16h5", 5),
+        ("apriltag_25h9", 9),
+        ("apriltag_36h10", 10),
+        ("apriltag_36h11", 11),
+    ] {
+        assert_eq!(
+            dictionary::builtin(name).unwrap().min_distance(),
+            distance,
+            "{name}"
+        );
     }
     // OpenCV's 4x4_50 id 0 is bytes 181, 50: 1011 0101 0011 0010.
     assert_eq!(
-        dictionary::builtin("4x4_50").unwrap().code(0).unwrap().to_bit_string(4),
+        dictionary::builtin("4x4_50")
+            .unwrap()
+            .code(0)
+            .unwrap()
+            .to_bit_string(4),
         "1011010100110010"
     );
 }
@@ -96,13 +117,21 @@ fn every_code_decodes_in_every_rotation_with_up_to_the_correctable_errors() {
                         chosen |= 1 << (rng.next_u64() % n as u64);
                     }
                     flipped ^= chosen;
-                    let found = lookup
-                        .decode(Code(flipped), t)
-                        .unwrap_or_else(|| panic!("{} id {id} turn {k} with {errors} errors not decoded", d.name()));
+                    let found = lookup.decode(Code(flipped), t).unwrap_or_else(|| {
+                        panic!(
+                            "{} id {id} turn {k} with {errors} errors not decoded",
+                            d.name()
+                        )
+                    });
                     assert_eq!(found.id, id, "{} turn {k} errors {errors}", d.name());
                     assert_eq!(found.hamming, errors, "{} id {id}", d.name());
                     // A symmetric code may report another turn that gives the same picture.
-                    assert_eq!(code.rotated(bits, found.quarter_turns), turned, "{} id {id}", d.name());
+                    assert_eq!(
+                        code.rotated(bits, found.quarter_turns),
+                        turned,
+                        "{} id {id}",
+                        d.name()
+                    );
                     decoded += 1;
                 }
             }
