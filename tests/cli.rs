@@ -385,7 +385,7 @@ fn a_malformed_config_is_refused_with_line_and_column() {
 #[test]
 fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
     let dir = tempfile::tempdir().unwrap();
-    let yaml = "../shared/realdata/opencv_contrib_aruco/tutorial_dict.yml";
+    let yaml = "tests/data/tutorial_dict.yml";
     let path = repo(yaml);
     let out = artuga(dir.path(), &["dict", "show", &path, "--json"]);
     assert!(

@@ -223,6 +223,29 @@ pub fn to_pdf(title: &str, pages: &[Drawing]) -> Vec<u8> {
             lopdf::Object::String(id.into_bytes(), lopdf::StringFormat::Literal),
         ]),
     );
+    // printpdf writes an empty /GTS_PDFXVersion, which makes checkers take the file for a
+    // broken PDF/X (these are plain PDFs), epoch dates (the files carry no date, so that they
+    // are reproducible) and empty strings: drop them all.
+    if let Ok(info) = lo.trailer.get(b"Info").and_then(|o| o.as_reference())
+        && let Ok(dict) = lo.get_object_mut(info).and_then(|o| o.as_dict_mut())
+    {
+        for key in [
+            &b"GTS_PDFXVersion"[..],
+            b"CreationDate",
+            b"ModDate",
+            b"Trapped",
+        ] {
+            dict.remove(key);
+        }
+        let empty: Vec<Vec<u8>> = dict
+            .iter()
+            .filter(|(_, v)| matches!(v, lopdf::Object::String(s, _) if s.is_empty()))
+            .map(|(k, _)| k.clone())
+            .collect();
+        for key in empty {
+            dict.remove(&key);
+        }
+    }
     lo.compress();
     let mut bytes = Vec::new();
     // Writing into a Vec cannot fail.

@@ -80,8 +80,11 @@ pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
         Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
     pixmap.fill(tiny_skia::Color::WHITE);
     let scale = (dpi / 25.4) as f32;
-    // mm, y up → pixels, y down.
-    let transform = Transform::from_row(scale, 0.0, 0.0, -scale, 0.0, height as f32);
+    // mm, y up → pixels, y down; the design centred, so the rounding of the image size to
+    // whole pixels takes the same slack from opposite sides.
+    let tx = (width as f32 - drawing.width_mm as f32 * scale) / 2.0;
+    let ty = (height as f32 + drawing.height_mm as f32 * scale) / 2.0;
+    let transform = Transform::from_row(scale, 0.0, 0.0, -scale, tx, ty);
     for layer in &drawing.layers {
         let outline = matches!(layer.role, Role::Cut | Role::Score);
         for item in &layer.items {
