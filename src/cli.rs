@@ -16,7 +16,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Write print and fabrication files (no design: the default kit into out/).
-    Make(MakeArgs),
+    Make(Box<MakeArgs>),
     /// List, show and generate dictionaries.
     Dict {
         /// The dictionary command.
@@ -49,6 +49,8 @@ pub enum MakeDesign {
     Marker(MarkerArgs),
     /// Several markers on 1:1 pages with cut guides.
     Sheet(SheetArgs),
+    /// The ArTuga fabrication kit: aluminium, cork and tape cut files, models, DRC, BOM.
+    Artuga(Box<ArtugaArgs>),
 }
 
 /// Flags shared by every printed design; each is also a template key of the same name.
@@ -98,6 +100,56 @@ pub struct SheetArgs {
     /// The flags every printed design has.
     #[command(flatten)]
     pub print: PrintArgs,
+}
+
+/// Flags of `make artuga`; each is also a template key of the same name.
+#[derive(Debug, Args)]
+pub struct ArtugaArgs {
+    /// Marker id [default: 0].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// The flags every printed design has (formats here: svg, dxf, pdf, stl, png; page: auto).
+    #[command(flatten)]
+    pub print: PrintArgs,
+    /// Kerf of the cork cutter; given, cork parts grow by kerf/2 [default: nominal, 0.3mm assumed].
+    #[arg(long, allow_hyphen_values = true)]
+    pub kerf_cork: Option<String>,
+    /// Kerf of the aluminium cutter; given, parts grow by kerf/2 [default: nominal, 0.1mm assumed].
+    #[arg(long, allow_hyphen_values = true)]
+    pub kerf_aluminium: Option<String>,
+    /// Inward move of every aluminium edge for a slip fit [default: 0mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub fit: Option<String>,
+    /// How far the tape stays inside its aluminium piece [default: 0.5mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub tape_inset: Option<String>,
+    /// Cork thickness [default: 6mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub cork_thickness: Option<String>,
+    /// Aluminium thickness [default: 6mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub aluminium_thickness: Option<String>,
+    /// Tape thickness, for the models [default: 0.2mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub tape_thickness: Option<String>,
+    /// Tape roll width; wider tape areas are cut into strips [default: 100mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub tape_roll_width: Option<String>,
+    /// Heated bed size WxH [default: 300x300mm].
+    #[arg(long)]
+    pub bed: Option<String>,
+    /// Bed set-point in degrees Celsius [default: 90].
+    #[arg(long, allow_hyphen_values = true)]
+    pub bed_temperature: Option<f64>,
+    /// Stock sheet size WxH for nesting [default: 600x400mm].
+    #[arg(long)]
+    pub sheet: Option<String>,
+    /// The shop's minimum feature [default: 1mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_feature: Option<String>,
+    /// Treat design-rule warnings as errors.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Dictionary commands.

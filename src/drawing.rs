@@ -29,6 +29,19 @@ pub enum Tone {
     Black,
     /// White (paper, or the light material).
     White,
+    /// A grey level, 0 = black … 255 = white (previews of materials and sensor images).
+    Grey(u8),
+}
+
+impl Tone {
+    /// The grey level, 0 = black … 255 = white.
+    pub fn level(self) -> u8 {
+        match self {
+            Tone::Black => 0,
+            Tone::White => 255,
+            Tone::Grey(v) => v,
+        }
+    }
 }
 
 /// One thing on a layer.

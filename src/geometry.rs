@@ -94,6 +94,22 @@ pub fn grid_regions(
     cell: f64,
     filled: impl Fn(usize, usize) -> bool,
 ) -> Vec<Region> {
+    let xs: Vec<f64> = (0..=cols).map(|i| x0 + i as f64 * cell).collect();
+    let ys: Vec<f64> = (0..=rows).map(|j| y0 + j as f64 * cell).collect();
+    grid_regions_on(&xs, &ys, filled)
+}
+
+/// [`grid_regions`] on a rectilinear grid with arbitrary lines: column `col` spans
+/// `xs[col]..xs[col+1]` and row `row` (0 at the top) spans `ys[rows−1−row]..ys[rows−row]`, with
+/// `xs` and `ys` increasing. Vertices are exactly the given coordinates, so regions computed on
+/// one grid share their vertices bit for bit.
+pub fn grid_regions_on(
+    xs: &[f64],
+    ys: &[f64],
+    filled: impl Fn(usize, usize) -> bool,
+) -> Vec<Region> {
+    let cols = xs.len().saturating_sub(1);
+    let rows = ys.len().saturating_sub(1);
     use std::collections::BTreeMap;
     // Lattice vertices (i, j): i = column line 0..=cols (x), j = row line from the bottom 0..=rows.
     // Directed boundary edges, keyed by start vertex, with the filled cell on the left.
@@ -142,7 +158,7 @@ pub fn grid_regions(
     }
     let to_points = |ring: &[(i64, i64)]| -> Vec<Point> {
         ring.iter()
-            .map(|&(i, j)| Point::new(x0 + i as f64 * cell, y0 + j as f64 * cell))
+            .map(|&(i, j)| Point::new(xs[i as usize], ys[j as usize]))
             .collect()
     };
     let lattice_area = |ring: &[(i64, i64)]| -> i64 {
@@ -168,14 +184,19 @@ pub fn grid_regions(
         })
         .collect();
     for hole in &holes {
-        // The centre of the empty cell to the right of the hole's first edge is inside the hole
-        // and never on a lattice line, so containment is unambiguous.
+        // The centre of that empty cell is inside the hole and never on a grid line, so
+        // containment is unambiguous.
         let (a, b) = (hole[0], hole[1 % hole.len()]);
         let (dx, dy) = ((b.0 - a.0).signum(), (b.1 - a.1).signum());
-        let probe = Point::new(
-            x0 + (a.0 as f64 + 0.5 * dx as f64 + 0.5 * dy as f64) * cell,
-            y0 + (a.1 as f64 + 0.5 * dy as f64 - 0.5 * dx as f64) * cell,
-        );
+        // The empty cell on the right of the hole's first edge (the filled one is on its left).
+        let (ci, cj) = match (dx, dy) {
+            (1, 0) => (a.0, a.1 - 1),
+            (-1, 0) => (a.0 - 1, a.1),
+            (0, 1) => (a.0, a.1),
+            _ => (a.0 - 1, a.1 - 1),
+        };
+        let mid = |lines: &[f64], k: i64| 0.5 * (lines[k as usize] + lines[k as usize + 1]);
+        let probe = Point::new(mid(xs, ci), mid(ys, cj));
         let owner = regions
             .iter_mut()
             .filter(|(_, region)| ring_contains(&region.outer, probe))

@@ -5,11 +5,13 @@ pub mod dictionary;
 pub mod drawing;
 pub mod error;
 pub mod export;
+pub mod fabrication;
 pub mod geometry;
 pub mod make;
 pub mod marker;
 pub mod output;
 pub mod print;
+pub mod solid;
 pub mod units;
 
 pub use error::Error;

@@ -45,7 +45,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Make(args) => run_make(args),
+        Command::Make(args) => run_make(*args),
         Command::Dict { command } => run_dict(command),
     }
 }
@@ -88,6 +88,40 @@ fn marker_params(
     Ok(p)
 }
 
+fn artuga_params(
+    args: &MakeArgs,
+    flags: Option<&cli::ArtugaArgs>,
+) -> Result<artuga::fabrication::ArtugaParams, Error> {
+    let mut p = match template(args, Some(DesignKind::Artuga))? {
+        Some((path, text, _)) => config::parse(&path, &text)?,
+        None => artuga::fabrication::ArtugaParams::default(),
+    };
+    if let Some(f) = flags {
+        overlay(&mut p.id, &f.id);
+        overlay_print(&mut p, &f.print);
+        for (value, flag) in [
+            (&mut p.kerf_cork, &f.kerf_cork),
+            (&mut p.kerf_aluminium, &f.kerf_aluminium),
+        ] {
+            if flag.is_some() {
+                *value = flag.clone();
+            }
+        }
+        overlay(&mut p.fit, &f.fit);
+        overlay(&mut p.tape_inset, &f.tape_inset);
+        overlay(&mut p.cork_thickness, &f.cork_thickness);
+        overlay(&mut p.aluminium_thickness, &f.aluminium_thickness);
+        overlay(&mut p.tape_thickness, &f.tape_thickness);
+        overlay(&mut p.tape_roll_width, &f.tape_roll_width);
+        overlay(&mut p.bed, &f.bed);
+        overlay(&mut p.bed_temperature, &f.bed_temperature);
+        overlay(&mut p.sheet, &f.sheet);
+        overlay(&mut p.min_feature, &f.min_feature);
+        p.strict |= f.strict;
+    }
+    Ok(p)
+}
+
 fn sheet_params(
     args: &MakeArgs,
     flags: Option<&cli::SheetArgs>,
@@ -124,39 +158,51 @@ fn overlay<T: Clone>(value: &mut T, flag: &Option<T>) {
 }
 
 fn run_make(args: MakeArgs) -> Result<(), Error> {
-    let (made, default_dir): (Made, PathBuf) = match &args.design {
-        Some(MakeDesign::Marker(flags)) => {
-            let p = marker_params(&args, Some(flags))?;
+    let kind = match &args.design {
+        Some(MakeDesign::Marker(_)) => Some(DesignKind::Marker),
+        Some(MakeDesign::Sheet(_)) => Some(DesignKind::Sheet),
+        Some(MakeDesign::Artuga(_)) => Some(DesignKind::Artuga),
+        None => template(&args, None)?.map(|t| t.2),
+    };
+    let (made, default_dir): (Made, PathBuf) = match kind {
+        Some(DesignKind::Marker) => {
+            let flags = match &args.design {
+                Some(MakeDesign::Marker(f)) => Some(f),
+                _ => None,
+            };
+            let p = marker_params(&args, flags)?;
             let made = make::marker::make(&p)?;
             let dir = PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
             (made, dir)
         }
-        Some(MakeDesign::Sheet(flags)) => {
-            let p = sheet_params(&args, Some(flags))?;
+        Some(DesignKind::Sheet) => {
+            let flags = match &args.design {
+                Some(MakeDesign::Sheet(f)) => Some(f),
+                _ => None,
+            };
+            let p = sheet_params(&args, flags)?;
             let made = make::sheet::make(&p)?;
             let dir = PathBuf::from("out").join(format!("sheet-{}", dict_label(&made)));
             (made, dir)
         }
-        None => match template(&args, None)?.map(|t| t.2) {
-            Some(DesignKind::Marker) => {
-                let p = marker_params(&args, None)?;
-                let made = make::marker::make(&p)?;
-                let dir =
-                    PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
-                (made, dir)
-            }
-            Some(DesignKind::Sheet) => {
-                let p = sheet_params(&args, None)?;
-                let made = make::sheet::make(&p)?;
-                let dir = PathBuf::from("out").join(format!("sheet-{}", dict_label(&made)));
-                (made, dir)
-            }
-            Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),
-        },
+        Some(DesignKind::Artuga) => {
+            let flags = match &args.design {
+                Some(MakeDesign::Artuga(f)) => Some(f.as_ref()),
+                _ => None,
+            };
+            let p = artuga_params(&args, flags)?;
+            let made = make::artuga::make(&p)?;
+            let dir = PathBuf::from("out").join(format!("artuga-{}-{}", dict_label(&made), p.id));
+            (made, dir)
+        }
+        Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),
     };
     let made = made.with_manifest();
     let dir = args.out.clone().unwrap_or(default_dir);
     artuga::output::write_all(&dir, &made.files, args.force)?;
+    for line in make::artuga::summary(&made) {
+        eprintln!("{line}");
+    }
     println!("wrote {} files to {}", made.files.len(), dir.display());
     for f in &made.files {
         println!("  {}", Path::new(&f.path).display());

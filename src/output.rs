@@ -21,6 +21,10 @@ pub enum Format {
     Json,
     /// Plain text.
     Txt,
+    /// Drawing Exchange Format (AutoCAD R2000).
+    Dxf,
+    /// Binary stereolithography mesh.
+    Stl,
 }
 
 /// What a file is for (the manifest's `role`).

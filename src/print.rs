@@ -116,20 +116,8 @@ impl PageSpec {
                 height_mm: *h,
             });
         }
-        let (w, h) = t.split_once(['x', 'X']).ok_or_else(unknown)?;
-        // The unit may be written once at the end (300x400mm) or on both sides.
-        let unit: String = h
-            .trim()
-            .chars()
-            .skip_while(|c| c.is_ascii_digit() || *c == '.')
-            .collect();
-        let w_text = if w.trim().ends_with(|c: char| c.is_ascii_alphabetic()) {
-            w.trim().to_string()
-        } else {
-            format!("{}{unit}", w.trim())
-        };
-        let width_mm = crate::units::parse_length_mm("page", &w_text).map_err(|_| unknown())?;
-        let height_mm = crate::units::parse_length_mm("page", h).map_err(|_| unknown())?;
+        let (width_mm, height_mm) =
+            crate::units::parse_size_mm("page", t).map_err(|_| unknown())?;
         Ok(PageSpec::Size {
             name: format!("{}x{}mm", format_mm(width_mm), format_mm(height_mm)),
             width_mm,

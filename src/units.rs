@@ -72,6 +72,48 @@ pub fn parse_length_mm(field: &str, text: &str) -> Result<f64, LengthError> {
     Ok(mm)
 }
 
+/// Like [`parse_length_mm`] but also accepts zero (`0`, `0mm`), for clearances such as kerf.
+pub fn parse_clearance_mm(field: &str, text: &str) -> Result<f64, LengthError> {
+    let trimmed = text.trim();
+    if trimmed == "0" {
+        return Ok(0.0);
+    }
+    match parse_length_mm(field, text) {
+        Err(LengthError::NotPositive { .. })
+            if trimmed
+                .trim_end_matches(|c: char| c.is_ascii_alphabetic())
+                .trim()
+                .parse::<f64>()
+                == Ok(0.0) =>
+        {
+            Ok(0.0)
+        }
+        other => other,
+    }
+}
+
+/// Parses `WxH` with a unit (`300x300mm`, `30cmx30cm`) into millimetres.
+pub fn parse_size_mm(field: &str, text: &str) -> Result<(f64, f64), LengthError> {
+    let bad = || LengthError::Number {
+        field: field.to_string(),
+        text: text.to_string(),
+    };
+    let (w, h) = text.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let unit: String = h
+        .trim()
+        .chars()
+        .skip_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    let w_text = if w.trim().ends_with(|c: char| c.is_ascii_alphabetic()) {
+        w.trim().to_string()
+    } else {
+        format!("{}{unit}", w.trim())
+    };
+    let width = parse_length_mm(field, &w_text).map_err(|_| bad())?;
+    let height = parse_length_mm(field, h).map_err(|_| bad())?;
+    Ok((width, height))
+}
+
 /// Formats millimetres compactly (up to 3 decimals, trailing zeros removed).
 pub fn format_mm(mm: f64) -> String {
     let s = format!("{mm:.3}");
@@ -116,6 +158,17 @@ mod tests {
         ));
         let message = parse_length_mm("size", "220").unwrap_err().to_string();
         assert!(message.starts_with("size:"), "{message}");
+    }
+
+    #[test]
+    fn clearances_accept_zero_and_sizes_take_one_unit() {
+        assert_eq!(parse_clearance_mm("kerf", "0").unwrap(), 0.0);
+        assert_eq!(parse_clearance_mm("kerf", "0mm").unwrap(), 0.0);
+        assert_eq!(parse_clearance_mm("kerf", "0.3mm").unwrap(), 0.3);
+        assert!(parse_clearance_mm("kerf", "-0.3mm").is_err());
+        assert_eq!(parse_size_mm("bed", "300x200mm").unwrap(), (300.0, 200.0));
+        assert_eq!(parse_size_mm("bed", "30cmx0.2m").unwrap(), (300.0, 200.0));
+        assert!(parse_size_mm("bed", "300").is_err());
     }
 
     #[test]

@@ -112,9 +112,14 @@ fn plain_make_writes_the_default_kit_into_out() {
     );
     let files = files_in(&dir.path().join("out"));
     for expected in [
-        "artuga/marker-4x4_50-0.svg",
-        "artuga/marker-4x4_50-0.pdf",
-        "artuga/marker-4x4_50-0.png",
+        "marker/marker-4x4_50-0.svg",
+        "marker/marker-4x4_50-0.pdf",
+        "marker/marker-4x4_50-0.png",
+        "artuga/cork.dxf",
+        "artuga/aluminium.dxf",
+        "artuga/tape.svg",
+        "artuga/assembly.stl",
+        "artuga/bom.json",
         "manifest.json",
     ] {
         assert!(files.contains(&expected.to_string()), "{files:?}");
@@ -123,7 +128,16 @@ fn plain_make_writes_the_default_kit_into_out() {
         serde_json::from_slice(&std::fs::read(dir.path().join("out/manifest.json")).unwrap())
             .unwrap();
     assert_eq!(manifest["designs"][0]["parameters"]["side_mm"], 220.0);
-    assert_eq!(manifest["designs"][0]["folder"], "artuga");
+    assert_eq!(manifest["designs"][0]["folder"], "marker");
+    assert_eq!(manifest["designs"][1]["kind"], "artuga");
+    assert_eq!(manifest["designs"][1]["folder"], "artuga");
+    assert!(
+        manifest["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f["path"] == "artuga/cork.dxf")
+    );
     // A second run refuses to overwrite; --force does.
     let again = artuga(dir.path(), &["make"]);
     assert_eq!(again.status.code(), Some(2));

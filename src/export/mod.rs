@@ -1,8 +1,10 @@
 //! Serialisers: each file format is one module that only writes a [`crate::drawing::Drawing`]
 //! (or several, one per page) into bytes. They make no design decisions.
 
+pub mod dxf;
 pub mod pdf;
 pub mod png;
+pub mod stl;
 pub mod svg;
 
 /// Formats a coordinate with at most 4 decimals (0.1 µm in mm), trailing zeros removed,

@@ -82,10 +82,7 @@ fn stroke_colour(role: Role) -> Color {
 }
 
 fn tone(t: Tone) -> Color {
-    match t {
-        Tone::Black => grey(0.0),
-        Tone::White => grey(1.0),
-    }
+    grey(f32::from(t.level()) / 255.0)
 }
 
 fn page_ops(drawing: &Drawing) -> Vec<Op> {

@@ -34,10 +34,7 @@ pub fn pixel_size(drawing: &Drawing, dpi: f64) -> (u64, u64) {
 
 fn tone_paint(tone: Tone) -> Paint<'static> {
     let mut paint = Paint::default();
-    let v = match tone {
-        Tone::Black => 0,
-        Tone::White => 255,
-    };
+    let v = tone.level();
     paint.set_color_rgba8(v, v, v, 255);
     paint.anti_alias = true;
     paint

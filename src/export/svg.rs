@@ -22,11 +22,9 @@ fn stroke_colour(role: Role) -> &'static str {
     }
 }
 
-fn fill_colour(tone: Tone) -> &'static str {
-    match tone {
-        Tone::Black => "#000000",
-        Tone::White => "#FFFFFF",
-    }
+fn fill_colour(tone: Tone) -> String {
+    let v = tone.level();
+    format!("#{v:02X}{v:02X}{v:02X}")
 }
 
 /// Serialises a drawing as an SVG document.

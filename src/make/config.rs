@@ -10,6 +10,8 @@ pub enum DesignKind {
     Marker,
     /// `artuga make sheet`.
     Sheet,
+    /// `artuga make artuga` (the fabrication kit).
+    Artuga,
     /// `artuga make` (the default kit).
     Kit,
 }
@@ -48,6 +50,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
         Some(toml::Value::String(s)) if s == "marker" => Ok(DesignKind::Marker),
         Some(toml::Value::String(s)) if s == "sheet" => Ok(DesignKind::Sheet),
         Some(toml::Value::String(s)) if s == "kit" => Ok(DesignKind::Kit),
+        Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
         Some(other) => {
             let at = text.find("design").unwrap_or(0);
             let (line, column) = line_column(text, at);
@@ -56,7 +59,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
                 line,
                 column,
                 message: format!(
-                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"kit\""
+                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"kit\""
                 ),
             })
         }
