@@ -1,5 +1,6 @@
 //! Serialisers: each file format is one module that only writes a [`crate::drawing::Drawing`]
-//! (or several, one per page) into bytes. They make no design decisions.
+//! (or several, one per page; SVG, PDF, PNG, DXF) or a [`crate::solid::Mesh`] (STL) into bytes.
+//! They make no design decisions.
 
 pub mod dxf;
 pub mod pdf;

@@ -92,20 +92,21 @@ pub fn labels_drawing(kit: &Kit) -> Drawing {
     for material in MATERIALS {
         for p in &kit.layer(material).pieces {
             let region = p.region.translated(shift, shift);
-            if material == Material::Tape {
-                for ring in std::iter::once(&region.outer).chain(region.holes.iter()) {
-                    outlines.push(Item::Line {
-                        points: ring.clone(),
-                        closed: true,
-                        width_mm: 0.1,
-                        dash_mm: Some(1.0),
-                    });
-                }
+            // Drawn lines (not hairlines): this sheet is read by a person, printed or on screen.
+            let (width_mm, dash_mm) = if material == Material::Tape {
+                (0.15, Some(1.0))
             } else {
-                outlines.push(Item::Region {
-                    region,
-                    fill: Tone::White,
+                (0.3, None)
+            };
+            for ring in std::iter::once(&region.outer).chain(region.holes.iter()) {
+                outlines.push(Item::Line {
+                    points: ring.clone(),
+                    closed: true,
+                    width_mm,
+                    dash_mm,
                 });
+            }
+            if material != Material::Tape {
                 let at = Point::new(p.label_at.x + shift, p.label_at.y + shift);
                 texts.push(label(at, size, p.code()));
                 texts.push(Item::Text {
@@ -118,7 +119,7 @@ pub fn labels_drawing(kit: &Kit) -> Drawing {
     }
     d.layers.push(DrawingLayer {
         name: "outlines".into(),
-        role: Role::Score,
+        role: Role::Label,
         items: outlines,
     });
     d.layers.push(DrawingLayer {

@@ -19,7 +19,7 @@ pub mod pieces;
 pub mod polygon;
 
 use crate::error::Error;
-use crate::make::{FormatList, PrintDesign, PrintFields, default_dict, one, resolve_dictionary};
+use crate::make::{FormatList, default_dict, one, resolve_dictionary};
 use crate::marker::Marker;
 use crate::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
 use pieces::{Material, Piece};
@@ -138,19 +138,7 @@ fn default_dpi() -> f64 {
     100.0
 }
 
-impl PrintDesign for ArtugaParams {
-    fn print_fields(&mut self) -> PrintFields<'_> {
-        PrintFields {
-            dict: &mut self.dict,
-            size: &mut self.size,
-            border: &mut self.border,
-            quiet_zone: &mut self.quiet_zone,
-            format: &mut self.format,
-            page: &mut self.page,
-            dpi: &mut self.dpi,
-        }
-    }
-}
+crate::impl_print_design!(ArtugaParams);
 
 impl Default for ArtugaParams {
     fn default() -> ArtugaParams {

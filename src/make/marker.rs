@@ -1,8 +1,7 @@
 //! `artuga make marker`: print files (SVG, PDF, PNG) of one marker.
 
 use super::{
-    FormatList, Made, PrintDesign, PrintFields, check_dpi, default_dict, default_dpi, default_page,
-    one, resolve_dictionary,
+    FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
 };
 use crate::error::Error;
 use crate::export;
@@ -53,33 +52,11 @@ fn default_formats() -> FormatList {
     FormatList::Text("svg,pdf,png".to_string())
 }
 
-impl PrintDesign for MarkerParams {
-    fn print_fields(&mut self) -> PrintFields<'_> {
-        PrintFields {
-            dict: &mut self.dict,
-            size: &mut self.size,
-            border: &mut self.border,
-            quiet_zone: &mut self.quiet_zone,
-            format: &mut self.format,
-            page: &mut self.page,
-            dpi: &mut self.dpi,
-        }
-    }
-}
+crate::impl_print_design!(MarkerParams);
 
 impl Default for MarkerParams {
     fn default() -> MarkerParams {
-        MarkerParams {
-            design: None,
-            dict: default_dict(),
-            id: 0,
-            size: default_size(),
-            border: 1,
-            quiet_zone: 1,
-            format: default_formats(),
-            page: default_page(),
-            dpi: default_dpi(),
-        }
+        toml::from_str("").expect("every field has a default")
     }
 }
 

@@ -164,6 +164,27 @@ pub trait PrintDesign {
     fn print_fields(&mut self) -> PrintFields<'_>;
 }
 
+/// Implements [`PrintDesign`] for a parameter struct with the shared field names.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! impl_print_design {
+    ($t:ty) => {
+        impl $crate::make::PrintDesign for $t {
+            fn print_fields(&mut self) -> $crate::make::PrintFields<'_> {
+                $crate::make::PrintFields {
+                    dict: &mut self.dict,
+                    size: &mut self.size,
+                    border: &mut self.border,
+                    quiet_zone: &mut self.quiet_zone,
+                    format: &mut self.format,
+                    page: &mut self.page,
+                    dpi: &mut self.dpi,
+                }
+            }
+        }
+    };
+}
+
 pub(crate) fn default_dict() -> String {
     "4x4_50".to_string()
 }

@@ -1,8 +1,7 @@
 //! `artuga make sheet`: many markers on 1:1 pages with cut guides, each captioned with its id.
 
 use super::{
-    FormatList, Made, PrintDesign, PrintFields, check_dpi, default_dict, default_dpi, default_page,
-    one, resolve_dictionary,
+    FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
 };
 use crate::error::Error;
 use crate::export;
@@ -56,33 +55,11 @@ fn default_formats() -> FormatList {
     FormatList::Text("pdf,svg".to_string())
 }
 
-impl PrintDesign for SheetParams {
-    fn print_fields(&mut self) -> PrintFields<'_> {
-        PrintFields {
-            dict: &mut self.dict,
-            size: &mut self.size,
-            border: &mut self.border,
-            quiet_zone: &mut self.quiet_zone,
-            format: &mut self.format,
-            page: &mut self.page,
-            dpi: &mut self.dpi,
-        }
-    }
-}
+crate::impl_print_design!(SheetParams);
 
 impl Default for SheetParams {
     fn default() -> SheetParams {
-        SheetParams {
-            design: None,
-            dict: default_dict(),
-            ids: default_ids(),
-            size: default_size(),
-            border: 1,
-            quiet_zone: 1,
-            format: default_formats(),
-            page: default_page(),
-            dpi: default_dpi(),
-        }
+        toml::from_str("").expect("every field has a default")
     }
 }
 
