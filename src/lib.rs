@@ -1,12 +1,15 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod camera;
+pub mod detect;
 pub mod dictionary;
 pub mod drawing;
 pub mod error;
 pub mod export;
 pub mod fabrication;
 pub mod geometry;
+pub mod image;
 pub mod make;
 pub mod marker;
 pub mod output;

@@ -1,0 +1,344 @@
+//! Stage 2: candidate quadrilaterals.
+//!
+//! Dark pixels are grouped into 8-connected components (one raster pass with union–find), the
+//! outer boundary of each large-enough component is traced (Moore-neighbour tracing, as the
+//! outer-border case of Suzuki & Abe, "Topological structural analysis of digitized binary
+//! images by border following", CVGIP 1985), and four corners are fitted to it: the boundary
+//! point farthest from the centroid, the point farthest from that, and the farthest point on each
+//! side of the diagonal they span. A candidate is kept when every side of the boundary stays close
+//! to the straight line between its corners, the quad is convex, not too small, and its sides and
+//! angles are those of a square seen in perspective.
+
+use super::threshold::Binary;
+use nalgebra::Point2;
+
+/// A candidate: four corners in image order (clockwise on screen, y down), pixel centres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quad {
+    /// Corners, clockwise in the image.
+    pub corners: [Point2<f64>; 4],
+    /// Boundary length (px).
+    pub perimeter: f64,
+}
+
+/// Limits on candidates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadLimits {
+    /// Smallest side (px).
+    pub min_side_px: f64,
+    /// Largest boundary length, as a multiple of the image's larger side.
+    pub max_perimeter_rate: f64,
+    /// Largest deviation of the boundary from a side's straight line, as a fraction of that side
+    /// (plus 1.5 px for pixelisation).
+    pub max_side_deviation: f64,
+    /// Smallest ratio of the shortest to the longest side.
+    pub min_side_ratio: f64,
+    /// Corners closer than this to the image edge are refused (px).
+    pub min_border_distance_px: f64,
+}
+
+impl Default for QuadLimits {
+    fn default() -> QuadLimits {
+        QuadLimits {
+            min_side_px: 8.0,
+            max_perimeter_rate: 4.0,
+            max_side_deviation: 0.06,
+            min_side_ratio: 0.15,
+            min_border_distance_px: 1.0,
+        }
+    }
+}
+
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let p = parent[i as usize];
+        parent[i as usize] = parent[p as usize];
+        i = p;
+    }
+    i
+}
+
+/// The 8-connected dark components with at least `min_pixels` pixels: for each, its first pixel
+/// in raster order (the top-most, then left-most, which lies on its outer boundary).
+pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
+    let (w, h) = (binary.width, binary.height);
+    let mut label = vec![u32::MAX; w * h];
+    let mut parent: Vec<u32> = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if binary.data[i] == 0 {
+                continue;
+            }
+            let mut neighbours = [u32::MAX; 4];
+            if x > 0 {
+                neighbours[0] = label[i - 1];
+            }
+            if y > 0 {
+                neighbours[1] = label[i - w];
+                if x > 0 {
+                    neighbours[2] = label[i - w - 1];
+                }
+                if x + 1 < w {
+                    neighbours[3] = label[i - w + 1];
+                }
+            }
+            let mut current = u32::MAX;
+            for n in neighbours.into_iter().filter(|&n| n != u32::MAX) {
+                if current == u32::MAX {
+                    current = find(&mut parent, n);
+                } else {
+                    let (a, b) = (find(&mut parent, n), current);
+                    if a != b {
+                        let (lo, hi) = (a.min(b), a.max(b));
+                        parent[hi as usize] = lo;
+                        current = lo;
+                    }
+                }
+            }
+            if current == u32::MAX {
+                current = parent.len() as u32;
+                parent.push(current);
+            }
+            label[i] = current;
+        }
+    }
+    let mut count = vec![0usize; parent.len()];
+    let mut first = vec![usize::MAX; parent.len()];
+    for (i, &l) in label.iter().enumerate() {
+        if l != u32::MAX {
+            let root = find(&mut parent, l) as usize;
+            count[root] += 1;
+            if first[root] == usize::MAX {
+                first[root] = i;
+            }
+        }
+    }
+    (0..parent.len())
+        .filter(|&r| count[r] >= min_pixels && first[r] != usize::MAX)
+        .map(|r| (first[r] % w, first[r] / w))
+        .collect()
+}
+
+/// The 8 neighbour offsets, clockwise on screen starting east.
+const DIRS: [(i64, i64); 8] = [
+    (1, 0),
+    (1, 1),
+    (0, 1),
+    (-1, 1),
+    (-1, 0),
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+];
+
+/// Traces the outer boundary of the component containing `start` (its first raster pixel),
+/// clockwise on screen; stops after `max_len` pixels (then returns `None`).
+pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<Vec<(i64, i64)>> {
+    let (w, h) = (binary.width as i64, binary.height as i64);
+    let dark = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && binary.data[(y * w + x) as usize] == 1
+    };
+    let s = (start.0 as i64, start.1 as i64);
+    let mut boundary = vec![s];
+    // The first raster pixel has only light neighbours to its west and north: start there.
+    let mut dir = 4usize;
+    let mut current = s;
+    let mut second: Option<(i64, i64)> = None;
+    loop {
+        let mut found = None;
+        for k in 0..8 {
+            let d = (dir + k) % 8;
+            let (dx, dy) = DIRS[d];
+            let n = (current.0 + dx, current.1 + dy);
+            if dark(n.0, n.1) {
+                found = Some((n, d));
+                break;
+            }
+        }
+        let Some((next, d)) = found else {
+            return Some(boundary); // an isolated pixel
+        };
+        if current == s && second == Some(next) {
+            boundary.pop();
+            return Some(boundary);
+        }
+        if second.is_none() {
+            second = Some(next);
+        }
+        boundary.push(next);
+        if boundary.len() > max_len {
+            return None;
+        }
+        current = next;
+        // The next search starts at the neighbour clockwise after the pixel we came from.
+        dir = (d + 5) % 8;
+    }
+}
+
+fn dist_to_line(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    let ab = b - a;
+    let len = ab.norm();
+    if len < 1e-12 {
+        return (p - a).norm();
+    }
+    ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs() / len
+}
+
+/// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
+pub fn fit_quad(
+    boundary: &[(i64, i64)],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    let n = boundary.len();
+    if n < 8 {
+        return None;
+    }
+    let pts: Vec<Point2<f64>> = boundary
+        .iter()
+        .map(|&(x, y)| Point2::new(x as f64, y as f64))
+        .collect();
+    let centroid = pts
+        .iter()
+        .fold(Point2::origin(), |acc, p| acc + p.coords / n as f64);
+    let far = |from: Point2<f64>| -> usize {
+        (0..n)
+            .max_by(|&a, &b| {
+                (pts[a] - from)
+                    .norm_squared()
+                    .total_cmp(&(pts[b] - from).norm_squared())
+            })
+            .unwrap_or(0)
+    };
+    let i0 = far(centroid);
+    let i2 = far(pts[i0]);
+    // Farthest from the diagonal on each side (walking the boundary from i0 to i2 and back).
+    let side = |from: usize, to: usize| -> Option<usize> {
+        let mut best = None;
+        let mut best_d = -1.0;
+        let mut i = from;
+        while i != to {
+            let d = dist_to_line(pts[i], pts[i0], pts[i2]);
+            if d > best_d {
+                best_d = d;
+                best = Some(i);
+            }
+            i = (i + 1) % n;
+        }
+        best
+    };
+    let i1 = side(i0, i2)?;
+    let i3 = side(i2, i0)?;
+    let idx = [i0, i1, i2, i3];
+    let corners = [pts[i0], pts[i1], pts[i2], pts[i3]];
+    // Every stretch of boundary must hug its side.
+    let mut perimeter = 0.0;
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        let len = (b - a).norm();
+        perimeter += len;
+        if len < limits.min_side_px {
+            return None;
+        }
+        let allowed = limits.max_side_deviation * len + 1.5;
+        let mut i = idx[k];
+        while i != idx[(k + 1) % 4] {
+            if dist_to_line(pts[i], a, b) > allowed {
+                return None;
+            }
+            i = (i + 1) % n;
+        }
+    }
+    let (w, h) = image_size;
+    if perimeter > limits.max_perimeter_rate * w.max(h) as f64 {
+        return None;
+    }
+    // Convex, clockwise on screen (y down: positive cross products), sides in proportion.
+    let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        (a - o).x * (b - o).y - (a - o).y * (b - o).x
+    };
+    let signs: Vec<f64> = (0..4)
+        .map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]))
+        .collect();
+    let corners = if signs.iter().all(|&s| s > 0.0) {
+        corners
+    } else if signs.iter().all(|&s| s < 0.0) {
+        [corners[0], corners[3], corners[2], corners[1]]
+    } else {
+        return None;
+    };
+    let sides: Vec<f64> = (0..4)
+        .map(|k| (corners[(k + 1) % 4] - corners[k]).norm())
+        .collect();
+    let (lo, hi) = sides
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
+    if lo / hi < limits.min_side_ratio {
+        return None;
+    }
+    let m = limits.min_border_distance_px;
+    if corners
+        .iter()
+        .any(|c| c.x < m || c.y < m || c.x > w as f64 - 1.0 - m || c.y > h as f64 - 1.0 - m)
+    {
+        return None;
+    }
+    Some(Quad { corners, perimeter })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_binary(w: usize, h: usize, x0: usize, y0: usize, side: usize) -> Binary {
+        let mut data = vec![0u8; w * h];
+        for y in y0..y0 + side {
+            for x in x0..x0 + side {
+                data[y * w + x] = 1;
+            }
+        }
+        Binary {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn a_filled_square_gives_one_clockwise_quad_at_its_corners() {
+        let b = square_binary(60, 50, 10, 12, 20);
+        let comps = components(&b, 10);
+        assert_eq!(comps, vec![(10, 12)]);
+        let boundary = trace(&b, comps[0], 10_000).unwrap();
+        assert_eq!(boundary.len(), 76, "the 20 × 20 square's boundary pixels");
+        let q = fit_quad(&boundary, &QuadLimits::default(), (60, 50)).unwrap();
+        let mut xs: Vec<f64> = q.corners.iter().map(|c| c.x).collect();
+        xs.sort_by(f64::total_cmp);
+        assert_eq!((xs[0], xs[3]), (10.0, 29.0));
+        let cross = (q.corners[1] - q.corners[0]).perp(&(q.corners[2] - q.corners[1]));
+        assert!(cross > 0.0, "clockwise on screen");
+    }
+
+    #[test]
+    fn a_disc_and_a_line_are_not_quads() {
+        let (w, h) = (80, 80);
+        let mut data = vec![0u8; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = (x as f64 - 40.0, y as f64 - 40.0);
+                data[y * w + x] = u8::from(dx * dx + dy * dy < 400.0);
+            }
+        }
+        let disc = Binary {
+            width: w,
+            height: h,
+            data,
+        };
+        let c = components(&disc, 10);
+        let boundary = trace(&disc, c[0], 10_000).unwrap();
+        assert!(fit_quad(&boundary, &QuadLimits::default(), (w, h)).is_none());
+        let line = square_binary(80, 80, 5, 40, 1);
+        assert!(components(&line, 10).is_empty());
+    }
+}

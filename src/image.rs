@@ -1,0 +1,227 @@
+//! Gray images: the detector's input and the renderer's output.
+//!
+//! **Pixel convention** (OpenCV's): pixel (x, y) is the sample at the *centre* of the pixel, so
+//! integer coordinates are pixel centres; x right, y down. Files are decoded with the `image`
+//! crate (PNG, JPEG, TIFF, PGM/PPM), colour converted to luma, and 16-bit data (thermal
+//! radiometric images) normalised robustly to 8 bits by percentiles.
+
+use thiserror::Error;
+
+/// Largest image the readers accept: 100 megapixels (a 30000 × 30000 header is refused before
+/// anything is allocated).
+pub const MAX_PIXELS: u64 = 100_000_000;
+
+/// Why an image could not be read.
+#[derive(Debug, Error)]
+pub enum ImageError {
+    /// The file could not be opened or decoded.
+    #[error("{path}: {reason}")]
+    Decode {
+        /// The file.
+        path: String,
+        /// What failed.
+        reason: String,
+    },
+    /// The image has a zero side or too many pixels.
+    #[error("{path}: {width}x{height} pixels; allowed 2x2 up to {MAX_PIXELS} pixels")]
+    Size {
+        /// The file.
+        path: String,
+        /// Width (px).
+        width: u32,
+        /// Height (px).
+        height: u32,
+    },
+}
+
+/// An 8-bit gray image, row-major, top row first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Gray8 {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `width × height` samples.
+    pub data: Vec<u8>,
+}
+
+impl Gray8 {
+    /// An image filled with `value`.
+    pub fn filled(width: u32, height: u32, value: u8) -> Gray8 {
+        Gray8 {
+            width,
+            height,
+            data: vec![value; width as usize * height as usize],
+        }
+    }
+
+    /// The sample at (x, y); callers keep x < width and y < height.
+    #[inline]
+    pub fn at(&self, x: u32, y: u32) -> u8 {
+        self.data[y as usize * self.width as usize + x as usize]
+    }
+
+    /// Bilinear interpolation at (x, y) in OpenCV's convention (integer = pixel centre),
+    /// clamped to the border.
+    #[inline]
+    pub fn sample(&self, x: f64, y: f64) -> f64 {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let fx = x.floor();
+        let fy = y.floor();
+        let (ax, ay) = (x - fx, y - fy);
+        let x0 = (fx as i64).clamp(0, w - 1) as usize;
+        let y0 = (fy as i64).clamp(0, h - 1) as usize;
+        let x1 = (fx as i64 + 1).clamp(0, w - 1) as usize;
+        let y1 = (fy as i64 + 1).clamp(0, h - 1) as usize;
+        let w = self.width as usize;
+        let p = |xx: usize, yy: usize| f64::from(self.data[yy * w + xx]);
+        let top = p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax;
+        let bottom = p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax;
+        top * (1.0 - ay) + bottom * ay
+    }
+
+    /// The image with every sample inverted (255 − v).
+    pub fn inverted(&self) -> Gray8 {
+        Gray8 {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(|v| 255 - v).collect(),
+        }
+    }
+
+    /// PNG bytes (8-bit gray).
+    pub fn to_png(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::Eight);
+            // Writing into memory cannot fail for consistent sizes.
+            let mut writer = encoder.write_header().expect("png header");
+            writer.write_image_data(&self.data).expect("png data");
+        }
+        bytes
+    }
+}
+
+/// Maps 16-bit samples to 8 bits by the 1st and 99th percentiles (robust to hot or cold
+/// outliers such as the sun or a dead pixel), optionally inverting (black-hot palettes).
+pub fn normalise_u16(width: u32, height: u32, samples: &[u16], invert: bool) -> Gray8 {
+    let mut histogram = vec![0u32; 65536];
+    for &s in samples {
+        histogram[s as usize] += 1;
+    }
+    let n = samples.len() as u64;
+    let percentile = |q: f64| {
+        let target = ((n as f64) * q) as u64;
+        let mut seen = 0u64;
+        for (v, &c) in histogram.iter().enumerate() {
+            seen += u64::from(c);
+            if seen > target {
+                return v as f64;
+            }
+        }
+        65535.0
+    };
+    let (lo, hi) = (percentile(0.01), percentile(0.99));
+    let span = (hi - lo).max(1.0);
+    let data = samples
+        .iter()
+        .map(|&s| {
+            let v = ((f64::from(s) - lo) / span * 255.0)
+                .round()
+                .clamp(0.0, 255.0) as u8;
+            if invert { 255 - v } else { v }
+        })
+        .collect();
+    Gray8 {
+        width,
+        height,
+        data,
+    }
+}
+
+/// Reads an image file as 8-bit gray (colour → luma; 16-bit → percentile-normalised).
+pub fn read_gray(path: &std::path::Path) -> Result<Gray8, ImageError> {
+    let name = path.display().to_string();
+    let decode = |reason: String| ImageError::Decode {
+        path: name.clone(),
+        reason,
+    };
+    let reader = image::ImageReader::open(path)
+        .map_err(|e| decode(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| decode(e.to_string()))?;
+    let (width, height) = reader
+        .into_dimensions()
+        .map_err(|e| decode(e.to_string()))?;
+    if width < 2 || height < 2 || u64::from(width) * u64::from(height) > MAX_PIXELS {
+        return Err(ImageError::Size {
+            path: name,
+            width,
+            height,
+        });
+    }
+    let mut reader = image::ImageReader::open(path)
+        .map_err(|e| decode(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| decode(e.to_string()))?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_PIXELS * 8);
+    reader.limits(limits);
+    let decoded = reader.decode().map_err(|e| decode(e.to_string()))?;
+    Ok(from_dynamic(decoded))
+}
+
+/// Converts a decoded image to 8-bit gray.
+pub fn from_dynamic(decoded: image::DynamicImage) -> Gray8 {
+    use image::DynamicImage as D;
+    match decoded {
+        D::ImageLuma16(img) => {
+            let (w, h) = img.dimensions();
+            normalise_u16(w, h, img.as_raw(), false)
+        }
+        D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => {
+            let img = decoded.to_luma16();
+            let (w, h) = img.dimensions();
+            normalise_u16(w, h, img.as_raw(), false)
+        }
+        other => {
+            let img = other.to_luma8();
+            let (w, h) = img.dimensions();
+            Gray8 {
+                width: w,
+                height: h,
+                data: img.into_raw(),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_sampling_uses_pixel_centres() {
+        let img = Gray8 {
+            width: 2,
+            height: 1,
+            data: vec![0, 100],
+        };
+        assert_eq!(img.sample(0.0, 0.0), 0.0);
+        assert_eq!(img.sample(1.0, 0.0), 100.0);
+        assert_eq!(img.sample(0.5, 0.0), 50.0);
+        assert_eq!(img.sample(-3.0, 0.0), 0.0, "clamped");
+    }
+
+    #[test]
+    fn sixteen_bit_is_stretched_by_percentiles_and_inverted_on_request() {
+        let samples: Vec<u16> = (0..1000).map(|i| 20000 + (i % 100) as u16 * 10).collect();
+        let g = normalise_u16(100, 10, &samples, false);
+        assert_eq!(*g.data.iter().min().unwrap(), 0);
+        assert_eq!(*g.data.iter().max().unwrap(), 255);
+        let inv = normalise_u16(100, 10, &samples, true);
+        assert_eq!(inv.data[0], 255 - g.data[0]);
+    }
+}
