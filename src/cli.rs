@@ -17,6 +17,8 @@ pub struct Cli {
 pub enum Command {
     /// Write print and fabrication files (no design: the default kit into out/).
     Make(Box<MakeArgs>),
+    /// Find markers in images (ids, sub-pixel corners, and poses with a calibrated camera).
+    Detect(DetectArgs),
     /// List, show and generate dictionaries.
     Dict {
         /// The dictionary command.
@@ -150,6 +152,35 @@ pub struct ArtugaArgs {
     /// Treat design-rule warnings as errors.
     #[arg(long)]
     pub strict: bool,
+}
+
+/// `artuga detect IMG... --dict D [--camera C --length L] [--json] [--draw DIR]`.
+#[derive(Debug, Args)]
+pub struct DetectArgs {
+    /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// Dictionary name or dictionary file (artuga .txt or OpenCV .yml).
+    #[arg(long)]
+    pub dict: String,
+    /// Camera file (OpenCV YAML or ROS camera_info YAML): with --length, poses are estimated.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Marker side (outer edge of the black border): metres (0.22) or with a unit (22cm).
+    #[arg(long)]
+    pub length: Option<String>,
+    /// Black border width in cells [default: 1].
+    #[arg(long, default_value_t = 1)]
+    pub border: usize,
+    /// Also find inverted markers (light border on dark; black-hot thermal images).
+    #[arg(long)]
+    pub inverted: bool,
+    /// Print one JSON array, one object per image.
+    #[arg(long)]
+    pub json: bool,
+    /// Write each image with its detections drawn into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub draw: Option<PathBuf>,
 }
 
 /// Dictionary commands.

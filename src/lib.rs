@@ -13,6 +13,7 @@ pub mod image;
 pub mod make;
 pub mod marker;
 pub mod output;
+pub mod pose;
 pub mod print;
 pub mod solid;
 pub mod units;

@@ -6,7 +6,7 @@ use artuga::error::Error;
 use artuga::make::config::{self, DesignKind};
 use artuga::make::{self, Made};
 use clap::Parser;
-use cli::{Cli, Command, DictCommand, MakeArgs, MakeDesign};
+use cli::{Cli, Command, DetectArgs, DictCommand, MakeArgs, MakeDesign};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -47,6 +47,7 @@ fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Make(args) => run_make(*args),
         Command::Dict { command } => run_dict(command),
+        Command::Detect(args) => run_detect(args),
     }
 }
 
@@ -352,6 +353,151 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
                 out.display()
             );
         }
+    }
+    Ok(())
+}
+
+/// Reads `--length`: metres as a bare number, or a length with a unit.
+fn length_m(text: &str) -> Result<f64, Error> {
+    let bare: Result<f64, _> = text.trim().parse();
+    let metres = match bare {
+        Ok(v) => v,
+        Err(_) => artuga::units::parse_length_mm("length", text)? / 1000.0,
+    };
+    if !(metres.is_finite() && metres > 0.0) {
+        return Err(Error::invalid(
+            "length",
+            format!(
+                "'{text}' must be a positive length (metres, e.g. 0.22, or with a unit, e.g. 22cm)"
+            ),
+        ));
+    }
+    Ok(metres)
+}
+
+fn run_detect(args: DetectArgs) -> Result<(), Error> {
+    use artuga::detect::{DetectorConfig, detect, report};
+    use std::io::IsTerminal;
+    let dictionary = make::resolve_dictionary(&args.dict)?;
+    let side_m = args.length.as_deref().map(length_m).transpose()?;
+    let camera_text = match &args.camera {
+        Some(path) => Some((
+            path.display().to_string(),
+            std::fs::read_to_string(path).map_err(|source| Error::Read {
+                path: path.display().to_string(),
+                source,
+            })?,
+        )),
+        None => None,
+    };
+    if camera_text.is_some() != side_m.is_some() {
+        return Err(Error::invalid(
+            "length",
+            "poses need both --camera and --length (the marker side)",
+        ));
+    }
+    let mut config = DetectorConfig {
+        inverted: args.inverted,
+        ..DetectorConfig::default()
+    };
+    config.decode.border_cells = args.border.max(1);
+    let progress = args.images.len() > 1 && std::io::stderr().is_terminal();
+    let mut reports = Vec::new();
+    let mut failures = 0;
+    for (n, path) in args.images.iter().enumerate() {
+        if progress {
+            eprint!("\r[{}/{}] {}", n + 1, args.images.len(), path.display());
+        }
+        let gray = match artuga::image::read_gray(path) {
+            Ok(g) => g,
+            Err(e) => {
+                eprintln!("error: {e}");
+                failures += 1;
+                reports.push(serde_json::json!({"image": path.display().to_string(), "error": e.to_string()}));
+                continue;
+            }
+        };
+        let camera = match &camera_text {
+            Some((name, text)) => match artuga::camera::Camera::parse_yaml_for_image(
+                name,
+                text,
+                gray.width,
+                gray.height,
+            ) {
+                Ok(c) => Some(c),
+                Err(e) => return Err(Error::invalid("camera", e.to_string())),
+            },
+            None => None,
+        };
+        let start = std::time::Instant::now();
+        let found = detect(&gray, &dictionary, &config);
+        let with_pose: Vec<_> = found
+            .into_iter()
+            .map(|d| {
+                let pose = match (&camera, side_m) {
+                    (Some(c), Some(s)) => artuga::pose::estimate_square(c, &d.corners, s),
+                    _ => None,
+                };
+                (d, pose)
+            })
+            .collect();
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        if let Some(dir) = &args.draw {
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "image".into());
+            let png = report::draw(&gray, &with_pose, camera.as_ref(), side_m.unwrap_or(0.0));
+            artuga::output::write_atomic(&dir.join(format!("{stem}.detections.png")), &png)?;
+        }
+        if !args.json {
+            println!(
+                "{}: {} marker(s) in {:.1} ms",
+                path.display(),
+                with_pose.len(),
+                time_ms
+            );
+            for (d, pose) in &with_pose {
+                let c: Vec<String> = d
+                    .corners
+                    .iter()
+                    .map(|p| format!("({:.2}, {:.2})", p.x, p.y))
+                    .collect();
+                print!(
+                    "  id {} corners {} hamming {}",
+                    d.id,
+                    c.join(" "),
+                    d.hamming
+                );
+                if let Some(p) = pose {
+                    let t = p.best.camera_from_marker.tvec();
+                    print!(
+                        " tvec ({:.4}, {:.4}, {:.4}) m, error {:.2} px",
+                        t.x, t.y, t.z, p.best.reprojection_error_px
+                    );
+                }
+                println!();
+            }
+        }
+        reports.push(serde_json::json!({
+            "image": path.display().to_string(),
+            "width": gray.width,
+            "height": gray.height,
+            "time_ms": time_ms,
+            "detections": with_pose.iter().map(|(d, p)| report::detection_json(d, p.as_ref())).collect::<Vec<_>>(),
+        }));
+    }
+    if progress {
+        eprintln!();
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
+    }
+    if failures == args.images.len() {
+        return Err(Error::invalid(
+            "images",
+            format!("none of the {} image(s) could be read", failures),
+        ));
     }
     Ok(())
 }

@@ -12,6 +12,7 @@ pub mod decode;
 pub mod quads;
 pub mod reconcile;
 pub mod refine;
+pub mod report;
 pub mod threshold;
 
 use crate::dictionary::Dictionary;
