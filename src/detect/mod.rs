@@ -100,7 +100,7 @@ pub struct Trace {
 }
 
 /// The image noise σ in gray levels, by Immerkær's Laplacian-difference estimator ("Fast noise
-/// variance estimation", CVIU 64(2), 1996), on every 4th row.
+/// variance estimation", CVIU 64(2), 1996), on every 2nd pixel of every 8th row.
 pub fn noise_sigma(image: &Gray8) -> f64 {
     let (w, h) = (image.width as usize, image.height as usize);
     if w < 3 || h < 3 {
@@ -109,8 +109,8 @@ pub fn noise_sigma(image: &Gray8) -> f64 {
     let p = |x: usize, y: usize| i32::from(image.data[y * w + x]);
     let mut sum = 0u64;
     let mut count = 0u64;
-    for y in (1..h - 1).step_by(4) {
-        for x in 1..w - 1 {
+    for y in (1..h - 1).step_by(8) {
+        for x in (1..w - 1).step_by(2) {
             let v = p(x - 1, y - 1) - 2 * p(x, y - 1) + p(x + 1, y - 1) - 2 * p(x - 1, y)
                 + 4 * p(x, y)
                 - 2 * p(x + 1, y)

@@ -60,63 +60,58 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
 
 /// The 8-connected dark components with at least `min_pixels` pixels: for each, its first pixel
 /// in raster order (the top-most, then left-most, which lies on its outer boundary).
+///
+/// Works on runs of dark pixels (run-length connected components): a run joins every run of the
+/// row above that overlaps it or touches it diagonally, so the work is proportional to the
+/// number of runs, not of pixels.
 pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
     let (w, h) = (binary.width, binary.height);
-    let mut label = vec![u32::MAX; w * h];
+    // (y, x0, x1) with x1 exclusive, in raster order.
+    let mut runs: Vec<(u32, u32, u32)> = Vec::new();
     let mut parent: Vec<u32> = Vec::new();
+    let mut previous = 0..0; // runs of the row above
     for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            if binary.data[i] == 0 {
+        let row = &binary.data[y * w..(y + 1) * w];
+        let row_start = runs.len();
+        let mut x = 0;
+        let mut above = previous.start;
+        while x < w {
+            if row[x] == 0 {
+                x += 1;
                 continue;
             }
-            let mut neighbours = [u32::MAX; 4];
-            if x > 0 {
-                neighbours[0] = label[i - 1];
+            let x0 = x;
+            while x < w && row[x] != 0 {
+                x += 1;
             }
-            if y > 0 {
-                neighbours[1] = label[i - w];
-                if x > 0 {
-                    neighbours[2] = label[i - w - 1];
+            let index = runs.len() as u32;
+            runs.push((y as u32, x0 as u32, x as u32));
+            parent.push(index);
+            // Runs above overlapping [x0 − 1, x + 1) (8-connectivity).
+            while above < previous.end && (runs[above].2 as usize) < x0 {
+                above += 1;
+            }
+            let mut k = above;
+            while k < previous.end && (runs[k].1 as usize) <= x {
+                let (a, b) = (find(&mut parent, k as u32), find(&mut parent, index));
+                if a != b {
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    parent[hi as usize] = lo;
                 }
-                if x + 1 < w {
-                    neighbours[3] = label[i - w + 1];
-                }
-            }
-            let mut current = u32::MAX;
-            for n in neighbours.into_iter().filter(|&n| n != u32::MAX) {
-                if current == u32::MAX {
-                    current = find(&mut parent, n);
-                } else {
-                    let (a, b) = (find(&mut parent, n), current);
-                    if a != b {
-                        let (lo, hi) = (a.min(b), a.max(b));
-                        parent[hi as usize] = lo;
-                        current = lo;
-                    }
-                }
-            }
-            if current == u32::MAX {
-                current = parent.len() as u32;
-                parent.push(current);
-            }
-            label[i] = current;
-        }
-    }
-    let mut count = vec![0usize; parent.len()];
-    let mut first = vec![usize::MAX; parent.len()];
-    for (i, &l) in label.iter().enumerate() {
-        if l != u32::MAX {
-            let root = find(&mut parent, l) as usize;
-            count[root] += 1;
-            if first[root] == usize::MAX {
-                first[root] = i;
+                k += 1;
             }
         }
+        previous = row_start..runs.len();
     }
-    (0..parent.len())
-        .filter(|&r| count[r] >= min_pixels && first[r] != usize::MAX)
-        .map(|r| (first[r] % w, first[r] / w))
+    let mut count = vec![0usize; runs.len()];
+    for i in 0..runs.len() {
+        let root = find(&mut parent, i as u32) as usize;
+        count[root] += (runs[i].2 - runs[i].1) as usize;
+    }
+    // A root is its component's smallest run index, i.e. its first run in raster order.
+    (0..runs.len())
+        .filter(|&i| parent[i] as usize == i && count[i] >= min_pixels)
+        .map(|i| (runs[i].1 as usize, runs[i].0 as usize))
         .collect()
 }
 

@@ -27,51 +27,85 @@ pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
     let (tw, th) = (w.div_ceil(tile), h.div_ceil(tile));
     let mut tmin = vec![255u8; tw * th];
     let mut tmax = vec![0u8; tw * th];
-    for y in 0..h {
-        let row = &image.data[y * w..(y + 1) * w];
-        let ty = y / tile;
-        for (tx, chunk) in row.chunks(tile).enumerate() {
-            let (mut lo, mut hi) = (255u8, 0u8);
-            for &v in chunk {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-            let i = ty * tw + tx;
-            tmin[i] = tmin[i].min(lo);
-            tmax[i] = tmax[i].max(hi);
-        }
-    }
-    // Dilate over the 3 × 3 tile neighbourhood so that edges on tile borders see both sides.
-    let mut dmin = vec![255u8; tw * th];
-    let mut dmax = vec![0u8; tw * th];
+    // Per tile row: element-wise min/max down the tile's rows (whole rows, vectorised), then
+    // one reduction per tile.
+    let mut col_min = vec![255u8; w];
+    let mut col_max = vec![0u8; w];
     for ty in 0..th {
-        for tx in 0..tw {
-            let (mut lo, mut hi) = (255u8, 0u8);
-            for ny in ty.saturating_sub(1)..(ty + 2).min(th) {
-                for nx in tx.saturating_sub(1)..(tx + 2).min(tw) {
-                    lo = lo.min(tmin[ny * tw + nx]);
-                    hi = hi.max(tmax[ny * tw + nx]);
-                }
+        col_min.fill(255);
+        col_max.fill(0);
+        for y in ty * tile..((ty + 1) * tile).min(h) {
+            let row = &image.data[y * w..(y + 1) * w];
+            for ((lo, hi), &v) in col_min.iter_mut().zip(col_max.iter_mut()).zip(row) {
+                *lo = (*lo).min(v);
+                *hi = (*hi).max(v);
             }
-            dmin[ty * tw + tx] = lo;
-            dmax[ty * tw + tx] = hi;
+        }
+        let (mins, maxs) = (
+            &mut tmin[ty * tw..(ty + 1) * tw],
+            &mut tmax[ty * tw..(ty + 1) * tw],
+        );
+        for (tx, (lo, hi)) in col_min.chunks(tile).zip(col_max.chunks(tile)).enumerate() {
+            mins[tx] = lo.iter().copied().fold(255u8, u8::min);
+            maxs[tx] = hi.iter().copied().fold(0u8, u8::max);
         }
     }
+    // Dilate over the 3 × 3 tile neighbourhood so that edges on tile borders see both sides:
+    // separably, along rows then along columns.
+    let dilate = |values: &[u8], combine: fn(u8, u8) -> u8| -> Vec<u8> {
+        let mut across = values.to_vec();
+        for ty in 0..th {
+            let row = &values[ty * tw..(ty + 1) * tw];
+            let out = &mut across[ty * tw..(ty + 1) * tw];
+            for tx in 0..tw {
+                let mut v = row[tx];
+                if tx > 0 {
+                    v = combine(v, row[tx - 1]);
+                }
+                if tx + 1 < tw {
+                    v = combine(v, row[tx + 1]);
+                }
+                out[tx] = v;
+            }
+        }
+        let mut down = across.clone();
+        for ty in 0..th {
+            for tx in 0..tw {
+                let mut v = across[ty * tw + tx];
+                if ty > 0 {
+                    v = combine(v, across[(ty - 1) * tw + tx]);
+                }
+                if ty + 1 < th {
+                    v = combine(v, across[(ty + 1) * tw + tx]);
+                }
+                down[ty * tw + tx] = v;
+            }
+        }
+        down
+    };
+    let dmin = dilate(&tmin, u8::min);
+    let dmax = dilate(&tmax, u8::max);
+    // Expand each tile row's thresholds to one value per column (−1 where the contrast is too
+    // low, so that no pixel passes), then compare whole rows: a loop the compiler vectorises.
     let mut data = vec![0u8; w * h];
+    let mut limits = vec![-1i16; w];
     for y in 0..h {
         let ty = y / tile;
+        if y % tile == 0 {
+            for (x, limit) in limits.iter_mut().enumerate() {
+                let i = ty * tw + x / tile;
+                let (lo, hi) = (dmin[i], dmax[i]);
+                *limit = if hi - lo < min_contrast {
+                    -1
+                } else {
+                    ((u16::from(lo) + u16::from(hi)) / 2) as i16
+                };
+            }
+        }
         let row = &image.data[y * w..(y + 1) * w];
         let out = &mut data[y * w..(y + 1) * w];
-        for (tx, (chunk, o)) in row.chunks(tile).zip(out.chunks_mut(tile)).enumerate() {
-            let i = ty * tw + tx;
-            let (lo, hi) = (dmin[i], dmax[i]);
-            if hi - lo < min_contrast {
-                continue;
-            }
-            let t = ((u16::from(lo) + u16::from(hi)) / 2) as u8;
-            for (v, b) in chunk.iter().zip(o.iter_mut()) {
-                *b = u8::from(*v <= t);
-            }
+        for ((v, b), &limit) in row.iter().zip(out.iter_mut()).zip(&limits) {
+            *b = u8::from(i16::from(*v) <= limit);
         }
     }
     Binary {

@@ -1,0 +1,28 @@
+//! Prints the detector's per-stage times on an image: `cargo run --release --example
+//! trace_detect -- IMAGE DICT`.
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: trace_detect IMAGE DICT");
+        std::process::exit(2);
+    }
+    let gray = artuga::image::read_gray(std::path::Path::new(&args[1])).expect("image");
+    let dict = artuga::make::resolve_dictionary(&args[2]).expect("dictionary");
+    let config = artuga::detect::DetectorConfig::default();
+    for _ in 0..3 {
+        let mut trace = artuga::detect::Trace::default();
+        let found = artuga::detect::detect_traced(&gray, &dict, &config, Some(&mut trace));
+        let stages: Vec<String> = trace
+            .stages
+            .iter()
+            .map(|(n, ms)| format!("{n} {ms:.2} ms"))
+            .collect();
+        println!(
+            "{} markers, {} candidates, noise {:.2}: {}",
+            found.len(),
+            trace.candidates,
+            artuga::detect::noise_sigma(&gray),
+            stages.join(", ")
+        );
+    }
+}
