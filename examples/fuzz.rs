@@ -1,0 +1,152 @@
+//! A seeded mutation fuzzer for the parsers and the detector (cargo-fuzz needs a nightly
+//! toolchain, which this project's machines cannot fetch; this harness does the same job on
+//! stable): it mutates valid inputs (bit flips, byte insertions and deletions, splices, random
+//! numbers in text) and feeds them to the code under test, catching any panic.
+//!
+//! `cargo run --release --example fuzz -- TARGET SECONDS [SEED]`, TARGET one of `image`
+//! (file bytes → decode → detect), `detect` (random scenes → detect), `camera` (camera YAML),
+//! `dictionary` (dictionary files). Exits 1 and prints the input on the first panic.
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::time::{Duration, Instant};
+
+fn mutate(rng: &mut ChaCha8Rng, input: &[u8]) -> Vec<u8> {
+    let mut out = input.to_vec();
+    let edits = 1 + rng.next_u32() % 8;
+    for _ in 0..edits {
+        let len = out.len().max(1);
+        let at = (rng.next_u64() as usize) % len;
+        match rng.next_u32() % 6 {
+            0 if !out.is_empty() => out[at] ^= 1 << (rng.next_u32() % 8),
+            1 if !out.is_empty() => out[at] = rng.next_u32() as u8,
+            2 => out.insert(at.min(out.len()), rng.next_u32() as u8),
+            3 if !out.is_empty() => {
+                out.remove(at);
+            }
+            4 => {
+                let digits = format!("{}", (rng.next_u64() as i64) >> (rng.next_u32() % 60));
+                for (k, b) in digits.bytes().enumerate() {
+                    out.insert((at + k).min(out.len()), b);
+                }
+            }
+            _ => {
+                let cut = (rng.next_u64() as usize) % len;
+                out.truncate(cut.max(at));
+            }
+        }
+    }
+    out
+}
+
+fn random_scene(rng: &mut ChaCha8Rng) -> artuga::image::Gray8 {
+    let w = 2 + rng.next_u32() % 300;
+    let h = 2 + rng.next_u32() % 300;
+    let mut img = artuga::image::Gray8::filled(w, h, rng.next_u32() as u8);
+    for _ in 0..rng.next_u32() % 12 {
+        let (x0, y0) = (rng.next_u32() % w, rng.next_u32() % h);
+        let (x1, y1) = (
+            (x0 + rng.next_u32() % 120).min(w),
+            (y0 + rng.next_u32() % 120).min(h),
+        );
+        let v = rng.next_u32() as u8;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                img.data[(y * w + x) as usize] = v;
+            }
+        }
+    }
+    if rng.next_u32() % 2 == 0 {
+        for p in img.data.iter_mut() {
+            *p = p.wrapping_add((rng.next_u32() % 32) as u8);
+        }
+    }
+    img
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: fuzz image|detect|camera|dictionary SECONDS [SEED]");
+        std::process::exit(2);
+    }
+    let target = args[1].as_str();
+    let seconds: u64 = args[2].parse().unwrap_or(10);
+    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dict = artuga::dictionary::builtin("4x4_50").expect("builtin");
+    let config = artuga::detect::DetectorConfig {
+        inverted: true,
+        ..artuga::detect::DetectorConfig::default()
+    };
+    let marker = artuga::marker::Marker::new(dict.clone(), 7, 20.0, 1, 1).expect("marker");
+    let png = artuga::export::png::to_png(&marker.drawing(), 150.0).expect("png");
+    let seeds: Vec<Vec<u8>> = match target {
+        "image" => vec![png.clone()],
+        "camera" => [
+            "tests/data/tutorial_camera_params.yml",
+            "tests/data/tutorial_camera_charuco.yml",
+        ]
+        .iter()
+        .map(|p| std::fs::read(format!("{root}/{p}")).expect("seed file"))
+        .collect(),
+        "dictionary" => vec![
+            std::fs::read(format!("{root}/tests/data/tutorial_dict.yml")).expect("seed"),
+            std::fs::read(format!("{root}/dictionaries/4x4_50.txt")).expect("seed"),
+        ],
+        _ => Vec::new(),
+    };
+    let deadline = Instant::now() + Duration::from_secs(seconds);
+    let mut runs = 0u64;
+    let dir = std::env::temp_dir().join(format!("artuga-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    while Instant::now() < deadline {
+        let input = if seeds.is_empty() {
+            Vec::new()
+        } else {
+            let pick = (rng.next_u32() as usize) % seeds.len();
+            mutate(&mut rng, &seeds[pick])
+        };
+        let scene = random_scene(&mut rng);
+        let result = catch_unwind(AssertUnwindSafe(|| match target {
+            "image" => {
+                let path = dir.join("input.img");
+                std::fs::write(&path, &input).expect("write");
+                if let Ok(g) = artuga::image::read_gray(&path) {
+                    let _ = artuga::detect::detect(&g, &dict, &config);
+                }
+            }
+            "detect" => {
+                for d in artuga::detect::detect(&scene, &dict, &config) {
+                    assert!(d.corners.iter().all(|c| c.x.is_finite() && c.y.is_finite()));
+                }
+            }
+            "camera" => {
+                let text = String::from_utf8_lossy(&input);
+                let _ = artuga::camera::Camera::parse_yaml("fuzz.yml", &text);
+                let _ = artuga::camera::Camera::parse_yaml_for_image("fuzz.yml", &text, 640, 480);
+            }
+            "dictionary" => {
+                let text = String::from_utf8_lossy(&input);
+                let _ = artuga::dictionary::format::parse_any("fuzz", &text);
+            }
+            other => {
+                eprintln!("unknown target {other}");
+                std::process::exit(2);
+            }
+        }));
+        runs += 1;
+        if result.is_err() {
+            let path = dir.join("crash.bin");
+            let _ = std::fs::write(&path, &input);
+            eprintln!(
+                "{target}: panic after {runs} runs; input saved to {}",
+                path.display()
+            );
+            std::process::exit(1);
+        }
+    }
+    println!("{target}: {runs} inputs in {seconds} s, no panic (seed {seed})");
+}
