@@ -57,7 +57,7 @@ fn random_scene(rng: &mut ChaCha8Rng) -> artuga::image::Gray8 {
             }
         }
     }
-    if rng.next_u32() % 2 == 0 {
+    if rng.next_u32().is_multiple_of(2) {
         for p in img.data.iter_mut() {
             *p = p.wrapping_add((rng.next_u32() % 32) as u8);
         }

@@ -15,6 +15,7 @@ pub mod marker;
 pub mod output;
 pub mod pose;
 pub mod print;
+pub mod render;
 pub mod solid;
 pub mod units;
 

@@ -104,9 +104,9 @@ pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
         previous = row_start..runs.len();
     }
     let mut count = vec![0usize; runs.len()];
-    for i in 0..runs.len() {
+    for (i, run) in runs.iter().enumerate() {
         let root = find(&mut parent, i as u32) as usize;
-        count[root] += (runs[i].2 - runs[i].1) as usize;
+        count[root] += (run.2 - run.1) as usize;
     }
     // A root is its component's smallest run index, i.e. its first run in raster order.
     (0..runs.len())
