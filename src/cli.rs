@@ -19,6 +19,8 @@ pub enum Command {
     Make(Box<MakeArgs>),
     /// Find markers in images (ids, sub-pixel corners, and poses with a calibrated camera).
     Detect(DetectArgs),
+    /// Render a design as a camera would see it, with its exact ground truth.
+    Render(Box<RenderArgs>),
     /// List, show and generate dictionaries.
     Dict {
         /// The dictionary command.
@@ -181,6 +183,71 @@ pub struct DetectArgs {
     /// Write each image with its detections drawn into this folder.
     #[arg(long, value_name = "DIR")]
     pub draw: Option<PathBuf>,
+}
+
+/// `artuga render (--design MANIFEST | --dict D --id N --size S [--kit]) --distance M --out IMG`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// A `manifest.json` written by `artuga make` (its first marker or ArTuga design).
+    #[arg(long)]
+    pub design: Option<PathBuf>,
+    /// Dictionary (without --design) [default: 4x4_50].
+    #[arg(long)]
+    pub dict: Option<String>,
+    /// Marker id (without --design) [default: 0].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// Marker side with a unit (without --design) [default: 220mm].
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Render the ArTuga fabrication stack (aluminium, cork, tape) instead of a printed marker.
+    #[arg(long)]
+    pub kit: bool,
+    /// Camera file (OpenCV or ROS YAML); default: the preset of the modality.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// visual (1440x1080, 45 deg) or thermal (640x512, 50 deg) [default: visual].
+    #[arg(long, default_value = "visual")]
+    pub modality: String,
+    /// Distance of the marker centre along the optical axis (metres).
+    #[arg(long)]
+    pub distance: f64,
+    /// Sideways offset of the marker centre (metres, camera x: right).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub x: f64,
+    /// Vertical offset of the marker centre (metres, camera y: down).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub y: f64,
+    /// Turn about the marker's vertical axis (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub yaw: f64,
+    /// Tilt about the marker's horizontal axis (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub tilt: f64,
+    /// Roll in the marker's plane (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub roll: f64,
+    /// A TOML scene (the visual or thermal scene's fields, kebab-case) to start from.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Gaussian blur sigma (px).
+    #[arg(long)]
+    pub blur: Option<f64>,
+    /// Noise sigma (gray levels; NETD in kelvin for thermal).
+    #[arg(long)]
+    pub noise: Option<f64>,
+    /// Illumination level (visual; 1 = normal, 0.2 = dark).
+    #[arg(long)]
+    pub illumination: Option<f64>,
+    /// Random background shapes (visual).
+    #[arg(long)]
+    pub clutter: Option<u32>,
+    /// Seed of the noise and clutter.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output PNG; the ground truth goes beside it as <name>.truth.json.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// Dictionary commands.

@@ -6,7 +6,7 @@ use artuga::error::Error;
 use artuga::make::config::{self, DesignKind};
 use artuga::make::{self, Made};
 use clap::Parser;
-use cli::{Cli, Command, DetectArgs, DictCommand, MakeArgs, MakeDesign};
+use cli::{Cli, Command, DetectArgs, DictCommand, MakeArgs, MakeDesign, RenderArgs};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -48,6 +48,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Make(args) => run_make(*args),
         Command::Dict { command } => run_dict(command),
         Command::Detect(args) => run_detect(args),
+        Command::Render(args) => run_render(*args),
     }
 }
 
@@ -499,5 +500,174 @@ fn run_detect(args: DetectArgs) -> Result<(), Error> {
             format!("none of the {} image(s) could be read", failures),
         ));
     }
+    Ok(())
+}
+
+/// The design a render shows: (kind, dictionary, id, side, border, quiet zone) from a manifest.
+fn design_from_manifest(path: &Path) -> Result<(bool, String, usize, String, usize, usize), Error> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: name.clone(),
+        source,
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Config {
+        path: name.clone(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })?;
+    let design = v["designs"]
+        .as_array()
+        .and_then(|d| {
+            d.iter()
+                .find(|d| d["kind"] == "marker" || d["kind"] == "artuga")
+        })
+        .ok_or_else(|| {
+            Error::invalid("design", format!("{name} holds no marker or artuga design"))
+        })?;
+    let p = &design["parameters"];
+    let field = |key: &str| {
+        p[key]
+            .as_u64()
+            .map(|v| v as usize)
+            .ok_or_else(|| Error::invalid("design", format!("{name}: parameters.{key} is missing")))
+    };
+    let dict = p["dictionary"].as_str().ok_or_else(|| {
+        Error::invalid(
+            "design",
+            format!("{name}: parameters.dictionary is missing"),
+        )
+    })?;
+    let side = p["side_mm"].as_f64().ok_or_else(|| {
+        Error::invalid("design", format!("{name}: parameters.side_mm is missing"))
+    })?;
+    Ok((
+        design["kind"] == "artuga",
+        dict.to_string(),
+        field("id")?,
+        format!("{side}mm"),
+        field("border_cells")?,
+        field("quiet_zone_cells")?,
+    ))
+}
+
+fn run_render(args: RenderArgs) -> Result<(), Error> {
+    use artuga::camera::{Camera, CameraFromTarget};
+    use artuga::render::{KitTarget, Renderer, Target, thermal::ThermalScene, visual::VisualScene};
+    use nalgebra::UnitQuaternion;
+    let (kit, dict, id, size, border, quiet_zone) = match &args.design {
+        Some(path) => design_from_manifest(path)?,
+        None => (
+            args.kit,
+            args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
+            args.id.unwrap_or(0),
+            args.size.clone().unwrap_or_else(|| "220mm".into()),
+            1,
+            1,
+        ),
+    };
+    let thermal = match args.modality.as_str() {
+        "visual" => false,
+        "thermal" => true,
+        other => {
+            return Err(Error::invalid(
+                "modality",
+                format!("'{other}' is not a modality; allowed: visual, thermal"),
+            ));
+        }
+    };
+    let camera = match &args.camera {
+        Some(path) => {
+            let name = path.display().to_string();
+            let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+                path: name.clone(),
+                source,
+            })?;
+            Camera::parse_yaml(&name, &text).map_err(|e| Error::invalid("camera", e.to_string()))?
+        }
+        None if thermal => Camera::thermal_preset(),
+        None => Camera::visual_preset(),
+    };
+    if !(args.distance.is_finite() && args.distance > 0.0) {
+        return Err(Error::invalid(
+            "distance",
+            format!("{} m must be a positive distance in metres", args.distance),
+        ));
+    }
+    let pose = CameraFromTarget::frontal(args.x, args.y, args.distance).rotated_in_target(
+        UnitQuaternion::from_euler_angles(
+            args.tilt.to_radians(),
+            args.yaw.to_radians(),
+            args.roll.to_radians(),
+        ),
+    );
+    let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
+    let marker_params = artuga::make::marker::MarkerParams {
+        dict: dict.clone(),
+        id,
+        size: size.clone(),
+        border,
+        quiet_zone,
+        ..Default::default()
+    };
+    let target: Box<dyn Target> = if kit {
+        let p = artuga::fabrication::ArtugaParams {
+            dict,
+            id,
+            size,
+            border,
+            quiet_zone,
+            ..Default::default()
+        };
+        Box::new(KitTarget::new(&artuga::fabrication::Kit::new(&p)?))
+    } else {
+        Box::new(marker_params.marker()?)
+    };
+    let scene_text = match &args.scene {
+        Some(path) => Some((
+            path.display().to_string(),
+            config::read(&path.display().to_string())?,
+        )),
+        None => None,
+    };
+    let (png, truth) = if thermal {
+        let mut scene = match (&scene_text, kit) {
+            (Some((path, text)), _) => config::parse::<ThermalScene>(path, text)?,
+            (None, true) => {
+                let p = artuga::fabrication::ArtugaParams::default();
+                ThermalScene::for_kit(&KitTarget::new(&artuga::fabrication::Kit::new(&p)?), 20.0)
+            }
+            (None, false) => ThermalScene::default(),
+        };
+        if let Some(b) = args.blur {
+            scene.blur_sigma_px = b;
+        }
+        if let Some(n) = args.noise {
+            scene.netd_k = n;
+        }
+        let (image, truth) = renderer
+            .thermal(target.as_ref(), &pose, &scene, args.seed)
+            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+        (image.to_png(), truth)
+    } else {
+        let mut scene = match &scene_text {
+            Some((path, text)) => config::parse::<VisualScene>(path, text)?,
+            None => VisualScene::default(),
+        };
+        overlay(&mut scene.blur_sigma_px, &args.blur);
+        overlay(&mut scene.noise_sigma, &args.noise);
+        overlay(&mut scene.illumination, &args.illumination);
+        overlay(&mut scene.clutter, &args.clutter);
+        let (image, truth) = renderer
+            .visual(target.as_ref(), &pose, &scene, args.seed)
+            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+        (image.to_png(), truth)
+    };
+    let truth_path = args.out.with_extension("truth.json");
+    let mut truth_json = serde_json::to_vec_pretty(&truth.to_json()).expect("JSON");
+    truth_json.push(b'\n');
+    artuga::output::write_atomic(&args.out, &png)?;
+    artuga::output::write_atomic(&truth_path, &truth_json)?;
+    println!("wrote {} and {}", args.out.display(), truth_path.display());
     Ok(())
 }

@@ -194,3 +194,118 @@ fn bad_cameras_lengths_and_dictionaries_are_refused_in_one_line() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn render_writes_an_image_and_its_truth_that_detect_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(
+        dir.path(),
+        &[
+            "render",
+            "--dict",
+            "6x6_250",
+            "--id",
+            "17",
+            "--distance",
+            "1.5",
+            "--yaw",
+            "30",
+            "--tilt",
+            "-20",
+            "--noise",
+            "2",
+            "--out",
+            "v.png",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("v.truth.json")).unwrap()).unwrap();
+    let det = artuga(
+        dir.path(),
+        &["detect", "v.png", "--dict", "6x6_250", "--json"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&det.stdout).unwrap();
+    assert_eq!(v[0]["detections"][0]["id"], 17);
+    for k in 0..4 {
+        for a in 0..2 {
+            let got = v[0]["detections"][0]["corners"][k][a].as_f64().unwrap();
+            let want = truth["corners_px"][0][k][a].as_f64().unwrap();
+            // Clean-ish render (noise σ 2): the 0.5 px corner bound.
+            assert!((got - want).abs() < 0.5, "corner {k}: {got} vs {want}");
+        }
+    }
+    // A kit manifest renders as the ArTuga stack in the thermal camera.
+    assert!(
+        artuga(
+            dir.path(),
+            &["make", "artuga", "--format", "svg", "--out", "kit"]
+        )
+        .status
+        .success()
+    );
+    let thermal = artuga(
+        dir.path(),
+        &[
+            "render",
+            "--design",
+            "kit/manifest.json",
+            "--kit",
+            "--modality",
+            "thermal",
+            "--distance",
+            "2",
+            "--out",
+            "t.png",
+        ],
+    );
+    assert!(
+        thermal.status.success(),
+        "{}",
+        String::from_utf8_lossy(&thermal.stderr)
+    );
+    let det = artuga(
+        dir.path(),
+        &["detect", "t.png", "--dict", "4x4_50", "--json"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&det.stdout).unwrap();
+    assert_eq!(v[0]["detections"][0]["id"], 0);
+    // Bad input: one line, exit 2, nothing written.
+    for args in [
+        vec!["render", "--distance", "0", "--out", "bad.png"],
+        vec![
+            "render",
+            "--distance",
+            "1",
+            "--modality",
+            "sonar",
+            "--out",
+            "bad.png",
+        ],
+        vec![
+            "render",
+            "--distance",
+            "1",
+            "--dict",
+            "8x8_9",
+            "--out",
+            "bad.png",
+        ],
+    ] {
+        let out = artuga(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr)
+                .trim_end()
+                .lines()
+                .count(),
+            1,
+            "{args:?}"
+        );
+        assert!(!dir.path().join("bad.png").exists());
+    }
+}
