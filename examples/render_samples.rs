@@ -269,6 +269,17 @@ fn time() -> Result<(), String> {
                 );
             }
         }
+        let pose = CameraFromTarget::frontal(0.0, 0.0, 3.0).rotated_in_target(tilt);
+        let ms = median_ms(|| {
+            let _ = renderer.coverage_image(
+                &marker,
+                &pose,
+                4,
+                &|s| scene.reflectance(s),
+                artuga::render::Background::Constant(0.5),
+            );
+        });
+        println!("{name}: coverage image alone, marker at 3 m, 4x4 samples: {ms:.1} ms");
         let pose = CameraFromTarget::frontal(0.0, 0.0, 1.0).rotated_in_target(tilt);
         let noisy = VisualScene {
             clutter: 40,

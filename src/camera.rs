@@ -1231,5 +1231,23 @@ mod tests {
         fn parse_yaml_never_panics(text in "\\PC{0,300}") {
             let _ = Camera::parse_yaml("f.yml", &text);
         }
+
+        #[test]
+        fn edited_camera_files_never_panic(
+            which in 0usize..2, at in 0usize..900, len in 0usize..8,
+            insert in "[0-9a-z:#\\[\\]{},.!\"' _\\n-]{0,8}",
+        ) {
+            let camera = Camera::visual_preset();
+            let text = if which == 0 { camera.to_opencv_yaml() } else { camera.to_ros_yaml("c") };
+            let chars: Vec<char> = text.chars().collect();
+            let at = at % (chars.len() + 1);
+            let end = (at + len).min(chars.len());
+            let edited: String = chars[..at].iter().chain(insert.chars().collect::<Vec<_>>().iter()).chain(chars[end..].iter()).collect();
+            match Camera::parse_yaml("f.yml", &edited) {
+                Ok(c) => prop_assert!(c.validate().is_ok()),
+                Err(e) => prop_assert!(!e.to_string().contains('\n')),
+            }
+            let _ = Camera::parse_yaml_for_image("f.yml", &edited, 1440, 1080);
+        }
     }
 }

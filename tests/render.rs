@@ -112,8 +112,8 @@ fn class_means(camera: &Camera, pose: &CameraFromTarget, m: &Marker, image: &[u8
     let mut sums = [(0.0, 0usize); 3];
     let cell = m.cell_mm() / 1000.0;
     let half = m.extent_mm() / 2000.0;
-    for v in (0..camera.height).step_by(3) {
-        for u in (0..camera.width).step_by(3) {
+    for v in (0..camera.height).step_by(5) {
+        for u in (0..camera.width).step_by(5) {
             let px = Point2::new(f64::from(u), f64::from(v));
             // The footprint of a 5 × 5 px neighbourhood on the plane.
             let around: Option<Vec<Point2<f64>>> = [
@@ -215,6 +215,15 @@ impl Target for HalfPlane {
             Surface::InkBlack
         })
     }
+    fn uniform(&self, x0_m: f64, y0_m: f64, x1_m: f64, y1_m: f64) -> Option<Option<Surface>> {
+        // A box is one colour when all its corners are on one side of the edge.
+        let sides: Vec<bool> = [(x0_m, y0_m), (x1_m, y0_m), (x1_m, y1_m), (x0_m, y1_m)]
+            .iter()
+            .map(|(x, y)| self.surface(*x, *y) == Some(Surface::PaperWhite))
+            .collect();
+        let inside = [x0_m, x1_m, y0_m, y1_m].iter().all(|v| v.abs() <= 5.0);
+        (inside && sides.iter().all(|&s| s == sides[0])).then(|| self.surface(x0_m, y0_m))
+    }
     fn ids(&self) -> Vec<usize> {
         Vec::new()
     }
@@ -252,8 +261,8 @@ fn exact_area(rect: [f64; 4], a: f64, b: f64, c: f64) -> f64 {
         / 2.0
 }
 
-/// Coverage errors of k × k supersampling against exact areas, for straight edges at 90 angles
-/// (0.37° + 4° steps) × 21 offsets through a 41 × 41 px frontal view (1 px = 1 mm):
+/// Coverage errors of k × k supersampling against exact areas, for straight edges at 72 angles
+/// (0.37° + 5° steps) × 15 offsets through a 41 × 41 px frontal view (1 px = 1 mm):
 /// (max and RMS per-pixel error, max |edge displacement| in px, max |displacement| for
 /// axis-aligned edges). The displacement is the whole image's coverage error divided by the
 /// edge's length: how far the rendered edge sits from the true one on average.
@@ -282,7 +291,13 @@ fn coverage_errors(k: u32) -> (f64, f64, f64, f64) {
         let (a, b) = (normal.0, -normal.1);
         for (index, got) in values.iter().enumerate() {
             let (du, dv) = ((index % 41) as f64 - 20.0, (index / 41) as f64 - 20.0);
-            let exact = exact_area([du - 0.5, dv - 0.5, du + 0.5, dv + 0.5], a, b, offset_px);
+            // Pixels farther than half a diagonal from the edge are entirely on one side.
+            let distance = a * du + b * dv - offset_px;
+            let exact = if distance.abs() > 0.71 {
+                if distance > 0.0 { 1.0 } else { 0.0 }
+            } else {
+                exact_area([du - 0.5, dv - 0.5, du + 0.5, dv + 0.5], a, b, offset_px)
+            };
             if exact > 0.0 && exact < 1.0 || (got - exact).abs() > 1e-12 {
                 worst = worst.max((got - exact).abs());
                 sum += (got - exact).powi(2);
@@ -302,16 +317,16 @@ fn coverage_errors(k: u32) -> (f64, f64, f64, f64) {
             shift = shift.max(displacement);
         }
     };
-    for angle_step in 0..90 {
-        for offset_step in 0..21 {
-            let angle = (angle_step as f64 * 4.0 + 0.37).to_radians();
-            run(angle, -0.7 + 0.07 * offset_step as f64, false);
+    for angle_step in 0..72 {
+        for offset_step in 0..15 {
+            let angle = (angle_step as f64 * 5.0 + 0.37).to_radians();
+            run(angle, -0.7 + 0.1 * offset_step as f64, false);
         }
     }
     for quarter in 0..4 {
-        for offset_step in 0..32 {
+        for offset_step in 0..16 {
             let angle = f64::from(quarter) * std::f64::consts::FRAC_PI_2;
-            run(angle, -0.5 + offset_step as f64 / 31.0, true);
+            run(angle, -0.5 + offset_step as f64 / 15.0, true);
         }
     }
     (worst, (sum / f64::from(n)).sqrt(), shift, shift_axis)

@@ -33,6 +33,21 @@
 //! 8-bit) and [`thermal`] (temperatures, heat-diffusion blur, NETD, 8-bit display or 16-bit
 //! radiometric). Every random process takes the caller's seed ([`rand_chacha::ChaCha8Rng`]);
 //! the same inputs give byte-identical images.
+//!
+//! ```
+//! use artuga::camera::{Camera, CameraFromTarget};
+//! use artuga::render::{Renderer, VisualScene};
+//! let marker = artuga::marker::Marker::new(
+//!     artuga::dictionary::builtin("4x4_50").unwrap(), 7, 220.0, 1, 1).unwrap();
+//! let renderer = Renderer::new(Camera::thermal_preset()).unwrap();
+//! let pose = CameraFromTarget::frontal(0.0, 0.0, 1.5); // 1.5 m ahead, upright
+//! let scene = VisualScene { noise_sigma: 2.0, ..VisualScene::default() };
+//! let (image, truth) = renderer.visual(&marker, &pose, &scene, 42).unwrap();
+//! assert_eq!((image.width, image.height), (640, 512));
+//! assert_eq!(truth.ids, vec![7]);
+//! let top_left = truth.corners_px[0][0]; // OpenCV's corner order, pixel centres at integers
+//! assert!(top_left.x < 319.5 && top_left.y < 255.5);
+//! ```
 
 pub mod thermal;
 pub mod visual;
@@ -629,10 +644,18 @@ impl Renderer {
             return Ok(out);
         }
         let camera = &self.camera;
-        let map_row = |j: usize, row: &mut Vec<[f64; 3]>| {
+        // Per lattice corner: the homogeneous plane point (x, y, w) and, in front (w > 0), the
+        // plane point (x/w, y/w).
+        let map_row = |j: usize, row: &mut Vec<[f64; 5]>| {
+            let m = &inverse;
             let map = |x: f64, y: f64| {
-                let v = inverse * Vector3::new(x, y, 1.0);
-                [v.x, v.y, v.z]
+                let p = [
+                    m[(0, 0)] * x + m[(0, 1)] * y + m[(0, 2)],
+                    m[(1, 0)] * x + m[(1, 1)] * y + m[(1, 2)],
+                    m[(2, 0)] * x + m[(2, 1)] * y + m[(2, 2)],
+                ];
+                let inv = 1.0 / p[2];
+                [p[0], p[1], p[2], p[0] * inv, p[1] * inv]
             };
             row.clear();
             if self.corners.is_empty() {
@@ -662,16 +685,14 @@ impl Renderer {
                 let q = [top[i], top[i + 1], bottom[i], bottom[i + 1]];
                 let index = j * w + i;
                 if q.iter().all(|c| c[2] > 0.0) {
-                    let xs = q.map(|c| c[0] / c[2]);
-                    let ys = q.map(|c| c[1] / c[2]);
-                    let (x0, x1) = (
-                        xs.iter().copied().fold(f64::MAX, f64::min),
-                        xs.iter().copied().fold(f64::MIN, f64::max),
-                    );
-                    let (y0, y1) = (
-                        ys.iter().copied().fold(f64::MAX, f64::min),
-                        ys.iter().copied().fold(f64::MIN, f64::max),
-                    );
+                    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+                    for c in &q {
+                        let (x, y) = (c[3], c[4]);
+                        x0 = x0.min(x);
+                        x1 = x1.max(x);
+                        y0 = y0.min(y);
+                        y1 = y1.max(y);
+                    }
                     if let Some(s) = target.uniform(x0, y0, x1, y1) {
                         if let Some(s) = s {
                             out[index] = value(s);
