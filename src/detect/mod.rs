@@ -29,7 +29,7 @@ pub struct DetectorConfig {
     pub min_threshold_contrast: u8,
     /// Blur the threshold's input with a 3 × 3 box when the image's noise σ (Immerkær's
     /// estimate) exceeds this many gray levels; small markers need the sharp image, noisy ones
-    /// the smoothed. Default 5.
+    /// the smoothed. Default 3.5.
     pub pre_blur_noise_sigma: f64,
     /// Candidate limits.
     pub quads: quads::QuadLimits,
@@ -46,7 +46,7 @@ impl Default for DetectorConfig {
         DetectorConfig {
             tile_px: 4,
             min_threshold_contrast: 20,
-            pre_blur_noise_sigma: 5.0,
+            pre_blur_noise_sigma: 3.5,
             quads: quads::QuadLimits::default(),
             decode: decode::DecodeSettings::default(),
             inverted: false,
