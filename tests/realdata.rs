@@ -6,11 +6,15 @@ use artuga::dictionary::Dictionary;
 use artuga::image::read_gray;
 use std::path::PathBuf;
 
+/// The project's real photos: `$ARTUGA_REALDATA`, or `../shared/realdata` beside the checkout
+/// (where the project's machines and CI keep `shared/`). Missing is a failure, not a skip.
 fn realdata() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/realdata");
+    let dir = std::env::var_os("ARTUGA_REALDATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/realdata"));
     assert!(
         dir.is_dir(),
-        "{} is missing: the real-photo tests need the project's shared/ folder",
+        "{} is missing: the real-photo tests need the project's shared/realdata (set ARTUGA_REALDATA to its path)",
         dir.display()
     );
     dir
