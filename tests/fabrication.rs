@@ -104,14 +104,14 @@ fn pieces_tile_the_plate_exactly_without_vertex_only_contacts_for_every_id() {
             let regions: Vec<Region> = pieces.iter().map(|p| p.region.clone()).collect();
             let sum: f64 = regions.iter().map(Region::area).sum();
             let union = polygon::union(&regions, &[]);
-            // Areas are of order 1e5 mm²; 1e-6 mm² is the tolerance.
+            // The tolerance, 1e-6 mm² (areas are of order 1e5 mm²).
             assert!(
-                (sum - e * e).abs() < 1e-6 * 100.0,
+                (sum - e * e).abs() < 1e-6,
                 "{dict} {id}: pieces add up to {sum}, plate {}",
                 e * e
             );
             assert!(
-                (polygon::area(&union) - e * e).abs() < 1e-6 * 100.0,
+                (polygon::area(&union) - e * e).abs() < 1e-6,
                 "{dict} {id}: union {}",
                 polygon::area(&union)
             );
