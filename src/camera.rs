@@ -943,20 +943,9 @@ mod tests {
 
     /// The ubiquity_fiducials (ROS aruco_detect test) camera.
     fn realistic() -> Camera {
-        Camera::new(
-            1280,
-            960,
-            1006.126285753055,
-            1004.015433012594,
-            655.8639244150409,
-            490.6140221242933,
-            [
-                0.1349735087283542,
-                -0.2335869827451621,
-                0.0006697030315075139,
-                0.004846737465872353,
-                0.0,
-            ],
+        Camera::parse_yaml(
+            "ubiquity_camera.yml",
+            include_str!("../tests/data/ubiquity_camera.yml"),
         )
         .unwrap()
     }

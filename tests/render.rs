@@ -19,22 +19,11 @@ fn marker(dict: &str, id: usize) -> Marker {
 }
 
 /// The ROS aruco_detect test camera (realistic distortion), from
-/// `../shared/realdata/ubiquity_fiducials/groundtruth.json`.
+/// `../shared/realdata/ubiquity_fiducials/groundtruth.json` (tests/data/ubiquity_camera.yml).
 fn distorted_camera() -> Camera {
-    Camera::new(
-        1280,
-        960,
-        1006.126285753055,
-        1004.015433012594,
-        655.8639244150409,
-        490.6140221242933,
-        [
-            0.1349735087283542,
-            -0.2335869827451621,
-            0.0006697030315075139,
-            0.004846737465872353,
-            0.0,
-        ],
+    Camera::parse_yaml(
+        "ubiquity_camera.yml",
+        include_str!("data/ubiquity_camera.yml"),
     )
     .unwrap()
 }

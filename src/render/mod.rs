@@ -151,6 +151,27 @@ pub enum Surface {
     Grey(f64),
 }
 
+impl Surface {
+    /// The surface's value in a scene that gives the dark surfaces (ink, cork) `dark`, the
+    /// light ones (paper, tape) `light` and bare aluminium `aluminium`; a grey level in
+    /// 0..=1 (non-finite reads as 0) lies linearly between dark and light.
+    pub fn value(self, dark: f64, light: f64, aluminium: f64) -> f64 {
+        match self {
+            Surface::PaperWhite | Surface::Tape => light,
+            Surface::InkBlack | Surface::Cork => dark,
+            Surface::Aluminium => aluminium,
+            Surface::Grey(level) => {
+                let l = if level.is_finite() {
+                    level.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                dark + l * (light - dark)
+            }
+        }
+    }
+}
+
 /// Something planar that can be rendered: its appearance at every point of its plane, and the
 /// markers on it for the ground truth.
 ///

@@ -231,19 +231,7 @@ impl ThermalScene {
 
     /// The apparent temperature (°C) of a surface in this scene.
     pub fn temperature_c(&self, surface: Surface) -> f64 {
-        match surface {
-            Surface::PaperWhite | Surface::Tape => self.hot_c,
-            Surface::InkBlack | Surface::Cork => self.cold_c,
-            Surface::Aluminium => self.aluminium_c,
-            Surface::Grey(level) => {
-                let l = if level.is_finite() {
-                    level.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                self.cold_c + l * (self.hot_c - self.cold_c)
-            }
-        }
+        surface.value(self.cold_c, self.hot_c, self.aluminium_c)
     }
 
     /// The temperatures (°C) shown as 0 and 255 in 8-bit output.

@@ -168,19 +168,11 @@ impl VisualScene {
 
     /// The reflectance of a surface in this scene.
     pub fn reflectance(&self, surface: Surface) -> f64 {
-        match surface {
-            Surface::PaperWhite | Surface::Tape => self.white_reflectance,
-            Surface::InkBlack | Surface::Cork => self.black_reflectance,
-            Surface::Aluminium => self.aluminium_reflectance,
-            Surface::Grey(level) => {
-                let l = if level.is_finite() {
-                    level.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                self.black_reflectance + l * (self.white_reflectance - self.black_reflectance)
-            }
-        }
+        surface.value(
+            self.black_reflectance,
+            self.white_reflectance,
+            self.aluminium_reflectance,
+        )
     }
 }
 
