@@ -113,6 +113,19 @@ def run_artuga(*args: str | os.PathLike) -> subprocess.CompletedProcess:
     return result
 
 
+def run_example(name: str, out: Path) -> Path:
+    """Builds and runs the crate's example `name` with `out` as its argument (it writes sample
+    files there); fails the test with its stderr if it fails."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        pytest.fail(f"cargo not found: the samples are written by `cargo run --example {name}`")
+    command = [cargo, "run", "--quiet", "--release", "--example", name, "--", str(out)]
+    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=1800)
+    if result.returncode != 0:
+        pytest.fail(f"{' '.join(command)} exited {result.returncode}:\n{result.stderr}")
+    return out
+
+
 def artuga_json(*args: str | os.PathLike):
     """Runs artuga and parses its stdout as JSON."""
     return json.loads(run_artuga(*args).stdout)

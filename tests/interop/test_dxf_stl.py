@@ -9,14 +9,12 @@ and `cube.stl` (a 10 mm cube).
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 import struct
 from pathlib import Path
 
 import pytest
 
-from conftest import REPO, peer_module
+from conftest import peer_module, run_example
 
 ezdxf = peer_module("ezdxf")
 trimesh = peer_module("trimesh")
@@ -29,15 +27,8 @@ THICKNESS_MM = 6.0
 
 
 def export_samples(out: Path) -> Path:
-    """Builds and runs the example binary into `out`; fails with its stderr if it fails."""
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        pytest.fail("cargo not found: the samples are written by `cargo run --example export_samples`")
-    command = [cargo, "run", "--quiet", "--release", "--example", "export_samples", "--", str(out)]
-    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=1800)
-    if result.returncode != 0:
-        pytest.fail(f"{' '.join(command)} exited {result.returncode}:\n{result.stderr}")
-    return out
+    """Writes the example's samples into `out`."""
+    return run_example("export_samples", out)
 
 
 @pytest.fixture(scope="module")

@@ -29,13 +29,11 @@ quiet zone 12 px inside the image (the pose moves back in 5 % steps from 0.5 m w
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
 
-from conftest import REPO, detect, opencv_dict, peer_module
+from conftest import detect, opencv_dict, peer_module, run_example
 
 cv2 = peer_module("cv2")
 np = peer_module("numpy")
@@ -49,15 +47,8 @@ REPORT: dict[str, str] = {}
 
 
 def render_samples(out: Path) -> Path:
-    """Builds and runs the example binary into `out`; fails with its stderr if it fails."""
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        pytest.fail("cargo not found: the samples are written by `cargo run --example render_samples`")
-    command = [cargo, "run", "--quiet", "--release", "--example", "render_samples", "--", str(out)]
-    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=1800)
-    if result.returncode != 0:
-        pytest.fail(f"{' '.join(command)} exited {result.returncode}:\n{result.stderr}")
-    return out
+    """Writes the example's samples into `out`."""
+    return run_example("render_samples", out)
 
 
 @pytest.fixture(scope="module")
