@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod board;
 pub mod camera;
 pub mod detect;
 pub mod dictionary;

@@ -125,7 +125,7 @@ pub fn noise_sigma(image: &Gray8) -> f64 {
 }
 
 /// A 3 × 3 box blur (edges replicated), used only to steady the threshold.
-fn box3(image: &Gray8) -> Gray8 {
+pub(crate) fn box3(image: &Gray8) -> Gray8 {
     let (w, h) = (image.width as usize, image.height as usize);
     let mut horizontal = vec![0u16; w * h];
     for y in 0..h {

@@ -65,9 +65,28 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
 /// row above that overlaps it or touches it diagonally, so the work is proportional to the
 /// number of runs, not of pixels.
 pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
+    let (runs, roots) = label_runs(binary);
+    let mut count = vec![0usize; runs.len()];
+    for (run, &root) in runs.iter().zip(&roots) {
+        count[root as usize] += (run.2 - run.1) as usize;
+    }
+    // A root is its component's smallest run index, i.e. its first run in raster order.
+    (0..runs.len())
+        .filter(|&i| roots[i] as usize == i && count[i] >= min_pixels)
+        .map(|i| (runs[i].1 as usize, runs[i].0 as usize))
+        .collect()
+}
+
+/// A horizontal run of dark pixels: (y, x0, x1), x1 exclusive.
+pub type Run = (u32, u32, u32);
+
+/// Run-length labelling of the 8-connected dark components: the runs in raster order and, per
+/// run, its component's root — the index of the component's first run (top-most, then
+/// left-most), so roots are comparable across runs.
+pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     let (w, h) = (binary.width, binary.height);
     // (y, x0, x1) with x1 exclusive, in raster order.
-    let mut runs: Vec<(u32, u32, u32)> = Vec::new();
+    let mut runs: Vec<Run> = Vec::new();
     let mut parent: Vec<u32> = Vec::new();
     let mut previous = 0..0; // runs of the row above
     for y in 0..h {
@@ -103,16 +122,10 @@ pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
         }
         previous = row_start..runs.len();
     }
-    let mut count = vec![0usize; runs.len()];
-    for (i, run) in runs.iter().enumerate() {
-        let root = find(&mut parent, i as u32) as usize;
-        count[root] += (run.2 - run.1) as usize;
-    }
-    // A root is its component's smallest run index, i.e. its first run in raster order.
-    (0..runs.len())
-        .filter(|&i| parent[i] as usize == i && count[i] >= min_pixels)
-        .map(|i| (runs[i].1 as usize, runs[i].0 as usize))
-        .collect()
+    let roots = (0..runs.len() as u32)
+        .map(|i| find(&mut parent, i))
+        .collect();
+    (runs, roots)
 }
 
 /// The 8 neighbour offsets, clockwise on screen starting east.

@@ -20,8 +20,63 @@ pub struct Binary {
     pub data: Vec<u8>,
 }
 
+/// Per-tile extrema of an image, each dilated over its 3 × 3 tile neighbourhood.
+#[derive(Debug, Clone)]
+pub struct TileExtrema {
+    /// Tile side (px).
+    pub tile: usize,
+    /// Tiles across.
+    pub tiles_x: usize,
+    /// Tiles down.
+    pub tiles_y: usize,
+    /// Dilated minimum per tile, row-major.
+    pub min: Vec<u8>,
+    /// Dilated maximum per tile, row-major.
+    pub max: Vec<u8>,
+}
+
 /// Thresholds `image` with tiles of `tile` pixels and a minimum local contrast.
 pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
+    let (w, h) = (image.width as usize, image.height as usize);
+    let TileExtrema {
+        tile,
+        tiles_x: tw,
+        min: dmin,
+        max: dmax,
+        ..
+    } = tile_extrema(image, tile);
+    // Expand each tile row's thresholds to one value per column (−1 where the contrast is too
+    // low, so that no pixel passes), then compare whole rows: a loop the compiler vectorises.
+    let mut data = vec![0u8; w * h];
+    let mut limits = vec![-1i16; w];
+    for y in 0..h {
+        let ty = y / tile;
+        if y % tile == 0 {
+            for (x, limit) in limits.iter_mut().enumerate() {
+                let i = ty * tw + x / tile;
+                let (lo, hi) = (dmin[i], dmax[i]);
+                *limit = if hi - lo < min_contrast {
+                    -1
+                } else {
+                    ((u16::from(lo) + u16::from(hi)) / 2) as i16
+                };
+            }
+        }
+        let row = &image.data[y * w..(y + 1) * w];
+        let out = &mut data[y * w..(y + 1) * w];
+        for ((v, b), &limit) in row.iter().zip(out.iter_mut()).zip(&limits) {
+            *b = u8::from(i16::from(*v) <= limit);
+        }
+    }
+    Binary {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+/// The tile extrema of `image` with tiles of `tile` (at least 2) pixels.
+pub fn tile_extrema(image: &Gray8, tile: usize) -> TileExtrema {
     let (w, h) = (image.width as usize, image.height as usize);
     let tile = tile.max(2);
     let (tw, th) = (w.div_ceil(tile), h.div_ceil(tile));
@@ -83,35 +138,12 @@ pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
         }
         down
     };
-    let dmin = dilate(&tmin, u8::min);
-    let dmax = dilate(&tmax, u8::max);
-    // Expand each tile row's thresholds to one value per column (−1 where the contrast is too
-    // low, so that no pixel passes), then compare whole rows: a loop the compiler vectorises.
-    let mut data = vec![0u8; w * h];
-    let mut limits = vec![-1i16; w];
-    for y in 0..h {
-        let ty = y / tile;
-        if y % tile == 0 {
-            for (x, limit) in limits.iter_mut().enumerate() {
-                let i = ty * tw + x / tile;
-                let (lo, hi) = (dmin[i], dmax[i]);
-                *limit = if hi - lo < min_contrast {
-                    -1
-                } else {
-                    ((u16::from(lo) + u16::from(hi)) / 2) as i16
-                };
-            }
-        }
-        let row = &image.data[y * w..(y + 1) * w];
-        let out = &mut data[y * w..(y + 1) * w];
-        for ((v, b), &limit) in row.iter().zip(out.iter_mut()).zip(&limits) {
-            *b = u8::from(i16::from(*v) <= limit);
-        }
-    }
-    Binary {
-        width: w,
-        height: h,
-        data,
+    TileExtrema {
+        tile,
+        tiles_x: tw,
+        tiles_y: th,
+        min: dilate(&tmin, u8::min),
+        max: dilate(&tmax, u8::max),
     }
 }
 

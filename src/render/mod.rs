@@ -147,18 +147,47 @@ pub enum Surface {
     Cork,
     /// Bare aluminium (where the tape's inset leaves it uncovered).
     Aluminium,
+    /// Aluminium painted black (the circle board's discs): dark to a visual camera, hot (high
+    /// emissivity, on the bed) to a thermal one.
+    BlackAluminium,
+    /// Cork painted white (the circle board's plate): light to a visual camera, cold to a
+    /// thermal one.
+    WhiteCork,
     /// A grey between the scene's black (0) and white (1), in every modality.
     Grey(f64),
 }
 
+/// Which sensor a scene models, for the surfaces whose paint and material disagree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sensor {
+    /// Reflected light: paint decides.
+    Visual,
+    /// Emitted heat: the material (and its emissivity) decides.
+    Thermal,
+}
+
 impl Surface {
-    /// The surface's value in a scene that gives the dark surfaces (ink, cork) `dark`, the
-    /// light ones (paper, tape) `light` and bare aluminium `aluminium`; a grey level in
-    /// 0..=1 (non-finite reads as 0) lies linearly between dark and light.
-    pub fn value(self, dark: f64, light: f64, aluminium: f64) -> f64 {
+    /// The surface's value in a scene of `sensor` that gives the dark surfaces (ink, cork;
+    /// cold ones to a thermal camera) `dark`, the light ones (paper, tape; hot ones) `light`
+    /// and bare aluminium `aluminium`; a grey level in 0..=1 (non-finite reads as 0) lies
+    /// linearly between dark and light. Painted aluminium is dark to the eye and hot to a
+    /// thermal camera; painted cork light and cold.
+    pub fn value(self, sensor: Sensor, dark: f64, light: f64, aluminium: f64) -> f64 {
+        match (self, sensor) {
+            (Surface::BlackAluminium, Sensor::Visual) | (Surface::WhiteCork, Sensor::Thermal) => {
+                dark
+            }
+            (Surface::BlackAluminium, Sensor::Thermal) | (Surface::WhiteCork, Sensor::Visual) => {
+                light
+            }
+            (s, _) => s.value_by_paint(dark, light, aluminium),
+        }
+    }
+
+    fn value_by_paint(self, dark: f64, light: f64, aluminium: f64) -> f64 {
         match self {
-            Surface::PaperWhite | Surface::Tape => light,
-            Surface::InkBlack | Surface::Cork => dark,
+            Surface::PaperWhite | Surface::Tape | Surface::WhiteCork => light,
+            Surface::InkBlack | Surface::Cork | Surface::BlackAluminium => dark,
             Surface::Aluminium => aluminium,
             Surface::Grey(level) => {
                 let l = if level.is_finite() {

@@ -231,7 +231,12 @@ impl ThermalScene {
 
     /// The apparent temperature (°C) of a surface in this scene.
     pub fn temperature_c(&self, surface: Surface) -> f64 {
-        surface.value(self.cold_c, self.hot_c, self.aluminium_c)
+        surface.value(
+            super::Sensor::Thermal,
+            self.cold_c,
+            self.hot_c,
+            self.aluminium_c,
+        )
     }
 
     /// The temperatures (°C) shown as 0 and 255 in 8-bit output.

@@ -169,6 +169,7 @@ impl VisualScene {
     /// The reflectance of a surface in this scene.
     pub fn reflectance(&self, surface: Surface) -> f64 {
         surface.value(
+            super::Sensor::Visual,
             self.black_reflectance,
             self.white_reflectance,
             self.aluminium_reflectance,

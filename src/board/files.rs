@@ -1,0 +1,218 @@
+//! The board description files: `board.json` and `board.yaml` (OpenCV FileStorage layout), both
+//! written by `artuga make board` and both read by `artuga detect-board` and `artuga calibrate`.
+
+use super::CircleBoard;
+use crate::error::Error;
+
+/// The frame and units line every board file states.
+pub const FRAME: &str = "board frame: origin at circle (row 0, col 0) = top-left as printed, x along a row, y down the rows, z into the board; metres";
+
+/// `board.json`: the pattern, its OpenCV call and the object points.
+pub fn to_json(board: &CircleBoard) -> Vec<u8> {
+    let points: Vec<[f64; 3]> = board
+        .object_points_m()
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect();
+    let value = serde_json::json!({
+        "pattern": "asymmetric_circles",
+        "cols": board.cols(),
+        "rows": board.rows(),
+        "spacing_m": board.spacing_mm() / 1000.0,
+        "diameter_m": board.diameter_mm() / 1000.0,
+        "margin_m": board.margin_mm() / 1000.0,
+        "opencv": format!(
+            "cv2.findCirclesGrid(img, ({}, {}), flags=cv2.CALIB_CB_ASYMMETRIC_GRID)",
+            board.cols(), board.rows()
+        ),
+        "point_formula": "index i*cols + j: ((2j + i mod 2) * spacing, i * spacing, 0)",
+        "frame": FRAME,
+        "object_points_m": points,
+    });
+    let mut bytes = serde_json::to_vec_pretty(&value).expect("JSON");
+    bytes.push(b'\n');
+    bytes
+}
+
+/// `board.yaml`: the same in OpenCV's FileStorage YAML (`cv2.FileStorage("board.yaml", 0)`).
+pub fn to_yaml(board: &CircleBoard) -> Vec<u8> {
+    let mut s = String::from("%YAML:1.0\n---\n");
+    s.push_str(&format!("# {FRAME}\n"));
+    s.push_str("pattern: asymmetric_circles\n");
+    s.push_str(&format!("cols: {}\nrows: {}\n", board.cols(), board.rows()));
+    s.push_str(&format!(
+        "spacing_m: {}\ndiameter_m: {}\nmargin_m: {}\n",
+        board.spacing_mm() / 1000.0,
+        board.diameter_mm() / 1000.0,
+        board.margin_mm() / 1000.0
+    ));
+    s.push_str(&format!(
+        "object_points: !!opencv-matrix\n   rows: {}\n   cols: 3\n   dt: d\n   data: [",
+        board.count()
+    ));
+    let numbers: Vec<String> = board
+        .object_points_m()
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .map(|v| format!("{v}"))
+        .collect();
+    s.push_str(&numbers.join(", "));
+    s.push_str("]\n");
+    s.into_bytes()
+}
+
+/// Reads `board.json` or `board.yaml` (by content: JSON starts with `{`). The pattern is
+/// rebuilt from cols, rows, spacing and diameter and checked against the file's object points
+/// when it has them.
+pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
+    let bad = |message: String| Error::invalid("board", format!("{path}: {message}"));
+    let (cols, rows, spacing, diameter, margin, points) = if text.trim_start().starts_with('{') {
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            bad(format!(
+                "not valid JSON (line {}, column {}): {e}",
+                e.line(),
+                e.column()
+            ))
+        })?;
+        let number = |key: &str| -> Result<f64, Error> {
+            v.get(key)
+                .and_then(serde_json::Value::as_f64)
+                .ok_or_else(|| bad(format!("missing number '{key}'")))
+        };
+        if let Some(p) = v.get("pattern").and_then(|p| p.as_str())
+            && p != "asymmetric_circles"
+        {
+            return Err(bad(format!(
+                "pattern '{p}' is not supported; allowed: asymmetric_circles"
+            )));
+        }
+        let points = v
+            .get("object_points_m")
+            .and_then(|p| p.as_array())
+            .map(|a| {
+                a.iter()
+                    .flat_map(|p| p.as_array().cloned().unwrap_or_default())
+                    .filter_map(|x| x.as_f64())
+                    .collect::<Vec<f64>>()
+            });
+        (
+            number("cols")?,
+            number("rows")?,
+            number("spacing_m")?,
+            number("diameter_m")?,
+            v.get("margin_m").and_then(|m| m.as_f64()).unwrap_or(0.0),
+            points,
+        )
+    } else {
+        let mut map = std::collections::HashMap::new();
+        let mut data = None;
+        for line in text.lines() {
+            let line = line.trim();
+            if let Some(rest) = line.strip_prefix("data:") {
+                let inner = rest.trim().trim_start_matches('[').trim_end_matches(']');
+                data = Some(
+                    inner
+                        .split(',')
+                        .filter(|s| !s.trim().is_empty())
+                        .map(|s| s.trim().parse::<f64>())
+                        .collect::<Result<Vec<f64>, _>>()
+                        .map_err(|_| {
+                            bad("object_points: data has a value that is not a number".into())
+                        })?,
+                );
+                continue;
+            }
+            if let Some((key, value)) = line.split_once(':')
+                && !line.starts_with('#')
+            {
+                map.insert(key.trim().to_string(), value.trim().to_string());
+            }
+        }
+        let number = |key: &str| -> Result<f64, Error> {
+            let v = map
+                .get(key)
+                .ok_or_else(|| bad(format!("missing key '{key}'")))?;
+            v.parse::<f64>()
+                .map_err(|_| bad(format!("{key}: '{v}' is not a number")))
+        };
+        if let Some(p) = map.get("pattern")
+            && p != "asymmetric_circles"
+        {
+            return Err(bad(format!(
+                "pattern '{p}' is not supported; allowed: asymmetric_circles"
+            )));
+        }
+        let margin = map
+            .get("margin_m")
+            .and_then(|m| m.parse::<f64>().ok())
+            .unwrap_or(0.0);
+        (
+            number("cols")?,
+            number("rows")?,
+            number("spacing_m")?,
+            number("diameter_m")?,
+            margin,
+            data,
+        )
+    };
+    let count = |key: &str, v: f64| -> Result<usize, Error> {
+        if v.fract() == 0.0 && (0.0..=1e6).contains(&v) {
+            Ok(v as usize)
+        } else {
+            Err(bad(format!("{key}: {v} is not a whole number")))
+        }
+    };
+    let board = CircleBoard::new(
+        count("cols", cols)?,
+        count("rows", rows)?,
+        spacing * 1000.0,
+        diameter * 1000.0,
+        margin * 1000.0,
+        true,
+    )
+    .map_err(|e| bad(e.to_string()))?;
+    if let Some(points) = points {
+        let expected: Vec<f64> = board
+            .object_points_m()
+            .iter()
+            .flat_map(|p| [p.x, p.y, p.z])
+            .collect();
+        if points.len() != expected.len()
+            || points
+                .iter()
+                .zip(&expected)
+                .any(|(a, b)| (a - b).abs() > 1e-6)
+        {
+            return Err(bad(
+                "object points disagree with cols, rows and spacing (only OpenCV's asymmetric layout is supported)".into(),
+            ));
+        }
+    }
+    Ok(board)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_files_read_back() {
+        let board = CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false).unwrap();
+        for bytes in [to_json(&board), to_yaml(&board)] {
+            let text = String::from_utf8(bytes).unwrap();
+            assert_eq!(parse("b", &text).unwrap(), board);
+        }
+    }
+
+    #[test]
+    fn bad_files_name_what_is_wrong() {
+        let e = parse("b.json", "{\"cols\": 4}").unwrap_err().to_string();
+        assert!(e.starts_with("board: b.json: missing number 'rows'"), "{e}");
+        let e = parse("b.yaml", "cols: 4\nrows: x\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rows: 'x' is not a number"), "{e}");
+        let e = parse("b.json", "{nope").unwrap_err().to_string();
+        assert!(e.contains("not valid JSON"), "{e}");
+    }
+}
