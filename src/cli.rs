@@ -19,6 +19,12 @@ pub enum Command {
     Make(Box<MakeArgs>),
     /// Find markers in images (ids, sub-pixel corners, and poses with a calibrated camera).
     Detect(DetectArgs),
+    /// Find the asymmetric circle board in images (centres in OpenCV's order).
+    DetectBoard(DetectBoardArgs),
+    /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
+    Calibrate(CalibrateArgs),
+    /// Calibrate the transform between two calibrated cameras from simultaneous board images.
+    CalibrateExtrinsic(CalibrateExtrinsicArgs),
     /// Render a design as a camera would see it, with its exact ground truth.
     Render(Box<RenderArgs>),
     /// List, show and generate dictionaries.
@@ -55,6 +61,8 @@ pub enum MakeDesign {
     Sheet(SheetArgs),
     /// The ArTuga fabrication kit: aluminium, cork and tape cut files, models, DRC, BOM.
     Artuga(Box<ArtugaArgs>),
+    /// The asymmetric circle calibration board: print files, board.json/yaml, heated-bed kit.
+    Board(Box<BoardArgs>),
 }
 
 /// Flags shared by every printed design; each is also a template key of the same name.
@@ -154,6 +162,135 @@ pub struct ArtugaArgs {
     /// Treat design-rule warnings as errors.
     #[arg(long)]
     pub strict: bool,
+}
+
+/// Flags of `make board`; each is also a template key of the same name.
+#[derive(Debug, Args)]
+pub struct BoardArgs {
+    /// Circles per row (OpenCV's pattern width) [default: 4].
+    #[arg(long)]
+    pub cols: Option<usize>,
+    /// Rows (OpenCV's pattern height), odd [default: 11].
+    #[arg(long)]
+    pub rows: Option<usize>,
+    /// Centre spacing, OpenCV's square size (half the distance between neighbours in a row) [default: 30mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub spacing: Option<String>,
+    /// Circle diameter [default: 12mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub diameter: Option<String>,
+    /// Plain border around the outer circles [default: 20mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub margin: Option<String>,
+    /// Accept an even row count (OpenCV may then return the board in either order).
+    #[arg(long)]
+    pub allow_even_rows: bool,
+    /// Formats: svg, pdf, png (print), dxf, stl (kit) [default: all].
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Page of the SVG/PDF print: auto, A4..A0, Letter, WxHmm [default: auto].
+    #[arg(long)]
+    pub page: Option<String>,
+    /// PNG resolution in dpi [default: 300].
+    #[arg(long)]
+    pub dpi: Option<f64>,
+    /// Kerf of the cork cutter; given, files are compensated [default: nominal, 0.3mm assumed].
+    #[arg(long, allow_hyphen_values = true)]
+    pub kerf_cork: Option<String>,
+    /// Kerf of the aluminium cutter; given, files are compensated [default: nominal, 0.1mm assumed].
+    #[arg(long, allow_hyphen_values = true)]
+    pub kerf_aluminium: Option<String>,
+    /// Radial clearance taken off every disc [default: 0mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub fit: Option<String>,
+    /// Cork thickness [default: 6mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub cork_thickness: Option<String>,
+    /// Disc thickness [default: 6mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub aluminium_thickness: Option<String>,
+    /// Heated bed size WxH [default: 400x400mm].
+    #[arg(long)]
+    pub bed: Option<String>,
+    /// Bed set-point in degrees Celsius [default: 90].
+    #[arg(long, allow_hyphen_values = true)]
+    pub bed_temperature: Option<f64>,
+    /// Aluminium stock sheet WxH [default: 300x200mm].
+    #[arg(long)]
+    pub sheet: Option<String>,
+    /// The shop's minimum feature [default: 1mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_feature: Option<String>,
+    /// Treat design-rule warnings as errors.
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// `artuga detect-board IMG... --board board.json [--json]`.
+#[derive(Debug, Args)]
+pub struct DetectBoardArgs {
+    /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The board: board.json or board.yaml as written by `artuga make board`.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Camera file: with it, centres are corrected for the perspective bias through the lens.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Report the raw blob centroids (OpenCV's kind of centre), without the perspective correction.
+    #[arg(long)]
+    pub raw: bool,
+    /// One JSON array on stdout, one object per image.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `artuga calibrate IMG... --board board.json [--model M] --out cam.yaml`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Images of the board (15-25 views, tilted, covering the image edges).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The board: board.json or board.yaml as written by `artuga make board`.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Distortion model: pinhole-k5 (k1 k2 p1 p2 k3, OpenCV's default) or pinhole-k3 (k1 k2 k3).
+    #[arg(long, default_value = "pinhole-k5")]
+    pub model: String,
+    /// Output camera file, OpenCV YAML; a ROS camera_info YAML (`.ros.yaml`), the report
+    /// (`.report.json`) and the coverage heat map (`.coverage.png`) are written beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `artuga calibrate-extrinsic --camera-a A --camera-b B --images-a … --images-b … --board B`.
+#[derive(Debug, Args)]
+pub struct CalibrateExtrinsicArgs {
+    /// The board: board.json or board.yaml.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Camera file of the first camera (e.g. the visual one).
+    #[arg(long)]
+    pub camera_a: PathBuf,
+    /// Camera file of the second camera (e.g. the thermal one).
+    #[arg(long)]
+    pub camera_b: PathBuf,
+    /// The first camera's images, in pair order.
+    #[arg(long, num_args = 1.., required = true)]
+    pub images_a: Vec<PathBuf>,
+    /// The second camera's images, taken at the same times, same order.
+    #[arg(long, num_args = 1.., required = true)]
+    pub images_b: Vec<PathBuf>,
+    /// Output JSON with M_{b,a} (4x4, rvec, tvec) and the residuals.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `artuga detect IMG... --dict D [--camera C --length L] [--json] [--draw DIR]`.

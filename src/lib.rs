@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod board;
+pub mod calibrate;
 pub mod camera;
 pub mod detect;
 pub mod dictionary;

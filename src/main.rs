@@ -1,5 +1,6 @@
 //! The `artuga` binary: flags → library parameters → files and an exit code.
 
+mod board_commands;
 mod cli;
 
 use artuga::error::Error;
@@ -48,6 +49,9 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Make(args) => run_make(*args),
         Command::Dict { command } => run_dict(command),
         Command::Detect(args) => run_detect(args),
+        Command::DetectBoard(args) => board_commands::detect_board(args),
+        Command::Calibrate(args) => board_commands::calibrate(args),
+        Command::CalibrateExtrinsic(args) => board_commands::calibrate_extrinsic(args),
         Command::Render(args) => run_render(*args),
     }
 }
@@ -124,6 +128,46 @@ fn artuga_params(
     Ok(p)
 }
 
+fn board_params(
+    args: &MakeArgs,
+    flags: Option<&cli::BoardArgs>,
+) -> Result<make::board::BoardParams, Error> {
+    let mut p = match template(args, Some(DesignKind::Board))? {
+        Some((path, text, _)) => config::parse(&path, &text)?,
+        None => make::board::BoardParams::default(),
+    };
+    if let Some(f) = flags {
+        overlay(&mut p.cols, &f.cols);
+        overlay(&mut p.rows, &f.rows);
+        overlay(&mut p.spacing, &f.spacing);
+        overlay(&mut p.diameter, &f.diameter);
+        overlay(&mut p.margin, &f.margin);
+        p.allow_even_rows |= f.allow_even_rows;
+        if let Some(format) = &f.format {
+            p.format = make::FormatList::Text(format.clone());
+        }
+        overlay(&mut p.page, &f.page);
+        overlay(&mut p.dpi, &f.dpi);
+        for (value, flag) in [
+            (&mut p.kerf_cork, &f.kerf_cork),
+            (&mut p.kerf_aluminium, &f.kerf_aluminium),
+        ] {
+            if flag.is_some() {
+                *value = flag.clone();
+            }
+        }
+        overlay(&mut p.fit, &f.fit);
+        overlay(&mut p.cork_thickness, &f.cork_thickness);
+        overlay(&mut p.aluminium_thickness, &f.aluminium_thickness);
+        overlay(&mut p.bed, &f.bed);
+        overlay(&mut p.bed_temperature, &f.bed_temperature);
+        overlay(&mut p.sheet, &f.sheet);
+        overlay(&mut p.min_feature, &f.min_feature);
+        p.strict |= f.strict;
+    }
+    Ok(p)
+}
+
 fn sheet_params(
     args: &MakeArgs,
     flags: Option<&cli::SheetArgs>,
@@ -164,6 +208,7 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
         Some(MakeDesign::Marker(_)) => Some(DesignKind::Marker),
         Some(MakeDesign::Sheet(_)) => Some(DesignKind::Sheet),
         Some(MakeDesign::Artuga(_)) => Some(DesignKind::Artuga),
+        Some(MakeDesign::Board(_)) => Some(DesignKind::Board),
         None => template(&args, None)?.map(|t| t.2),
     };
     let (made, default_dir): (Made, PathBuf) = match kind {
@@ -195,6 +240,16 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
             let p = artuga_params(&args, flags)?;
             let made = make::artuga::make(&p)?;
             let dir = PathBuf::from("out").join(format!("artuga-{}-{}", dict_label(&made), p.id));
+            (made, dir)
+        }
+        Some(DesignKind::Board) => {
+            let flags = match &args.design {
+                Some(MakeDesign::Board(f)) => Some(f.as_ref()),
+                _ => None,
+            };
+            let p = board_params(&args, flags)?;
+            let made = make::board::make(&p)?;
+            let dir = PathBuf::from("out").join(format!("board-{}x{}", p.cols, p.rows));
             (made, dir)
         }
         Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),

@@ -25,6 +25,8 @@ pub enum Format {
     Dxf,
     /// Binary stereolithography mesh.
     Stl,
+    /// YAML (OpenCV FileStorage layout where stated).
+    Yaml,
 }
 
 /// What a file is for (the manifest's `role`).

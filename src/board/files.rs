@@ -106,8 +106,9 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
     } else {
         let mut map = std::collections::HashMap::new();
         let mut data = None;
-        for line in text.lines() {
-            let line = line.trim();
+        for raw in text.lines() {
+            let top_level = !raw.starts_with([' ', '\t']);
+            let line = raw.trim();
             if let Some(rest) = line.strip_prefix("data:") {
                 let inner = rest.trim().trim_start_matches('[').trim_end_matches(']');
                 data = Some(
@@ -123,6 +124,7 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
                 continue;
             }
             if let Some((key, value)) = line.split_once(':')
+                && top_level
                 && !line.starts_with('#')
             {
                 map.insert(key.trim().to_string(), value.trim().to_string());

@@ -25,6 +25,7 @@
 
 pub mod detect;
 pub mod files;
+pub mod kit;
 
 use crate::drawing::{Drawing, Item, Role, Tone};
 use crate::error::Error;
@@ -401,7 +402,8 @@ mod tests {
         // Row 1, column 2: ((2·2 + 1)·s, s).
         let q = p[4 + 2];
         assert!((q.x - 0.15).abs() < 1e-12 && (q.y - 0.03).abs() < 1e-12 && q.z == 0.0);
-        assert!((p[43].x - 0.21).abs() < 1e-12 && (p[43].y - 0.30).abs() < 1e-12);
+        // Row 10 (even), column 3: (6·s, 10·s).
+        assert!((p[43].x - 0.18).abs() < 1e-12 && (p[43].y - 0.30).abs() < 1e-12);
     }
 
     #[test]

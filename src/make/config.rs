@@ -12,6 +12,8 @@ pub enum DesignKind {
     Sheet,
     /// `artuga make artuga` (the fabrication kit).
     Artuga,
+    /// `artuga make board` (the circle calibration board).
+    Board,
     /// `artuga make` (the default kit).
     Kit,
 }
@@ -51,6 +53,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
         Some(toml::Value::String(s)) if s == "sheet" => Ok(DesignKind::Sheet),
         Some(toml::Value::String(s)) if s == "kit" => Ok(DesignKind::Kit),
         Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
+        Some(toml::Value::String(s)) if s == "board" => Ok(DesignKind::Board),
         Some(other) => {
             let at = text.find("design").unwrap_or(0);
             let (line, column) = line_column(text, at);
@@ -59,7 +62,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
                 line,
                 column,
                 message: format!(
-                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"kit\""
+                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"board\", \"kit\""
                 ),
             })
         }

@@ -1,8 +1,9 @@
 //! `artuga make` with no design: the default kit written into `out/`.
 //!
-//! For now: the ArTuga paper's marker (`4x4_50` id 0, 220 mm) as print files in `marker/` and
-//! as the multi-material fabrication kit in `artuga/`; the circle board and the spatial array
-//! join it as their issues land.
+//! The ArTuga paper's marker (`4x4_50` id 0, 220 mm) as print files in `marker/` and as the
+//! multi-material fabrication kit in `artuga/`, and the 4 × 11 asymmetric circle board (30 mm
+//! spacing, 12 mm circles) with its heated-bed kit in `board/`; the spatial array joins it as
+//! its issue lands.
 
 use super::{Made, marker};
 use crate::error::Error;
@@ -20,9 +21,12 @@ pub fn default_marker() -> marker::MarkerParams {
 pub fn make() -> Result<Made, Error> {
     let print = marker::make(&default_marker())?.in_folder("marker");
     let kit = super::artuga::make(&ArtugaParams::default())?.in_folder("artuga");
+    let board = super::board::make(&super::board::BoardParams::default())?.in_folder("board");
     let mut files = print.files;
-    files.extend(kit.files);
     let mut designs = print.designs;
-    designs.extend(kit.designs);
+    for part in [kit, board] {
+        files.extend(part.files);
+        designs.extend(part.designs);
+    }
     Ok(Made { files, designs })
 }

@@ -6,6 +6,7 @@
 //! [`kit`] build the files.
 
 pub mod artuga;
+pub mod board;
 pub mod config;
 pub mod kit;
 pub mod marker;

@@ -1,0 +1,414 @@
+//! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`: flags → library
+//! calls → reports, files and exit codes.
+
+use crate::cli::{CalibrateArgs, CalibrateExtrinsicArgs, DetectBoardArgs};
+use artuga::board::CircleBoard;
+use artuga::board::detect::{BoardDetectorConfig, detect_board as find_board, perspective_bias};
+use artuga::calibrate::extrinsic::{board_pose, calibrate_extrinsic as solve_extrinsic};
+use artuga::calibrate::{self, INTRINSIC_NAMES, Model, homography};
+use artuga::camera::Camera;
+use artuga::error::Error;
+use artuga::image::Gray8;
+use nalgebra::{Point2, Point3};
+use std::path::{Path, PathBuf};
+
+fn read_text(path: &Path) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+fn read_board(path: &Path) -> Result<CircleBoard, Error> {
+    artuga::board::files::parse(&path.display().to_string(), &read_text(path)?)
+}
+
+fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
+    Camera::parse_yaml(&path.display().to_string(), &read_text(path)?)
+        .map_err(|e| Error::invalid(field, e.to_string()))
+}
+
+/// The centres with their perspective bias removed: through the camera and the board's pose
+/// when a camera is given, else through a homography fitted to the centres (two rounds).
+fn corrected(
+    board: &CircleBoard,
+    centres: &[Point2<f64>],
+    camera: Option<&Camera>,
+) -> Option<Vec<Point2<f64>>> {
+    let plane: Vec<Point2<f64>> = board
+        .object_points_m()
+        .iter()
+        .map(|p| Point2::new(p.x, p.y))
+        .collect();
+    let mut out = centres.to_vec();
+    match camera {
+        Some(camera) => {
+            let (pose, _) = board_pose(camera, board, centres)?;
+            let bias = perspective_bias(board, &|p| {
+                camera.project(&pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
+            });
+            for (o, b) in out.iter_mut().zip(bias) {
+                *o -= b;
+            }
+        }
+        None => {
+            for _ in 0..2 {
+                let h = homography::fit_homography(&plane, &out)?;
+                let bias = perspective_bias(board, &|p| homography::apply(&h, p));
+                out = centres.iter().zip(bias).map(|(c, b)| c - b).collect();
+            }
+        }
+    }
+    Some(out)
+}
+
+/// Reads an image, reporting a failure on stderr.
+fn read_image(path: &Path) -> Option<Gray8> {
+    match artuga::image::read_gray(path) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            eprintln!("error: {e}");
+            None
+        }
+    }
+}
+
+fn points_json(points: &[Point2<f64>]) -> serde_json::Value {
+    serde_json::Value::Array(
+        points
+            .iter()
+            .map(|p| serde_json::json!([p.x, p.y]))
+            .collect(),
+    )
+}
+
+/// `artuga detect-board`.
+pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
+    let board = read_board(&args.board)?;
+    let camera = args
+        .camera
+        .as_deref()
+        .map(|p| read_camera("camera", p))
+        .transpose()?;
+    let config = BoardDetectorConfig::default();
+    let mut reports = Vec::new();
+    let (mut unreadable, mut found_any) = (0, false);
+    for path in &args.images {
+        let Some(gray) = read_image(path) else {
+            unreadable += 1;
+            reports.push(
+                serde_json::json!({"image": path.display().to_string(), "error": "unreadable"}),
+            );
+            continue;
+        };
+        if let Some(c) = &camera
+            && (c.width, c.height) != (gray.width, gray.height)
+        {
+            return Err(Error::invalid(
+                "camera",
+                format!(
+                    "the camera is {}x{} px but {} is {}x{} px",
+                    c.width,
+                    c.height,
+                    path.display(),
+                    gray.width,
+                    gray.height
+                ),
+            ));
+        }
+        let start = std::time::Instant::now();
+        let found = find_board(&gray, &board, &config);
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut report = serde_json::json!({
+            "image": path.display().to_string(),
+            "width": gray.width,
+            "height": gray.height,
+            "time_ms": time_ms,
+            "cols": board.cols(),
+            "rows": board.rows(),
+            "found": found.is_some(),
+        });
+        match &found {
+            Some(f) => {
+                found_any = true;
+                let centres = if args.raw {
+                    None
+                } else {
+                    corrected(&board, &f.centres, camera.as_ref())
+                };
+                report["dark_discs"] = f.dark_discs.into();
+                report["perspective_corrected"] = centres.is_some().into();
+                report["centres"] = points_json(centres.as_deref().unwrap_or(&f.centres));
+                report["raw_centres"] = points_json(&f.centres);
+                if !args.json {
+                    println!(
+                        "{}: board {}x{} found ({} discs), {:.1} ms",
+                        path.display(),
+                        board.cols(),
+                        board.rows(),
+                        if f.dark_discs { "dark" } else { "light" },
+                        time_ms
+                    );
+                }
+            }
+            None => {
+                if !args.json {
+                    println!(
+                        "{}: board {}x{} not found",
+                        path.display(),
+                        board.cols(),
+                        board.rows()
+                    );
+                }
+            }
+        }
+        reports.push(report);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
+    }
+    if unreadable == args.images.len() {
+        return Err(Error::invalid(
+            "images",
+            format!("none of the {unreadable} image(s) could be read"),
+        ));
+    }
+    if !found_any {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "the {}x{} board was found in none of the {} image(s); check --board (cols = circles per row, rows = rows)",
+                board.cols(),
+                board.rows(),
+                args.images.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads images of one size and finds the board in each: (views, size), warnings on stderr.
+fn board_views(
+    board: &CircleBoard,
+    images: &[PathBuf],
+) -> Result<(Vec<Vec<Point2<f64>>>, (u32, u32)), Error> {
+    let config = BoardDetectorConfig::default();
+    let mut size = None;
+    let mut views = Vec::new();
+    for path in images {
+        let Some(gray) = read_image(path) else {
+            views.push(Vec::new());
+            continue;
+        };
+        match size {
+            None => size = Some((gray.width, gray.height)),
+            Some((w, h)) if (w, h) != (gray.width, gray.height) => {
+                return Err(Error::invalid(
+                    "images",
+                    format!(
+                        "{} is {}x{} px but the first image is {w}x{h} px; one calibration is for one camera at one resolution",
+                        path.display(),
+                        gray.width,
+                        gray.height
+                    ),
+                ));
+            }
+            _ => {}
+        }
+        match find_board(&gray, board, &config) {
+            Some(f) => views.push(f.centres),
+            None => {
+                eprintln!(
+                    "warning: {}: board {}x{} not found; view skipped",
+                    path.display(),
+                    board.cols(),
+                    board.rows()
+                );
+                views.push(Vec::new());
+            }
+        }
+    }
+    let size = size.ok_or_else(|| Error::invalid("images", "none of the images could be read"))?;
+    if views.iter().all(|v| v.is_empty()) {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "the {}x{} board was found in none of the {} image(s)",
+                board.cols(),
+                board.rows(),
+                images.len()
+            ),
+        ));
+    }
+    Ok((views, size))
+}
+
+/// `path` with its extension replaced by `suffix` (e.g. `cam.yaml` → `cam.report.json`).
+fn beside(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "camera".into());
+    path.with_file_name(format!("{stem}{suffix}"))
+}
+
+/// `artuga calibrate`.
+pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
+    let board = read_board(&args.board)?;
+    let model = Model::parse(&args.model)?;
+    let outputs = [
+        args.out.clone(),
+        beside(&args.out, ".ros.yaml"),
+        beside(&args.out, ".report.json"),
+        beside(&args.out, ".coverage.png"),
+    ];
+    if !args.force
+        && let Some(existing) = outputs.iter().find(|p| p.exists())
+    {
+        return Err(Error::invalid(
+            "out",
+            format!("{} exists; use --force to overwrite", existing.display()),
+        ));
+    }
+    let (views, (width, height)) = board_views(&board, &args.images)?;
+    let result = calibrate::calibrate(&board, &views, width, height, model)?;
+    let c = &result.camera;
+    let names: Vec<String> = args
+        .images
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let coverage = calibrate::coverage_fraction(&views, width, height);
+    let report = serde_json::json!({
+        "camera": {"width": c.width, "height": c.height, "fx": c.fx, "fy": c.fy, "cx": c.cx, "cy": c.cy,
+                   "distortion": c.distortion, "distortion_order": "k1, k2, p1, p2, k3"},
+        "model": model,
+        "rms_px": result.rms_px,
+        "std_dev": INTRINSIC_NAMES.iter().zip(result.std_dev).map(|(n, s)| (n.to_string(), serde_json::json!(s))).collect::<serde_json::Map<_, _>>(),
+        "views": result.views.iter().map(|v| serde_json::json!({
+            "image": names[v.index], "rms_px": v.rms_px,
+            "rvec": [v.camera_from_board.rvec().x, v.camera_from_board.rvec().y, v.camera_from_board.rvec().z],
+            "tvec": [v.camera_from_board.tvec().x, v.camera_from_board.tvec().y, v.camera_from_board.tvec().z]})).collect::<Vec<_>>(),
+        "rejected": result.rejected.iter().map(|(i, rms)| serde_json::json!({"image": names[*i], "rms_px": rms, "reason": "RMS above 3 x the median"})).collect::<Vec<_>>(),
+        "not_found": views.iter().enumerate().filter(|(_, v)| v.is_empty()).map(|(i, _)| names[i].clone()).collect::<Vec<_>>(),
+        "coverage_fraction": coverage,
+        "board": {"cols": board.cols(), "rows": board.rows(), "spacing_m": board.spacing_mm() / 1000.0},
+    });
+    let stem = args
+        .out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "camera".into());
+    let mut report_bytes = serde_json::to_vec_pretty(&report).expect("JSON");
+    report_bytes.push(b'\n');
+    let contents: [Vec<u8>; 4] = [
+        c.to_opencv_yaml().into_bytes(),
+        c.to_ros_yaml(&stem).into_bytes(),
+        report_bytes,
+        calibrate::coverage_png(&views, width, height),
+    ];
+    for (path, bytes) in outputs.iter().zip(&contents) {
+        artuga::output::write_atomic(path, bytes)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("JSON"));
+    } else {
+        println!(
+            "calibrated {}x{} from {} view(s) ({} rejected, {} without the board): RMS {:.3} px",
+            width,
+            height,
+            result.views.len(),
+            result.rejected.len(),
+            views.iter().filter(|v| v.is_empty()).count(),
+            result.rms_px
+        );
+        println!(
+            "  fx {:.2} ± {:.2}, fy {:.2} ± {:.2}, cx {:.2} ± {:.2}, cy {:.2} ± {:.2} px",
+            c.fx,
+            result.std_dev[0],
+            c.fy,
+            result.std_dev[1],
+            c.cx,
+            result.std_dev[2],
+            c.cy,
+            result.std_dev[3]
+        );
+        println!("  distortion k1 k2 p1 p2 k3 = {:?}", c.distortion);
+        println!(
+            "  coverage: {:.0} % of the image's 16 x 12 cells",
+            100.0 * coverage
+        );
+        for p in &outputs {
+            println!("  wrote {}", p.display());
+        }
+    }
+    if coverage < 0.5 {
+        eprintln!(
+            "warning: the board points cover {:.0} % of the image; add views near the edges and corners (see {})",
+            100.0 * coverage,
+            outputs[3].display()
+        );
+    }
+    Ok(())
+}
+
+/// `artuga calibrate-extrinsic`.
+pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
+    let board = read_board(&args.board)?;
+    let a = read_camera("camera-a", &args.camera_a)?;
+    let b = read_camera("camera-b", &args.camera_b)?;
+    if args.images_a.len() != args.images_b.len() {
+        return Err(Error::invalid(
+            "images-b",
+            format!(
+                "{} images for camera a but {} for camera b; give them in pairs taken at the same time",
+                args.images_a.len(),
+                args.images_b.len()
+            ),
+        ));
+    }
+    let (views_a, size_a) = board_views(&board, &args.images_a)?;
+    let (views_b, size_b) = board_views(&board, &args.images_b)?;
+    for (field, camera, size) in [("camera-a", &a, size_a), ("camera-b", &b, size_b)] {
+        if (camera.width, camera.height) != size {
+            return Err(Error::invalid(
+                field,
+                format!(
+                    "the camera is {}x{} px but its images are {}x{} px",
+                    camera.width, camera.height, size.0, size.1
+                ),
+            ));
+        }
+    }
+    let e = solve_extrinsic(&board, &a, &views_a, &b, &views_b)?;
+    let m = e.b_from_a.to_homogeneous();
+    let rvec = e.b_from_a.rotation.scaled_axis();
+    let t = e.b_from_a.translation.vector;
+    let report = serde_json::json!({
+        "transform": "M_{b,a}: X_b = M_{b,a} X_a (camera a's frame to camera b's), metres",
+        "matrix": (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
+        "rvec": [rvec.x, rvec.y, rvec.z],
+        "tvec": [t.x, t.y, t.z],
+        "rms_px": e.rms_px,
+        "rms_a_px": e.rms_a_px,
+        "rms_b_px": e.rms_b_px,
+        "pairs_used": e.pairs.iter().map(|&i| serde_json::json!([args.images_a[i].display().to_string(), args.images_b[i].display().to_string()])).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&report).expect("JSON");
+    match &args.out {
+        Some(path) => {
+            artuga::output::write_atomic(path, format!("{text}\n").as_bytes())?;
+            println!(
+                "M_b,a from {} pair(s): t = ({:.4}, {:.4}, {:.4}) m, RMS {:.3} px; wrote {}",
+                e.pairs.len(),
+                t.x,
+                t.y,
+                t.z,
+                e.rms_px,
+                path.display()
+            );
+        }
+        None => println!("{text}"),
+    }
+    Ok(())
+}
