@@ -24,24 +24,8 @@ fn distorted(preset: Camera, k: [f64; 5]) -> Camera {
     }
 }
 
-/// 18 poses: depths 0.75-1.35 m (scaled by `scale`), tilts up to 40° about both axes, rolls,
-/// and offsets that bring the board near the image edges.
 fn poses(scale: f64) -> Vec<CameraFromTarget> {
-    let tilts_x = [-35.0f64, -20.0, 0.0, 20.0, 35.0, 10.0];
-    let tilts_y = [30.0f64, -30.0, 15.0, -15.0, 0.0, 40.0, -40.0, 25.0, -5.0];
-    (0..18)
-        .map(|k| {
-            let z = scale * (0.75 + 0.3 * (k % 3) as f64);
-            let x = z * [0.12, -0.12, 0.06, -0.06, 0.0, 0.1][k % 6];
-            let y = z * [0.06, -0.06, 0.0, 0.04, -0.04][k % 5];
-            let r = UnitQuaternion::from_euler_angles(
-                tilts_x[k % 6].to_radians(),
-                tilts_y[k % 9].to_radians(),
-                (k as f64 * 23.0 - 180.0).to_radians() * 0.25,
-            );
-            CameraFromTarget::frontal(x, y, z).rotated_in_target(r)
-        })
-        .collect()
+    artuga::calibrate::calibration_poses(18, scale)
 }
 
 fn views(images: &[artuga::image::Gray8], b: &CircleBoard) -> Vec<Vec<Point2<f64>>> {

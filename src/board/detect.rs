@@ -132,11 +132,91 @@ pub fn detect_board(
     None
 }
 
-/// The dark blobs of `image` (dark discs on light).
+/// Global threshold levels tried besides the local one.
+const GLOBAL_LEVELS: usize = 8;
+
+/// The dark blobs of `image` (dark discs on light): the blobs of the local threshold and of
+/// [`GLOBAL_LEVELS`] global thresholds between the 5th and 95th percentiles, grouped by
+/// position; each group is represented by its member of median area, so a disc merged with a
+/// dark neighbour at one level is taken from the levels where it stands alone.
 pub fn blobs(image: &Gray8, count: usize, config: &BoardDetectorConfig) -> Vec<Blob> {
-    let binary = propagated_threshold(image, config.min_contrast);
-    let (w, h) = (image.width as usize, image.height as usize);
-    let (runs, roots) = label_runs(&binary);
+    let mut candidates = blobs_of(
+        &propagated_threshold(image, config.min_contrast),
+        count,
+        config,
+    );
+    let mut histogram = [0usize; 256];
+    for &v in &image.data {
+        histogram[v as usize] += 1;
+    }
+    let percentile = |q: f64| {
+        let target = (q * image.data.len() as f64) as usize;
+        let mut seen = 0;
+        for (v, &n) in histogram.iter().enumerate() {
+            seen += n;
+            if seen > target {
+                return v as f64;
+            }
+        }
+        255.0
+    };
+    let (lo, hi) = (percentile(0.05), percentile(0.95));
+    if hi - lo >= f64::from(config.min_contrast) {
+        for k in 0..GLOBAL_LEVELS {
+            let t = lo + (hi - lo) * (k as f64 + 0.5) / GLOBAL_LEVELS as f64;
+            let data = image
+                .data
+                .iter()
+                .map(|&v| u8::from(f64::from(v) <= t))
+                .collect();
+            let binary = Binary {
+                width: image.width as usize,
+                height: image.height as usize,
+                data,
+            };
+            candidates.extend(blobs_of(&binary, count, config));
+        }
+    }
+    group(candidates)
+        .into_iter()
+        .filter(|b| is_isolated(image, b, config.min_contrast))
+        .collect()
+}
+
+/// Groups candidates whose centres lie within half the smaller one's radius; one per group,
+/// the member of median area.
+fn group(mut candidates: Vec<Blob>) -> Vec<Blob> {
+    candidates.sort_by(|a, b| a.centre.x.total_cmp(&b.centre.x));
+    let radius = |b: &Blob| (b.area_px / std::f64::consts::PI).sqrt();
+    let mut taken = vec![false; candidates.len()];
+    let mut out = Vec::new();
+    for i in 0..candidates.len() {
+        if taken[i] {
+            continue;
+        }
+        taken[i] = true;
+        let mut members = vec![i];
+        let reach = radius(&candidates[i]);
+        for j in i + 1..candidates.len() {
+            if candidates[j].centre.x - candidates[i].centre.x > reach {
+                break;
+            }
+            let near = 0.5 * radius(&candidates[i]).min(radius(&candidates[j]));
+            if !taken[j] && (candidates[j].centre - candidates[i].centre).norm() < near {
+                taken[j] = true;
+                members.push(j);
+            }
+        }
+        members.sort_by(|&a, &b| candidates[a].area_px.total_cmp(&candidates[b].area_px));
+        out.push(candidates[members[members.len() / 2]].clone());
+    }
+    out
+}
+
+/// The blobs of one binary image that pass the shape tests.
+fn blobs_of(binary: &Binary, count: usize, config: &BoardDetectorConfig) -> Vec<Blob> {
+    let (w, h) = (binary.width, binary.height);
+    let (runs, roots) = label_runs(binary);
     #[derive(Clone, Copy, Default)]
     struct Moments {
         n: f64,
@@ -251,57 +331,90 @@ fn propagated_threshold(image: &Gray8, min_contrast: u8) -> Binary {
     }
 }
 
+/// Mahalanobis reach of the centroid window: the blob's ellipse enlarged 1.6× (its rim sits at
+/// Mahalanobis distance 2).
+const REACH: f64 = 3.2;
+/// Inner edge of the background ring (Mahalanobis distance).
+const RING: f64 = 2.6;
+
+/// The pixels around a blob: the mean of its inner half, the sorted values of the ring just
+/// outside it, and every pixel within [`REACH`] as (x, y, value).
+struct Surroundings {
+    inner: f64,
+    ring: Vec<f64>,
+    pixels: Vec<(f64, f64, f64)>,
+}
+
+fn surroundings(image: &Gray8, blob: &Blob, centre: Point2<f64>) -> Option<Surroundings> {
+    let inverse = blob.covariance.try_inverse()?;
+    let (w, h) = (image.width as i64, image.height as i64);
+    let rx = REACH * blob.covariance[(0, 0)].sqrt();
+    let ry = REACH * blob.covariance[(1, 1)].sqrt();
+    let (x0, x1) = (
+        ((centre.x - rx).floor() as i64).max(0),
+        ((centre.x + rx).ceil() as i64).min(w - 1),
+    );
+    let (y0, y1) = (
+        ((centre.y - ry).floor() as i64).max(0),
+        ((centre.y + ry).ceil() as i64).min(h - 1),
+    );
+    let mut inner = (0.0, 0.0);
+    let mut ring = Vec::new();
+    let mut pixels = Vec::new();
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let d = Vector2::new(x as f64 - centre.x, y as f64 - centre.y);
+            let m2 = d.dot(&(inverse * d));
+            if m2 > REACH * REACH {
+                continue;
+            }
+            let v = f64::from(image.data[(y * w + x) as usize]);
+            if m2 <= 1.0 {
+                inner.0 += v;
+                inner.1 += 1.0;
+            } else if m2 >= RING * RING {
+                ring.push(v);
+            }
+            pixels.push((x as f64, y as f64, v));
+        }
+    }
+    if inner.1 == 0.0 || ring.is_empty() {
+        return None;
+    }
+    ring.sort_by(f64::total_cmp);
+    Some(Surroundings {
+        inner: inner.0 / inner.1,
+        ring,
+        pixels,
+    })
+}
+
+/// Whether a blob is a dark spot lighter all round: even the ring's darkest tenth stands
+/// above the blob's inside by half the ring's median contrast. A corner or strip of a dark
+/// region (a board's edge against a light background) has dark ring pixels and fails.
+fn is_isolated(image: &Gray8, blob: &Blob, min_contrast: u8) -> bool {
+    let Some(s) = surroundings(image, blob, blob.centre) else {
+        return false;
+    };
+    let median = s.ring[s.ring.len() / 2];
+    let low = s.ring[s.ring.len() / 10];
+    let contrast = median - s.inner;
+    contrast >= f64::from(min_contrast) / 2.0 && low - s.inner >= 0.5 * contrast
+}
+
 /// The intensity-weighted centroid of a dark blob (see the module doc).
 pub fn refine_centre(image: &Gray8, blob: &Blob) -> Point2<f64> {
-    let Some(inverse) = blob.covariance.try_inverse() else {
-        return blob.centre;
-    };
-    let (w, h) = (image.width as i64, image.height as i64);
-    // Half-extent of the ellipse enlarged 1.6× (the blob's rim sits at Mahalanobis distance 2).
-    let reach = 3.2;
-    let rx = reach * blob.covariance[(0, 0)].sqrt();
-    let ry = reach * blob.covariance[(1, 1)].sqrt();
     let mut centre = blob.centre;
     for _ in 0..2 {
-        let (x0, x1) = (
-            ((centre.x - rx).floor() as i64).max(0),
-            ((centre.x + rx).ceil() as i64).min(w - 1),
-        );
-        let (y0, y1) = (
-            ((centre.y - ry).floor() as i64).max(0),
-            ((centre.y + ry).ceil() as i64).min(h - 1),
-        );
-        let mut inner = (0.0, 0.0);
-        let mut ring = Vec::new();
-        let mut pixels = Vec::new();
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                let d = Vector2::new(x as f64 - centre.x, y as f64 - centre.y);
-                let m2 = d.dot(&(inverse * d));
-                if m2 > reach * reach {
-                    continue;
-                }
-                let v = f64::from(image.data[(y * w + x) as usize]);
-                if m2 <= 1.0 {
-                    inner.0 += v;
-                    inner.1 += 1.0;
-                } else if m2 >= 2.6 * 2.6 {
-                    ring.push(v);
-                }
-                pixels.push((x as f64, y as f64, v));
-            }
-        }
-        if inner.1 == 0.0 || ring.is_empty() {
+        let Some(s) = surroundings(image, blob, centre) else {
             return centre;
-        }
-        let fg = inner.0 / inner.1;
-        ring.sort_by(f64::total_cmp);
-        let bg = ring[ring.len() / 2];
+        };
+        let (fg, bg) = (s.inner, s.ring[s.ring.len() / 2]);
         if bg - fg < 1.0 {
             return centre;
         }
         let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-        for (x, y, v) in pixels {
+        for (x, y, v) in s.pixels {
             let weight = ((bg - v) / (bg - fg)).clamp(0.0, 1.0);
             sw += weight;
             sx += weight * x;

@@ -545,6 +545,28 @@ fn check_uncertainty(c: &Calibration) -> Result<(), Error> {
     Ok(())
 }
 
+/// A deterministic set of `n` board poses for simulated calibrations: depths 0.75–1.35 m
+/// (times `scale`), tilts up to 40° about both board axes, in-plane rolls up to ±45° and
+/// offsets of up to 12 % of the depth, so a 4 × 11, 30 mm board reaches the edges of a 45°–50°
+/// camera's image without leaving it.
+pub fn calibration_poses(n: usize, scale: f64) -> Vec<CameraFromTarget> {
+    let tilts_x = [-35.0f64, -20.0, 0.0, 20.0, 35.0, 10.0];
+    let tilts_y = [30.0f64, -30.0, 15.0, -15.0, 0.0, 40.0, -40.0, 25.0, -5.0];
+    (0..n)
+        .map(|k| {
+            let z = scale * (0.75 + 0.3 * (k % 3) as f64);
+            let x = z * [0.12, -0.12, 0.06, -0.06, 0.0, 0.1][k % 6];
+            let y = z * [0.06, -0.06, 0.0, 0.04, -0.04][k % 5];
+            let r = UnitQuaternion::from_euler_angles(
+                tilts_x[k % 6].to_radians(),
+                tilts_y[k % 9].to_radians(),
+                (k as f64 * 23.0 - 180.0).to_radians() * 0.25,
+            );
+            CameraFromTarget::frontal(x, y, z).rotated_in_target(r)
+        })
+        .collect()
+}
+
 /// Cells of the coverage grid across and down the image.
 const COVERAGE_CELLS: (usize, usize) = (16, 12);
 
