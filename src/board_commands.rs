@@ -187,11 +187,11 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// Per image, the board's centres (empty when it was not found), and the images' size.
+type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
+
 /// Reads images of one size and finds the board in each: (views, size), warnings on stderr.
-fn board_views(
-    board: &CircleBoard,
-    images: &[PathBuf],
-) -> Result<(Vec<Vec<Point2<f64>>>, (u32, u32)), Error> {
+fn board_views(board: &CircleBoard, images: &[PathBuf]) -> Result<Views, Error> {
     let config = BoardDetectorConfig::default();
     let mut size = None;
     let mut views = Vec::new();

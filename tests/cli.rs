@@ -120,6 +120,9 @@ fn plain_make_writes_the_default_kit_into_out() {
         "artuga/tape.svg",
         "artuga/assembly.stl",
         "artuga/bom.json",
+        "board/board-4x11.pdf",
+        "board/board.json",
+        "board/cork.dxf",
         "manifest.json",
     ] {
         assert!(files.contains(&expected.to_string()), "{files:?}");
@@ -131,6 +134,9 @@ fn plain_make_writes_the_default_kit_into_out() {
     assert_eq!(manifest["designs"][0]["folder"], "marker");
     assert_eq!(manifest["designs"][1]["kind"], "artuga");
     assert_eq!(manifest["designs"][1]["folder"], "artuga");
+    assert_eq!(manifest["designs"][2]["kind"], "board");
+    assert_eq!(manifest["designs"][2]["parameters"]["cols"], 4);
+    assert_eq!(manifest["designs"][2]["parameters"]["rows"], 11);
     assert!(
         manifest["files"]
             .as_array()
@@ -508,4 +514,138 @@ fn dict_list_shows_every_dictionary() {
 fn clap_errors_are_one_line_with_exit_code_2() {
     refused(&["make", "marker", "--id", "seven", "--out", "o"], "--id");
     refused(&["make", "marker", "--colour", "red"], "--colour");
+}
+
+#[test]
+fn make_board_writes_print_kit_and_board_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(dir.path(), &["make", "board", "--out", "b"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let files = files_in(&dir.path().join("b"));
+    for expected in [
+        "board-4x11.svg",
+        "board-4x11.pdf",
+        "board-4x11.png",
+        "board.json",
+        "board.yaml",
+        "cork.dxf",
+        "aluminium-sheet1.dxf",
+        "cork.stl",
+        "assembly.stl",
+        "bom.json",
+        "manifest.json",
+    ] {
+        assert!(files.contains(&expected.to_string()), "{files:?}");
+    }
+    let board: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("b/board.json")).unwrap()).unwrap();
+    assert_eq!(board["object_points_m"].as_array().unwrap().len(), 44);
+    // Row 1, column 0: (spacing, spacing, 0).
+    assert_eq!(
+        board["object_points_m"][4],
+        serde_json::json!([0.03, 0.03, 0.0])
+    );
+}
+
+#[test]
+fn bad_boards_are_refused() {
+    refused(
+        &["make", "board", "--rows", "10", "--out", "b"],
+        "rows: 10 is even",
+    );
+    refused(&["make", "board", "--cols", "1", "--out", "b"], "cols:");
+    refused(
+        &["make", "board", "--spacing", "60mm", "--out", "b"],
+        "design rule bed-size",
+    );
+    refused(
+        &[
+            "make",
+            "board",
+            "--diameter",
+            "40mm",
+            "--spacing",
+            "30mm",
+            "--out",
+            "b",
+        ],
+        "diameter:",
+    );
+    refused(
+        &["detect-board", "x.png", "--board", "missing.json"],
+        "missing.json",
+    );
+}
+
+#[test]
+fn calibration_refuses_too_few_views_and_mixed_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(
+        artuga(
+            dir.path(),
+            &["make", "board", "--out", "b", "--format", "png"]
+        )
+        .status
+        .success()
+    );
+    // The board's own 1:1 PNG is a fronto-parallel view: found, but one view is not enough.
+    let png = "b/board-4x11.png";
+    let found = artuga(
+        dir.path(),
+        &["detect-board", png, "--board", "b/board.json", "--json"],
+    );
+    assert!(
+        found.status.success(),
+        "{}",
+        String::from_utf8_lossy(&found.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&found.stdout).unwrap();
+    assert_eq!(report[0]["found"], true);
+    assert_eq!(report[0]["centres"].as_array().unwrap().len(), 44);
+    let out = artuga(
+        dir.path(),
+        &[
+            "calibrate",
+            png,
+            png,
+            "--board",
+            "b/board.json",
+            "--out",
+            "cam.yaml",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("at least 3"), "{stderr}");
+    assert!(!dir.path().join("cam.yaml").exists());
+    // Images of different sizes are one camera at two resolutions: refused.
+    let small = artuga::image::Gray8::filled(64, 48, 200).to_png();
+    std::fs::write(dir.path().join("small.png"), small).unwrap();
+    let out = artuga(
+        dir.path(),
+        &[
+            "calibrate",
+            png,
+            "small.png",
+            png,
+            "--board",
+            "b/board.json",
+            "--out",
+            "cam.yaml",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("first image is"));
+    assert!(!dir.path().join("cam.yaml").exists());
+    // No board in any image.
+    let out = artuga(
+        dir.path(),
+        &["detect-board", "small.png", "--board", "b/board.json"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("found in none"));
 }

@@ -12,6 +12,8 @@ const VALID_TEXT: &str =
     "# name: t\n# bits: 3\n# codes: 2\n# min_distance: 3\n101010101\n111000111\n";
 const VALID_YAML: &str =
     "%YAML:1.0\nnmarkers: 2\nmarkersize: 3\nmarker_0: \"101010101\"\nmarker_1: \"111000111\"\n";
+const VALID_BOARD_YAML: &str = "%YAML:1.0\npattern: asymmetric_circles\ncols: 3\nrows: 5\nspacing_m: 0.02\ndiameter_m: 0.008\nmargin_m: 0.01\n";
+const VALID_BOARD_JSON: &str = "{\"pattern\": \"asymmetric_circles\", \"cols\": 3, \"rows\": 5, \"spacing_m\": 0.02, \"diameter_m\": 0.008}";
 const VALID_TOML: &str =
     "design = \"marker\"\ndict = \"4x4_50\"\nid = 3\nsize = \"50mm\"\nquiet-zone = 1\n";
 
@@ -47,6 +49,13 @@ proptest! {
         let text = mutate(VALID_TOML, at, len, &insert);
         let _ = config::design_of("c.toml", &text);
         let _ = config::parse::<MarkerParams>("c.toml", &text);
+    }
+
+    #[test]
+    fn board_files_never_panic(at in 0usize..200, len in 0usize..8, insert in "\\PC{0,8}", text in "\\PC{0,120}") {
+        let _ = artuga::board::files::parse("b.yaml", &mutate(VALID_BOARD_YAML, at, len, &insert));
+        let _ = artuga::board::files::parse("b.json", &mutate(VALID_BOARD_JSON, at, len, &insert));
+        let _ = artuga::board::files::parse("b", &text);
     }
 
     #[test]

@@ -286,9 +286,9 @@ fn propagated_threshold(image: &Gray8, min_contrast: u8) -> Binary {
     let (tw, th) = (ex.tiles_x, ex.tiles_y);
     let mut limit = vec![-1i16; tw * th];
     let mut queue = VecDeque::new();
-    for i in 0..tw * th {
-        if ex.max[i] - ex.min[i] >= min_contrast {
-            limit[i] = ((u16::from(ex.min[i]) + u16::from(ex.max[i])) / 2) as i16;
+    for (i, (l, (&lo, &hi))) in limit.iter_mut().zip(ex.min.iter().zip(&ex.max)).enumerate() {
+        if hi - lo >= min_contrast {
+            *l = ((u16::from(lo) + u16::from(hi)) / 2) as i16;
             queue.push_back(i);
         }
     }

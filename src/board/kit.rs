@@ -275,7 +275,7 @@ impl BoardKit {
                 message: "a disc does not fit the aluminium sheet".to_string(),
             });
         }
-        if self.board.rows() % 2 == 0 {
+        if self.board.rows().is_multiple_of(2) {
             out.push(Finding {
                 rule: "even-rows",
                 severity: Severity::Warning,

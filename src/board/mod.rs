@@ -73,7 +73,7 @@ impl CircleBoard {
                 format!("{rows} is out of range; allowed 3..=128 rows"),
             ));
         }
-        if rows % 2 == 0 && !allow_even_rows {
+        if rows.is_multiple_of(2) && !allow_even_rows {
             return Err(Error::invalid(
                 "rows",
                 format!(

@@ -531,13 +531,12 @@ fn check_uncertainty(c: &Calibration) -> Result<(), Error> {
             ));
         }
     }
-    for i in 4..9 {
-        if !c.std_dev[i].is_finite() {
+    for (name, s) in INTRINSIC_NAMES.iter().zip(c.std_dev).skip(4) {
+        if !s.is_finite() {
             return Err(Error::invalid(
-                INTRINSIC_NAMES[i],
+                name,
                 format!(
-                    "the views do not determine {}: cover the image corners, or use --model pinhole-k3",
-                    INTRINSIC_NAMES[i]
+                    "the views do not determine {name}: cover the image corners, or use --model pinhole-k3"
                 ),
             ));
         }
