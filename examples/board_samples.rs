@@ -6,7 +6,9 @@
 //! distortion, heat spread of 6 mm cork, NETD 0.2 K, white-hot), 18 views each at
 //! [`artuga::calibrate::calibration_poses`]; `OUT/{visual,thermal}/camera.yaml` (the true
 //! cameras, OpenCV YAML) and `OUT/truth.json` (the true cameras and every view's projected
-//! circle centres).
+//! circle centres). `OUT/stereo/{visual,thermal}_NN.png`: 8 simultaneous pairs of the board as
+//! built seen by both cameras, the thermal one at `stereo.b_from_a` in `truth.json` from the
+//! visual one.
 
 use artuga::board::{BoardTarget, CircleBoard};
 use artuga::calibrate::calibration_poses;
@@ -90,6 +92,49 @@ fn main() {
             }),
         );
     }
+    // Stereo pairs: the thermal camera 6 cm right of the visual one, turned by about 1.5°.
+    let b_from_a = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(-0.06, 0.004, 0.002),
+        nalgebra::UnitQuaternion::from_euler_angles(
+            0.8f64.to_radians(),
+            -1.5f64.to_radians(),
+            0.3f64.to_radians(),
+        ),
+    );
+    let stereo = out.join("stereo");
+    std::fs::create_dir_all(&stereo).expect("folder");
+    let built = BoardTarget {
+        board: board.clone(),
+        as_built: true,
+    };
+    let (ra, rb) = (
+        Renderer::new(visual).expect("camera"),
+        Renderer::new(thermal).expect("camera"),
+    );
+    for (k, pose) in calibration_poses(8, 1.2).iter().enumerate() {
+        let scene = VisualScene {
+            noise_sigma: 1.0,
+            ..VisualScene::default()
+        };
+        let ia = ra.visual(&built, pose, &scene, k as u64).expect("render").0;
+        let pb = artuga::camera::CameraFromTarget(b_from_a * pose.0);
+        let thermal_scene = ThermalScene {
+            netd_k: 0.2,
+            ..ThermalScene::default()
+        };
+        let ib = match rb.thermal(&built, &pb, &thermal_scene, k as u64).expect("render").0 {
+            ThermalImage::Display(g) => g,
+            _ => unreachable!("the default thermal output is 8-bit"),
+        };
+        std::fs::write(stereo.join(format!("visual_{k:02}.png")), ia.to_png()).expect("write");
+        std::fs::write(stereo.join(format!("thermal_{k:02}.png")), ib.to_png()).expect("write");
+    }
+    let r = b_from_a.rotation.scaled_axis();
+    let t = b_from_a.translation.vector;
+    truth.insert(
+        "stereo".to_string(),
+        serde_json::json!({"b_from_a": {"rvec": [r.x, r.y, r.z], "tvec": [t.x, t.y, t.z]}, "pairs": 8}),
+    );
     std::fs::write(
         out.join("truth.json"),
         serde_json::to_vec_pretty(&truth).expect("JSON"),

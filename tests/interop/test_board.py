@@ -130,6 +130,30 @@ def test_opencv_calibrates_our_centres_to_our_camera(samples, tmp_path, modality
         assert abs(ours["cy"] - ref["cy"]) < 1.0
         assert abs(ours["distortion"][0] - ref["k1"]) < 0.01
     assert report["rms_px"] < 0.15
+    # `artuga detect --camera` reads both files calibrate wrote.
+    for camera_file in (out, tmp_path / "cam.ros.yaml"):
+        run_artuga("detect", files[0], "--dict", "4x4_50", "--camera", camera_file, "--length", "0.1")
+
+
+def test_calibrate_extrinsic_recovers_the_stereo_transform(samples, tmp_path):
+    truth = json.loads((samples / "truth.json").read_text())["stereo"]
+    pairs = truth["pairs"]
+    out = tmp_path / "extrinsic.json"
+    run_artuga("calibrate-extrinsic", "--board", samples / "board.json",
+               "--camera-a", samples / "visual" / "camera.yaml",
+               "--camera-b", samples / "thermal" / "camera.yaml",
+               "--images-a", *[samples / "stereo" / f"visual_{k:02}.png" for k in range(pairs)],
+               "--images-b", *[samples / "stereo" / f"thermal_{k:02}.png" for k in range(pairs)],
+               "--out", out)
+    got = json.loads(out.read_text())
+    r_true, _ = cv2.Rodrigues(np.array(truth["b_from_a"]["rvec"]))
+    r_got, _ = cv2.Rodrigues(np.array(got["rvec"]))
+    angle = math.degrees(np.linalg.norm(cv2.Rodrigues(r_got.T @ r_true)[0]))
+    dt = np.linalg.norm(np.array(got["tvec"]) - np.array(truth["b_from_a"]["tvec"]))
+    print(f"extrinsic from {len(got['pairs_used'])} pairs: {dt * 1000:.3f} mm, {angle:.4f} deg, RMS {got['rms_px']:.3f} px")
+    # The tolerances: 1 mm and 0.1 degree.
+    assert dt < 0.001 and angle < 0.1
+    assert np.allclose(np.array(got["matrix"])[:3, 3], got["tvec"])
 
 
 def test_the_board_kit_reads_back_in_ezdxf_and_trimesh(tmp_path):
