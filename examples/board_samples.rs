@@ -122,7 +122,11 @@ fn main() {
             netd_k: 0.2,
             ..ThermalScene::default()
         };
-        let ib = match rb.thermal(&built, &pb, &thermal_scene, k as u64).expect("render").0 {
+        let ib = match rb
+            .thermal(&built, &pb, &thermal_scene, k as u64)
+            .expect("render")
+            .0
+        {
             ThermalImage::Display(g) => g,
             _ => unreachable!("the default thermal output is 8-bit"),
         };

@@ -649,3 +649,39 @@ fn calibration_refuses_too_few_views_and_mixed_sizes() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("found in none"));
 }
+
+#[test]
+fn the_board_template_gives_the_default_board() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = repo("templates/board-4x11.toml");
+    assert!(
+        artuga(dir.path(), &["make", "--config", &template, "--out", "t"])
+            .status
+            .success()
+    );
+    assert!(
+        artuga(dir.path(), &["make", "board", "--out", "f"])
+            .status
+            .success()
+    );
+    for name in ["board.json", "cork.dxf", "board-4x11.pdf", "bom.json"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("t").join(name)).unwrap(),
+            std::fs::read(dir.path().join("f").join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    // A flag overrides the template.
+    let out = artuga(
+        dir.path(),
+        &[
+            "make", "board", "--config", &template, "--rows", "9", "--out", "g",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("g/board-4x9.pdf").exists());
+}
