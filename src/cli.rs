@@ -63,6 +63,8 @@ pub enum MakeDesign {
     Artuga(Box<ArtugaArgs>),
     /// The asymmetric circle calibration board: print files, board.json/yaml, heated-bed kit.
     Board(Box<BoardArgs>),
+    /// The spatial marker array: pose table, body and plate models, film cut files, visibility.
+    Array(ArrayArgs),
 }
 
 /// Flags shared by every printed design; each is also a template key of the same name.
@@ -224,6 +226,26 @@ pub struct BoardArgs {
     /// Treat design-rule warnings as errors.
     #[arg(long)]
     pub strict: bool,
+}
+
+/// Flags of `make array`; the markers come from a template (`--config`, `[[marker]]` tables).
+#[derive(Debug, Args)]
+pub struct ArrayArgs {
+    /// Footprint of the envelope WxD [default: 500x500mm].
+    #[arg(long)]
+    pub footprint: Option<String>,
+    /// Height of the envelope [default: 126mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub height: Option<String>,
+    /// Dictionary of the markers [default: 4x4_50].
+    #[arg(long)]
+    pub dict: Option<String>,
+    /// Formats: svg, pdf, dxf (per-face film and print), stl [default: all].
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Largest entrance angle in degrees at which a marker counts as visible [default: 75].
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_entrance: Option<f64>,
 }
 
 /// `artuga detect-board IMG... --board board.json [--json]`.

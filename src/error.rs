@@ -74,9 +74,9 @@ impl Error {
     }
 
     /// Shorthand for [`Error::Invalid`].
-    pub fn invalid(field: &str, message: impl Into<String>) -> Error {
+    pub fn invalid(field: impl AsRef<str>, message: impl Into<String>) -> Error {
         Error::Invalid {
-            field: field.to_string(),
+            field: field.as_ref().to_string(),
             message: message.into(),
         }
     }

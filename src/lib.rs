@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod array;
 pub mod board;
 pub mod calibrate;
 pub mod camera;

@@ -209,6 +209,7 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
         Some(MakeDesign::Sheet(_)) => Some(DesignKind::Sheet),
         Some(MakeDesign::Artuga(_)) => Some(DesignKind::Artuga),
         Some(MakeDesign::Board(_)) => Some(DesignKind::Board),
+        Some(MakeDesign::Array(_)) => Some(DesignKind::Array),
         None => template(&args, None)?.map(|t| t.2),
     };
     let (made, default_dir): (Made, PathBuf) = match kind {
@@ -251,6 +252,26 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
             let made = make::board::make(&p)?;
             let dir = PathBuf::from("out").join(format!("board-{}x{}", p.cols, p.rows));
             (made, dir)
+        }
+        Some(DesignKind::Array) => {
+            let mut spec: artuga::array::ArraySpec = match template(&args, Some(DesignKind::Array))?
+            {
+                Some((path, text, _)) => config::parse(&path, &text)?,
+                None => artuga::array::ArraySpec::default(),
+            };
+            if let Some(MakeDesign::Array(f)) = &args.design {
+                overlay(&mut spec.footprint, &f.footprint);
+                overlay(&mut spec.height, &f.height);
+                overlay(&mut spec.dict, &f.dict);
+                overlay(&mut spec.max_entrance, &f.max_entrance);
+                if let Some(format) = &f.format {
+                    spec.format = make::FormatList::Text(format.clone());
+                }
+            }
+            (
+                make::array::make(&spec)?,
+                PathBuf::from("out").join("array"),
+            )
         }
         Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),
     };

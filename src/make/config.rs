@@ -14,6 +14,8 @@ pub enum DesignKind {
     Artuga,
     /// `artuga make board` (the circle calibration board).
     Board,
+    /// `artuga make array` (the spatial marker array).
+    Array,
     /// `artuga make` (the default kit).
     Kit,
 }
@@ -54,6 +56,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
         Some(toml::Value::String(s)) if s == "kit" => Ok(DesignKind::Kit),
         Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
         Some(toml::Value::String(s)) if s == "board" => Ok(DesignKind::Board),
+        Some(toml::Value::String(s)) if s == "array" => Ok(DesignKind::Array),
         Some(other) => {
             let at = text.find("design").unwrap_or(0);
             let (line, column) = line_column(text, at);
@@ -62,7 +65,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
                 line,
                 column,
                 message: format!(
-                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"board\", \"kit\""
+                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"board\", \"array\", \"kit\""
                 ),
             })
         }

@@ -2,8 +2,8 @@
 //!
 //! The ArTuga paper's marker (`4x4_50` id 0, 220 mm) as print files in `marker/` and as the
 //! multi-material fabrication kit in `artuga/`, and the 4 × 11 asymmetric circle board (30 mm
-//! spacing, 12 mm circles) with its heated-bed kit in `board/`; the spatial array joins it as
-//! its issue lands.
+//! spacing, 12 mm circles) with its heated-bed kit in `board/`, and the spatial-array paper's
+//! array (nine markers on a 500 × 500 × 126 mm body) with its pose table in `array/`.
 
 use super::{Made, marker};
 use crate::error::Error;
@@ -22,9 +22,10 @@ pub fn make() -> Result<Made, Error> {
     let print = marker::make(&default_marker())?.in_folder("marker");
     let kit = super::artuga::make(&ArtugaParams::default())?.in_folder("artuga");
     let board = super::board::make(&super::board::BoardParams::default())?.in_folder("board");
+    let array = super::array::make(&crate::array::ArraySpec::default())?.in_folder("array");
     let mut files = print.files;
     let mut designs = print.designs;
-    for part in [kit, board] {
+    for part in [kit, board, array] {
         files.extend(part.files);
         designs.extend(part.designs);
     }

@@ -5,6 +5,7 @@
 //! command line say the same thing. [`config`] reads templates; [`marker`], [`sheet`] and
 //! [`kit`] build the files.
 
+pub mod array;
 pub mod artuga;
 pub mod board;
 pub mod config;
