@@ -21,6 +21,8 @@ pub enum Command {
     Detect(DetectArgs),
     /// Find the asymmetric circle board in images (centres in OpenCV's order).
     DetectBoard(DetectBoardArgs),
+    /// The camera's pose in the spatial array's frame from the markers it sees.
+    Track(TrackArgs),
     /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
     Calibrate(CalibrateArgs),
     /// Calibrate the transform between two calibrated cameras from simultaneous board images.
@@ -263,6 +265,32 @@ pub struct DetectBoardArgs {
     /// Report the raw blob centroids (OpenCV's kind of centre), without the perspective correction.
     #[arg(long)]
     pub raw: bool,
+    /// One JSON array on stdout, one object per image.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `artuga track IMG... --array array.json --camera cam.yaml [--method joint|average] [--json]`.
+#[derive(Debug, Args)]
+pub struct TrackArgs {
+    /// Images: PNG, JPEG, TIFF, PGM.
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The array: our array.json or an ArUco MarkerMap YAML (aruco_bc_markers, metres).
+    #[arg(long)]
+    pub array: PathBuf,
+    /// Camera file (OpenCV YAML or ROS camera_info YAML).
+    #[arg(long)]
+    pub camera: PathBuf,
+    /// joint (one PnP over all corners, default) or average (the paper's mean with the 15 % check).
+    #[arg(long, default_value = "joint")]
+    pub method: String,
+    /// The average method's sanity fraction [default: 0.15].
+    #[arg(long, default_value_t = 0.15)]
+    pub sanity: f64,
+    /// Dictionary, when the array file does not name one ArUco/OpenCV knows.
+    #[arg(long)]
+    pub dict: Option<String>,
     /// One JSON array on stdout, one object per image.
     #[arg(long)]
     pub json: bool,

@@ -20,6 +20,7 @@ pub mod pose;
 pub mod print;
 pub mod render;
 pub mod solid;
+pub mod track;
 pub mod units;
 
 pub use error::Error;

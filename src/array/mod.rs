@@ -206,6 +206,25 @@ impl ArrayMarker {
     }
 }
 
+/// M_{c,g} of a camera at `position` (g, metres) looking at `target`, image x horizontal and
+/// y pointing down (OpenCV's camera frame); straight-down views take image y along −y of g.
+pub fn look_at(position: &Point3<f64>, target: &Point3<f64>) -> Isometry3<f64> {
+    let z = (target - position).normalize();
+    let side = z.cross(&Vector3::z());
+    let x = if side.norm() > 1e-9 {
+        side.normalize()
+    } else {
+        Vector3::x()
+    };
+    let y = z.cross(&x);
+    let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Isometry3::from_parts(
+        Translation3::from(position.coords),
+        UnitQuaternion::from_rotation_matrix(&r),
+    )
+    .inverse()
+}
+
 /// The rotation of a marker frame in g for an azimuth and tilt (radians).
 pub fn marker_rotation(azimuth: f64, tilt: f64) -> UnitQuaternion<f64> {
     let (sp, cp) = azimuth.sin_cos();
@@ -473,6 +492,26 @@ impl MarkerArray {
     /// The 4×4 matrix of an isometry.
     pub fn matrix(m: &Isometry3<f64>) -> Matrix4<f64> {
         m.to_homogeneous()
+    }
+
+    /// The markers as render targets seen from M_{c,g} (camera from array), each with the
+    /// brightness `gain(marker, M_{c,mi})` (1 for a plain print; a retroreflector's return).
+    pub fn placed<'a>(
+        &'a self,
+        c_from_g: &Isometry3<f64>,
+        gain: &dyn Fn(&ArrayMarker, &Isometry3<f64>) -> f64,
+    ) -> Vec<crate::render::Placed<'a>> {
+        self.markers
+            .iter()
+            .map(|m| {
+                let pose = c_from_g * m.g_from_marker;
+                crate::render::Placed {
+                    target: &m.marker,
+                    pose: crate::camera::CameraFromTarget(pose),
+                    gain: gain(m, &pose),
+                }
+            })
+            .collect()
     }
 
     /// The marker with `id` (of any dictionary), if any.

@@ -7,7 +7,7 @@
 //! on the reprojection errors in both images, after removing each circle's perspective bias
 //! through the current solution.
 
-use super::{Problem, pose_from};
+use super::pose_from;
 use crate::board::CircleBoard;
 use crate::board::detect::perspective_bias;
 use crate::camera::{Camera, CameraFromTarget};
@@ -35,41 +35,16 @@ pub fn board_pose(
         .map(|c| camera.pixel_to_normalized(*c))
         .collect();
     let h = super::homography::fit_homography(&plane, &normalised)?;
-    let start = super::initial_pose(&h, &nalgebra::Matrix3::identity())?;
-    let c = camera;
-    let mut problem = Problem {
-        object: &object,
-        observed: vec![centres.to_vec()],
-        width: c.width,
-        height: c.height,
-        intrinsics: [
-            c.fx,
-            c.fy,
-            c.cx,
-            c.cy,
-            c.distortion[0],
-            c.distortion[1],
-            c.distortion[2],
-            c.distortion[3],
-            c.distortion[4],
-        ],
-        free: Vec::new(),
-        poses: start.to_vec(),
-    };
-    for pass in 0..2 {
-        if pass == 1 {
-            let pose = pose_from(&problem.poses);
-            let bias = perspective_bias(board, &|p| {
-                camera.project(&pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
-            });
-            problem.observed[0] = centres.iter().zip(&bias).map(|(o, b)| o - b).collect();
-        }
-        let (solved, _) = LevenbergMarquardt::new().minimize(problem);
-        problem = solved;
-    }
-    let r = problem.residuals()?;
-    let rms = (r.norm_squared() / object.len() as f64).sqrt();
-    Some((CameraFromTarget(pose_from(&problem.poses)), rms))
+    let start = pose_from(&super::initial_pose(&h, &nalgebra::Matrix3::identity())?);
+    let first = super::refine_pose(camera, &object, centres, &start)?;
+    // Second pass on the centres with the circles' perspective bias removed.
+    let bias = perspective_bias(board, &|p| {
+        camera.project(&first.pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
+    });
+    let corrected: Vec<Point2<f64>> = centres.iter().zip(&bias).map(|(o, b)| o - b).collect();
+    let fit = super::refine_pose(camera, &object, &corrected, &first.pose)?;
+    let rms = (fit.residuals.norm_squared() / object.len() as f64).sqrt();
+    Some((CameraFromTarget(fit.pose), rms))
 }
 
 /// The result of an extrinsic calibration.

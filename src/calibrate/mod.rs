@@ -239,6 +239,74 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
+/// A camera pose fitted to 3D–2D correspondences.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseFit {
+    /// M_{camera,object}.
+    pub pose: Isometry3<f64>,
+    /// Reprojection residuals (px), x and y per point.
+    pub residuals: DVector<f64>,
+    /// Covariance of (rvec, tvec) of the pose, σ²(JᵀJ)⁻¹ with σ² = SSR / (2n − 6); `None` when
+    /// singular or with too few points.
+    pub covariance: Option<nalgebra::Matrix6<f64>>,
+}
+
+/// Refines M_{camera,object} from `start` by Levenberg–Marquardt on the reprojection error
+/// through `camera` (intrinsics fixed); `None` if it diverges (a point behind the camera).
+pub fn refine_pose(
+    camera: &Camera,
+    object: &[Point3<f64>],
+    image: &[Point2<f64>],
+    start: &Isometry3<f64>,
+) -> Option<PoseFit> {
+    if object.len() != image.len() || object.len() < 3 {
+        return None;
+    }
+    let c = camera;
+    let r = start.rotation.scaled_axis();
+    let t = start.translation.vector;
+    let problem = Problem {
+        object,
+        observed: vec![image.to_vec()],
+        width: c.width,
+        height: c.height,
+        intrinsics: [
+            c.fx,
+            c.fy,
+            c.cx,
+            c.cy,
+            c.distortion[0],
+            c.distortion[1],
+            c.distortion[2],
+            c.distortion[3],
+            c.distortion[4],
+        ],
+        free: Vec::new(),
+        poses: vec![r.x, r.y, r.z, t.x, t.y, t.z],
+    };
+    let (problem, _) = LevenbergMarquardt::new().minimize(problem);
+    let residuals = problem.residuals()?;
+    if residuals.iter().any(|v| v.abs() >= 1e3) {
+        return None;
+    }
+    let dof = residuals.len() as f64 - 6.0;
+    let covariance = if dof > 0.0 {
+        problem.jacobian().and_then(|j| {
+            let sigma2 = residuals.norm_squared() / dof;
+            let jtj = j.transpose() * &j;
+            let m6 = nalgebra::Matrix6::from_iterator(jtj.iter().copied());
+            m6.try_inverse().map(|inv| inv * sigma2)
+        })
+    } else {
+        None
+    };
+    Some(PoseFit {
+        pose: pose_from(&problem.poses),
+        residuals,
+        covariance,
+    })
+}
+
 /// Zhang-style initial focal lengths with the principal point at (cx, cy).
 fn initial_focal(homographies: &[Matrix3<f64>], cx: f64, cy: f64) -> Option<(f64, f64)> {
     let shift = Matrix3::new(1.0, 0.0, -cx, 0.0, 1.0, -cy, 0.0, 0.0, 1.0);

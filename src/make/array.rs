@@ -230,7 +230,7 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
             if has("pdf") {
                 out.push(file(
                     format!("print-{stem}.pdf"),
-                    export::pdf::to_pdf(&sheet.title, &[sheet.clone()]),
+                    export::pdf::to_pdf(&sheet.title, std::slice::from_ref(&sheet)),
                     Format::Pdf,
                     FileRole::Print,
                     None,

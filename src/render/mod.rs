@@ -65,7 +65,7 @@ use thiserror::Error;
 
 pub use crate::image::Gray8;
 pub use thermal::{Palette, ThermalImage, ThermalOutput, ThermalScene};
-pub use visual::{Glare, VisualScene};
+pub use visual::{Glare, Placed, VisualScene};
 
 /// Largest supersampling factor (k × k samples per pixel).
 pub const MAX_SUPERSAMPLING: u32 = 16;

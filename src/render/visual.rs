@@ -200,13 +200,60 @@ impl Renderer {
             Some(b) => Background::PerPixel(b),
             None => Background::Constant(scene.background_reflectance),
         };
-        let mut values = self.coverage_image(
+        let values = self.coverage_image(
             target,
             pose,
             scene.supersampling,
             &|s| scene.reflectance(s),
             background,
         )?;
+        let image = self.finish_visual(values, scene, seed);
+        Ok((image, truth(&camera, target, pose)))
+    }
+
+    /// Renders several planar targets, each at its own pose and with its own brightness
+    /// `gain` (e.g. a retroreflector's return), in the visual `scene`: painted far to near by
+    /// the depth of their centres, which is exact when no target hides part of another (the
+    /// faces of a convex body). Targets seen from behind are skipped. Returns the image and one
+    /// truth per target, in input order.
+    pub fn visual_planes(
+        &self,
+        planes: &[Placed<'_>],
+        scene: &VisualScene,
+        seed: u64,
+    ) -> Result<(Gray8, Vec<RenderTruth>), RenderError> {
+        scene.validate()?;
+        let camera = *self.camera();
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let mut values = match scene.clutter {
+            0 => vec![scene.background_reflectance; w * h],
+            n => clutter_background(w, h, n, seed),
+        };
+        let mut order: Vec<usize> = (0..planes.len()).collect();
+        let depth = |i: usize| planes[i].pose.tvec().z;
+        order.sort_by(|&a, &b| depth(b).total_cmp(&depth(a)));
+        for i in order {
+            let p = &planes[i];
+            values = self.coverage_image(
+                p.target,
+                &p.pose,
+                scene.supersampling,
+                &|s| scene.reflectance(s) * p.gain,
+                Background::PerPixel(&values),
+            )?;
+        }
+        let image = self.finish_visual(values, scene, seed);
+        let truths = planes
+            .iter()
+            .map(|p| truth(&camera, p.target, &p.pose))
+            .collect();
+        Ok((image, truths))
+    }
+
+    /// Blur, illumination, glare, noise and 8-bit quantisation of a reflectance image.
+    fn finish_visual(&self, mut values: Vec<f64>, scene: &VisualScene, seed: u64) -> Gray8 {
+        let camera = *self.camera();
+        let (w, h) = (camera.width as usize, camera.height as usize);
         gaussian_blur(&mut values, w, h, scene.blur_sigma_px);
         let gain = 255.0 * scene.illumination;
         for v in values.iter_mut() {
@@ -239,13 +286,22 @@ impl Renderer {
             .iter()
             .map(|v| v.round().clamp(0.0, 255.0) as u8)
             .collect();
-        let image = Gray8 {
+        Gray8 {
             width: camera.width,
             height: camera.height,
             data,
-        };
-        Ok((image, truth(&camera, target, pose)))
+        }
     }
+}
+
+/// A target placed in a multi-target scene ([`Renderer::visual_planes`]).
+pub struct Placed<'a> {
+    /// The target.
+    pub target: &'a dyn Target,
+    /// M_{camera,target}.
+    pub pose: CameraFromTarget,
+    /// Brightness factor applied to its reflectances (1 = as the scene says).
+    pub gain: f64,
 }
 
 /// Renders `target` seen by `camera` at `pose` in the visual `scene` (builds a [`Renderer`];

@@ -1,0 +1,170 @@
+//! The spatial array: pose-table consistency with the body model, and the trackers on renders
+//! of the default array.
+
+use artuga::array::files::{MapMarker, parse_map, to_json};
+use artuga::array::visibility::viewpoint;
+use artuga::array::{ArraySpec, MarkerArray, body, look_at};
+use artuga::camera::Camera;
+use artuga::detect::{DetectorConfig, detect};
+use artuga::render::{Renderer, VisualScene};
+use artuga::track::{Method, TrackConfig, track};
+use nalgebra::{Isometry3, Point3};
+
+fn array() -> MarkerArray {
+    MarkerArray::new(&ArraySpec::default()).unwrap()
+}
+
+fn map(a: &MarkerArray) -> Vec<MapMarker> {
+    parse_map("array.json", &String::from_utf8(to_json(a)).unwrap())
+        .unwrap()
+        .0
+}
+
+/// The paper's camera: 752 × 480, 64° horizontal field of view.
+fn camera() -> Camera {
+    Camera::from_hfov(752, 480, 64.0).unwrap()
+}
+
+#[test]
+fn corners_from_the_pose_table_lie_on_the_body_faces() {
+    use parry3d::query::PointQuery;
+    let a = array();
+    let mesh = body::body_mesh(&a);
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|p| parry3d::math::Point::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    let trimesh = parry3d::shape::TriMesh::new(vertices, mesh.triangles.clone()).unwrap();
+    let identity = parry3d::math::Isometry::identity();
+    let mut worst: f64 = 0.0;
+    for m in &a.markers {
+        let inverse = m.marker_from_g() * m.g_from_marker;
+        assert!((inverse.to_homogeneous() - nalgebra::Matrix4::identity()).norm() < 1e-12);
+        // The marker is the plate's outer face: one plate thickness out from its body face.
+        for c in m.plate_corners_g().iter().chain(m.corners_g().iter()) {
+            let on_face = (c.coords * 1000.0) - m.normal() * a.plate_thickness_mm;
+            let q = parry3d::math::Point::new(on_face.x as f32, on_face.y as f32, on_face.z as f32);
+            let d = f64::from(trimesh.distance_to_point(&identity, &q, false));
+            worst = worst.max(d);
+        }
+    }
+    println!("largest corner-to-face distance {worst:.5} mm");
+    // f32 geometry of parry3d at 250 mm: ~3e-5 mm resolution; the bound is 0.01 mm.
+    assert!(worst < 0.01, "{worst} mm");
+}
+
+fn views() -> Vec<(Point3<f64>, Isometry3<f64>)> {
+    let target = Point3::new(0.0, 0.0, 0.06);
+    (0..20)
+        .map(|k| {
+            let elevation = [30.0, 45.0, 60.0, 75.0][k % 4];
+            let azimuth = 18.0 * k as f64 + 5.0;
+            let c = viewpoint(1.0, elevation, azimuth) + target.coords;
+            (c, look_at(&c, &target))
+        })
+        .collect()
+}
+
+/// Renders the 20 views with `cam` (noise σ = 1 DN), tracks with both methods; returns the
+/// worst position error of each (m) and the markers per image.
+fn round_trip(cam: Camera) -> (f64, f64, f64) {
+    let a = array();
+    let m = map(&a);
+    let renderer = Renderer::new(cam).unwrap();
+    let dictionary = artuga::dictionary::builtin("4x4_50").unwrap();
+    let scene = VisualScene {
+        noise_sigma: 1.0,
+        ..VisualScene::default()
+    };
+    let (mut worst_joint, mut worst_average): (f64, f64) = (0.0, 0.0);
+    let mut markers_seen = 0;
+    for (k, (position, c_from_g)) in views().iter().enumerate() {
+        let planes = a.placed(c_from_g, &|_, _| 1.0);
+        let (image, _) = renderer.visual_planes(&planes, &scene, k as u64).unwrap();
+        let found = detect(&image, &dictionary, &DetectorConfig::default());
+        assert!(!found.is_empty(), "view {k}: no marker found");
+        markers_seen += found.len();
+        for (method, worst) in [
+            (Method::Joint, &mut worst_joint),
+            (Method::Average, &mut worst_average),
+        ] {
+            let config = TrackConfig {
+                method,
+                ..TrackConfig::default()
+            };
+            let r = track(&found, &m, &cam, &config).expect("a pose");
+            assert!(
+                !r.failed_sanity,
+                "view {k}: {method:?} failed the sanity check"
+            );
+            *worst = worst.max((r.camera_position() - position).norm());
+        }
+    }
+    (worst_joint, worst_average, markers_seen as f64 / 20.0)
+}
+
+#[test]
+fn both_trackers_recover_the_camera_at_one_metre() {
+    let (joint, average, per_image) = round_trip(Camera::visual_preset());
+    println!(
+        "visual preset, 20 views at 1 m: {per_image:.2} markers per image; worst error joint {:.2} mm, average {:.2} mm",
+        joint * 1000.0,
+        average * 1000.0
+    );
+    // The bound: 5 mm at 1 m, both methods.
+    assert!(joint < 0.005 && average < 0.005);
+}
+
+#[test]
+fn the_joint_tracker_meets_the_bound_with_the_papers_camera() {
+    let (joint, average, per_image) = round_trip(camera());
+    // Reported, not bounded: the paper's averaging of single-marker poses, whose error at this
+    // resolution is dominated by the 77 and 90 mm markers (~45 px sides).
+    println!(
+        "752x480 64 deg, 20 views at 1 m: {per_image:.2} markers per image; worst error joint {:.2} mm, average {:.2} mm",
+        joint * 1000.0,
+        average * 1000.0
+    );
+    assert!(joint < 0.005);
+}
+
+#[test]
+fn a_corrupted_marker_fails_the_sanity_check_and_is_dropped_by_the_joint_method() {
+    let a = array();
+    let m = map(&a);
+    let cam = camera();
+    let renderer = Renderer::new(cam).unwrap();
+    let dictionary = artuga::dictionary::builtin("4x4_50").unwrap();
+    let (position, c_from_g) = views()[2];
+    let planes = a.placed(&c_from_g, &|_, _| 1.0);
+    let (image, _) = renderer
+        .visual_planes(&planes, &VisualScene::default(), 9)
+        .unwrap();
+    let mut found = detect(&image, &dictionary, &DetectorConfig::default());
+    assert!(found.len() >= 3, "{} markers", found.len());
+    // Corrupt one marker: its corners read one place round (its pose turns by 90°).
+    found[0].corners.rotate_left(1);
+    let average = track(
+        &found,
+        &m,
+        &cam,
+        &TrackConfig {
+            method: Method::Average,
+            ..TrackConfig::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        average.failed_sanity,
+        "the corrupted frame passed the 15 % check"
+    );
+    let joint = track(&found, &m, &cam, &TrackConfig::default()).unwrap();
+    assert!(
+        joint.rejected.iter().any(|(id, _)| *id == found[0].id),
+        "{:?}",
+        joint.rejected
+    );
+    let error = (joint.camera_position() - position).norm();
+    assert!(error < 0.005, "joint off by {:.1} mm", error * 1000.0);
+}
