@@ -685,3 +685,102 @@ fn the_board_template_gives_the_default_board() {
     );
     assert!(dir.path().join("g/board-4x9.pdf").exists());
 }
+
+/// Writes `text` as a template in a fresh folder and runs `make --config` on it there.
+fn refused_array(text: &str, needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a.toml"), text).unwrap();
+    let out = artuga(dir.path(), &["make", "--config", "a.toml", "--out", "o"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains(needle), "'{needle}' not in {stderr}");
+    assert!(!dir.path().join("o").exists(), "files written");
+}
+
+#[test]
+fn bad_arrays_are_refused_naming_the_marker() {
+    let head = "design = \"array\"\n";
+    refused_array(
+        &format!("{head}[[marker]]\nid = 1\nsize = \"90mm\"\ntilt = 90\n"),
+        "marker[0] (id 1).tilt",
+    );
+    refused_array(
+        &format!(
+            "{head}[[marker]]\nid = 1\nsize = \"90mm\"\nposition = [0, 0, 100]\n[[marker]]\nid = 1\nsize = \"50mm\"\nposition = [100, 0, 100]\n"
+        ),
+        "marker[1] (id 1).id",
+    );
+    refused_array(
+        &format!("{head}[[marker]]\nid = 1\nsize = \"90mm\"\nposition = [400, 0, 50]\n"),
+        "outside the 500 x 500 x 126 mm envelope",
+    );
+    refused_array(
+        &format!(
+            "{head}[[marker]]\nid = 1\nsize = \"90mm\"\ntilt = 60\nposition = [200, 0, 60]\n[[marker]]\nid = 2\nsize = \"90mm\"\ntilt = 60\nposition = [200, 10, 60]\n"
+        ),
+        "overlaps",
+    );
+    refused_array(&format!("{head}dict = \"5x5_9\"\n"), "unknown dictionary");
+    // Seen only head-on (within 1°), the tilted markers of the default array face no viewpoint
+    // of the 10° grid closely enough.
+    refused_array(&format!("{head}max-entrance = 1\n"), "never-visible");
+}
+
+#[test]
+fn make_array_writes_the_pose_table_and_track_needs_a_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(
+        dir.path(),
+        &["make", "array", "--out", "a", "--format", "stl"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let files = files_in(&dir.path().join("a"));
+    for f in [
+        "array.json",
+        "array.csv",
+        "array.yaml",
+        "markermap.yml",
+        "opencv_board.json",
+        "body.stl",
+        "assembly.stl",
+        "visibility.svg",
+        "visibility.json",
+    ] {
+        assert!(files.contains(&f.to_string()), "{f}: {files:?}");
+    }
+    let png = artuga::image::Gray8::filled(64, 48, 200).to_png();
+    std::fs::write(dir.path().join("x.png"), png).unwrap();
+    let out = artuga(
+        dir.path(),
+        &[
+            "track",
+            "x.png",
+            "--array",
+            "a/array.json",
+            "--camera",
+            "missing.yaml",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.yaml"));
+    let out = artuga(
+        dir.path(),
+        &[
+            "track",
+            "x.png",
+            "--array",
+            "a/array.json",
+            "--camera",
+            "c.yaml",
+            "--method",
+            "median",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("method"));
+}
