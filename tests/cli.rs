@@ -784,3 +784,34 @@ fn make_array_writes_the_pose_table_and_track_needs_a_camera() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("method"));
 }
+
+#[test]
+fn the_array_template_gives_the_default_array() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = repo("templates/array-paper.toml");
+    assert!(
+        artuga(
+            dir.path(),
+            &[
+                "make", "array", "--config", &template, "--out", "t", "--format", "stl"
+            ]
+        )
+        .status
+        .success()
+    );
+    assert!(
+        artuga(
+            dir.path(),
+            &["make", "array", "--out", "f", "--format", "stl"]
+        )
+        .status
+        .success()
+    );
+    for name in ["array.json", "markermap.yml", "body.stl"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("t").join(name)).unwrap(),
+            std::fs::read(dir.path().join("f").join(name)).unwrap(),
+            "{name}"
+        );
+    }
+}
