@@ -552,3 +552,60 @@ pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// `artuga experiment …`.
+pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
+    use artuga::experiment::{ArrayExperiment, array, boxplot, markdown};
+    use artuga::output::{FileRole, Format, OutputFile};
+    use std::io::IsTerminal;
+    let crate::cli::ExperimentCommand::Array {
+        images,
+        camera,
+        seed,
+        out,
+        force,
+    } = command;
+    let mut config = ArrayExperiment {
+        images,
+        seed,
+        ..ArrayExperiment::default()
+    };
+    if let Some(path) = &camera {
+        config.camera = read_camera("camera", path)?;
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
+    artuga::output::check_target(&dir, force)?;
+    let terminal = std::io::stderr().is_terminal();
+    let results = array(&config, &mut |done, total| {
+        if terminal {
+            eprint!("\r[{done}/{total}] positions");
+        }
+    })?;
+    if terminal {
+        eprintln!();
+    }
+    let md = markdown(&results, &config);
+    let mut json = serde_json::to_vec_pretty(&results).expect("JSON");
+    json.push(b'\n');
+    let svg = artuga::export::svg::to_svg(&boxplot(&results)).into_bytes();
+    let file = |path: &str, bytes: Vec<u8>, format| OutputFile {
+        path: path.into(),
+        bytes,
+        format,
+        role: FileRole::Report,
+        material: None,
+        units: Some("m".into()),
+    };
+    let files = [
+        file("results.md", md.clone().into_bytes(), Format::Txt),
+        file("results.json", json, Format::Json),
+        file("boxplot.svg", svg, Format::Svg),
+    ];
+    artuga::output::write_all(&dir, &files, force)?;
+    println!("{md}");
+    println!(
+        "wrote results.md, results.json, boxplot.svg to {}",
+        dir.display()
+    );
+    Ok(())
+}

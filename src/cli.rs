@@ -21,6 +21,11 @@ pub enum Command {
     Detect(DetectArgs),
     /// Find the asymmetric circle board in images (centres in OpenCV's order).
     DetectBoard(DetectBoardArgs),
+    /// The papers' experiments in simulation.
+    Experiment {
+        #[command(subcommand)]
+        command: ExperimentCommand,
+    },
     /// The camera's pose in the spatial array's frame from the markers it sees.
     Track(TrackArgs),
     /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
@@ -268,6 +273,29 @@ pub struct DetectBoardArgs {
     /// One JSON array on stdout, one object per image.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `artuga experiment …`.
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// The spatial-array paper's grid (Tab. 1) in darkness: both trackers, beside the paper's figures.
+    Array {
+        /// Images per position [default: 100, the paper's].
+        #[arg(long, default_value_t = 100)]
+        images: usize,
+        /// Camera file [default: 752x480, 64 deg horizontal field of view].
+        #[arg(long)]
+        camera: Option<PathBuf>,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder [default: out/experiment-array].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a folder that holds files.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 /// `artuga track IMG... --array array.json --camera cam.yaml [--method joint|average] [--json]`.

@@ -9,6 +9,7 @@ pub mod detect;
 pub mod dictionary;
 pub mod drawing;
 pub mod error;
+pub mod experiment;
 pub mod export;
 pub mod fabrication;
 pub mod geometry;

@@ -168,3 +168,50 @@ fn a_corrupted_marker_fails_the_sanity_check_and_is_dropped_by_the_joint_method(
     let error = (joint.camera_position() - position).norm();
     assert!(error < 0.005, "joint off by {:.1} mm", error * 1000.0);
 }
+
+/// The paper's experiment, two images per position (162 renders; the full run has 100): the
+/// issue's targets on the joint method, an estimate in group (h), and the paper's qualitative
+/// behaviour for the average method (its error grows with distance), which the joint method beats at 2.5 m.
+#[test]
+fn the_array_experiment_meets_its_targets() {
+    use artuga::experiment::{ArrayExperiment, array};
+    let config = ArrayExperiment {
+        images: 2,
+        ..ArrayExperiment::default()
+    };
+    let results = array(&config, &mut |_, _| {}).unwrap();
+    assert_eq!(results.len(), 9);
+    let median = |r: f64, joint: bool| {
+        let mut e: Vec<f64> = results
+            .iter()
+            .filter(|g| g.distance_m == r && g.label != "h")
+            .flat_map(|g| {
+                if joint {
+                    g.joint.errors_m.clone()
+                } else {
+                    g.average.errors_m.clone()
+                }
+            })
+            .collect();
+        e.sort_by(f64::total_cmp);
+        e[e.len() / 2]
+    };
+    let (j1, j25) = (median(1.0, true), median(2.5, true));
+    let (a1, a15, a25) = (median(1.0, false), median(1.5, false), median(2.5, false));
+    println!(
+        "joint median {:.1} / {:.1} mm at 1 / 2.5 m; average {:.1} / {:.1} / {:.1} mm at 1 / 1.5 / 2.5 m",
+        j1 * 1e3,
+        j25 * 1e3,
+        a1 * 1e3,
+        a15 * 1e3,
+        a25 * 1e3
+    );
+    assert!(j1 <= 0.005 && j25 <= 0.020);
+    let h = results.iter().find(|g| g.label == "h").unwrap();
+    assert!(!h.joint.errors_m.is_empty(), "no estimate in group (h)");
+    assert!(
+        a1 < a15 && a15 < a25,
+        "average error should grow with distance"
+    );
+    assert!(a25 > j25);
+}
