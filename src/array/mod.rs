@@ -96,6 +96,14 @@ pub struct ArraySpec {
     /// Largest entrance angle (degrees) at which a marker counts as visible. Default 75.
     #[serde(default = "default_entrance")]
     pub max_entrance: f64,
+    /// The visibility report's lowest elevation (degrees): the fewest markers seen from any
+    /// viewpoint at or above it is reported. Default 30.
+    #[serde(default = "default_min_elevation")]
+    pub min_elevation: f64,
+}
+
+fn default_min_elevation() -> f64 {
+    30.0
 }
 
 fn default_formats() -> crate::make::FormatList {

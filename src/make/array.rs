@@ -89,6 +89,12 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
             ),
         ));
     }
+    if !(spec.min_elevation.is_finite() && (0.0..=90.0).contains(&spec.min_elevation)) {
+        return Err(Error::invalid(
+            "min-elevation",
+            format!("{}° is out of range; allowed 0..=90°", spec.min_elevation),
+        ));
+    }
     let array = MarkerArray::new(spec)?;
     let azimuths: Vec<f64> = (0..36).map(|k| 10.0 * k as f64).collect();
     let map = analyse(
@@ -256,8 +262,8 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         "azimuths_deg": map.azimuths_deg,
         "counts": map.counts,
         "viewpoints_seeing_each_marker": array.markers.iter().zip(&map.seen_by).map(|(m, n)| serde_json::json!({"id": m.marker.id(), "face": m.face, "viewpoints": n})).collect::<Vec<_>>(),
-        "minimum_visible_above_30_deg": map.minimum_above(30.0),
-        "minimum_visible_above_10_deg": map.minimum_above(10.0),
+        "min_elevation_deg": spec.min_elevation,
+        "minimum_visible_at_or_above_min_elevation": map.minimum_above(spec.min_elevation),
     });
     let mut vbytes = serde_json::to_vec_pretty(&visibility).expect("JSON");
     vbytes.push(b'\n');
@@ -290,7 +296,8 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
                     "face": m.face, "azimuth_deg": m.azimuth_deg, "tilt_deg": m.tilt_deg,
                     "position_mm": [c.x * 1000.0, c.y * 1000.0, c.z * 1000.0], "placed_automatically": m.placed})
             }).collect::<Vec<_>>(),
-            "minimum_visible_above_30_deg": map.minimum_above(30.0),
+            "min_elevation_deg": spec.min_elevation,
+            "minimum_visible_at_or_above_min_elevation": map.minimum_above(spec.min_elevation),
             "formats": formats,
         },
     });

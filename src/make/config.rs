@@ -46,9 +46,28 @@ pub fn read(path: &str) -> Result<String, Error> {
     })
 }
 
+/// Whether a template is JSON (its first non-blank character is `{`) rather than TOML.
+fn is_json(text: &str) -> bool {
+    text.trim_start().starts_with('{')
+}
+
+/// A JSON template as a TOML table (same keys), or its parse error with line and column.
+fn json_table(path: &str, text: &str) -> Result<toml::Table, Error> {
+    serde_json::from_str::<toml::Table>(text).map_err(|e| Error::Config {
+        path: path.to_string(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })
+}
+
 /// The `design` key of a template (`marker` when absent).
 pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| config_error(path, text, &e))?;
+    let table: toml::Table = if is_json(text) {
+        json_table(path, text)?
+    } else {
+        toml::from_str(text).map_err(|e| config_error(path, text, &e))?
+    };
     match table.get("design") {
         None => Ok(DesignKind::Marker),
         Some(toml::Value::String(s)) if s == "marker" => Ok(DesignKind::Marker),
@@ -73,7 +92,16 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
 }
 
 /// Parses a template into a design's parameters (unknown keys are errors, with line and column).
+/// JSON templates (a `{ … }` object with the same keys) are read too.
 pub fn parse<T: DeserializeOwned>(path: &str, text: &str) -> Result<T, Error> {
+    if is_json(text) {
+        return serde_json::from_str(text).map_err(|e| Error::Config {
+            path: path.to_string(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        });
+    }
     toml::from_str(text).map_err(|e| config_error(path, text, &e))
 }
 
@@ -100,6 +128,21 @@ mod tests {
         assert!(
             error.contains("line 1, column 1") && error.contains("colour"),
             "{error}"
+        );
+    }
+
+    #[test]
+    fn json_templates_read_like_toml() {
+        let text = r#"{"design": "marker", "dict": "4x4_50", "id": 3, "size": "50mm"}"#;
+        assert_eq!(design_of("t.json", text).unwrap(), DesignKind::Marker);
+        let p: MarkerParams = parse("t.json", text).unwrap();
+        assert_eq!((p.id, p.size.as_str()), (3, "50mm"));
+        let e = parse::<MarkerParams>("t.json", "{\"colour\": 1}")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.json: line 1") && e.contains("colour"),
+            "{e}"
         );
     }
 
