@@ -222,3 +222,48 @@ fn at_a_frontal_view_the_mirrored_solution_is_the_alternative_not_the_choice() {
     );
     println!("frontal at 2 m: ambiguity ratio {:.3}", est.ambiguity);
 }
+
+#[test]
+fn a_strongly_foreshortened_marker_whose_longest_side_exceeds_its_diagonal_is_found() {
+    // Bench scene 22 (`bench_scenes` seed 4), a clean miss OpenCV read: aruco_original id 115 at
+    // 0.51 m tilted 58°, 368 px shortest side. Its top side (920 px) is longer than the diagonal
+    // (906 px), so the boundary point farthest from the first corner found was an *adjacent*
+    // corner and the quad fit split the outline along a side instead of the diagonal.
+    let camera = Camera::visual_preset();
+    let renderer = Renderer::new(camera).unwrap();
+    let dictionary = builtin("aruco_original").unwrap();
+    let marker = Marker::new(dictionary.clone(), 115, 220.0, 1, 1).unwrap();
+    // The scene's drawn parameters, as `examples/bench_scenes.rs` turns them into a pose.
+    let (range_m, tilt_deg, tilt_axis_deg, roll_deg): (f64, f64, f64, f64) = (
+        0.5081763061207417,
+        57.77196507207164,
+        323.81808837293596,
+        229.56385203813062,
+    );
+    let at = nalgebra::Point2::new(649.6768088408487, 702.9559529276536);
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(
+        tilt_axis_deg.to_radians().cos(),
+        tilt_axis_deg.to_radians().sin(),
+        0.0,
+    ));
+    let rotation = UnitQuaternion::from_axis_angle(&axis, tilt_deg.to_radians())
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians());
+    let n = camera.pixel_to_normalized(at);
+    let ray = Vector3::new(n.x, n.y, 1.0).normalize() * range_m;
+    let p = CameraFromTarget::frontal(ray.x, ray.y, ray.z).rotated_in_target(rotation);
+    let scene = VisualScene {
+        illumination: 0.6535002068529616,
+        background_reflectance: 0.6541216310958566,
+        blur_sigma_px: 0.8764049850913205,
+        noise_sigma: 4.143904825823179,
+        supersampling: 4,
+        ..VisualScene::default()
+    };
+    let (image, truth) = renderer.visual(&marker, &p, &scene, 4_000_034).unwrap();
+    let found = detect(&image, &dictionary, &DetectorConfig::default());
+    assert_eq!(found.iter().map(|d| d.id).collect::<Vec<_>>(), vec![115]);
+    let err = max_corner_error(&found[0].corners, &truth.corners_px[0]);
+    println!("scene 22: corner error {err:.3} px");
+    // The bound on clean renders.
+    assert!(err < 0.5, "corner error {err:.3} px");
+}

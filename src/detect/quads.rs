@@ -5,9 +5,11 @@
 //! outer-border case of Suzuki & Abe, "Topological structural analysis of digitized binary
 //! images by border following", CVGIP 1985), and four corners are fitted to it: the boundary
 //! point farthest from the centroid, the point farthest from that, and the farthest point on each
-//! side of the diagonal they span. A candidate is kept when every side of the boundary stays close
-//! to the straight line between its corners, the quad is convex, not too small, and its sides and
-//! angles are those of a square seen in perspective.
+//! side of the diagonal they span. When that fails (a strongly foreshortened marker's longest
+//! side can be longer than its diagonals, so the first two corners are adjacent), Douglas–Peucker
+//! splits from the same two points give the other corners. A candidate is kept when every side of
+//! the boundary stays close to the straight line between its corners, the quad is convex, not too
+//! small, and its sides and angles are those of a square seen in perspective.
 
 use super::threshold::Binary;
 use nalgebra::Point2;
@@ -206,27 +208,78 @@ pub fn fit_quad(
             })
             .unwrap_or(0)
     };
-    let i0 = far(centroid);
-    let i2 = far(pts[i0]);
-    // Farthest from the diagonal on each side (walking the boundary from i0 to i2 and back).
-    let side = |from: usize, to: usize| -> Option<usize> {
-        let mut best = None;
-        let mut best_d = -1.0;
-        let mut i = from;
+    // The farthest point from the chord `from`–`to` on the boundary walked from `from` to `to`.
+    let farthest = |from: usize, to: usize| -> (f64, usize) {
+        let mut best = (-1.0, from);
+        let mut i = (from + 1) % n;
         while i != to {
-            let d = dist_to_line(pts[i], pts[i0], pts[i2]);
-            if d > best_d {
-                best_d = d;
-                best = Some(i);
+            let d = dist_to_line(pts[i], pts[from], pts[to]);
+            if d > best.0 {
+                best = (d, i);
             }
             i = (i + 1) % n;
         }
         best
     };
-    let i1 = side(i0, i2)?;
-    let i3 = side(i2, i0)?;
-    let idx = [i0, i1, i2, i3];
-    let corners = [pts[i0], pts[i1], pts[i2], pts[i3]];
+    // Two corners: the point farthest from the centroid, and the point farthest from it (both
+    // are vertices of a convex outline). Seen head-on they span a diagonal, and the other two
+    // corners are the farthest points on each side of it.
+    let i0 = far(centroid);
+    let i2 = far(pts[i0]);
+    let diagonal = [i0, farthest(i0, i2).1, i2, farthest(i2, i0).1];
+    if let Some(quad) = quad_at(diagonal, &pts, limits, image_size) {
+        return Some(quad);
+    }
+    // Under strong perspective the longest side can be longer than the diagonals, and i0, i2
+    // adjacent corners: split as Douglas–Peucker does, twice adding the point farthest from the
+    // chord of its stretch of boundary.
+    let mut idx = vec![i0, i2];
+    for _ in 0..2 {
+        let m = idx.len();
+        let (d, at, split) = (0..m)
+            .map(|k| {
+                let (d, i) = farthest(idx[k], idx[(k + 1) % m]);
+                (d, i, k + 1)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))?;
+        if d <= 0.0 || at == idx[split - 1] {
+            return None;
+        }
+        idx.insert(split, at);
+    }
+    let mut idx = [idx[0], idx[1], idx[2], idx[3]];
+    // A split point can land anywhere along a side nearly parallel to its chord: move each
+    // corner to the point farthest from the chord of its neighbours, which a true corner is,
+    // until none moves.
+    for _ in 0..4 {
+        let mut moved = false;
+        for k in 0..4 {
+            let (d, at) = farthest(idx[(k + 3) % 4], idx[(k + 1) % 4]);
+            if d > 0.0 && at != idx[k] {
+                idx[k] = at;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    if idx == diagonal {
+        return None;
+    }
+    quad_at(idx, &pts, limits, image_size)
+}
+
+/// The quad with corners at boundary points `idx` (in boundary order), or `None` when it is not
+/// a square seen in perspective.
+fn quad_at(
+    idx: [usize; 4],
+    pts: &[Point2<f64>],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    let n = pts.len();
+    let corners = idx.map(|i| pts[i]);
     // Every stretch of boundary must hug its side.
     let mut perimeter = 0.0;
     for k in 0..4 {
@@ -335,5 +388,41 @@ mod tests {
         assert!(fit_quad(&boundary, &QuadLimits::default(), (w, h)).is_none());
         let line = square_binary(80, 80, 5, 40, 1);
         assert!(components(&line, 10).is_empty());
+    }
+
+    #[test]
+    fn a_quad_whose_longest_side_exceeds_its_diagonal_keeps_its_four_corners() {
+        // Bench scene 22's marker outline at a quarter of its size: the side from (110, 68) to
+        // (290, 211) is longer than the diagonal from (290, 211) to (72, 151), so the point
+        // farthest from the first corner found is an adjacent corner.
+        let truth = [(110.0, 68.0), (290.0, 211.0), (197.5, 248.5), (71.5, 151.0)];
+        let (w, h) = (320, 280);
+        let inside = |x: f64, y: f64| {
+            (0..4).all(|k| {
+                let ((ax, ay), (bx, by)) = (truth[k], truth[(k + 1) % 4]);
+                (bx - ax) * (y - ay) - (by - ay) * (x - ax) >= 0.0
+            })
+        };
+        let data = (0..w * h)
+            .map(|i| u8::from(inside((i % w) as f64, (i / w) as f64)))
+            .collect();
+        let b = Binary {
+            width: w,
+            height: h,
+            data,
+        };
+        let comps = components(&b, 10);
+        assert_eq!(comps.len(), 1);
+        let boundary = trace(&b, comps[0], 10_000).unwrap();
+        let q = fit_quad(&boundary, &QuadLimits::default(), (w, h)).expect("a quad");
+        for (x, y) in truth {
+            let nearest = q
+                .corners
+                .iter()
+                .map(|c| (c - Point2::new(x, y)).norm())
+                .fold(f64::MAX, f64::min);
+            // Boundary pixels are whole pixels inside the outline.
+            assert!(nearest < 2.0, "corner ({x}, {y}): nearest {nearest:.2} px");
+        }
     }
 }
