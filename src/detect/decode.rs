@@ -7,13 +7,8 @@
 //! SMC 1979), so the threshold is the marker's own, whatever the light. The border must be dark
 //! (up to `max_border_errors` of its cells); the data cells are looked up in the dictionary in
 //! all four rotations with error correction.
-//!
-//! Cells clipped at full scale by glare are *erased*, not guessed: the threshold, the levels and
-//! the border check leave them out, and the code is looked up with errors and erasures
-//! ([`Lookup::decode_with_erasures`]) within a budget of 2 × errors + erasures, provided at least
-//! half the cells were read; the confidence drops with the share erased.
 
-use crate::dictionary::{Code, Dictionary, Lookup, Match};
+use crate::dictionary::{Code, Dictionary, Lookup};
 use crate::image::Gray8;
 use nalgebra::{Matrix3, Point2, SMatrix, SVector};
 
@@ -123,15 +118,6 @@ pub struct DecodeSettings {
     pub error_correction_rate: f64,
     /// Smallest difference between the dark and light levels (gray levels).
     pub min_contrast: f64,
-    /// A cell whose mean is at least this gray level is clipped (glare) and erased, unless the
-    /// quiet zone is clipped too (then the marker's white is). Default 250.
-    pub clipped_level: f64,
-    /// With erased cells: 2 × errors + erasures may reach this fraction of the dictionary's
-    /// d − 1, rounded down (d − 1 is the most that still decodes uniquely). Default 0.6.
-    pub erasure_budget_rate: f64,
-    /// Smallest share of the data cells, and of the border cells, that must be read (not
-    /// erased). Default 0.5.
-    pub min_read_rate: f64,
 }
 
 impl Default for DecodeSettings {
@@ -141,9 +127,6 @@ impl Default for DecodeSettings {
             max_border_error_rate: 0.35,
             error_correction_rate: 0.6,
             min_contrast: 15.0,
-            clipped_level: 250.0,
-            erasure_budget_rate: 0.6,
-            min_read_rate: 0.5,
         }
     }
 }
@@ -196,115 +179,17 @@ pub fn decode(
             }
         }
     }
-    let cells = Cells {
-        values: &values,
-        outside: &outside,
-        n,
-        border: b,
-    };
-    // First every cell as read; then, if that fails and glare clipped some cells, with those
-    // erased.
-    let (found, read) = read_code(&cells, None, dictionary, lookup, settings).or_else(|| {
-        let clipped = cells.clipped(settings.clipped_level)?;
-        read_code(&cells, Some(&clipped), dictionary, lookup, settings)
-    })?;
-    // The code reads as the printed marker turned `k` quarter turns clockwise, so the printed
-    // top-left corner is at our corner k.
-    let k = found.quarter_turns;
-    let ordered = [
-        corners[k % 4],
-        corners[(k + 1) % 4],
-        corners[(k + 2) % 4],
-        corners[(k + 3) % 4],
-    ];
-    Some(Decoded {
-        id: found.id,
-        corners: ordered,
-        hamming: found.hamming,
-        confidence: read.confidence,
-        levels: read.levels,
-    })
-}
-
-/// A candidate's sampled cells (row-major, border included) and quiet-zone ring.
-struct Cells<'a> {
-    values: &'a [f64],
-    outside: &'a [f64],
-    /// Cells per side, border included.
-    n: usize,
-    /// Border width (cells).
-    border: usize,
-}
-
-impl Cells<'_> {
-    fn is_border(&self, i: usize) -> bool {
-        let (r, c, n, b) = (i / self.n, i % self.n, self.n, self.border);
-        r < b || c < b || r >= n - b || c >= n - b
-    }
-
-    /// The cells clipped at `level` or above, when glare clipped some: `None` when none is, or
-    /// when the marker's white is itself near full scale (within a quarter of the contrast: a
-    /// bright scene, where a clipped cell is simply white).
-    fn clipped(&self, level: f64) -> Option<Vec<bool>> {
-        if self.outside.is_empty() {
-            return None;
-        }
-        let white = median(self.outside);
-        let border: Vec<f64> = (0..self.values.len())
-            .filter(|&i| self.is_border(i))
-            .map(|i| self.values[i])
-            .collect();
-        let black = median(&border);
-        if white + 0.25 * (white - black).max(0.0) >= level {
-            return None;
-        }
-        let clipped: Vec<bool> = self.values.iter().map(|&v| v >= level).collect();
-        clipped.contains(&true).then_some(clipped)
-    }
-}
-
-/// What a successful read also tells.
-struct Read {
-    confidence: f64,
-    levels: (f64, f64),
-}
-
-/// Thresholds the cells (Otsu over the cells and the quiet zone), checks the border and looks
-/// the data cells up; with `erased`, those cells (and quiet-zone samples as bright) are left out
-/// of all of it and the lookup is by errors and erasures.
-fn read_code(
-    cells: &Cells,
-    erased: Option<&[bool]>,
-    dictionary: &Dictionary,
-    lookup: &Lookup,
-    settings: &DecodeSettings,
-) -> Option<(Match, Read)> {
-    let (values, n, b) = (cells.values, cells.n, cells.border);
-    let bits = dictionary.bits();
-    let is_erased = |i: usize| erased.is_some_and(|e| e[i]);
-    let outside: Vec<f64> = cells
-        .outside
-        .iter()
-        .copied()
-        .filter(|&v| erased.is_none() || v < settings.clipped_level)
-        .collect();
-    let mut all: Vec<f64> = (0..n * n)
-        .filter(|&i| !is_erased(i))
-        .map(|i| values[i])
-        .collect();
+    let mut all = values.clone();
     all.extend_from_slice(&outside);
     let threshold = otsu(&all);
+    let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
     let border: Vec<f64> = (0..n * n)
-        .filter(|&i| cells.is_border(i) && !is_erased(i))
+        .filter(|&i| is_border(i / n, i % n))
         .map(|i| values[i])
         .collect();
-    let border_cells = 4 * (n - b) * b;
-    if (border.len() as f64) < settings.min_read_rate * border_cells as f64 {
-        return None;
-    }
     let dark = mean(&border);
     let light = if outside.is_empty() {
-        let inner: Vec<f64> = all.iter().copied().filter(|&v| v > threshold).collect();
+        let inner: Vec<f64> = values.iter().copied().filter(|&v| v > threshold).collect();
         if inner.is_empty() {
             return None;
         }
@@ -319,50 +204,34 @@ fn read_code(
     if border_errors as f64 > settings.max_border_error_rate * border.len() as f64 {
         return None;
     }
-    let mut bits_read = Vec::with_capacity(bits * bits);
-    let mut erasures = 0u64;
+    let mut cells = Vec::with_capacity(bits * bits);
     let mut weakest = f64::MAX;
     for r in b..b + bits {
         for c in b..b + bits {
-            let i = r * n + c;
-            if is_erased(i) {
-                erasures |= 1 << bits_read.len();
-                bits_read.push(false);
-                continue;
-            }
-            bits_read.push(values[i] > threshold);
-            weakest = weakest.min((values[i] - threshold).abs());
+            let v = values[r * n + c];
+            cells.push(v > threshold);
+            weakest = weakest.min((v - threshold).abs());
         }
     }
-    let code = Code::from_cells(&bits_read);
-    let erased_cells = erasures.count_ones();
-    let found = if erased.is_none() {
-        let max_errors = (f64::from(dictionary.correctable_bits()) * settings.error_correction_rate)
-            .floor() as u32;
-        lookup.decode(code, max_errors)?
-    } else {
-        let total = (bits * bits) as f64;
-        if total - f64::from(erased_cells) < settings.min_read_rate * total {
-            return None;
-        }
-        let budget = (f64::from(dictionary.min_distance().saturating_sub(1))
-            * settings.erasure_budget_rate)
-            .floor() as u32;
-        lookup.decode_with_erasures(code, erasures, budget)?
-    };
-    let read = Read {
-        // Erased cells lower it in proportion: they were not read at all.
-        confidence: (2.0 * weakest / (light - dark)).clamp(0.0, 1.0)
-            * (1.0 - f64::from(erased_cells) / (bits * bits) as f64),
+    let max_errors =
+        (f64::from(dictionary.correctable_bits()) * settings.error_correction_rate).floor() as u32;
+    let found = lookup.decode(Code::from_cells(&cells), max_errors)?;
+    // The code reads as the printed marker turned `k` quarter turns clockwise, so the printed
+    // top-left corner is at our corner k.
+    let k = found.quarter_turns;
+    let ordered = [
+        corners[k % 4],
+        corners[(k + 1) % 4],
+        corners[(k + 2) % 4],
+        corners[(k + 3) % 4],
+    ];
+    Some(Decoded {
+        id: found.id,
+        corners: ordered,
+        hamming: found.hamming,
+        confidence: (2.0 * weakest / (light - dark)).clamp(0.0, 1.0),
         levels: (dark, light),
-    };
-    Some((found, read))
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut sorted = v.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    sorted[sorted.len() / 2]
+    })
 }
 
 fn mean(v: &[f64]) -> f64 {
