@@ -12,6 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // A closed pipe (`artuga detect … --json | head`) ends the program quietly, as for other
+    // command-line tools, instead of a panic in `println!`: restore SIGPIPE's default action,
+    // which Rust's runtime sets to "ignore".
+    #[cfg(unix)]
+    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
