@@ -21,6 +21,8 @@ pub enum Command {
     Detect(DetectArgs),
     /// Find the asymmetric circle board in images (centres in OpenCV's order).
     DetectBoard(DetectBoardArgs),
+    /// Weighted-average late fusion of the visual, thermal and LiDAR positions (eq. 1-3).
+    Fuse(FuseArgs),
     /// The papers' experiments in simulation.
     Experiment {
         #[command(subcommand)]
@@ -273,6 +275,19 @@ pub struct DetectBoardArgs {
     /// One JSON array on stdout, one object per image.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `artuga fuse INPUT.json [--weights paper|table1|FILE]`.
+#[derive(Debug, Args)]
+pub struct FuseArgs {
+    /// JSON: one object (or an array of them) with "visual", "thermal", "lidar" entries, each
+    /// {"position": [x, y, z] or null, "ref_from_sensor": 4x4 (optional, identity)}.
+    pub input: PathBuf,
+    /// paper (the published weights), table1 (eq. 3 on the paper's Table 1), or a JSON file:
+    /// {"method": "equation3"|"inverse-variance", "characterisation": {sensor: {mean_xy, sd_xy,
+    /// mean_z, sd_z}}} or {"by_altitude": [{"altitude_m", "visual": {…}, "thermal": {…}, "lidar": {…}}]}.
+    #[arg(long, default_value = "paper")]
+    pub weights: String,
 }
 
 /// `artuga experiment …`.

@@ -12,6 +12,7 @@ pub mod error;
 pub mod experiment;
 pub mod export;
 pub mod fabrication;
+pub mod fusion;
 pub mod geometry;
 pub mod image;
 pub mod make;

@@ -60,6 +60,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::DetectBoard(args) => board_commands::detect_board(args),
         Command::Calibrate(args) => board_commands::calibrate(args),
         Command::Track(args) => board_commands::track(args),
+        Command::Fuse(args) => board_commands::fuse(args),
         Command::Experiment { command } => board_commands::experiment(command),
         Command::CalibrateExtrinsic(args) => board_commands::calibrate_extrinsic(args),
         Command::Render(args) => run_render(*args),

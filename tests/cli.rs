@@ -815,3 +815,37 @@ fn the_array_template_gives_the_default_array() {
         );
     }
 }
+
+#[test]
+fn fuse_weights_the_sensors_per_axis_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("in.json"),
+        r#"[{"visual": {"position": [1, 0, 1]}, "thermal": {"position": [0, 1, 0]}, "lidar": {"position": [0, 0, 2]}},
+            {"visual": {"position": null}, "thermal": {"position": null}, "lidar": {"position": [0.5, 0.5, 3],
+             "ref_from_sensor": [[1, 0, 0, 0.1], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}}]"#,
+    )
+    .unwrap();
+    let out = artuga(dir.path(), &["fuse", "in.json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The paper's weights: x = w_V,xy, y = w_T,xy, z = w_V,z + 2 w_L,z.
+    assert!((v[0]["position"][0].as_f64().unwrap() - 0.6053).abs() < 1e-9);
+    assert!((v[0]["position"][1].as_f64().unwrap() - 0.3596).abs() < 1e-9);
+    assert!((v[0]["position"][2].as_f64().unwrap() - (0.2518 + 2.0 * 0.578)).abs() < 1e-9);
+    // The LiDAR alone, through its extrinsic.
+    assert!((v[1]["position"][0].as_f64().unwrap() - 0.6).abs() < 1e-12);
+    assert_eq!(v[1]["contributed"], serde_json::json!(["lidar"]));
+    std::fs::write(
+        dir.path().join("bad.json"),
+        r#"{"visual": {"position": [1, 0]}}"#,
+    )
+    .unwrap();
+    let out = artuga(dir.path(), &["fuse", "bad.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("visual.position"));
+}

@@ -1,0 +1,296 @@
+//! Late fusion of the three sensors' marker positions (the ArTuga paper, §3.2.2, eq. 1–3).
+//!
+//! Per axis j, X_F,j = Σ λ_i w_ij X_ij / Σ λ_i w_ij over the sensors i ∈ {visual, thermal,
+//! LiDAR}, λ_i = 1 when sensor i detected the marker (eq. 1–2). The weights come from
+//! characterisation data by eq. (3), w_ij = 1 / |ε̄_ij + σ_ij| (mean error and standard deviation
+//! of the sensor on that axis), normalised per axis to sum 1; or the paper's published weights
+//! ([`Weights::paper`]); or — beyond the paper — a table of ε̄, σ per altitude band, linearly
+//! interpolated at the estimate's altitude ([`Weights::by_altitude`]), or inverse variance
+//! (w = 1/σ²). Positions given in different sensor frames are first brought into one reference
+//! frame through each sensor's extrinsic M_ref,sensor.
+//!
+//! Note: eq. (3) applied to the paper's Table 1 gives xOy weights 0.607 / 0.344 / 0.049 and z
+//! weights 0.216 / 0.234 / 0.551 (visual / thermal / LiDAR), not the footnote's 0.6053 / 0.3596
+//! / 0.0351 and 0.2518 / 0.1702 / 0.5780; the preset uses the published numbers as printed.
+
+use crate::error::Error;
+use nalgebra::{Isometry3, Point3};
+use serde::{Deserialize, Serialize};
+
+/// The three sensors, in the order of every per-sensor array.
+pub const SENSORS: [&str; 3] = ["visual", "thermal", "lidar"];
+
+/// One sensor's error characterisation on the xOy plane and the z axis (metres).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Characterisation {
+    /// Mean error in the xOy plane.
+    pub mean_xy: f64,
+    /// Standard deviation in the xOy plane.
+    pub sd_xy: f64,
+    /// Mean error along z.
+    pub mean_z: f64,
+    /// Standard deviation along z.
+    pub sd_z: f64,
+}
+
+/// How the weights are obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Weights {
+    /// Fixed weights per sensor: (xOy, z).
+    Fixed([(f64, f64); 3]),
+    /// Eq. (3) from one characterisation per sensor.
+    Equation3([Characterisation; 3]),
+    /// Eq. (3) from characterisations per altitude band: (altitude m, per sensor), sorted by
+    /// altitude; interpolated linearly, held constant beyond the ends.
+    ByAltitude(Vec<(f64, [Characterisation; 3])>),
+    /// Inverse variance, w = 1/σ², from one characterisation per sensor.
+    InverseVariance([Characterisation; 3]),
+}
+
+impl Weights {
+    /// The paper's published weights (footnote of Table 1).
+    pub fn paper() -> Weights {
+        Weights::Fixed([(0.6053, 0.2518), (0.3596, 0.1702), (0.0351, 0.5780)])
+    }
+
+    /// The paper's Table 1 (mean error, standard deviation) as characterisations.
+    pub fn paper_table() -> [Characterisation; 3] {
+        let c = |mean_xy, mean_z, sd_xy, sd_z| Characterisation {
+            mean_xy,
+            sd_xy,
+            mean_z,
+            sd_z,
+        };
+        [
+            c(0.0056, 0.0660, 0.0004, 0.0013),
+            c(0.0099, 0.0605, 0.0007, 0.0017),
+            c(0.0694, 0.0247, 0.0047, 0.0017),
+        ]
+    }
+
+    /// Per sensor, the raw (un-normalised) weights (xOy, z) at `altitude_m`.
+    fn raw(&self, altitude_m: f64) -> Result<[(f64, f64); 3], Error> {
+        let eq3 = |c: &[Characterisation; 3]| -> Result<[(f64, f64); 3], Error> {
+            let mut out = [(0.0, 0.0); 3];
+            for (k, s) in c.iter().enumerate() {
+                let (a, b) = ((s.mean_xy + s.sd_xy).abs(), (s.mean_z + s.sd_z).abs());
+                if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+                    return Err(Error::invalid(
+                        "weights",
+                        format!(
+                            "{}: mean error + standard deviation must be finite and non-zero",
+                            SENSORS[k]
+                        ),
+                    ));
+                }
+                out[k] = (1.0 / a, 1.0 / b);
+            }
+            Ok(out)
+        };
+        match self {
+            Weights::Fixed(w) => Ok(*w),
+            Weights::Equation3(c) => eq3(c),
+            Weights::InverseVariance(c) => {
+                let mut out = [(0.0, 0.0); 3];
+                for (k, s) in c.iter().enumerate() {
+                    if !(s.sd_xy > 0.0 && s.sd_z > 0.0 && s.sd_xy.is_finite() && s.sd_z.is_finite())
+                    {
+                        return Err(Error::invalid(
+                            "weights",
+                            format!("{}: standard deviations must be finite and > 0", SENSORS[k]),
+                        ));
+                    }
+                    out[k] = (1.0 / (s.sd_xy * s.sd_xy), 1.0 / (s.sd_z * s.sd_z));
+                }
+                Ok(out)
+            }
+            Weights::ByAltitude(table) => {
+                if table.is_empty() {
+                    return Err(Error::invalid("weights", "the altitude table is empty"));
+                }
+                let at = |i: usize| eq3(&table[i].1);
+                let k = table.iter().position(|(a, _)| *a >= altitude_m);
+                match k {
+                    None => at(table.len() - 1),
+                    Some(0) => at(0),
+                    Some(k) => {
+                        let (a0, a1) = (table[k - 1].0, table[k].0);
+                        let t = ((altitude_m - a0) / (a1 - a0)).clamp(0.0, 1.0);
+                        let (w0, w1) = (at(k - 1)?, at(k)?);
+                        let mut out = [(0.0, 0.0); 3];
+                        for s in 0..3 {
+                            out[s] = (
+                                w0[s].0 + t * (w1[s].0 - w0[s].0),
+                                w0[s].1 + t * (w1[s].1 - w0[s].1),
+                            );
+                        }
+                        Ok(out)
+                    }
+                }
+            }
+        }
+    }
+
+    /// The weights normalised per axis over all three sensors (eq. 2): (xOy, z) per sensor.
+    pub fn normalised(&self, altitude_m: f64) -> Result<[(f64, f64); 3], Error> {
+        let raw = self.raw(altitude_m)?;
+        let (sx, sz) = raw.iter().fold((0.0, 0.0), |(a, b), w| (a + w.0, b + w.1));
+        if !(sx > 0.0 && sz > 0.0) {
+            return Err(Error::invalid(
+                "weights",
+                "the weights of an axis sum to zero",
+            ));
+        }
+        Ok(raw.map(|(x, z)| (x / sx, z / sz)))
+    }
+}
+
+/// One sensor's estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorEstimate {
+    /// The marker's position in the sensor's frame (metres), or `None` when not detected.
+    pub position: Option<Point3<f64>>,
+    /// M_ref,sensor: the sensor's frame in the reference frame.
+    pub ref_from_sensor: Isometry3<f64>,
+}
+
+/// The fused estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fused {
+    /// X_F in the reference frame (metres).
+    pub position: Point3<f64>,
+    /// The weights used per sensor (xOy, z), normalised over the sensors that contributed.
+    pub weights: [(f64, f64); 3],
+    /// Which sensors contributed (λ_i).
+    pub contributed: [bool; 3],
+}
+
+/// Fuses the estimates of visual, thermal and LiDAR (in [`SENSORS`] order); `None` when no
+/// sensor detected the marker. The altitude for altitude-dependent weights is the z of the
+/// unweighted mean of the detections.
+pub fn fuse(estimates: &[SensorEstimate; 3], weights: &Weights) -> Result<Option<Fused>, Error> {
+    let positions: Vec<Option<Point3<f64>>> = estimates
+        .iter()
+        .map(|e| e.position.map(|p| e.ref_from_sensor.transform_point(&p)))
+        .collect();
+    let seen: Vec<Point3<f64>> = positions.iter().flatten().copied().collect();
+    if seen.is_empty() {
+        return Ok(None);
+    }
+    let altitude = seen.iter().map(|p| p.z).sum::<f64>() / seen.len() as f64;
+    let w = weights.normalised(altitude)?;
+    let contributed = [
+        positions[0].is_some(),
+        positions[1].is_some(),
+        positions[2].is_some(),
+    ];
+    let (mut sx, mut sz) = (0.0, 0.0);
+    let mut acc = [0.0; 3];
+    for (k, p) in positions.iter().enumerate() {
+        if let Some(p) = p {
+            sx += w[k].0;
+            sz += w[k].1;
+            acc[0] += w[k].0 * p.x;
+            acc[1] += w[k].0 * p.y;
+            acc[2] += w[k].1 * p.z;
+        }
+    }
+    if !(sx > 0.0 && sz > 0.0) {
+        return Err(Error::invalid(
+            "weights",
+            "every sensor that detected the marker has weight 0 on an axis",
+        ));
+    }
+    let used = std::array::from_fn(|k| {
+        if contributed[k] {
+            (w[k].0 / sx, w[k].1 / sz)
+        } else {
+            (0.0, 0.0)
+        }
+    });
+    Ok(Some(Fused {
+        position: Point3::new(acc[0] / sx, acc[1] / sx, acc[2] / sz),
+        weights: used,
+        contributed,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(p: Option<[f64; 3]>) -> SensorEstimate {
+        SensorEstimate {
+            position: p.map(|p| Point3::new(p[0], p[1], p[2])),
+            ref_from_sensor: Isometry3::identity(),
+        }
+    }
+
+    #[test]
+    fn the_papers_weights_sum_to_one_and_fuse_per_axis() {
+        let w = Weights::paper().normalised(1.0).unwrap();
+        let (sx, sz) = w.iter().fold((0.0, 0.0), |(a, b), v| (a + v.0, b + v.1));
+        assert!((sx - 1.0).abs() < 1e-9 && (sz - 1.0).abs() < 1e-9);
+        let f = fuse(
+            &[
+                at(Some([1.0, 0.0, 1.0])),
+                at(Some([0.0, 1.0, 0.0])),
+                at(Some([0.0, 0.0, 2.0])),
+            ],
+            &Weights::paper(),
+        )
+        .unwrap()
+        .unwrap();
+        assert!((f.position.x - 0.6053).abs() < 1e-9 && (f.position.y - 0.3596).abs() < 1e-9);
+        assert!((f.position.z - (0.2518 + 2.0 * 0.5780)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_missing_sensor_drops_out_and_the_rest_renormalise() {
+        let f = fuse(
+            &[
+                at(Some([1.0, 1.0, 1.0])),
+                at(None),
+                at(Some([3.0, 3.0, 3.0])),
+            ],
+            &Weights::paper(),
+        )
+        .unwrap()
+        .unwrap();
+        let wx = 0.6053 / (0.6053 + 0.0351);
+        assert!((f.position.x - (wx + 3.0 * (1.0 - wx))).abs() < 1e-9);
+        assert_eq!(f.contributed, [true, false, true]);
+        assert!(
+            fuse(&[at(None), at(None), at(None)], &Weights::paper())
+                .unwrap()
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn equation_3_on_the_papers_table() {
+        let w = Weights::Equation3(Weights::paper_table())
+            .normalised(1.0)
+            .unwrap();
+        // xOy: 1/(0.0056+0.0004) : 1/(0.0099+0.0007) : 1/(0.0694+0.0047).
+        assert!(
+            (w[0].0 - 0.6072).abs() < 1e-3
+                && (w[1].0 - 0.3436).abs() < 1e-3
+                && (w[2].0 - 0.0492).abs() < 1e-3,
+            "{w:?}"
+        );
+        assert!((w[2].1 - 0.5506).abs() < 1e-3, "{w:?}");
+    }
+
+    #[test]
+    fn altitude_weights_interpolate() {
+        let mut far = Weights::paper_table();
+        far[2].mean_xy = 0.01; // the LiDAR better in xOy at 5 m
+        let table = Weights::ByAltitude(vec![(1.0, Weights::paper_table()), (5.0, far)]);
+        let w1 = table.normalised(1.0).unwrap();
+        let w3 = table.normalised(3.0).unwrap();
+        let w5 = table.normalised(5.0).unwrap();
+        assert!(w1[2].0 < w3[2].0 && w3[2].0 < w5[2].0);
+        assert_eq!(table.normalised(9.0).unwrap(), w5);
+    }
+}
