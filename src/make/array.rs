@@ -2,13 +2,13 @@
 //! MarkerMap, OpenCV Board), body and plate models, per-face film cut files and prints, and
 //! the visibility analysis.
 
-use super::Made;
+use super::{Made, file};
 use crate::array::visibility::{analyse, plot};
 use crate::array::{ArraySpec, MarkerArray, body, files};
 use crate::drawing::{Drawing, Item, Role, Tone};
 use crate::error::Error;
 use crate::export;
-use crate::output::{FileRole, Format, OutputFile};
+use crate::output::{FileRole, Format};
 use crate::print::{PageSpec, print_page};
 use crate::units::format_mm;
 
@@ -20,24 +20,6 @@ pub const VISIBILITY_DISTANCES_M: [f64; 3] = [1.0, 1.5, 2.5];
 /// Elevations (degrees) of the visibility analysis.
 pub const VISIBILITY_ELEVATIONS_DEG: [f64; 9] =
     [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0];
-
-fn file(
-    path: String,
-    bytes: Vec<u8>,
-    format: Format,
-    role: FileRole,
-    material: Option<&str>,
-    units: &str,
-) -> OutputFile {
-    OutputFile {
-        path,
-        bytes,
-        format,
-        role,
-        material: material.map(str::to_string),
-        units: Some(units.to_string()),
-    }
-}
 
 /// The retroreflective film of one marker: the white areas (cells and quiet zone) as cut paths
 /// for a vinyl plotter, with the id and face engraved beside them.

@@ -1,14 +1,14 @@
 //! `artuga make board`: the asymmetric circle calibration board — print files, the board
 //! description (`board.json`, `board.yaml`) and its heated-bed fabrication kit.
 
-use super::{FormatList, Made, check_dpi};
+use super::{FormatList, Made, check_dpi, file};
 use crate::board::kit::BoardKit;
 use crate::board::{CircleBoard, files as board_files};
 use crate::error::Error;
 use crate::export;
 use crate::fabrication::drc;
 use crate::fabrication::{DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM};
-use crate::output::{FileRole, Format, OutputFile};
+use crate::output::{FileRole, Format};
 use crate::print::{PageSpec, print_page};
 use crate::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
 use serde::{Deserialize, Serialize};
@@ -215,24 +215,6 @@ impl BoardParams {
             allow_even_rows: self.allow_even_rows,
             board,
         })
-    }
-}
-
-fn file(
-    path: String,
-    bytes: Vec<u8>,
-    format: Format,
-    role: FileRole,
-    material: Option<&str>,
-    units: &str,
-) -> OutputFile {
-    OutputFile {
-        path,
-        bytes,
-        format,
-        role,
-        material: material.map(str::to_string),
-        units: Some(units.to_string()),
     }
 }
 

@@ -74,6 +74,25 @@ impl Made {
     }
 }
 
+/// An output file of a design (`units` as the manifest states them).
+pub(crate) fn file(
+    path: String,
+    bytes: Vec<u8>,
+    format: Format,
+    role: FileRole,
+    material: Option<&str>,
+    units: &str,
+) -> OutputFile {
+    OutputFile {
+        path,
+        bytes,
+        format,
+        role,
+        material: material.map(str::to_string),
+        units: Some(units.to_string()),
+    }
+}
+
 /// A predefined dictionary by name, or a dictionary file (artuga text or OpenCV YAML) by path.
 pub fn resolve_dictionary(name_or_path: &str) -> Result<Arc<Dictionary>, Error> {
     if let Some(d) = dictionary::builtin(name_or_path) {
