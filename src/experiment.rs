@@ -328,7 +328,7 @@ pub fn markdown(results: &[GroupResult], config: &ArrayExperiment) -> String {
     s
 }
 
-/// A box plot of the errors per group (log scale, 1 mm … 1 m), both methods side by side.
+/// A box plot of the errors per group (log scale, 0.1 mm … 1 m), both methods side by side.
 pub fn boxplot(results: &[GroupResult]) -> Drawing {
     let (left, bottom, height) = (22.0, 14.0, 80.0);
     let slot = 16.0;
@@ -339,10 +339,11 @@ pub fn boxplot(results: &[GroupResult]) -> Drawing {
         "array experiment: position errors per group",
     );
     d.description = "Box plots of the position error per group (log scale): left box joint, right box average; whiskers 5th-95th percentile.".into();
-    let y_of = |e: f64| bottom + height * ((e.max(1e-3).log10() + 3.0) / 3.0).clamp(0.0, 1.0);
+    let y_of = |e: f64| bottom + height * ((e.max(1e-4).log10() + 4.0) / 4.0).clamp(0.0, 1.0);
     let mut lines = Vec::new();
     let mut text = Vec::new();
     for (decade, label) in [
+        (1e-4, "0.1 mm"),
         (1e-3, "1 mm"),
         (1e-2, "10 mm"),
         (1e-1, "100 mm"),
