@@ -88,6 +88,39 @@ pub fn supports(array: &MarkerArray) -> Vec<Support> {
     out
 }
 
+/// A mesh's vertices (mm) as parry3d points in metres (f32, as parry3d computes).
+pub fn parry_points_m(mesh: &Mesh) -> Vec<parry3d::math::Point<f32>> {
+    mesh.vertices
+        .iter()
+        .map(|p| {
+            parry3d::math::Point::new(
+                (p.x / 1000.0) as f32,
+                (p.y / 1000.0) as f32,
+                (p.z / 1000.0) as f32,
+            )
+        })
+        .collect()
+}
+
+/// Every marker's plate as a parry3d box (metres) lying on its face: pose and shape.
+pub fn plate_boxes(
+    array: &MarkerArray,
+) -> Vec<(parry3d::math::Isometry<f32>, parry3d::shape::Cuboid)> {
+    let t = array.plate_thickness_mm / 1000.0;
+    array
+        .markers
+        .iter()
+        .map(|m| {
+            let h = (m.marker.extent_mm() / 2000.0) as f32;
+            let pose = m.g_from_marker * nalgebra::Isometry3::translation(0.0, 0.0, -t / 2.0);
+            (
+                pose.cast::<f32>(),
+                parry3d::shape::Cuboid::new(parry3d::math::Vector::new(h, h, (t / 2.0) as f32)),
+            )
+        })
+        .collect()
+}
+
 /// The body as one mesh of closed shells (mm).
 pub fn body_mesh(array: &MarkerArray) -> Mesh {
     let mut mesh = Mesh::new();

@@ -426,21 +426,7 @@ impl MarkerArray {
         }
         // Plates (as thin boxes on their faces) must not overlap.
         use parry3d::query::intersection_test;
-        use parry3d::shape::Cuboid;
-        let boxes: Vec<(parry3d::math::Isometry<f32>, Cuboid)> = self
-            .markers
-            .iter()
-            .map(|m| {
-                let h = (m.marker.extent_mm() / 2000.0) as f32;
-                let t = (self.plate_thickness_mm / 2000.0) as f32;
-                let pose = m.g_from_marker
-                    * Isometry3::translation(0.0, 0.0, -self.plate_thickness_mm / 2000.0);
-                (
-                    pose.cast::<f32>(),
-                    Cuboid::new(parry3d::math::Vector::new(h, h, t)),
-                )
-            })
-            .collect();
+        let boxes = body::plate_boxes(self);
         for i in 0..boxes.len() {
             for j in i + 1..boxes.len() {
                 let hit = intersection_test(&boxes[i].0, &boxes[i].1, &boxes[j].0, &boxes[j].1)
@@ -460,18 +446,7 @@ impl MarkerArray {
         // No plate may cut into another marker's support.
         let identity = parry3d::math::Isometry::identity();
         for support in body::supports(self) {
-            let points: Vec<parry3d::math::Point<f32>> = support
-                .mesh
-                .vertices
-                .iter()
-                .map(|p| {
-                    parry3d::math::Point::new(
-                        (p.x / 1000.0) as f32,
-                        (p.y / 1000.0) as f32,
-                        (p.z / 1000.0) as f32,
-                    )
-                })
-                .collect();
+            let points = body::parry_points_m(&support.mesh);
             let Some(shape) = parry3d::shape::ConvexPolyhedron::from_convex_hull(&points) else {
                 return Err(Error::invalid(
                     "marker",

@@ -23,31 +23,9 @@ impl Occluders {
     /// The body and the plates of `array`.
     pub fn new(array: &MarkerArray) -> Option<Occluders> {
         let mesh = body::body_mesh(array);
-        let vertices = mesh
-            .vertices
-            .iter()
-            .map(|p| {
-                parry3d::math::Point::new(
-                    (p.x / 1000.0) as f32,
-                    (p.y / 1000.0) as f32,
-                    (p.z / 1000.0) as f32,
-                )
-            })
-            .collect();
-        let body = parry3d::shape::TriMesh::new(vertices, mesh.triangles).ok()?;
-        let t = array.plate_thickness_mm / 1000.0;
-        let plates = array
-            .markers
-            .iter()
-            .map(|m| {
-                let h = (m.marker.extent_mm() / 2000.0) as f32;
-                let pose = m.g_from_marker * nalgebra::Isometry3::translation(0.0, 0.0, -t / 2.0);
-                (
-                    pose.cast::<f32>(),
-                    parry3d::shape::Cuboid::new(parry3d::math::Vector::new(h, h, (t / 2.0) as f32)),
-                )
-            })
-            .collect();
+        let body =
+            parry3d::shape::TriMesh::new(body::parry_points_m(&mesh), mesh.triangles).ok()?;
+        let plates = body::plate_boxes(array);
         Some(Occluders { body, plates })
     }
 

@@ -113,6 +113,12 @@ fn camera_from(p: &[f64; 9], width: u32, height: u32) -> Camera {
     }
 }
 
+/// A camera's [fx, fy, cx, cy, k1, k2, p1, p2, k3] (the inverse of [`camera_from`]).
+fn intrinsics_of(c: &Camera) -> [f64; 9] {
+    let [k1, k2, p1, p2, k3] = c.distortion;
+    [c.fx, c.fy, c.cx, c.cy, k1, k2, p1, p2, k3]
+}
+
 fn pose_from(v: &[f64]) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(v[3], v[4], v[5]),
@@ -270,17 +276,7 @@ pub fn refine_pose(
         observed: vec![image.to_vec()],
         width: c.width,
         height: c.height,
-        intrinsics: [
-            c.fx,
-            c.fy,
-            c.cx,
-            c.cy,
-            c.distortion[0],
-            c.distortion[1],
-            c.distortion[2],
-            c.distortion[3],
-            c.distortion[4],
-        ],
+        intrinsics: intrinsics_of(c),
         free: Vec::new(),
         poses: vec![r.x, r.y, r.z, t.x, t.y, t.z],
     };
@@ -446,20 +442,7 @@ fn solve(
                 let tv = v.camera_from_board.tvec();
                 poses.extend([rv.x, rv.y, rv.z, tv.x, tv.y, tv.z]);
             }
-            (
-                [
-                    c.fx,
-                    c.fy,
-                    c.cx,
-                    c.cy,
-                    c.distortion[0],
-                    c.distortion[1],
-                    c.distortion[2],
-                    c.distortion[3],
-                    c.distortion[4],
-                ],
-                poses,
-            )
+            (intrinsics_of(&c), poses)
         }
         None => {
             let homographies: Vec<Matrix3<f64>> = indices
