@@ -12,6 +12,9 @@ use std::collections::HashMap;
 /// Largest distance (m) a return may lie from the marker plane along its line of sight.
 const RANGE_SLACK_M: f64 = 0.3;
 
+/// Most returns the coarse square fit uses (about 25 per cell of the ArTuga's 8 × 8 grid).
+const COARSE_POINTS: usize = 1600;
+
 /// Histogram bins of Otsu's threshold.
 const OTSU_BINS: usize = 1024;
 
@@ -225,10 +228,17 @@ fn candidate(
     let origin = plane.centroid;
     // Every return in the slab within reach of the outline.
     let reach = 0.5 * outer * std::f64::consts::SQRT_2 + layout.cell;
+    let slack = config.plane_tolerance_m.max(RANGE_SLACK_M);
+    // A kept return lies within `reach` of the origin in the plane and within `slack` of the
+    // plane along its ray, hence within reach + slack of the origin: a cheap first test.
+    let within = (reach + slack).powi(2);
     let mut planar = Vec::new();
     for p in cloud.returns() {
         let q = position(p);
         let d = q - origin;
+        if d.norm_squared() > within {
+            continue;
+        }
         let h = nz.dot(&d);
         // Range noise moves a return along its line of sight, not across it: take the return
         // back to the plane along the ray from the sensor's origin. Dark surfaces (cork, SNR
@@ -236,12 +246,11 @@ fn candidate(
         // dark cells; up to RANGE_SLACK_M along the ray is accepted (3σ at SNR 12).
         let ray = q;
         let facing = nz.dot(&ray);
-        if h.abs() > config.plane_tolerance_m.max(RANGE_SLACK_M) || facing.abs() < 0.1 * ray.norm()
-        {
+        if h.abs() > slack || facing.abs() < 0.1 * ray.norm() {
             continue;
         }
         let t = h / facing;
-        if (t * ray).norm() > config.plane_tolerance_m.max(RANGE_SLACK_M) {
+        if (t * ray).norm() > slack {
             continue;
         }
         let d = d - t * ray;
@@ -272,7 +281,12 @@ fn candidate(
     let spacing = (outer * outer / inside as f64).sqrt();
     let fine = (0.5 * spacing).clamp(0.05 * layout.cell, 0.25 * layout.cell);
     let unknown = Template::new(*layout, None);
-    let (coarse, ok1) = square::refine(&planar, &unknown, init, 0.25 * layout.cell);
+    // The coarse fit only has to bring the square within the fine fit's reach (a fraction of
+    // a cell): every k-th return, at most COARSE_POINTS of them, does that at a fraction of
+    // the cost on close, dense scans.
+    let k = planar.len().div_ceil(COARSE_POINTS).max(1);
+    let sparse: Vec<Planar> = planar.iter().step_by(k).copied().collect();
+    let (coarse, ok1) = square::refine(&sparse, &unknown, init, 0.25 * layout.cell);
     let (mut sq, ok2) = square::refine(&planar, &unknown, coarse, fine);
     let mut converged = ok1 && ok2 && moved_little(&init, &sq, layout.cell);
     if !converged {

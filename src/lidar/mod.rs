@@ -13,8 +13,8 @@
 //!    closer than a voxel side end up in one cluster, so the quiet-zone frame and the white
 //!    data cells (at most two cells of cork apart) form one cluster. A voxel hash is O(n) and
 //!    needs no dependency; the bright points are a few hundred per marker, so a k-d tree's
-//!    per-query cost would buy nothing (the whole detection is well under a millisecond on a
-//!    65 536-point frame, `benches/lidar.rs`).
+//!    per-query cost would buy nothing (clustering is under 1 % of a detection's time on a
+//!    65 536-point frame; the square fit is most of it, `benches/lidar.rs`).
 //! 3. *Plane fit* per cluster: RANSAC (Fischler & Bolles 1981) with a seeded ChaCha8 RNG, then
 //!    a least-squares refit (PCA of the inliers, twice). The normal is turned towards the sensor.
 //! 4. *Projection into the plane* of every return in a slab around it (bright and dark: the

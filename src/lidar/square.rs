@@ -83,23 +83,30 @@ impl Layout {
     }
 }
 
-/// Expected value per cell (1 bright, 0 dark, NaN unknown) of the grid with a one-cell
-/// background ring: index (row + 1) · (total + 2) + (col + 1).
+/// Cells of background (value 0) around the grid in a [`Template`]: a point in the first two
+/// of them sees the marker through its 5 × 5 neighbourhood, which stays inside the ring;
+/// beyond, the template is 0.
+const RING: usize = 4;
+
+/// Expected value per cell (1 bright, 0 dark, NaN unknown) of the grid with a [`RING`]-cell
+/// background ring: index (row + RING) · (total + 2 RING) + (col + RING).
 #[derive(Debug, Clone)]
 pub(super) struct Template {
     layout: Layout,
     values: Vec<f64>,
+    /// `values` with the unknown cells at 0.5 (how a neighbour's unknown cell is blended).
+    filled: Vec<f64>,
     stride: usize,
 }
 
 impl Template {
     /// The layout with the data cells unknown, or set from `code` (1 = white = bright).
     pub fn new(layout: Layout, code: Option<Code>) -> Template {
-        let stride = layout.total + 2;
+        let stride = layout.total + 2 * RING;
         let mut values = vec![0.0; stride * stride];
-        for r in -1..=layout.total as i64 {
-            for c in -1..=layout.total as i64 {
-                values[((r + 1) as usize) * stride + (c + 1) as usize] = match layout.kind(r, c) {
+        for r in 0..layout.total {
+            for c in 0..layout.total {
+                values[(r + RING) * stride + c + RING] = match layout.kind(r as i64, c as i64) {
                     Kind::Outside | Kind::Border => 0.0,
                     Kind::Quiet => 1.0,
                     Kind::Data(i, j) => match code {
@@ -109,62 +116,104 @@ impl Template {
                 };
             }
         }
+        let filled = values
+            .iter()
+            .map(|&v| if v.is_nan() { 0.5 } else { v })
+            .collect();
         Template {
             layout,
             values,
+            filled,
             stride,
         }
     }
 
-    fn value(&self, row: i64, col: i64) -> f64 {
-        let last = self.layout.total as i64;
-        let clamp = |i: i64| (i.clamp(-1, last) + 1) as usize;
-        self.values[clamp(row) * self.stride + clamp(col)]
+    /// Soft template at marker coordinates with edge width `ws` (cell units, at most 0.25):
+    /// value and derivatives in marker coordinates (per metre); `None` on an unknown cell.
+    /// `decay` is e^(−1/ws) ([`Template::decay`]), given so that a fit computes it once.
+    ///
+    /// The value is Σ v(r, c) · w_r(y) · w_c(x) over the cells around the point, where a
+    /// cell's weight along an axis is the difference of the logistic steps σ((k − x)/ws) at its
+    /// two edges k. The steps along an axis need only one exponential: with
+    /// e_k = e^((x − k)/ws), e_(k+1) = e_k · e^(−1/ws). The window is 5 × 5 cells, or 3 × 3
+    /// when ws ≤ 1/8 cell: either way a cell outside it weighs at most e^−8 (σ(−2/ws) beyond
+    /// two cells, σ(−1/ws) beyond one), and so does the marker seen from more than two cells
+    /// outside it, where the template is taken as 0.
+    fn eval(&self, mx: f64, my: f64, ws: f64, decay: f64) -> Option<(f64, f64, f64)> {
+        if ws <= 0.125 {
+            self.eval_in::<3, 4>(mx, my, ws, decay)
+        } else {
+            self.eval_in::<5, 6>(mx, my, ws, decay)
+        }
     }
 
-    /// Soft template at marker coordinates with edge width `ws` (cell units): value and
-    /// derivatives in marker coordinates (per metre); `None` on an unknown cell.
-    fn eval(&self, mx: f64, my: f64, ws: f64) -> Option<(f64, f64, f64)> {
+    /// [`Template::eval`] over a `W` × `W` window (`W` odd) with `E` = `W` + 1 edges per axis.
+    fn eval_in<const W: usize, const E: usize>(
+        &self,
+        mx: f64,
+        my: f64,
+        ws: f64,
+        decay: f64,
+    ) -> Option<(f64, f64, f64)> {
         let (y, x) = self.layout.grid(mx, my);
-        let (r0, c0) = (y.floor() as i64, x.floor() as i64);
-        let centre = self.value(r0, c0);
-        if centre.is_nan() {
+        let reach = (RING - 2) as f64;
+        let total = self.layout.total as f64;
+        if !(-reach..total + reach).contains(&x) || !(-reach..total + reach).contains(&y) {
+            return Some((0.0, 0.0, 0.0));
+        }
+        // In the padded grid: 2 ≤ row, col ≤ total + 2 RING − 3, so the window of up to 5 × 5
+        // cells around them stays inside it.
+        let (row, col) = ((y + RING as f64) as usize, (x + RING as f64) as usize);
+        if self.values[row * self.stride + col].is_nan() {
             return None;
         }
-        // Edges k = c0-2 ..= c0+3: g_k = σ((k - x)/ws), ≈ 1 left of the edge.
-        let edges = |at: f64, first: i64| {
-            let mut g = [0.0; 6];
-            let mut dg = [0.0; 6];
-            for k in 0..6 {
-                let s = 1.0 / (1.0 + (-((first + k as i64) as f64 - at) / ws).exp());
+        let half = W / 2;
+        let inv = 1.0 / ws;
+        // Edges k = first ..= first + W (first = cell − half): g_k = σ((k − at)/ws) =
+        // 1/(1 + e_k), ≈ 0 left of the point and ≈ 1 right of it; dg_k/d(at) = −g_k(1 − g_k)/ws.
+        let edges = |from_first: f64| {
+            let mut e = (from_first * inv).exp();
+            let mut g = [0.0; E];
+            let mut dg = [0.0; E];
+            for k in 0..E {
+                let s = 1.0 / (1.0 + e);
                 g[k] = s;
-                dg[k] = -s * (1.0 - s) / ws;
+                dg[k] = -s * (1.0 - s) * inv;
+                e *= decay;
             }
-            let mut w = [0.0; 5];
-            let mut dw = [0.0; 5];
-            for j in 0..5 {
+            let mut w = [0.0; W];
+            let mut dw = [0.0; W];
+            for j in 0..W {
                 w[j] = g[j + 1] - g[j];
                 dw[j] = dg[j + 1] - dg[j];
             }
             (w, dw)
         };
-        let (sx, dsx) = edges(x, c0 - 2);
-        let (sy, dsy) = edges(y, r0 - 2);
+        // The point's distance from the first edge (`half` cells left of / above its cell).
+        let (sx, dsx) = edges(x + RING as f64 - (col - half) as f64);
+        let (sy, dsy) = edges(y + RING as f64 - (row - half) as f64);
         let (mut t, mut tx, mut ty) = (0.0, 0.0, 0.0);
-        for i in 0..5 {
-            for j in 0..5 {
-                let mut v = self.value(r0 - 2 + i as i64, c0 - 2 + j as i64);
-                if v.is_nan() {
-                    v = 0.5;
-                }
-                t += v * sy[i] * sx[j];
-                tx += v * sy[i] * dsx[j];
-                ty += v * dsy[i] * sx[j];
+        for i in 0..W {
+            // Row sums first: Σ_j v·w_c and Σ_j v·dw_c, then weighted by the row's w_r, dw_r.
+            let start = (row - half + i) * self.stride + col - half;
+            let cells = &self.filled[start..start + W];
+            let (mut sum, mut dsum) = (0.0, 0.0);
+            for j in 0..W {
+                sum += cells[j] * sx[j];
+                dsum += cells[j] * dsx[j];
             }
+            t += sy[i] * sum;
+            tx += sy[i] * dsum;
+            ty += dsy[i] * sum;
         }
         // x = (mx + half)/cell, y = (half - my)/cell.
         let cell = self.layout.cell;
         Some((t, tx / cell, -ty / cell))
+    }
+
+    /// e^(−1/ws): the ratio of successive edges' exponentials in [`Template::eval`].
+    fn decay(ws: f64) -> f64 {
+        (-1.0 / ws).exp()
     }
 }
 
@@ -177,10 +226,13 @@ pub(super) struct Square {
 }
 
 impl Square {
-    fn to_marker(self, x: f64, y: f64) -> (f64, f64) {
+    /// The map from plane to marker coordinates, with θ's sine and cosine computed once.
+    fn to_marker(self) -> impl Fn(f64, f64) -> (f64, f64) {
         let (s, c) = self.theta.sin_cos();
-        let (dx, dy) = (x - self.tx, y - self.ty);
-        (c * dx + s * dy, -s * dx + c * dy)
+        move |x, y| {
+            let (dx, dy) = (x - self.tx, y - self.ty);
+            (c * dx + s * dy, -s * dx + c * dy)
+        }
     }
 }
 
@@ -228,22 +280,25 @@ pub(super) fn outline(points: &[(f64, f64)]) -> Option<(Square, f64, f64)> {
 }
 
 /// Levenberg–Marquardt on Σ (label − soft template)² over the points not on unknown cells,
-/// edge width `width_m`. Returns the fitted square and whether it converged.
+/// edge width `width_m` (clamped to 1–25 % of a cell: the template's exponentials stay finite
+/// and its 5 × 5 window holds all but e^−8 of its weight). Returns the fitted square and whether it converged.
 pub(super) fn refine(
     points: &[Planar],
     template: &Template,
     init: Square,
     width_m: f64,
 ) -> (Square, bool) {
-    let ws = width_m / template.layout.cell;
+    let ws = (width_m / template.layout.cell).clamp(0.01, 0.25);
+    let decay = Template::decay(ws);
     let eval = |sq: &Square| {
         let (s, c) = sq.theta.sin_cos();
         let mut cost = 0.0;
         let mut a = [[0.0f64; 3]; 3];
         let mut g = [0.0f64; 3];
+        let to_marker = sq.to_marker();
         for p in points {
-            let (mx, my) = sq.to_marker(p.x, p.y);
-            let Some((t, dtx, dty)) = template.eval(mx, my, ws) else {
+            let (mx, my) = to_marker(p.x, p.y);
+            let Some((t, dtx, dty)) = template.eval(mx, my, ws, decay) else {
                 continue;
             };
             let r = f64::from(u8::from(p.bright)) - t;
@@ -265,14 +320,37 @@ pub(super) fn refine(
     };
     let mut sq = init;
     let (mut cost, mut a, mut g) = eval(&sq);
+    // Levenberg–Marquardt with Nielsen's damping update (Madsen, Nielsen & Tingleff, "Methods
+    // for non-linear least squares problems", 2004, §3.2) and a parabolic line search along
+    // each step. On these binary labels the Gauss–Newton model underestimates the curvature
+    // (the labels are far from the soft template, so the residual term is large), and the
+    // full step overshoots by up to twice, flipping sign from one iteration to the next; the
+    // parabola through the cost at 0, its slope there and the cost at the full step finds the
+    // better length at the price of one more evaluation when it is needed.
     let mut lambda = 1e-3;
+    let mut nu = 2.0;
+    // Done when a step moves the square's corners by under 1 % of the edge width: the scale
+    // on which the cost changes, and far below the millimetres a LiDAR return resolves.
+    let half_diagonal = 0.5 * std::f64::consts::SQRT_2 * template.layout.outer_m();
+    let tolerance = 0.01 * width_m.max(1e-6);
+    let moved = |d: &nalgebra::Vector3<f64>| d[1].hypot(d[2]) + half_diagonal * d[0].abs();
+    let step = |sq: &Square, d: &nalgebra::Vector3<f64>| Square {
+        theta: sq.theta + d[0],
+        tx: sq.tx + d[1],
+        ty: sq.ty + d[2],
+    };
     // Converged unless the normal equations break down; hitting the iteration cap still
     // leaves the best square found (the caller checks it did not run off).
     let mut converged = true;
-    for _ in 0..40 {
+    // Rejected steps in a row; at three, even a step of a fraction of the first does not
+    // lower the cost: the square sits in a minimum of the cost at the returns' own
+    // resolution (sparse returns make the cost piecewise flat on that scale).
+    let mut rejected = 0;
+    for _ in 0..30 {
         let m =
             nalgebra::Matrix3::from_fn(|u, v| a[u][v] * if u == v { 1.0 + lambda } else { 1.0 });
-        let Some(delta) = m.lu().solve(&-nalgebra::Vector3::from(g)) else {
+        let gradient = nalgebra::Vector3::from(g);
+        let Some(delta) = m.lu().solve(&-gradient) else {
             converged = false;
             break;
         };
@@ -280,25 +358,39 @@ pub(super) fn refine(
             converged = false;
             break;
         }
-        let next = Square {
-            theta: sq.theta + delta[0],
-            tx: sq.tx + delta[1],
-            ty: sq.ty + delta[2],
-        };
-        let (c2, a2, g2) = eval(&next);
-        let small = delta[0].abs() < 1e-7 && delta[1].abs().max(delta[2].abs()) < 1e-7;
-        if c2 <= cost {
-            sq = next;
+        // The cost along the step: c(α) ≈ cost + slope·α + curvature·α², with slope = 2gᵀδ.
+        let slope = 2.0 * gradient.dot(&delta);
+        let full = eval(&step(&sq, &delta));
+        let curvature = full.0 - cost - slope;
+        let mut best = (full, 1.0);
+        if curvature > 0.0 && slope < 0.0 {
+            let alpha = (-slope / (2.0 * curvature)).clamp(0.05, 1.0);
+            if alpha < 0.8 {
+                let shorter = eval(&step(&sq, &(alpha * delta)));
+                if shorter.0 < best.0.0 {
+                    best = (shorter, alpha);
+                }
+            }
+        }
+        let ((c2, a2, g2), alpha) = best;
+        let taken = alpha * delta;
+        // Predicted decrease of Σr² for the step taken: −(2 gᵀδ + δᵀAδ).
+        let a_taken = nalgebra::Matrix3::from_fn(|u, v| a[u][v]) * taken;
+        let predicted = -(2.0 * gradient.dot(&taken) + taken.dot(&a_taken));
+        if c2 <= cost && predicted > 0.0 {
+            let gain = (cost - c2) / predicted;
+            sq = step(&sq, &taken);
             (cost, a, g) = (c2, a2, g2);
-            lambda = (lambda / 3.0).max(1e-9);
-            if small {
-                break;
-            }
+            lambda *= (1.0 - (2.0 * gain - 1.0).powi(3)).max(1.0 / 3.0);
+            nu = 2.0;
+            rejected = 0;
         } else {
-            lambda *= 4.0;
-            if lambda > 1e8 {
-                break;
-            }
+            lambda *= nu;
+            nu *= 2.0;
+            rejected += 1;
+        }
+        if moved(&taken) < tolerance || rejected == 3 || lambda > 1e8 {
+            break;
         }
     }
     (sq, converged)
@@ -329,8 +421,13 @@ impl Agreement {
 }
 
 /// Where a return falls: its cell kind, or `None` in a cell's margin.
-fn cell_of(layout: &Layout, sq: &Square, p: &Planar, margin: f64) -> (Option<Kind>, bool) {
-    let (mx, my) = sq.to_marker(p.x, p.y);
+fn cell_of(
+    layout: &Layout,
+    to_marker: &impl Fn(f64, f64) -> (f64, f64),
+    p: &Planar,
+    margin: f64,
+) -> (Option<Kind>, bool) {
+    let (mx, my) = to_marker(p.x, p.y);
     let (y, x) = layout.grid(mx, my);
     let t = layout.total as f64;
     let inside = (0.0..t).contains(&x) && (0.0..t).contains(&y);
@@ -367,8 +464,9 @@ pub(super) fn agreement_with_margin(
     margin: f64,
 ) -> Agreement {
     let mut a = Agreement::default();
+    let to_marker = sq.to_marker();
     for p in points {
-        let (kind, inside) = cell_of(layout, sq, p, margin);
+        let (kind, inside) = cell_of(layout, &to_marker, p, margin);
         a.inside += usize::from(inside);
         match kind {
             Some(Kind::Quiet) => {
@@ -408,8 +506,9 @@ pub(super) fn read_cells(
     let first = (layout.quiet + layout.border) as f64;
     // Per cell: weighted bright votes, total weight, weighted intensity.
     let mut votes = vec![(0.0f64, 0.0f64, 0.0f64); n * n];
+    let to_marker = sq.to_marker();
     for p in points {
-        let (mx, my) = sq.to_marker(p.x, p.y);
+        let (mx, my) = to_marker(p.x, p.y);
         let (y, x) = layout.grid(mx, my);
         let (i, j) = ((y - first).floor(), (x - first).floor());
         if !((0.0..n as f64).contains(&i) && (0.0..n as f64).contains(&j)) {
@@ -472,14 +571,14 @@ mod tests {
     fn the_soft_template_is_one_in_the_quiet_zone_and_zero_on_the_border() {
         let l = Layout::new(0.24, 4, 1, 1);
         let t = Template::new(l, None);
-        let quiet = t.eval(0.0, 0.14, 0.05).unwrap().0;
-        let border = t.eval(0.0, 0.10, 0.05).unwrap().0;
-        let outside = t.eval(0.0, 0.30, 0.05).unwrap().0;
+        let quiet = t.eval(0.0, 0.14, 0.05, Template::decay(0.05)).unwrap().0;
+        let border = t.eval(0.0, 0.10, 0.05, Template::decay(0.05)).unwrap().0;
+        let outside = t.eval(0.0, 0.30, 0.05, Template::decay(0.05)).unwrap().0;
         // Mid-cell, 10 edge widths from any edge: within e^-10 of the step.
         assert!((quiet - 1.0).abs() < 1e-3 && border.abs() < 1e-3 && outside.abs() < 1e-3);
-        assert!(t.eval(0.0, 0.0, 0.05).is_none());
+        assert!(t.eval(0.0, 0.0, 0.05, Template::decay(0.05)).is_none());
         // The derivative across the quiet zone's outer edge (y = 0.16) points inwards.
-        let (_, _, dy) = t.eval(0.0, 0.16, 0.1).unwrap();
+        let (_, _, dy) = t.eval(0.0, 0.16, 0.1, Template::decay(0.1)).unwrap();
         assert!(dy < 0.0);
     }
 

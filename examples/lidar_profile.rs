@@ -1,0 +1,46 @@
+//! Runs the LiDAR detector on the bench's simulated OS1-64 1024 × 10 frames (one ArTuga in
+//! view at 1, 2 and 3 m) a fixed number of times: a steady loop to profile (`perf record`) or
+//! to count instructions (`perf stat -e instructions:u`), which unlike wall time does not
+//! depend on the machine's load.
+//!
+//! `cargo run --release --example lidar_profile -- [altitude_m] [repeats]`
+
+use artuga::dictionary::builtin;
+use artuga::fabrication::{ArtugaParams, Kit};
+use artuga::lidar::{LidarConfig, LidarDetector};
+use artuga::render::KitTarget;
+use artuga::render::lidar::{LidarModel, LidarScene, artuga_on_ground, looking_down, simulate};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let altitude: f64 = args.next().map_or(Ok(1.0), |a| a.parse())?;
+    let repeats: usize = args.next().map_or(Ok(200), |a| a.parse())?;
+    let kit = Kit::new(&ArtugaParams {
+        id: 7,
+        ..ArtugaParams::default()
+    })?;
+    let target = KitTarget::new(&kit);
+    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
+    // The same scene as benches/lidar.rs.
+    let scene = LidarScene {
+        targets: vec![artuga_on_ground(&target, bed, 0.02, 0.1, -0.05, 0.3)],
+        occluders: vec![],
+        ground_albedo: Some(0.3),
+    };
+    let frame = simulate(
+        &LidarModel::os1_64(1024),
+        &scene,
+        &looking_down(0.0, 0.0, altitude),
+        1,
+    )?;
+    let dictionary = builtin("4x4_50").ok_or("4x4_50 is built in")?;
+    let detector = LidarDetector::new(&dictionary, LidarConfig::default())?;
+    let start = std::time::Instant::now();
+    let mut found = 0;
+    for _ in 0..repeats {
+        found += detector.detect(&frame.cloud)?.len();
+    }
+    let per = start.elapsed().as_secs_f64() * 1e3 / repeats as f64;
+    println!("altitude {altitude} m: {found} detections in {repeats} runs, {per:.3} ms per frame");
+    Ok(())
+}
