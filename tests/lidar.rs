@@ -219,6 +219,46 @@ fn ground_and_a_uniform_retroreflector_are_not_markers() {
     }
 }
 
+/// Ids over random placements (position within ±0.3 m of the nadir, any yaw, every 7th id) at
+/// 2.5–4 m: how the read rate falls as the beam rows thin out to one per cell, and that a
+/// read id is never a wrong one.
+#[test]
+fn ids_over_random_poses_by_altitude() {
+    let det = detector();
+    let poses = 40;
+    println!("altitude | found | id read | wrong");
+    let mut rates = Vec::new();
+    for altitude in [2.5, 3.0, 3.5, 4.0] {
+        let (mut found, mut read, mut wrong) = (0, 0, 0);
+        for k in 0..poses {
+            // A fixed quasi-random sequence (Weyl), the same on every run.
+            let u = |i: u64| ((k * 2_654_435_761 + i * 40_503) % 1000) as f64 / 1000.0;
+            let id = (k as usize * 7) % 50;
+            let (x, y, yaw) = (0.6 * u(1) - 0.3, 0.6 * u(2) - 0.3, 90.0 * u(3));
+            let frame = scan_down(id, altitude, x, y, yaw, 100 + k);
+            let d = det.detect(&frame.cloud).unwrap();
+            if let Some(d) = d.first() {
+                found += 1;
+                read += usize::from(d.id == Some(id));
+                wrong += usize::from(d.id.is_some_and(|i| i != id));
+            }
+        }
+        println!("{altitude} m | {found}/{poses} | {read} | {wrong}");
+        assert_eq!(
+            found, poses,
+            "the marker is found in every pose at {altitude} m"
+        );
+        assert_eq!(wrong, 0, "no wrong id at {altitude} m");
+        rates.push(read as f64 / poses as f64);
+    }
+    // The bar: the right id to 3 m. Measured 40/40 at 2.5 and 3 m; 95 % allows for a
+    // pose whose beam rows fall on the cell edges (the fixed-pose test above has one).
+    assert!(rates[0] >= 0.95 && rates[1] >= 0.95, "{rates:?}");
+    // Soft decision reads most poses at 3.5 m (measured 29/40; the vote alone read 19): more
+    // than half, or it has stopped working.
+    assert!(rates[2] > 0.5, "{rates:?}");
+}
+
 #[test]
 fn tilted_markers_are_read_with_their_pose() {
     let det = detector();

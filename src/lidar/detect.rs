@@ -12,6 +12,16 @@ use std::collections::HashMap;
 /// Largest distance (m) a return may lie from the marker plane along its line of sight.
 const RANGE_SLACK_M: f64 = 0.3;
 
+/// Codes and turns that soft-decision decoding fits in full.
+const SOFT_HYPOTHESES: usize = 8;
+
+/// Smallest margin of fitted cost (squared label units: 1 is one return wholly on the wrong
+/// side) by which the soft-decoded code must beat the runner-up. Above 1, no single return
+/// (a halo point, a return displaced by range noise) can swap the decision; the extra half
+/// is margin. Measured on 160 random poses at 2.5–4 m (`tests/lidar.rs`): with no margin at
+/// all, 2 ids were wrong; from 0.5 up, none.
+const SOFT_MIN_GAP: f64 = 1.5;
+
 /// Most returns the coarse square fit uses (about 25 per cell of the ArTuga's 8 × 8 grid).
 const COARSE_POINTS: usize = 1600;
 
@@ -286,8 +296,9 @@ fn candidate(
     // the cost on close, dense scans.
     let k = planar.len().div_ceil(COARSE_POINTS).max(1);
     let sparse: Vec<Planar> = planar.iter().step_by(k).copied().collect();
-    let (coarse, ok1) = square::refine(&sparse, &unknown, init, 0.25 * layout.cell);
-    let (mut sq, ok2) = square::refine(&planar, &unknown, coarse, fine);
+    let coarse = square::refine(&sparse, &unknown, init, 0.25 * layout.cell);
+    let fit = square::refine(&planar, &unknown, coarse.square, fine);
+    let (ok1, ok2, mut sq) = (coarse.converged, fit.converged, fit.square);
     let mut converged = ok1 && ok2 && moved_little(&init, &sq, layout.cell);
     if !converged {
         sq = init;
@@ -304,7 +315,8 @@ fn candidate(
         {
             let c = detector.dictionary.code(found)?;
             let known = Template::new(*layout, Some(c));
-            let (refit, ok) = square::refine(&planar, &known, printed, fine);
+            let refit = square::refine(&planar, &known, printed, fine);
+            let (refit, ok) = (refit.square, refit.converged);
             let refit_ok = ok && moved_little(&printed, &refit, layout.cell);
             let final_sq = if refit_ok { refit } else { printed };
             converged = converged || refit_ok;
@@ -318,6 +330,17 @@ fn candidate(
                 code = Some(c);
             }
         }
+    }
+    if id.is_none()
+        && let Some((found, printed)) = soft_decode(detector, &planar, layout, &sq, fine)
+    {
+        let c = detector.dictionary.code(found)?;
+        sq = printed;
+        id = Some(found);
+        code = Some(c);
+        converged = true;
+        hamming = square::read_cells(&planar, layout, &sq, threshold)
+            .map(|cells| crate::dictionary::Code::from_cells(&cells).hamming(c));
     }
     let mut a = square::agreement(&planar, layout, &sq, code);
     if a.quiet < MIN_LAYOUT_RETURNS || a.border < MIN_LAYOUT_RETURNS {
@@ -349,6 +372,33 @@ fn candidate(
         centre_extremes,
         agreement: a.share(),
     })
+}
+
+/// Soft-decision decoding with the fit: the [`SOFT_HYPOTHESES`] codes and turns that explain
+/// the returns best at the current square ([`square::Evidence`]) are each fitted with their
+/// full layout, and the one with the lowest fitted cost wins if it beats the runner-up by
+/// [`SOFT_MIN_GAP`]. Returns the id and its fitted square in the printed orientation.
+fn soft_decode(
+    detector: &LidarDetector,
+    planar: &[Planar],
+    layout: &Layout,
+    sq: &Square,
+    fine: f64,
+) -> Option<(usize, Square)> {
+    let evidence = square::Evidence::new(planar, layout, sq, fine);
+    let mut fits: Vec<(f64, usize, Square)> = Vec::new();
+    for m in square::soft_ranked(&evidence, detector.dictionary.codes(), SOFT_HYPOTHESES) {
+        let code = detector.dictionary.code(m.id)?;
+        let theta = sq.theta - m.quarter_turns as f64 * std::f64::consts::FRAC_PI_2;
+        let printed = Square { theta, ..*sq };
+        let fit = square::refine(planar, &Template::new(*layout, Some(code)), printed, fine);
+        if fit.converged && moved_little(&printed, &fit.square, layout.cell) {
+            fits.push((fit.cost, m.id, fit.square));
+        }
+    }
+    fits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (best, runner_up) = (fits.first()?, fits.get(1)?);
+    (runner_up.0 - best.0 >= SOFT_MIN_GAP).then_some((best.1, best.2))
 }
 
 /// Whether a refinement stayed within a cell and 15° of where it started (otherwise it ran

@@ -31,14 +31,22 @@
 //!   read — the data cells. Together with the plane this is the full pose
 //!   [`LidarDetection::sensor_from_marker`] (marker frame of DESIGN.md: x right, y up, z out
 //!   of the face, origin at the centre of the marker's face).
-//! - *ID decoding*: every data cell is read by a vote of the returns inside it (a margin of
-//!   15 % of a cell kept clear of its edges); a cell with no return makes the code unreadable
-//!   ("not dense enough", as at 5.5 m in the paper's Fig. 12: `id` is `None`). Otherwise the
-//!   code is looked up with the dictionary's [`Lookup`] (all four rotations, error
-//!   correction), which also fixes the quarter turn of the square. The camera's bit reader
-//!   (`detect::decode`) samples a dense image bilinearly; LiDAR returns are sparse and
-//!   irregular, so a rasterised image would need hole filling that invents values — the vote
-//!   uses measured returns only and says directly when a cell has none.
+//! - *ID decoding*, in two steps.
+//!   - *Vote*: every data cell is read by a tent-weighted vote of the returns inside it (1 at
+//!     the cell's centre, 0 on its edges). A cell with no return makes the vote unreadable.
+//!     Otherwise the code is looked up with the dictionary's [`Lookup`] (all four rotations,
+//!     error correction), which also fixes the quarter turn of the square. The camera's bit
+//!     reader (`detect::decode`) samples a dense image bilinearly; LiDAR returns are sparse
+//!     and irregular, so a rasterised image would need hole filling that invents values —
+//!     the vote uses measured returns only.
+//!   - *Soft decision with the fit*, when the vote fails: with the square known, the fit's cost
+//!     is a quadratic in the data cells' bits, so every code and turn of the dictionary is
+//!     scored at once from all the returns, including the ones on cells' edges that the vote
+//!     weighs least. The 8 best are each fitted with their full layout and the lowest fitted
+//!     cost wins if it beats the runner-up by the equivalent of 1.5 returns. This matters at
+//!     3–4 m, where the OS1-64's beam rows fall about one per cell: over 40 random poses
+//!     each, ids are read at 3.5 m in 29 poses (19 by the vote alone) and at 4 m in 5 (1).
+//!   - Otherwise `id` is `None` ("not dense enough", as at 5.5 m in the paper's Fig. 12).
 //! - *Rejection*: a cluster is a marker only when it is planar, its outline has the size of
 //!   the quiet-zone frame for the given side, and after the square fit its quiet zone reads
 //!   bright and its border dark (see [`LidarConfig`]): ground, walls and uniformly bright
@@ -126,7 +134,8 @@ pub struct LidarDetection {
     /// The dictionary id, or `None` when the marker was found but its code is not readable
     /// (too few returns on a cell, or no code within the error correction).
     pub id: Option<usize>,
-    /// Bits corrected when the id was read.
+    /// Bits corrected when the id was read: the vote's cells against the code. `None` without
+    /// an id, and for an id decoded by soft decision when some cell had no return to vote.
     pub hamming: Option<u32>,
     /// Centre of the marker's face, from the square fit (m).
     pub centre: Point3<f64>,

@@ -169,26 +169,7 @@ impl Template {
         }
         let half = W / 2;
         let inv = 1.0 / ws;
-        // Edges k = first ..= first + W (first = cell − half): g_k = σ((k − at)/ws) =
-        // 1/(1 + e_k), ≈ 0 left of the point and ≈ 1 right of it; dg_k/d(at) = −g_k(1 − g_k)/ws.
-        let edges = |from_first: f64| {
-            let mut e = (from_first * inv).exp();
-            let mut g = [0.0; E];
-            let mut dg = [0.0; E];
-            for k in 0..E {
-                let s = 1.0 / (1.0 + e);
-                g[k] = s;
-                dg[k] = -s * (1.0 - s) * inv;
-                e *= decay;
-            }
-            let mut w = [0.0; W];
-            let mut dw = [0.0; W];
-            for j in 0..W {
-                w[j] = g[j + 1] - g[j];
-                dw[j] = dg[j + 1] - dg[j];
-            }
-            (w, dw)
-        };
+        let edges = |from_first: f64| axis_weights::<W, E>(from_first, inv, decay);
         // The point's distance from the first edge (`half` cells left of / above its cell).
         let (sx, dsx) = edges(x + RING as f64 - (col - half) as f64);
         let (sy, dsy) = edges(y + RING as f64 - (row - half) as f64);
@@ -215,6 +196,159 @@ impl Template {
     fn decay(ws: f64) -> f64 {
         (-1.0 / ws).exp()
     }
+}
+
+/// The soft template's weights of `W` consecutive cells along one axis and their derivatives
+/// with respect to the point's coordinate, for a point `from_first` cells past the first
+/// cell's leading edge; `inv` = 1/ws and `decay` = e^(−1/ws). Edges k = 0 ..= W (`E` = W + 1 of
+/// them): g_k = σ((k − at)/ws) = 1/(1 + e_k), ≈ 0 behind the point and ≈ 1 ahead of it, with
+/// dg_k/d(at) = −g_k(1 − g_k)/ws; a cell's weight is the difference of its two edges' steps.
+fn axis_weights<const W: usize, const E: usize>(
+    from_first: f64,
+    inv: f64,
+    decay: f64,
+) -> ([f64; W], [f64; W]) {
+    let mut e = (from_first * inv).exp();
+    let mut g = [0.0; E];
+    let mut dg = [0.0; E];
+    for k in 0..E {
+        let s = 1.0 / (1.0 + e);
+        g[k] = s;
+        dg[k] = -s * (1.0 - s) * inv;
+        e *= decay;
+    }
+    let mut w = [0.0; W];
+    let mut dw = [0.0; W];
+    for j in 0..W {
+        w[j] = g[j + 1] - g[j];
+        dw[j] = dg[j + 1] - dg[j];
+    }
+    (w, dw)
+}
+
+/// What every return says about the data cells once the square is known, for soft-decision
+/// decoding: with the data cells' bits b (1 = bright), the soft template at a return is
+/// t₀ + Σ_c w_c b_c (t₀ from the known quiet zone, border and background, w_c the data cell's
+/// weight at the return), so the fit's cost Σ (label − t)² is the quadratic
+/// Σ r₀² − 2 hᵀb + bᵀGb in b, with r₀ = label − t₀, h = Σ r₀ w and G = Σ w wᵀ. Every return
+/// counts, also the ones on a cell's edge, which the vote of [`read_cells`] weighs least:
+/// at ~3 m an OS1-64's beam rows fall about one per cell, often near the cells' edges.
+#[derive(Debug, Clone)]
+pub(super) struct Evidence {
+    bits: usize,
+    h: Vec<f64>,
+    gram: Vec<f64>,
+}
+
+impl Evidence {
+    /// The evidence of `points` for `layout` placed at `sq`, with edge width `width_m` (as in
+    /// [`refine`]).
+    pub fn new(points: &[Planar], layout: &Layout, sq: &Square, width_m: f64) -> Evidence {
+        let template = Template::new(*layout, None);
+        let n = layout.bits * layout.bits;
+        let mut h = vec![0.0; n];
+        let mut gram = vec![0.0; n * n];
+        let ws = (width_m / layout.cell).clamp(0.01, 0.25);
+        let (inv, decay) = (1.0 / ws, Template::decay(ws));
+        let reach = (RING - 2) as f64;
+        let total = layout.total as f64;
+        let to_marker = sq.to_marker();
+        let first = (layout.quiet + layout.border) as i64;
+        for p in points {
+            let (mx, my) = to_marker(p.x, p.y);
+            let (y, x) = layout.grid(mx, my);
+            if !(-reach..total + reach).contains(&x) || !(-reach..total + reach).contains(&y) {
+                continue;
+            }
+            let (row, col) = ((y + RING as f64) as usize, (x + RING as f64) as usize);
+            let (sx, _) = axis_weights::<5, 6>(x + RING as f64 - (col - 2) as f64, inv, decay);
+            let (sy, _) = axis_weights::<5, 6>(y + RING as f64 - (row - 2) as f64, inv, decay);
+            let mut t0 = 0.0;
+            let mut data: [(usize, f64); 25] = [(0, 0.0); 25];
+            let mut count = 0;
+            for (i, wy) in sy.iter().enumerate() {
+                for (j, wx) in sx.iter().enumerate() {
+                    let (r, c) = (row - 2 + i, col - 2 + j);
+                    let w = wy * wx;
+                    let v = template.values[r * template.stride + c];
+                    if v.is_nan() {
+                        // A data cell: its grid row and column less the quiet zone and border.
+                        let (a, b) = (
+                            (r as i64 - RING as i64 - first) as usize,
+                            (c as i64 - RING as i64 - first) as usize,
+                        );
+                        data[count] = (a * layout.bits + b, w);
+                        count += 1;
+                    } else {
+                        t0 += v * w;
+                    }
+                }
+            }
+            let r0 = f64::from(u8::from(p.bright)) - t0;
+            for &(c, wc) in &data[..count] {
+                h[c] += r0 * wc;
+                for &(d, wd) in &data[..count] {
+                    gram[c * n + d] += wc * wd;
+                }
+            }
+        }
+        Evidence {
+            bits: layout.bits,
+            h,
+            gram,
+        }
+    }
+
+    /// The fit's cost for the data cells of `observed` (as seen in the square's orientation,
+    /// as [`read_cells`] reads them), less the part every code shares.
+    pub fn cost(&self, observed: Code) -> f64 {
+        let n = self.bits * self.bits;
+        let ones: Vec<usize> = (0..n)
+            .filter(|&c| observed.cell(self.bits, c / self.bits, c % self.bits))
+            .collect();
+        let mut cost = 0.0;
+        for &c in &ones {
+            cost -= 2.0 * self.h[c];
+            for &d in &ones {
+                cost += self.gram[c * n + d];
+            }
+        }
+        cost
+    }
+}
+
+/// A code and turn ranked by soft-decision decoding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SoftMatch {
+    /// Dictionary id.
+    pub id: usize,
+    /// As [`crate::dictionary::Match::quarter_turns`].
+    pub quarter_turns: usize,
+    /// [`Evidence::cost`] of the code in that turn.
+    pub cost: f64,
+}
+
+/// The `keep` dictionary codes and quarter turns that explain the returns best, best first.
+pub(super) fn soft_ranked(evidence: &Evidence, codes: &[Code], keep: usize) -> Vec<SoftMatch> {
+    let mut all: Vec<SoftMatch> = codes
+        .iter()
+        .enumerate()
+        .flat_map(|(id, code)| {
+            (0..4).map(move |quarter_turns| SoftMatch {
+                id,
+                quarter_turns,
+                cost: evidence.cost(code.rotated(evidence.bits, quarter_turns)),
+            })
+        })
+        .collect();
+    let keep = keep.min(all.len());
+    if keep == 0 {
+        return Vec::new();
+    }
+    all.select_nth_unstable_by(keep - 1, |a, b| a.cost.total_cmp(&b.cost));
+    all.truncate(keep);
+    all.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    all
 }
 
 /// A square pose in the plane: marker (x, y) ↦ t + R(θ)(x, y).
@@ -281,13 +415,8 @@ pub(super) fn outline(points: &[(f64, f64)]) -> Option<(Square, f64, f64)> {
 
 /// Levenberg–Marquardt on Σ (label − soft template)² over the points not on unknown cells,
 /// edge width `width_m` (clamped to 1–25 % of a cell: the template's exponentials stay finite
-/// and its 5 × 5 window holds all but e^−8 of its weight). Returns the fitted square and whether it converged.
-pub(super) fn refine(
-    points: &[Planar],
-    template: &Template,
-    init: Square,
-    width_m: f64,
-) -> (Square, bool) {
+/// and its 5 × 5 window holds all but e^−8 of its weight).
+pub(super) fn refine(points: &[Planar], template: &Template, init: Square, width_m: f64) -> Fit {
     let ws = (width_m / template.layout.cell).clamp(0.01, 0.25);
     let decay = Template::decay(ws);
     let eval = |sq: &Square| {
@@ -393,7 +522,22 @@ pub(super) fn refine(
             break;
         }
     }
-    (sq, converged)
+    Fit {
+        square: sq,
+        converged,
+        cost,
+    }
+}
+
+/// What [`refine`] found.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Fit {
+    /// The best square found.
+    pub square: Square,
+    /// False when the normal equations broke down (the square is then where they did).
+    pub converged: bool,
+    /// Σ (label − soft template)² at `square`.
+    pub cost: f64,
 }
 
 /// Tallies of the returns on the known layout, margins excluded.
@@ -580,6 +724,61 @@ mod tests {
         // The derivative across the quiet zone's outer edge (y = 0.16) points inwards.
         let (_, _, dy) = t.eval(0.0, 0.16, 0.1, Template::decay(0.1)).unwrap();
         assert!(dy < 0.0);
+    }
+
+    #[test]
+    fn soft_evidence_is_the_fit_cost_as_a_quadratic_in_the_bits() {
+        let layout = Layout::new(0.24, 4, 1, 1);
+        let dict = crate::dictionary::builtin("4x4_50").unwrap();
+        let (truth, other) = (dict.code(3).unwrap(), dict.code(17).unwrap());
+        let sq = Square {
+            theta: 0.2,
+            tx: 0.01,
+            ty: -0.02,
+        };
+        // Returns every 7 mm over the outline and a cell beyond, labelled by the printed code.
+        let to_plane = |mx: f64, my: f64| {
+            let (s, c) = sq.theta.sin_cos();
+            (sq.tx + c * mx - s * my, sq.ty + s * mx + c * my)
+        };
+        let sharp = Template::new(layout, Some(truth));
+        let mut points = Vec::new();
+        for i in -29..=29 {
+            for j in -29..=29 {
+                let (mx, my) = (0.007 * f64::from(i), 0.007 * f64::from(j));
+                let (t, _, _) = sharp.eval(mx, my, 0.01, Template::decay(0.01)).unwrap();
+                let (x, y) = to_plane(mx, my);
+                points.push(Planar {
+                    x,
+                    y,
+                    bright: t > 0.5,
+                    intensity: 0.0,
+                });
+            }
+        }
+        let width = 0.25 * layout.cell;
+        let evidence = Evidence::new(&points, &layout, &sq, width);
+        let direct = |code: Code| {
+            let template = Template::new(layout, Some(code));
+            let to_marker = sq.to_marker();
+            points
+                .iter()
+                .map(|p| {
+                    let (mx, my) = to_marker(p.x, p.y);
+                    let (t, _, _) = template.eval(mx, my, 0.25, Template::decay(0.25)).unwrap();
+                    (f64::from(u8::from(p.bright)) - t).powi(2)
+                })
+                .sum::<f64>()
+        };
+        // The quadratic and the direct sum differ by the part every code shares: equal
+        // differences, to rounding (1e-9 of costs of ~100).
+        let quadratic = evidence.cost(truth) - evidence.cost(other);
+        let summed = direct(truth) - direct(other);
+        assert!((quadratic - summed).abs() < 1e-9, "{quadratic} vs {summed}");
+        // The printed code in its own turn ranks first, by a clear margin.
+        let ranked = soft_ranked(&evidence, dict.codes(), 3);
+        assert_eq!((ranked[0].id, ranked[0].quarter_turns), (3, 0));
+        assert!(ranked[1].cost - ranked[0].cost > 10.0, "{ranked:?}");
     }
 
     #[test]
