@@ -88,6 +88,78 @@ fn extrinsics_between_the_three_sensors_round_trip() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
+/// The calibration itself, on sensors without systematic bias: each sensor reports the true
+/// M_{sensor,marker} of 200 placements with random errors of the paper's measured spread
+/// (Table 1 standard deviations, taken as the per-axis σ: visual 0.4 mm across / 1.3 mm in
+/// height, thermal 0.7 / 1.7, LiDAR 4.7 / 1.7; orientation σ 0.3° for the cameras and 1° for
+/// the LiDAR, about what `tests/lidar.rs` measures). The raw transforms must land within the
+/// issue's 2 mm / 0.2°: what the solver gets from unbiased data, with no correction.
+///
+/// The number of placements sets the precision: the translation error is mostly the rotation
+/// error times the ~1.25 m lever from the sensor to the markers. Measured over seeds 1–6: 40
+/// placements give 0.7–2.3 mm (thermal) and 1.8–4.1 mm, 0.12–0.22° (LiDAR); 100 give up to
+/// 1.9 / 3.3 mm; 200 give 0.3–1.0 mm and 0.4–1.7 mm, under 0.09°. The paper's cage collected
+/// more than 400 positions.
+#[test]
+fn extrinsics_from_unbiased_noisy_sensors_round_trip_within_2_mm() {
+    use rand_chacha::ChaCha8Rng;
+    use rand_core::{Rng, SeedableRng};
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut normal = move || {
+        // Box–Muller on two 53-bit uniforms in (0, 1).
+        let mut u = || ((rng.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+        let (a, b) = (u(), u());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    };
+    let rig = Rig::triops();
+    // (σ across, σ along the vertical, σ of orientation in degrees) per sensor.
+    let noise: [(f64, f64, f64); 3] = [
+        (0.0004, 0.0013, 0.3),
+        (0.0007, 0.0017, 0.3),
+        (0.0047, 0.0017, 1.0),
+    ];
+    let mut placements = Vec::new();
+    for k in 0..200u64 {
+        let u = |i: u64| ((k * 2_654_435_761u64 + i * 40_503) % 1000) as f64 / 1000.0;
+        placements.push(Isometry3::from_parts(
+            nalgebra::Translation3::new(0.6 * u(1) - 0.3, 0.4 * u(2) - 0.2, -(1.0 + 0.5 * u(3))),
+            nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::TAU * u(4)),
+        ));
+    }
+    let mut observe = |sensor: usize, rig_from_marker: &Isometry3<f64>| {
+        let (across, vertical, deg) = noise[sensor];
+        let rig_from_sensor = rig.rig_from_sensor(sensor);
+        // Errors in the rig frame (x, y across, z vertical), then into the sensor's frame.
+        let dt = nalgebra::Vector3::new(across * normal(), across * normal(), vertical * normal());
+        let axis = nalgebra::Vector3::new(normal(), normal(), normal());
+        let dr = nalgebra::UnitQuaternion::from_scaled_axis(
+            axis.normalize() * deg.to_radians() * normal(),
+        );
+        let noisy = Isometry3::from_parts(
+            nalgebra::Translation3::from(rig_from_marker.translation.vector + dt),
+            dr * rig_from_marker.rotation,
+        );
+        Observed::Pose(rig_from_sensor.inverse() * noisy)
+    };
+    let observations: Vec<[Observed; 3]> = placements
+        .iter()
+        .map(|m| [observe(0, m), observe(1, m), observe(2, m)])
+        .collect();
+    for (k, name) in [(1usize, "thermal"), (2, "lidar")] {
+        let pairs: Vec<(Observed, Observed)> = observations.iter().map(|o| (o[k], o[0])).collect();
+        let fit = fit_transform(&pairs, 0.22).unwrap();
+        // M_{visual,k} = M_{rig,visual}⁻¹ M_{rig,k}.
+        let truth = rig.rig_from_sensor(0).inverse() * rig.rig_from_sensor(k);
+        let dt = (fit.b_from_a.translation.vector - truth.translation.vector).norm();
+        let dr = angle_deg(&fit.b_from_a, &truth);
+        eprintln!(
+            "{name}, unbiased: {dt:.5} m, {dr:.4} deg, rms {:.4} m",
+            fit.rms_m
+        );
+        assert!(dt < 0.002 && dr < 0.2, "{name}: {dt:.4} m, {dr:.3}°");
+    }
+}
+
 #[test]
 fn the_cage_runs_and_every_sensor_finds_the_marker() {
     let config = CageConfig {
