@@ -326,7 +326,7 @@ pub enum ExperimentCommand {
     /// The ArTuga paper's cage (Table 1): TriOPS 1 m above the marker at many floor positions;
     /// per sensor and fused, the xOy and z errors beside the paper's.
     Cage {
-        /// Marker positions [default: 400, the paper's "more than 400"].
+        /// Marker positions (the paper's "more than 400").
         #[arg(long, default_value_t = 400)]
         samples: usize,
         /// Rig height above the floor (m).
@@ -345,7 +345,7 @@ pub enum ExperimentCommand {
     /// The ArTuga paper's Fig. 14: detection (and id) rate versus altitude per sensor and for
     /// TriOPS, plus the dark and sun-glare scenes (section 4.3.2).
     Altitude {
-        /// Samples per altitude [default: 40 over 20 altitudes, 800 in all].
+        /// Samples per altitude (40 over the 20 default altitudes: 800 in all, as the paper's).
         #[arg(long, default_value_t = 40)]
         samples: usize,
         /// Altitudes (m), comma-separated [default: 0.5, 1.0, ... 10.0].

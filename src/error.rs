@@ -21,6 +21,9 @@ pub enum Error {
     /// A raster could not be made.
     #[error(transparent)]
     Png(#[from] crate::export::png::PngError),
+    /// An image could not be read.
+    #[error(transparent)]
+    Image(#[from] crate::image::ImageError),
     /// A point-cloud file could not be read, or a cloud not written.
     #[error(transparent)]
     CloudFile(#[from] crate::cloud::CloudFileError),

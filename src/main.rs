@@ -505,6 +505,8 @@ fn run_detect(args: DetectArgs) -> Result<(), Error> {
         }
         let (gray, counts) = match read_thermal(path, &thermal) {
             Ok(g) => g,
+            // One image: its own error is the one line (no summary after it).
+            Err(e) if args.images.len() == 1 => return Err(e.into()),
             Err(e) => {
                 eprintln!("error: {e}");
                 failures += 1;
