@@ -771,8 +771,11 @@ fn lidar_detection_json(d: &artuga::lidar::LidarDetection) -> serde_json::Value 
     })
 }
 
-/// The design a render shows: (kind, dictionary, id, side, border, quiet zone) from a manifest.
-fn design_from_manifest(path: &Path) -> Result<(bool, String, usize, String, usize, usize), Error> {
+/// The design a render shows, from a manifest: whether it is an ArTuga kit, and its
+/// parameters. For a kit these include the as-built stack (cork, aluminium and tape
+/// thickness, tape inset, fit, bed size and temperature, ambient, camera NETD), which drive the
+/// thermal and LiDAR models; for a plain marker only the code and geometry are set.
+fn design_from_manifest(path: &Path) -> Result<(bool, artuga::fabrication::ArtugaParams), Error> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: name.clone(),
@@ -794,61 +797,67 @@ fn design_from_manifest(path: &Path) -> Result<(bool, String, usize, String, usi
             Error::invalid("design", format!("{name} holds no marker or artuga design"))
         })?;
     let p = &design["parameters"];
-    let field = |key: &str| {
+    let missing =
+        |key: &str| Error::invalid("design", format!("{name}: parameters.{key} is missing"));
+    let count = |key: &str| {
         p[key]
             .as_u64()
             .map(|v| v as usize)
-            .ok_or_else(|| Error::invalid("design", format!("{name}: parameters.{key} is missing")))
+            .ok_or_else(|| missing(key))
     };
-    let dict = p["dictionary"].as_str().ok_or_else(|| {
-        Error::invalid(
-            "design",
-            format!("{name}: parameters.dictionary is missing"),
-        )
-    })?;
-    let side = p["side_mm"].as_f64().ok_or_else(|| {
-        Error::invalid("design", format!("{name}: parameters.side_mm is missing"))
-    })?;
-    Ok((
-        design["kind"] == "artuga",
-        dict.to_string(),
-        field("id")?,
-        format!("{side}mm"),
-        field("border_cells")?,
-        field("quiet_zone_cells")?,
-    ))
+    let number = |key: &str| p[key].as_f64().ok_or_else(|| missing(key));
+    let mm = |key: &str| number(key).map(|v| format!("{v}mm"));
+    let dict = p["dictionary"]
+        .as_str()
+        .ok_or_else(|| missing("dictionary"))?;
+    let kit = design["kind"] == "artuga";
+    let mut params = artuga::fabrication::ArtugaParams {
+        dict: dict.to_string(),
+        id: count("id")?,
+        size: mm("side_mm")?,
+        border: count("border_cells")?,
+        quiet_zone: count("quiet_zone_cells")?,
+        ..Default::default()
+    };
+    if kit {
+        let bed = p["bed_mm"]
+            .as_array()
+            .and_then(|b| Some((b.first()?.as_f64()?, b.get(1)?.as_f64()?)))
+            .ok_or_else(|| missing("bed_mm"))?;
+        params.cork_thickness = mm("cork_thickness_mm")?;
+        params.aluminium_thickness = mm("aluminium_thickness_mm")?;
+        params.tape_thickness = mm("tape_thickness_mm")?;
+        params.tape_inset = mm("tape_inset_mm")?;
+        params.fit = mm("fit_mm")?;
+        params.bed = format!("{}x{}mm", bed.0, bed.1);
+        params.bed_temperature = number("bed_temperature_c")?;
+        params.ambient_temperature = number("ambient_temperature_c")?;
+        params.camera_netd = number("camera_netd_k")?;
+    }
+    Ok((kit, params))
 }
 
 fn run_render(args: RenderArgs) -> Result<(), Error> {
     use artuga::camera::{Camera, CameraFromTarget};
     use artuga::render::{KitTarget, Renderer, Target, thermal::ThermalScene, visual::VisualScene};
     use nalgebra::UnitQuaternion;
-    let (kit, dict, id, size, border, quiet_zone) = match &args.design {
+    let (kit, params) = match &args.design {
         Some(path) => design_from_manifest(path)?,
         None => (
             args.kit,
-            args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
-            args.id.unwrap_or(0),
-            args.size.clone().unwrap_or_else(|| "220mm".into()),
-            1,
-            1,
+            artuga::fabrication::ArtugaParams {
+                dict: args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
+                id: args.id.unwrap_or(0),
+                size: args.size.clone().unwrap_or_else(|| "220mm".into()),
+                ..Default::default()
+            },
         ),
     };
     let modality = args.which.clone().unwrap_or_else(|| args.modality.clone());
     let thermal = match modality.as_str() {
         "visual" => false,
         "thermal" => true,
-        "lidar" => {
-            let p = artuga::fabrication::ArtugaParams {
-                dict,
-                id,
-                size,
-                border,
-                quiet_zone,
-                ..Default::default()
-            };
-            return sensor_commands::render_lidar(&args, kit, &p);
-        }
+        "lidar" => return sensor_commands::render_lidar(&args, kit, &params),
         other => {
             return Err(Error::invalid(
                 "modality",
@@ -883,23 +892,15 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
     );
     let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
     let marker_params = artuga::make::marker::MarkerParams {
-        dict: dict.clone(),
-        id,
-        size: size.clone(),
-        border,
-        quiet_zone,
+        dict: params.dict.clone(),
+        id: params.id,
+        size: params.size.clone(),
+        border: params.border,
+        quiet_zone: params.quiet_zone,
         ..Default::default()
     };
     let target: Box<dyn Target> = if kit {
-        let p = artuga::fabrication::ArtugaParams {
-            dict,
-            id,
-            size,
-            border,
-            quiet_zone,
-            ..Default::default()
-        };
-        Box::new(KitTarget::new(&artuga::fabrication::Kit::new(&p)?))
+        Box::new(KitTarget::new(&artuga::fabrication::Kit::new(&params)?))
     } else {
         Box::new(marker_params.marker()?)
     };
@@ -913,9 +914,10 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
     let (png, truth) = if thermal {
         let mut scene = match (&scene_text, kit) {
             (Some((path, text)), _) => config::parse::<ThermalScene>(path, text)?,
+            // The kit's own stack and ambient (from its manifest, or the defaults).
             (None, true) => ThermalScene::for_stack(
-                &artuga::fabrication::Stack::new(&artuga::fabrication::ArtugaParams::default())?,
-                20.0,
+                &artuga::fabrication::Stack::new(&params)?,
+                params.ambient_temperature,
             ),
             (None, false) => ThermalScene::default(),
         };

@@ -317,6 +317,58 @@ fn an_8_bit_image_is_refused_as_a_radiometric_frame() {
         err.contains("a radiometric image must be 16-bit gray"),
         "{err}"
     );
+    // One image, one line: its own error, no summary after it.
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// `render thermal --design manifest.json` of a kit renders that kit's stack: a thinner cork
+/// layer lets its surface run warmer (closer to the bed), so the frame is brighter.
+#[test]
+fn a_rendered_kit_design_uses_the_kits_own_stack() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut means = Vec::new();
+    for mm in ["3mm", "12mm"] {
+        let kit_dir = dir.path().join(mm);
+        let made = artuga(&[
+            "make",
+            "artuga",
+            "--cork-thickness",
+            mm,
+            "--aluminium-thickness",
+            mm,
+            "--format",
+            "svg",
+            "--out",
+            kit_dir.to_str().unwrap(),
+        ]);
+        assert!(
+            made.status.success(),
+            "{}",
+            String::from_utf8_lossy(&made.stderr)
+        );
+        let png = dir.path().join(format!("{mm}.png"));
+        let out = artuga(&[
+            "render",
+            "thermal",
+            "--design",
+            kit_dir.join("manifest.json").to_str().unwrap(),
+            "--distance",
+            "1",
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let img = image::open(&png).unwrap().to_luma8();
+        let mean = img.pixels().map(|p| f64::from(p.0[0])).sum::<f64>() / img.len() as f64;
+        means.push(mean);
+    }
+    // Measured 34.25 and 30.37 DN (the same 32.14 for both before the stack was read): the
+    // cork covers about a third of the marker; a 1 DN gap is far beyond rounding.
+    assert!(means[0] > means[1] + 1.0, "{means:?}");
 }
 
 /// The 10-90 % width (px) of the first rising edge from `from` along a row of a 16-bit frame.
