@@ -3,7 +3,10 @@
 //! **Pixel convention** (OpenCV's): pixel (x, y) is the sample at the *centre* of the pixel, so
 //! integer coordinates are pixel centres; x right, y down. Files are decoded with the `image`
 //! crate (PNG, JPEG, TIFF, PGM/PPM), colour converted to luma, and 16-bit data (thermal
-//! radiometric images) normalised robustly to 8 bits by percentiles.
+//! radiometric images) stretched to 8 bits between its k-th coldest and k-th hottest sample
+//! ([`radiometric::stretch_u16`], k = 0.02 % of the pixels): the same view the radiometric
+//! reader gives, so a small hot marker (a few hundred pixels at 5 m) keeps its contrast, where
+//! clipping the hottest 1 % of the frame would saturate it.
 //!
 //! Thermal images have two more readers: [`read_radiometric`] keeps a 16-bit frame's counts
 //! (a [`radiometric::RadiometricScale`] turns them into temperatures), and [`read_palette`]
@@ -112,43 +115,6 @@ impl Gray8 {
     }
 }
 
-/// Maps 16-bit samples to 8 bits by the 1st and 99th percentiles (robust to hot or cold
-/// outliers such as the sun or a dead pixel), optionally inverting (black-hot palettes).
-pub fn normalise_u16(width: u32, height: u32, samples: &[u16], invert: bool) -> Gray8 {
-    let mut histogram = vec![0u32; 65536];
-    for &s in samples {
-        histogram[s as usize] += 1;
-    }
-    let n = samples.len() as u64;
-    let percentile = |q: f64| {
-        let target = ((n as f64) * q) as u64;
-        let mut seen = 0u64;
-        for (v, &c) in histogram.iter().enumerate() {
-            seen += u64::from(c);
-            if seen > target {
-                return v as f64;
-            }
-        }
-        65535.0
-    };
-    let (lo, hi) = (percentile(0.01), percentile(0.99));
-    let span = (hi - lo).max(1.0);
-    let data = samples
-        .iter()
-        .map(|&s| {
-            let v = ((f64::from(s) - lo) / span * 255.0)
-                .round()
-                .clamp(0.0, 255.0) as u8;
-            if invert { 255 - v } else { v }
-        })
-        .collect();
-    Gray8 {
-        width,
-        height,
-        data,
-    }
-}
-
 /// An 8-bit RGB image, row-major, top row first, 3 samples (red, green, blue) per pixel.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rgb8 {
@@ -176,7 +142,7 @@ impl Rgb8 {
     }
 }
 
-/// Reads an image file as 8-bit gray (colour → luma; 16-bit → percentile-normalised).
+/// Reads an image file as 8-bit gray (colour → luma; 16-bit → [`radiometric::stretch_u16`]).
 pub fn read_gray(path: &std::path::Path) -> Result<Gray8, ImageError> {
     Ok(from_dynamic(read_image(path)?))
 }
@@ -252,12 +218,12 @@ pub fn from_dynamic(decoded: image::DynamicImage) -> Gray8 {
     match decoded {
         D::ImageLuma16(img) => {
             let (w, h) = img.dimensions();
-            normalise_u16(w, h, img.as_raw(), false)
+            radiometric::stretch_u16(w, h, img.as_raw(), 1.0, false)
         }
         D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => {
             let img = decoded.to_luma16();
             let (w, h) = img.dimensions();
-            normalise_u16(w, h, img.as_raw(), false)
+            radiometric::stretch_u16(w, h, img.as_raw(), 1.0, false)
         }
         other => {
             let img = other.to_luma8();
@@ -289,12 +255,28 @@ mod tests {
     }
 
     #[test]
-    fn sixteen_bit_is_stretched_by_percentiles_and_inverted_on_request() {
-        let samples: Vec<u16> = (0..1000).map(|i| 20000 + (i % 100) as u16 * 10).collect();
-        let g = normalise_u16(100, 10, &samples, false);
-        assert_eq!(*g.data.iter().min().unwrap(), 0);
-        assert_eq!(*g.data.iter().max().unwrap(), 255);
-        let inv = normalise_u16(100, 10, &samples, true);
-        assert_eq!(inv.data[0], 255 - g.data[0]);
+    fn a_sixteen_bit_file_keeps_a_small_hot_patch_bright() {
+        // 200 × 100 counts of 20000 ± 50 with a 10 × 10 patch at 24000: 0.5 % of the frame,
+        // which clipping the hottest 1 % would flatten into the background's top.
+        let (w, h) = (200u32, 100u32);
+        let mut img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(w, h);
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            let hot = (50..60).contains(&x) && (40..50).contains(&y);
+            p.0[0] = if hot {
+                24000
+            } else {
+                20000 + ((x * 7 + y * 13) % 101) as u16 - 50
+            };
+        }
+        let g = from_dynamic(image::DynamicImage::ImageLuma16(img));
+        let patch = g.data[45 * w as usize + 55];
+        let background_max = (0..g.data.len())
+            .filter(|i| !((50..60).contains(&(i % 200)) && (40..50).contains(&(i / 200))))
+            .map(|i| g.data[i])
+            .max()
+            .unwrap();
+        assert_eq!(patch, 255);
+        // The background's 100 counts take under 4 % of the 4050-count span: ≤ 10 levels.
+        assert!(background_max <= 10, "{background_max}");
     }
 }

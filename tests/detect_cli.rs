@@ -124,10 +124,11 @@ fn tiny_and_huge_images_are_refused_without_allocating() {
         let out = artuga(dir.path(), &["detect", name, "--dict", "4x4_50"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        // One image: its own error is the whole message (a summary follows only a batch).
         assert_eq!(
             stderr.trim_end().lines().count(),
-            2,
-            "{name}: per-file line and summary: {stderr}"
+            1,
+            "{name}: one line: {stderr}"
         );
         assert!(stderr.contains(name), "{stderr}");
     }

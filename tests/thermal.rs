@@ -158,12 +158,13 @@ fn a_low_resolution_tlinear_frame_reads_with_its_own_scale() {
 fn a_small_marker_a_few_hundred_counts_deep_is_found_in_a_16_bit_frame() {
     // At 6 m the plate covers ~35 × 35 px (0.4 % of the 640 × 512 frame); a 1 %/99 %
     // percentile stretch maps its cork and tape to the same level, the detector's tail stretch
-    // keeps them apart. A hot spot (a 3 × 3 px lamp at 150 °C) must not set the range.
+    // keeps them apart. A hot spot (a 3 × 3 px lamp at 150 °C) must not set the range. The
+    // radiometric view (with a scale) and a plain 16-bit file (no scale) both read it.
     let kit = kit(ArtugaParams::default());
     let scale = RadiometricScale::parse("artuga").unwrap();
     let dict = builtin("4x4_50").unwrap();
     let mut found_tail = Vec::new();
-    let mut found_percentile = Vec::new();
+    let mut found_plain = Vec::new();
     for distance in [4.0, 5.0, 6.0, 7.0] {
         let (mut g, _) = radiometric(&kit, 0.04, &pose(distance, 10.0, 10.0));
         for y in 10..13 {
@@ -172,7 +173,13 @@ fn a_small_marker_a_few_hundred_counts_deep_is_found_in_a_16_bit_frame() {
             }
         }
         let tail = artuga::image::radiometric::detector_view(&g, &scale);
-        let percentile = artuga::image::normalise_u16(g.width, g.height, &g.data, false);
+        let frame = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+            g.width,
+            g.height,
+            g.data.clone(),
+        )
+        .unwrap();
+        let plain = artuga::image::from_dynamic(image::DynamicImage::ImageLuma16(frame));
         let ids = |gray| {
             detect(gray, &dict, &DetectorConfig::default())
                 .iter()
@@ -180,10 +187,11 @@ fn a_small_marker_a_few_hundred_counts_deep_is_found_in_a_16_bit_frame() {
                 .collect::<Vec<_>>()
         };
         found_tail.push(ids(&tail));
-        found_percentile.push(ids(&percentile));
+        found_plain.push(ids(&plain));
     }
-    println!("tail stretch: {found_tail:?}; 1/99 % percentiles: {found_percentile:?}");
+    println!("radiometric view: {found_tail:?}; plain 16-bit file: {found_plain:?}");
     assert!(found_tail.iter().all(|ids| ids == &[0]), "{found_tail:?}");
+    assert!(found_plain.iter().all(|ids| ids == &[0]), "{found_plain:?}");
 }
 
 #[test]
