@@ -1197,6 +1197,16 @@ mod tests {
             k1 in -0.4f64..0.4, k2 in -0.3f64..0.3, p1 in -0.01f64..0.01,
             p2 in -0.01f64..0.01, k3 in -0.1f64..0.1, x in -0.6f64..0.6, y in -0.45f64..0.45,
         ) {
+            // Only where the lens is one-to-one: beyond the radius where the radial map
+            // r (1 + k1 r² + k2 r⁴ + k3 r⁶) stops growing (strong barrel distortion folds
+            // back), two points distort to one and no inverse exists. A margin of 0.2 on the
+            // slope keeps the tangential terms (≤ 0.01) from folding it either.
+            let r = x.hypot(y);
+            let one_to_one = (0..=100).all(|i| {
+                let s = (r * f64::from(i) / 100.0).powi(2);
+                1.0 + 3.0 * k1 * s + 5.0 * k2 * s * s + 7.0 * k3 * s * s * s > 0.2
+            });
+            prop_assume!(one_to_one);
             let camera = Camera::new(1440, 1080, 1500.0, 1500.0, 719.5, 539.5, [k1, k2, p1, p2, k3]).unwrap();
             let (xd, yd) = camera.distort(x, y);
             let (ux, uy) = camera.undistort(xd, yd);
