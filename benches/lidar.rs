@@ -5,8 +5,7 @@
 use artuga::dictionary::builtin;
 use artuga::fabrication::{ArtugaParams, Kit};
 use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::KitTarget;
-use artuga::render::lidar::{LidarModel, LidarScene, artuga_on_ground, looking_down, simulate};
+use artuga::render::lidar::{LidarModel, kit_scan_down};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -16,22 +15,16 @@ fn frames(c: &mut Criterion) {
         ..ArtugaParams::default()
     })
     .unwrap();
-    let target = KitTarget::new(&kit);
-    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
     let detector = LidarDetector::new(&builtin("4x4_50").unwrap(), LidarConfig::default()).unwrap();
     let mut group = c.benchmark_group("lidar_detect");
     // The marker on the ground below the sensor (TriOPS looking down), the rest of the frame
     // ground (half the sweep) and sky (no returns); 1 m, 2 m and 3 m above it.
     for altitude in [1.0, 2.0, 3.0] {
-        let scene = LidarScene {
-            targets: vec![artuga_on_ground(&target, bed, 0.02, 0.1, -0.05, 0.3)],
-            occluders: vec![],
-            ground_albedo: Some(0.3),
-        };
-        let frame = simulate(
+        let frame = kit_scan_down(
+            &kit,
             &LidarModel::os1_64(1024),
-            &scene,
-            &looking_down(0.0, 0.0, altitude),
+            altitude,
+            (0.1, -0.05, 0.3),
             1,
         )
         .unwrap();

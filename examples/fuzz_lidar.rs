@@ -17,8 +17,7 @@ use artuga::cloud::{CloudPoint, PointCloud};
 use artuga::dictionary::builtin;
 use artuga::fabrication::{ArtugaParams, Kit};
 use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::KitTarget;
-use artuga::render::lidar::{LidarModel, LidarScene, artuga_on_ground, looking_down, simulate};
+use artuga::render::lidar::{LidarModel, kit_scan_down};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -30,26 +29,14 @@ fn uniform(rng: &mut ChaCha8Rng) -> f64 {
 
 fn corpus() -> Vec<PointCloud> {
     let kit = Kit::new(&ArtugaParams::default()).expect("the default kit builds");
-    let target = KitTarget::new(&kit);
-    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
     let mut out = Vec::new();
     for (k, altitude) in [1.0, 2.0, 3.5, 6.0].into_iter().enumerate() {
-        let scene = LidarScene {
-            targets: vec![artuga_on_ground(
-                &target,
-                bed,
-                0.02,
-                0.05,
-                -0.1,
-                0.4 * k as f64,
-            )],
-            occluders: vec![],
-            ground_albedo: Some(0.3),
-        };
-        let frame = simulate(
+        let placement = (0.05, -0.1, 0.4 * k as f64);
+        let frame = kit_scan_down(
+            &kit,
             &LidarModel::os1_64(512),
-            &scene,
-            &looking_down(0.0, 0.0, altitude),
+            altitude,
+            placement,
             k as u64,
         )
         .expect("the scene simulates");

@@ -8,8 +8,7 @@
 use artuga::dictionary::builtin;
 use artuga::fabrication::{ArtugaParams, Kit};
 use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::KitTarget;
-use artuga::render::lidar::{LidarModel, LidarScene, artuga_on_ground, looking_down, simulate};
+use artuga::render::lidar::{LidarModel, kit_scan_down};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -19,18 +18,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         id: 7,
         ..ArtugaParams::default()
     })?;
-    let target = KitTarget::new(&kit);
-    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
     // The same scene as benches/lidar.rs.
-    let scene = LidarScene {
-        targets: vec![artuga_on_ground(&target, bed, 0.02, 0.1, -0.05, 0.3)],
-        occluders: vec![],
-        ground_albedo: Some(0.3),
-    };
-    let frame = simulate(
+    let frame = kit_scan_down(
+        &kit,
         &LidarModel::os1_64(1024),
-        &scene,
-        &looking_down(0.0, 0.0, altitude),
+        altitude,
+        (0.1, -0.05, 0.3),
         1,
     )?;
     let dictionary = builtin("4x4_50").ok_or("4x4_50 is built in")?;

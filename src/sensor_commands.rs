@@ -174,7 +174,11 @@ pub fn render_lidar(
     let (target, half_m, depth_m): (Box<dyn Target>, [f64; 2], f64) = if kit {
         let kit = artuga::fabrication::Kit::new(params)?;
         let bed = [kit.stack.bed_mm.0 / 2000.0, kit.stack.bed_mm.1 / 2000.0];
-        (Box::new(KitTarget::new(&kit)), bed, 0.02)
+        (
+            Box::new(KitTarget::new(&kit)),
+            bed,
+            artuga::render::lidar::KIT_FACE_HEIGHT_M,
+        )
     } else {
         let m = artuga::make::marker::MarkerParams {
             dict: params.dict.clone(),

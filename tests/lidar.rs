@@ -7,15 +7,16 @@ use artuga::dictionary::builtin;
 use artuga::fabrication::{ArtugaParams, Kit};
 use artuga::lidar::{LidarConfig, LidarDetection, LidarDetector, LidarError};
 use artuga::render::lidar::{
-    LidarFrame, LidarModel, LidarScene, LidarTarget, artuga_on_ground, looking_down, simulate,
+    KIT_FACE_HEIGHT_M, LidarFrame, LidarModel, LidarScene, LidarTarget, artuga_on_ground,
+    kit_scan_down, looking_down, simulate,
 };
 use artuga::render::{KitTarget, Surface, Target};
 use nalgebra::{Isometry3, Point2, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use std::process::Command;
 
-/// Face height of the stack above the ground (m): 12 mm of plate on a heated bed.
-const HEIGHT: f64 = 0.02;
+/// Face height of the stack above the ground (m).
+const HEIGHT: f64 = KIT_FACE_HEIGHT_M;
 
 fn kit(id: usize) -> Kit {
     Kit::new(&ArtugaParams {
@@ -36,24 +37,12 @@ fn detector() -> LidarDetector {
 /// TriOPS looking straight down from `altitude` at the marker lying on the ground at (x, y),
 /// turned `yaw_deg`.
 fn scan_down(id: usize, altitude: f64, x: f64, y: f64, yaw_deg: f64, seed: u64) -> LidarFrame {
-    let k = kit(id);
-    let target = KitTarget::new(&k);
-    let scene = LidarScene {
-        targets: vec![artuga_on_ground(
-            &target,
-            bed(&k),
-            HEIGHT,
-            x,
-            y,
-            yaw_deg.to_radians(),
-        )],
-        occluders: vec![],
-        ground_albedo: Some(0.3),
-    };
-    simulate(
+    let placement = (x, y, yaw_deg.to_radians());
+    kit_scan_down(
+        &kit(id),
         &LidarModel::os1_64(1024),
-        &scene,
-        &looking_down(0.0, 0.0, altitude),
+        altitude,
+        placement,
         seed,
     )
     .unwrap()

@@ -298,6 +298,38 @@ pub fn artuga_on_ground<'a>(
     }
 }
 
+/// Height (m) of the as-built ArTuga's face above the ground when it lies on its heated bed
+/// (the plate's 12 mm on the bed), as the scans below place it.
+pub const KIT_FACE_HEIGHT_M: f64 = 0.02;
+
+/// A scan of the TriOPS mount: `model` looking straight down (the sensor's x axis to the
+/// ground, [`looking_down`]) from `altitude_m` above the point below it, at the kit's stack
+/// lying on ground of albedo 0.3 with its centre at (`x_m`, `y_m`), turned `yaw` (radians).
+/// The scene of the LiDAR benchmark, profiler, fuzzer and tests.
+pub fn kit_scan_down(
+    kit: &crate::fabrication::Kit,
+    model: &LidarModel,
+    altitude_m: f64,
+    (x_m, y_m, yaw): (f64, f64, f64),
+    seed: u64,
+) -> Result<LidarFrame, RenderError> {
+    let target = super::KitTarget::new(kit);
+    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
+    let scene = LidarScene {
+        targets: vec![artuga_on_ground(
+            &target,
+            bed,
+            KIT_FACE_HEIGHT_M,
+            x_m,
+            y_m,
+            yaw,
+        )],
+        occluders: vec![],
+        ground_albedo: Some(0.3),
+    };
+    simulate(model, &scene, &looking_down(0.0, 0.0, altitude_m), seed)
+}
+
 /// The spatial array standing on the ground with M_{world,g} = `world_from_g`: each marker a
 /// target on its plate (its white is retroreflective film), the body an occluder (albedo 0.4,
 /// printed plastic [est.]). `None` when the body mesh cannot be built.
