@@ -891,18 +891,10 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
         ),
     );
     let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
-    let marker_params = artuga::make::marker::MarkerParams {
-        dict: params.dict.clone(),
-        id: params.id,
-        size: params.size.clone(),
-        border: params.border,
-        quiet_zone: params.quiet_zone,
-        ..Default::default()
-    };
     let target: Box<dyn Target> = if kit {
         Box::new(KitTarget::new(&artuga::fabrication::Kit::new(&params)?))
     } else {
-        Box::new(marker_params.marker()?)
+        Box::new(params.marker()?)
     };
     let scene_text = match &args.scene {
         Some(path) => Some((

@@ -180,15 +180,7 @@ pub fn render_lidar(
             artuga::render::lidar::KIT_FACE_HEIGHT_M,
         )
     } else {
-        let m = artuga::make::marker::MarkerParams {
-            dict: params.dict.clone(),
-            id: params.id,
-            size: params.size.clone(),
-            border: params.border,
-            quiet_zone: params.quiet_zone,
-            ..Default::default()
-        }
-        .marker()?;
+        let m = params.marker()?;
         let h = m.extent_mm() / 2000.0;
         (Box::new(m), [h, h], 0.001)
     };

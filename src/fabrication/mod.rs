@@ -212,12 +212,26 @@ fn range_error(field: &str, value: f64, allowed: &str) -> Error {
     )
 }
 
+impl ArtugaParams {
+    /// The printed marker of these parameters (dictionary, id, side, border, quiet zone), as a
+    /// plain marker without the stack.
+    pub fn marker(&self) -> Result<Marker, Error> {
+        let dictionary = resolve_dictionary(&self.dict)?;
+        let side = parse_length_mm("size", &self.size)?;
+        Ok(Marker::new(
+            dictionary,
+            self.id,
+            side,
+            self.border,
+            self.quiet_zone,
+        )?)
+    }
+}
+
 impl Stack {
     /// Validates parameters into numbers; every error names its field.
     pub fn new(p: &ArtugaParams) -> Result<Stack, Error> {
-        let dictionary = resolve_dictionary(&p.dict)?;
-        let side = parse_length_mm("size", &p.size)?;
-        let marker = Marker::new(dictionary, p.id, side, p.border, p.quiet_zone)?;
+        let marker = p.marker()?;
         let cell = marker.cell_mm();
         let kerf =
             |field: &str, given: &Option<String>, default: f64| -> Result<(f64, bool), Error> {
