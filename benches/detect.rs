@@ -9,12 +9,12 @@
 //! so there is no second copy of the pipeline. The comparison with OpenCV is
 //! `benches/compare_opencv.py`.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::detect::{DetectorConfig, Trace, detect, detect_traced};
-use artuga::dictionary::builtin;
-use artuga::marker::Marker;
-use artuga::render::Renderer;
-use artuga::render::visual::VisualScene;
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::marker::Marker;
+use artuga::sensing::detect::{DetectorConfig, Trace, detect, detect_traced};
+use artuga::simulation::render::Renderer;
+use artuga::simulation::render::visual::VisualScene;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::UnitQuaternion;
 use std::hint::black_box;
@@ -22,7 +22,7 @@ use std::time::Duration;
 
 const STAGES: [&str; 5] = ["threshold", "quads", "decode", "refine", "reconcile"];
 
-fn frame(camera: Camera, clutter: u32) -> artuga::image::Gray8 {
+fn frame(camera: Camera, clutter: u32) -> artuga::model::image::Gray8 {
     let marker = Marker::new(builtin("4x4_50").expect("built-in"), 7, 220.0, 1, 1).expect("marker");
     let pose = CameraFromTarget::frontal(0.3, -0.2, 3.0).rotated_in_target(
         UnitQuaternion::from_euler_angles(30f64.to_radians(), 10f64.to_radians(), 0.4),

@@ -2,10 +2,10 @@
 //! with one ArTuga (22 cm, 4x4_50) in view, single-threaded. Target (issue 7): ≥ 200 frames/s,
 //! i.e. ≤ 5 ms per frame.
 
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::lidar::{LidarModel, kit_scan_down};
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::model::dictionary::builtin;
+use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+use artuga::simulation::render::lidar::{LidarModel, kit_scan_down};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 

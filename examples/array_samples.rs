@@ -5,10 +5,10 @@
 //! table), `OUT/camera.yaml` (the visual preset), `OUT/view_NN.png` (6 views at 1-1.5 m, noise
 //! σ = 1) and `OUT/truth.json` (each view's camera position in g, metres).
 
-use artuga::array::visibility::viewpoint;
-use artuga::array::{ArraySpec, MarkerArray, files, look_at};
-use artuga::camera::Camera;
-use artuga::render::{Renderer, VisualScene};
+use artuga::designs::array::visibility::viewpoint;
+use artuga::designs::array::{ArraySpec, MarkerArray, look_at, pose_table as files};
+use artuga::model::camera::Camera;
+use artuga::simulation::render::{Renderer, VisualScene};
 use nalgebra::Point3;
 use std::path::PathBuf;
 

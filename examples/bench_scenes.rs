@@ -35,11 +35,12 @@
 //! `side_px` the shortest projected side, `rvec`/`tvec` M_{camera,marker} (metres) and `params`
 //! every drawn parameter. `id`, `corners_px`, `side_px`, `rvec`, `tvec` are null on empty scenes.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::dictionary::builtin;
-use artuga::marker::Marker;
-use artuga::render::visual::{Glare, VisualScene};
-use artuga::render::{Renderer, Surface, Target};
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::marker::Marker;
+use artuga::model::target::{Surface, Target};
+use artuga::simulation::render::Renderer;
+use artuga::simulation::render::visual::{Glare, VisualScene};
 use nalgebra::{Point2, Unit, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -243,7 +244,7 @@ fn marker_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, V
         for _ in 0..100 {
             let at = Point2::new(draw.range(0.0, w - 1.0), draw.range(0.0, h - 1.0));
             let pose = pose_at(camera, at, range_m, rotation);
-            let truth = artuga::render::truth(camera, &marker, &pose);
+            let truth = artuga::simulation::render::truth(camera, &marker, &pose);
             if truth.visible[0] && fits(camera, &extent_px(camera, &marker, &pose)) {
                 found = Some((at, pose));
                 break 'search;
@@ -258,7 +259,7 @@ fn marker_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, V
         range_m *= 1.1;
     }
     let (at, pose) = found.expect("a position in view");
-    let truth = artuga::render::truth(camera, &marker, &pose);
+    let truth = artuga::simulation::render::truth(camera, &marker, &pose);
     let corners = truth.corners_px[0];
     let side = sides(&corners);
     let min_side = side.iter().cloned().fold(f64::MAX, f64::min);

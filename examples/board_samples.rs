@@ -4,16 +4,16 @@
 //! `OUT/board.json`; `OUT/visual/view_NN.png` (printed board, visual preset with distortion,
 //! noise σ = 1) and `OUT/thermal/view_NN.png` (the board as built, thermal preset with
 //! distortion, heat spread of 6 mm cork, NETD 0.2 K, white-hot), 18 views each at
-//! [`artuga::calibrate::calibration_poses`]; `OUT/{visual,thermal}/camera.yaml` (the true
+//! [`artuga::estimation::calibrate::calibration_poses`]; `OUT/{visual,thermal}/camera.yaml` (the true
 //! cameras, OpenCV YAML) and `OUT/truth.json` (the true cameras and every view's projected
 //! circle centres). `OUT/stereo/{visual,thermal}_NN.png`: 8 simultaneous pairs of the board as
 //! built seen by both cameras, the thermal one at `stereo.b_from_a` in `truth.json` from the
 //! visual one.
 
-use artuga::board::{BoardTarget, CircleBoard};
-use artuga::calibrate::calibration_poses;
-use artuga::camera::Camera;
-use artuga::render::{Renderer, ThermalImage, ThermalScene, VisualScene};
+use artuga::designs::board::{BoardTarget, CircleBoard};
+use artuga::estimation::calibrate::calibration_poses;
+use artuga::model::camera::Camera;
+use artuga::simulation::render::{Renderer, ThermalImage, ThermalScene, VisualScene};
 use std::path::PathBuf;
 
 fn main() {
@@ -22,7 +22,7 @@ fn main() {
     std::fs::create_dir_all(&out).expect("out folder");
     std::fs::write(
         out.join("board.json"),
-        artuga::board::files::to_json(&board),
+        artuga::designs::board::description::to_json(&board),
     )
     .expect("write");
     let visual = Camera {
@@ -117,7 +117,7 @@ fn main() {
             ..VisualScene::default()
         };
         let ia = ra.visual(&built, pose, &scene, k as u64).expect("render").0;
-        let pb = artuga::camera::CameraFromTarget(b_from_a * pose.0);
+        let pb = artuga::model::camera::CameraFromTarget(b_from_a * pose.0);
         let thermal_scene = ThermalScene {
             netd_k: 0.2,
             ..ThermalScene::default()

@@ -9,10 +9,10 @@
 //! no-return points.
 //!
 //! `cargo run --release --example cloud_samples -- --read FILE…` reads each file with
-//! `artuga::cloud::read` and prints one JSON object per line: `{"file", "width", "height",
+//! `artuga::formats::cloud::read` and prints one JSON object per line: `{"file", "width", "height",
 //! "fields", "points"}` on success, `{"file", "error"}` otherwise.
 
-use artuga::cloud::{self, CloudPoint, Encoding, Fields, PointCloud};
+use artuga::formats::cloud::{self, CloudPoint, Encoding, Fields, PointCloud};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 

@@ -8,11 +8,11 @@
 //!
 //! Usage: `cargo run --release --example export_samples -- <folder>` (the folder is created).
 
-use artuga::drawing::{Drawing, Item, Role, Tone};
-use artuga::export::{dxf::to_dxf, stl::to_stl};
-use artuga::geometry::{Point, Region};
+use artuga::model::geometry::{Point, Region};
+use artuga::output::drawing::{Drawing, Item, Role, Tone};
+use artuga::output::export::{dxf::to_dxf, stl::to_stl};
+use artuga::output::solid::{cuboid, extrude};
 use artuga::output::write_atomic;
-use artuga::solid::{cuboid, extrude};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -40,10 +40,10 @@ fn mutate(rng: &mut ChaCha8Rng, input: &[u8]) -> Vec<u8> {
     out
 }
 
-fn random_scene(rng: &mut ChaCha8Rng) -> artuga::image::Gray8 {
+fn random_scene(rng: &mut ChaCha8Rng) -> artuga::model::image::Gray8 {
     let w = 2 + rng.next_u32() % 300;
     let h = 2 + rng.next_u32() % 300;
-    let mut img = artuga::image::Gray8::filled(w, h, rng.next_u32() as u8);
+    let mut img = artuga::model::image::Gray8::filled(w, h, rng.next_u32() as u8);
     for _ in 0..rng.next_u32() % 12 {
         let (x0, y0) = (rng.next_u32() % w, rng.next_u32() % h);
         let (x1, y1) = (
@@ -76,13 +76,13 @@ fn main() {
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let root = env!("CARGO_MANIFEST_DIR");
-    let dict = artuga::dictionary::builtin("4x4_50").expect("builtin");
-    let config = artuga::detect::DetectorConfig {
+    let dict = artuga::model::dictionary::builtin("4x4_50").expect("builtin");
+    let config = artuga::sensing::detect::DetectorConfig {
         inverted: true,
-        ..artuga::detect::DetectorConfig::default()
+        ..artuga::sensing::detect::DetectorConfig::default()
     };
-    let marker = artuga::marker::Marker::new(dict.clone(), 7, 20.0, 1, 1).expect("marker");
-    let png = artuga::export::png::to_png(&marker.drawing(), 150.0).expect("png");
+    let marker = artuga::model::marker::Marker::new(dict.clone(), 7, 20.0, 1, 1).expect("marker");
+    let png = artuga::output::export::png::to_png(&marker.drawing(), 150.0).expect("png");
     let seeds: Vec<Vec<u8>> = match target {
         "image" => vec![png.clone()],
         "camera" => [
@@ -114,23 +114,25 @@ fn main() {
             "image" => {
                 let path = dir.join("input.img");
                 std::fs::write(&path, &input).expect("write");
-                if let Ok(g) = artuga::image::read_gray(&path) {
-                    let _ = artuga::detect::detect(&g, &dict, &config);
+                if let Ok(g) = artuga::formats::image::read_gray(&path) {
+                    let _ = artuga::sensing::detect::detect(&g, &dict, &config);
                 }
             }
             "detect" => {
-                for d in artuga::detect::detect(&scene, &dict, &config) {
+                for d in artuga::sensing::detect::detect(&scene, &dict, &config) {
                     assert!(d.corners.iter().all(|c| c.x.is_finite() && c.y.is_finite()));
                 }
             }
             "camera" => {
                 let text = String::from_utf8_lossy(&input);
-                let _ = artuga::camera::Camera::parse_yaml("fuzz.yml", &text);
-                let _ = artuga::camera::Camera::parse_yaml_for_image("fuzz.yml", &text, 640, 480);
+                let _ = artuga::model::camera::Camera::parse_yaml("fuzz.yml", &text);
+                let _ = artuga::model::camera::Camera::parse_yaml_for_image(
+                    "fuzz.yml", &text, 640, 480,
+                );
             }
             "dictionary" => {
                 let text = String::from_utf8_lossy(&input);
-                let _ = artuga::dictionary::format::parse_any("fuzz", &text);
+                let _ = artuga::model::dictionary::format::parse_any("fuzz", &text);
             }
             other => {
                 eprintln!("unknown target {other}");

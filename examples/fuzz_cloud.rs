@@ -11,7 +11,7 @@
 //! `catch_unwind`. Prints iterations, how many inputs were accepted and rejected, and every
 //! panic; saves each panicking input to CRASH_DIR (default `fuzz-crashes/`) and exits 1 if any.
 
-use artuga::cloud::{CloudPoint, Encoding, Fields, PointCloud, pcd, ply};
+use artuga::formats::cloud::{CloudPoint, Encoding, Fields, PointCloud, pcd, ply};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -54,7 +54,7 @@ fn corpus(format: &str) -> Vec<Vec<u8>> {
                 files.push(ply::to_bytes(&c, Encoding::Ascii).unwrap());
                 files.push(ply::to_bytes(&c, Encoding::Binary).unwrap());
             }
-            _ => files.push(artuga::cloud::csv::to_bytes(&c).unwrap()),
+            _ => files.push(artuga::formats::cloud::csv::to_bytes(&c).unwrap()),
         }
     }
     if format == "ply" {
@@ -177,7 +177,7 @@ fn main() {
         let ok = match format.as_str() {
             "pcd" => pcd::parse("corpus", file).map(|_| ()),
             "ply" => ply::parse("corpus", file).map(|_| ()),
-            _ => artuga::cloud::csv::parse("corpus", file).map(|_| ()),
+            _ => artuga::formats::cloud::csv::parse("corpus", file).map(|_| ()),
         };
         if let Err(e) = ok {
             panic!("corpus file {k} does not read: {e}");
@@ -195,7 +195,7 @@ fn main() {
             let result = catch_unwind(AssertUnwindSafe(|| match format.as_str() {
                 "pcd" => pcd::parse("fuzz", &input).is_ok(),
                 "ply" => ply::parse("fuzz", &input).is_ok(),
-                _ => artuga::cloud::csv::parse("fuzz", &input).is_ok(),
+                _ => artuga::formats::cloud::csv::parse("fuzz", &input).is_ok(),
             }));
             iterations += 1;
             match result {

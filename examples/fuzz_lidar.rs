@@ -13,11 +13,11 @@
 //! fixed `min_intensity`, under `catch_unwind`. Prints iterations, detections and errors, and
 //! exits 1 after a panic (its seed and iteration are printed to replay it).
 
-use artuga::cloud::{CloudPoint, PointCloud};
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::lidar::{LidarModel, kit_scan_down};
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::formats::cloud::{CloudPoint, PointCloud};
+use artuga::model::dictionary::builtin;
+use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+use artuga::simulation::render::lidar::{LidarModel, kit_scan_down};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use std::panic::{AssertUnwindSafe, catch_unwind};

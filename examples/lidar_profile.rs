@@ -5,10 +5,10 @@
 //!
 //! `cargo run --release --example lidar_profile -- [altitude_m] [repeats]`
 
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::lidar::{LidarConfig, LidarDetector};
-use artuga::render::lidar::{LidarModel, kit_scan_down};
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::model::dictionary::builtin;
+use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+use artuga::simulation::render::lidar::{LidarModel, kit_scan_down};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

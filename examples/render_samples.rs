@@ -14,12 +14,14 @@
 //! Usage: `cargo run --release --example render_samples -- <folder>` (the folder is created),
 //! or `… -- --time` to print render timings (median of 9 runs) instead.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::marker::Marker;
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::marker::Marker;
 use artuga::output::write_atomic;
-use artuga::render::{KitTarget, Palette, Renderer, ThermalImage, ThermalScene, VisualScene};
+use artuga::simulation::render::{
+    KitTarget, Palette, Renderer, ThermalImage, ThermalScene, VisualScene,
+};
 use nalgebra::UnitQuaternion;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -263,14 +265,14 @@ fn time() -> Result<(), String> {
                 &pose,
                 4,
                 &|s| scene.reflectance(s),
-                artuga::render::Background::Constant(0.5),
+                artuga::simulation::render::Background::Constant(0.5),
             );
         });
         println!("{name}: coverage image alone, marker at 3 m, 4x4 samples: {ms:.1} ms");
         let pose = CameraFromTarget::frontal(0.0, 0.0, 1.0).rotated_in_target(tilt);
         let noisy = VisualScene {
             clutter: 40,
-            glare: Some(artuga::render::Glare::default()),
+            glare: Some(artuga::simulation::render::Glare::default()),
             blur_sigma_px: 1.0,
             noise_sigma: 3.0,
             shot_noise: 0.05,

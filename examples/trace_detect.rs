@@ -6,12 +6,12 @@ fn main() {
         eprintln!("usage: trace_detect IMAGE DICT");
         std::process::exit(2);
     }
-    let gray = artuga::image::read_gray(std::path::Path::new(&args[1])).expect("image");
-    let dict = artuga::make::resolve_dictionary(&args[2]).expect("dictionary");
-    let config = artuga::detect::DetectorConfig::default();
+    let gray = artuga::formats::image::read_gray(std::path::Path::new(&args[1])).expect("image");
+    let dict = artuga::designs::resolve_dictionary(&args[2]).expect("dictionary");
+    let config = artuga::sensing::detect::DetectorConfig::default();
     for _ in 0..3 {
-        let mut trace = artuga::detect::Trace::default();
-        let found = artuga::detect::detect_traced(&gray, &dict, &config, Some(&mut trace));
+        let mut trace = artuga::sensing::detect::Trace::default();
+        let found = artuga::sensing::detect::detect_traced(&gray, &dict, &config, Some(&mut trace));
         let stages: Vec<String> = trace
             .stages
             .iter()
@@ -21,7 +21,7 @@ fn main() {
             "{} markers, {} candidates, noise {:.2}: {}",
             found.len(),
             trace.candidates,
-            artuga::detect::noise_sigma(&gray),
+            artuga::sensing::detect::noise_sigma(&gray),
             stages.join(", ")
         );
     }

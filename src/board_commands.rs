@@ -2,13 +2,17 @@
 //! calls → reports, files and exit codes.
 
 use crate::cli::{CalibrateArgs, CalibrateExtrinsicArgs, DetectBoardArgs};
-use artuga::board::CircleBoard;
-use artuga::board::detect::{BoardDetectorConfig, detect_board as find_board, perspective_bias};
-use artuga::calibrate::extrinsic::{board_pose, calibrate_extrinsic as solve_extrinsic};
-use artuga::calibrate::{self, INTRINSIC_NAMES, Model, homography};
-use artuga::camera::Camera;
+use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
-use artuga::image::Gray8;
+use artuga::estimation::board_detect::{
+    BoardDetectorConfig, detect_board as find_board, perspective_bias,
+};
+use artuga::estimation::calibrate::extrinsic::{
+    board_pose, calibrate_extrinsic as solve_extrinsic,
+};
+use artuga::estimation::calibrate::{self, INTRINSIC_NAMES, Model, homography};
+use artuga::model::camera::Camera;
+use artuga::model::image::Gray8;
 use nalgebra::{Point2, Point3};
 use std::path::{Path, PathBuf};
 
@@ -20,7 +24,7 @@ fn read_text(path: &Path) -> Result<String, Error> {
 }
 
 fn read_board(path: &Path) -> Result<CircleBoard, Error> {
-    artuga::board::files::parse(&path.display().to_string(), &read_text(path)?)
+    artuga::designs::board::description::parse(&path.display().to_string(), &read_text(path)?)
 }
 
 fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
@@ -64,7 +68,7 @@ fn corrected(
 
 /// Reads an image, reporting a failure on stderr.
 fn read_image(path: &Path) -> Option<Gray8> {
-    match artuga::image::read_gray(path) {
+    match artuga::formats::image::read_gray(path) {
         Ok(g) => Some(g),
         Err(e) => {
             eprintln!("error: {e}");
@@ -446,8 +450,8 @@ fn dictionary_name(name: &str) -> String {
 
 /// `artuga track`.
 pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
-    use artuga::detect::{DetectorConfig, detect};
-    use artuga::track::{Method, TrackConfig, track as solve};
+    use artuga::estimation::track::{Method, TrackConfig, track as solve};
+    use artuga::sensing::detect::{DetectorConfig, detect};
     let method = Method::parse(&args.method)?;
     if !(args.sanity.is_finite() && args.sanity > 0.0 && args.sanity < 10.0) {
         return Err(Error::invalid(
@@ -455,7 +459,7 @@ pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
             format!("{} is out of range; allowed 0 < fraction < 10", args.sanity),
         ));
     }
-    let (map, dict_in_file) = artuga::array::files::parse_map(
+    let (map, dict_in_file) = artuga::designs::array::pose_table::parse_map(
         &args.array.display().to_string(),
         &read_text(&args.array)?,
     )?;
@@ -469,7 +473,7 @@ pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
             ));
         }
     };
-    let dictionary = artuga::make::resolve_dictionary(&dict_name)?;
+    let dictionary = artuga::designs::resolve_dictionary(&dict_name)?;
     let camera_text = read_text(&args.camera)?;
     let config = TrackConfig {
         method,
@@ -569,7 +573,7 @@ pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
 
 /// `artuga experiment …`.
 pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
-    use artuga::experiment::{ArrayExperiment, array, boxplot, markdown};
+    use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
     use std::io::IsTerminal;
     let crate::cli::ExperimentCommand::Array {
         images,
@@ -602,13 +606,15 @@ pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
     }
     let md = markdown(&results, &config);
     let json = serde_json::to_vec_pretty(&results).expect("JSON");
-    let svg = artuga::export::svg::to_svg(&boxplot(&results));
+    let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
     crate::sensor_commands::write_experiment(&dir, force, &md, json, "boxplot.svg", svg)
 }
 
 /// `artuga fuse`.
 pub fn fuse(args: crate::cli::FuseArgs) -> Result<(), Error> {
-    use artuga::fusion::{Characterisation, SENSORS, SensorEstimate, Weights, fuse as solve};
+    use artuga::estimation::fusion::{
+        Characterisation, SENSORS, SensorEstimate, Weights, fuse as solve,
+    };
     let bad = |m: String| Error::invalid("input", format!("{}: {m}", args.input.display()));
     let characterisation =
         |v: &serde_json::Value, what: &str| -> Result<[Characterisation; 3], Error> {

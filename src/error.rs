@@ -8,31 +8,31 @@ use thiserror::Error;
 pub enum Error {
     /// A length could not be read.
     #[error(transparent)]
-    Length(#[from] crate::units::LengthError),
+    Length(#[from] crate::model::units::LengthError),
     /// A dictionary could not be read or built.
     #[error(transparent)]
-    Dictionary(#[from] crate::dictionary::DictionaryError),
+    Dictionary(#[from] crate::model::dictionary::DictionaryError),
     /// A marker could not be built.
     #[error(transparent)]
-    Marker(#[from] crate::marker::MarkerError),
+    Marker(#[from] crate::model::marker::MarkerError),
     /// A page could not hold a design.
     #[error(transparent)]
-    Print(#[from] crate::print::PrintError),
+    Print(#[from] crate::output::print::PrintError),
     /// A raster could not be made.
     #[error(transparent)]
-    Png(#[from] crate::export::png::PngError),
+    Png(#[from] crate::output::export::png::PngError),
     /// An image could not be read.
     #[error(transparent)]
-    Image(#[from] crate::image::ImageError),
+    Image(#[from] crate::formats::image::ImageError),
     /// A point-cloud file could not be read, or a cloud not written.
     #[error(transparent)]
-    CloudFile(#[from] crate::cloud::CloudFileError),
+    CloudFile(#[from] crate::formats::cloud::CloudFileError),
     /// A point cloud breaks its invariants (shape, finite values, at least one return).
     #[error(transparent)]
-    CloudData(#[from] crate::cloud::CloudError),
+    CloudData(#[from] crate::formats::cloud::CloudError),
     /// A point cloud could not be searched for markers.
     #[error(transparent)]
-    Lidar(#[from] crate::lidar::LidarError),
+    Lidar(#[from] crate::sensing::lidar::LidarError),
     /// Files could not be written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),

@@ -4,9 +4,9 @@ mod board_commands;
 mod cli;
 mod sensor_commands;
 
+use artuga::designs::template::{self as config, DesignKind};
+use artuga::designs::{self as make, Made};
 use artuga::error::Error;
-use artuga::make::config::{self, DesignKind};
-use artuga::make::{self, Made};
 use clap::Parser;
 use cli::{Cli, Command, DetectArgs, DictCommand, MakeArgs, MakeDesign, RenderArgs};
 use std::path::{Path, PathBuf};
@@ -112,10 +112,10 @@ fn marker_params(
 fn artuga_params(
     args: &MakeArgs,
     flags: Option<&cli::ArtugaArgs>,
-) -> Result<artuga::fabrication::ArtugaParams, Error> {
+) -> Result<artuga::designs::artuga::ArtugaParams, Error> {
     let mut p = match template(args, Some(DesignKind::Artuga))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
-        None => artuga::fabrication::ArtugaParams::default(),
+        None => artuga::designs::artuga::ArtugaParams::default(),
     };
     if let Some(f) = flags {
         overlay(&mut p.id, &f.id);
@@ -148,10 +148,10 @@ fn artuga_params(
 fn board_params(
     args: &MakeArgs,
     flags: Option<&cli::BoardArgs>,
-) -> Result<make::board::BoardParams, Error> {
+) -> Result<make::board::make::BoardParams, Error> {
     let mut p = match template(args, Some(DesignKind::Board))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
-        None => make::board::BoardParams::default(),
+        None => make::board::make::BoardParams::default(),
     };
     if let Some(f) = flags {
         overlay(&mut p.cols, &f.cols);
@@ -256,7 +256,7 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
                 _ => None,
             };
             let p = artuga_params(&args, flags)?;
-            let made = make::artuga::make(&p)?;
+            let made = make::artuga::make::make(&p)?;
             let dir = PathBuf::from("out").join(format!("artuga-{}-{}", dict_label(&made), p.id));
             (made, dir)
         }
@@ -266,16 +266,16 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
                 _ => None,
             };
             let p = board_params(&args, flags)?;
-            let made = make::board::make(&p)?;
+            let made = make::board::make::make(&p)?;
             let dir = PathBuf::from("out").join(format!("board-{}x{}", p.cols, p.rows));
             (made, dir)
         }
         Some(DesignKind::Array) => {
-            let mut spec: artuga::array::ArraySpec = match template(&args, Some(DesignKind::Array))?
-            {
-                Some((path, text, _)) => config::parse(&path, &text)?,
-                None => artuga::array::ArraySpec::default(),
-            };
+            let mut spec: artuga::designs::array::ArraySpec =
+                match template(&args, Some(DesignKind::Array))? {
+                    Some((path, text, _)) => config::parse(&path, &text)?,
+                    None => artuga::designs::array::ArraySpec::default(),
+                };
             if let Some(MakeDesign::Array(f)) = &args.design {
                 overlay(&mut spec.footprint, &f.footprint);
                 overlay(&mut spec.height, &f.height);
@@ -286,16 +286,16 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
                 }
             }
             (
-                make::array::make(&spec)?,
+                make::array::make::make(&spec)?,
                 PathBuf::from("out").join("array"),
             )
         }
-        Some(DesignKind::Kit) | None => (make::kit::make()?, PathBuf::from("out")),
+        Some(DesignKind::Kit) | None => (make::default_kit::make()?, PathBuf::from("out")),
     };
     let made = made.with_manifest();
     let dir = args.out.clone().unwrap_or(default_dir);
     artuga::output::write_all(&dir, &made.files, args.force)?;
-    for line in make::artuga::summary(&made) {
+    for line in make::artuga::make::summary(&made) {
         eprintln!("{line}");
     }
     println!("wrote {} files to {}", made.files.len(), dir.display());
@@ -315,7 +315,7 @@ fn dict_label(made: &Made) -> String {
 }
 
 fn run_dict(command: DictCommand) -> Result<(), Error> {
-    use artuga::dictionary;
+    use artuga::model::dictionary;
     match command {
         DictCommand::List { json } => {
             let all = dictionary::builtin_all();
@@ -456,7 +456,7 @@ pub(crate) fn length_m(text: &str) -> Result<f64, Error> {
     let bare: Result<f64, _> = text.trim().parse();
     let metres = match bare {
         Ok(v) => v,
-        Err(_) => artuga::units::parse_length_mm("length", text)? / 1000.0,
+        Err(_) => artuga::model::units::parse_length_mm("length", text)? / 1000.0,
     };
     if !(metres.is_finite() && metres > 0.0) {
         return Err(Error::invalid(
@@ -470,7 +470,7 @@ pub(crate) fn length_m(text: &str) -> Result<f64, Error> {
 }
 
 fn run_detect(args: DetectArgs) -> Result<(), Error> {
-    use artuga::detect::{DetectorConfig, detect, report};
+    use artuga::sensing::detect::{DetectorConfig, detect, report};
     use std::io::IsTerminal;
     let dictionary = make::resolve_dictionary(&args.dict)?;
     let side_m = args.length.as_deref().map(length_m).transpose()?;
@@ -515,7 +515,7 @@ fn run_detect(args: DetectArgs) -> Result<(), Error> {
             }
         };
         let camera = match &camera_text {
-            Some((name, text)) => match artuga::camera::Camera::parse_yaml_for_image(
+            Some((name, text)) => match artuga::model::camera::Camera::parse_yaml_for_image(
                 name,
                 text,
                 gray.width,
@@ -532,7 +532,7 @@ fn run_detect(args: DetectArgs) -> Result<(), Error> {
             .iter()
             .map(|d| match (&counts, &thermal) {
                 (Some(c), ThermalInput::Radiometric(scale)) => {
-                    artuga::detect::radiometric::marker_temperatures(
+                    artuga::sensing::detect::radiometric::marker_temperatures(
                         c,
                         scale,
                         d,
@@ -547,7 +547,7 @@ fn run_detect(args: DetectArgs) -> Result<(), Error> {
             .into_iter()
             .map(|d| {
                 let pose = match (&camera, side_m) {
-                    (Some(c), Some(s)) => artuga::pose::estimate_square(c, &d.corners, s),
+                    (Some(c), Some(s)) => artuga::sensing::pose::estimate_square(c, &d.corners, s),
                     _ => None,
                 };
                 (d, pose)
@@ -631,13 +631,13 @@ enum ThermalInput {
     /// Any image as gray (colour to luma, 16-bit stretched).
     Gray,
     /// A 16-bit radiometric frame with its temperature scale.
-    Radiometric(artuga::image::radiometric::RadiometricScale),
+    Radiometric(artuga::formats::radiometric::RadiometricScale),
     /// A palette-coloured image.
-    Palette(artuga::image::palette::Palette),
+    Palette(artuga::formats::palette::Palette),
 }
 
 fn thermal_input(args: &DetectArgs) -> Result<ThermalInput, Error> {
-    use artuga::image::{palette::Palette, radiometric::RadiometricScale};
+    use artuga::formats::{palette::Palette, radiometric::RadiometricScale};
     match (&args.radiometric, &args.palette) {
         (Some(_), Some(_)) => Err(Error::invalid(
             "palette",
@@ -653,20 +653,26 @@ fn thermal_input(args: &DetectArgs) -> Result<ThermalInput, Error> {
 fn read_thermal(
     path: &Path,
     input: &ThermalInput,
-) -> Result<(artuga::image::Gray8, Option<artuga::render::Gray16>), artuga::image::ImageError> {
+) -> Result<
+    (
+        artuga::model::image::Gray8,
+        Option<artuga::model::image::Gray16>,
+    ),
+    artuga::formats::image::ImageError,
+> {
     match input {
-        ThermalInput::Gray => Ok((artuga::image::read_gray(path)?, None)),
-        ThermalInput::Palette(p) => Ok((artuga::image::read_palette(path, *p)?, None)),
+        ThermalInput::Gray => Ok((artuga::formats::image::read_gray(path)?, None)),
+        ThermalInput::Palette(p) => Ok((artuga::formats::image::read_palette(path, *p)?, None)),
         ThermalInput::Radiometric(scale) => {
-            let counts = artuga::image::read_radiometric(path)?;
-            let gray = artuga::image::radiometric::detector_view(&counts, scale);
+            let counts = artuga::formats::image::read_radiometric(path)?;
+            let gray = artuga::formats::radiometric::detector_view(&counts, scale);
             Ok((gray, Some(counts)))
         }
     }
 }
 
 fn run_lidar_detect(args: cli::LidarDetectArgs) -> Result<(), Error> {
-    use artuga::lidar::{LidarConfig, LidarDetector};
+    use artuga::sensing::lidar::{LidarConfig, LidarDetector};
     use std::io::IsTerminal;
     let dictionary = make::resolve_dictionary(&args.dict)?;
     let config = LidarConfig {
@@ -684,7 +690,7 @@ fn run_lidar_detect(args: cli::LidarDetectArgs) -> Result<(), Error> {
             eprint!("\r[{}/{}] {}", n + 1, args.clouds.len(), path.display());
         }
         let name = path.display().to_string();
-        let result = artuga::cloud::read(path)
+        let result = artuga::formats::cloud::read(path)
             .map_err(Error::from)
             .and_then(|cloud| {
                 let start = std::time::Instant::now();
@@ -751,7 +757,7 @@ fn run_lidar_detect(args: cli::LidarDetectArgs) -> Result<(), Error> {
     Ok(())
 }
 
-fn lidar_detection_json(d: &artuga::lidar::LidarDetection) -> serde_json::Value {
+fn lidar_detection_json(d: &artuga::sensing::lidar::LidarDetection) -> serde_json::Value {
     let pose = d.sensor_from_marker.map(|p| {
         let m = p.to_homogeneous();
         (0..4)
@@ -775,7 +781,9 @@ fn lidar_detection_json(d: &artuga::lidar::LidarDetection) -> serde_json::Value 
 /// parameters. For a kit these include the as-built stack (cork, aluminium and tape
 /// thickness, tape inset, fit, bed size and temperature, ambient, camera NETD), which drive the
 /// thermal and LiDAR models; for a plain marker only the code and geometry are set.
-fn design_from_manifest(path: &Path) -> Result<(bool, artuga::fabrication::ArtugaParams), Error> {
+fn design_from_manifest(
+    path: &Path,
+) -> Result<(bool, artuga::designs::artuga::ArtugaParams), Error> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: name.clone(),
@@ -811,7 +819,7 @@ fn design_from_manifest(path: &Path) -> Result<(bool, artuga::fabrication::Artug
         .as_str()
         .ok_or_else(|| missing("dictionary"))?;
     let kit = design["kind"] == "artuga";
-    let mut params = artuga::fabrication::ArtugaParams {
+    let mut params = artuga::designs::artuga::ArtugaParams {
         dict: dict.to_string(),
         id: count("id")?,
         size: mm("side_mm")?,
@@ -838,14 +846,17 @@ fn design_from_manifest(path: &Path) -> Result<(bool, artuga::fabrication::Artug
 }
 
 fn run_render(args: RenderArgs) -> Result<(), Error> {
-    use artuga::camera::{Camera, CameraFromTarget};
-    use artuga::render::{KitTarget, Renderer, Target, thermal::ThermalScene, visual::VisualScene};
+    use artuga::model::camera::{Camera, CameraFromTarget};
+    use artuga::model::target::Target;
+    use artuga::simulation::render::{
+        KitTarget, Renderer, thermal::ThermalScene, visual::VisualScene,
+    };
     use nalgebra::UnitQuaternion;
     let (kit, params) = match &args.design {
         Some(path) => design_from_manifest(path)?,
         None => (
             args.kit,
-            artuga::fabrication::ArtugaParams {
+            artuga::designs::artuga::ArtugaParams {
                 dict: args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
                 id: args.id.unwrap_or(0),
                 size: args.size.clone().unwrap_or_else(|| "220mm".into()),
@@ -892,7 +903,7 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
     );
     let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
     let target: Box<dyn Target> = if kit {
-        Box::new(KitTarget::new(&artuga::fabrication::Kit::new(&params)?))
+        Box::new(KitTarget::new(&artuga::designs::artuga::Kit::new(&params)?))
     } else {
         Box::new(params.marker()?)
     };
@@ -908,7 +919,7 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
             (Some((path, text)), _) => config::parse::<ThermalScene>(path, text)?,
             // The kit's own stack and ambient (from its manifest, or the defaults).
             (None, true) => ThermalScene::for_stack(
-                &artuga::fabrication::Stack::new(&params)?,
+                &artuga::designs::artuga::Stack::new(&params)?,
                 params.ambient_temperature,
             ),
             (None, false) => ThermalScene::default(),

@@ -2,8 +2,8 @@
 //! reports, LiDAR scans, and the TriOPS experiments. Flags in, library calls, files out.
 
 use crate::cli::CalibrateExtrinsicArgs;
-use artuga::calibrate::rigid::{Observed, fit_transform, parse_observations};
 use artuga::error::Error;
+use artuga::estimation::calibrate::rigid::{Observed, fit_transform, parse_observations};
 use nalgebra::Isometry3;
 
 fn matrix_json(m: &Isometry3<f64>) -> serde_json::Value {
@@ -136,11 +136,14 @@ pub fn calibrate_sensors(args: &CalibrateExtrinsicArgs) -> Result<(), Error> {
 pub fn render_lidar(
     args: &crate::cli::RenderArgs,
     kit: bool,
-    params: &artuga::fabrication::ArtugaParams,
+    params: &artuga::designs::artuga::ArtugaParams,
 ) -> Result<(), Error> {
-    use artuga::cloud::Encoding;
-    use artuga::render::lidar::{LidarModel, LidarScene, LidarTarget, looking_down, simulate};
-    use artuga::render::{KitTarget, Target};
+    use artuga::formats::cloud::Encoding;
+    use artuga::model::target::Target;
+    use artuga::simulation::render::KitTarget;
+    use artuga::simulation::render::lidar::{
+        LidarModel, LidarScene, LidarTarget, looking_down, simulate,
+    };
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
@@ -159,7 +162,7 @@ pub fn render_lidar(
         }
     };
     // The format is checked before any work (and again by the writer).
-    artuga::cloud::CloudFormat::of_path(&args.out)?;
+    artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
     let mut model = LidarModel::os1_64(args.columns);
     model.rate_hz = args.rate_hz;
     if let Some(h) = args.half_fov_deg {
@@ -172,12 +175,12 @@ pub fn render_lidar(
         model = model.with_uniform_fov(h);
     }
     let (target, half_m, depth_m): (Box<dyn Target>, [f64; 2], f64) = if kit {
-        let kit = artuga::fabrication::Kit::new(params)?;
+        let kit = artuga::designs::artuga::Kit::new(params)?;
         let bed = [kit.stack.bed_mm.0 / 2000.0, kit.stack.bed_mm.1 / 2000.0];
         (
             Box::new(KitTarget::new(&kit)),
             bed,
-            artuga::render::lidar::KIT_FACE_HEIGHT_M,
+            artuga::simulation::render::lidar::KIT_FACE_HEIGHT_M,
         )
     } else {
         let m = params.marker()?;
@@ -213,9 +216,9 @@ pub fn render_lidar(
         "world_from_sensor": matrix_json(&pose),
     });
     let truth_path = args.out.with_extension("truth.json");
-    let bytes = artuga::cloud::to_bytes(
+    let bytes = artuga::formats::cloud::to_bytes(
         &frame.cloud,
-        artuga::cloud::CloudFormat::of_path(&args.out)?,
+        artuga::formats::cloud::CloudFormat::of_path(&args.out)?,
         encoding,
     )?;
     let mut truth_bytes = serde_json::to_vec_pretty(&truth).expect("JSON");
@@ -254,7 +257,7 @@ fn progress_bar(what: &'static str) -> impl FnMut(usize, usize) {
 /// `artuga experiment cage | altitude`.
 pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
     use crate::cli::ExperimentCommand;
-    use artuga::experiment::triops;
+    use artuga::simulation::experiment::triops;
     let (dir, force, md, json, svg) = match command {
         ExperimentCommand::Cage {
             samples,
@@ -280,7 +283,7 @@ pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
             let result = triops::cage(&config, &mut progress_bar("cage"))?;
             let md = triops::cage_markdown(&result, &config);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
-            let svg = artuga::export::svg::to_svg(&triops::cage_plot(&result));
+            let svg = artuga::output::export::svg::to_svg(&triops::cage_plot(&result));
             (dir, force, md, json, svg)
         }
         ExperimentCommand::Altitude {
@@ -305,7 +308,7 @@ pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
             let result = triops::altitude(&config, &mut progress_bar("altitude"))?;
             let md = triops::altitude_markdown(&result);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
-            let svg = artuga::export::svg::to_svg(&triops::altitude_plot(&result));
+            let svg = artuga::output::export::svg::to_svg(&triops::altitude_plot(&result));
             (dir, force, md, json, svg)
         }
         ExperimentCommand::Array { .. } => {

@@ -1,13 +1,13 @@
 //! The spatial array: pose-table consistency with the body model, and the trackers on renders
 //! of the default array.
 
-use artuga::array::files::{MapMarker, parse_map, to_json};
-use artuga::array::visibility::viewpoint;
-use artuga::array::{ArraySpec, MarkerArray, body, look_at};
-use artuga::camera::Camera;
-use artuga::detect::{DetectorConfig, detect};
-use artuga::render::{Renderer, VisualScene};
-use artuga::track::{Method, TrackConfig, track};
+use artuga::designs::array::pose_table::{MapMarker, parse_map, to_json};
+use artuga::designs::array::visibility::viewpoint;
+use artuga::designs::array::{ArraySpec, MarkerArray, body, look_at};
+use artuga::estimation::track::{Method, TrackConfig, track};
+use artuga::model::camera::Camera;
+use artuga::sensing::detect::{DetectorConfig, detect};
+use artuga::simulation::render::{Renderer, VisualScene};
 use nalgebra::{Isometry3, Point3};
 
 fn array() -> MarkerArray {
@@ -73,7 +73,7 @@ fn round_trip(cam: Camera) -> (f64, f64, f64, usize) {
     let a = array();
     let m = map(&a);
     let renderer = Renderer::new(cam).unwrap();
-    let dictionary = artuga::dictionary::builtin("4x4_50").unwrap();
+    let dictionary = artuga::model::dictionary::builtin("4x4_50").unwrap();
     let scene = VisualScene {
         noise_sigma: 1.0,
         ..VisualScene::default()
@@ -144,7 +144,7 @@ fn a_corrupted_marker_fails_the_sanity_check_and_is_dropped_by_the_joint_method(
     let m = map(&a);
     let cam = camera();
     let renderer = Renderer::new(cam).unwrap();
-    let dictionary = artuga::dictionary::builtin("4x4_50").unwrap();
+    let dictionary = artuga::model::dictionary::builtin("4x4_50").unwrap();
     let (position, c_from_g) = views()[2];
     let planes = a.placed(&c_from_g, &|_, _| 1.0);
     let (image, _) = renderer
@@ -183,7 +183,7 @@ fn a_corrupted_marker_fails_the_sanity_check_and_is_dropped_by_the_joint_method(
 /// behaviour for the average method (its error grows with distance), which the joint method beats at 2.5 m.
 #[test]
 fn the_array_experiment_meets_its_targets() {
-    use artuga::experiment::{ArrayExperiment, array};
+    use artuga::simulation::experiment::{ArrayExperiment, array};
     let config = ArrayExperiment {
         images: 2,
         ..ArrayExperiment::default()

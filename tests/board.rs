@@ -1,8 +1,8 @@
 //! The circle board: real photos (OpenCV's calibration test set), rendered boards, and the
 //! order OpenCV uses.
 
-use artuga::board::CircleBoard;
-use artuga::board::detect::{BoardDetectorConfig, detect_board};
+use artuga::designs::board::CircleBoard;
+use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
 use std::path::PathBuf;
 
 fn realdata() -> PathBuf {
@@ -47,7 +47,8 @@ fn the_nine_real_boards_are_found_in_opencvs_order() {
     let mut worst: f64 = 0.0;
     for (k, &(cols, rows)) in sizes.iter().enumerate() {
         let n = k + 1;
-        let image = artuga::image::read_gray(&dir.join(format!("acircles{n}.png"))).unwrap();
+        let image =
+            artuga::formats::image::read_gray(&dir.join(format!("acircles{n}.png"))).unwrap();
         let truth_text =
             std::fs::read_to_string(dir.join(format!("gt_opencv/acircles_corners{n}.dat")))
                 .unwrap();
@@ -94,7 +95,7 @@ fn nothing_is_found_on_blank_or_random_images() {
         (8, 8, 100),
         (3, 700, 9),
     ] {
-        let image = artuga::image::Gray8::filled(w, h, v);
+        let image = artuga::model::image::Gray8::filled(w, h, v);
         assert!(
             detect_board(&image, &board, &config).is_none(),
             "{w}x{h} = {v}"
@@ -103,7 +104,7 @@ fn nothing_is_found_on_blank_or_random_images() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for k in 0..20 {
         let (w, h) = (16 + 37 * k, 12 + 23 * k);
-        let mut image = artuga::image::Gray8::filled(w, h, 0);
+        let mut image = artuga::model::image::Gray8::filled(w, h, 0);
         for p in image.data.iter_mut() {
             *p = (rng.next_u32() & 0xff) as u8;
         }

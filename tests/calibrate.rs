@@ -1,12 +1,12 @@
 //! Calibration round trips: the circle board rendered through known cameras (with distortion)
 //! at known poses, detected, and calibrated back.
 
-use artuga::board::detect::{BoardDetectorConfig, detect_board};
-use artuga::board::{BoardTarget, CircleBoard};
-use artuga::calibrate::extrinsic::calibrate_extrinsic;
-use artuga::calibrate::{Model, calibrate};
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::render::{Renderer, ThermalScene, VisualScene};
+use artuga::designs::board::{BoardTarget, CircleBoard};
+use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
+use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic;
+use artuga::estimation::calibrate::{Model, calibrate};
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::simulation::render::{Renderer, ThermalScene, VisualScene};
 use nalgebra::{Isometry3, Point2, Translation3, UnitQuaternion, Vector3};
 
 fn board() -> CircleBoard {
@@ -25,10 +25,10 @@ fn distorted(preset: Camera, k: [f64; 5]) -> Camera {
 }
 
 fn poses(scale: f64) -> Vec<CameraFromTarget> {
-    artuga::calibrate::calibration_poses(18, scale)
+    artuga::estimation::calibrate::calibration_poses(18, scale)
 }
 
-fn views(images: &[artuga::image::Gray8], b: &CircleBoard) -> Vec<Vec<Point2<f64>>> {
+fn views(images: &[artuga::model::image::Gray8], b: &CircleBoard) -> Vec<Vec<Point2<f64>>> {
     images
         .iter()
         .map(|img| {
@@ -39,7 +39,7 @@ fn views(images: &[artuga::image::Gray8], b: &CircleBoard) -> Vec<Vec<Point2<f64
         .collect()
 }
 
-fn check(truth: &Camera, got: &artuga::calibrate::Calibration, what: &str) {
+fn check(truth: &Camera, got: &artuga::estimation::calibrate::Calibration, what: &str) {
     let c = &got.camera;
     println!(
         "{what}: fx {:.3} (truth {:.3}), fy {:.3} ({:.3}), cx {:.3} ({:.3}), cy {:.3} ({:.3}), k1 {:.5} ({:.5}), RMS {:.4} px, {} views",
@@ -114,7 +114,7 @@ fn a_thermal_camera_is_recovered_from_the_heated_board() {
         .map(|(k, p)| {
             let (img, _) = renderer.thermal(&target, p, &scene, k as u64).unwrap();
             match img {
-                artuga::render::ThermalImage::Display(g) => g,
+                artuga::simulation::render::ThermalImage::Display(g) => g,
                 other => panic!("8-bit display expected, got {other:?}"),
             }
         })
@@ -161,7 +161,7 @@ fn the_transform_between_two_cameras_is_recovered() {
     for (k, pose) in poses(1.2).iter().take(8).enumerate() {
         let ia = ra.visual(&printed, pose, &scene_a, k as u64).unwrap().0;
         let pb = CameraFromTarget(b_from_a * pose.0);
-        let artuga::render::ThermalImage::Display(ib) =
+        let artuga::simulation::render::ThermalImage::Display(ib) =
             rb.thermal(&printed, &pb, &scene_b, k as u64).unwrap().0
         else {
             panic!("8-bit expected")
@@ -249,8 +249,8 @@ fn corrected_centres_are_the_projected_centres() {
         .map(|c| camera.project(&pose.transform_point(c)).unwrap())
         .collect();
     let (pose_est, _) =
-        artuga::calibrate::extrinsic::board_pose(&camera, &b, &found.centres).unwrap();
-    let bias = artuga::board::detect::perspective_bias(&b, &|p| {
+        artuga::estimation::calibrate::extrinsic::board_pose(&camera, &b, &found.centres).unwrap();
+    let bias = artuga::estimation::board_detect::perspective_bias(&b, &|p| {
         camera.project(&pose_est.transform_point(&nalgebra::Point3::new(p.x, p.y, 0.0)))
     });
     let rms = |pts: &[Point2<f64>]| {

@@ -444,7 +444,7 @@ fn dict_generate_writes_a_loadable_dictionary_and_reports_its_distance() {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = std::fs::read_to_string(dir.path().join("my5x5.txt")).unwrap();
-    let d = artuga::dictionary::format::parse_text("my5x5.txt", &text).unwrap();
+    let d = artuga::model::dictionary::format::parse_text("my5x5.txt", &text).unwrap();
     assert_eq!((d.bits(), d.len()), (5, 100));
     assert!(
         stdout.contains(&format!("minimum distance {}", d.min_distance())),
@@ -494,7 +494,7 @@ fn dict_list_shows_every_dictionary() {
     let out = artuga(dir.path(), &["dict", "list"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
-    for name in artuga::dictionary::BUILTIN_NAMES {
+    for name in artuga::model::dictionary::BUILTIN_NAMES {
         assert!(
             stdout
                 .lines()
@@ -623,7 +623,7 @@ fn calibration_refuses_too_few_views_and_mixed_sizes() {
     assert!(stderr.contains("at least 3"), "{stderr}");
     assert!(!dir.path().join("cam.yaml").exists());
     // Images of different sizes are one camera at two resolutions: refused.
-    let small = artuga::image::Gray8::filled(64, 48, 200).to_png();
+    let small = artuga::model::image::Gray8::filled(64, 48, 200).to_png();
     std::fs::write(dir.path().join("small.png"), small).unwrap();
     let out = artuga(
         dir.path(),
@@ -753,7 +753,7 @@ fn make_array_writes_the_pose_table_and_track_needs_a_camera() {
     ] {
         assert!(files.contains(&f.to_string()), "{f}: {files:?}");
     }
-    let png = artuga::image::Gray8::filled(64, 48, 200).to_png();
+    let png = artuga::model::image::Gray8::filled(64, 48, 200).to_png();
     std::fs::write(dir.path().join("x.png"), png).unwrap();
     let out = artuga(
         dir.path(),

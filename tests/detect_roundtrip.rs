@@ -2,14 +2,14 @@
 //! both of the paper's cameras are detected back with the right id and corners; the ArTuga stack
 //! is read in a thermal render; poses are recovered with the paper's accuracy targets.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::detect::{DetectorConfig, detect};
-use artuga::dictionary::builtin;
-use artuga::marker::Marker;
-use artuga::pose::estimate_square;
-use artuga::render::Renderer;
-use artuga::render::thermal::ThermalScene;
-use artuga::render::visual::VisualScene;
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::marker::Marker;
+use artuga::sensing::detect::{DetectorConfig, detect};
+use artuga::sensing::pose::estimate_square;
+use artuga::simulation::render::Renderer;
+use artuga::simulation::render::thermal::ThermalScene;
+use artuga::simulation::render::visual::VisualScene;
 use nalgebra::{UnitQuaternion, Vector3};
 
 fn pose(distance_m: f64, yaw_deg: f64, tilt_deg: f64) -> CameraFromTarget {
@@ -88,8 +88,8 @@ fn clean_renders_are_detected_with_corners_within_half_a_pixel() {
 
 #[test]
 fn the_artuga_stack_is_read_in_a_thermal_render() {
-    use artuga::fabrication::{ArtugaParams, Kit};
-    use artuga::render::{KitTarget, thermal::ThermalImage};
+    use artuga::designs::artuga::{ArtugaParams, Kit};
+    use artuga::simulation::render::{KitTarget, thermal::ThermalImage};
     let renderer = Renderer::new(Camera::thermal_preset()).unwrap();
     for id in [0, 7, 23, 49] {
         let kit = Kit::new(&ArtugaParams {

@@ -1,7 +1,7 @@
 //! The embedded dictionaries: headers agree with the codes, and every code decodes back to
 //! its id in all four rotations with up to ⌊(d−1)/2⌋ flipped bits.
 
-use artuga::dictionary::{self, BUILTIN_NAMES, Code, min_distance};
+use artuga::model::dictionary::{self, BUILTIN_NAMES, Code, min_distance};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 

@@ -1,10 +1,10 @@
 //! The ArTuga kit's geometry: exact tiling, no vertex-only contacts, kerf compensation, the
 //! design-rule check (one crafted bad design per rule), and bad input through the binary.
 
-use artuga::fabrication::drc::Severity;
-use artuga::fabrication::pieces::{Material, Piece, region_contains};
-use artuga::fabrication::{ArtugaParams, Kit, polygon};
-use artuga::geometry::{Point, Region};
+use artuga::designs::artuga::drc::Severity;
+use artuga::designs::artuga::pieces::{Material, Piece, region_contains};
+use artuga::designs::artuga::{ArtugaParams, Kit, polygon};
+use artuga::model::geometry::{Point, Region};
 use std::process::Command;
 
 fn params(dict: &str, id: usize, size: &str) -> ArtugaParams {
@@ -96,7 +96,7 @@ fn pieces_tile_the_plate_exactly_without_vertex_only_contacts_for_every_id() {
     let mut checked = 0;
     let mut islands = 0;
     for dict in ["4x4_50", "5x5_100", "6x6_250", "aruco_original"] {
-        let d = artuga::dictionary::builtin(dict).unwrap();
+        let d = artuga::model::dictionary::builtin(dict).unwrap();
         for id in 0..d.len() {
             let kit = Kit::new(&params(dict, id, "220mm")).unwrap();
             let e = kit.stack.plate_mm();
@@ -215,7 +215,7 @@ fn fit_shrinks_aluminium_and_the_tape_stays_inside_its_aluminium() {
         "tape never overlaps cork"
     );
     for t in &kit.layer(Material::Tape).pieces {
-        let (y0, y1) = artuga::fabrication::pieces::y_range(&t.region);
+        let (y0, y1) = artuga::designs::artuga::pieces::y_range(&t.region);
         assert!(y1 - y0 <= 100.0 + 1e-9, "strips no wider than the roll");
     }
 }

@@ -1,16 +1,17 @@
-//! The LiDAR detector (`artuga::lidar`) on scans of the as-built ArTuga simulated by
+//! The LiDAR detector (`artuga::sensing::lidar`) on scans of the as-built ArTuga simulated by
 //! `render::lidar` (Ouster OS1-64, 1024 columns, noise, quantisation, film bias and halo):
 //! ids, centres and poses against the simulator's truth; false positives; the CLI.
 
-use artuga::cloud::{CloudPoint, Fields, PointCloud};
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::lidar::{LidarConfig, LidarDetection, LidarDetector, LidarError};
-use artuga::render::lidar::{
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::formats::cloud::{CloudPoint, Fields, PointCloud};
+use artuga::model::dictionary::builtin;
+use artuga::model::target::{Surface, Target};
+use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector, LidarError};
+use artuga::simulation::render::KitTarget;
+use artuga::simulation::render::lidar::{
     KIT_FACE_HEIGHT_M, LidarFrame, LidarModel, LidarScene, LidarTarget, artuga_on_ground,
     kit_scan_down, looking_down, simulate,
 };
-use artuga::render::{KitTarget, Surface, Target};
 use nalgebra::{Isometry3, Point2, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use std::process::Command;

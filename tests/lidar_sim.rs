@@ -1,9 +1,9 @@
 //! The LiDAR simulator (`render::lidar`): geometry, noise, intensity, artefacts and truth.
 
-use artuga::array::{ArraySpec, MarkerArray};
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::render::KitTarget;
-use artuga::render::lidar::{
+use artuga::designs::array::{ArraySpec, MarkerArray};
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::simulation::render::KitTarget;
+use artuga::simulation::render::lidar::{
     HitKind, LidarFrame, LidarModel, LidarScene, array_scene, artuga_on_ground, looking_down,
     simulate,
 };

@@ -1,12 +1,12 @@
 //! Property tests: the parsers of user data return a value or an error, never panic, whatever
 //! the text (random strings, and random edits of valid files).
 
-use artuga::cloud::CloudFormat;
-use artuga::dictionary::format::{parse_any, parse_opencv_yaml, parse_text};
-use artuga::make::config;
-use artuga::make::marker::MarkerParams;
-use artuga::print::PageSpec;
-use artuga::units::parse_length_mm;
+use artuga::designs::marker::MarkerParams;
+use artuga::designs::template;
+use artuga::formats::cloud::CloudFormat;
+use artuga::model::dictionary::format::{parse_any, parse_opencv_yaml, parse_text};
+use artuga::model::units::parse_length_mm;
+use artuga::output::print::PageSpec;
 use proptest::prelude::*;
 
 const VALID_TEXT: &str =
@@ -48,29 +48,29 @@ proptest! {
     #[test]
     fn config_parsing_never_panics(at in 0usize..200, len in 0usize..8, insert in "\\PC{0,8}") {
         let text = mutate(VALID_TOML, at, len, &insert);
-        let _ = config::design_of("c.toml", &text);
-        let _ = config::parse::<MarkerParams>("c.toml", &text);
+        let _ = template::design_of("c.toml", &text);
+        let _ = template::parse::<MarkerParams>("c.toml", &text);
     }
 
     #[test]
     fn board_files_never_panic(at in 0usize..200, len in 0usize..8, insert in "\\PC{0,8}", text in "\\PC{0,120}") {
-        let _ = artuga::board::files::parse("b.yaml", &mutate(VALID_BOARD_YAML, at, len, &insert));
-        let _ = artuga::board::files::parse("b.json", &mutate(VALID_BOARD_JSON, at, len, &insert));
-        let _ = artuga::board::files::parse("b", &text);
+        let _ = artuga::designs::board::description::parse("b.yaml", &mutate(VALID_BOARD_YAML, at, len, &insert));
+        let _ = artuga::designs::board::description::parse("b.json", &mutate(VALID_BOARD_JSON, at, len, &insert));
+        let _ = artuga::designs::board::description::parse("b", &text);
     }
 
     #[test]
     fn lengths_pages_and_ids_never_panic(text in "\\PC{0,24}") {
         let _ = parse_length_mm("size", &text);
         let _ = PageSpec::parse(&text);
-        let _ = artuga::make::sheet::parse_ids(&text);
+        let _ = artuga::designs::sheet::parse_ids(&text);
     }
 
     #[test]
     fn cloud_readers_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300), text in "\\PC{0,200}") {
         for format in [CloudFormat::Pcd, CloudFormat::Ply, CloudFormat::Csv] {
-            let _ = artuga::cloud::parse("c", &bytes, format);
-            let _ = artuga::cloud::parse("c", text.as_bytes(), format);
+            let _ = artuga::formats::cloud::parse("c", &bytes, format);
+            let _ = artuga::formats::cloud::parse("c", text.as_bytes(), format);
         }
     }
 
@@ -82,15 +82,15 @@ proptest! {
         edited.extend_from_slice(&file[(at + len).min(file.len())..]);
         let truncated = &file[..cut.min(file.len())];
         for format in [CloudFormat::Pcd, CloudFormat::Ply, CloudFormat::Csv] {
-            let _ = artuga::cloud::parse("c", &edited, format);
-            let _ = artuga::cloud::parse("c", truncated, format);
+            let _ = artuga::formats::cloud::parse("c", &edited, format);
+            let _ = artuga::formats::cloud::parse("c", truncated, format);
         }
     }
 }
 
 /// One small organised cloud with ring and reflectivity in every encoding we write.
 fn valid_cloud_files() -> Vec<Vec<u8>> {
-    use artuga::cloud::{CloudPoint, Encoding, Fields, PointCloud};
+    use artuga::formats::cloud::{CloudPoint, Encoding, Fields, PointCloud};
     let mut points: Vec<CloudPoint> = (0..6)
         .map(|k| CloudPoint {
             position: [k as f32 * 0.5, 1.0, -2.25],
@@ -112,10 +112,11 @@ fn valid_cloud_files() -> Vec<Vec<u8>> {
     let mut files = Vec::new();
     for format in [CloudFormat::Pcd, CloudFormat::Ply] {
         for encoding in [Encoding::Ascii, Encoding::Binary] {
-            files.push(artuga::cloud::to_bytes(&cloud, format, encoding).unwrap());
+            files.push(artuga::formats::cloud::to_bytes(&cloud, format, encoding).unwrap());
         }
     }
-    files.push(artuga::cloud::pcd::to_bytes_compressed(&cloud).unwrap());
-    files.push(artuga::cloud::to_bytes(&cloud, CloudFormat::Csv, Encoding::Ascii).unwrap());
+    files.push(artuga::formats::cloud::pcd::to_bytes_compressed(&cloud).unwrap());
+    files
+        .push(artuga::formats::cloud::to_bytes(&cloud, CloudFormat::Csv, Encoding::Ascii).unwrap());
     files
 }

@@ -1,9 +1,9 @@
 //! Real photos nobody on this project made (../shared/realdata, see its README): the detector
 //! must find what their sources say is there. Prints found/expected and corner errors per image.
 
-use artuga::detect::{DetectorConfig, detect};
-use artuga::dictionary::Dictionary;
-use artuga::image::read_gray;
+use artuga::formats::image::read_gray;
+use artuga::model::dictionary::Dictionary;
+use artuga::sensing::detect::{DetectorConfig, detect};
 use std::path::PathBuf;
 
 /// The project's real photos: `$ARTUGA_REALDATA`, or `../shared/realdata` beside the checkout
@@ -21,11 +21,11 @@ fn realdata() -> PathBuf {
 }
 
 fn dictionary(name: &str, folder: &std::path::Path) -> std::sync::Arc<Dictionary> {
-    if let Some(d) = artuga::dictionary::builtin(name) {
+    if let Some(d) = artuga::model::dictionary::builtin(name) {
         return d;
     }
     let text = std::fs::read_to_string(folder.join(name)).unwrap();
-    std::sync::Arc::new(artuga::dictionary::format::parse_any(name, &text).unwrap())
+    std::sync::Arc::new(artuga::model::dictionary::format::parse_any(name, &text).unwrap())
 }
 
 /// How one image went.

@@ -2,14 +2,15 @@
 //! camera's projection of the pose; rendered intensities follow the scene's reflectances and
 //! temperatures; edge pixels carry their area coverage; renders are seeded and deterministic.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::dictionary::builtin;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::marker::Marker;
-use artuga::render::thermal::{COUNTS_PER_KELVIN, apparent_c, cork_surface_c};
-use artuga::render::{
-    Background, Glare, KitTarget, Palette, RenderError, Renderer, Surface, Target, ThermalImage,
-    ThermalOutput, ThermalScene, VisualScene,
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::heat::{COUNTS_PER_KELVIN, apparent_c, cork_surface_c};
+use artuga::model::marker::Marker;
+use artuga::model::target::{Surface, Target};
+use artuga::simulation::render::{
+    Background, Glare, KitTarget, Palette, RenderError, Renderer, ThermalImage, ThermalOutput,
+    ThermalScene, VisualScene,
 };
 use nalgebra::{Point2, Point3, UnitQuaternion, Vector3};
 use proptest::prelude::*;

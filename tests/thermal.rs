@@ -3,15 +3,16 @@
 //! renders read back by `--palette`, the heat model's blur and contrast driven by the kit, and
 //! the design-rule check's thermal rules.
 
-use artuga::camera::{Camera, CameraFromTarget};
-use artuga::detect::{DetectorConfig, detect};
-use artuga::dictionary::builtin;
-use artuga::fabrication::drc::Severity;
-use artuga::fabrication::{ArtugaParams, Kit};
-use artuga::image::palette::Palette;
-use artuga::image::radiometric::RadiometricScale;
-use artuga::render::thermal::{COUNTS_PER_KELVIN, predict};
-use artuga::render::{Gray16, KitTarget, Renderer, ThermalImage, ThermalOutput, ThermalScene};
+use artuga::designs::artuga::drc::Severity;
+use artuga::designs::artuga::{ArtugaParams, Kit};
+use artuga::formats::palette::Palette;
+use artuga::formats::radiometric::RadiometricScale;
+use artuga::model::camera::{Camera, CameraFromTarget};
+use artuga::model::dictionary::builtin;
+use artuga::model::heat::{COUNTS_PER_KELVIN, predict};
+use artuga::model::image::Gray16;
+use artuga::sensing::detect::{DetectorConfig, detect};
+use artuga::simulation::render::{KitTarget, Renderer, ThermalImage, ThermalOutput, ThermalScene};
 use nalgebra::UnitQuaternion;
 use std::path::Path;
 use std::process::Command;
@@ -172,14 +173,14 @@ fn a_small_marker_a_few_hundred_counts_deep_is_found_in_a_16_bit_frame() {
                 g.data[y * 640 + x] = ((150.0 + 273.15) * COUNTS_PER_KELVIN) as u16;
             }
         }
-        let tail = artuga::image::radiometric::detector_view(&g, &scale);
+        let tail = artuga::formats::radiometric::detector_view(&g, &scale);
         let frame = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
             g.width,
             g.height,
             g.data.clone(),
         )
         .unwrap();
-        let plain = artuga::image::from_dynamic(image::DynamicImage::ImageLuma16(frame));
+        let plain = artuga::formats::image::from_dynamic(image::DynamicImage::ImageLuma16(frame));
         let ids = |gray| {
             detect(gray, &dict, &DetectorConfig::default())
                 .iter()
@@ -273,7 +274,11 @@ fn error_line(args: &[&str]) -> String {
 fn bad_thermal_flags_are_one_line_errors() {
     let dir = tempfile::tempdir().unwrap();
     let img = dir.path().join("x.png");
-    std::fs::write(&img, artuga::image::Gray8::filled(16, 16, 9).to_png()).unwrap();
+    std::fs::write(
+        &img,
+        artuga::model::image::Gray8::filled(16, 16, 9).to_png(),
+    )
+    .unwrap();
     let img = img.to_str().unwrap();
     let base = ["detect", img, "--dict", "4x4_50"];
     let with = |extra: &[&str]| {
@@ -310,7 +315,11 @@ fn bad_thermal_flags_are_one_line_errors() {
 fn an_8_bit_image_is_refused_as_a_radiometric_frame() {
     let dir = tempfile::tempdir().unwrap();
     let img = dir.path().join("eight.png");
-    std::fs::write(&img, artuga::image::Gray8::filled(16, 16, 9).to_png()).unwrap();
+    std::fs::write(
+        &img,
+        artuga::model::image::Gray8::filled(16, 16, 9).to_png(),
+    )
+    .unwrap();
     let out = artuga(&[
         "detect",
         img.to_str().unwrap(),

@@ -1,8 +1,8 @@
 //! TriOPS in simulation: extrinsics between the three sensors from marker observations, and
 //! smoke runs of the cage (Table 1) and altitude (Fig. 14) experiments.
 
-use artuga::calibrate::rigid::{Observed, fit_transform};
-use artuga::experiment::triops::{
+use artuga::estimation::calibrate::rigid::{Observed, fit_transform};
+use artuga::simulation::experiment::triops::{
     AltitudeConfig, CageConfig, Lighting, Placement, Rig, Simulator, altitude, cage, cage_markdown,
 };
 use nalgebra::Isometry3;
@@ -39,7 +39,7 @@ fn extrinsics_between_the_three_sensors_round_trip() {
         .enumerate()
         .map(|(i, p)| sim.observe(p, 100 + i as u64).unwrap())
         .collect();
-    let observed = |k: usize, o: &artuga::experiment::triops::Observation| {
+    let observed = |k: usize, o: &artuga::simulation::experiment::triops::Observation| {
         o.readings[k].map(|r| {
             // Back into the sensor's own frame, as the sensor reports it.
             let m = rig.rig_from_sensor(k).inverse();

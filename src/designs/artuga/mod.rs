@@ -1,0 +1,480 @@
+//! The ArTuga marker as built: pieces of aluminium, cork and tape on a heated bed, their cut
+//! geometry (kerf, fit, inset), nesting on stock sheets, the design-rule check and the bill of
+//! materials.
+//!
+//! **Frames and units.** Pieces live in the *plate frame*: millimetres, origin at the marker
+//! centre, x right, y up (the marker frame of [`crate::model::marker`]); z is up out of the plate,
+//! with the heated bed's top at z = 0. Drawings of the plate put its lower-left corner (the
+//! quiet zone's) at the drawing origin.
+//!
+//! **Kerf.** Cut files are nominal unless a kerf is given for that material; then every part
+//! grows by kerf/2 (holes shrink by kerf/2) so that the part comes out nominal after the beam
+//! has burnt its kerf. `fit` moves every aluminium edge inward for a slip fit into its cork
+//! neighbours; `tape-inset` keeps the tape that far inside its aluminium piece.
+
+pub mod artifacts;
+pub mod drc;
+pub mod make;
+pub mod nesting;
+pub mod pieces;
+pub mod polygon;
+
+use crate::designs::{FormatList, default_dict, one, resolve_dictionary};
+use crate::error::Error;
+use crate::model::marker::Marker;
+use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
+use pieces::{Material, Piece};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the ArTuga kit; field names are the flags of `artuga make artuga`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ArtugaParams {
+    /// Which design a template describes (`"artuga"`); ignored here.
+    #[serde(default, skip_serializing)]
+    pub design: Option<String>,
+    /// Dictionary name or file. Default `4x4_50`.
+    #[serde(default = "default_dict")]
+    pub dict: String,
+    /// Marker id. Default 0.
+    #[serde(default)]
+    pub id: usize,
+    /// Outer edge of the black border. Default `220mm` (the paper's).
+    #[serde(default = "default_size")]
+    pub size: String,
+    /// Black border in cells. Default 1.
+    #[serde(default = "one")]
+    pub border: usize,
+    /// Aluminium quiet-zone frame in cells. Default 1.
+    #[serde(default = "one")]
+    pub quiet_zone: usize,
+    /// Kerf of the cork cutter. Not given: nominal cork files, and 0.3 mm assumed for gaps and
+    /// rules. Given: cork parts compensated by kerf/2.
+    #[serde(default)]
+    pub kerf_cork: Option<String>,
+    /// Kerf of the aluminium cutter. Not given: nominal files, 0.1 mm assumed (fibre laser).
+    #[serde(default)]
+    pub kerf_aluminium: Option<String>,
+    /// Inward move of every aluminium edge for a slip fit. Default `0mm`.
+    #[serde(default = "zero")]
+    pub fit: String,
+    /// How far the tape stays inside its aluminium piece. Default `0.5mm`.
+    #[serde(default = "default_inset")]
+    pub tape_inset: String,
+    /// Cork thickness. Default `6mm`.
+    #[serde(default = "six")]
+    pub cork_thickness: String,
+    /// Aluminium thickness. Default `6mm` (flush with the cork).
+    #[serde(default = "six")]
+    pub aluminium_thickness: String,
+    /// Tape thickness (for the models). Default `0.2mm`.
+    #[serde(default = "default_tape_thickness")]
+    pub tape_thickness: String,
+    /// Width of the tape roll: wider tape areas are split into strips. Default `100mm`.
+    #[serde(default = "default_roll")]
+    pub tape_roll_width: String,
+    /// Heated bed size. Default `300x300mm`.
+    #[serde(default = "default_bed")]
+    pub bed: String,
+    /// Bed set-point in °C (cork's service limit is about 105 °C). Default 90.
+    #[serde(default = "default_bed_temperature")]
+    pub bed_temperature: f64,
+    /// Still air and surroundings in °C, for the thermal-contrast rule. Default 20.
+    #[serde(default = "default_ambient_temperature")]
+    pub ambient_temperature: f64,
+    /// The thermal camera's NETD in kelvin, for the thermal-contrast rule. Default 0.04 (the
+    /// paper's FLIR Boson 640: NETD < 40 mK, SENSORS.md).
+    #[serde(default = "default_camera_netd")]
+    pub camera_netd: f64,
+    /// Stock sheet size for nesting. Default `600x400mm`.
+    #[serde(default = "default_sheet")]
+    pub sheet: String,
+    /// The shop's minimum feature. Default `1mm`.
+    #[serde(default = "default_min_feature")]
+    pub min_feature: String,
+    /// Formats: `svg`, `dxf`, `pdf`, `stl`, `png` (previews). Default all.
+    #[serde(default = "default_formats")]
+    pub format: FormatList,
+    /// PDF page. Default `auto` (smallest A-size holding the 1:1 plate).
+    #[serde(default = "default_page")]
+    pub page: String,
+    /// Preview resolution (dpi). Default 100.
+    #[serde(default = "default_dpi")]
+    pub dpi: f64,
+    /// Treat design-rule warnings as errors. Default false.
+    #[serde(default)]
+    pub strict: bool,
+}
+
+fn default_size() -> String {
+    "220mm".into()
+}
+fn zero() -> String {
+    "0mm".into()
+}
+fn default_inset() -> String {
+    "0.5mm".into()
+}
+fn six() -> String {
+    "6mm".into()
+}
+fn default_tape_thickness() -> String {
+    "0.2mm".into()
+}
+fn default_roll() -> String {
+    "100mm".into()
+}
+fn default_bed() -> String {
+    "300x300mm".into()
+}
+fn default_bed_temperature() -> f64 {
+    90.0
+}
+fn default_ambient_temperature() -> f64 {
+    20.0
+}
+fn default_camera_netd() -> f64 {
+    0.04
+}
+fn default_sheet() -> String {
+    "600x400mm".into()
+}
+fn default_min_feature() -> String {
+    "1mm".into()
+}
+fn default_formats() -> FormatList {
+    FormatList::Text("svg,dxf,pdf,stl,png".into())
+}
+fn default_page() -> String {
+    "auto".into()
+}
+fn default_dpi() -> f64 {
+    100.0
+}
+
+crate::impl_print_design!(ArtugaParams);
+
+impl Default for ArtugaParams {
+    fn default() -> ArtugaParams {
+        toml::from_str("").expect("every field has a default")
+    }
+}
+
+/// The formats the kit can be written in.
+pub const KIT_FORMATS: [&str; 5] = ["svg", "dxf", "pdf", "stl", "png"];
+
+/// Kerf assumed for cork when none is given (CO₂ laser on cork, 0.25–0.4 mm).
+pub const DEFAULT_KERF_CORK_MM: f64 = 0.3;
+/// Kerf assumed for aluminium when none is given (fibre laser, ~0.08 mm).
+pub const DEFAULT_KERF_ALUMINIUM_MM: f64 = 0.1;
+
+/// The validated numbers of a kit.
+#[derive(Debug, Clone)]
+pub struct Stack {
+    /// The marker.
+    pub marker: Marker,
+    /// Cork kerf (mm) and whether the cut files compensate it.
+    pub kerf_cork_mm: (f64, bool),
+    /// Aluminium kerf (mm) and whether the cut files compensate it.
+    pub kerf_aluminium_mm: (f64, bool),
+    /// Aluminium slip-fit clearance per edge (mm).
+    pub fit_mm: f64,
+    /// Tape inset (mm).
+    pub tape_inset_mm: f64,
+    /// Cork thickness (mm).
+    pub cork_thickness_mm: f64,
+    /// Aluminium thickness (mm).
+    pub aluminium_thickness_mm: f64,
+    /// Tape thickness (mm).
+    pub tape_thickness_mm: f64,
+    /// Tape roll width (mm).
+    pub roll_width_mm: f64,
+    /// Heated bed (mm).
+    pub bed_mm: (f64, f64),
+    /// Bed set-point (°C).
+    pub bed_temperature_c: f64,
+    /// Still air and surroundings (°C).
+    pub ambient_c: f64,
+    /// The thermal camera's NETD (K).
+    pub camera_netd_k: f64,
+    /// Stock sheet (mm).
+    pub sheet_mm: (f64, f64),
+    /// Minimum feature (mm).
+    pub min_feature_mm: f64,
+    /// Half-side of the aluminium bridge square at checkerboard vertices (mm): the larger kerf (at least
+    /// 0.05 mm, at most a quarter cell).
+    pub corner_gap_mm: f64,
+}
+
+fn range_error(field: &str, value: f64, allowed: &str) -> Error {
+    Error::invalid(
+        field,
+        format!("{} mm is out of range; allowed {allowed}", format_mm(value)),
+    )
+}
+
+impl ArtugaParams {
+    /// The printed marker of these parameters (dictionary, id, side, border, quiet zone), as a
+    /// plain marker without the stack.
+    pub fn marker(&self) -> Result<Marker, Error> {
+        let dictionary = resolve_dictionary(&self.dict)?;
+        let side = parse_length_mm("size", &self.size)?;
+        Ok(Marker::new(
+            dictionary,
+            self.id,
+            side,
+            self.border,
+            self.quiet_zone,
+        )?)
+    }
+}
+
+impl Stack {
+    /// Validates parameters into numbers; every error names its field.
+    pub fn new(p: &ArtugaParams) -> Result<Stack, Error> {
+        let marker = p.marker()?;
+        let cell = marker.cell_mm();
+        let kerf =
+            |field: &str, given: &Option<String>, default: f64| -> Result<(f64, bool), Error> {
+                match given {
+                    None => Ok((default, false)),
+                    Some(text) => {
+                        let k = parse_clearance_mm(field, text)?;
+                        if k >= 5.0 {
+                            return Err(range_error(field, k, "0 ≤ kerf < 5 mm"));
+                        }
+                        Ok((k, true))
+                    }
+                }
+            };
+        let kerf_cork_mm = kerf("kerf-cork", &p.kerf_cork, DEFAULT_KERF_CORK_MM)?;
+        let kerf_aluminium_mm = kerf(
+            "kerf-aluminium",
+            &p.kerf_aluminium,
+            DEFAULT_KERF_ALUMINIUM_MM,
+        )?;
+        let fit_mm = parse_clearance_mm("fit", &p.fit)?;
+        if fit_mm >= cell / 4.0 {
+            return Err(range_error(
+                "fit",
+                fit_mm,
+                &format!("0 ≤ fit < a quarter cell ({} mm)", format_mm(cell / 4.0)),
+            ));
+        }
+        let tape_inset_mm = parse_clearance_mm("tape-inset", &p.tape_inset)?;
+        if tape_inset_mm >= cell / 2.0 {
+            return Err(range_error(
+                "tape-inset",
+                tape_inset_mm,
+                &format!("0 ≤ inset < half a cell ({} mm)", format_mm(cell / 2.0)),
+            ));
+        }
+        let thickness = |field: &str, text: &str| -> Result<f64, Error> {
+            let t = parse_length_mm(field, text)?;
+            if t > 100.0 {
+                return Err(range_error(field, t, "0 < thickness ≤ 100 mm"));
+            }
+            Ok(t)
+        };
+        let cork_thickness_mm = thickness("cork-thickness", &p.cork_thickness)?;
+        let aluminium_thickness_mm = thickness("aluminium-thickness", &p.aluminium_thickness)?;
+        let tape_thickness_mm = thickness("tape-thickness", &p.tape_thickness)?;
+        let roll_width_mm = parse_length_mm("tape-roll-width", &p.tape_roll_width)?;
+        let bed_mm = parse_size_mm("bed", &p.bed)?;
+        let sheet_mm = parse_size_mm("sheet", &p.sheet)?;
+        let min_feature_mm = parse_length_mm("min-feature", &p.min_feature)?;
+        if !p.bed_temperature.is_finite() || !(-40.0..=300.0).contains(&p.bed_temperature) {
+            return Err(Error::invalid(
+                "bed-temperature",
+                format!(
+                    "{} °C is out of range; allowed -40..=300 °C",
+                    p.bed_temperature
+                ),
+            ));
+        }
+        if !p.ambient_temperature.is_finite() || !(-40.0..=60.0).contains(&p.ambient_temperature) {
+            return Err(Error::invalid(
+                "ambient-temperature",
+                format!(
+                    "{} °C is out of range; allowed -40..=60 °C",
+                    p.ambient_temperature
+                ),
+            ));
+        }
+        if !p.camera_netd.is_finite() || !(0.001..=1.0).contains(&p.camera_netd) {
+            return Err(Error::invalid(
+                "camera-netd",
+                format!(
+                    "{} K is out of range; allowed 0.001..=1 K (FLIR Boson 640: 0.04)",
+                    p.camera_netd
+                ),
+            ));
+        }
+        // A kerf of half a cell or more is a design-rule error (`kerf-feature`); the geometry
+        // is still built, with the gap held below a quarter cell, so that the rule can say so.
+        let corner_gap_mm = kerf_cork_mm
+            .0
+            .max(kerf_aluminium_mm.0)
+            .max(0.05)
+            .min(cell / 4.0);
+        Ok(Stack {
+            marker,
+            kerf_cork_mm,
+            kerf_aluminium_mm,
+            fit_mm,
+            tape_inset_mm,
+            cork_thickness_mm,
+            aluminium_thickness_mm,
+            tape_thickness_mm,
+            roll_width_mm,
+            bed_mm,
+            bed_temperature_c: p.bed_temperature,
+            ambient_c: p.ambient_temperature,
+            camera_netd_k: p.camera_netd,
+            sheet_mm,
+            min_feature_mm,
+            corner_gap_mm,
+        })
+    }
+
+    /// Kerf (mm) of a material's cutter; tape is plotted with a blade (no kerf).
+    pub fn kerf_mm(&self, material: Material) -> f64 {
+        match material {
+            Material::Cork => self.kerf_cork_mm.0,
+            Material::Aluminium => self.kerf_aluminium_mm.0,
+            Material::Tape => 0.0,
+        }
+    }
+
+    /// Outward move of the cut path of a material's parts: kerf/2 when compensated, minus the
+    /// fit for aluminium.
+    pub fn cut_offset_mm(&self, material: Material) -> f64 {
+        match material {
+            Material::Cork => {
+                if self.kerf_cork_mm.1 {
+                    self.kerf_cork_mm.0 / 2.0
+                } else {
+                    0.0
+                }
+            }
+            Material::Aluminium => {
+                let k = if self.kerf_aluminium_mm.1 {
+                    self.kerf_aluminium_mm.0 / 2.0
+                } else {
+                    0.0
+                };
+                k - self.fit_mm
+            }
+            Material::Tape => 0.0,
+        }
+    }
+
+    /// Plate side including the quiet zone (mm).
+    pub fn plate_mm(&self) -> f64 {
+        self.marker.extent_mm()
+    }
+}
+
+/// One material's pieces with their cut outlines.
+#[derive(Debug, Clone)]
+pub struct Layer {
+    /// The material.
+    pub material: Material,
+    /// Nominal pieces, numbered.
+    pub pieces: Vec<Piece>,
+    /// Per piece, the outline to cut (kerf, fit applied), same order as `pieces`.
+    pub cut: Vec<Vec<crate::model::geometry::Region>>,
+}
+
+/// The whole kit: stack, the three layers, nesting and rule findings.
+#[derive(Debug, Clone)]
+pub struct Kit {
+    /// Validated numbers.
+    pub stack: Stack,
+    /// Aluminium, cork, tape (in that order).
+    pub layers: Vec<Layer>,
+    /// Per layer, per piece, its sheet placement.
+    pub placements: Vec<Vec<nesting::Placement>>,
+    /// Design-rule findings.
+    pub findings: Vec<drc::Finding>,
+}
+
+impl Kit {
+    /// Builds the kit (geometry, nesting, DRC). Errors are bad input; DRC errors are findings.
+    pub fn new(params: &ArtugaParams) -> Result<Kit, Error> {
+        let stack = Stack::new(params)?;
+        let (aluminium, cork) = pieces::plate_pieces(&stack.marker, stack.corner_gap_mm);
+        let tape = pieces::tape_pieces(&aluminium, stack.tape_inset_mm, stack.roll_width_mm);
+        let layers: Vec<Layer> = [
+            (Material::Aluminium, aluminium),
+            (Material::Cork, cork),
+            (Material::Tape, tape),
+        ]
+        .into_iter()
+        .map(|(material, pieces)| {
+            let offset = stack.cut_offset_mm(material);
+            let cut = pieces
+                .iter()
+                .map(|p| polygon::offset(std::slice::from_ref(&p.region), offset))
+                .collect();
+            Layer {
+                material,
+                pieces,
+                cut,
+            }
+        })
+        .collect();
+        let mut placements = Vec::new();
+        for layer in &layers {
+            let gap = (2.0 * stack.kerf_mm(layer.material)).max(2.0);
+            let (w, h) = stack.sheet_mm;
+            let placed = nesting::pack(&layer.cut, w, h, gap).map_err(|i| {
+                let (x0, y0, x1, y1) = nesting::bounds(&layer.cut[i]);
+                Error::invalid(
+                    "sheet",
+                    format!(
+                        "{} x {} mm is smaller than {} piece {} ({} x {} mm plus {} mm gaps); choose a larger sheet",
+                        format_mm(w),
+                        format_mm(h),
+                        layer.material.name(),
+                        layer.pieces[i].code(),
+                        format_mm(x1 - x0),
+                        format_mm(y1 - y0),
+                        format_mm(gap)
+                    ),
+                )
+            })?;
+            placements.push(placed);
+        }
+        let mut kit = Kit {
+            stack,
+            layers,
+            placements,
+            findings: Vec::new(),
+        };
+        kit.findings = drc::check(&kit);
+        Ok(kit)
+    }
+
+    /// The layer of a material.
+    pub fn layer(&self, material: Material) -> &Layer {
+        self.layers
+            .iter()
+            .find(|l| l.material == material)
+            .expect("all three layers exist")
+    }
+
+    /// Number of stock sheets a material needs.
+    pub fn sheet_count(&self, material: Material) -> usize {
+        let i = self
+            .layers
+            .iter()
+            .position(|l| l.material == material)
+            .expect("layer");
+        self.placements[i]
+            .iter()
+            .map(|p| p.sheet + 1)
+            .max()
+            .unwrap_or(0)
+    }
+}

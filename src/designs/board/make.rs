@@ -1,0 +1,393 @@
+//! `artuga make board`: the asymmetric circle calibration board — print files, the board
+//! description (`board.json`, `board.yaml`) and its heated-bed fabrication kit.
+
+use crate::designs::artuga::drc;
+use crate::designs::artuga::{DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM};
+use crate::designs::board::heated::BoardKit;
+use crate::designs::board::{CircleBoard, description as board_files};
+use crate::designs::{FormatList, Made, check_dpi, file};
+use crate::error::Error;
+use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
+use crate::output::export;
+use crate::output::print::{PageSpec, print_page};
+use crate::output::{FileRole, Format};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of a circle board; field names are the flags of `artuga make board`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct BoardParams {
+    /// Which design a template describes (`"board"`); ignored here.
+    #[serde(default, skip_serializing)]
+    pub design: Option<String>,
+    /// Circles per row (OpenCV's pattern width). Default 4.
+    #[serde(default = "default_cols")]
+    pub cols: usize,
+    /// Rows (OpenCV's pattern height); must be odd unless `allow-even-rows`. Default 11.
+    #[serde(default = "default_rows")]
+    pub rows: usize,
+    /// Centre spacing (OpenCV's square size: half the distance between neighbours in a row).
+    /// Default `30mm`.
+    #[serde(default = "default_spacing")]
+    pub spacing: String,
+    /// Circle diameter. Default `12mm` (OpenCV's gen_pattern radius spacing/5).
+    #[serde(default = "default_diameter")]
+    pub diameter: String,
+    /// Plain border around the outer circles' edges. Default `20mm`.
+    #[serde(default = "default_margin")]
+    pub margin: String,
+    /// Accept an even row count (OpenCV may return such a board in either order). Default false.
+    #[serde(default)]
+    pub allow_even_rows: bool,
+    /// Formats: `svg`, `pdf`, `png` (print), `dxf`, `stl` (kit). Default all.
+    #[serde(default = "default_formats")]
+    pub format: FormatList,
+    /// PDF/SVG page: `auto` (default: the smallest A-size holding the 1:1 board), `A4` … `A0`,
+    /// `Letter`, `WxHmm`.
+    #[serde(default = "default_page")]
+    pub page: String,
+    /// PNG resolution (dpi). Default 300.
+    #[serde(default = "default_dpi")]
+    pub dpi: f64,
+    /// Kerf of the cork cutter. Not given: nominal files, 0.3 mm assumed for the rules.
+    #[serde(default)]
+    pub kerf_cork: Option<String>,
+    /// Kerf of the aluminium cutter. Not given: nominal files, 0.1 mm assumed.
+    #[serde(default)]
+    pub kerf_aluminium: Option<String>,
+    /// Radial clearance taken off every disc for a slip fit. Default `0mm`.
+    #[serde(default = "zero")]
+    pub fit: String,
+    /// Cork thickness. Default `6mm`.
+    #[serde(default = "six")]
+    pub cork_thickness: String,
+    /// Disc thickness. Default `6mm` (flush with the cork).
+    #[serde(default = "six")]
+    pub aluminium_thickness: String,
+    /// Heated bed. Default `400x400mm` (a silicone heater pad: the default board is 262 × 352 mm).
+    #[serde(default = "default_bed")]
+    pub bed: String,
+    /// Bed set-point (°C). Default 90.
+    #[serde(default = "default_bed_temperature")]
+    pub bed_temperature: f64,
+    /// Aluminium stock sheet. Default `300x200mm`.
+    #[serde(default = "default_sheet")]
+    pub sheet: String,
+    /// The shop's minimum feature. Default `1mm`.
+    #[serde(default = "default_min_feature")]
+    pub min_feature: String,
+    /// Treat design-rule warnings as errors. Default false.
+    #[serde(default)]
+    pub strict: bool,
+}
+
+fn default_cols() -> usize {
+    4
+}
+fn default_rows() -> usize {
+    11
+}
+fn default_spacing() -> String {
+    "30mm".into()
+}
+fn default_diameter() -> String {
+    "12mm".into()
+}
+fn default_margin() -> String {
+    "20mm".into()
+}
+fn default_formats() -> FormatList {
+    FormatList::Text("svg,pdf,png,dxf,stl".into())
+}
+fn default_page() -> String {
+    "auto".into()
+}
+fn default_dpi() -> f64 {
+    300.0
+}
+fn zero() -> String {
+    "0mm".into()
+}
+fn six() -> String {
+    "6mm".into()
+}
+fn default_bed() -> String {
+    "400x400mm".into()
+}
+fn default_bed_temperature() -> f64 {
+    90.0
+}
+fn default_sheet() -> String {
+    "300x200mm".into()
+}
+fn default_min_feature() -> String {
+    "1mm".into()
+}
+
+impl Default for BoardParams {
+    fn default() -> BoardParams {
+        toml::from_str("").expect("every field has a default")
+    }
+}
+
+/// The formats a board can be written in.
+pub const BOARD_FORMATS: [&str; 5] = ["svg", "pdf", "png", "dxf", "stl"];
+
+impl BoardParams {
+    /// The board these parameters describe.
+    pub fn board(&self) -> Result<CircleBoard, Error> {
+        CircleBoard::new(
+            self.cols,
+            self.rows,
+            parse_length_mm("spacing", &self.spacing)?,
+            parse_length_mm("diameter", &self.diameter)?,
+            parse_clearance_mm("margin", &self.margin)?,
+            self.allow_even_rows,
+        )
+    }
+
+    /// The board and its kit numbers, every error naming its field.
+    pub fn kit(&self) -> Result<BoardKit, Error> {
+        let board = self.board()?;
+        let kerf = |field: &str, given: &Option<String>, default: f64| match given {
+            None => Ok((default, false)),
+            Some(t) => {
+                let k = parse_clearance_mm(field, t)?;
+                if k >= 5.0 {
+                    return Err(Error::invalid(
+                        field,
+                        format!(
+                            "{} mm is out of range; allowed 0 ≤ kerf < 5 mm",
+                            format_mm(k)
+                        ),
+                    ));
+                }
+                Ok((k, true))
+            }
+        };
+        let thickness = |field: &str, t: &str| -> Result<f64, Error> {
+            let v = parse_length_mm(field, t)?;
+            if v > 100.0 {
+                return Err(Error::invalid(
+                    field,
+                    format!(
+                        "{} mm is out of range; allowed 0 < thickness ≤ 100 mm",
+                        format_mm(v)
+                    ),
+                ));
+            }
+            Ok(v)
+        };
+        let fit_mm = parse_clearance_mm("fit", &self.fit)?;
+        if fit_mm >= board.diameter_mm() / 4.0 {
+            return Err(Error::invalid(
+                "fit",
+                format!(
+                    "{} mm is out of range; allowed 0 ≤ fit < a quarter of the diameter ({} mm)",
+                    format_mm(fit_mm),
+                    format_mm(board.diameter_mm() / 4.0)
+                ),
+            ));
+        }
+        if !self.bed_temperature.is_finite() || !(-40.0..=300.0).contains(&self.bed_temperature) {
+            return Err(Error::invalid(
+                "bed-temperature",
+                format!(
+                    "{} °C is out of range; allowed -40..=300 °C",
+                    self.bed_temperature
+                ),
+            ));
+        }
+        Ok(BoardKit {
+            kerf_cork_mm: kerf("kerf-cork", &self.kerf_cork, DEFAULT_KERF_CORK_MM)?,
+            kerf_aluminium_mm: kerf(
+                "kerf-aluminium",
+                &self.kerf_aluminium,
+                DEFAULT_KERF_ALUMINIUM_MM,
+            )?,
+            fit_mm,
+            cork_thickness_mm: thickness("cork-thickness", &self.cork_thickness)?,
+            aluminium_thickness_mm: thickness("aluminium-thickness", &self.aluminium_thickness)?,
+            bed_mm: parse_size_mm("bed", &self.bed)?,
+            bed_temperature_c: self.bed_temperature,
+            sheet_mm: parse_size_mm("sheet", &self.sheet)?,
+            min_feature_mm: parse_length_mm("min-feature", &self.min_feature)?,
+            allow_even_rows: self.allow_even_rows,
+            board,
+        })
+    }
+}
+
+/// Builds the board's files, or fails on bad input or on design-rule errors (and, with
+/// `strict`, warnings): then nothing is produced.
+pub fn make(params: &BoardParams) -> Result<Made, Error> {
+    let formats = params.format.resolve(&BOARD_FORMATS)?;
+    let page = PageSpec::parse(&params.page)?;
+    let dpi = check_dpi(params.dpi)?;
+    let kit = params.kit()?;
+    let findings = kit.check();
+    let blocking = drc::blocking(&findings, params.strict);
+    if let Some(first) = blocking.first() {
+        return Err(Error::invalid(
+            first.field,
+            format!("design rule {}: {}", first.rule, first.message),
+        ));
+    }
+    let board = &kit.board;
+    let has = |f: &str| formats.iter().any(|x| x == f);
+    let stem = format!("board-{}x{}", board.cols(), board.rows());
+    let design = board.drawing();
+    let mut files = Vec::new();
+    if has("svg") || has("pdf") {
+        let sheet = print_page(&design, &board.caption(), &page)?;
+        if has("svg") {
+            files.push(file(
+                format!("{stem}.svg"),
+                export::svg::to_svg(&sheet).into_bytes(),
+                Format::Svg,
+                FileRole::Print,
+                None,
+                "mm",
+            ));
+        }
+        if has("pdf") {
+            files.push(file(
+                format!("{stem}.pdf"),
+                export::pdf::to_pdf(&design.title, &[sheet]),
+                Format::Pdf,
+                FileRole::Print,
+                None,
+                "mm",
+            ));
+        }
+    }
+    if has("png") {
+        files.push(file(
+            format!("{stem}.png"),
+            export::png::to_png(&design, dpi)?,
+            Format::Png,
+            FileRole::Print,
+            None,
+            "px",
+        ));
+    }
+    files.push(file(
+        "board.json".into(),
+        board_files::to_json(board),
+        Format::Json,
+        FileRole::Table,
+        None,
+        "m",
+    ));
+    files.push(file(
+        "board.yaml".into(),
+        board_files::to_yaml(board),
+        Format::Yaml,
+        FileRole::Table,
+        None,
+        "m",
+    ));
+    let cork = kit.cork_drawing();
+    let sheets = kit.disc_sheets();
+    if has("dxf") {
+        files.push(file(
+            "cork.dxf".into(),
+            export::dxf::to_dxf(&cork),
+            Format::Dxf,
+            FileRole::Cut,
+            Some("cork"),
+            "mm",
+        ));
+        for (i, s) in sheets.iter().enumerate() {
+            files.push(file(
+                format!("aluminium-sheet{}.dxf", i + 1),
+                export::dxf::to_dxf(s),
+                Format::Dxf,
+                FileRole::Cut,
+                Some("aluminium"),
+                "mm",
+            ));
+        }
+    }
+    if has("svg") {
+        files.push(file(
+            "cork.svg".into(),
+            export::svg::to_svg(&cork).into_bytes(),
+            Format::Svg,
+            FileRole::Cut,
+            Some("cork"),
+            "mm",
+        ));
+        for (i, s) in sheets.iter().enumerate() {
+            files.push(file(
+                format!("aluminium-sheet{}.svg", i + 1),
+                export::svg::to_svg(s).into_bytes(),
+                Format::Svg,
+                FileRole::Cut,
+                Some("aluminium"),
+                "mm",
+            ));
+        }
+    }
+    if has("stl") {
+        let (cork_mesh, discs, bed) = (kit.cork_mesh(), kit.disc_mesh(), kit.bed_mesh());
+        let mut assembly = cork_mesh.clone();
+        assembly.append(&discs);
+        assembly.append(&bed);
+        for (name, mesh, material) in [
+            ("cork.stl", &cork_mesh, Some("cork")),
+            ("aluminium.stl", &discs, Some("aluminium")),
+            ("bed.stl", &bed, None),
+            ("assembly.stl", &assembly, None),
+        ] {
+            files.push(file(
+                name.into(),
+                export::stl::to_stl(mesh, name),
+                Format::Stl,
+                FileRole::Model,
+                material,
+                "mm",
+            ));
+        }
+    }
+    let mut bom = serde_json::to_vec_pretty(&kit.bom()).expect("JSON");
+    bom.push(b'\n');
+    files.push(file(
+        "bom.json".into(),
+        bom,
+        Format::Json,
+        FileRole::Report,
+        None,
+        "mm",
+    ));
+    let (w, h) = board.extent_mm();
+    let entry = serde_json::json!({
+        "kind": "board",
+        "folder": ".",
+        "parameters": {
+            "pattern": "asymmetric_circles",
+            "cols": board.cols(),
+            "rows": board.rows(),
+            "spacing_mm": board.spacing_mm(),
+            "diameter_mm": board.diameter_mm(),
+            "margin_mm": board.margin_mm(),
+            "extent_mm": [w, h],
+            "frame": board_files::FRAME,
+            "kerf_cork_mm": kit.kerf_cork_mm.0,
+            "kerf_cork_compensated": kit.kerf_cork_mm.1,
+            "kerf_aluminium_mm": kit.kerf_aluminium_mm.0,
+            "kerf_aluminium_compensated": kit.kerf_aluminium_mm.1,
+            "fit_mm": kit.fit_mm,
+            "cork_thickness_mm": kit.cork_thickness_mm,
+            "aluminium_thickness_mm": kit.aluminium_thickness_mm,
+            "bed_mm": [kit.bed_mm.0, kit.bed_mm.1],
+            "bed_temperature_c": kit.bed_temperature_c,
+            "formats": formats,
+        },
+        "findings": findings,
+    });
+    Ok(Made {
+        files,
+        designs: vec![entry],
+    })
+}

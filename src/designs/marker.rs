@@ -1,0 +1,159 @@
+//! `artuga make marker`: print files (SVG, PDF, PNG) of one marker.
+
+use super::{
+    FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
+};
+use crate::error::Error;
+use crate::model::marker::Marker;
+use crate::model::units::{format_mm, parse_length_mm};
+use crate::output::export;
+use crate::output::print::{PageSpec, print_page};
+use crate::output::{FileRole, Format, OutputFile};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of one printed marker; field names are the CLI flags.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct MarkerParams {
+    /// Which design a template describes (`"marker"`); ignored here.
+    #[serde(default, skip_serializing)]
+    pub design: Option<String>,
+    /// Dictionary name or file path. Default `4x4_50`.
+    #[serde(default = "default_dict")]
+    pub dict: String,
+    /// Marker id. Default 0.
+    #[serde(default)]
+    pub id: usize,
+    /// Outer edge of the black border, with a unit (`220mm`, `22cm`, `0.22m`, `8.66in`).
+    /// Default `220mm` (the ArTuga paper's marker).
+    #[serde(default = "default_size")]
+    pub size: String,
+    /// Black border in cells. Default 1.
+    #[serde(default = "one")]
+    pub border: usize,
+    /// White quiet zone around the border, in cells. Default 1.
+    #[serde(default = "one")]
+    pub quiet_zone: usize,
+    /// Formats to write: `svg`, `pdf`, `png`. Default all three.
+    #[serde(default = "default_formats")]
+    pub format: FormatList,
+    /// PDF page: `A4` (default), `A3` … `A0`, `Letter`, `WxHmm`, `auto` or `fit`.
+    #[serde(default = "default_page")]
+    pub page: String,
+    /// PNG resolution in dots per inch. Default 300.
+    #[serde(default = "default_dpi")]
+    pub dpi: f64,
+}
+
+fn default_size() -> String {
+    "220mm".to_string()
+}
+fn default_formats() -> FormatList {
+    FormatList::Text("svg,pdf,png".to_string())
+}
+
+crate::impl_print_design!(MarkerParams);
+
+impl Default for MarkerParams {
+    fn default() -> MarkerParams {
+        toml::from_str("").expect("every field has a default")
+    }
+}
+
+/// The formats a marker can be written in.
+pub const MARKER_FORMATS: [&str; 3] = ["svg", "pdf", "png"];
+
+impl MarkerParams {
+    /// Builds the marker these parameters describe.
+    pub fn marker(&self) -> Result<Marker, Error> {
+        let dictionary = resolve_dictionary(&self.dict)?;
+        let side_mm = parse_length_mm("size", &self.size)?;
+        Ok(Marker::new(
+            dictionary,
+            self.id,
+            side_mm,
+            self.border,
+            self.quiet_zone,
+        )?)
+    }
+}
+
+/// The caption lines printed under a marker.
+pub fn caption(marker: &Marker) -> Vec<String> {
+    vec![
+        format!(
+            "artuga marker: dictionary {}, id {}, marker side {} mm (outer edge of the black border)",
+            marker.dictionary().name(),
+            marker.id(),
+            format_mm(marker.side_mm())
+        ),
+        format!(
+            "cell {} mm, border {} cell(s), quiet zone {} cell(s). Print at 100 % / actual size (no fit to page).",
+            format_mm(marker.cell_mm()),
+            marker.border_cells(),
+            marker.quiet_zone_cells()
+        ),
+    ]
+}
+
+/// The manifest entry of a marker design.
+pub fn design_entry(marker: &Marker, kind: &str, extra: serde_json::Value) -> serde_json::Value {
+    let mut parameters = serde_json::json!({
+        "dictionary": marker.dictionary().name(),
+        "bits": marker.dictionary().bits(),
+        "id": marker.id(),
+        "side_mm": marker.side_mm(),
+        "cell_mm": marker.cell_mm(),
+        "border_cells": marker.border_cells(),
+        "quiet_zone_cells": marker.quiet_zone_cells(),
+        "extent_mm": marker.extent_mm(),
+        "corner_order": "top-left, top-right, bottom-right, bottom-left",
+        "frame": "marker centre origin, x right, y up, z out of the face; mm",
+    });
+    if let (Some(p), serde_json::Value::Object(e)) = (parameters.as_object_mut(), extra) {
+        p.extend(e);
+    }
+    serde_json::json!({"kind": kind, "folder": ".", "parameters": parameters})
+}
+
+/// Builds the print files of one marker: `marker-<dict>-<id>.{svg,pdf,png}`.
+pub fn make(params: &MarkerParams) -> Result<Made, Error> {
+    let marker = params.marker()?;
+    let formats = params.format.resolve(&MARKER_FORMATS)?;
+    let page = PageSpec::parse(&params.page)?;
+    let dpi = check_dpi(params.dpi)?;
+    let stem = format!("marker-{}-{}", marker.dictionary().name(), marker.id());
+    let design = marker.drawing();
+    let mut files = Vec::new();
+    for format in &formats {
+        let (bytes, format_kind, units) = match format.as_str() {
+            "svg" => (export::svg::to_svg(&design).into_bytes(), Format::Svg, "mm"),
+            "pdf" => {
+                let page = print_page(&design, &caption(&marker), &page)?;
+                (
+                    export::pdf::to_pdf(&design.title, &[page]),
+                    Format::Pdf,
+                    "mm",
+                )
+            }
+            _ => (export::png::to_png(&design, dpi)?, Format::Png, "px"),
+        };
+        files.push(OutputFile {
+            path: format!("{stem}.{format}"),
+            bytes,
+            format: format_kind,
+            role: FileRole::Print,
+            material: None,
+            units: Some(units.to_string()),
+        });
+    }
+    let entry = design_entry(
+        &marker,
+        "marker",
+        serde_json::json!({"page": params.page, "dpi": dpi, "formats": formats}),
+    );
+    Ok(Made {
+        files,
+        designs: vec![entry],
+    })
+}

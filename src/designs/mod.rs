@@ -1,0 +1,232 @@
+//! `artuga make`: designs → files in memory → a manifest, ready for [`crate::output::write_all`].
+//!
+//! Each design has a parameter struct whose fields are named exactly as the CLI flags
+//! (kebab-case in TOML), with the defaults documented on the field, so a saved template and a
+//! command line say the same thing. [`config`] reads templates; [`marker`], [`sheet`] and
+//! [`kit`] build the files.
+
+pub mod array;
+pub mod artuga;
+pub mod board;
+pub mod default_kit;
+pub mod marker;
+pub mod sheet;
+pub mod template;
+
+use crate::error::Error;
+use crate::model::dictionary::{self, Dictionary};
+use crate::output::{FileRole, Format, OutputFile};
+use std::sync::Arc;
+
+/// The output of a `make`: the files and the description of the design(s) they came from.
+#[derive(Debug, Clone)]
+pub struct Made {
+    /// The files, paths relative to the output folder.
+    pub files: Vec<OutputFile>,
+    /// One entry per design: `{"kind", "folder", "parameters"}`.
+    pub designs: Vec<serde_json::Value>,
+}
+
+impl Made {
+    /// Appends `manifest.json`: the designs and, per file, path, format, role, material, units.
+    pub fn with_manifest(mut self) -> Made {
+        let files: Vec<serde_json::Value> = self
+            .files
+            .iter()
+            .map(|f| {
+                serde_json::json!({
+                    "path": f.path,
+                    "format": f.format,
+                    "role": f.role,
+                    "material": f.material,
+                    "units": f.units,
+                    "bytes": f.bytes.len(),
+                })
+            })
+            .collect();
+        let manifest = serde_json::json!({
+            "generator": format!("artuga {}", env!("CARGO_PKG_VERSION")),
+            "designs": self.designs,
+            "files": files,
+        });
+        let mut bytes = serde_json::to_vec_pretty(&manifest).expect("a JSON value serialises");
+        bytes.push(b'\n');
+        self.files.push(OutputFile {
+            path: "manifest.json".to_string(),
+            bytes,
+            format: Format::Json,
+            role: FileRole::Report,
+            material: None,
+            units: None,
+        });
+        self
+    }
+
+    /// The same files under `folder/`, for combining designs into a kit.
+    pub fn in_folder(mut self, folder: &str) -> Made {
+        for f in &mut self.files {
+            f.path = format!("{folder}/{}", f.path);
+        }
+        for d in &mut self.designs {
+            d["folder"] = serde_json::Value::String(folder.to_string());
+        }
+        self
+    }
+}
+
+/// An output file of a design (`units` as the manifest states them).
+pub(crate) fn file(
+    path: String,
+    bytes: Vec<u8>,
+    format: Format,
+    role: FileRole,
+    material: Option<&str>,
+    units: &str,
+) -> OutputFile {
+    OutputFile {
+        path,
+        bytes,
+        format,
+        role,
+        material: material.map(str::to_string),
+        units: Some(units.to_string()),
+    }
+}
+
+/// A predefined dictionary by name, or a dictionary file (artuga text or OpenCV YAML) by path.
+pub fn resolve_dictionary(name_or_path: &str) -> Result<Arc<Dictionary>, Error> {
+    if let Some(d) = dictionary::builtin(name_or_path) {
+        return Ok(d);
+    }
+    let path = std::path::Path::new(name_or_path);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: name_or_path.to_string(),
+            source,
+        })?;
+        return Ok(Arc::new(dictionary::format::parse_any(
+            name_or_path,
+            &text,
+        )?));
+    }
+    Err(Error::UnknownDictionary {
+        name: name_or_path.to_string(),
+        allowed: dictionary::BUILTIN_NAMES.join(", "),
+    })
+}
+
+/// A list of formats, written `"svg,pdf"` or `["svg", "pdf"]` in a template.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(untagged)]
+pub enum FormatList {
+    /// Comma-separated.
+    Text(String),
+    /// A TOML array.
+    List(Vec<String>),
+}
+
+impl FormatList {
+    /// The formats, checked against `allowed`, in the order given, without repeats.
+    pub fn resolve(&self, allowed: &[&str]) -> Result<Vec<String>, Error> {
+        let items: Vec<String> = match self {
+            FormatList::Text(t) => t
+                .split(',')
+                .map(|s| s.trim().to_ascii_lowercase())
+                .collect(),
+            FormatList::List(l) => l.iter().map(|s| s.trim().to_ascii_lowercase()).collect(),
+        };
+        let mut out: Vec<String> = Vec::new();
+        for item in items.into_iter().filter(|s| !s.is_empty()) {
+            if !allowed.contains(&item.as_str()) {
+                return Err(Error::invalid(
+                    "format",
+                    format!(
+                        "'{item}' is not a format of this design; allowed: {}",
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+            if !out.contains(&item) {
+                out.push(item);
+            }
+        }
+        if out.is_empty() {
+            return Err(Error::invalid(
+                "format",
+                format!("no format given; allowed: {}", allowed.join(", ")),
+            ));
+        }
+        Ok(out)
+    }
+}
+
+/// Mutable access to the fields every printed design shares, so that one function can lay
+/// command-line flags over a template for any of them.
+pub struct PrintFields<'a> {
+    /// Dictionary name or path.
+    pub dict: &'a mut String,
+    /// Marker side with a unit.
+    pub size: &'a mut String,
+    /// Border in cells.
+    pub border: &'a mut usize,
+    /// Quiet zone in cells.
+    pub quiet_zone: &'a mut usize,
+    /// Formats.
+    pub format: &'a mut FormatList,
+    /// Page.
+    pub page: &'a mut String,
+    /// PNG resolution.
+    pub dpi: &'a mut f64,
+}
+
+/// Designs printed from dictionary markers.
+pub trait PrintDesign {
+    /// The shared fields.
+    fn print_fields(&mut self) -> PrintFields<'_>;
+}
+
+/// Implements [`PrintDesign`] for a parameter struct with the shared field names.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! impl_print_design {
+    ($t:ty) => {
+        impl $crate::designs::PrintDesign for $t {
+            fn print_fields(&mut self) -> $crate::designs::PrintFields<'_> {
+                $crate::designs::PrintFields {
+                    dict: &mut self.dict,
+                    size: &mut self.size,
+                    border: &mut self.border,
+                    quiet_zone: &mut self.quiet_zone,
+                    format: &mut self.format,
+                    page: &mut self.page,
+                    dpi: &mut self.dpi,
+                }
+            }
+        }
+    };
+}
+
+pub(crate) fn default_dict() -> String {
+    "4x4_50".to_string()
+}
+pub(crate) fn one() -> usize {
+    1
+}
+pub(crate) fn default_page() -> String {
+    "A4".to_string()
+}
+pub(crate) fn default_dpi() -> f64 {
+    300.0
+}
+
+/// Validates a raster resolution.
+pub(crate) fn check_dpi(dpi: f64) -> Result<f64, Error> {
+    if dpi.is_finite() && (10.0..=4800.0).contains(&dpi) {
+        Ok(dpi)
+    } else {
+        Err(Error::invalid(
+            "dpi",
+            format!("{dpi} is out of range; allowed 10..=4800"),
+        ))
+    }
+}

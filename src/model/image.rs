@@ -1,0 +1,134 @@
+//! Image types: the detector's input and the renderers' output, in memory.
+//!
+//! **Pixel convention** (OpenCV's): pixel (x, y) is the sample at the *centre* of the pixel, so
+//! integer coordinates are pixel centres; x right, y down; rows are stored top row first.
+//! Reading files into these types is [`crate::formats::image`]'s job.
+
+/// Largest image the readers accept: 100 megapixels (a 30000 × 30000 header is refused before
+/// anything is allocated).
+pub const MAX_PIXELS: u64 = 100_000_000;
+
+/// An 8-bit gray image, row-major, top row first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Gray8 {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `width × height` samples.
+    pub data: Vec<u8>,
+}
+
+impl Gray8 {
+    /// An image filled with `value`.
+    pub fn filled(width: u32, height: u32, value: u8) -> Gray8 {
+        Gray8 {
+            width,
+            height,
+            data: vec![value; width as usize * height as usize],
+        }
+    }
+
+    /// The sample at (x, y); callers keep x < width and y < height.
+    #[inline]
+    pub fn at(&self, x: u32, y: u32) -> u8 {
+        self.data[y as usize * self.width as usize + x as usize]
+    }
+
+    /// Bilinear interpolation at (x, y) in OpenCV's convention (integer = pixel centre),
+    /// clamped to the border.
+    #[inline]
+    pub fn sample(&self, x: f64, y: f64) -> f64 {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let fx = x.floor();
+        let fy = y.floor();
+        let (ax, ay) = (x - fx, y - fy);
+        let x0 = (fx as i64).clamp(0, w - 1) as usize;
+        let y0 = (fy as i64).clamp(0, h - 1) as usize;
+        let x1 = (fx as i64 + 1).clamp(0, w - 1) as usize;
+        let y1 = (fy as i64 + 1).clamp(0, h - 1) as usize;
+        let w = self.width as usize;
+        let p = |xx: usize, yy: usize| f64::from(self.data[yy * w + xx]);
+        let top = p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax;
+        let bottom = p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax;
+        top * (1.0 - ay) + bottom * ay
+    }
+
+    /// The image with every sample inverted (255 − v).
+    pub fn inverted(&self) -> Gray8 {
+        Gray8 {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(|v| 255 - v).collect(),
+        }
+    }
+
+    /// PNG bytes (8-bit gray).
+    pub fn to_png(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::Eight);
+            // Writing into memory cannot fail for consistent sizes.
+            let mut writer = encoder.write_header().expect("png header");
+            writer.write_image_data(&self.data).expect("png data");
+        }
+        bytes
+    }
+}
+
+/// An 8-bit RGB image, row-major, top row first, 3 samples (red, green, blue) per pixel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rgb8 {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `3 × width × height` samples.
+    pub data: Vec<u8>,
+}
+
+impl Rgb8 {
+    /// PNG bytes (8-bit RGB).
+    pub fn to_png(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            // Writing into memory cannot fail for consistent sizes.
+            let mut writer = encoder.write_header().expect("png header");
+            writer.write_image_data(&self.data).expect("png data");
+        }
+        bytes
+    }
+}
+
+/// A 16-bit gray image (thermal radiometric output), row-major, top row first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Gray16 {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `width × height` samples.
+    pub data: Vec<u16>,
+}
+
+impl Gray16 {
+    /// PNG bytes (16-bit gray, big-endian as PNG stores it).
+    pub fn to_png(&self) -> Vec<u8> {
+        let bytes: Vec<u8> = self.data.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let mut out = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut out, self.width, self.height);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::Sixteen);
+            // Writing into memory cannot fail for consistent sizes.
+            let mut writer = encoder.write_header().expect("png header");
+            writer.write_image_data(&bytes).expect("png data");
+        }
+        out
+    }
+}

@@ -1,0 +1,183 @@
+//! PNG writer (tiny-skia): rasterises a [`Drawing`] at a chosen resolution, anti-aliased,
+//! 8-bit grayscale with the resolution stored in the `pHYs` chunk so that it prints at size.
+//!
+//! Text items are not rasterised (tiny-skia has no text); the PDF and SVG carry captions.
+
+use crate::model::geometry::Point;
+use crate::output::drawing::{Drawing, Item, Role, Tone};
+use thiserror::Error;
+use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform};
+
+/// Why a PNG could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PngError {
+    /// The resolution gives an image too small or too large.
+    #[error("dpi: {dpi} gives a {width}x{height} px image; allowed 1..=30000 px per side")]
+    Size {
+        /// Requested resolution.
+        dpi: f64,
+        /// Resulting width (px).
+        width: u64,
+        /// Resulting height (px).
+        height: u64,
+    },
+}
+
+/// Largest image side (px).
+const MAX_SIDE_PX: u64 = 30_000;
+
+/// Image size in pixels of a drawing at `dpi`: each side rounded to the nearest pixel.
+pub fn pixel_size(drawing: &Drawing, dpi: f64) -> (u64, u64) {
+    let px = |mm: f64| (mm * dpi / 25.4).round().max(0.0) as u64;
+    (px(drawing.width_mm), px(drawing.height_mm))
+}
+
+fn tone_paint(tone: Tone) -> Paint<'static> {
+    let mut paint = Paint::default();
+    let v = tone.level();
+    paint.set_color_rgba8(v, v, v, 255);
+    paint.anti_alias = true;
+    paint
+}
+
+fn stroke_paint(role: Role) -> Paint<'static> {
+    let mut paint = Paint::default();
+    match role {
+        Role::Cut => paint.set_color_rgba8(255, 0, 0, 255),
+        Role::Score => paint.set_color_rgba8(0, 0, 255, 255),
+        _ => paint.set_color_rgba8(0, 0, 0, 255),
+    }
+    paint.anti_alias = true;
+    paint
+}
+
+fn add_ring(builder: &mut PathBuilder, ring: &[Point]) {
+    for (i, p) in ring.iter().enumerate() {
+        if i == 0 {
+            builder.move_to(p.x as f32, p.y as f32);
+        } else {
+            builder.line_to(p.x as f32, p.y as f32);
+        }
+    }
+    builder.close();
+}
+
+/// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs).
+pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
+    let (width, height) = pixel_size(drawing, dpi);
+    if !(dpi.is_finite() && dpi > 0.0)
+        || width == 0
+        || height == 0
+        || width > MAX_SIDE_PX
+        || height > MAX_SIDE_PX
+    {
+        return Err(PngError::Size { dpi, width, height });
+    }
+    let mut pixmap =
+        Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    let scale = (dpi / 25.4) as f32;
+    // mm, y up → pixels, y down; the design centred, so the rounding of the image size to
+    // whole pixels takes the same slack from opposite sides.
+    let tx = (width as f32 - drawing.width_mm as f32 * scale) / 2.0;
+    let ty = (height as f32 + drawing.height_mm as f32 * scale) / 2.0;
+    let transform = Transform::from_row(scale, 0.0, 0.0, -scale, tx, ty);
+    for layer in &drawing.layers {
+        let outline = matches!(layer.role, Role::Cut | Role::Score);
+        for item in &layer.items {
+            let mut builder = PathBuilder::new();
+            let (fill, stroke_width, dash) = match item {
+                Item::Region { region, fill } => {
+                    add_ring(&mut builder, &region.outer);
+                    for hole in &region.holes {
+                        add_ring(&mut builder, hole);
+                    }
+                    (Some(*fill), 0.0, None)
+                }
+                Item::Circle {
+                    centre,
+                    radius_mm,
+                    fill,
+                } => {
+                    builder.push_circle(centre.x as f32, centre.y as f32, *radius_mm as f32);
+                    (Some(*fill), 0.0, None)
+                }
+                Item::Line {
+                    points,
+                    closed,
+                    width_mm,
+                    dash_mm,
+                } => {
+                    for (i, p) in points.iter().enumerate() {
+                        if i == 0 {
+                            builder.move_to(p.x as f32, p.y as f32);
+                        } else {
+                            builder.line_to(p.x as f32, p.y as f32);
+                        }
+                    }
+                    if *closed {
+                        builder.close();
+                    }
+                    (None, *width_mm, *dash_mm)
+                }
+                Item::Text { .. } => continue,
+            };
+            let Some(path) = builder.finish() else {
+                continue;
+            };
+            match fill {
+                Some(tone) if !outline => {
+                    pixmap.fill_path(&path, &tone_paint(tone), FillRule::EvenOdd, transform, None);
+                }
+                _ => {
+                    // At least one pixel wide so hairlines stay visible on screen.
+                    let min_mm = 25.4 / dpi;
+                    let mut stroke = Stroke {
+                        width: stroke_width.max(min_mm) as f32,
+                        ..Stroke::default()
+                    };
+                    if let Some(d) = dash {
+                        stroke.dash = StrokeDash::new(vec![d as f32, d as f32], 0.0);
+                    }
+                    pixmap.stroke_path(&path, &stroke_paint(layer.role), &stroke, transform, None);
+                }
+            }
+        }
+    }
+    Ok(encode_gray(&pixmap, dpi))
+}
+
+/// Encodes the pixmap as 8-bit grayscale (luma of the RGB) or RGB when it has colour.
+fn encode_gray(pixmap: &Pixmap, dpi: f64) -> Vec<u8> {
+    let data = pixmap.data();
+    let coloured = data.chunks_exact(4).any(|p| p[0] != p[1] || p[1] != p[2]);
+    let (colour_type, pixels): (png::ColorType, Vec<u8>) = if coloured {
+        (
+            png::ColorType::Rgb,
+            data.chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect(),
+        )
+    } else {
+        (
+            png::ColorType::Grayscale,
+            data.chunks_exact(4).map(|p| p[0]).collect(),
+        )
+    };
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut bytes, pixmap.width(), pixmap.height());
+        encoder.set_color(colour_type);
+        encoder.set_depth(png::BitDepth::Eight);
+        let dots_per_metre = (dpi / 0.0254).round() as u32;
+        encoder.set_pixel_dims(Some(png::PixelDimensions {
+            xppu: dots_per_metre,
+            yppu: dots_per_metre,
+            unit: png::Unit::Meter,
+        }));
+        // Encoding into memory cannot fail for a valid pixmap.
+        let mut writer = encoder.write_header().expect("png header");
+        writer.write_image_data(&pixels).expect("png data");
+    }
+    bytes
+}

@@ -1,0 +1,271 @@
+//! Stage 3: decoding a candidate.
+//!
+//! The homography from the marker's unit square to the candidate's corners gives every cell's
+//! centre; each cell is read as the mean of a 3 × 3 grid of bilinear samples over its middle
+//! half. The cell values and a ring of samples just outside the border (the quiet zone) are split
+//! by Otsu's threshold (Otsu, "A threshold selection method from gray-level histograms", IEEE
+//! SMC 1979), so the threshold is the marker's own, whatever the light. The border must be dark
+//! (up to `max_border_errors` of its cells); the data cells are looked up in the dictionary in
+//! all four rotations with error correction.
+
+use crate::model::dictionary::{Code, Dictionary, Lookup};
+use crate::model::image::Gray8;
+use nalgebra::{Matrix3, Point2, SMatrix, SVector};
+
+/// A homography (3 × 3, image = H · unit square point).
+pub type Homography = Matrix3<f64>;
+
+/// The homography mapping the unit square's corners (0,0), (1,0), (1,1), (0,1) onto `corners`
+/// (in that order), or `None` when they are degenerate.
+pub fn square_to_quad(corners: &[Point2<f64>; 4]) -> Option<Homography> {
+    let src = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    let mut a = SMatrix::<f64, 8, 8>::zeros();
+    let mut b = SVector::<f64, 8>::zeros();
+    for (k, ((x, y), p)) in src.iter().zip(corners).enumerate() {
+        let (u, v) = (p.x, p.y);
+        a.set_row(
+            2 * k,
+            &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[
+                *x,
+                *y,
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                -u * x,
+                -u * y,
+            ]),
+        );
+        a.set_row(
+            2 * k + 1,
+            &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[
+                0.0,
+                0.0,
+                0.0,
+                *x,
+                *y,
+                1.0,
+                -v * x,
+                -v * y,
+            ]),
+        );
+        b[2 * k] = u;
+        b[2 * k + 1] = v;
+    }
+    let h = a.lu().solve(&b)?;
+    Some(Matrix3::new(
+        h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0,
+    ))
+}
+
+/// Applies a homography to a point.
+#[inline]
+pub fn apply(h: &Homography, x: f64, y: f64) -> Point2<f64> {
+    let w = h[(2, 0)] * x + h[(2, 1)] * y + h[(2, 2)];
+    Point2::new(
+        (h[(0, 0)] * x + h[(0, 1)] * y + h[(0, 2)]) / w,
+        (h[(1, 0)] * x + h[(1, 1)] * y + h[(1, 2)]) / w,
+    )
+}
+
+/// Otsu's threshold of a set of values (between the two classes' means).
+pub fn otsu(values: &[f64]) -> f64 {
+    let mut sorted: Vec<f64> = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    if n < 2 {
+        return sorted.first().copied().unwrap_or(127.0);
+    }
+    let total: f64 = sorted.iter().sum();
+    let mut best = (f64::MIN, 0.5 * (sorted[0] + sorted[n - 1]));
+    let mut left = 0.0;
+    for k in 1..n {
+        left += sorted[k - 1];
+        let (w0, w1) = (k as f64, (n - k) as f64);
+        let (m0, m1) = (left / w0, (total - left) / w1);
+        let between = w0 * w1 * (m0 - m1) * (m0 - m1);
+        if between > best.0 {
+            best = (between, 0.5 * (sorted[k - 1] + sorted[k]));
+        }
+    }
+    best.1
+}
+
+/// A decoded candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoded {
+    /// The id.
+    pub id: usize,
+    /// Corners in OpenCV's order (top-left, top-right, bottom-right, bottom-left of the marker
+    /// as printed).
+    pub corners: [Point2<f64>; 4],
+    /// Bits corrected.
+    pub hamming: u32,
+    /// 0..1: the weakest cell's distance from the threshold, relative to the marker's contrast.
+    pub confidence: f64,
+    /// Mean dark (border) and light (quiet zone) levels, for edge refinement.
+    pub levels: (f64, f64),
+}
+
+/// Settings of the decoder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecodeSettings {
+    /// Border width in cells (as printed; OpenCV's default 1).
+    pub border_cells: usize,
+    /// Largest share of border cells that may read light.
+    pub max_border_error_rate: f64,
+    /// Bits corrected: this fraction of the dictionary's ⌊(d−1)/2⌋, rounded down.
+    pub error_correction_rate: f64,
+    /// Smallest difference between the dark and light levels (gray levels).
+    pub min_contrast: f64,
+}
+
+impl Default for DecodeSettings {
+    fn default() -> DecodeSettings {
+        DecodeSettings {
+            border_cells: 1,
+            max_border_error_rate: 0.35,
+            error_correction_rate: 0.6,
+            min_contrast: 15.0,
+        }
+    }
+}
+
+/// Reads a candidate (corners clockwise on screen) against a dictionary.
+pub fn decode(
+    image: &Gray8,
+    corners: &[Point2<f64>; 4],
+    dictionary: &Dictionary,
+    lookup: &Lookup,
+    settings: &DecodeSettings,
+) -> Option<Decoded> {
+    let h = square_to_quad(corners)?;
+    let bits = dictionary.bits();
+    let b = settings.border_cells;
+    let n = bits + 2 * b;
+    let cell = 1.0 / n as f64;
+    let mut values = vec![0.0; n * n];
+    for r in 0..n {
+        for c in 0..n {
+            let mut sum = 0.0;
+            for sy in 0..3 {
+                for sx in 0..3 {
+                    let u = (c as f64 + 0.25 + 0.25 * sx as f64) * cell;
+                    let v = (r as f64 + 0.25 + 0.25 * sy as f64) * cell;
+                    let p = apply(&h, u, v);
+                    sum += image.sample(p.x, p.y);
+                }
+            }
+            values[r * n + c] = sum / 9.0;
+        }
+    }
+    // Quiet zone: a ring half a cell outside the border.
+    let mut outside = Vec::with_capacity(4 * n);
+    for k in 0..n {
+        let t = (k as f64 + 0.5) * cell;
+        for (u, v) in [
+            (t, -0.5 * cell),
+            (t, 1.0 + 0.5 * cell),
+            (-0.5 * cell, t),
+            (1.0 + 0.5 * cell, t),
+        ] {
+            let p = apply(&h, u, v);
+            if p.x >= 0.0
+                && p.y >= 0.0
+                && p.x <= image.width as f64 - 1.0
+                && p.y <= image.height as f64 - 1.0
+            {
+                outside.push(image.sample(p.x, p.y));
+            }
+        }
+    }
+    let mut all = values.clone();
+    all.extend_from_slice(&outside);
+    let threshold = otsu(&all);
+    let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
+    let border: Vec<f64> = (0..n * n)
+        .filter(|&i| is_border(i / n, i % n))
+        .map(|i| values[i])
+        .collect();
+    let dark = mean(&border);
+    let light = if outside.is_empty() {
+        let inner: Vec<f64> = values.iter().copied().filter(|&v| v > threshold).collect();
+        if inner.is_empty() {
+            return None;
+        }
+        mean(&inner)
+    } else {
+        mean(&outside)
+    };
+    if light - dark < settings.min_contrast {
+        return None;
+    }
+    let border_errors = border.iter().filter(|&&v| v > threshold).count();
+    if border_errors as f64 > settings.max_border_error_rate * border.len() as f64 {
+        return None;
+    }
+    let mut cells = Vec::with_capacity(bits * bits);
+    let mut weakest = f64::MAX;
+    for r in b..b + bits {
+        for c in b..b + bits {
+            let v = values[r * n + c];
+            cells.push(v > threshold);
+            weakest = weakest.min((v - threshold).abs());
+        }
+    }
+    let max_errors =
+        (f64::from(dictionary.correctable_bits()) * settings.error_correction_rate).floor() as u32;
+    let found = lookup.decode(Code::from_cells(&cells), max_errors)?;
+    // The code reads as the printed marker turned `k` quarter turns clockwise, so the printed
+    // top-left corner is at our corner k.
+    let k = found.quarter_turns;
+    let ordered = [
+        corners[k % 4],
+        corners[(k + 1) % 4],
+        corners[(k + 2) % 4],
+        corners[(k + 3) % 4],
+    ];
+    Some(Decoded {
+        id: found.id,
+        corners: ordered,
+        hamming: found.hamming,
+        confidence: (2.0 * weakest / (light - dark)).clamp(0.0, 1.0),
+        levels: (dark, light),
+    })
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_homography_maps_the_unit_square_onto_the_quad() {
+        let q = [
+            Point2::new(10.0, 10.0),
+            Point2::new(50.0, 12.0),
+            Point2::new(48.0, 55.0),
+            Point2::new(8.0, 50.0),
+        ];
+        let h = square_to_quad(&q).unwrap();
+        for (p, (x, y)) in q
+            .iter()
+            .zip([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+        {
+            assert!((apply(&h, x, y) - p).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn otsu_splits_two_clusters() {
+        let t = otsu(&[10.0, 12.0, 11.0, 200.0, 210.0, 190.0]);
+        assert!(t > 12.0 && t < 190.0);
+    }
+}

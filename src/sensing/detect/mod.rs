@@ -1,0 +1,252 @@
+//! The marker detector: image → ids, sub-pixel corners (and, with a camera, poses).
+//!
+//! One spine, one file per stage, as AprilTag's and OpenCV's detectors are built:
+//! [`threshold`] → [`quads`] → [`decode`] → [`refine`] → [`reconcile`]. [`detect`] runs them in
+//! that order; a [`Trace`] records each stage's time (no second copy of the pipeline).
+//!
+//! **Conventions.** Pixel coordinates are OpenCV's (integer = pixel centre, x right, y down).
+//! Corners are in OpenCV's order: top-left, top-right, bottom-right, bottom-left of the marker
+//! as printed.
+
+pub mod decode;
+pub mod quads;
+pub mod radiometric;
+pub mod reconcile;
+pub mod refine;
+pub mod report;
+pub mod threshold;
+
+use crate::model::dictionary::Dictionary;
+use crate::model::image::Gray8;
+use nalgebra::Point2;
+use std::time::Instant;
+
+/// Detector settings, each with its default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectorConfig {
+    /// Threshold tile size (px). Default 4.
+    pub tile_px: usize,
+    /// Smallest local contrast for a pixel to be classified (gray levels). Default 20.
+    pub min_threshold_contrast: u8,
+    /// Blur the threshold's input with a 3 × 3 box when the image's noise σ (Immerkær's
+    /// estimate) exceeds this many gray levels; small markers need the sharp image, noisy ones
+    /// the smoothed. Default 3.5.
+    pub pre_blur_noise_sigma: f64,
+    /// Candidate limits.
+    pub quads: quads::QuadLimits,
+    /// Decoder settings.
+    pub decode: decode::DecodeSettings,
+    /// Also look for inverted markers (light border on dark). Default false.
+    pub inverted: bool,
+    /// Refine corners to sub-pixel edges. Default true.
+    pub refine: bool,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> DetectorConfig {
+        DetectorConfig {
+            tile_px: 4,
+            min_threshold_contrast: 20,
+            pre_blur_noise_sigma: 3.5,
+            quads: quads::QuadLimits::default(),
+            decode: decode::DecodeSettings::default(),
+            inverted: false,
+            refine: true,
+        }
+    }
+}
+
+/// One detected marker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    /// Its id in the dictionary.
+    pub id: usize,
+    /// Corners in OpenCV's order (px).
+    pub corners: [Point2<f64>; 4],
+    /// Bits corrected.
+    pub hamming: u32,
+    /// 0..1 confidence of the weakest cell.
+    pub confidence: f64,
+    /// Whether it was found as an inverted marker.
+    pub inverted: bool,
+}
+
+impl Detection {
+    /// Mean of the corners.
+    pub fn centre(&self) -> Point2<f64> {
+        Point2::from(
+            self.corners
+                .iter()
+                .fold(nalgebra::Vector2::zeros(), |a, c| a + c.coords)
+                / 4.0,
+        )
+    }
+
+    /// Mean side length (px).
+    pub fn side_px(&self) -> f64 {
+        (0..4)
+            .map(|k| (self.corners[(k + 1) % 4] - self.corners[k]).norm())
+            .sum::<f64>()
+            / 4.0
+    }
+}
+
+/// Time spent per stage (ms) and counts, for benchmarks and `--trace`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// (stage, milliseconds).
+    pub stages: Vec<(&'static str, f64)>,
+    /// Candidates found by the quad stage.
+    pub candidates: usize,
+}
+
+/// The image noise σ in gray levels, by Immerkær's Laplacian-difference estimator ("Fast noise
+/// variance estimation", CVIU 64(2), 1996), on every 2nd pixel of every 8th row.
+pub fn noise_sigma(image: &Gray8) -> f64 {
+    let (w, h) = (image.width as usize, image.height as usize);
+    if w < 3 || h < 3 {
+        return 0.0;
+    }
+    let p = |x: usize, y: usize| i32::from(image.data[y * w + x]);
+    let mut sum = 0u64;
+    let mut count = 0u64;
+    for y in (1..h - 1).step_by(8) {
+        for x in (1..w - 1).step_by(2) {
+            let v = p(x - 1, y - 1) - 2 * p(x, y - 1) + p(x + 1, y - 1) - 2 * p(x - 1, y)
+                + 4 * p(x, y)
+                - 2 * p(x + 1, y)
+                + p(x - 1, y + 1)
+                - 2 * p(x, y + 1)
+                + p(x + 1, y + 1);
+            sum += v.unsigned_abs() as u64;
+            count += 1;
+        }
+    }
+    (std::f64::consts::FRAC_PI_2).sqrt() * sum as f64 / (6.0 * count.max(1) as f64)
+}
+
+/// A 3 × 3 box blur (edges replicated), used only to steady the threshold.
+pub(crate) fn box3(image: &Gray8) -> Gray8 {
+    let (w, h) = (image.width as usize, image.height as usize);
+    let mut horizontal = vec![0u16; w * h];
+    for y in 0..h {
+        let row = &image.data[y * w..(y + 1) * w];
+        for x in 0..w {
+            let l = row[x.saturating_sub(1)] as u16;
+            let r = row[(x + 1).min(w - 1)] as u16;
+            horizontal[y * w + x] = l + row[x] as u16 + r;
+        }
+    }
+    let mut data = vec![0u8; w * h];
+    for y in 0..h {
+        let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        for x in 0..w {
+            let s = horizontal[up * w + x] + horizontal[y * w + x] + horizontal[down * w + x];
+            data[y * w + x] = ((s + 4) / 9) as u8;
+        }
+    }
+    Gray8 {
+        width: image.width,
+        height: image.height,
+        data,
+    }
+}
+
+/// Finds the markers of `dictionary` in `image`.
+pub fn detect(image: &Gray8, dictionary: &Dictionary, config: &DetectorConfig) -> Vec<Detection> {
+    detect_traced(image, dictionary, config, None)
+}
+
+/// [`detect`], recording stage times into `trace` when given.
+pub fn detect_traced(
+    image: &Gray8,
+    dictionary: &Dictionary,
+    config: &DetectorConfig,
+    mut trace: Option<&mut Trace>,
+) -> Vec<Detection> {
+    if image.width < 8
+        || image.height < 8
+        || image.data.len() != image.width as usize * image.height as usize
+    {
+        return Vec::new();
+    }
+    let lookup = dictionary.lookup();
+    let mut found = Vec::new();
+    let passes: &[bool] = if config.inverted {
+        &[false, true]
+    } else {
+        &[false]
+    };
+    for &inverted in passes {
+        let flipped;
+        let view = if inverted {
+            flipped = image.inverted();
+            &flipped
+        } else {
+            image
+        };
+        let mut clock = Instant::now();
+        let mut lap = |name: &'static str, trace: &mut Option<&mut Trace>| {
+            if let Some(t) = trace.as_deref_mut() {
+                t.stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
+            }
+            clock = Instant::now();
+        };
+        let smoothed;
+        let input = if noise_sigma(view) > config.pre_blur_noise_sigma {
+            smoothed = box3(view);
+            &smoothed
+        } else {
+            view
+        };
+        let binary = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
+        lap("threshold", &mut trace);
+        let min_side = config.quads.min_side_px;
+        let min_pixels = (4.0 * min_side * 0.5) as usize;
+        let max_len =
+            (config.quads.max_perimeter_rate * image.width.max(image.height) as f64 * 2.0) as usize;
+        let mut candidates = Vec::new();
+        for start in quads::components(&binary, min_pixels) {
+            if let Some(boundary) = quads::trace(&binary, start, max_len)
+                && let Some(q) =
+                    quads::fit_quad(&boundary, &config.quads, (binary.width, binary.height))
+            {
+                candidates.push(q);
+            }
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.candidates += candidates.len();
+        }
+        lap("quads", &mut trace);
+        let cells = dictionary.bits() + 2 * config.decode.border_cells;
+        let mut decoded = Vec::new();
+        for q in &candidates {
+            if let Some(d) = decode::decode(view, &q.corners, dictionary, &lookup, &config.decode) {
+                decoded.push(d);
+            }
+        }
+        lap("decode", &mut trace);
+        for d in decoded {
+            let corners = if config.refine {
+                refine::refine(view, &d.corners, d.levels, cells)
+            } else {
+                d.corners
+            };
+            found.push(Detection {
+                id: d.id,
+                corners,
+                hamming: d.hamming,
+                confidence: d.confidence,
+                inverted,
+            });
+        }
+        lap("refine", &mut trace);
+    }
+    let clock = Instant::now();
+    let out = reconcile::reconcile(found);
+    if let Some(t) = trace {
+        t.stages
+            .push(("reconcile", clock.elapsed().as_secs_f64() * 1e3));
+    }
+    out
+}

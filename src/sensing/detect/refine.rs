@@ -1,0 +1,296 @@
+//! Stage 4: sub-pixel corners from the gray-level edges.
+//!
+//! Each side of the marker's outer border is sampled at points between its corners; at each,
+//! the intensity profile across the edge (bilinear, ¼-px steps) is searched for the crossing of
+//! the level midway between the marker's dark and light levels, which is where a blurred step
+//! edge truly lies. A total-least-squares line is fitted to the crossings of each side, and the
+//! corners are the intersections of adjacent lines. This uses every pixel along the edge, unlike
+//! a corner-window search (OpenCV's cornerSubPix), so it is robust to blur and noise.
+//!
+//! **Glare** adds light to the image, so across an edge under a glare blob both ends of the
+//! profile read brighter than the marker's levels and the crossing of the marker's midway level
+//! moves into the dark side. Blur instead moves the two ends symmetrically towards each other,
+//! leaving their midpoint in place. So where *both* ends are lifted (by more than [`LIFT`] of
+//! the contrast), the level searched is the marker's plus the lift (the median over the
+//! profile and its [`LIFT_WINDOW`] neighbours on each side, as glare varies smoothly); where the
+//! inner end is lifted and the outer one clipped at full scale the lift cannot be measured and
+//! the profile is dropped. A side left with too few crossings because of clipped profiles is
+//! replaced by the candidate's own side, so the corners away from the glare are still refined.
+
+use crate::model::image::Gray8;
+use nalgebra::{Matrix2, Point2, Vector2};
+
+/// A line through `point` with unit `direction`.
+#[derive(Debug, Clone, Copy)]
+struct Line {
+    point: Point2<f64>,
+    direction: Vector2<f64>,
+}
+
+fn fit_line(points: &[Point2<f64>]) -> Option<Line> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mean = points.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / n;
+    let mut cov = Matrix2::zeros();
+    for p in points {
+        let d = p.coords - mean;
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let k = if eig.eigenvalues[0] > eig.eigenvalues[1] {
+        0
+    } else {
+        1
+    };
+    let direction = eig.eigenvectors.column(k).into_owned();
+    Some(Line {
+        point: Point2::from(mean),
+        direction,
+    })
+}
+
+fn intersect(a: &Line, b: &Line) -> Option<Point2<f64>> {
+    let m = Matrix2::from_columns(&[a.direction, -b.direction]);
+    let t = m.try_inverse()? * (b.point - a.point);
+    Some(a.point + a.direction * t[0])
+}
+
+/// The sub-pixel crossing of `level` in `profile` (samples `STEP` px apart from −`reach`, dark
+/// inside → light outside), as a signed offset from the profile's middle; the crossing nearest
+/// the middle, or `None` if there is none.
+fn crossing(profile: &[f64], reach: f64, level: f64) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for k in 1..profile.len() {
+        let (prev_v, v) = (profile[k - 1], profile[k]);
+        if prev_v <= level && v > level {
+            let frac = (level - prev_v) / (v - prev_v);
+            let tc = -reach + (k - 1) as f64 * STEP + frac * STEP;
+            if best.is_none_or(|d| tc.abs() < d.abs()) {
+                best = Some(tc);
+            }
+        }
+    }
+    best
+}
+
+/// Profile sampling step (px).
+const STEP: f64 = 0.25;
+
+/// A profile end this bright (mean gray level) is taken as clipped at full scale.
+pub const CLIPPED: f64 = 250.0;
+
+/// Both profile ends brighter than the marker's levels by this fraction of its contrast: glare.
+pub const LIFT: f64 = 0.05;
+
+/// An inner (dark) end lifted by this fraction of the contrast with a clipped outer end: glare
+/// that saturates the edge, whose profile is dropped.
+pub const CLIPPED_LIFT: f64 = 0.2;
+
+/// Profiles on each side whose lifts are pooled (by their median).
+pub const LIFT_WINDOW: usize = 2;
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
+/// dark/light `levels`; returns the input corners where a side cannot be fitted.
+pub fn refine(
+    image: &Gray8,
+    corners: &[Point2<f64>; 4],
+    levels: (f64, f64),
+    cells_per_side: usize,
+) -> [Point2<f64>; 4] {
+    let mut lines = Vec::with_capacity(4);
+    let mut unfitted = 0;
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        let along = b - a;
+        let len = along.norm();
+        if len < 4.0 {
+            return *corners;
+        }
+        let dir = along / len;
+        // Clockwise on screen with y down: the outside is to the left of the direction of travel.
+        let outward = Vector2::new(dir.y, -dir.x);
+        let cell = len / cells_per_side.max(1) as f64;
+        let reach = (0.4 * cell).clamp(1.5, 6.0);
+        let samples = (len / 1.5).clamp(6.0, 200.0) as usize;
+        let steps = (2.0 * reach / STEP) as usize;
+        let end = (steps / 6).max(1);
+        let mid = 0.5 * (levels.0 + levels.1);
+        let contrast = levels.1 - levels.0;
+        let mut profiles = Vec::with_capacity(samples * (steps + 1));
+        let mut starts = Vec::with_capacity(samples);
+        // Per profile: how far glare lifts it (0 where it does not, NaN where it is clipped).
+        let mut lifts = Vec::with_capacity(samples);
+        for s in 0..samples {
+            // Stay off the corners, where the two edges' blur overlaps.
+            let t = 0.12 + 0.76 * (s as f64 + 0.5) / samples as f64;
+            let start = a + along * t;
+            let first = profiles.len();
+            profiles.extend((0..=steps).map(|k| {
+                let u = -reach + k as f64 * STEP;
+                image.sample(start.x + outward.x * u, start.y + outward.y * u)
+            }));
+            let profile = &profiles[first..];
+            let inner = profile[..end].iter().sum::<f64>() / end as f64;
+            let outer = profile[steps + 1 - end..].iter().sum::<f64>() / end as f64;
+            let (up_in, up_out) = (inner - levels.0, outer - levels.1);
+            let lift = if up_in > CLIPPED_LIFT * contrast && outer >= CLIPPED {
+                f64::NAN
+            } else if up_in.min(up_out) > LIFT * contrast {
+                0.5 * (up_in + up_out)
+            } else {
+                0.0
+            };
+            starts.push(start);
+            lifts.push(lift);
+        }
+        let mut points = Vec::with_capacity(samples);
+        let mut near = Vec::with_capacity(2 * LIFT_WINDOW + 1);
+        for s in 0..samples {
+            if lifts[s].is_nan() {
+                continue;
+            }
+            near.clear();
+            near.extend(
+                lifts[s.saturating_sub(LIFT_WINDOW)..(s + LIFT_WINDOW + 1).min(samples)]
+                    .iter()
+                    .copied()
+                    .filter(|v| !v.is_nan()),
+            );
+            let lift = if near.is_empty() {
+                0.0
+            } else {
+                median(&mut near)
+            };
+            let level = mid + lift;
+            let profile = &profiles[s * (steps + 1)..(s + 1) * (steps + 1)];
+            if let Some(u) = crossing(profile, reach, level) {
+                points.push(starts[s] + outward * u);
+            }
+        }
+        let fitted = if points.len() < samples / 3 {
+            None
+        } else {
+            // One round of outlier rejection: drop crossings more than 1 px off the first fit.
+            fit_line(&points).and_then(|first| {
+                let normal = Vector2::new(-first.direction.y, first.direction.x);
+                let kept: Vec<Point2<f64>> = points
+                    .iter()
+                    .copied()
+                    .filter(|p| (p - first.point).dot(&normal).abs() < 1.0)
+                    .collect();
+                fit_line(&kept)
+            })
+        };
+        match fitted {
+            Some(line) => lines.push(line),
+            None if lifts.iter().filter(|v| v.is_nan()).count() < samples / 3 => return *corners,
+            // Glare clips the side: the candidate's own side stands in, so that the other
+            // corners are still refined.
+            None => {
+                unfitted += 1;
+                lines.push(Line {
+                    point: a,
+                    direction: dir,
+                })
+            }
+        }
+    }
+    if unfitted == 4 {
+        return *corners;
+    }
+    let mut out = *corners;
+    for k in 0..4 {
+        // Corner k is where side k−1 (ending at it) meets side k (starting at it).
+        let Some(p) = intersect(&lines[(k + 3) % 4], &lines[k]) else {
+            return *corners;
+        };
+        if (p - corners[k]).norm() > 0.25 * (corners[(k + 1) % 4] - corners[k]).norm() + 2.0 {
+            return *corners;
+        }
+        out[k] = p;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dark square `[x0, x1] × [y0, y1]` (exact pixel-area coverage) on a light surround, plus
+    /// a gaussian glare blob, clipped to 0..=255.
+    fn square_with_glare(
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        (dark, light): (f64, f64),
+        glare: ([f64; 2], f64, f64),
+    ) -> Gray8 {
+        let (w, h) = (200u32, 200u32);
+        let overlap = |lo: f64, hi: f64, c: f64| (hi.min(c + 0.5) - lo.max(c - 0.5)).max(0.0);
+        let ([gx, gy], sigma, peak) = glare;
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = (f64::from(i % w), f64::from(i / w));
+                let ink = overlap(x0, x1, x) * overlap(y0, y1, y);
+                let g =
+                    peak * (-((x - gx).powi(2) + (y - gy).powi(2)) / (2.0 * sigma * sigma)).exp();
+                (light + (dark - light) * ink + g).round().clamp(0.0, 255.0) as u8
+            })
+            .collect();
+        Gray8 {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn glare_over_a_side_neither_shifts_nor_tilts_its_line() {
+        let square = (50.3, 150.6, 49.8, 150.2);
+        let truth = [
+            Point2::new(50.3, 49.8),
+            Point2::new(150.6, 49.8),
+            Point2::new(150.6, 150.2),
+            Point2::new(50.3, 150.2),
+        ];
+        // The candidate's corners, a pixel or so off (as the quad stage gives them).
+        let start = [
+            Point2::new(51.0, 51.0),
+            Point2::new(150.0, 50.0),
+            Point2::new(149.0, 149.0),
+            Point2::new(51.0, 150.0),
+        ];
+        let levels = (30.0, 150.0);
+        // Over the right side (its clean corners must come out as if there were no glare, 0.15 px
+        // being the bound of an unblurred edge's bilinear profile): lifting it (peak 90 on a
+        // white of 150) around its middle; saturating its top third; saturating most of it, when
+        // the candidate's side stands in and only the left corners are checked.
+        for (centre, sigma, peak, checked) in [
+            ([150.0, 100.0], 20.0, 90.0, &[0, 1, 2, 3][..]),
+            ([150.0, 55.0], 12.0, 400.0, &[0, 1, 2, 3][..]),
+            ([150.0, 80.0], 20.0, 400.0, &[0, 3][..]),
+        ] {
+            let image = square_with_glare(square, levels, (centre, sigma, peak));
+            let found = refine(&image, &start, levels, 6);
+            for &k in checked {
+                let err = (found[k] - truth[k]).norm();
+                assert!(
+                    err < 0.15,
+                    "glare at {centre:?} peak {peak}: corner {} found at {}",
+                    truth[k],
+                    found[k]
+                );
+            }
+        }
+    }
+}

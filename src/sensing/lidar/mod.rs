@@ -1,0 +1,244 @@
+//! The ArTuga marker in a LiDAR point cloud: the paper's method (§3.1) and a full 6-DoF pose.
+//!
+//! **Input.** A [`PointCloud`] in the sensor's frame (metres), organised or not; only
+//! positions and `intensity` (the return strength) are used — no ring field, so solid-state
+//! scanners work as well as spinning ones.
+//!
+//! **The paper's method** (stages in [`detect`]):
+//! 1. *Intensity high-pass filter*: the threshold is Otsu's (IEEE SMC 1979) on a 1024-bin
+//!    histogram of the returns' intensities, or `min_intensity` when given. The retroreflective
+//!    tape returns far more signal than cork or ground (Ouster: ~6000 counts against 0–1000).
+//! 2. *Euclidean clustering* of the bright points on a voxel hash (voxel side
+//!    [`CLUSTER_VOXEL_CELLS`] marker cells; 26-connected voxels join): any two bright points
+//!    closer than a voxel side end up in one cluster, so the quiet-zone frame and the white
+//!    data cells (at most two cells of cork apart) form one cluster. A voxel hash is O(n) and
+//!    needs no dependency; the bright points are a few hundred per marker, so a k-d tree's
+//!    per-query cost would buy nothing (clustering is under 1 % of a detection's time on a
+//!    65 536-point frame; the square fit is most of it, `benches/lidar.rs`).
+//! 3. *Plane fit* per cluster: RANSAC (Fischler & Bolles 1981) with a seeded ChaCha8 RNG, then
+//!    a least-squares refit (PCA of the inliers, twice). The normal is turned towards the sensor.
+//! 4. *Projection into the plane* of every return in a slab around it (bright and dark: the
+//!    cork returns carry the black cells).
+//! 5. *Centre as the paper computes it*: the centroid of the bright inliers' extremes, i.e. the
+//!    mid-point of their minimum and maximum per sensor axis ([`LidarDetection::centre_extremes`]).
+//!
+//! **Beyond the paper.**
+//! - *Square fit*: the marker square (in-plane position and rotation, 3 DoF) is first found as
+//!   the minimum-area rectangle around the bright points (the quiet-zone frame's outline),
+//!   then refined by Levenberg–Marquardt on the points' bright/dark labels against the known
+//!   layout rendered with soft edges (logistic edge profile about half the point spacing wide):
+//!   the bright quiet zone, the dark border, the dark background, and — once the code is
+//!   read — the data cells. Together with the plane this is the full pose
+//!   [`LidarDetection::sensor_from_marker`] (marker frame of DESIGN.md: x right, y up, z out
+//!   of the face, origin at the centre of the marker's face).
+//! - *ID decoding*, in two steps.
+//!   - *Vote*: every data cell is read by a tent-weighted vote of the returns inside it (1 at
+//!     the cell's centre, 0 on its edges). A cell with no return makes the vote unreadable.
+//!     Otherwise the code is looked up with the dictionary's [`Lookup`] (all four rotations,
+//!     error correction), which also fixes the quarter turn of the square. The camera's bit
+//!     reader (`detect::decode`) samples a dense image bilinearly; LiDAR returns are sparse
+//!     and irregular, so a rasterised image would need hole filling that invents values —
+//!     the vote uses measured returns only.
+//!   - *Soft decision with the fit*, when the vote fails: with the square known, the fit's cost
+//!     is a quadratic in the data cells' bits, so every code and turn of the dictionary is
+//!     scored at once from all the returns, including the ones on cells' edges that the vote
+//!     weighs least. The 8 best are each fitted with their full layout and the lowest fitted
+//!     cost wins if it beats the runner-up by the equivalent of 1.5 returns. This matters at
+//!     3–4 m, where the OS1-64's beam rows fall about one per cell: over 40 random poses
+//!     each, ids are read at 3.5 m in 29 poses (19 by the vote alone) and at 4 m in 5 (1).
+//!   - Otherwise `id` is `None` ("not dense enough", as at 5.5 m in the paper's Fig. 12).
+//! - *Rejection*: a cluster is a marker only when it is planar, its outline has the size of
+//!   the quiet-zone frame for the given side, and after the square fit its quiet zone reads
+//!   bright and its border dark (see [`LidarConfig`]): ground, walls and uniformly bright
+//!   objects (road signs) are not markers.
+//!
+//! Every random process takes [`LidarConfig::seed`]; the same cloud gives the same answer.
+
+mod detect;
+mod plane;
+mod square;
+
+use crate::formats::cloud::{CloudError, PointCloud};
+use crate::model::dictionary::{Dictionary, Lookup};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use thiserror::Error;
+
+/// Voxel side of the clustering, in marker cells (2.1 × 36.7 mm ≈ 77 mm for the 220 mm ArTuga):
+/// wider than the gap across two black cells (73 mm) and than an OS1-64's beam spacing up to
+/// ~6 m (0.7° × 6 m = 73 mm).
+pub const CLUSTER_VOXEL_CELLS: f64 = 2.1;
+
+/// Why a cloud could not be searched.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LidarError {
+    /// The cloud's shape or values are invalid.
+    #[error(transparent)]
+    Cloud(#[from] CloudError),
+    /// Every return has intensity 0 (e.g. a file without an intensity field).
+    #[error("cloud: every intensity is 0; the detector needs the return strength")]
+    ZeroIntensity,
+    /// A setting is out of range.
+    #[error("{field}: {value} is out of range; allowed {allowed}")]
+    Invalid {
+        /// The setting (kebab-case, as the CLI flag).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+}
+
+/// Settings of the LiDAR detector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarConfig {
+    /// Marker side: the outer edge of the black border (m). The ArTuga's is 0.22.
+    pub side_m: f64,
+    /// Black border width in cells (1 for the ArTuga).
+    pub border_cells: usize,
+    /// Bright (tape) quiet-zone frame width in cells around the border (1 for the ArTuga); at
+    /// least 1, since the frame is what makes the border visible to a LiDAR.
+    pub quiet_zone_cells: usize,
+    /// Intensity threshold of the high-pass filter (sensor units); `None`: Otsu's.
+    pub min_intensity: Option<f32>,
+    /// Points farther than this from the marker plane are not on the marker (m). The default
+    /// 0.05 is ~3σ of an OS1-64's range noise at high signal (±1.5 cm).
+    pub plane_tolerance_m: f64,
+    /// Fewest bright points a cluster needs to be considered.
+    pub min_points: usize,
+    /// Bits corrected when decoding: this fraction of the dictionary's ⌊(d−1)/2⌋, rounded down.
+    pub error_correction_rate: f64,
+    /// Seed of the RANSAC sampler.
+    pub seed: u64,
+}
+
+impl Default for LidarConfig {
+    fn default() -> LidarConfig {
+        LidarConfig {
+            side_m: 0.22,
+            border_cells: 1,
+            quiet_zone_cells: 1,
+            min_intensity: None,
+            plane_tolerance_m: 0.05,
+            min_points: 8,
+            error_correction_rate: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// One marker found in a cloud. Positions and directions are in the cloud's (sensor) frame,
+/// metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarDetection {
+    /// The dictionary id, or `None` when the marker was found but its code is not readable
+    /// (too few returns on a cell, or no code within the error correction).
+    pub id: Option<usize>,
+    /// Bits corrected when the id was read: the vote's cells against the code. `None` without
+    /// an id, and for an id decoded by soft decision when some cell had no return to vote.
+    pub hamming: Option<u32>,
+    /// Centre of the marker's face, from the square fit (m).
+    pub centre: Point3<f64>,
+    /// Unit normal of the face, pointing out of it (towards the sensor).
+    pub normal: Unit<Vector3<f64>>,
+    /// The marker's pose (marker frame: x right, y up, z = `normal`, origin = `centre`), or
+    /// `None` when the square fit did not converge (`centre` is then the outline's centre).
+    /// When `id` is `None` the code does not say which way is up: x and y are then known only
+    /// up to a quarter turn about z.
+    pub sensor_from_marker: Option<Isometry3<f64>>,
+    /// Returns within the plane slab inside the marker's outline (bright and dark).
+    pub points_on_marker: usize,
+    /// Bright returns in the marker's cluster (the high-pass filtered points).
+    pub bright_points: usize,
+    /// The paper's centre: the mid-point of the filtered points' minimum and maximum per axis.
+    pub centre_extremes: Point3<f64>,
+    /// Share (0..1) of the returns on the known part of the layout that read as expected
+    /// (bright quiet zone, dark border; the data cells once decoded).
+    pub agreement: f64,
+}
+
+/// The detector for one dictionary and configuration; build once, run on many clouds.
+#[derive(Debug, Clone)]
+pub struct LidarDetector {
+    dictionary: Dictionary,
+    lookup: Lookup,
+    config: LidarConfig,
+}
+
+impl LidarDetector {
+    /// A detector for markers of `dictionary` with `config`; checks the settings.
+    pub fn new(dictionary: &Dictionary, config: LidarConfig) -> Result<LidarDetector, LidarError> {
+        fn invalid(
+            field: &'static str,
+            value: f64,
+            allowed: &'static str,
+        ) -> Result<LidarDetector, LidarError> {
+            Err(LidarError::Invalid {
+                field,
+                value,
+                allowed,
+            })
+        }
+        if !(config.side_m.is_finite() && config.side_m > 0.0 && config.side_m <= 100.0) {
+            return invalid("length", config.side_m, "a side above 0 and at most 100 m");
+        }
+        if !(1..=8).contains(&config.border_cells) {
+            return invalid("border", config.border_cells as f64, "1..=8 cells");
+        }
+        if !(1..=8).contains(&config.quiet_zone_cells) {
+            return invalid("quiet-zone", config.quiet_zone_cells as f64, "1..=8 cells");
+        }
+        if let Some(t) = config.min_intensity
+            && !t.is_finite()
+        {
+            return invalid("min-intensity", f64::from(t), "a finite intensity");
+        }
+        if !(config.plane_tolerance_m.is_finite()
+            && config.plane_tolerance_m > 0.0
+            && config.plane_tolerance_m <= config.side_m)
+        {
+            return invalid(
+                "plane-tolerance",
+                config.plane_tolerance_m,
+                "above 0 and at most the marker side (m)",
+            );
+        }
+        if !(3..=1_000_000).contains(&config.min_points) {
+            return invalid("min-points", config.min_points as f64, "3..=1000000");
+        }
+        if !(config.error_correction_rate.is_finite()
+            && (0.0..=1.0).contains(&config.error_correction_rate))
+        {
+            return invalid(
+                "error-correction-rate",
+                config.error_correction_rate,
+                "0..=1",
+            );
+        }
+        Ok(LidarDetector {
+            dictionary: dictionary.clone(),
+            lookup: dictionary.lookup(),
+            config,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &LidarConfig {
+        &self.config
+    }
+
+    /// The markers in `cloud`, best supported first. Errors only for an invalid cloud
+    /// (shape, non-finite values, no returns) or one whose every intensity is 0.
+    pub fn detect(&self, cloud: &PointCloud) -> Result<Vec<LidarDetection>, LidarError> {
+        detect::run(self, cloud)
+    }
+}
+
+/// Shorthand: [`LidarDetector::new`] then [`LidarDetector::detect`].
+pub fn detect(
+    cloud: &PointCloud,
+    dictionary: &Dictionary,
+    config: &LidarConfig,
+) -> Result<Vec<LidarDetection>, LidarError> {
+    LidarDetector::new(dictionary, config.clone())?.detect(cloud)
+}

@@ -1,0 +1,390 @@
+//! The spatial-array paper's measurement grid (§4, Tab. 1) rendered in darkness with an
+//! on-camera light and tracked by both methods.
+//!
+//! **Scene.** The default array seen by the paper's camera (752 × 480, 64° horizontal field of
+//! view unless another camera is given) from r ∈ {1.0, 1.5, 2.5} m × β ∈ {10°, 30°, 50°, 70°}
+//! in the paper's nine groups (a)–(i), azimuths 0°, 10°, … 80°, the camera looking at the
+//! origin of g. In darkness only the retroreflective film returns light: a marker's brightness
+//! is ∝ R_A(α)/d² (SENSORS.md: R_A of white retroreflective sheeting 800, 550, 345 cd/lx/m² at
+//! 4°, 30°, 45° entrance; interpolated linearly, and to 0 at 90° — a model, the paper's film
+//! has no published data sheet), with α the entrance angle and d the distance. The camera's
+//! auto exposure brings the brightest marker in view to 220 DN, with at most
+//! [`MAX_EXPOSURE`] (m², i.e. a marker head-on at 1 m is at most 2 × full scale) so distant
+//! markers stay dim. The body and the black print are dark (reflectance 0.05 of the film's);
+//! read noise 2 DN, shot noise, 0.5 px blur; each image has its own noise seed.
+
+use crate::designs::array::visibility::viewpoint;
+use crate::designs::array::{ArraySpec, MarkerArray, look_at, pose_table as files};
+use crate::error::Error;
+use crate::estimation::track::{Method, TrackConfig, track};
+use crate::model::camera::Camera;
+use crate::model::geometry::Point;
+use crate::output::drawing::{Drawing, Item, Role};
+use crate::sensing::detect::{DetectorConfig, detect};
+use crate::simulation::render::{Renderer, VisualScene};
+use nalgebra::Point3;
+
+/// Largest auto-exposure factor (m²).
+pub const MAX_EXPOSURE: f64 = 2.0;
+
+/// The paper's groups: label, distance (m), elevation (degrees).
+pub const GROUPS: [(&str, f64, f64); 9] = [
+    ("a", 1.0, 10.0),
+    ("b", 1.0, 30.0),
+    ("c", 1.0, 50.0),
+    ("d", 1.0, 70.0),
+    ("e", 1.5, 10.0),
+    ("f", 1.5, 30.0),
+    ("g", 1.5, 50.0),
+    ("h", 2.5, 10.0),
+    ("i", 2.5, 30.0),
+];
+
+/// The relative retroreflection R_A(α)/R_A(4°) of white sheeting at entrance angle `alpha_deg`.
+pub fn retroreflection(alpha_deg: f64) -> f64 {
+    let table = [
+        (0.0, 800.0),
+        (4.0, 800.0),
+        (30.0, 550.0),
+        (45.0, 345.0),
+        (90.0, 0.0),
+    ];
+    let a = alpha_deg.abs().min(90.0);
+    for w in table.windows(2) {
+        let ((a0, r0), (a1, r1)) = (w[0], w[1]);
+        if a <= a1 {
+            return (r0 + (r1 - r0) * (a - a0) / (a1 - a0)) / 800.0;
+        }
+    }
+    0.0
+}
+
+/// Settings of the array experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrayExperiment {
+    /// The camera.
+    pub camera: Camera,
+    /// Images per position (the paper's 100).
+    pub images: usize,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl Default for ArrayExperiment {
+    fn default() -> ArrayExperiment {
+        ArrayExperiment {
+            camera: Camera::from_hfov(752, 480, 64.0).expect("a valid camera"),
+            images: 100,
+            seed: 1,
+        }
+    }
+}
+
+/// One group's figures for one method.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MethodFigures {
+    /// Position errors (m) of the estimates kept.
+    pub errors_m: Vec<f64>,
+    /// Images without an estimate.
+    pub without_estimate: usize,
+    /// Images rejected by the sanity check (average method).
+    pub rejected: usize,
+}
+
+impl MethodFigures {
+    fn stats(&self) -> (f64, f64, f64) {
+        let n = self.errors_m.len();
+        if n == 0 {
+            return (f64::NAN, f64::NAN, f64::NAN);
+        }
+        let mean = self.errors_m.iter().sum::<f64>() / n as f64;
+        let sd = (self
+            .errors_m
+            .iter()
+            .map(|e| (e - mean).powi(2))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        let mut s = self.errors_m.clone();
+        s.sort_by(f64::total_cmp);
+        (mean, sd, s[n / 2])
+    }
+}
+
+/// One group's results.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GroupResult {
+    /// Label (a)–(i).
+    pub label: String,
+    /// Distance (m).
+    pub distance_m: f64,
+    /// Elevation (degrees).
+    pub elevation_deg: f64,
+    /// Images rendered.
+    pub images: usize,
+    /// Markers detected per image.
+    pub markers_per_image: f64,
+    /// Images with no marker detected.
+    pub no_marker: usize,
+    /// The joint method.
+    pub joint: MethodFigures,
+    /// The average method (the paper's).
+    pub average: MethodFigures,
+}
+
+/// Runs the experiment; `progress` is called after each position.
+pub fn array(
+    config: &ArrayExperiment,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<GroupResult>, Error> {
+    if config.images == 0 || config.images > 10_000 {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "{} is out of range; allowed 1..=10000 per position",
+                config.images
+            ),
+        ));
+    }
+    let array = MarkerArray::new(&ArraySpec::default())?;
+    let map = files::parse_map(
+        "array.json",
+        &String::from_utf8(files::to_json(&array)).expect("UTF-8"),
+    )?
+    .0;
+    let dictionary = crate::model::dictionary::builtin("4x4_50").expect("built in");
+    let renderer =
+        Renderer::new(config.camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
+    let scene = VisualScene {
+        white_reflectance: 0.9,
+        black_reflectance: 0.045,
+        background_reflectance: 0.01,
+        illumination: 1.0,
+        blur_sigma_px: 0.5,
+        noise_sigma: 2.0,
+        shot_noise: 0.5,
+        ..VisualScene::default()
+    };
+    let origin = Point3::origin();
+    let total = GROUPS.len() * 9;
+    let mut done = 0;
+    let mut out = Vec::new();
+    for (label, r, elevation) in GROUPS {
+        let mut g = GroupResult {
+            label: label.to_string(),
+            distance_m: r,
+            elevation_deg: elevation,
+            images: 0,
+            markers_per_image: 0.0,
+            no_marker: 0,
+            joint: MethodFigures {
+                errors_m: Vec::new(),
+                without_estimate: 0,
+                rejected: 0,
+            },
+            average: MethodFigures {
+                errors_m: Vec::new(),
+                without_estimate: 0,
+                rejected: 0,
+            },
+        };
+        let mut markers = 0usize;
+        for a in 0..9 {
+            let azimuth = 10.0 * a as f64;
+            let position = viewpoint(r, elevation, azimuth);
+            let c_from_g = look_at(&position, &origin);
+            // Auto exposure on the brightest facing marker.
+            let brightness = |m: &crate::designs::array::ArrayMarker| {
+                let to_camera = position - m.centre();
+                let d = to_camera.norm();
+                let cos = (to_camera / d).dot(&m.normal());
+                if cos <= 0.0 {
+                    0.0
+                } else {
+                    retroreflection(cos.acos().to_degrees()) / (d * d)
+                }
+            };
+            let brightest = array.markers.iter().map(brightness).fold(0.0, f64::max);
+            let exposure = if brightest > 0.0 {
+                (220.0 / 255.0 / 0.9 / brightest).min(MAX_EXPOSURE)
+            } else {
+                MAX_EXPOSURE
+            };
+            let planes = array.placed(&c_from_g, &|m, _| exposure * brightness(m));
+            for k in 0..config.images {
+                let seed = config
+                    .seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add((done * config.images + k) as u64);
+                let (image, _) = renderer
+                    .visual_planes(&planes, &scene, seed)
+                    .map_err(|e| Error::invalid("camera", e.to_string()))?;
+                let found = detect(&image, &dictionary, &DetectorConfig::default());
+                g.images += 1;
+                markers += found.len();
+                if found.is_empty() {
+                    g.no_marker += 1;
+                }
+                for (method, figures) in [
+                    (Method::Joint, &mut g.joint),
+                    (Method::Average, &mut g.average),
+                ] {
+                    let tc = TrackConfig {
+                        method,
+                        ..TrackConfig::default()
+                    };
+                    match track(&found, &map, &config.camera, &tc) {
+                        None => figures.without_estimate += 1,
+                        Some(t) if t.failed_sanity => figures.rejected += 1,
+                        Some(t) => figures
+                            .errors_m
+                            .push((t.camera_position() - position).norm()),
+                    }
+                }
+            }
+            done += 1;
+            progress(done, total);
+        }
+        g.markers_per_image = markers as f64 / g.images.max(1) as f64;
+        out.push(g);
+    }
+    Ok(out)
+}
+
+/// The paper's figures beside ours: the table as markdown.
+pub fn markdown(results: &[GroupResult], config: &ArrayExperiment) -> String {
+    let mut s = format!(
+        "# The spatial-array experiment in simulation\n\nCamera {}x{} px, fx {:.1} px; {} images per position, 9 azimuths (0-80 deg) per group; darkness, on-camera light (see `src/experiment.rs`).\n\n",
+        config.camera.width, config.camera.height, config.camera.fx, config.images
+    );
+    s.push_str("| group | r (m) | elevation | images | markers / image | no marker | joint: mean ± sd (mm) | joint median (mm) | joint no estimate | average: mean ± sd (mm) | average median (mm) | average no estimate | average rejected |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mm = |v: f64| {
+        if v.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{:.1}", v * 1000.0)
+        }
+    };
+    for g in results {
+        let (jm, js, jmed) = g.joint.stats();
+        let (am, asd, amed) = g.average.stats();
+        s.push_str(&format!(
+            "| ({}) | {} | {}° | {} | {:.2} | {} | {} ± {} | {} | {} | {} ± {} | {} | {} | {} |\n",
+            g.label,
+            g.distance_m,
+            g.elevation_deg,
+            g.images,
+            g.markers_per_image,
+            g.no_marker,
+            mm(jm),
+            mm(js),
+            mm(jmed),
+            g.joint.without_estimate,
+            mm(am),
+            mm(asd),
+            mm(amed),
+            g.average.without_estimate,
+            g.average.rejected
+        ));
+    }
+    let by_r = |r: f64, f: &dyn Fn(&GroupResult) -> &MethodFigures| {
+        let mut e: Vec<f64> = results
+            .iter()
+            .filter(|g| g.distance_m == r && g.label != "h")
+            .flat_map(|g| f(g).errors_m.clone())
+            .collect();
+        e.sort_by(f64::total_cmp);
+        e.get(e.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let images: usize = results
+        .iter()
+        .filter(|g| g.label != "h")
+        .map(|g| g.images)
+        .sum();
+    let markers: f64 = results
+        .iter()
+        .filter(|g| g.label != "h")
+        .map(|g| g.markers_per_image * g.images as f64)
+        .sum();
+    let no_marker: usize = results
+        .iter()
+        .filter(|g| g.label != "h")
+        .map(|g| g.no_marker)
+        .sum();
+    let rejected: usize = results
+        .iter()
+        .filter(|g| g.label != "h")
+        .map(|g| g.average.rejected)
+        .sum();
+    s.push_str(&format!(
+        "\n| figure (groups a-g, i, as the paper counts) | paper | average (simulated) | joint (simulated) |\n|---|---|---|---|\n| median error at 1.0 m (mm) | 30 | {} | {} |\n| median error at 1.5 m (mm) | 100 | {} | {} |\n| median error at 2.5 m (mm) | 210 | {} | {} |\n| markers detected per image | 1.69 | {:.2} | (same images) |\n| images without a detection | 510 of 7200 | {} of {} | |\n| images rejected by the 15 % check | 78 | {} | - |\n| estimates in group (h) | 0 | {} | {} |\n",
+        mm(by_r(1.0, &|g| &g.average)), mm(by_r(1.0, &|g| &g.joint)),
+        mm(by_r(1.5, &|g| &g.average)), mm(by_r(1.5, &|g| &g.joint)),
+        mm(by_r(2.5, &|g| &g.average)), mm(by_r(2.5, &|g| &g.joint)),
+        markers / images.max(1) as f64, no_marker, images, rejected,
+        results.iter().find(|g| g.label == "h").map_or(0, |g| g.average.errors_m.len()),
+        results.iter().find(|g| g.label == "h").map_or(0, |g| g.joint.errors_m.len()),
+    ));
+    s
+}
+
+/// A box plot of the errors per group (log scale, 0.1 mm … 1 m), both methods side by side.
+pub fn boxplot(results: &[GroupResult]) -> Drawing {
+    let (left, bottom, height) = (22.0, 14.0, 80.0);
+    let slot = 16.0;
+    let w = left + results.len() as f64 * slot + 6.0;
+    let mut d = Drawing::new(
+        w,
+        bottom + height + 14.0,
+        "array experiment: position errors per group",
+    );
+    d.description = "Box plots of the position error per group (log scale): left box joint, right box average; whiskers 5th-95th percentile.".into();
+    let y_of = |e: f64| bottom + height * ((e.max(1e-4).log10() + 4.0) / 4.0).clamp(0.0, 1.0);
+    let mut lines = Vec::new();
+    let mut text = Vec::new();
+    for (decade, label) in [
+        (1e-4, "0.1 mm"),
+        (1e-3, "1 mm"),
+        (1e-2, "10 mm"),
+        (1e-1, "100 mm"),
+        (1.0, "1 m"),
+    ] {
+        let y = y_of(decade);
+        lines.push(Item::Line {
+            points: vec![Point::new(left - 2.0, y), Point::new(w - 4.0, y)],
+            closed: false,
+            width_mm: 0.1,
+            dash_mm: Some(1.0),
+        });
+        text.push(Item::Text {
+            at: Point::new(2.0, y - 1.0),
+            size_mm: 2.5,
+            text: label.into(),
+        });
+    }
+    for (k, g) in results.iter().enumerate() {
+        let x0 = left + k as f64 * slot;
+        text.push(Item::Text {
+            at: Point::new(x0 + 4.0, 6.0),
+            size_mm: 3.0,
+            text: format!("({})", g.label),
+        });
+        for (offset, f) in [(2.0, &g.joint), (8.0, &g.average)] {
+            lines.extend(super::box_lines(
+                &f.errors_m,
+                x0 + offset,
+                5.0,
+                (0.05, 0.95),
+                &y_of,
+            ));
+        }
+    }
+    text.push(Item::Text {
+        at: Point::new(left, bottom + height + 6.0),
+        size_mm: 3.0,
+        text: "position error per group: left joint, right average (paper)".into(),
+    });
+    d.layer("plot", Role::Label).items = lines;
+    d.layer("text", Role::Label).items = text;
+    d
+}

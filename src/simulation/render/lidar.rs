@@ -1,0 +1,879 @@
+//! The synthetic LiDAR: an Ouster OS1-64 model scanning planar targets (the ArTuga stack, the
+//! spatial array's markers, printed markers), mesh occluders (the array's body) and a ground
+//! plane, with the sensor's noise and its retroreflector artefacts, and exact ground truth.
+//!
+//! **Geometry** (Ouster's user guide §8.2, SENSORS.md). Beam `b` has an elevation φ_b and an
+//! azimuth offset θ_b; measurement `m` of `columns` has the encoder angle
+//! θ_enc = 2π(1 − m / columns). The beam leaves the *lidar frame* from n (cos θ_enc,
+//! sin θ_enc, 0), n = the beam-origin offset (15.806 mm), along (cos(θ_enc + θ_b) cos φ_b,
+//! sin(θ_enc + θ_b) cos φ_b, sin φ_b); a return at range r lies (r − n) along it. Points are
+//! reported in the *sensor frame* (x forward, y left, z up): p_sensor = diag(−1, −1, 1) p_lidar +
+//! (0, 0, 36.18 mm). The organised cloud has one row per beam (row 0 = the top beam) and one
+//! column per measurement id, in measurement order (Ouster's *staggered* layout).
+//!
+//! **Signal** (Ouster "signal", photon counts) [est. model, constants below]: a diffuse surface
+//! of albedo ρ (at 865 nm) seen at incidence θ returns K_D ρ cos θ f(r); retroreflective tape
+//! returns K_R R(β) f(r), with f(r) = min(1, (r₀ / r)²) (flat in the near field r₀ = 5 m) and
+//! R(β) the normalised R_A of Diamond Grade film versus entrance angle β
+//! (SENSORS.md: 800 → 550 → 345 cd/lx/m² at −4°, 30°, 45°); both clip at the saturation level
+//! (retroreflectors saturate: ~6000 where ordinary surfaces give 0–1000). Measured intensity
+//! adds shot noise (σ = √s). SNR = s / [`NOISE_FLOOR`]; below [`MIN_SNR`] there is no return.
+//!
+//! **Range** [checked figures, interpolated]: 1σ noise 1.5 cm at high signal (SNR ≥ 1000),
+//! 3 cm at SNR 100, 10 cm at SNR 12, log-log interpolated (and extrapolated below 12, capped at
+//! 0.5 m); a small bias on retroreflectors ([`LidarModel::retro_range_bias_m`]); quantised to
+//! 3 mm; nothing below the minimum range (0.8 m) or beyond the maximum.
+//!
+//! **Halo** [est.]: a beam that hits a diffuse part of a target within
+//! [`LidarModel::halo_deg`] (angular radius) of retroreflective film catches stray light from it:
+//! with probability [`LidarModel::halo_probability`] it reports a bright point (20–50 % of
+//! saturation) at its own range with the film's noise. This widens the bright blob by about a
+//! beam footprint around the tape, as real scans of retroreflectors show.
+//!
+//! Every random draw comes from the caller's seed; the same inputs give the same cloud.
+
+use super::{RenderError, check, seeded, unit};
+use crate::formats::cloud::{CloudPoint, Fields, PointCloud};
+use crate::model::target::{Surface, Target};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d::query::{Ray, RayCast};
+use rand_chacha::ChaCha8Rng;
+
+/// Diffuse signal (counts) of albedo 1 at normal incidence within [`NEAR_FIELD_M`]: an 80 %
+/// white wall gives 1000, 0.3 ground 375, black cork ~60 — "ordinary surfaces give 0–1000".
+pub const DIFFUSE_SIGNAL: f64 = 1250.0;
+/// Retroreflective signal (counts) at normal incidence within [`NEAR_FIELD_M`]; it clips at the
+/// saturation (6000), so film at normal incidence stays saturated out to ~9 m.
+pub const RETRO_SIGNAL: f64 = 20000.0;
+/// Range (m) within which the received signal is flat (the receiver's near-field and gain keep
+/// close returns from growing as 1/r²); beyond it falls as (NEAR_FIELD_M / r)².
+pub const NEAR_FIELD_M: f64 = 5.0;
+/// Noise floor (counts) that defines SNR = signal / floor.
+pub const NOISE_FLOOR: f64 = 2.0;
+/// No return below this SNR (an 80 % wall is then seen out to ~65 m, 0.3 ground to ~40 m).
+pub const MIN_SNR: f64 = 3.0;
+
+/// The OS1-64's 64 beam elevations (degrees, top beam first) from a real uniform-spacing unit's
+/// calibration: +21.02° to −21.41° (SENSORS.md), evenly spaced.
+pub fn os1_64_altitudes_deg() -> Vec<f64> {
+    let (top, bottom) = (21.02, -21.41);
+    (0..64)
+        .map(|i| top + (bottom - top) * i as f64 / 63.0)
+        .collect()
+}
+
+/// The OS1-64's per-beam azimuth offsets (degrees): alternating +1.4° / −4.2° (SENSORS.md).
+pub fn os1_64_azimuths_deg() -> Vec<f64> {
+    (0..64)
+        .map(|i| if i % 2 == 0 { 1.4 } else { -4.2 })
+        .collect()
+}
+
+/// An Ouster-style spinning LiDAR (defaults: OS1-64).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarModel {
+    /// Beam elevations φ (degrees), row order (top first).
+    pub altitudes_deg: Vec<f64>,
+    /// Beam azimuth offsets θ (degrees), one per beam.
+    pub azimuths_deg: Vec<f64>,
+    /// Measurements per rotation: 512, 1024 or 2048.
+    pub columns: usize,
+    /// Rotation rate (Hz): 10 or 20 (2048 columns only at 10).
+    pub rate_hz: f64,
+    /// Beam-origin offset n (m).
+    pub beam_origin_m: f64,
+    /// Height of the lidar frame above the sensor frame's origin (m).
+    pub lidar_origin_z_m: f64,
+    /// No return closer than this (m).
+    pub min_range_m: f64,
+    /// No return farther than this (m).
+    pub max_range_m: f64,
+    /// Range resolution (m).
+    pub range_quantum_m: f64,
+    /// Saturation of the signal (counts).
+    pub saturation: f64,
+    /// Range bias on retroreflective returns (m, positive = reads long) [est.].
+    pub retro_range_bias_m: f64,
+    /// Angular radius of the halo around retroreflective film (degrees) [est.].
+    pub halo_deg: f64,
+    /// Probability that a beam inside the halo reports a bright point [est.].
+    pub halo_probability: f64,
+    /// Whether range and intensity noise are drawn (off: exact ranges before bias and
+    /// quantisation, noise-free intensities; for geometry checks).
+    pub noise: bool,
+}
+
+impl LidarModel {
+    /// The OS1-64 with `columns` measurements per rotation at 10 Hz.
+    pub fn os1_64(columns: usize) -> LidarModel {
+        LidarModel {
+            altitudes_deg: os1_64_altitudes_deg(),
+            azimuths_deg: os1_64_azimuths_deg(),
+            columns,
+            rate_hz: 10.0,
+            beam_origin_m: 0.015806,
+            lidar_origin_z_m: 0.03618,
+            min_range_m: 0.8,
+            max_range_m: 120.0,
+            range_quantum_m: 0.003,
+            saturation: 6000.0,
+            retro_range_bias_m: 0.005,
+            halo_deg: 0.35,
+            halo_probability: 0.5,
+            noise: true,
+        }
+    }
+
+    /// The same sensor with its 64 beams spread uniformly over ±`half_fov_deg` (e.g. 16.6 for
+    /// older units, 21.2 for the default).
+    pub fn with_uniform_fov(mut self, half_fov_deg: f64) -> LidarModel {
+        let n = self.altitudes_deg.len().max(2);
+        self.altitudes_deg = (0..n)
+            .map(|i| half_fov_deg - 2.0 * half_fov_deg * i as f64 / (n - 1) as f64)
+            .collect();
+        self
+    }
+
+    /// Checks every parameter (one error naming the field).
+    pub fn validate(&self) -> Result<(), RenderError> {
+        if !matches!(self.columns, 512 | 1024 | 2048) {
+            return Err(RenderError::Invalid {
+                field: "columns",
+                value: self.columns as f64,
+                allowed: "512, 1024 or 2048",
+            });
+        }
+        if !(self.rate_hz == 10.0 || (self.rate_hz == 20.0 && self.columns != 2048)) {
+            return Err(RenderError::Invalid {
+                field: "rate-hz",
+                value: self.rate_hz,
+                allowed: "10, or 20 with 512 or 1024 columns",
+            });
+        }
+        let beams = self.altitudes_deg.len();
+        if beams == 0 || beams > 256 || self.azimuths_deg.len() != beams {
+            return Err(RenderError::Invalid {
+                field: "beams",
+                value: beams as f64,
+                allowed: "1..=256 beams, with as many azimuth offsets as elevations",
+            });
+        }
+        for &a in &self.altitudes_deg {
+            check("beam-altitude-deg", a, -90.0, 90.0, "-90..=90 degrees")?;
+        }
+        for &a in &self.azimuths_deg {
+            check("beam-azimuth-deg", a, -180.0, 180.0, "-180..=180 degrees")?;
+        }
+        check("beam-origin-m", self.beam_origin_m, 0.0, 0.5, "0..=0.5 m")?;
+        check(
+            "lidar-origin-z-m",
+            self.lidar_origin_z_m,
+            -1.0,
+            1.0,
+            "-1..=1 m",
+        )?;
+        check("min-range-m", self.min_range_m, 0.0, 100.0, "0..=100 m")?;
+        check(
+            "max-range-m",
+            self.max_range_m,
+            self.min_range_m.max(0.1),
+            2000.0,
+            "above min-range-m, at most 2000 m",
+        )?;
+        check(
+            "range-quantum-m",
+            self.range_quantum_m,
+            0.0,
+            0.1,
+            "0..=0.1 m",
+        )?;
+        check("saturation", self.saturation, 1.0, 1e6, "1..=1e6 counts")?;
+        check(
+            "retro-range-bias-m",
+            self.retro_range_bias_m,
+            -0.5,
+            0.5,
+            "-0.5..=0.5 m",
+        )?;
+        check("halo-deg", self.halo_deg, 0.0, 5.0, "0..=5 degrees")?;
+        check("halo-probability", self.halo_probability, 0.0, 1.0, "0..=1")?;
+        Ok(())
+    }
+
+    /// 1σ range noise (m) at a signal-to-noise ratio.
+    pub fn range_sigma_m(snr: f64) -> f64 {
+        // (SNR, σ) from the data sheet; log-log between them.
+        const TABLE: [(f64, f64); 3] = [(12.0, 0.10), (100.0, 0.03), (1000.0, 0.015)];
+        if snr >= TABLE[2].0 {
+            return TABLE[2].1;
+        }
+        let (a, b) = if snr >= TABLE[1].0 {
+            (TABLE[1], TABLE[2])
+        } else {
+            (TABLE[0], TABLE[1])
+        };
+        let slope = (b.1 / a.1).ln() / (b.0 / a.0).ln();
+        let s = a.1 * (snr.max(1e-3) / a.0).powf(slope);
+        s.min(0.5)
+    }
+
+    fn sensor_from_lidar(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, self.lidar_origin_z_m),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI),
+        )
+    }
+
+    /// Beam origin and unit direction in the sensor frame of (beam, measurement).
+    pub fn ray(&self, beam: usize, measurement: usize) -> (Point3<f64>, Vector3<f64>) {
+        let enc = std::f64::consts::TAU * (1.0 - measurement as f64 / self.columns as f64);
+        let az = enc + self.azimuths_deg[beam].to_radians();
+        let phi = self.altitudes_deg[beam].to_radians();
+        let n = self.beam_origin_m;
+        let origin = Point3::new(n * enc.cos(), n * enc.sin(), 0.0);
+        let dir = Vector3::new(az.cos() * phi.cos(), az.sin() * phi.cos(), phi.sin());
+        let s = self.sensor_from_lidar();
+        (s * origin, s * dir)
+    }
+}
+
+/// A planar target on a slab: its face is the target frame's z = 0 plane (facing +z), the slab
+/// extends `depth_m` below it over ±`half_extent_m`.
+pub struct LidarTarget<'a> {
+    /// The face's appearance.
+    pub target: &'a dyn Target,
+    /// M_{world,target}.
+    pub world_from_target: Isometry3<f64>,
+    /// Half sizes of the slab in the target's x and y (m); parts of the face where the target
+    /// has no surface read as `slab_albedo` (e.g. the heated bed's margin).
+    pub half_extent_m: [f64; 2],
+    /// Slab depth below the face (m).
+    pub depth_m: f64,
+    /// Albedo of the slab's sides and of its face off the target.
+    pub slab_albedo: f64,
+    /// Whether the target's white ([`Surface::PaperWhite`]) is retroreflective film (the spatial
+    /// array's markers) rather than paper.
+    pub white_is_retroreflective: bool,
+}
+
+/// A triangle mesh in the world frame (m) that blocks and returns light (e.g. the array body).
+pub struct Occluder {
+    /// The mesh.
+    pub mesh: parry3d::shape::TriMesh,
+    /// Its albedo.
+    pub albedo: f64,
+}
+
+/// What the LiDAR sees: targets, occluders and an optional ground plane z = 0 (world frame, z up).
+#[derive(Default)]
+pub struct LidarScene<'a> {
+    /// Targets on slabs.
+    pub targets: Vec<LidarTarget<'a>>,
+    /// Mesh occluders.
+    pub occluders: Vec<Occluder>,
+    /// Albedo of the ground plane z = 0, or `None` for no ground.
+    pub ground_albedo: Option<f64>,
+}
+
+/// The ArTuga stack (the kit's plate on its heated bed) as a LiDAR target lying on the ground,
+/// its centre at (`x_m`, `y_m`) and its face `height_m` above the ground, turned `yaw` (radians)
+/// about the vertical.
+pub fn artuga_on_ground<'a>(
+    kit: &'a super::KitTarget,
+    bed_m: (f64, f64),
+    height_m: f64,
+    x_m: f64,
+    y_m: f64,
+    yaw: f64,
+) -> LidarTarget<'a> {
+    LidarTarget {
+        target: kit,
+        world_from_target: Isometry3::from_parts(
+            Translation3::new(x_m, y_m, height_m),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        ),
+        half_extent_m: [bed_m.0 / 2.0, bed_m.1 / 2.0],
+        depth_m: height_m,
+        slab_albedo: 0.1,
+        white_is_retroreflective: false,
+    }
+}
+
+/// Height (m) of the as-built ArTuga's face above the ground when it lies on its heated bed
+/// (the plate's 12 mm on the bed), as the scans below place it.
+pub const KIT_FACE_HEIGHT_M: f64 = 0.02;
+
+/// A scan of the TriOPS mount: `model` looking straight down (the sensor's x axis to the
+/// ground, [`looking_down`]) from `altitude_m` above the point below it, at the kit's stack
+/// lying on ground of albedo 0.3 with its centre at (`x_m`, `y_m`), turned `yaw` (radians).
+/// The scene of the LiDAR benchmark, profiler, fuzzer and tests.
+pub fn kit_scan_down(
+    kit: &crate::designs::artuga::Kit,
+    model: &LidarModel,
+    altitude_m: f64,
+    (x_m, y_m, yaw): (f64, f64, f64),
+    seed: u64,
+) -> Result<LidarFrame, RenderError> {
+    let target = super::KitTarget::new(kit);
+    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
+    let scene = LidarScene {
+        targets: vec![artuga_on_ground(
+            &target,
+            bed,
+            KIT_FACE_HEIGHT_M,
+            x_m,
+            y_m,
+            yaw,
+        )],
+        occluders: vec![],
+        ground_albedo: Some(0.3),
+    };
+    simulate(model, &scene, &looking_down(0.0, 0.0, altitude_m), seed)
+}
+
+/// The spatial array standing on the ground with M_{world,g} = `world_from_g`: each marker a
+/// target on its plate (its white is retroreflective film), the body an occluder (albedo 0.4,
+/// printed plastic [est.]). `None` when the body mesh cannot be built.
+pub fn array_scene<'a>(
+    array: &'a crate::designs::array::MarkerArray,
+    world_from_g: &Isometry3<f64>,
+) -> Option<LidarScene<'a>> {
+    let mesh = crate::designs::array::body::body_mesh(array);
+    let body = parry3d::shape::TriMesh::new(
+        crate::designs::array::body::parry_points_m(&mesh)
+            .into_iter()
+            .map(|p| parry_iso(world_from_g) * p)
+            .collect(),
+        mesh.triangles,
+    )
+    .ok()?;
+    let t = array.plate_thickness_mm / 1000.0;
+    let targets = array
+        .markers
+        .iter()
+        .map(|m| {
+            let h = m.marker.extent_mm() / 2000.0;
+            LidarTarget {
+                target: &m.marker,
+                world_from_target: world_from_g * m.g_from_marker,
+                half_extent_m: [h, h],
+                depth_m: t,
+                slab_albedo: 0.4,
+                white_is_retroreflective: true,
+            }
+        })
+        .collect();
+    Some(LidarScene {
+        targets,
+        occluders: vec![Occluder {
+            mesh: body,
+            albedo: 0.4,
+        }],
+        ground_albedo: Some(0.3),
+    })
+}
+
+/// The pose M_{world,sensor} of a LiDAR hanging `altitude_m` above the world point (`x_m`,
+/// `y_m`, 0) and looking straight down as TriOPS does: the sensor's forward axis (x) points
+/// down, its spin axis (z) along the world's +x, so the 360° sweep passes through the nadir and
+/// the beams fan ±FOV/2 along the world's x.
+pub fn looking_down(x_m: f64, y_m: f64, altitude_m: f64) -> Isometry3<f64> {
+    let r = nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        0.0, 1.0, 0.0, //
+        -1.0, 0.0, 0.0,
+    );
+    Isometry3::from_parts(
+        Translation3::new(x_m, y_m, altitude_m),
+        UnitQuaternion::from_matrix(&r),
+    )
+}
+
+/// What produced a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HitKind {
+    /// No return.
+    None,
+    /// The ground plane.
+    Ground,
+    /// Target `i` of the scene (its face or slab).
+    Target(usize),
+    /// Occluder `i` of the scene.
+    Occluder(usize),
+}
+
+/// Ground truth of one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointTruth {
+    /// What the beam hit.
+    pub hit: HitKind,
+    /// True range (m, before noise, bias and quantisation).
+    pub range_m: f64,
+    /// The beam hit retroreflective film.
+    pub retro: bool,
+    /// A halo point (bright from nearby film, not from the surface hit).
+    pub halo: bool,
+}
+
+/// Ground truth of one marker in the scan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarMarkerTruth {
+    /// Its id.
+    pub id: usize,
+    /// Index of its target in the scene.
+    pub target: usize,
+    /// M_{sensor,marker} (marker frame: centre, x right, y up, z out of the face).
+    pub sensor_from_marker: Isometry3<f64>,
+    /// Its four outer corners (sensor frame, m), OpenCV's order.
+    pub corners_m: [Point3<f64>; 4],
+    /// Returns whose beam hit the target's face where the target has a surface.
+    pub points_on_target: usize,
+}
+
+impl LidarMarkerTruth {
+    /// The marker centre in the sensor frame (m).
+    pub fn centre_m(&self) -> Point3<f64> {
+        Point3::from(self.sensor_from_marker.translation.vector)
+    }
+
+    /// The face normal in the sensor frame.
+    pub fn normal(&self) -> Vector3<f64> {
+        self.sensor_from_marker.rotation * Vector3::z()
+    }
+}
+
+/// Ground truth of a scan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarTruth {
+    /// Per point of the organised cloud, what it is.
+    pub points: Vec<PointTruth>,
+    /// The markers of the scene's targets.
+    pub markers: Vec<LidarMarkerTruth>,
+}
+
+impl LidarTruth {
+    /// JSON: the markers (id, centre, normal, pose row-major, corners, points on target).
+    pub fn to_json(&self) -> serde_json::Value {
+        let markers: Vec<serde_json::Value> = self
+            .markers
+            .iter()
+            .map(|m| {
+                let c = m.centre_m();
+                let n = m.normal();
+                let h = m.sensor_from_marker.to_homogeneous();
+                serde_json::json!({
+                    "id": m.id,
+                    "centre": [c.x, c.y, c.z],
+                    "normal": [n.x, n.y, n.z],
+                    "pose": (0..4).flat_map(|r| (0..4).map(move |k| h[(r, k)])).collect::<Vec<_>>(),
+                    "corners": m.corners_m.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+                    "points_on_target": m.points_on_target,
+                })
+            })
+            .collect();
+        let count = |f: &dyn Fn(&PointTruth) -> bool| self.points.iter().filter(|p| f(p)).count();
+        serde_json::json!({
+            "markers": markers,
+            "returns": count(&|p| p.hit != HitKind::None),
+            "retroreflective_returns": count(&|p| p.retro),
+            "halo_points": count(&|p| p.halo),
+        })
+    }
+}
+
+/// A simulated scan and its truth.
+#[derive(Debug, Clone)]
+pub struct LidarFrame {
+    /// The organised cloud (rows = beams), sensor frame, with ring and reflectivity.
+    pub cloud: PointCloud,
+    /// Its ground truth.
+    pub truth: LidarTruth,
+}
+
+/// How a surface answers the laser.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Response {
+    Diffuse(f64),
+    Retro,
+}
+
+fn response(surface: Surface, white_is_retro: bool) -> Response {
+    match surface {
+        Surface::Tape => Response::Retro,
+        Surface::PaperWhite if white_is_retro => Response::Retro,
+        Surface::PaperWhite => Response::Diffuse(0.8),
+        Surface::InkBlack => Response::Diffuse(0.06),
+        Surface::Cork => Response::Diffuse(0.05),
+        Surface::Aluminium => Response::Diffuse(0.15),
+        Surface::BlackAluminium => Response::Diffuse(0.05),
+        Surface::WhiteCork => Response::Diffuse(0.6),
+        Surface::Grey(l) => {
+            let l = if l.is_finite() {
+                l.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            Response::Diffuse(0.05 + 0.75 * l)
+        }
+    }
+}
+
+/// Diamond Grade's R_A versus entrance angle, normalised to 1 at normal incidence:
+/// 800 → 550 → 345 cd/lx/m² at −4°, 30°, 45° (SENSORS.md); beyond 45° a linear fall to 0 at
+/// 80° [est.].
+pub fn retro_gain(entrance_rad: f64) -> f64 {
+    let deg = entrance_rad.to_degrees().abs();
+    let table = [
+        (0.0, 1.0),
+        (30.0, 550.0 / 800.0),
+        (45.0, 345.0 / 800.0),
+        (80.0, 0.0),
+    ];
+    for w in table.windows(2) {
+        let ((a, ra), (b, rb)) = (w[0], w[1]);
+        if deg <= b {
+            return ra + (rb - ra) * (deg - a) / (b - a);
+        }
+    }
+    0.0
+}
+
+struct Hit {
+    t: f64,
+    /// |cos| of the angle between the beam and the surface normal.
+    cos_incidence: f64,
+    normal: Vector3<f64>,
+    kind: HitKind,
+    /// For a target's face: the hit point in the target frame.
+    face: Option<(f64, f64)>,
+}
+
+fn parry_iso(m: &Isometry3<f64>) -> parry3d::math::Isometry<f32> {
+    m.cast::<f32>()
+}
+
+struct Prepared<'s, 'a> {
+    scene: &'s LidarScene<'a>,
+    slabs: Vec<(parry3d::math::Isometry<f32>, parry3d::shape::Cuboid)>,
+    target_from_world: Vec<Isometry3<f64>>,
+}
+
+impl<'s, 'a> Prepared<'s, 'a> {
+    fn new(scene: &'s LidarScene<'a>) -> Prepared<'s, 'a> {
+        let slabs = scene
+            .targets
+            .iter()
+            .map(|t| {
+                let h = [t.half_extent_m[0], t.half_extent_m[1], t.depth_m / 2.0];
+                let centre =
+                    t.world_from_target * Isometry3::translation(0.0, 0.0, -t.depth_m / 2.0);
+                (
+                    parry_iso(&centre),
+                    parry3d::shape::Cuboid::new(parry3d::math::Vector::new(
+                        h[0] as f32,
+                        h[1] as f32,
+                        h[2].max(1e-4) as f32,
+                    )),
+                )
+            })
+            .collect();
+        Prepared {
+            scene,
+            slabs,
+            target_from_world: scene
+                .targets
+                .iter()
+                .map(|t| t.world_from_target.inverse())
+                .collect(),
+        }
+    }
+
+    /// The nearest hit of a world-frame ray.
+    fn cast(&self, origin: &Point3<f64>, dir: &Vector3<f64>, max_t: f64) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut consider = |h: Hit| {
+            if h.t > 0.0 && h.t < max_t && best.as_ref().is_none_or(|b| h.t < b.t) {
+                best = Some(h);
+            }
+        };
+        if self.scene.ground_albedo.is_some() && dir.z < -1e-12 && origin.z > 0.0 {
+            consider(Hit {
+                cos_incidence: 0.0,
+                t: -origin.z / dir.z,
+                normal: Vector3::z(),
+                kind: HitKind::Ground,
+                face: None,
+            });
+        }
+        let ray = Ray::new(origin.cast::<f32>(), dir.cast::<f32>());
+        for (i, t) in self.scene.targets.iter().enumerate() {
+            // The face exactly, in f64: the plane z = 0 of the target frame.
+            let tf = &self.target_from_world[i];
+            let o = tf * origin;
+            let d = tf * dir;
+            if d.z < -1e-12 && o.z > 0.0 {
+                let s = -o.z / d.z;
+                let (x, y) = (o.x + s * d.x, o.y + s * d.y);
+                if x.abs() <= t.half_extent_m[0] && y.abs() <= t.half_extent_m[1] {
+                    consider(Hit {
+                        cos_incidence: 0.0,
+                        t: s,
+                        normal: t.world_from_target.rotation * Vector3::z(),
+                        kind: HitKind::Target(i),
+                        face: Some((x, y)),
+                    });
+                    continue;
+                }
+            }
+            // Otherwise the slab's sides (f32 is plenty for a side hit).
+            let (pose, cuboid) = &self.slabs[i];
+            if let Some(hit) = cuboid.cast_ray_and_get_normal(pose, &ray, max_t as f32, true) {
+                consider(Hit {
+                    cos_incidence: 0.0,
+                    t: f64::from(hit.time_of_impact),
+                    normal: hit.normal.cast::<f64>(),
+                    kind: HitKind::Target(i),
+                    face: None,
+                });
+            }
+        }
+        let identity = parry3d::math::Isometry::identity();
+        for (i, o) in self.scene.occluders.iter().enumerate() {
+            if let Some(hit) = o
+                .mesh
+                .cast_ray_and_get_normal(&identity, &ray, max_t as f32, false)
+            {
+                consider(Hit {
+                    cos_incidence: 0.0,
+                    t: f64::from(hit.time_of_impact),
+                    normal: hit.normal.cast::<f64>(),
+                    kind: HitKind::Occluder(i),
+                    face: None,
+                });
+            }
+        }
+        best.map(|mut h| {
+            let n = h.normal.norm();
+            h.cos_incidence = if n > 0.0 {
+                (h.normal.dot(dir) / (n * dir.norm())).abs()
+            } else {
+                1.0
+            };
+            h
+        })
+    }
+
+    /// The response at a hit, and whether retroreflective film lies within `halo_m` of it.
+    fn response(&self, hit: &Hit, halo_m: f64) -> (Response, bool) {
+        match hit.kind {
+            HitKind::Ground => (
+                Response::Diffuse(self.scene.ground_albedo.unwrap_or(0.0)),
+                false,
+            ),
+            HitKind::Occluder(i) => (Response::Diffuse(self.scene.occluders[i].albedo), false),
+            HitKind::Target(i) => {
+                let t = &self.scene.targets[i];
+                let Some((x, y)) = hit.face else {
+                    return (Response::Diffuse(t.slab_albedo), false);
+                };
+                let at = |x: f64, y: f64| {
+                    t.target
+                        .surface(x, y)
+                        .map(|s| response(s, t.white_is_retroreflective))
+                };
+                let here = at(x, y).unwrap_or(Response::Diffuse(t.slab_albedo));
+                if here == Response::Retro || halo_m <= 0.0 {
+                    return (here, false);
+                }
+                let near = (0..8).any(|k| {
+                    let a = k as f64 * std::f64::consts::FRAC_PI_4;
+                    at(x + halo_m * a.cos(), y + halo_m * a.sin()) == Some(Response::Retro)
+                });
+                (here, near)
+            }
+            HitKind::None => (Response::Diffuse(0.0), false),
+        }
+    }
+}
+
+/// Scans `scene` from a sensor at M_{world,sensor} = `world_from_sensor`.
+pub fn simulate(
+    model: &LidarModel,
+    scene: &LidarScene,
+    world_from_sensor: &Isometry3<f64>,
+    seed: u64,
+) -> Result<LidarFrame, RenderError> {
+    model.validate()?;
+    if let Some(a) = scene.ground_albedo {
+        check("ground-albedo", a, 0.0, 1.0, "0..=1")?;
+    }
+    for t in &scene.targets {
+        check("slab-albedo", t.slab_albedo, 0.0, 1.0, "0..=1")?;
+        check("slab-depth-m", t.depth_m, 0.0, 100.0, "0..=100 m")?;
+        for h in t.half_extent_m {
+            check("slab-half-extent-m", h, 1e-4, 100.0, "1e-4..=100 m")?;
+        }
+    }
+    let prepared = Prepared::new(scene);
+    let sensor_from_world = world_from_sensor.inverse();
+    let (beams, columns) = (model.altitudes_deg.len(), model.columns);
+    let mut rng = seeded(seed, 0x11DA5);
+    let mut gauss = super::Gaussian::new(seed, 0x11DA6);
+    let mut points = Vec::with_capacity(beams * columns);
+    let mut truths = Vec::with_capacity(beams * columns);
+    let mut on_target = vec![0usize; scene.targets.len()];
+    let n = model.beam_origin_m;
+    let tan_halo = model.halo_deg.to_radians().tan();
+    for beam in 0..beams {
+        for m in 0..columns {
+            let (o_s, d_s) = model.ray(beam, m);
+            let origin = world_from_sensor * o_s;
+            let dir = world_from_sensor * d_s;
+            let none = |range_m| {
+                (
+                    CloudPoint::no_return(beam as u16),
+                    PointTruth {
+                        hit: HitKind::None,
+                        range_m,
+                        retro: false,
+                        halo: false,
+                    },
+                )
+            };
+            let max_t = model.max_range_m - n;
+            let (point, truth) = match prepared.cast(&origin, &dir, max_t) {
+                None => none(0.0),
+                Some(hit) => {
+                    let range = hit.t + n;
+                    let shot = shade(
+                        model,
+                        &prepared,
+                        &hit,
+                        range,
+                        range * tan_halo,
+                        &mut rng,
+                        &mut gauss,
+                    );
+                    match shot {
+                        None => none(range),
+                        Some((measured, intensity, reflectivity, retro, halo)) => {
+                            if let (HitKind::Target(i), Some(_)) = (hit.kind, hit.face) {
+                                on_target[i] += 1;
+                            }
+                            let p = o_s + (measured - n) * d_s;
+                            (
+                                CloudPoint {
+                                    position: [p.x as f32, p.y as f32, p.z as f32],
+                                    intensity: intensity as f32,
+                                    ring: beam as u16,
+                                    reflectivity,
+                                },
+                                PointTruth {
+                                    hit: hit.kind,
+                                    range_m: range,
+                                    retro,
+                                    halo,
+                                },
+                            )
+                        }
+                    }
+                }
+            };
+            points.push(point);
+            truths.push(truth);
+        }
+    }
+    let mut markers = Vec::new();
+    for (i, t) in scene.targets.iter().enumerate() {
+        let sensor_from_target = sensor_from_world * t.world_from_target;
+        for (id, corners) in t.target.ids().into_iter().zip(t.target.corners_m()) {
+            let cx = corners.iter().map(|p| p.x).sum::<f64>() / 4.0;
+            let cy = corners.iter().map(|p| p.y).sum::<f64>() / 4.0;
+            markers.push(LidarMarkerTruth {
+                id,
+                target: i,
+                sensor_from_marker: sensor_from_target * Isometry3::translation(cx, cy, 0.0),
+                corners_m: corners.map(|p| sensor_from_target * Point3::new(p.x, p.y, 0.0)),
+                points_on_target: on_target[i],
+            });
+        }
+    }
+    Ok(LidarFrame {
+        cloud: PointCloud {
+            points,
+            width: columns,
+            height: beams,
+            fields: Fields {
+                ring: true,
+                reflectivity: true,
+            },
+        },
+        truth: LidarTruth {
+            points: truths,
+            markers,
+        },
+    })
+}
+
+/// The measured range, intensity, reflectivity, retro and halo flags of a hit, or `None` when
+/// the return is too weak or out of the range window.
+fn shade(
+    model: &LidarModel,
+    prepared: &Prepared,
+    hit: &Hit,
+    range: f64,
+    halo_m: f64,
+    rng: &mut ChaCha8Rng,
+    gauss: &mut super::Gaussian,
+) -> Option<(f64, f64, u16, bool, bool)> {
+    let (resp, near_film) = prepared.response(hit, halo_m);
+    let fall = (NEAR_FIELD_M / range).powi(2).min(1.0);
+    let cos_i = hit.cos_incidence;
+    let (signal, retro, reflectivity) = match resp {
+        Response::Retro => {
+            let g = retro_gain(cos_i.clamp(0.0, 1.0).acos());
+            (
+                RETRO_SIGNAL * g * fall,
+                true,
+                (101.0 + 154.0 * g).round() as u16,
+            )
+        }
+        Response::Diffuse(rho) => (
+            DIFFUSE_SIGNAL * rho * cos_i * fall,
+            false,
+            (100.0 * rho * cos_i).round() as u16,
+        ),
+    };
+    let mut halo = false;
+    let (mut signal, mut bias, mut reflectivity) = (signal, 0.0, reflectivity);
+    if retro {
+        bias = model.retro_range_bias_m;
+    } else if near_film && unit(rng) < model.halo_probability {
+        halo = true;
+        signal = model.saturation * (0.2 + 0.3 * unit(rng));
+        bias = model.retro_range_bias_m;
+        reflectivity = 101;
+    }
+    let signal = signal.min(model.saturation);
+    let snr = signal / NOISE_FLOOR;
+    if snr < MIN_SNR {
+        return None;
+    }
+    let noise = if model.noise { 1.0 } else { 0.0 };
+    let sigma = LidarModel::range_sigma_m(snr) * noise;
+    let mut measured = range + bias + sigma * gauss.sample();
+    if model.range_quantum_m > 0.0 {
+        measured = (measured / model.range_quantum_m).round() * model.range_quantum_m;
+    }
+    if measured < model.min_range_m || measured > model.max_range_m {
+        return None;
+    }
+    let intensity = (signal + noise * signal.sqrt() * gauss.sample()).clamp(0.0, model.saturation);
+    Some((
+        measured,
+        intensity.round(),
+        reflectivity,
+        retro || halo,
+        halo,
+    ))
+}
