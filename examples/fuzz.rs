@@ -82,7 +82,9 @@ fn main() {
         ..artuga::sensing::detect::DetectorConfig::default()
     };
     let marker = artuga::model::marker::Marker::new(dict.clone(), 7, 20.0, 1, 1).expect("marker");
-    let png = artuga::output::export::png::to_png(&marker.drawing(), 150.0).expect("png");
+    let png =
+        artuga::output::export::png::to_png(&artuga::designs::marker::drawing(&marker), 150.0)
+            .expect("png");
     let seeds: Vec<Vec<u8>> = match target {
         "image" => vec![png.clone()],
         "camera" => [

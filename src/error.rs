@@ -27,6 +27,15 @@ pub enum Error {
     /// A point-cloud file could not be read, or a cloud not written.
     #[error(transparent)]
     CloudFile(#[from] crate::formats::cloud::CloudFileError),
+    /// A point cloud could not be written.
+    #[error(transparent)]
+    CloudWrite(#[from] crate::formats::cloud::CloudWriteError),
+    /// A palette name is unknown.
+    #[error(transparent)]
+    Palette(#[from] crate::formats::palette::UnknownPalette),
+    /// A radiometric scale could not be read.
+    #[error(transparent)]
+    RadiometricScale(#[from] crate::formats::radiometric::ScaleError),
     /// A point cloud breaks its invariants (shape, finite values, at least one return).
     #[error(transparent)]
     CloudData(#[from] crate::formats::cloud::CloudError),
@@ -80,7 +89,10 @@ impl Error {
     /// The process exit code for this error: 2 for bad input, 1 for a failure to write.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Output(crate::output::OutputError::Io { .. }) => 1,
+            Error::Output(crate::output::OutputError::Io { .. })
+            | Error::CloudWrite(crate::formats::cloud::CloudWriteError::Output(
+                crate::output::OutputError::Io { .. },
+            )) => 1,
             _ => 2,
         }
     }

@@ -4,8 +4,10 @@ use super::{
     FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
 };
 use crate::error::Error;
+use crate::model::geometry::Region;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm};
+use crate::output::drawing::{Drawing, Item, Role, Tone};
 use crate::output::export;
 use crate::output::print::{PageSpec, print_page};
 use crate::output::{FileRole, Format, OutputFile};
@@ -78,6 +80,26 @@ impl MarkerParams {
     }
 }
 
+/// The printable artwork: a white square of the full extent with the black areas on top,
+/// with the drawing's lower-left corner at the quiet zone's lower-left corner.
+pub fn drawing(marker: &Marker) -> Drawing {
+    let e = marker.extent_mm();
+    let mut drawing = Drawing::new(e, e, &marker.title());
+    drawing.description = marker.description();
+    let layer = drawing.layer("marker", Role::Print);
+    layer.items.push(Item::Region {
+        region: Region::rectangle(0.0, 0.0, e, e),
+        fill: Tone::White,
+    });
+    layer
+        .items
+        .extend(marker.black_regions().into_iter().map(|r| Item::Region {
+            region: r.translated(e / 2.0, e / 2.0),
+            fill: Tone::Black,
+        }));
+    drawing
+}
+
 /// The caption lines printed under a marker.
 pub fn caption(marker: &Marker) -> Vec<String> {
     vec![
@@ -123,7 +145,7 @@ pub fn make(params: &MarkerParams) -> Result<Made, Error> {
     let page = PageSpec::parse(&params.page)?;
     let dpi = check_dpi(params.dpi)?;
     let stem = format!("marker-{}-{}", marker.dictionary().name(), marker.id());
-    let design = marker.drawing();
+    let design = drawing(&marker);
     let mut files = Vec::new();
     for format in &formats {
         let (bytes, format_kind, units) = match format.as_str() {

@@ -124,7 +124,7 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
         .iter()
         .map(|m| {
             (
-                m.drawing(),
+                crate::designs::marker::drawing(m),
                 format!(
                     "{} id {}  ({} mm)",
                     dictionary.name(),

@@ -16,6 +16,14 @@
 //! exactly; a colour not in the table (JPEG artefacts, another vendor's ironbow) gets the level
 //! of the nearest table colour (Euclidean distance in RGB, the lower level on ties).
 
+/// A palette name that is not one of [`Palette::NAMES`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("palette: '{name}' is not a palette; allowed: {}", Palette::NAMES.join(", "))]
+pub struct UnknownPalette {
+    /// The name as given.
+    pub name: String,
+}
+
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::OnceLock;
@@ -64,19 +72,13 @@ impl Palette {
     }
 
     /// The palette called `name`, or a one-line error naming the allowed ones.
-    pub fn parse(name: &str) -> Result<Palette, crate::Error> {
+    pub fn parse(name: &str) -> Result<Palette, UnknownPalette> {
         Palette::NAMES
             .iter()
             .position(|n| *n == name)
             .map(|i| Palette::ALL[i])
-            .ok_or_else(|| {
-                crate::Error::invalid(
-                    "palette",
-                    format!(
-                        "'{name}' is not a palette; allowed: {}",
-                        Palette::NAMES.join(", ")
-                    ),
-                )
+            .ok_or_else(|| UnknownPalette {
+                name: name.to_string(),
             })
     }
 
@@ -130,8 +132,8 @@ impl Palette {
 }
 
 impl std::str::FromStr for Palette {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> Result<Palette, crate::Error> {
+    type Err = UnknownPalette;
+    fn from_str(s: &str) -> Result<Palette, UnknownPalette> {
         Palette::parse(s)
     }
 }

@@ -21,8 +21,19 @@
 //! keeps its full contrast. (Percentile stretches of 1 %/99 % lose a marker that covers less
 //! than 1 % of the frame: see `tests/thermal.rs`.)
 
-use crate::Error;
 use crate::model::image::Gray8;
+
+/// A radiometric scale that could not be read: what was given, what is wrong, what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("radiometric: '{text}' {why}; {allowed}")]
+pub struct ScaleError {
+    /// The scale as given.
+    pub text: String,
+    /// What is wrong with it.
+    pub why: &'static str,
+    /// The presets and the linear form.
+    pub allowed: String,
+}
 
 /// A linear radiometric scale: T [K] = counts × `kelvin_per_count` + `offset_k`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,7 +59,7 @@ pub const STRETCH_TAIL: f64 = 0.0002;
 
 impl RadiometricScale {
     /// Parses a preset name or `linear:K_PER_COUNT:OFFSET_K` (see the module doc).
-    pub fn parse(text: &str) -> Result<RadiometricScale, Error> {
+    pub fn parse(text: &str) -> Result<RadiometricScale, ScaleError> {
         let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
         let allowed = format!(
             "allowed: {}, or linear:K_PER_COUNT:OFFSET_K (e.g. linear:0.01:0)",
@@ -60,7 +71,11 @@ impl RadiometricScale {
                 offset_k: o,
             });
         }
-        let bad = |why: &str| Error::invalid("radiometric", format!("'{text}' {why}; {allowed}"));
+        let bad = |why: &'static str| ScaleError {
+            text: text.to_string(),
+            why,
+            allowed: allowed.clone(),
+        };
         let Some(rest) = text.strip_prefix("linear:") else {
             return Err(bad("is not a scale"));
         };

@@ -9,7 +9,6 @@
 
 use crate::model::dictionary::{Code, Dictionary};
 use crate::model::geometry::{Point, Region, grid_regions};
-use crate::output::drawing::{Drawing, Item, Role, Tone};
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -202,26 +201,6 @@ impl Marker {
             let inside = |i: usize| (q..q + n).contains(&i);
             !(inside(r) && inside(c)) || self.is_white(r - q, c - q)
         })
-    }
-
-    /// The printable artwork: a white square of the full extent with the black areas on top,
-    /// with the drawing's lower-left corner at the quiet zone's lower-left corner.
-    pub fn drawing(&self) -> Drawing {
-        let e = self.extent_mm();
-        let mut drawing = Drawing::new(e, e, &self.title());
-        drawing.description = self.description();
-        let layer = drawing.layer("marker", Role::Print);
-        layer.items.push(Item::Region {
-            region: Region::rectangle(0.0, 0.0, e, e),
-            fill: Tone::White,
-        });
-        layer
-            .items
-            .extend(self.black_regions().into_iter().map(|r| Item::Region {
-                region: r.translated(e / 2.0, e / 2.0),
-                fill: Tone::Black,
-            }));
-        drawing
     }
 
     /// `"4x4_50 id 7"`.

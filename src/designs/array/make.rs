@@ -214,7 +214,7 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
                     m.azimuth_deg, m.tilt_deg
                 ),
             ];
-            let sheet = print_page(&m.marker.drawing(), &caption, &page)?;
+            let sheet = print_page(&crate::designs::marker::drawing(&m.marker), &caption, &page)?;
             if has("pdf") {
                 out.push(file(
                     format!("print-{stem}.pdf"),

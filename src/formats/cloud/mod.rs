@@ -88,6 +88,23 @@ pub struct PointCloud {
     pub fields: Fields,
 }
 
+/// Why a cloud could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum CloudWriteError {
+    /// The cloud breaks its invariants.
+    #[error(transparent)]
+    Cloud(#[from] CloudError),
+    /// The file's extension names no cloud format.
+    #[error(transparent)]
+    File(#[from] CloudFileError),
+    /// Binary encoding was asked of a CSV file.
+    #[error("encoding: CSV is text only; allowed: ascii for .csv (binary for .pcd and .ply)")]
+    CsvBinary,
+    /// The file could not be written.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+}
+
 /// Why a cloud's shape or values are not usable.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CloudError {
@@ -236,16 +253,13 @@ pub fn to_bytes(
     cloud: &PointCloud,
     format: CloudFormat,
     encoding: Encoding,
-) -> Result<Vec<u8>, crate::Error> {
+) -> Result<Vec<u8>, CloudWriteError> {
     Ok(match (format, encoding) {
         (CloudFormat::Pcd, e) => pcd::to_bytes(cloud, e)?,
         (CloudFormat::Ply, e) => ply::to_bytes(cloud, e)?,
         (CloudFormat::Csv, Encoding::Ascii) => csv::to_bytes(cloud)?,
         (CloudFormat::Csv, Encoding::Binary) => {
-            return Err(crate::Error::invalid(
-                "encoding",
-                "CSV is text only; allowed: ascii for .csv (binary for .pcd and .ply)",
-            ));
+            return Err(CloudWriteError::CsvBinary);
         }
     })
 }
@@ -262,7 +276,7 @@ pub fn read(path: &Path) -> Result<PointCloud, CloudFileError> {
 /// Writes `cloud` to `path` (format by extension) atomically: a temporary file beside it, then
 /// a rename, so a failed write leaves nothing half-written. Errors: the cloud is invalid or the
 /// extension unknown (exit code 2), or the file cannot be written (exit code 1).
-pub fn write(path: &Path, cloud: &PointCloud, encoding: Encoding) -> Result<(), crate::Error> {
+pub fn write(path: &Path, cloud: &PointCloud, encoding: Encoding) -> Result<(), CloudWriteError> {
     let bytes = to_bytes(cloud, CloudFormat::of_path(path)?, encoding)?;
     crate::output::write_atomic(path, &bytes)?;
     Ok(())
