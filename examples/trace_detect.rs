@@ -7,7 +7,7 @@ fn main() {
         std::process::exit(2);
     }
     let gray = artuga::formats::image::read_gray(std::path::Path::new(&args[1])).expect("image");
-    let dict = artuga::designs::resolve_dictionary(&args[2]).expect("dictionary");
+    let dict = artuga::model::dictionary::resolve(&args[2]).expect("dictionary");
     let config = artuga::sensing::detect::DetectorConfig::default();
     for _ in 0..3 {
         let mut trace = artuga::sensing::detect::Trace::default();

@@ -473,7 +473,7 @@ pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
             ));
         }
     };
-    let dictionary = artuga::designs::resolve_dictionary(&dict_name)?;
+    let dictionary = artuga::model::dictionary::resolve(&dict_name)?;
     let camera_text = read_text(&args.camera)?;
     let config = TrackConfig {
         method,

@@ -42,19 +42,15 @@ pub enum Error {
     /// A point cloud could not be searched for markers.
     #[error(transparent)]
     Lidar(#[from] crate::sensing::lidar::LidarError),
+    /// A list of formats names one the design lacks, or none.
+    #[error(transparent)]
+    Format(#[from] crate::output::artifact::FormatError),
     /// Files could not be written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
-    /// No dictionary has that name and no file has that path.
-    #[error(
-        "dict: unknown dictionary '{name}'; allowed: {allowed}, or the path of a dictionary file (artuga .txt or OpenCV .yml)"
-    )]
-    UnknownDictionary {
-        /// The name as given.
-        name: String,
-        /// The predefined names, comma-separated.
-        allowed: String,
-    },
+    /// No dictionary has that name or path, or its file could not be read.
+    #[error(transparent)]
+    ResolveDictionary(#[from] crate::model::dictionary::ResolveError),
     /// A configuration file is malformed.
     #[error("{path}: line {line}, column {column}: {message}")]
     Config {

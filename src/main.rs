@@ -161,7 +161,7 @@ fn board_params(
         overlay(&mut p.margin, &f.margin);
         p.allow_even_rows |= f.allow_even_rows;
         if let Some(format) = &f.format {
-            p.format = make::FormatList::Text(format.clone());
+            p.format = artuga::output::artifact::FormatList::Text(format.clone());
         }
         overlay(&mut p.page, &f.page);
         overlay(&mut p.dpi, &f.dpi);
@@ -210,7 +210,7 @@ fn overlay_print(design: &mut impl make::PrintDesign, flags: &cli::PrintArgs) {
     overlay(fields.page, &flags.page);
     overlay(fields.dpi, &flags.dpi);
     if let Some(format) = &flags.format {
-        *fields.format = make::FormatList::Text(format.clone());
+        *fields.format = artuga::output::artifact::FormatList::Text(format.clone());
     }
 }
 
@@ -282,7 +282,7 @@ fn run_make(args: MakeArgs) -> Result<(), Error> {
                 overlay(&mut spec.dict, &f.dict);
                 overlay(&mut spec.max_entrance, &f.max_entrance);
                 if let Some(format) = &f.format {
-                    spec.format = make::FormatList::Text(format.clone());
+                    spec.format = artuga::output::artifact::FormatList::Text(format.clone());
                 }
             }
             (
@@ -346,7 +346,7 @@ fn run_dict(command: DictCommand) -> Result<(), Error> {
             }
         }
         DictCommand::Show { dict, id, json } => {
-            let d = make::resolve_dictionary(&dict)?;
+            let d = artuga::model::dictionary::resolve(&dict)?;
             let bits = d.bits();
             match id {
                 Some(id) => {
@@ -472,7 +472,7 @@ pub(crate) fn length_m(text: &str) -> Result<f64, Error> {
 fn run_detect(args: DetectArgs) -> Result<(), Error> {
     use artuga::sensing::detect::{DetectorConfig, detect, report};
     use std::io::IsTerminal;
-    let dictionary = make::resolve_dictionary(&args.dict)?;
+    let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
     let side_m = args.length.as_deref().map(length_m).transpose()?;
     let camera_text = match &args.camera {
         Some(path) => Some((
@@ -674,7 +674,7 @@ fn read_thermal(
 fn run_lidar_detect(args: cli::LidarDetectArgs) -> Result<(), Error> {
     use artuga::sensing::lidar::{LidarConfig, LidarDetector};
     use std::io::IsTerminal;
-    let dictionary = make::resolve_dictionary(&args.dict)?;
+    let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
     let config = LidarConfig {
         side_m: length_m(&args.length)?,
         min_intensity: args.min_intensity,

@@ -1,12 +1,12 @@
 //! `artuga make marker`: print files (SVG, PDF, PNG) of one marker.
 
-use super::{
-    FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
-};
+use super::{Made, check_dpi, default_dict, default_dpi, default_page, one};
 use crate::error::Error;
+use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::geometry::Region;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm};
+use crate::output::artifact::FormatList;
 use crate::output::drawing::{Drawing, Item, Role, Tone};
 use crate::output::export;
 use crate::output::print::{PageSpec, print_page};

@@ -14,9 +14,8 @@ pub mod sheet;
 pub mod template;
 
 use crate::error::Error;
-use crate::model::dictionary::{self, Dictionary};
+use crate::output::artifact::FormatList;
 use crate::output::{FileRole, Format, OutputFile};
-use std::sync::Arc;
 
 /// The output of a `make`: the files and the description of the design(s) they came from.
 #[derive(Debug, Clone)]
@@ -90,73 +89,6 @@ pub(crate) fn file(
         role,
         material: material.map(str::to_string),
         units: Some(units.to_string()),
-    }
-}
-
-/// A predefined dictionary by name, or a dictionary file (artuga text or OpenCV YAML) by path.
-pub fn resolve_dictionary(name_or_path: &str) -> Result<Arc<Dictionary>, Error> {
-    if let Some(d) = dictionary::builtin(name_or_path) {
-        return Ok(d);
-    }
-    let path = std::path::Path::new(name_or_path);
-    if path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: name_or_path.to_string(),
-            source,
-        })?;
-        return Ok(Arc::new(dictionary::format::parse_any(
-            name_or_path,
-            &text,
-        )?));
-    }
-    Err(Error::UnknownDictionary {
-        name: name_or_path.to_string(),
-        allowed: dictionary::BUILTIN_NAMES.join(", "),
-    })
-}
-
-/// A list of formats, written `"svg,pdf"` or `["svg", "pdf"]` in a template.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(untagged)]
-pub enum FormatList {
-    /// Comma-separated.
-    Text(String),
-    /// A TOML array.
-    List(Vec<String>),
-}
-
-impl FormatList {
-    /// The formats, checked against `allowed`, in the order given, without repeats.
-    pub fn resolve(&self, allowed: &[&str]) -> Result<Vec<String>, Error> {
-        let items: Vec<String> = match self {
-            FormatList::Text(t) => t
-                .split(',')
-                .map(|s| s.trim().to_ascii_lowercase())
-                .collect(),
-            FormatList::List(l) => l.iter().map(|s| s.trim().to_ascii_lowercase()).collect(),
-        };
-        let mut out: Vec<String> = Vec::new();
-        for item in items.into_iter().filter(|s| !s.is_empty()) {
-            if !allowed.contains(&item.as_str()) {
-                return Err(Error::invalid(
-                    "format",
-                    format!(
-                        "'{item}' is not a format of this design; allowed: {}",
-                        allowed.join(", ")
-                    ),
-                ));
-            }
-            if !out.contains(&item) {
-                out.push(item);
-            }
-        }
-        if out.is_empty() {
-            return Err(Error::invalid(
-                "format",
-                format!("no format given; allowed: {}", allowed.join(", ")),
-            ));
-        }
-        Ok(out)
     }
 }
 

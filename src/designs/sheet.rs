@@ -1,11 +1,11 @@
 //! `artuga make sheet`: many markers on 1:1 pages with cut guides, each captioned with its id.
 
-use super::{
-    FormatList, Made, check_dpi, default_dict, default_dpi, default_page, one, resolve_dictionary,
-};
+use super::{Made, check_dpi, default_dict, default_dpi, default_page, one};
 use crate::error::Error;
+use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm};
+use crate::output::artifact::FormatList;
 use crate::output::export;
 use crate::output::print::{PageSpec, sheet_pages};
 use crate::output::{FileRole, Format, OutputFile};

@@ -4,6 +4,7 @@
 //! written, each file to a temporary name beside its target and renamed into place once all
 //! temporaries are written, so an interrupted or failed run never leaves a half-written file.
 
+pub mod artifact;
 pub mod drawing;
 pub mod export;
 pub mod print;

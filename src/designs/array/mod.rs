@@ -27,9 +27,9 @@ pub mod make;
 pub mod pose_table;
 pub mod visibility;
 
-use crate::designs::resolve_dictionary;
 use crate::error::Error;
 use crate::model::dictionary::Dictionary;
+use crate::model::dictionary::resolve;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm, parse_size_mm};
 use nalgebra::{
@@ -90,7 +90,7 @@ pub struct ArraySpec {
     pub marker: Vec<MarkerSpec>,
     /// Formats: `svg`, `pdf`, `dxf` (per-face film and print), `stl` (models). Default all.
     #[serde(default = "default_formats")]
-    pub format: crate::designs::FormatList,
+    pub format: crate::output::artifact::FormatList,
     /// PDF page of each face's print. Default `auto`.
     #[serde(default = "default_page")]
     pub page: String,
@@ -107,8 +107,8 @@ fn default_min_elevation() -> f64 {
     30.0
 }
 
-fn default_formats() -> crate::designs::FormatList {
-    crate::designs::FormatList::Text("svg,pdf,dxf,stl".into())
+fn default_formats() -> crate::output::artifact::FormatList {
+    crate::output::artifact::FormatList::Text("svg,pdf,dxf,stl".into())
 }
 fn default_page() -> String {
     "auto".into()
@@ -289,11 +289,11 @@ impl MarkerArray {
                 format!("{} markers; allowed at most 1000", spec.marker.len()),
             ));
         }
-        let default_dict = resolve_dictionary(&spec.dict)?;
+        let default_dict = resolve(&spec.dict)?;
         let mut built: Vec<(Marker, &MarkerSpec, Arc<Dictionary>)> = Vec::new();
         for (i, m) in spec.marker.iter().enumerate() {
             let dictionary = match &m.dict {
-                Some(d) => resolve_dictionary(d)?,
+                Some(d) => resolve(d)?,
                 None => default_dict.clone(),
             };
             let side = parse_length_mm(&marker_field(i, m.id, "size"), &m.size)?;

@@ -19,10 +19,12 @@ pub mod nesting;
 pub mod pieces;
 pub mod polygon;
 
-use crate::designs::{FormatList, default_dict, one, resolve_dictionary};
+use crate::designs::{default_dict, one};
 use crate::error::Error;
+use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
+use crate::output::artifact::FormatList;
 use pieces::{Material, Piece};
 use serde::{Deserialize, Serialize};
 

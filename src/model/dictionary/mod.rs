@@ -181,6 +181,51 @@ impl Dictionary {
     }
 }
 
+/// Why [`resolve`] found no dictionary.
+#[derive(Debug, thiserror::Error)]
+pub enum ResolveError {
+    /// No dictionary has that name and no file has that path.
+    #[error(
+        "dict: unknown dictionary '{name}'; allowed: {allowed}, or the path of a dictionary file (artuga .txt or OpenCV .yml)"
+    )]
+    Unknown {
+        /// The name as given.
+        name: String,
+        /// The predefined names, comma-separated.
+        allowed: String,
+    },
+    /// The dictionary file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The dictionary file is malformed.
+    #[error(transparent)]
+    Parse(#[from] DictionaryError),
+}
+
+/// A predefined dictionary by name, or a dictionary file (artuga text or OpenCV YAML) by path.
+pub fn resolve(name_or_path: &str) -> Result<std::sync::Arc<Dictionary>, ResolveError> {
+    if let Some(d) = builtin(name_or_path) {
+        return Ok(d);
+    }
+    let path = std::path::Path::new(name_or_path);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|source| ResolveError::Read {
+            path: name_or_path.to_string(),
+            source,
+        })?;
+        return Ok(std::sync::Arc::new(format::parse_any(name_or_path, &text)?));
+    }
+    Err(ResolveError::Unknown {
+        name: name_or_path.to_string(),
+        allowed: BUILTIN_NAMES.join(", "),
+    })
+}
+
 /// Minimum Hamming distance of a set of codes, rotations included.
 ///
 /// The minimum over (a) every pair of distinct codes and every rotation of one of them, and (b)
