@@ -45,10 +45,14 @@
 //!
 //! # The checks
 //!
-//! 1. `no_file_level_import_circle`: the graph among files has no cycle. A parent
-//!    module's own file using its children (`render/mod.rs` → `render/thermal.rs`)
-//!    together with a child using something defined in the parent file
-//!    (`super::Gray16`) is a cycle too: that is deliberate.
+//! 1. `no_file_level_import_circle`: the graph among files has no cycle. An edge
+//!    from a file to a module that *contains* it (`render/thermal.rs` naming
+//!    `super::Renderer`, defined in `render/mod.rs`) does not count here: a folder
+//!    module's own file is where its children's shared types live, and a child
+//!    naming them is how Rust modules share a type, not an upward import (the
+//!    same rule as cargo-modules' "owns" edges and coderipper's MOD-002). Every
+//!    other edge counts: siblings, cousins, a parent naming its child, and any
+//!    file naming a module in another folder.
 //! 2. `no_folder_level_import_circle`: for every module with a folder (the crate
 //!    root included), each of its immediate children stands for itself and all its
 //!    descendants; the graph among those children has no cycle. This catches
@@ -961,9 +965,32 @@ fn write_chain(out: &mut String, cycle: &[String], label: impl Fn(&str, &str) ->
 }
 
 /// The file-level cycles, or `None` when there are none.
+/// The folder a file's module owns: `src/a/b/mod.rs` and `src/a/b.rs` own `src/a/b`,
+/// `src/lib.rs` owns `src`.
+fn module_dir(file: &str) -> String {
+    if let Some(dir) = file.strip_suffix("/mod.rs") {
+        return dir.to_string();
+    }
+    if file == "src/lib.rs" {
+        return "src".to_string();
+    }
+    file.strip_suffix(".rs").unwrap_or(file).to_string()
+}
+
+/// Whether the module of file `outer` contains the module of file `inner` (strictly).
+fn contains(outer: &str, inner: &str) -> bool {
+    let (o, i) = (module_dir(outer), module_dir(inner));
+    i.len() > o.len() && i.starts_with(&o) && i.as_bytes()[o.len()] == b'/'
+}
+
 fn file_level_report(edges: &Edges) -> Option<String> {
     let mut adj = Adjacency::new();
     for (from, to) in edges.keys() {
+        // A child naming its enclosing module's items is not an import that runs up
+        // (see the module doc); the folder-level check still sees every folder.
+        if contains(to, from) {
+            continue;
+        }
         adj.entry(from.clone()).or_default().insert(to.clone());
     }
     let comps = cyclic_components(&adj);
@@ -1310,8 +1337,8 @@ fn folder_level_finds_a_cycle_no_file_shows() {
 }
 
 #[test]
-fn parent_and_child_using_each_other_is_a_cycle() {
-    let krate = fake(&[
+fn a_child_naming_its_parent_is_no_circle_but_two_siblings_are() {
+    let parent_child = fake(&[
         ("src/lib.rs", "pub mod render;\n"),
         (
             "src/render/mod.rs",
@@ -1322,13 +1349,38 @@ fn parent_and_child_using_each_other_is_a_cycle() {
             "use super::Gray16;\npub struct Palette;\n",
         ),
     ]);
-    let report = file_level_report(&krate.edges()).expect("render ⇄ thermal");
+    let edges = parent_child.edges();
     assert!(
-        report.contains("src/render/mod.rs -> src/render/thermal.rs: Palette (l. 2)"),
+        edges.contains_key(&(
+            "src/render/thermal.rs".to_string(),
+            "src/render/mod.rs".to_string()
+        )),
+        "the child's edge is read"
+    );
+    assert_eq!(file_level_report(&edges), None);
+    let siblings = fake(&[
+        ("src/lib.rs", "pub mod render;\n"),
+        ("src/render/mod.rs", "pub mod thermal;\npub mod visual;\n"),
+        (
+            "src/render/thermal.rs",
+            "use super::visual::Glare;\npub struct Palette;\n",
+        ),
+        (
+            "src/render/visual.rs",
+            "use super::thermal::Palette;\npub struct Glare;\n",
+        ),
+    ]);
+    let report = file_level_report(&siblings.edges()).expect("thermal ⇄ visual");
+    assert!(
+        report.contains("src/render/thermal.rs -> src/render/visual.rs: Glare (l. 1)"),
         "{report}"
     );
     assert!(
-        report.contains("src/render/thermal.rs -> src/render/mod.rs: Gray16 (l. 1)"),
+        report.contains("src/render/visual.rs -> src/render/thermal.rs: Palette (l. 1)"),
         "{report}"
     );
+    assert!(contains("src/render/mod.rs", "src/render/thermal.rs"));
+    assert!(contains("src/lib.rs", "src/render/mod.rs"));
+    assert!(!contains("src/render/thermal.rs", "src/render/mod.rs"));
+    assert!(!contains("src/render.rs", "src/renderer/x.rs"));
 }
