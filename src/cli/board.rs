@@ -1,7 +1,6 @@
-//! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`: flags → library
-//! calls → reports, files and exit codes.
+//! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`.
 
-use crate::cli::{CalibrateArgs, CalibrateExtrinsicArgs, DetectBoardArgs};
+use super::inputs::{length_m, matrix_json, read_board, read_camera, read_image};
 use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
 use artuga::estimation::board_detect::{
@@ -10,26 +9,95 @@ use artuga::estimation::board_detect::{
 use artuga::estimation::calibrate::extrinsic::{
     board_pose, calibrate_extrinsic as solve_extrinsic,
 };
+use artuga::estimation::calibrate::rigid::{Observed, fit_transform, parse_observations};
 use artuga::estimation::calibrate::{self, INTRINSIC_NAMES, Model, homography};
 use artuga::model::camera::Camera;
-use artuga::model::image::Gray8;
-use nalgebra::{Point2, Point3};
+use clap::Args;
+use nalgebra::{Isometry3, Point2, Point3};
 use std::path::{Path, PathBuf};
 
-fn read_text(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|source| Error::Read {
-        path: path.display().to_string(),
-        source,
-    })
+/// `artuga detect-board IMG... --board board.json [--json]`.
+#[derive(Debug, Args)]
+pub struct DetectBoardArgs {
+    /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The board: board.json or board.yaml as written by `artuga make board`.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Camera file: with it, centres are corrected for the perspective bias through the lens.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Report the raw blob centroids (OpenCV's kind of centre), without the perspective correction.
+    #[arg(long)]
+    pub raw: bool,
+    /// One JSON array on stdout, one object per image.
+    #[arg(long)]
+    pub json: bool,
 }
 
-fn read_board(path: &Path) -> Result<CircleBoard, Error> {
-    artuga::designs::board::description::parse(&path.display().to_string(), &read_text(path)?)
+/// `artuga calibrate IMG... --board board.json [--model M] --out cam.yaml`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Images of the board (15-25 views, tilted, covering the image edges).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The board: board.json or board.yaml as written by `artuga make board`.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Distortion model: pinhole-k5 (k1 k2 p1 p2 k3, OpenCV's default) or pinhole-k3 (k1 k2 k3).
+    #[arg(long, default_value = "pinhole-k5")]
+    pub model: String,
+    /// Output camera file, OpenCV YAML; a ROS camera_info YAML (`.ros.yaml`), the report
+    /// (`.report.json`) and the coverage heat map (`.coverage.png`) are written beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
-fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
-    Camera::parse_yaml(&path.display().to_string(), &read_text(path)?)
-        .map_err(|e| Error::invalid(field, e.to_string()))
+/// `artuga calibrate-extrinsic --camera-a A --camera-b B --images-a … --images-b … --board B`.
+#[derive(Debug, Args)]
+pub struct CalibrateExtrinsicArgs {
+    /// The board: board.json or board.yaml (two cameras from board images).
+    #[arg(long)]
+    pub board: Option<PathBuf>,
+    /// Camera file of the first camera (e.g. the visual one).
+    #[arg(long)]
+    pub camera_a: Option<PathBuf>,
+    /// Camera file of the second camera (e.g. the thermal one).
+    #[arg(long)]
+    pub camera_b: Option<PathBuf>,
+    /// The first camera's images, in pair order.
+    #[arg(long, num_args = 1..)]
+    pub images_a: Vec<PathBuf>,
+    /// The second camera's images, taken at the same times, same order.
+    #[arg(long, num_args = 1..)]
+    pub images_b: Vec<PathBuf>,
+    /// Marker mode (the ArTuga at several positions, paper §3.2.1): the visual camera's
+    /// `artuga detect --json --camera C --length L` report, one entry per position.
+    #[arg(long)]
+    pub visual: Option<PathBuf>,
+    /// Marker mode: the thermal camera's report, same positions in the same order.
+    #[arg(long)]
+    pub thermal: Option<PathBuf>,
+    /// Marker mode: the LiDAR's `artuga lidar detect --json` report, same positions.
+    #[arg(long)]
+    pub lidar: Option<PathBuf>,
+    /// Marker mode: the marker id to use [default: each entry's only detection].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// Marker mode: marker side (outer edge of the black border), metres or with a unit.
+    #[arg(long, default_value = "0.22")]
+    pub length: String,
+    /// Output JSON: M_{b,a} (board mode) or every sensor's M_{reference,sensor} (marker mode),
+    /// with the residuals.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// The centres with their perspective bias removed: through the camera and the board's pose
@@ -64,17 +132,6 @@ fn corrected(
         }
     }
     Some(out)
-}
-
-/// Reads an image, reporting a failure on stderr.
-fn read_image(path: &Path) -> Option<Gray8> {
-    match artuga::formats::image::read_gray(path) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            eprintln!("error: {e}");
-            None
-        }
-    }
 }
 
 fn points_json(points: &[Point2<f64>]) -> serde_json::Value {
@@ -359,7 +416,7 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
 /// `artuga calibrate-extrinsic`.
 pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
     if args.visual.is_some() || args.thermal.is_some() || args.lidar.is_some() {
-        return crate::sensor_commands::calibrate_sensors(&args);
+        return calibrate_sensors(&args);
     }
     let need = |field: &str, v: &Option<PathBuf>| {
         v.clone().ok_or_else(|| {
@@ -431,333 +488,117 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Our dictionary name for a name written in an array file (ours, OpenCV's `DICT_…` or the
-/// ArUco library's).
-fn dictionary_name(name: &str) -> String {
-    match name {
-        "ARUCO" => "aruco_original".into(),
-        "ARUCO_MIP_36h12" => "aruco_mip_36h12".into(),
-        "TAG16h5" => "apriltag_16h5".into(),
-        "TAG25h9" => "apriltag_25h9".into(),
-        "TAG36h10" => "apriltag_36h10".into(),
-        "TAG36h11" => "apriltag_36h11".into(),
-        other => other
-            .strip_prefix("DICT_")
-            .unwrap_or(other)
-            .to_ascii_lowercase(),
+/// `artuga calibrate-extrinsic --visual V --thermal T --lidar L`: every given sensor's
+/// M_{reference,sensor}, the reference being the first given of visual, thermal, LiDAR.
+fn calibrate_sensors(args: &CalibrateExtrinsicArgs) -> Result<(), Error> {
+    let side_m = length_m(&args.length)?;
+    let mut sensors: Vec<(&str, Vec<Option<Observed>>)> = Vec::new();
+    for (name, path) in [
+        ("visual", &args.visual),
+        ("thermal", &args.thermal),
+        ("lidar", &args.lidar),
+    ] {
+        if let Some(path) = path {
+            let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
+            let what = format!("{name} ({})", path.display());
+            sensors.push((name, parse_observations(&text, &what, args.id)?));
+        }
     }
-}
-
-/// `artuga track`.
-pub fn track(args: crate::cli::TrackArgs) -> Result<(), Error> {
-    use artuga::estimation::track::{Method, TrackConfig, track as solve};
-    use artuga::sensing::detect::{DetectorConfig, detect};
-    let method = Method::parse(&args.method)?;
-    if !(args.sanity.is_finite() && args.sanity > 0.0 && args.sanity < 10.0) {
+    if sensors.len() < 2 {
         return Err(Error::invalid(
-            "sanity",
-            format!("{} is out of range; allowed 0 < fraction < 10", args.sanity),
+            "visual",
+            "marker mode needs the reports of at least two of --visual, --thermal, --lidar",
         ));
     }
-    let (map, dict_in_file) = artuga::designs::array::pose_table::parse_map(
-        &args.array.display().to_string(),
-        &read_text(&args.array)?,
-    )?;
-    let dict_name = match (&args.dict, &dict_in_file) {
-        (Some(d), _) => d.clone(),
-        (None, Some(d)) => dictionary_name(d),
-        (None, None) => {
-            return Err(Error::invalid(
-                "dict",
-                "the array file names no dictionary; give --dict",
-            ));
-        }
-    };
-    let dictionary = artuga::model::dictionary::resolve(&dict_name)?;
-    let camera_text = read_text(&args.camera)?;
-    let config = TrackConfig {
-        method,
-        sanity: args.sanity,
-        ..TrackConfig::default()
-    };
-    let mut reports = Vec::new();
-    let mut unreadable = 0;
-    for path in &args.images {
-        let Some(gray) = read_image(path) else {
-            unreadable += 1;
-            reports.push(
-                serde_json::json!({"image": path.display().to_string(), "error": "unreadable"}),
-            );
-            continue;
-        };
-        let camera = Camera::parse_yaml_for_image(
-            &args.camera.display().to_string(),
-            &camera_text,
-            gray.width,
-            gray.height,
-        )
-        .map_err(|e| Error::invalid("camera", e.to_string()))?;
-        let start = std::time::Instant::now();
-        let found = detect(&gray, &dictionary, &DetectorConfig::default());
-        let result = solve(&found, &map, &camera, &config);
-        let time_ms = start.elapsed().as_secs_f64() * 1e3;
-        let mut report = serde_json::json!({
-            "image": path.display().to_string(),
-            "time_ms": time_ms,
-            "method": method,
-            "markers_detected": found.iter().map(|d| d.id).collect::<Vec<_>>(),
-        });
-        match &result {
-            Some(r) => {
-                let p = r.camera_position();
-                let m = r.g_from_camera.rotation.to_rotation_matrix();
-                report["camera_position"] = serde_json::json!([p.x, p.y, p.z]);
-                report["camera_rotation"] = serde_json::json!(
-                    (0..3)
-                        .map(|i| (0..3).map(|j| m[(i, j)]).collect::<Vec<f64>>())
-                        .collect::<Vec<_>>()
-                );
-                report["markers_used"] = serde_json::json!(r.used.iter().map(|u| serde_json::json!({"id": u.id, "position": [u.position.x, u.position.y, u.position.z], "reprojection_rms_px": u.residual_px})).collect::<Vec<_>>());
-                report["markers_rejected"] = serde_json::json!(
-                    r.rejected
-                        .iter()
-                        .map(|(id, why)| serde_json::json!({"id": id, "reason": why}))
-                        .collect::<Vec<_>>()
-                );
-                report["reprojection_rms_px"] = r.rms_px.into();
-                report["rejected_by_sanity_check"] = r.failed_sanity.into();
-                if let Some(c) = r.position_covariance {
-                    report["position_covariance_m2"] = serde_json::json!(
-                        (0..3)
-                            .map(|i| (0..3).map(|j| c[(i, j)]).collect::<Vec<f64>>())
-                            .collect::<Vec<_>>()
-                    );
-                }
-                if !args.json {
-                    println!(
-                        "{}: camera at ({:.4}, {:.4}, {:.4}) m from {} marker(s){}, RMS {:.2} px",
-                        path.display(),
-                        p.x,
-                        p.y,
-                        p.z,
-                        r.used.len(),
-                        if r.failed_sanity {
-                            " — REJECTED by the sanity check"
-                        } else {
-                            ""
-                        },
-                        r.rms_px
-                    );
-                }
-            }
-            None => {
-                report["camera_position"] = serde_json::Value::Null;
-                if !args.json {
-                    println!("{}: no marker of the array found", path.display());
-                }
-            }
-        }
-        reports.push(report);
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
-    }
-    if unreadable == args.images.len() {
+    let positions = sensors[0].1.len();
+    if let Some((name, obs)) = sensors.iter().find(|(_, o)| o.len() != positions) {
         return Err(Error::invalid(
-            "images",
-            format!("none of the {unreadable} image(s) could be read"),
+            *name,
+            format!(
+                "{} entries but the {} report has {positions}; give one entry per marker position, in the same order",
+                obs.len(),
+                sensors[0].0
+            ),
         ));
     }
-    Ok(())
-}
-
-/// `artuga experiment …`.
-pub fn experiment(command: crate::cli::ExperimentCommand) -> Result<(), Error> {
-    use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
-    use std::io::IsTerminal;
-    let crate::cli::ExperimentCommand::Array {
-        images,
-        camera,
-        seed,
-        out,
-        force,
-    } = command
-    else {
-        return crate::sensor_commands::experiment(command);
-    };
-    let mut config = ArrayExperiment {
-        images,
-        seed,
-        ..ArrayExperiment::default()
-    };
-    if let Some(path) = &camera {
-        config.camera = read_camera("camera", path)?;
-    }
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
-    artuga::output::check_target(&dir, force)?;
-    let terminal = std::io::stderr().is_terminal();
-    let results = array(&config, &mut |done, total| {
-        if terminal {
-            eprint!("\r[{done}/{total}] positions");
-        }
-    })?;
-    if terminal {
-        eprintln!();
-    }
-    let md = markdown(&results, &config);
-    let json = serde_json::to_vec_pretty(&results).expect("JSON");
-    let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
-    crate::sensor_commands::write_experiment(&dir, force, &md, json, "boxplot.svg", svg)
-}
-
-/// `artuga fuse`.
-pub fn fuse(args: crate::cli::FuseArgs) -> Result<(), Error> {
-    use artuga::estimation::fusion::{
-        Characterisation, SENSORS, SensorEstimate, Weights, fuse as solve,
-    };
-    let bad = |m: String| Error::invalid("input", format!("{}: {m}", args.input.display()));
-    let characterisation =
-        |v: &serde_json::Value, what: &str| -> Result<[Characterisation; 3], Error> {
-            let mut out = Vec::new();
-            for s in SENSORS {
-                let c: Characterisation = serde_json::from_value(v[s].clone()).map_err(|e| {
-                    Error::invalid(
-                        "weights",
-                        format!("{what}: {s}: {e} (keys mean_xy, sd_xy, mean_z, sd_z, metres)"),
-                    )
-                })?;
-                out.push(c);
-            }
-            Ok([out[0], out[1], out[2]])
-        };
-    let weights = match args.weights.as_str() {
-        "paper" => Weights::paper(),
-        "table1" => Weights::Equation3(Weights::paper_table()),
-        path => {
-            let text = read_text(Path::new(path))?;
-            let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+    let reference = sensors[0].0;
+    let mut transforms = serde_json::Map::new();
+    let mut lines = Vec::new();
+    transforms.insert(
+        reference.into(),
+        serde_json::json!({"ref_from_sensor": matrix_json(&Isometry3::identity())}),
+    );
+    // Every pair (a, b) with a before b; the reference's pairs give M_{ref,sensor}.
+    for i in 0..sensors.len() {
+        for j in i + 1..sensors.len() {
+            let (a, b) = (&sensors[i], &sensors[j]);
+            let pairs: Vec<(Observed, Observed)> =
+                a.1.iter()
+                    .zip(&b.1)
+                    .filter_map(|(p, q)| Some(((*p)?, (*q)?)))
+                    .collect();
+            // Fit M_{a,b} (b's frame into a's): pairs are (b's view, a's view).
+            let swapped: Vec<(Observed, Observed)> = pairs.iter().map(|(p, q)| (*q, *p)).collect();
+            let fit = fit_transform(&swapped, side_m).map_err(|e| {
                 Error::invalid(
-                    "weights",
-                    format!(
-                        "{path}: not valid JSON (line {}, column {}): {e}",
-                        e.line(),
-                        e.column()
-                    ),
+                    format!("{}/{}", a.0, b.0),
+                    format!("{} positions seen by both: {e}", pairs.len()),
                 )
             })?;
-            if let Some(bands) = v["by_altitude"].as_array() {
-                let mut table = Vec::new();
-                for (k, b) in bands.iter().enumerate() {
-                    let a = b["altitude_m"].as_f64().ok_or_else(|| {
-                        Error::invalid(
-                            "weights",
-                            format!("{path}: by_altitude[{k}]: missing altitude_m"),
-                        )
-                    })?;
-                    table.push((
-                        a,
-                        characterisation(b, &format!("{path}: by_altitude[{k}]"))?,
-                    ));
-                }
-                table.sort_by(|x, y| x.0.total_cmp(&y.0));
-                Weights::ByAltitude(table)
+            let rot: Vec<f64> = fit
+                .rotation_residuals_deg
+                .iter()
+                .flatten()
+                .copied()
+                .collect();
+            let entry = serde_json::json!({
+                "transform": format!("M_{{{},{}}}: X_{} = M X_{} (metres)", a.0, b.0, a.0, b.0),
+                "matrix": matrix_json(&fit.b_from_a),
+                "positions": pairs.len(),
+                "rms_m": fit.rms_m,
+                "max_m": fit.centre_residuals_m.iter().copied().fold(0.0, f64::max),
+                "centre_residuals_m": fit.centre_residuals_m,
+                "rotation_rms_deg": if rot.is_empty() { serde_json::Value::Null } else {
+                    serde_json::json!((rot.iter().map(|r| r * r).sum::<f64>() / rot.len() as f64).sqrt())
+                },
+            });
+            lines.push(format!(
+                "M_{},{} from {} positions: t = ({:.4}, {:.4}, {:.4}) m, centre RMS {:.4} m",
+                a.0,
+                b.0,
+                pairs.len(),
+                fit.b_from_a.translation.x,
+                fit.b_from_a.translation.y,
+                fit.b_from_a.translation.z,
+                fit.rms_m
+            ));
+            if i == 0 {
+                let mut e = entry.clone();
+                e["ref_from_sensor"] = matrix_json(&fit.b_from_a);
+                transforms.insert(b.0.into(), e);
             } else {
-                let c = characterisation(&v["characterisation"], path)?;
-                match v["method"].as_str().unwrap_or("equation3") {
-                    "equation3" => Weights::Equation3(c),
-                    "inverse-variance" => Weights::InverseVariance(c),
-                    other => {
-                        return Err(Error::invalid(
-                            "weights",
-                            format!(
-                                "{path}: method '{other}'; allowed: equation3, inverse-variance"
-                            ),
-                        ));
-                    }
-                }
+                transforms.insert(format!("{}_from_{}", a.0, b.0), entry);
             }
         }
-    };
-    let text = read_text(&args.input)?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        bad(format!(
-            "not valid JSON (line {}, column {}): {e}",
-            e.line(),
-            e.column()
-        ))
-    })?;
-    let single = !value.is_array();
-    let items = if single {
-        vec![value]
-    } else {
-        value.as_array().cloned().unwrap_or_default()
-    };
-    let mut out = Vec::new();
-    for (n, item) in items.iter().enumerate() {
-        let mut estimates = Vec::new();
-        for s in SENSORS {
-            let e = &item[s];
-            let position = match &e["position"] {
-                serde_json::Value::Null => None,
-                p => {
-                    let xyz: Vec<f64> = p
-                        .as_array()
-                        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                        .unwrap_or_default();
-                    if xyz.len() != 3 || xyz.iter().any(|x| !x.is_finite()) {
-                        return Err(bad(format!(
-                            "[{n}].{s}.position must be [x, y, z] (metres) or null"
-                        )));
-                    }
-                    Some(Point3::new(xyz[0], xyz[1], xyz[2]))
-                }
-            };
-            let ref_from_sensor = match &e["ref_from_sensor"] {
-                serde_json::Value::Null => nalgebra::Isometry3::identity(),
-                m => {
-                    let rows: Vec<Vec<f64>> = serde_json::from_value(m.clone()).map_err(|_| {
-                        bad(format!("[{n}].{s}.ref_from_sensor must be a 4x4 matrix"))
-                    })?;
-                    if rows.len() != 4 || rows.iter().any(|r| r.len() != 4) {
-                        return Err(bad(format!(
-                            "[{n}].{s}.ref_from_sensor must be a 4x4 matrix"
-                        )));
-                    }
-                    let r = nalgebra::Matrix3::from_fn(|i, j| rows[i][j]);
-                    if ((r.transpose() * r) - nalgebra::Matrix3::identity()).norm() > 1e-6
-                        || r.determinant() < 0.0
-                    {
-                        return Err(bad(format!(
-                            "[{n}].{s}.ref_from_sensor: its rotation part is not a rotation"
-                        )));
-                    }
-                    nalgebra::Isometry3::from_parts(
-                        nalgebra::Translation3::new(rows[0][3], rows[1][3], rows[2][3]),
-                        nalgebra::UnitQuaternion::from_matrix(&r),
-                    )
-                }
-            };
-            estimates.push(SensorEstimate {
-                position,
-                ref_from_sensor,
-            });
-        }
-        let estimates: [SensorEstimate; 3] = estimates.try_into().expect("three sensors");
-        let fused = solve(&estimates, &weights)?;
-        out.push(match fused {
-            Some(f) => serde_json::json!({
-                "position": [f.position.x, f.position.y, f.position.z],
-                "contributed": SENSORS.iter().zip(f.contributed).filter(|(_, c)| *c).map(|(s, _)| *s).collect::<Vec<_>>(),
-                "weights": SENSORS.iter().zip(f.weights).map(|(s, w)| (s.to_string(), serde_json::json!({"xy": w.0, "z": w.1}))).collect::<serde_json::Map<_, _>>(),
-            }),
-            None => serde_json::json!({"position": null, "contributed": []}),
-        });
     }
-    let result = if single {
-        out.remove(0)
-    } else {
-        serde_json::Value::Array(out)
-    };
-    println!("{}", serde_json::to_string_pretty(&result).expect("JSON"));
+    let report = serde_json::json!({
+        "reference": reference,
+        "note": "each sensor's ref_from_sensor maps its frame into the reference's; the file's sensor entries are what artuga fuse takes",
+        "sensors": transforms,
+    });
+    let text = format!("{}\n", serde_json::to_string_pretty(&report).expect("JSON"));
+    match &args.out {
+        Some(path) => {
+            artuga::output::write_atomic(path, text.as_bytes())?;
+            for l in lines {
+                println!("{l}");
+            }
+            println!("wrote {}", path.display());
+        }
+        None => print!("{text}"),
+    }
     Ok(())
 }

@@ -1,0 +1,226 @@
+//! `artuga experiment array | cage | altitude`: the papers' experiments in simulation.
+
+use super::inputs::read_camera;
+use artuga::error::Error;
+use clap::Subcommand;
+use std::path::PathBuf;
+
+/// `artuga experiment …`.
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// The spatial-array paper's grid (Tab. 1) in darkness: both trackers, beside the paper's figures.
+    Array {
+        /// Images per position [default: 100, the paper's].
+        #[arg(long, default_value_t = 100)]
+        images: usize,
+        /// Camera file [default: 752x480, 64 deg horizontal field of view].
+        #[arg(long)]
+        camera: Option<PathBuf>,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder [default: out/experiment-array].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a folder that holds files.
+        #[arg(long)]
+        force: bool,
+    },
+    /// The ArTuga paper's cage (Table 1): TriOPS 1 m above the marker at many floor positions;
+    /// per sensor and fused, the xOy and z errors beside the paper's.
+    Cage {
+        /// Marker positions (the paper's "more than 400").
+        #[arg(long, default_value_t = 400)]
+        samples: usize,
+        /// Rig height above the floor (m).
+        #[arg(long, default_value_t = 1.0)]
+        altitude: f64,
+        /// Seed of positions and noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder [default: out/experiment-cage].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a folder that holds files.
+        #[arg(long)]
+        force: bool,
+    },
+    /// The ArTuga paper's Fig. 14: detection (and id) rate versus altitude per sensor and for
+    /// TriOPS, plus the dark and sun-glare scenes (section 4.3.2).
+    Altitude {
+        /// Samples per altitude (40 over the 20 default altitudes: 800 in all, as the paper's).
+        #[arg(long, default_value_t = 40)]
+        samples: usize,
+        /// Altitudes (m), comma-separated [default: 0.5, 1.0, ... 10.0].
+        #[arg(long, value_delimiter = ',')]
+        altitudes: Option<Vec<f64>>,
+        /// Samples per lighting case and altitude (dark, sun glare at 1, 1.5, 2.5, 5.5 m).
+        #[arg(long, default_value_t = 10)]
+        lighting_samples: usize,
+        /// Seed of positions and noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder [default: out/experiment-altitude].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a folder that holds files.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// `artuga experiment …`.
+pub fn run(command: ExperimentCommand) -> Result<(), Error> {
+    use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
+    use std::io::IsTerminal;
+    let ExperimentCommand::Array {
+        images,
+        camera,
+        seed,
+        out,
+        force,
+    } = command
+    else {
+        return triops(command);
+    };
+    let mut config = ArrayExperiment {
+        images,
+        seed,
+        ..ArrayExperiment::default()
+    };
+    if let Some(path) = &camera {
+        config.camera = read_camera("camera", path)?;
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
+    artuga::output::check_target(&dir, force)?;
+    let terminal = std::io::stderr().is_terminal();
+    let results = array(&config, &mut |done, total| {
+        if terminal {
+            eprint!("\r[{done}/{total}] positions");
+        }
+    })?;
+    if terminal {
+        eprintln!();
+    }
+    let md = markdown(&results, &config);
+    let json = serde_json::to_vec_pretty(&results).expect("JSON");
+    let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
+    write_experiment(&dir, force, &md, json, "boxplot.svg", svg)
+}
+
+/// A progress bar on stderr when it is a terminal (hidden otherwise, so logs stay clean).
+fn progress_bar(what: &'static str) -> impl FnMut(usize, usize) {
+    let bar =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples, {eta} left")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what);
+    move |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        if done == total {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// `artuga experiment cage | altitude`.
+fn triops(command: ExperimentCommand) -> Result<(), Error> {
+    use ExperimentCommand;
+    use artuga::simulation::experiment::triops;
+    let (dir, force, md, json, svg) = match command {
+        ExperimentCommand::Cage {
+            samples,
+            altitude,
+            seed,
+            out,
+            force,
+        } => {
+            if !(altitude.is_finite() && (0.5..=20.0).contains(&altitude)) {
+                return Err(Error::invalid(
+                    "altitude",
+                    format!("{altitude} m; allowed: 0.5..=20 m"),
+                ));
+            }
+            let config = triops::CageConfig {
+                samples,
+                altitude_m: altitude,
+                seed,
+                ..triops::CageConfig::default()
+            };
+            let dir = out.unwrap_or_else(|| "out/experiment-cage".into());
+            artuga::output::check_target(&dir, force)?;
+            let result = triops::cage(&config, &mut progress_bar("cage"))?;
+            let md = triops::cage_markdown(&result, &config);
+            let json = serde_json::to_vec_pretty(&result).expect("JSON");
+            let svg = artuga::output::export::svg::to_svg(&triops::cage_plot(&result));
+            (dir, force, md, json, svg)
+        }
+        ExperimentCommand::Altitude {
+            samples,
+            altitudes,
+            lighting_samples,
+            seed,
+            out,
+            force,
+        } => {
+            let mut config = triops::AltitudeConfig {
+                samples_per_altitude: samples,
+                lighting_samples,
+                seed,
+                ..triops::AltitudeConfig::default()
+            };
+            if let Some(a) = altitudes {
+                config.altitudes_m = a;
+            }
+            let dir = out.unwrap_or_else(|| "out/experiment-altitude".into());
+            artuga::output::check_target(&dir, force)?;
+            let result = triops::altitude(&config, &mut progress_bar("altitude"))?;
+            let md = triops::altitude_markdown(&result);
+            let json = serde_json::to_vec_pretty(&result).expect("JSON");
+            let svg = artuga::output::export::svg::to_svg(&triops::altitude_plot(&result));
+            (dir, force, md, json, svg)
+        }
+        ExperimentCommand::Array { .. } => {
+            unreachable!("the array experiment is handled by board_commands")
+        }
+    };
+    write_experiment(&dir, force, &md, json, "plot.svg", svg)
+}
+
+/// Writes an experiment's report into `dir` (`results.md`, `results.json` and the plot as
+/// `plot_name`) and prints the markdown.
+pub fn write_experiment(
+    dir: &std::path::Path,
+    force: bool,
+    md: &str,
+    mut json: Vec<u8>,
+    plot_name: &str,
+    svg: String,
+) -> Result<(), Error> {
+    use artuga::output::{FileRole, Format, OutputFile};
+    json.push(b'\n');
+    let file = |path: &str, bytes: Vec<u8>, format| OutputFile {
+        path: path.into(),
+        bytes,
+        format,
+        role: FileRole::Report,
+        material: None,
+        units: Some("m".into()),
+    };
+    let files = [
+        file("results.md", md.as_bytes().to_vec(), Format::Txt),
+        file("results.json", json, Format::Json),
+        file(plot_name, svg.into_bytes(), Format::Svg),
+    ];
+    artuga::output::write_all(dir, &files, force)?;
+    println!("{md}");
+    println!(
+        "wrote results.md, results.json, {plot_name} to {}",
+        dir.display()
+    );
+    Ok(())
+}

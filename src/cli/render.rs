@@ -1,0 +1,381 @@
+//! `artuga render`: synthetic visual, thermal and LiDAR data of a design, with its truth.
+
+use super::inputs::matrix_json;
+use super::inputs::overlay;
+use artuga::designs::template as config;
+use artuga::error::Error;
+use clap::Args;
+use nalgebra::Isometry3;
+use std::path::{Path, PathBuf};
+
+/// `artuga render (--design MANIFEST | --dict D --id N --size S [--kit]) --distance M --out IMG`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// visual, thermal or lidar (the same as --modality; `artuga render lidar …`).
+    #[arg(value_name = "MODALITY")]
+    pub which: Option<String>,
+    /// A `manifest.json` written by `artuga make` (its first marker or ArTuga design).
+    #[arg(long)]
+    pub design: Option<PathBuf>,
+    /// Dictionary (without --design) [default: 4x4_50].
+    #[arg(long)]
+    pub dict: Option<String>,
+    /// Marker id (without --design) [default: 0].
+    #[arg(long)]
+    pub id: Option<usize>,
+    /// Marker side with a unit (without --design) [default: 220mm].
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Render the ArTuga fabrication stack (aluminium, cork, tape) instead of a printed marker.
+    #[arg(long)]
+    pub kit: bool,
+    /// Camera file (OpenCV or ROS YAML); default: the preset of the modality.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// visual (1440x1080, 45 deg), thermal (640x512, 50 deg) or lidar (Ouster OS1-64 looking
+    /// down, a cloud file) [default: visual].
+    #[arg(long, default_value = "visual")]
+    pub modality: String,
+    /// Distance of the marker centre along the optical axis (metres); lidar: the sensor's
+    /// height above the marker's face.
+    #[arg(long)]
+    pub distance: f64,
+    /// LiDAR: measurements per rotation (512, 1024, 2048).
+    #[arg(long, default_value_t = 1024)]
+    pub columns: usize,
+    /// LiDAR: rotation rate (10 or 20 Hz).
+    #[arg(long, default_value_t = 10.0)]
+    pub rate_hz: f64,
+    /// LiDAR: spread the 64 beams uniformly over +-this many degrees [default: the OS1-64
+    /// calibration table, +21.02 to -21.41].
+    #[arg(long)]
+    pub half_fov_deg: Option<f64>,
+    /// LiDAR: ground albedo at 865 nm (0..=1).
+    #[arg(long, default_value_t = 0.3)]
+    pub ground_albedo: f64,
+    /// LiDAR: ascii or binary (PCD and PLY; CSV is text).
+    #[arg(long, default_value = "binary")]
+    pub encoding: String,
+    /// Sideways offset of the marker centre (metres, camera x: right).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub x: f64,
+    /// Vertical offset of the marker centre (metres, camera y: down).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub y: f64,
+    /// Turn about the marker's vertical axis (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub yaw: f64,
+    /// Tilt about the marker's horizontal axis (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub tilt: f64,
+    /// Roll in the marker's plane (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub roll: f64,
+    /// A TOML scene (the visual or thermal scene's fields, kebab-case) to start from.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Gaussian blur sigma (px).
+    #[arg(long)]
+    pub blur: Option<f64>,
+    /// Noise sigma (gray levels; NETD in kelvin for thermal).
+    #[arg(long)]
+    pub noise: Option<f64>,
+    /// Illumination level (visual; 1 = normal, 0.2 = dark).
+    #[arg(long)]
+    pub illumination: Option<f64>,
+    /// Random background shapes (visual).
+    #[arg(long)]
+    pub clutter: Option<u32>,
+    /// Seed of the noise and clutter.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output PNG (lidar: .pcd, .ply or .csv); the ground truth goes beside it as
+    /// <name>.truth.json.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The design a render shows, from a manifest: whether it is an ArTuga kit, and its
+/// parameters. For a kit these include the as-built stack (cork, aluminium and tape
+/// thickness, tape inset, fit, bed size and temperature, ambient, camera NETD), which drive the
+/// thermal and LiDAR models; for a plain marker only the code and geometry are set.
+fn design_from_manifest(
+    path: &Path,
+) -> Result<(bool, artuga::designs::artuga::ArtugaParams), Error> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: name.clone(),
+        source,
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Config {
+        path: name.clone(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })?;
+    let design = v["designs"]
+        .as_array()
+        .and_then(|d| {
+            d.iter()
+                .find(|d| d["kind"] == "marker" || d["kind"] == "artuga")
+        })
+        .ok_or_else(|| {
+            Error::invalid("design", format!("{name} holds no marker or artuga design"))
+        })?;
+    let p = &design["parameters"];
+    let missing =
+        |key: &str| Error::invalid("design", format!("{name}: parameters.{key} is missing"));
+    let count = |key: &str| {
+        p[key]
+            .as_u64()
+            .map(|v| v as usize)
+            .ok_or_else(|| missing(key))
+    };
+    let number = |key: &str| p[key].as_f64().ok_or_else(|| missing(key));
+    let mm = |key: &str| number(key).map(|v| format!("{v}mm"));
+    let dict = p["dictionary"]
+        .as_str()
+        .ok_or_else(|| missing("dictionary"))?;
+    let kit = design["kind"] == "artuga";
+    let mut params = artuga::designs::artuga::ArtugaParams {
+        dict: dict.to_string(),
+        id: count("id")?,
+        size: mm("side_mm")?,
+        border: count("border_cells")?,
+        quiet_zone: count("quiet_zone_cells")?,
+        ..Default::default()
+    };
+    if kit {
+        let bed = p["bed_mm"]
+            .as_array()
+            .and_then(|b| Some((b.first()?.as_f64()?, b.get(1)?.as_f64()?)))
+            .ok_or_else(|| missing("bed_mm"))?;
+        params.cork_thickness = mm("cork_thickness_mm")?;
+        params.aluminium_thickness = mm("aluminium_thickness_mm")?;
+        params.tape_thickness = mm("tape_thickness_mm")?;
+        params.tape_inset = mm("tape_inset_mm")?;
+        params.fit = mm("fit_mm")?;
+        params.bed = format!("{}x{}mm", bed.0, bed.1);
+        params.bed_temperature = number("bed_temperature_c")?;
+        params.ambient_temperature = number("ambient_temperature_c")?;
+        params.camera_netd = number("camera_netd_k")?;
+    }
+    Ok((kit, params))
+}
+
+pub fn run(args: RenderArgs) -> Result<(), Error> {
+    use artuga::model::camera::{Camera, CameraFromTarget};
+    use artuga::model::target::Target;
+    use artuga::simulation::render::{
+        KitTarget, Renderer, thermal::ThermalScene, visual::VisualScene,
+    };
+    use nalgebra::UnitQuaternion;
+    let (kit, params) = match &args.design {
+        Some(path) => design_from_manifest(path)?,
+        None => (
+            args.kit,
+            artuga::designs::artuga::ArtugaParams {
+                dict: args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
+                id: args.id.unwrap_or(0),
+                size: args.size.clone().unwrap_or_else(|| "220mm".into()),
+                ..Default::default()
+            },
+        ),
+    };
+    let modality = args.which.clone().unwrap_or_else(|| args.modality.clone());
+    let thermal = match modality.as_str() {
+        "visual" => false,
+        "thermal" => true,
+        "lidar" => return render_lidar(&args, kit, &params),
+        other => {
+            return Err(Error::invalid(
+                "modality",
+                format!("'{other}' is not a modality; allowed: visual, thermal, lidar"),
+            ));
+        }
+    };
+    let camera = match &args.camera {
+        Some(path) => {
+            let name = path.display().to_string();
+            let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+                path: name.clone(),
+                source,
+            })?;
+            Camera::parse_yaml(&name, &text).map_err(|e| Error::invalid("camera", e.to_string()))?
+        }
+        None if thermal => Camera::thermal_preset(),
+        None => Camera::visual_preset(),
+    };
+    if !(args.distance.is_finite() && args.distance > 0.0) {
+        return Err(Error::invalid(
+            "distance",
+            format!("{} m must be a positive distance in metres", args.distance),
+        ));
+    }
+    let pose = CameraFromTarget::frontal(args.x, args.y, args.distance).rotated_in_target(
+        UnitQuaternion::from_euler_angles(
+            args.tilt.to_radians(),
+            args.yaw.to_radians(),
+            args.roll.to_radians(),
+        ),
+    );
+    let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
+    let target: Box<dyn Target> = if kit {
+        Box::new(KitTarget::new(&artuga::designs::artuga::Kit::new(&params)?))
+    } else {
+        Box::new(params.marker()?)
+    };
+    let scene_text = match &args.scene {
+        Some(path) => Some((
+            path.display().to_string(),
+            config::read(&path.display().to_string())?,
+        )),
+        None => None,
+    };
+    let (png, truth) = if thermal {
+        let mut scene = match (&scene_text, kit) {
+            (Some((path, text)), _) => config::parse::<ThermalScene>(path, text)?,
+            // The kit's own stack and ambient (from its manifest, or the defaults).
+            (None, true) => ThermalScene::for_stack(
+                &artuga::designs::artuga::Stack::new(&params)?,
+                params.ambient_temperature,
+            ),
+            (None, false) => ThermalScene::default(),
+        };
+        if let Some(b) = args.blur {
+            scene.blur_sigma_px = b;
+        }
+        if let Some(n) = args.noise {
+            scene.netd_k = n;
+        }
+        let (image, truth) = renderer
+            .thermal(target.as_ref(), &pose, &scene, args.seed)
+            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+        (image.to_png(), truth)
+    } else {
+        let mut scene = match &scene_text {
+            Some((path, text)) => config::parse::<VisualScene>(path, text)?,
+            None => VisualScene::default(),
+        };
+        overlay(&mut scene.blur_sigma_px, &args.blur);
+        overlay(&mut scene.noise_sigma, &args.noise);
+        overlay(&mut scene.illumination, &args.illumination);
+        overlay(&mut scene.clutter, &args.clutter);
+        let (image, truth) = renderer
+            .visual(target.as_ref(), &pose, &scene, args.seed)
+            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+        (image.to_png(), truth)
+    };
+    let truth_path = args.out.with_extension("truth.json");
+    let mut truth_json = serde_json::to_vec_pretty(&truth.to_json()).expect("JSON");
+    truth_json.push(b'\n');
+    artuga::output::write_atomic(&args.out, &png)?;
+    artuga::output::write_atomic(&truth_path, &truth_json)?;
+    println!("wrote {} and {}", args.out.display(), truth_path.display());
+    Ok(())
+}
+
+/// `artuga render lidar`: an OS1-64 scan of the design lying on the ground, the sensor looking
+/// down from `--distance` above its face (the TriOPS mount), written as a cloud file with the
+/// truth beside it.
+fn render_lidar(
+    args: &RenderArgs,
+    kit: bool,
+    params: &artuga::designs::artuga::ArtugaParams,
+) -> Result<(), Error> {
+    use artuga::formats::cloud::Encoding;
+    use artuga::model::target::Target;
+    use artuga::simulation::render::KitTarget;
+    use artuga::simulation::render::lidar::{
+        LidarModel, LidarScene, LidarTarget, looking_down, simulate,
+    };
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
+        return Err(Error::invalid(
+            "distance",
+            format!("{} m; allowed: above 0 and at most 200 m", args.distance),
+        ));
+    }
+    let encoding = match args.encoding.as_str() {
+        "ascii" => Encoding::Ascii,
+        "binary" => Encoding::Binary,
+        other => {
+            return Err(Error::invalid(
+                "encoding",
+                format!("'{other}'; allowed: ascii, binary"),
+            ));
+        }
+    };
+    // The format is checked before any work (and again by the writer).
+    artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
+    let mut model = LidarModel::os1_64(args.columns);
+    model.rate_hz = args.rate_hz;
+    if let Some(h) = args.half_fov_deg {
+        if !(h.is_finite() && h > 0.0 && h <= 90.0) {
+            return Err(Error::invalid(
+                "half-fov-deg",
+                format!("{h}; allowed: above 0 and at most 90 degrees"),
+            ));
+        }
+        model = model.with_uniform_fov(h);
+    }
+    let (target, half_m, depth_m): (Box<dyn Target>, [f64; 2], f64) = if kit {
+        let kit = artuga::designs::artuga::Kit::new(params)?;
+        let bed = [kit.stack.bed_mm.0 / 2000.0, kit.stack.bed_mm.1 / 2000.0];
+        (
+            Box::new(KitTarget::new(&kit)),
+            bed,
+            artuga::simulation::render::lidar::KIT_FACE_HEIGHT_M,
+        )
+    } else {
+        let m = params.marker()?;
+        let h = m.extent_mm() / 2000.0;
+        (Box::new(m), [h, h], 0.001)
+    };
+    let world_from_target = Isometry3::from_parts(
+        Translation3::new(args.x, args.y, depth_m),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), (args.yaw + args.roll).to_radians())
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), args.tilt.to_radians()),
+    );
+    let scene = LidarScene {
+        targets: vec![LidarTarget {
+            target: target.as_ref(),
+            world_from_target,
+            half_extent_m: half_m,
+            depth_m,
+            slab_albedo: 0.1,
+            white_is_retroreflective: false,
+        }],
+        occluders: vec![],
+        ground_albedo: Some(args.ground_albedo),
+    };
+    let pose = looking_down(0.0, 0.0, depth_m + args.distance);
+    let frame = simulate(&model, &scene, &pose, args.seed)
+        .map_err(|e| Error::invalid("scene", e.to_string()))?;
+    let mut truth = frame.truth.to_json();
+    truth["sensor"] = serde_json::json!({
+        "model": "Ouster OS1-64",
+        "columns": model.columns,
+        "rate_hz": model.rate_hz,
+        "frame": "sensor frame (x forward, y left, z up), metres; organised rows = beams",
+        "world_from_sensor": matrix_json(&pose),
+    });
+    let truth_path = args.out.with_extension("truth.json");
+    let bytes = artuga::formats::cloud::to_bytes(
+        &frame.cloud,
+        artuga::formats::cloud::CloudFormat::of_path(&args.out)?,
+        encoding,
+    )?;
+    let mut truth_bytes = serde_json::to_vec_pretty(&truth).expect("JSON");
+    truth_bytes.push(b'\n');
+    artuga::output::write_atomic(&args.out, &bytes)?;
+    artuga::output::write_atomic(&truth_path, &truth_bytes)?;
+    println!(
+        "wrote {} ({} returns of {}) and {}",
+        args.out.display(),
+        frame.cloud.returns().count(),
+        frame.cloud.points.len(),
+        truth_path.display()
+    );
+    Ok(())
+}
