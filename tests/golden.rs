@@ -640,7 +640,7 @@ fn repo(rel: &str) -> String {
     format!("{REPO}/{rel}")
 }
 
-fn camera_yaml(camera: &artuga::camera::Camera) -> Vec<u8> {
+fn camera_yaml(camera: &artuga::model::camera::Camera) -> Vec<u8> {
     camera.to_opencv_yaml().into_bytes()
 }
 
@@ -921,7 +921,7 @@ fn render_and_detect() {
     );
     s.write(
         "visual.yaml",
-        &camera_yaml(&artuga::camera::Camera::visual_preset()),
+        &camera_yaml(&artuga::model::camera::Camera::visual_preset()),
     );
     s.run(
         "detect_marker_view_pose_json",
@@ -986,9 +986,9 @@ fn render_and_detect() {
 /// The circle board seen by a distorted thermal camera (the paper's 640 × 512 preset, heated
 /// as-built board, NETD 0.2 K) from 8 of the calibration poses: library renders, as inputs.
 fn board_views(s: &Session) -> Vec<String> {
-    use artuga::board::{BoardTarget, CircleBoard};
-    use artuga::camera::Camera;
-    use artuga::render::{Renderer, ThermalImage, ThermalScene};
+    use artuga::designs::board::{BoardTarget, CircleBoard};
+    use artuga::model::camera::Camera;
+    use artuga::simulation::render::{Renderer, ThermalImage, ThermalScene};
     let preset = Camera::thermal_preset();
     let camera = Camera {
         cx: preset.cx + 7.3,
@@ -1007,7 +1007,7 @@ fn board_views(s: &Session) -> Vec<String> {
         ..ThermalScene::default()
     };
     let mut names = Vec::new();
-    for (k, pose) in artuga::calibrate::calibration_poses(8, 1.0)
+    for (k, pose) in artuga::estimation::calibrate::calibration_poses(8, 1.0)
         .iter()
         .enumerate()
     {
@@ -1098,10 +1098,10 @@ fn lidar_scan_and_detect() {
 /// The default array seen by the paper's camera (752 × 480, 64°) from three viewpoints at
 /// 1 m: library renders, as inputs.
 fn array_views(s: &Session) -> Vec<String> {
-    use artuga::array::visibility::viewpoint;
-    use artuga::array::{ArraySpec, MarkerArray, look_at};
-    use artuga::camera::Camera;
-    use artuga::render::{Renderer, VisualScene};
+    use artuga::designs::array::visibility::viewpoint;
+    use artuga::designs::array::{ArraySpec, MarkerArray, look_at};
+    use artuga::model::camera::Camera;
+    use artuga::simulation::render::{Renderer, VisualScene};
     let array = MarkerArray::new(&ArraySpec::default()).unwrap();
     let camera = Camera::from_hfov(752, 480, 64.0).unwrap();
     let renderer = Renderer::new(camera).unwrap();
