@@ -24,7 +24,11 @@ fn main() {
     )
     .expect("write");
     let camera = Camera::visual_preset();
-    std::fs::write(out.join("camera.yaml"), camera.to_opencv_yaml()).expect("write");
+    std::fs::write(
+        out.join("camera.yaml"),
+        artuga::formats::camera_file::to_opencv_yaml(&camera),
+    )
+    .expect("write");
     let renderer = Renderer::new(camera).expect("camera");
     let scene = VisualScene {
         noise_sigma: 1.0,

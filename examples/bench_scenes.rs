@@ -435,7 +435,7 @@ fn main() {
     for c in &cams {
         write(
             &args.dir.join(format!("{}.yaml", c.name)),
-            c.camera.to_opencv_yaml().as_bytes(),
+            artuga::formats::camera_file::to_opencv_yaml(&c.camera).as_bytes(),
         );
     }
     let total = args.count + args.empty;

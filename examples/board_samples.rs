@@ -41,7 +41,11 @@ fn main() {
     for (name, camera, as_built) in [("visual", visual, false), ("thermal", thermal, true)] {
         let dir = out.join(name);
         std::fs::create_dir_all(&dir).expect("folder");
-        std::fs::write(dir.join("camera.yaml"), camera.to_opencv_yaml()).expect("write");
+        std::fs::write(
+            dir.join("camera.yaml"),
+            artuga::formats::camera_file::to_opencv_yaml(&camera),
+        )
+        .expect("write");
         let renderer = Renderer::new(camera).expect("camera");
         let target = BoardTarget {
             board: board.clone(),

@@ -127,10 +127,8 @@ fn main() {
             }
             "camera" => {
                 let text = String::from_utf8_lossy(&input);
-                let _ = artuga::model::camera::Camera::parse_yaml("fuzz.yml", &text);
-                let _ = artuga::model::camera::Camera::parse_yaml_for_image(
-                    "fuzz.yml", &text, 640, 480,
-                );
+                let _ = artuga::formats::camera_file::parse("fuzz.yml", &text);
+                let _ = artuga::formats::camera_file::parse_for_image("fuzz.yml", &text, 640, 480);
             }
             "dictionary" => {
                 let text = String::from_utf8_lossy(&input);

@@ -31,7 +31,7 @@ use std::time::Instant;
 /// The ROS aruco_detect test camera (`../shared/realdata/ubiquity_fiducials/groundtruth.json`,
 /// as tests/data/ubiquity_camera.yml).
 fn distorted() -> Camera {
-    Camera::parse_yaml(
+    artuga::formats::camera_file::parse(
         "ubiquity_camera.yml",
         include_str!("../tests/data/ubiquity_camera.yml"),
     )
@@ -126,12 +126,12 @@ fn samples(dir: &Path) -> Result<(), String> {
         write(
             dir,
             &format!("camera-{name}.yml"),
-            camera.to_opencv_yaml().as_bytes(),
+            artuga::formats::camera_file::to_opencv_yaml(&camera).as_bytes(),
         )?;
         write(
             dir,
             &format!("camera-{name}.yaml"),
-            camera.to_ros_yaml(name).as_bytes(),
+            artuga::formats::camera_file::to_ros_yaml(&camera, name).as_bytes(),
         )?;
         camera_records.insert(name.to_string(), camera_json(&camera));
         let renderer = Renderer::new(camera).map_err(|e| e.to_string())?;

@@ -22,7 +22,7 @@ fn marker(dict: &str, id: usize) -> Marker {
 /// The ROS aruco_detect test camera (realistic distortion), from
 /// `../shared/realdata/ubiquity_fiducials/groundtruth.json` (tests/data/ubiquity_camera.yml).
 fn distorted_camera() -> Camera {
-    Camera::parse_yaml(
+    artuga::formats::camera_file::parse(
         "ubiquity_camera.yml",
         include_str!("data/ubiquity_camera.yml"),
     )

@@ -363,8 +363,8 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
     let mut report_bytes = serde_json::to_vec_pretty(&report).expect("JSON");
     report_bytes.push(b'\n');
     let contents: [Vec<u8>; 4] = [
-        c.to_opencv_yaml().into_bytes(),
-        c.to_ros_yaml(&stem).into_bytes(),
+        artuga::formats::camera_file::to_opencv_yaml(&c).into_bytes(),
+        artuga::formats::camera_file::to_ros_yaml(&c, &stem).into_bytes(),
         report_bytes,
         calibrate::coverage_png(&views, width, height),
     ];

@@ -89,7 +89,7 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
             }
         };
         let camera = match &camera_text {
-            Some((name, text)) => match artuga::model::camera::Camera::parse_yaml_for_image(
+            Some((name, text)) => match artuga::formats::camera_file::parse_for_image(
                 name,
                 text,
                 gray.width,

@@ -20,7 +20,7 @@ pub fn read_board(path: &Path) -> Result<CircleBoard, Error> {
 }
 
 pub fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
-    Camera::parse_yaml(&path.display().to_string(), &read_text(path)?)
+    artuga::formats::camera_file::parse(&path.display().to_string(), &read_text(path)?)
         .map_err(|e| Error::invalid(field, e.to_string()))
 }
 

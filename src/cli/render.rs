@@ -201,7 +201,8 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
                 path: name.clone(),
                 source,
             })?;
-            Camera::parse_yaml(&name, &text).map_err(|e| Error::invalid("camera", e.to_string()))?
+            artuga::formats::camera_file::parse(&name, &text)
+                .map_err(|e| Error::invalid("camera", e.to_string()))?
         }
         None if thermal => Camera::thermal_preset(),
         None => Camera::visual_preset(),

@@ -2,7 +2,6 @@
 
 use super::inputs::{read_image, read_text};
 use artuga::error::Error;
-use artuga::model::camera::Camera;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -91,7 +90,7 @@ pub fn run(args: TrackArgs) -> Result<(), Error> {
             );
             continue;
         };
-        let camera = Camera::parse_yaml_for_image(
+        let camera = artuga::formats::camera_file::parse_for_image(
             &args.camera.display().to_string(),
             &camera_text,
             gray.width,

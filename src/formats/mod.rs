@@ -2,7 +2,9 @@
 //! which [`crate::output`] writes): images (8- and 16-bit, radiometric, palette-coloured),
 //! point clouds (PCD, PLY, CSV), camera files (OpenCV and ROS YAML) and the YAML they share.
 
+pub mod camera_file;
 pub mod cloud;
 pub mod image;
 pub mod palette;
 pub mod radiometric;
+pub mod yaml;

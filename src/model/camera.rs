@@ -20,7 +20,7 @@
 //! image spans u ∈ [−0.5, width − 0.5]. Transforms: `M_{a,b}` maps frame b into frame a;
 //! [`CameraFromTarget`] is M_{camera,target}.
 //!
-//! **Files.** [`Camera::parse_yaml`] reads OpenCV FileStorage YAML (`camera_matrix` and
+//! **Files.** [`crate::formats::camera_file`] reads OpenCV FileStorage YAML (`camera_matrix` and
 //! `distortion_coefficients` as `!!opencv-matrix`, `image_width`, `image_height`, as
 //! `calibrateCamera` samples write them) and ROS `camera_info` YAML (`camera_matrix: {rows, cols,
 //! data}`, `distortion_model: plumb_bob`). Both are parsed by one small reader of the YAML subset
@@ -109,7 +109,7 @@ fn invalid(field: &'static str, value: f64, allowed: &'static str) -> CameraErro
     }
 }
 
-const DISTORTION_NAMES: [&str; 5] = ["k1", "k2", "p1", "p2", "k3"];
+pub(crate) const DISTORTION_NAMES: [&str; 5] = ["k1", "k2", "p1", "p2", "k3"];
 
 impl Camera {
     /// A validated camera: `width`, `height` ≥ 1; `fx`, `fy` finite and > 0; `cx`, `cy` and
@@ -301,86 +301,6 @@ impl Camera {
         let (x, y) = self.undistort((px.x - self.cx) / self.fx, (px.y - self.cy) / self.fy);
         Point2::new(x, y)
     }
-
-    /// Reads a camera from OpenCV FileStorage YAML or ROS `camera_info` YAML (see the module
-    /// doc). The image size (`image_width`, `image_height`) is required; use
-    /// [`Camera::parse_yaml_for_image`] for files that lack it. Distortion may have 4, 5, 8, 12
-    /// or 14 coefficients (OpenCV's k1 k2 p1 p2 [k3 [k4 k5 k6 [s1..s4 [τx τy]]]]); the first five
-    /// are kept and the others must be zero. Errors are one line, `"<file>: line L: <what>"`,
-    /// naming the key.
-    ///
-    /// ```
-    /// let text = "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [600, 0, 319.5, 0, 600, 239.5, 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0.1, 0, 0, 0, 0]\n";
-    /// let c = artuga::model::camera::Camera::parse_yaml("cam.yaml", text).unwrap();
-    /// assert_eq!((c.fx, c.cy, c.distortion[0]), (600.0, 239.5, 0.1));
-    /// ```
-    pub fn parse_yaml(source_name: &str, text: &str) -> Result<Camera, CameraError> {
-        parse_camera(source_name, text, None)
-    }
-
-    /// [`Camera::parse_yaml`] for a camera used on `width × height` images: a file without
-    /// `image_width`/`image_height` (OpenCV's ArUco tutorial files) takes that size; a file with
-    /// a different size is refused (the intrinsics would not apply).
-    pub fn parse_yaml_for_image(
-        source_name: &str,
-        text: &str,
-        width: u32,
-        height: u32,
-    ) -> Result<Camera, CameraError> {
-        parse_camera(source_name, text, Some((width, height)))
-    }
-
-    /// The camera as OpenCV FileStorage YAML (what `cv::FileStorage` reads and
-    /// [`Camera::parse_yaml`] reads back exactly: numbers are written in Rust's shortest
-    /// round-trip form).
-    pub fn to_opencv_yaml(&self) -> String {
-        let [k1, k2, p1, p2, k3] = self.distortion;
-        format!(
-            "%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {}, 0., {}, 0., {}, {}, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ {}, {}, {}, {}, {} ]\n",
-            self.width,
-            self.height,
-            num(self.fx),
-            num(self.cx),
-            num(self.fy),
-            num(self.cy),
-            num(k1),
-            num(k2),
-            num(p1),
-            num(p2),
-            num(k3)
-        )
-    }
-
-    /// The camera as ROS `camera_info` YAML (`camera_calibration_parsers` layout, distortion
-    /// model `plumb_bob`, identity rectification) under the camera name `name`.
-    pub fn to_ros_yaml(&self, name: &str) -> String {
-        let [k1, k2, p1, p2, k3] = self.distortion;
-        let quoted: String = name
-            .chars()
-            .flat_map(|c| match c {
-                '"' => vec!['\\', '"'],
-                '\\' => vec!['\\', '\\'],
-                c if c.is_control() => vec![' '],
-                c => vec![c],
-            })
-            .collect();
-        let (fx, fy, cx, cy) = (num(self.fx), num(self.fy), num(self.cx), num(self.cy));
-        format!(
-            "image_width: {}\nimage_height: {}\ncamera_name: \"{quoted}\"\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{fx}, 0.0, {cx}, 0.0, {fy}, {cy}, 0.0, 0.0, 1.0]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [{}, {}, {}, {}, {}]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]\nprojection_matrix:\n  rows: 3\n  cols: 4\n  data: [{fx}, 0.0, {cx}, 0.0, 0.0, {fy}, {cy}, 0.0, 0.0, 0.0, 1.0, 0.0]\n",
-            self.width,
-            self.height,
-            num(k1),
-            num(k2),
-            num(p1),
-            num(p2),
-            num(k3)
-        )
-    }
-}
-
-/// Shortest round-trip decimal form (`1738.2329421420717`, `0.0`, `1e-20`).
-fn num(v: f64) -> String {
-    format!("{v:?}")
 }
 
 /// The pose of a target in the camera frame: M_{camera,target}, so that
@@ -443,499 +363,6 @@ impl CameraFromTarget {
     }
 }
 
-// ------------------------------------------------------------------------------ YAML reader
-
-/// A value of the YAML subset camera files use.
-#[derive(Debug, Clone)]
-enum Value {
-    /// A scalar (unquoted), possibly empty (null).
-    Scalar(String),
-    /// A flow sequence `[a, b, …]`: items with their lines.
-    Sequence(Vec<(String, usize)>),
-    /// A block mapping.
-    Map(Vec<Entry>),
-}
-
-#[derive(Debug, Clone)]
-struct Entry {
-    key: String,
-    line: usize,
-    value: Value,
-}
-
-struct Line<'a> {
-    number: usize,
-    indent: usize,
-    text: &'a str,
-}
-
-/// The line without its comment (`#` at the start or after a blank, outside quotes).
-fn strip_comment(line: &str) -> &str {
-    let mut quote: Option<char> = None;
-    let mut previous_blank = true;
-    for (i, c) in line.char_indices() {
-        match quote {
-            Some(q) if c == q => quote = None,
-            Some(_) => {}
-            None if c == '"' || c == '\'' => quote = Some(c),
-            None if c == '#' && previous_blank => return &line[..i],
-            None => {}
-        }
-        previous_blank = c == ' ' || c == '\t';
-    }
-    line
-}
-
-fn unquote(s: &str) -> String {
-    let s = s.trim();
-    for q in ['"', '\''] {
-        if s.len() >= 2 && s.starts_with(q) && s.ends_with(q) {
-            return s[1..s.len() - 1].to_string();
-        }
-    }
-    s.to_string()
-}
-
-struct Reader<'a> {
-    source_name: &'a str,
-    lines: Vec<Line<'a>>,
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn new(source_name: &'a str, text: &'a str) -> Reader<'a> {
-        let lines = text
-            .lines()
-            .enumerate()
-            .filter_map(|(i, raw)| {
-                let content = strip_comment(raw.trim_end_matches('\r'));
-                let text = content.trim_end();
-                let trimmed = text.trim_start();
-                if trimmed.is_empty()
-                    || trimmed.starts_with('%')
-                    || trimmed == "---"
-                    || trimmed == "..."
-                {
-                    return None;
-                }
-                Some(Line {
-                    number: i + 1,
-                    indent: text.len() - trimmed.len(),
-                    text: trimmed,
-                })
-            })
-            .collect();
-        Reader {
-            source_name,
-            lines,
-            at: 0,
-        }
-    }
-
-    fn error(&self, line: usize, reason: impl Into<String>) -> CameraError {
-        CameraError::Syntax {
-            source_name: self.source_name.to_string(),
-            line,
-            reason: reason.into(),
-        }
-    }
-
-    fn document(&mut self) -> Result<Vec<Entry>, CameraError> {
-        let Some(first) = self.lines.first() else {
-            return Ok(Vec::new());
-        };
-        let indent = first.indent;
-        let entries = self.map(indent, "")?;
-        if let Some(line) = self.lines.get(self.at) {
-            return Err(self.error(line.number, "unexpected indentation"));
-        }
-        Ok(entries)
-    }
-
-    fn map(&mut self, indent: usize, parent: &str) -> Result<Vec<Entry>, CameraError> {
-        let mut entries: Vec<Entry> = Vec::new();
-        while let Some(line) = self.lines.get(self.at) {
-            if line.indent < indent {
-                break;
-            }
-            let number = line.number;
-            if line.indent > indent {
-                return Err(self.error(number, "unexpected indentation"));
-            }
-            let text = line.text;
-            if text.starts_with("- ") || text == "-" {
-                return Err(self.error(
-                    number,
-                    "block sequences ('- item') are not supported; write [a, b, …]",
-                ));
-            }
-            let colon = text
-                .char_indices()
-                .find(|&(i, c)| c == ':' && text[i + 1..].chars().next().is_none_or(|n| n == ' '))
-                .map(|(i, _)| i);
-            let Some(colon) = colon else {
-                return Err(self.error(number, format!("expected 'key: value', found '{text}'")));
-            };
-            let key = unquote(&text[..colon]);
-            let label = if parent.is_empty() {
-                key.clone()
-            } else {
-                format!("{parent}: {key}")
-            };
-            if entries.iter().any(|e| e.key == key) {
-                return Err(self.error(number, format!("{label}: duplicate key")));
-            }
-            let mut rest = text[colon + 1..].trim();
-            if rest.starts_with('!') {
-                // A tag such as `!!opencv-matrix`: the structure follows.
-                rest = rest.split_once(' ').map_or("", |(_, r)| r.trim());
-            }
-            self.at += 1;
-            let value = if rest.is_empty() {
-                match self.lines.get(self.at) {
-                    Some(next) if next.indent > indent => {
-                        Value::Map(self.map(next.indent, &label)?)
-                    }
-                    _ => Value::Scalar(String::new()),
-                }
-            } else if rest.starts_with('[') {
-                Value::Sequence(self.sequence(&label, number, rest)?)
-            } else if rest.starts_with('{') {
-                return Err(self.error(
-                    number,
-                    format!("{label}: flow mappings {{…}} are not supported; use one key per line"),
-                ));
-            } else {
-                Value::Scalar(unquote(rest))
-            };
-            entries.push(Entry {
-                key,
-                line: number,
-                value,
-            });
-        }
-        Ok(entries)
-    }
-
-    /// A flow sequence starting with `first` (on line `line`), continued on following lines
-    /// until its `]`.
-    fn sequence(
-        &mut self,
-        key: &str,
-        line: usize,
-        first: &str,
-    ) -> Result<Vec<(String, usize)>, CameraError> {
-        let mut items = Vec::new();
-        let mut current = String::new();
-        let mut current_line = line;
-        let mut piece = &first[1..];
-        let mut piece_line = line;
-        loop {
-            for c in piece.chars() {
-                match c {
-                    ',' | ']' => {
-                        let item = current.trim();
-                        if !item.is_empty() {
-                            items.push((item.to_string(), current_line));
-                        } else if c == ',' {
-                            return Err(
-                                self.error(piece_line, format!("{key}: empty item in [ … ]"))
-                            );
-                        }
-                        current.clear();
-                        if c == ']' {
-                            return Ok(items);
-                        }
-                    }
-                    '[' | '{' => {
-                        return Err(self.error(
-                            piece_line,
-                            format!("{key}: nested sequences are not supported"),
-                        ));
-                    }
-                    c => {
-                        if current.trim().is_empty() {
-                            current_line = piece_line;
-                        }
-                        current.push(c);
-                    }
-                }
-            }
-            current.push(' ');
-            let next = self
-                .lines
-                .get(self.at)
-                .filter(|next| !next.text.contains(':'));
-            let Some(next) = next else {
-                return Err(self.error(line, format!("{key}: '[' is never closed by ']'")));
-            };
-            piece = next.text;
-            piece_line = next.number;
-            self.at += 1;
-        }
-    }
-}
-
-/// A number as OpenCV and ROS write them; YAML's `.nan`/`.inf` become NaN/∞ (refused later by
-/// the range checks, with the key's name).
-fn parse_number(text: &str) -> Option<f64> {
-    let t = text.trim();
-    let lower = t.to_ascii_lowercase();
-    match lower.as_str() {
-        ".nan" => return Some(f64::NAN),
-        ".inf" | "+.inf" => return Some(f64::INFINITY),
-        "-.inf" => return Some(f64::NEG_INFINITY),
-        _ => {}
-    }
-    t.parse::<f64>().ok()
-}
-
-/// Numbers of a matrix, each with its line.
-type Numbers = Vec<(f64, usize)>;
-
-struct Extractor<'a> {
-    source_name: &'a str,
-    entries: Vec<Entry>,
-}
-
-impl Extractor<'_> {
-    fn error(&self, line: usize, reason: impl Into<String>) -> CameraError {
-        CameraError::Syntax {
-            source_name: self.source_name.to_string(),
-            line,
-            reason: reason.into(),
-        }
-    }
-
-    fn find<'e>(entries: &'e [Entry], key: &str) -> Option<&'e Entry> {
-        entries.iter().find(|e| e.key == key)
-    }
-
-    fn missing(&self, key: &str, hint: &str) -> CameraError {
-        CameraError::Missing {
-            source_name: self.source_name.to_string(),
-            key: key.to_string(),
-            hint: hint.to_string(),
-        }
-    }
-
-    fn integer(&self, entry: &Entry, what: &str) -> Result<u32, CameraError> {
-        match &entry.value {
-            Value::Scalar(s) => s.trim().parse::<u32>().map_err(|_| {
-                self.error(
-                    entry.line,
-                    format!("{what}: '{s}' is not a whole number ≥ 0"),
-                )
-            }),
-            _ => Err(self.error(entry.line, format!("{what}: expected a whole number"))),
-        }
-    }
-
-    fn size(&self, key: &str) -> Result<Option<(u32, usize)>, CameraError> {
-        let Some(entry) = Self::find(&self.entries, key) else {
-            return Ok(None);
-        };
-        let value = self.integer(entry, key)?;
-        if value == 0 {
-            return Err(self.error(
-                entry.line,
-                format!("{key}: 0 is out of range; allowed ≥ 1 px"),
-            ));
-        }
-        Ok(Some((value, entry.line)))
-    }
-
-    /// A matrix (`rows`, `cols`, `data`) under `key`: its numbers with their lines, and the
-    /// key's line. `rows`/`cols`, when present, must agree with the data.
-    fn matrix(&self, key: &str) -> Result<Option<(Numbers, usize)>, CameraError> {
-        let Some(entry) = Self::find(&self.entries, key) else {
-            return Ok(None);
-        };
-        let items = match &entry.value {
-            Value::Map(fields) => {
-                let data = Self::find(fields, "data")
-                    .ok_or_else(|| self.error(entry.line, format!("{key}: missing 'data'")))?;
-                let Value::Sequence(items) = &data.value else {
-                    return Err(self.error(data.line, format!("{key}: data must be [ … ]")));
-                };
-                let dim = |name: &str| -> Result<Option<u32>, CameraError> {
-                    Self::find(fields, name)
-                        .map(|e| self.integer(e, &format!("{key}: {name}")))
-                        .transpose()
-                };
-                let (rows, cols) = (dim("rows")?, dim("cols")?);
-                if let (Some(r), Some(c)) = (rows, cols)
-                    && (r as usize) * (c as usize) != items.len()
-                {
-                    return Err(self.error(
-                        data.line,
-                        format!(
-                            "{key}: rows × cols = {r} × {c} but data has {} numbers",
-                            items.len()
-                        ),
-                    ));
-                }
-                items
-            }
-            // ROS also writes `D: [ … ]`-style flat lists under some keys.
-            Value::Sequence(items) => items,
-            Value::Scalar(_) => {
-                return Err(self.error(
-                    entry.line,
-                    format!("{key}: expected a matrix (rows, cols, data: [ … ])"),
-                ));
-            }
-        };
-        let numbers = items
-            .iter()
-            .map(|(text, line)| {
-                parse_number(text)
-                    .map(|v| (v, *line))
-                    .ok_or_else(|| self.error(*line, format!("{key}: '{text}' is not a number")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Some((numbers, entry.line)))
-    }
-}
-
-fn parse_camera(
-    source_name: &str,
-    text: &str,
-    image: Option<(u32, u32)>,
-) -> Result<Camera, CameraError> {
-    let entries = Reader::new(source_name, text).document()?;
-    let x = Extractor {
-        source_name,
-        entries,
-    };
-    let size_hint = "the image size in pixels (image_width, image_height)";
-    let (width, height) = match (x.size("image_width")?, x.size("image_height")?, image) {
-        (Some((w, wl)), Some((h, _)), Some((iw, ih))) => {
-            if (w, h) != (iw, ih) {
-                return Err(x.error(
-                    wl,
-                    format!(
-                        "image_width/image_height: the camera was calibrated at {w}x{h} px but the image is {iw}x{ih} px"
-                    ),
-                ));
-            }
-            (w, h)
-        }
-        (Some((w, _)), Some((h, _)), None) => (w, h),
-        (None, None, Some(size)) => size,
-        (None, _, _) => return Err(x.missing("image_width", size_hint)),
-        (_, None, _) => return Err(x.missing("image_height", size_hint)),
-    };
-    let (k, k_line) = x.matrix("camera_matrix")?.ok_or_else(|| {
-        x.missing(
-            "camera_matrix",
-            "the 3x3 intrinsic matrix [fx 0 cx; 0 fy cy; 0 0 1]",
-        )
-    })?;
-    if k.len() != 9 {
-        return Err(x.error(
-            k_line,
-            format!(
-                "camera_matrix: {} numbers; allowed 9 (a 3x3 matrix)",
-                k.len()
-            ),
-        ));
-    }
-    let line_of = |i: usize| k[i].1;
-    let value = |i: usize| k[i].0;
-    for (i, name) in [(0, "fx"), (4, "fy")] {
-        let f = value(i);
-        if !(f.is_finite() && f > 0.0) {
-            return Err(x.error(
-                line_of(i),
-                format!("camera_matrix: {name} = {f} is out of range; allowed a finite focal length > 0 px"),
-            ));
-        }
-    }
-    for (i, name) in [(2, "cx"), (5, "cy")] {
-        if !value(i).is_finite() {
-            return Err(x.error(
-                line_of(i),
-                format!("camera_matrix: {name} = {} must be finite", value(i)),
-            ));
-        }
-    }
-    for (i, expected, what) in [
-        (1, 0.0, "skew (row 1, column 2) must be 0"),
-        (3, 0.0, "row 2, column 1 must be 0"),
-        (6, 0.0, "row 3 must be [0 0 1]"),
-        (7, 0.0, "row 3 must be [0 0 1]"),
-        (8, 1.0, "row 3 must be [0 0 1]"),
-    ] {
-        if value(i) != expected {
-            return Err(x.error(
-                line_of(i),
-                format!("camera_matrix: {what}, found {}", value(i)),
-            ));
-        }
-    }
-    if let Some(model) = Extractor::find(&x.entries, "distortion_model") {
-        let name = match &model.value {
-            Value::Scalar(s) => s.trim().to_string(),
-            _ => String::new(),
-        };
-        if name != "plumb_bob" && name != "rational_polynomial" {
-            return Err(x.error(
-                model.line,
-                format!(
-                    "distortion_model: '{name}' is not supported; allowed plumb_bob (or rational_polynomial with k4 = k5 = k6 = 0)"
-                ),
-            ));
-        }
-    }
-    let mut distortion = [0.0; 5];
-    if let Some((d, d_line)) = x.matrix("distortion_coefficients")? {
-        if ![0, 4, 5, 8, 12, 14].contains(&d.len()) {
-            return Err(x.error(
-                d_line,
-                format!(
-                    "distortion_coefficients: {} numbers; allowed 4, 5, 8, 12 or 14",
-                    d.len()
-                ),
-            ));
-        }
-        for (i, &(v, line)) in d.iter().enumerate() {
-            if !v.is_finite() {
-                let name = DISTORTION_NAMES.get(i).copied().unwrap_or("a higher term");
-                return Err(x.error(
-                    line,
-                    format!("distortion_coefficients: {name} = {v} must be finite"),
-                ));
-            }
-            if i < 5 {
-                distortion[i] = v;
-            } else if v != 0.0 {
-                const HIGHER: [&str; 9] = ["k4", "k5", "k6", "s1", "s2", "s3", "s4", "τx", "τy"];
-                return Err(x.error(
-                    line,
-                    format!(
-                        "distortion_coefficients: {} = {v} is not supported; only k1 k2 p1 p2 k3 are modelled, higher terms must be 0",
-                        HIGHER[i - 5]
-                    ),
-                ));
-            }
-        }
-    }
-    let camera = Camera {
-        width,
-        height,
-        fx: value(0),
-        fy: value(4),
-        cx: value(2),
-        cy: value(5),
-        distortion,
-    };
-    camera
-        .validate()
-        .map_err(|e| x.error(k_line, e.to_string()))?;
-    Ok(camera)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -943,7 +370,7 @@ mod tests {
 
     /// The ubiquity_fiducials (ROS aruco_detect test) camera.
     fn realistic() -> Camera {
-        Camera::parse_yaml(
+        crate::formats::camera_file::parse(
             "ubiquity_camera.yml",
             include_str!("../../tests/data/ubiquity_camera.yml"),
         )
@@ -1051,16 +478,24 @@ mod tests {
     #[test]
     fn yaml_round_trips_exactly_in_both_layouts() {
         for camera in [realistic(), charuco(), Camera::visual_preset()] {
-            let opencv = Camera::parse_yaml("c.yml", &camera.to_opencv_yaml()).unwrap();
+            let opencv = crate::formats::camera_file::parse(
+                "c.yml",
+                &crate::formats::camera_file::to_opencv_yaml(&camera),
+            )
+            .unwrap();
             assert_eq!(opencv, camera);
-            let ros = Camera::parse_yaml("c.yaml", &camera.to_ros_yaml("my \"cam\"")).unwrap();
+            let ros = crate::formats::camera_file::parse(
+                "c.yaml",
+                &crate::formats::camera_file::to_ros_yaml(&camera, "my \"cam\""),
+            )
+            .unwrap();
             assert_eq!(ros, camera);
         }
     }
 
     #[test]
     fn yaml_errors_name_the_file_line_and_key() {
-        let good = Camera::visual_preset().to_ros_yaml("cam");
+        let good = crate::formats::camera_file::to_ros_yaml(&Camera::visual_preset(), "cam");
         let cases = [
             (
                 good.replace("data: [1738", "data: [-1738"),
@@ -1107,7 +542,7 @@ mod tests {
             ),
         ];
         for (text, expected) in cases {
-            let message = Camera::parse_yaml("cam.yaml", &text)
+            let message = crate::formats::camera_file::parse("cam.yaml", &text)
                 .unwrap_err()
                 .to_string();
             assert!(message.starts_with("cam.yaml: "), "{message}");
@@ -1116,7 +551,7 @@ mod tests {
         }
         let fx = format!("data: [{:?}", Camera::visual_preset().fx);
         let nan_fx = good.replacen(&fx, "data: [.NaN", 1);
-        let message = Camera::parse_yaml("cam.yaml", &nan_fx)
+        let message = crate::formats::camera_file::parse("cam.yaml", &nan_fx)
             .unwrap_err()
             .to_string();
         assert!(message.contains("fx = NaN"), "{message}");
@@ -1129,13 +564,16 @@ mod tests {
                 "image_width: 10\nimage_height: 10\ncamera_matrix:\n  data: [5, 0, 4.5, 0, 5, 4.5, 0, 0, 1]\ndistortion_coefficients:\n  data: [{d}]\n"
             )
         };
-        let eight = Camera::parse_yaml("c", &text("0.1, 0.2, 0.01, 0.02, 0.3, 0, 0, 0")).unwrap();
+        let eight =
+            crate::formats::camera_file::parse("c", &text("0.1, 0.2, 0.01, 0.02, 0.3, 0, 0, 0"))
+                .unwrap();
         assert_eq!(eight.distortion, [0.1, 0.2, 0.01, 0.02, 0.3]);
-        let four = Camera::parse_yaml("c", &text("0.1, 0.2, 0.01, 0.02")).unwrap();
+        let four = crate::formats::camera_file::parse("c", &text("0.1, 0.2, 0.01, 0.02")).unwrap();
         assert_eq!(four.distortion, [0.1, 0.2, 0.01, 0.02, 0.0]);
-        let e = Camera::parse_yaml("c", &text("0, 0, 0, 0, 0, 0.5, 0, 0")).unwrap_err();
+        let e =
+            crate::formats::camera_file::parse("c", &text("0, 0, 0, 0, 0, 0.5, 0, 0")).unwrap_err();
         assert!(e.to_string().contains("k4 = 0.5 is not supported"), "{e}");
-        let e = Camera::parse_yaml("c", &text("0, 0, 0")).unwrap_err();
+        let e = crate::formats::camera_file::parse("c", &text("0, 0, 0")).unwrap_err();
         assert!(e.to_string().contains("allowed 4, 5, 8, 12 or 14"), "{e}");
     }
 
@@ -1143,13 +581,19 @@ mod tests {
     fn reads_opencv_tutorial_camera_files() {
         // OpenCV contrib ArUco tutorial data (tests/data/README.md).
         let params = include_str!("../../tests/data/tutorial_camera_params.yml");
-        let e = Camera::parse_yaml("tutorial_camera_params.yml", params).unwrap_err();
+        let e =
+            crate::formats::camera_file::parse("tutorial_camera_params.yml", params).unwrap_err();
         assert_eq!(
             e.to_string(),
             "tutorial_camera_params.yml: missing key 'image_width'; the image size in pixels (image_width, image_height)"
         );
-        let c =
-            Camera::parse_yaml_for_image("tutorial_camera_params.yml", params, 640, 480).unwrap();
+        let c = crate::formats::camera_file::parse_for_image(
+            "tutorial_camera_params.yml",
+            params,
+            640,
+            480,
+        )
+        .unwrap();
         assert_eq!((c.width, c.height), (640, 480));
         assert_eq!(
             (c.fx, c.fy, c.cx, c.cy),
@@ -1161,11 +605,16 @@ mod tests {
         );
 
         let charuco_text = include_str!("../../tests/data/tutorial_camera_charuco.yml");
-        let c = Camera::parse_yaml("tutorial_camera_charuco.yml", charuco_text).unwrap();
+        let c = crate::formats::camera_file::parse("tutorial_camera_charuco.yml", charuco_text)
+            .unwrap();
         assert_eq!(c, charuco());
-        let e =
-            Camera::parse_yaml_for_image("tutorial_camera_charuco.yml", charuco_text, 1280, 960)
-                .unwrap_err();
+        let e = crate::formats::camera_file::parse_for_image(
+            "tutorial_camera_charuco.yml",
+            charuco_text,
+            1280,
+            960,
+        )
+        .unwrap_err();
         assert!(
             e.to_string().contains(
                 "line 4: image_width/image_height: the camera was calibrated at 640x480 px"
@@ -1178,9 +627,20 @@ mod tests {
     fn ubiquity_camera_round_trips_through_both_layouts() {
         // ROS aruco_detect test camera (../shared/realdata/ubiquity_fiducials/groundtruth.json).
         let c = realistic();
-        assert_eq!(Camera::parse_yaml("u.yml", &c.to_opencv_yaml()).unwrap(), c);
         assert_eq!(
-            Camera::parse_yaml("u.yaml", &c.to_ros_yaml("ubiquity")).unwrap(),
+            crate::formats::camera_file::parse(
+                "u.yml",
+                &crate::formats::camera_file::to_opencv_yaml(&c)
+            )
+            .unwrap(),
+            c
+        );
+        assert_eq!(
+            crate::formats::camera_file::parse(
+                "u.yaml",
+                &crate::formats::camera_file::to_ros_yaml(&c, "ubiquity")
+            )
+            .unwrap(),
             c
         );
         // A corner of the image: the lens moves it by tens of pixels, and back exactly.
@@ -1228,7 +688,7 @@ mod tests {
 
         #[test]
         fn parse_yaml_never_panics(text in "\\PC{0,300}") {
-            let _ = Camera::parse_yaml("f.yml", &text);
+            let _ = crate::formats::camera_file::parse("f.yml", &text);
         }
 
         #[test]
@@ -1237,16 +697,16 @@ mod tests {
             insert in "[0-9a-z:#\\[\\]{},.!\"' _\\n-]{0,8}",
         ) {
             let camera = Camera::visual_preset();
-            let text = if which == 0 { camera.to_opencv_yaml() } else { camera.to_ros_yaml("c") };
+            let text = if which == 0 { crate::formats::camera_file::to_opencv_yaml(&camera) } else { crate::formats::camera_file::to_ros_yaml(&camera, "c") };
             let chars: Vec<char> = text.chars().collect();
             let at = at % (chars.len() + 1);
             let end = (at + len).min(chars.len());
             let edited: String = chars[..at].iter().chain(insert.chars().collect::<Vec<_>>().iter()).chain(chars[end..].iter()).collect();
-            match Camera::parse_yaml("f.yml", &edited) {
+            match crate::formats::camera_file::parse("f.yml", &edited) {
                 Ok(c) => prop_assert!(c.validate().is_ok()),
                 Err(e) => prop_assert!(!e.to_string().contains('\n')),
             }
-            let _ = Camera::parse_yaml_for_image("f.yml", &edited, 1440, 1080);
+            let _ = crate::formats::camera_file::parse_for_image("f.yml", &edited, 1440, 1080);
         }
     }
 }
