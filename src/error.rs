@@ -51,6 +51,22 @@ pub enum Error {
     /// No dictionary has that name or path, or its file could not be read.
     #[error(transparent)]
     ResolveDictionary(#[from] crate::model::dictionary::ResolveError),
+    /// A camera file could not be read, or does not fit the images.
+    #[error("{field}: {source}")]
+    Camera {
+        /// The flag or field that named the camera.
+        field: String,
+        /// What is wrong with it.
+        source: crate::model::camera::CameraError,
+    },
+    /// A point cloud could not be searched (no intensities, a broken shape).
+    #[error("{cloud}: {source}")]
+    LidarCloud {
+        /// The cloud's file.
+        cloud: String,
+        /// What is wrong with it.
+        source: crate::sensing::lidar::LidarError,
+    },
     /// A configuration file is malformed.
     #[error("{path}: line {line}, column {column}: {message}")]
     Config {
@@ -90,6 +106,14 @@ impl Error {
                 crate::output::OutputError::Io { .. },
             )) => 1,
             _ => 2,
+        }
+    }
+
+    /// Shorthand for [`Error::Camera`].
+    pub fn camera(field: impl AsRef<str>, source: crate::model::camera::CameraError) -> Error {
+        Error::Camera {
+            field: field.as_ref().to_string(),
+            source,
         }
     }
 

@@ -1,19 +1,22 @@
 //! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`.
 
-use super::inputs::{length_m, matrix_json, read_board, read_camera, read_image};
+use super::inputs::{
+    Noun, each_input, json_text, length_m, print_json, read_board, read_camera, read_text,
+};
 use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
-use artuga::estimation::board_detect::{
-    BoardDetectorConfig, detect_board as find_board, perspective_bias,
+use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board as find_board};
+use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic as solve_extrinsic;
+use artuga::estimation::calibrate::report::{
+    BoardReport, CalibrationReport, ExtrinsicReport, SensorsReport,
 };
-use artuga::estimation::calibrate::extrinsic::{
-    board_pose, calibrate_extrinsic as solve_extrinsic,
+use artuga::estimation::calibrate::rigid::{
+    calibrate_sensors as solve_sensors, parse_observations,
 };
-use artuga::estimation::calibrate::rigid::{Observed, fit_transform, parse_observations};
-use artuga::estimation::calibrate::{self, INTRINSIC_NAMES, Model, homography};
-use artuga::model::camera::Camera;
+use artuga::estimation::calibrate::{self, Model, unbiased_centres};
+use artuga::formats::image::read_gray;
 use clap::Args;
-use nalgebra::{Isometry3, Point2, Point3};
+use nalgebra::Point2;
 use std::path::{Path, PathBuf};
 
 /// `artuga detect-board IMG... --board board.json [--json]`.
@@ -100,49 +103,6 @@ pub struct CalibrateExtrinsicArgs {
     pub out: Option<PathBuf>,
 }
 
-/// The centres with their perspective bias removed: through the camera and the board's pose
-/// when a camera is given, else through a homography fitted to the centres (two rounds).
-fn corrected(
-    board: &CircleBoard,
-    centres: &[Point2<f64>],
-    camera: Option<&Camera>,
-) -> Option<Vec<Point2<f64>>> {
-    let plane: Vec<Point2<f64>> = board
-        .object_points_m()
-        .iter()
-        .map(|p| Point2::new(p.x, p.y))
-        .collect();
-    let mut out = centres.to_vec();
-    match camera {
-        Some(camera) => {
-            let (pose, _) = board_pose(camera, board, centres)?;
-            let bias = perspective_bias(board, &|p| {
-                camera.project(&pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
-            });
-            for (o, b) in out.iter_mut().zip(bias) {
-                *o -= b;
-            }
-        }
-        None => {
-            for _ in 0..2 {
-                let h = homography::fit_homography(&plane, &out)?;
-                let bias = perspective_bias(board, &|p| homography::apply(&h, p));
-                out = centres.iter().zip(bias).map(|(c, b)| c - b).collect();
-            }
-        }
-    }
-    Some(out)
-}
-
-fn points_json(points: &[Point2<f64>]) -> serde_json::Value {
-    serde_json::Value::Array(
-        points
-            .iter()
-            .map(|p| serde_json::json!([p.x, p.y]))
-            .collect(),
-    )
-}
-
 /// `artuga detect-board`.
 pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
     let board = read_board(&args.board)?;
@@ -152,87 +112,69 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
         .map(|p| read_camera("camera", p))
         .transpose()?;
     let config = BoardDetectorConfig::default();
-    let mut reports = Vec::new();
-    let (mut unreadable, mut found_any) = (0, false);
-    for path in &args.images {
-        let Some(gray) = read_image(path) else {
-            unreadable += 1;
-            reports.push(
-                serde_json::json!({"image": path.display().to_string(), "error": "unreadable"}),
-            );
-            continue;
-        };
-        if let Some(c) = &camera
-            && (c.width, c.height) != (gray.width, gray.height)
-        {
-            return Err(Error::invalid(
-                "camera",
-                format!(
-                    "the camera is {}x{} px but {} is {}x{} px",
-                    c.width,
-                    c.height,
-                    path.display(),
-                    gray.width,
-                    gray.height
-                ),
-            ));
-        }
-        let start = std::time::Instant::now();
-        let found = find_board(&gray, &board, &config);
-        let time_ms = start.elapsed().as_secs_f64() * 1e3;
-        let mut report = serde_json::json!({
-            "image": path.display().to_string(),
-            "width": gray.width,
-            "height": gray.height,
-            "time_ms": time_ms,
-            "cols": board.cols(),
-            "rows": board.rows(),
-            "found": found.is_some(),
-        });
-        match &found {
-            Some(f) => {
-                found_any = true;
-                let centres = if args.raw {
-                    None
-                } else {
-                    corrected(&board, &f.centres, camera.as_ref())
-                };
-                report["dark_discs"] = f.dark_discs.into();
-                report["perspective_corrected"] = centres.is_some().into();
-                report["centres"] = points_json(centres.as_deref().unwrap_or(&f.centres));
-                report["raw_centres"] = points_json(&f.centres);
-                if !args.json {
-                    println!(
+    let mut found_any = false;
+    let images = Noun {
+        one: "image",
+        field: "images",
+        verb: "read",
+    };
+    let reports = each_input(
+        &images,
+        &args.images,
+        |path| Ok(read_gray(path)?),
+        |path, gray| {
+            if let Some(c) = &camera
+                && (c.width, c.height) != (gray.width, gray.height)
+            {
+                return Err(Error::invalid(
+                    "camera",
+                    format!(
+                        "the camera is {}x{} px but {} is {}x{} px",
+                        c.width,
+                        c.height,
+                        path.display(),
+                        gray.width,
+                        gray.height
+                    ),
+                ));
+            }
+            let start = std::time::Instant::now();
+            let found = find_board(&gray, &board, &config);
+            let time_ms = start.elapsed().as_secs_f64() * 1e3;
+            let corrected = match &found {
+                Some(f) if !args.raw => unbiased_centres(&board, &f.centres, camera.as_ref()),
+                _ => None,
+            };
+            found_any |= found.is_some();
+            if !args.json {
+                match &found {
+                    Some(f) => println!(
                         "{}: board {}x{} found ({} discs), {:.1} ms",
                         path.display(),
                         board.cols(),
                         board.rows(),
                         if f.dark_discs { "dark" } else { "light" },
                         time_ms
-                    );
-                }
-            }
-            None => {
-                if !args.json {
-                    println!(
+                    ),
+                    None => println!(
                         "{}: board {}x{} not found",
                         path.display(),
                         board.cols(),
                         board.rows()
-                    );
+                    ),
                 }
             }
-        }
-        reports.push(report);
-    }
+            Ok(BoardReport::new(
+                path.display().to_string(),
+                (gray.width, gray.height),
+                time_ms,
+                &board,
+                found.as_ref().map(|f| (f, corrected.as_deref())),
+            ))
+        },
+    )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
-    }
-    if unreadable == args.images.len() {
-        return Err(Error::invalid(
-            "images",
-            format!("none of the {unreadable} image(s) could be read"),
-        ));
+        print_json(&reports);
     }
     if !found_any {
         return Err(Error::invalid(
@@ -257,9 +199,13 @@ fn board_views(board: &CircleBoard, images: &[PathBuf]) -> Result<Views, Error> 
     let mut size = None;
     let mut views = Vec::new();
     for path in images {
-        let Some(gray) = read_image(path) else {
-            views.push(Vec::new());
-            continue;
+        let gray = match read_gray(path) {
+            Ok(gray) => gray,
+            Err(e) => {
+                eprintln!("error: {e}");
+                views.push(Vec::new());
+                continue;
+            }
         };
         match size {
             None => size = Some((gray.width, gray.height)),
@@ -340,28 +286,13 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         .map(|p| p.display().to_string())
         .collect();
     let coverage = calibrate::coverage_fraction(&views, width, height);
-    let report = serde_json::json!({
-        "camera": {"width": c.width, "height": c.height, "fx": c.fx, "fy": c.fy, "cx": c.cx, "cy": c.cy,
-                   "distortion": c.distortion, "distortion_order": "k1, k2, p1, p2, k3"},
-        "model": model,
-        "rms_px": result.rms_px,
-        "std_dev": INTRINSIC_NAMES.iter().zip(result.std_dev).map(|(n, s)| (n.to_string(), serde_json::json!(s))).collect::<serde_json::Map<_, _>>(),
-        "views": result.views.iter().map(|v| serde_json::json!({
-            "image": names[v.index], "rms_px": v.rms_px,
-            "rvec": [v.camera_from_board.rvec().x, v.camera_from_board.rvec().y, v.camera_from_board.rvec().z],
-            "tvec": [v.camera_from_board.tvec().x, v.camera_from_board.tvec().y, v.camera_from_board.tvec().z]})).collect::<Vec<_>>(),
-        "rejected": result.rejected.iter().map(|(i, rms)| serde_json::json!({"image": names[*i], "rms_px": rms, "reason": "RMS above 3 x the median"})).collect::<Vec<_>>(),
-        "not_found": views.iter().enumerate().filter(|(_, v)| v.is_empty()).map(|(i, _)| names[i].clone()).collect::<Vec<_>>(),
-        "coverage_fraction": coverage,
-        "board": {"cols": board.cols(), "rows": board.rows(), "spacing_m": board.spacing_mm() / 1000.0},
-    });
+    let report = CalibrationReport::new(&result, &board, &names, &views, coverage);
     let stem = args
         .out
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "camera".into());
-    let mut report_bytes = serde_json::to_vec_pretty(&report).expect("JSON");
-    report_bytes.push(b'\n');
+    let report_bytes = format!("{}\n", json_text(&report)).into_bytes();
     let contents: [Vec<u8>; 4] = [
         artuga::formats::camera_file::to_opencv_yaml(&c).into_bytes(),
         artuga::formats::camera_file::to_ros_yaml(&c, &stem).into_bytes(),
@@ -372,7 +303,7 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         artuga::output::write_atomic(path, bytes)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).expect("JSON"));
+        print_json(&report);
     } else {
         println!(
             "calibrated {}x{} from {} view(s) ({} rejected, {} without the board): RMS {:.3} px",
@@ -456,20 +387,12 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
         }
     }
     let e = solve_extrinsic(&board, &a, &views_a, &b, &views_b)?;
-    let m = e.b_from_a.to_homogeneous();
-    let rvec = e.b_from_a.rotation.scaled_axis();
+    let names = |paths: &[PathBuf]| -> Vec<String> {
+        paths.iter().map(|p| p.display().to_string()).collect()
+    };
+    let report = ExtrinsicReport::new(&e, &names(&args.images_a), &names(&args.images_b));
     let t = e.b_from_a.translation.vector;
-    let report = serde_json::json!({
-        "transform": "M_{b,a}: X_b = M_{b,a} X_a (camera a's frame to camera b's), metres",
-        "matrix": (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
-        "rvec": [rvec.x, rvec.y, rvec.z],
-        "tvec": [t.x, t.y, t.z],
-        "rms_px": e.rms_px,
-        "rms_a_px": e.rms_a_px,
-        "rms_b_px": e.rms_b_px,
-        "pairs_used": e.pairs.iter().map(|&i| serde_json::json!([args.images_a[i].display().to_string(), args.images_b[i].display().to_string()])).collect::<Vec<_>>(),
-    });
-    let text = serde_json::to_string_pretty(&report).expect("JSON");
+    let text = json_text(&report);
     match &args.out {
         Some(path) => {
             artuga::output::write_atomic(path, format!("{text}\n").as_bytes())?;
@@ -492,109 +415,29 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
 /// M_{reference,sensor}, the reference being the first given of visual, thermal, LiDAR.
 fn calibrate_sensors(args: &CalibrateExtrinsicArgs) -> Result<(), Error> {
     let side_m = length_m(&args.length)?;
-    let mut sensors: Vec<(&str, Vec<Option<Observed>>)> = Vec::new();
+    let mut sensors = Vec::new();
     for (name, path) in [
         ("visual", &args.visual),
         ("thermal", &args.thermal),
         ("lidar", &args.lidar),
     ] {
         if let Some(path) = path {
-            let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-                path: path.display().to_string(),
-                source,
-            })?;
+            let text = read_text(path)?;
             let what = format!("{name} ({})", path.display());
-            sensors.push((name, parse_observations(&text, &what, args.id)?));
+            sensors.push((name.to_string(), parse_observations(&text, &what, args.id)?));
         }
     }
-    if sensors.len() < 2 {
-        return Err(Error::invalid(
-            "visual",
-            "marker mode needs the reports of at least two of --visual, --thermal, --lidar",
-        ));
-    }
-    let positions = sensors[0].1.len();
-    if let Some((name, obs)) = sensors.iter().find(|(_, o)| o.len() != positions) {
-        return Err(Error::invalid(
-            *name,
-            format!(
-                "{} entries but the {} report has {positions}; give one entry per marker position, in the same order",
-                obs.len(),
-                sensors[0].0
-            ),
-        ));
-    }
-    let reference = sensors[0].0;
-    let mut transforms = serde_json::Map::new();
-    let mut lines = Vec::new();
-    transforms.insert(
-        reference.into(),
-        serde_json::json!({"ref_from_sensor": matrix_json(&Isometry3::identity())}),
-    );
-    // Every pair (a, b) with a before b; the reference's pairs give M_{ref,sensor}.
-    for i in 0..sensors.len() {
-        for j in i + 1..sensors.len() {
-            let (a, b) = (&sensors[i], &sensors[j]);
-            let pairs: Vec<(Observed, Observed)> =
-                a.1.iter()
-                    .zip(&b.1)
-                    .filter_map(|(p, q)| Some(((*p)?, (*q)?)))
-                    .collect();
-            // Fit M_{a,b} (b's frame into a's): pairs are (b's view, a's view).
-            let swapped: Vec<(Observed, Observed)> = pairs.iter().map(|(p, q)| (*q, *p)).collect();
-            let fit = fit_transform(&swapped, side_m).map_err(|e| {
-                Error::invalid(
-                    format!("{}/{}", a.0, b.0),
-                    format!("{} positions seen by both: {e}", pairs.len()),
-                )
-            })?;
-            let rot: Vec<f64> = fit
-                .rotation_residuals_deg
-                .iter()
-                .flatten()
-                .copied()
-                .collect();
-            let entry = serde_json::json!({
-                "transform": format!("M_{{{},{}}}: X_{} = M X_{} (metres)", a.0, b.0, a.0, b.0),
-                "matrix": matrix_json(&fit.b_from_a),
-                "positions": pairs.len(),
-                "rms_m": fit.rms_m,
-                "max_m": fit.centre_residuals_m.iter().copied().fold(0.0, f64::max),
-                "centre_residuals_m": fit.centre_residuals_m,
-                "rotation_rms_deg": if rot.is_empty() { serde_json::Value::Null } else {
-                    serde_json::json!((rot.iter().map(|r| r * r).sum::<f64>() / rot.len() as f64).sqrt())
-                },
-            });
-            lines.push(format!(
-                "M_{},{} from {} positions: t = ({:.4}, {:.4}, {:.4}) m, centre RMS {:.4} m",
-                a.0,
-                b.0,
-                pairs.len(),
-                fit.b_from_a.translation.x,
-                fit.b_from_a.translation.y,
-                fit.b_from_a.translation.z,
-                fit.rms_m
-            ));
-            if i == 0 {
-                let mut e = entry.clone();
-                e["ref_from_sensor"] = matrix_json(&fit.b_from_a);
-                transforms.insert(b.0.into(), e);
-            } else {
-                transforms.insert(format!("{}_from_{}", a.0, b.0), entry);
-            }
-        }
-    }
-    let report = serde_json::json!({
-        "reference": reference,
-        "note": "each sensor's ref_from_sensor maps its frame into the reference's; the file's sensor entries are what artuga fuse takes",
-        "sensors": transforms,
-    });
-    let text = format!("{}\n", serde_json::to_string_pretty(&report).expect("JSON"));
+    let calibration = solve_sensors(&sensors, side_m)?;
+    let text = format!("{}\n", json_text(&SensorsReport::from(&calibration)));
     match &args.out {
         Some(path) => {
             artuga::output::write_atomic(path, text.as_bytes())?;
-            for l in lines {
-                println!("{l}");
+            for p in &calibration.pairs {
+                let t = p.fit.b_from_a.translation;
+                println!(
+                    "M_{},{} from {} positions: t = ({:.4}, {:.4}, {:.4}) m, centre RMS {:.4} m",
+                    p.a, p.b, p.positions, t.x, t.y, t.z, p.fit.rms_m
+                );
             }
             println!("wrote {}", path.display());
         }

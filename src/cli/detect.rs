@@ -1,7 +1,9 @@
 //! `artuga detect`: markers in images, with poses and thermal temperatures.
 
-use super::inputs::length_m;
+use super::inputs::{CameraFile, Noun, each_input, length_m, print_json};
 use artuga::error::Error;
+use artuga::sensing::detect::DetectorConfig;
+use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -43,22 +45,12 @@ pub struct DetectArgs {
     pub palette: Option<String>,
 }
 
+/// `artuga detect`.
 pub fn run(args: DetectArgs) -> Result<(), Error> {
-    use artuga::sensing::detect::{DetectorConfig, detect, report};
-    use std::io::IsTerminal;
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
     let side_m = args.length.as_deref().map(length_m).transpose()?;
-    let camera_text = match &args.camera {
-        Some(path) => Some((
-            path.display().to_string(),
-            std::fs::read_to_string(path).map_err(|source| Error::Read {
-                path: path.display().to_string(),
-                source,
-            })?,
-        )),
-        None => None,
-    };
-    if camera_text.is_some() != side_m.is_some() {
+    let camera_file = args.camera.as_deref().map(CameraFile::read).transpose()?;
+    if camera_file.is_some() != side_m.is_some() {
         return Err(Error::invalid(
             "length",
             "poses need both --camera and --length (the marker side)",
@@ -70,134 +62,95 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
     };
     config.decode.border_cells = args.border.max(1);
     let thermal = thermal_input(&args)?;
-    let progress = args.images.len() > 1 && std::io::stderr().is_terminal();
-    let mut reports = Vec::new();
-    let mut failures = 0;
-    for (n, path) in args.images.iter().enumerate() {
-        if progress {
-            eprint!("\r[{}/{}] {}", n + 1, args.images.len(), path.display());
-        }
-        let (gray, counts) = match read_thermal(path, &thermal) {
-            Ok(g) => g,
-            // One image: its own error is the one line (no summary after it).
-            Err(e) if args.images.len() == 1 => return Err(e.into()),
-            Err(e) => {
-                eprintln!("error: {e}");
-                failures += 1;
-                reports.push(serde_json::json!({"image": path.display().to_string(), "error": e.to_string()}));
-                continue;
-            }
-        };
-        let camera = match &camera_text {
-            Some((name, text)) => match artuga::formats::camera_file::parse_for_image(
-                name,
-                text,
-                gray.width,
-                gray.height,
-            ) {
-                Ok(c) => Some(c),
-                Err(e) => return Err(Error::invalid("camera", e.to_string())),
-            },
-            None => None,
-        };
-        let start = std::time::Instant::now();
-        let found = detect(&gray, &dictionary, &config);
-        let temperatures: Vec<_> = found
-            .iter()
-            .map(|d| match (&counts, &thermal) {
-                (Some(c), ThermalInput::Radiometric(scale)) => {
-                    artuga::sensing::detect::radiometric::marker_temperatures(
-                        c,
-                        scale,
-                        d,
-                        &dictionary,
-                        config.decode.border_cells,
-                    )
-                }
+    let images = Noun {
+        one: "image",
+        field: "images",
+        verb: "read",
+    };
+    let reports = each_input(
+        &images,
+        &args.images,
+        |path| Ok(read_thermal(path, &thermal)?),
+        |path, (gray, counts)| {
+            let camera = match &camera_file {
+                Some(file) => Some(file.for_image(gray.width, gray.height)?),
+                None => None,
+            };
+            let radiometric = match (&counts, &thermal) {
+                (Some(c), ThermalInput::Radiometric(scale)) => Some((c, scale)),
                 _ => None,
-            })
-            .collect();
-        let with_pose: Vec<_> = found
-            .into_iter()
-            .map(|d| {
-                let pose = match (&camera, side_m) {
-                    (Some(c), Some(s)) => artuga::sensing::pose::estimate_square(c, &d.corners, s),
-                    _ => None,
-                };
-                (d, pose)
-            })
-            .collect();
-        let time_ms = start.elapsed().as_secs_f64() * 1e3;
-        if let Some(dir) = &args.draw {
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "image".into());
-            let png = report::draw(&gray, &with_pose, camera.as_ref(), side_m.unwrap_or(0.0));
-            artuga::output::write_atomic(&dir.join(format!("{stem}.detections.png")), &png)?;
-        }
-        if !args.json {
-            println!(
-                "{}: {} marker(s) in {:.1} ms",
-                path.display(),
-                with_pose.len(),
-                time_ms
+            };
+            let start = std::time::Instant::now();
+            let found = measure(
+                &gray,
+                &dictionary,
+                &config,
+                camera.as_ref().zip(side_m),
+                radiometric,
             );
-            for ((d, pose), t) in with_pose.iter().zip(&temperatures) {
-                let c: Vec<String> = d
-                    .corners
-                    .iter()
-                    .map(|p| format!("({:.2}, {:.2})", p.x, p.y))
-                    .collect();
-                print!(
-                    "  id {} corners {} hamming {}",
-                    d.id,
-                    c.join(" "),
-                    d.hamming
-                );
-                if let Some(p) = pose {
-                    let t = p.best.camera_from_marker.tvec();
-                    print!(
-                        " tvec ({:.4}, {:.4}, {:.4}) m, error {:.2} px",
-                        t.x, t.y, t.z, p.best.reprojection_error_px
-                    );
-                }
-                if let Some(t) = t {
-                    print!(
-                        " hot {:.2} °C cold {:.2} °C contrast {:.2} K",
-                        t.hot_c, t.cold_c, t.contrast_k
-                    );
-                }
-                println!();
+            let time_ms = start.elapsed().as_secs_f64() * 1e3;
+            if let Some(dir) = &args.draw {
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "image".into());
+                let png = draw(&gray, &found, camera.as_ref(), side_m.unwrap_or(0.0));
+                artuga::output::write_atomic(&dir.join(format!("{stem}.detections.png")), &png)?;
             }
-        }
-        reports.push(serde_json::json!({
-            "image": path.display().to_string(),
-            "width": gray.width,
-            "height": gray.height,
-            "time_ms": time_ms,
-            "detections": with_pose.iter().zip(&temperatures).map(|((d, p), t)| {
-                let mut v = report::detection_json(d, p.as_ref());
-                if let Some(t) = t {
-                    v["temperatures"] = serde_json::to_value(t).expect("JSON");
-                }
-                v
-            }).collect::<Vec<_>>(),
-        }));
-    }
-    if progress {
-        eprintln!();
-    }
+            if !args.json {
+                print_text(path, &found, time_ms);
+            }
+            Ok(ImageReport {
+                image: path.display().to_string(),
+                width: gray.width,
+                height: gray.height,
+                time_ms,
+                detections: found.iter().map(Found::report).collect(),
+            })
+        },
+    )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
-    }
-    if failures == args.images.len() {
-        return Err(Error::invalid(
-            "images",
-            format!("none of the {} image(s) could be read", failures),
-        ));
+        print_json(&reports);
     }
     Ok(())
+}
+
+/// The text report of one image: a line for the image, one per marker.
+fn print_text(path: &Path, found: &[Found], time_ms: f64) {
+    println!(
+        "{}: {} marker(s) in {:.1} ms",
+        path.display(),
+        found.len(),
+        time_ms
+    );
+    for f in found {
+        let d = &f.detection;
+        let c: Vec<String> = d
+            .corners
+            .iter()
+            .map(|p| format!("({:.2}, {:.2})", p.x, p.y))
+            .collect();
+        print!(
+            "  id {} corners {} hamming {}",
+            d.id,
+            c.join(" "),
+            d.hamming
+        );
+        if let Some(p) = &f.pose {
+            let t = p.best.camera_from_marker.tvec();
+            print!(
+                " tvec ({:.4}, {:.4}, {:.4}) m, error {:.2} px",
+                t.x, t.y, t.z, p.best.reprojection_error_px
+            );
+        }
+        if let Some(t) = &f.temperatures {
+            print!(
+                " hot {:.2} °C cold {:.2} °C contrast {:.2} K",
+                t.hot_c, t.cold_c, t.contrast_k
+            );
+        }
+        println!();
+    }
 }
 
 /// How `artuga detect` reads its images.

@@ -1,13 +1,15 @@
-//! What the commands share: reading inputs (text, cameras, boards, images, lengths), the
-//! per-input loop and JSON output.
+//! What the commands share: reading inputs (text, cameras, boards, images, lengths), the loop
+//! over input files (one error line per bad file, the exit code, a progress bar on a terminal)
+//! and `--json` output of the library's report types.
 
 use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
 use artuga::model::camera::Camera;
-use artuga::model::image::Gray8;
-use nalgebra::Isometry3;
-use std::path::Path;
+use serde::{Serialize, Serializer};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 
+/// Reads a text file; the error names the file.
 pub fn read_text(path: &Path) -> Result<String, Error> {
     std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: path.display().to_string(),
@@ -15,23 +17,37 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
     })
 }
 
+/// Reads a board description (`board.json` or `board.yaml` of `artuga make board`).
 pub fn read_board(path: &Path) -> Result<CircleBoard, Error> {
     artuga::designs::board::description::parse(&path.display().to_string(), &read_text(path)?)
 }
 
+/// Reads a camera file (OpenCV or ROS YAML); `field` is the flag that named it.
 pub fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
     artuga::formats::camera_file::parse(&path.display().to_string(), &read_text(path)?)
-        .map_err(|e| Error::invalid(field, e.to_string()))
+        .map_err(|source| Error::camera(field, source))
 }
 
-/// Reads an image, reporting a failure on stderr.
-pub fn read_image(path: &Path) -> Option<Gray8> {
-    match artuga::formats::image::read_gray(path) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            eprintln!("error: {e}");
-            None
-        }
+/// A camera file read once and parsed for each image's size (files without a size, such as
+/// OpenCV's ArUco tutorial cameras, take the image's).
+pub struct CameraFile {
+    name: String,
+    text: String,
+}
+
+impl CameraFile {
+    /// Reads the file.
+    pub fn read(path: &Path) -> Result<CameraFile, Error> {
+        Ok(CameraFile {
+            name: path.display().to_string(),
+            text: read_text(path)?,
+        })
+    }
+
+    /// The camera for `width × height` images (`--camera`'s error when it does not fit).
+    pub fn for_image(&self, width: u32, height: u32) -> Result<Camera, Error> {
+        artuga::formats::camera_file::parse_for_image(&self.name, &self.text, width, height)
+            .map_err(|source| Error::camera("camera", source))
     }
 }
 
@@ -53,18 +69,128 @@ pub fn length_m(text: &str) -> Result<f64, Error> {
     Ok(metres)
 }
 
-pub fn matrix_json(m: &Isometry3<f64>) -> serde_json::Value {
-    let h = m.to_homogeneous();
-    serde_json::json!(
-        (0..4)
-            .map(|r| (0..4).map(|c| h[(r, c)]).collect::<Vec<f64>>())
-            .collect::<Vec<_>>()
-    )
-}
-
 /// Lays a flag, when given, over a value.
 pub fn overlay<T: Clone>(value: &mut T, flag: &Option<T>) {
     if let Some(v) = flag {
         *value = v.clone();
     }
+}
+
+/// A report as pretty JSON, keys in alphabetical order (as every command's `--json` and report
+/// file has always written them).
+pub fn json_text(report: &impl Serialize) -> String {
+    let value = serde_json::to_value(report).expect("reports serialise to JSON");
+    serde_json::to_string_pretty(&value).expect("a JSON value prints")
+}
+
+/// Prints a report as pretty JSON on stdout ([`json_text`]).
+pub fn print_json(report: &impl Serialize) {
+    println!("{}", json_text(report));
+}
+
+/// A progress bar on stderr when it is a terminal, hidden otherwise (so logs and pipes stay
+/// clean); `unit` names what is counted ("images", "samples").
+pub fn progress_bar(what: &str, unit: &str) -> indicatif::ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(None, target);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{eta}} left"
+        ))
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// The kind of input files a command loops over, as its messages name them.
+pub struct Noun {
+    /// One of them, and the key of a failed entry's path (`image`, `cloud`).
+    pub one: &'static str,
+    /// The flag or argument that gives them (`images`, `clouds`).
+    pub field: &'static str,
+    /// What could not be done to any of them (`read`, `searched`).
+    pub verb: &'static str,
+}
+
+/// One input's entry in a command's report: its result, or `{"<noun>": path, "error": "…"}`.
+pub enum Entry<R> {
+    /// The input was read and processed.
+    Done(R),
+    /// The input could not be read or processed; the rest were still.
+    Failed {
+        /// The entry's key (`image`, `cloud`).
+        key: &'static str,
+        /// The input's path as given.
+        path: String,
+        /// The one-line error.
+        error: String,
+    },
+}
+
+impl<R: Serialize> Serialize for Entry<R> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        match self {
+            Entry::Done(report) => report.serialize(serializer),
+            Entry::Failed { key, path, error } => {
+                let mut map = serializer.serialize_map(Some(2))?;
+                map.serialize_entry(key, path)?;
+                map.serialize_entry("error", error)?;
+                map.end()
+            }
+        }
+    }
+}
+
+/// Runs a command over its input files: `read` each (its error is that file's: one line on
+/// stderr and a failed entry, and the loop goes on), then `process` it (its error stops the
+/// command). A single input's own error is the command's error (one line, no summary after
+/// it); when every input of several failed, the command fails naming them all.
+pub fn each_input<T, R>(
+    noun: &Noun,
+    paths: &[PathBuf],
+    mut read: impl FnMut(&Path) -> Result<T, Error>,
+    mut process: impl FnMut(&Path, T) -> Result<R, Error>,
+) -> Result<Vec<Entry<R>>, Error> {
+    let bar = progress_bar(noun.field, noun.field);
+    if paths.len() > 1 {
+        bar.set_length(paths.len() as u64);
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let mut entries = Vec::with_capacity(paths.len());
+    let mut failures = 0;
+    for path in paths {
+        match read(path) {
+            Ok(input) => entries.push(Entry::Done(process(path, input)?)),
+            Err(e) if paths.len() == 1 => return Err(e),
+            Err(e) => {
+                bar.suspend(|| eprintln!("error: {e}"));
+                failures += 1;
+                entries.push(Entry::Failed {
+                    key: noun.one,
+                    path: path.display().to_string(),
+                    error: e.to_string(),
+                });
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if failures == paths.len() {
+        return Err(Error::invalid(
+            noun.field,
+            format!(
+                "none of the {failures} {}(s) could be {}",
+                noun.one, noun.verb
+            ),
+        ));
+    }
+    Ok(entries)
 }

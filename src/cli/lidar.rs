@@ -1,9 +1,11 @@
 //! `artuga lidar detect`: the ArTuga in point clouds.
 
-use super::inputs::length_m;
+use super::inputs::{Noun, each_input, length_m, print_json};
 use artuga::error::Error;
+use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
+use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector};
 use clap::{Args, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `artuga lidar …`.
 #[derive(Debug, Subcommand)]
@@ -35,9 +37,8 @@ pub struct LidarDetectArgs {
     pub json: bool,
 }
 
+/// `artuga lidar detect`.
 pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
-    use artuga::sensing::lidar::{LidarConfig, LidarDetector};
-    use std::io::IsTerminal;
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
     let config = LidarConfig {
         side_m: length_m(&args.length)?,
@@ -46,97 +47,67 @@ pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
         ..LidarConfig::default()
     };
     let detector = LidarDetector::new(&dictionary, config)?;
-    let progress = args.clouds.len() > 1 && std::io::stderr().is_terminal();
-    let mut reports = Vec::new();
-    let mut failures = 0;
-    for (n, path) in args.clouds.iter().enumerate() {
-        if progress {
-            eprint!("\r[{}/{}] {}", n + 1, args.clouds.len(), path.display());
-        }
-        let name = path.display().to_string();
-        let result = artuga::formats::cloud::read(path)
-            .map_err(Error::from)
-            .and_then(|cloud| {
-                let start = std::time::Instant::now();
-                let found = detector.detect(&cloud).map_err(|e| Error::Invalid {
-                    field: name.clone(),
-                    message: e.to_string(),
+    let clouds = Noun {
+        one: "cloud",
+        field: "clouds",
+        verb: "searched",
+    };
+    let reports = each_input(
+        &clouds,
+        &args.clouds,
+        |path| {
+            let cloud = artuga::formats::cloud::read(path)?;
+            let start = std::time::Instant::now();
+            let found = detector
+                .detect(&cloud)
+                .map_err(|source| Error::LidarCloud {
+                    cloud: path.display().to_string(),
+                    source,
                 })?;
-                Ok((cloud, found, start.elapsed().as_secs_f64() * 1e3))
-            });
-        let (cloud, found, time_ms) = match result {
-            Ok(r) => r,
-            Err(e) if args.clouds.len() == 1 => return Err(e),
-            Err(e) => {
-                eprintln!("error: {e}");
-                failures += 1;
-                reports.push(serde_json::json!({"cloud": name, "error": e.to_string()}));
-                continue;
+            Ok((cloud, found, start.elapsed().as_secs_f64() * 1e3))
+        },
+        |path, (cloud, found, time_ms)| {
+            let points = cloud.returns().count();
+            if !args.json {
+                print_text(path, &found, points, time_ms);
             }
-        };
-        let points = cloud.returns().count();
-        if !args.json {
-            println!(
-                "{name}: {} marker(s) among {points} returns in {time_ms:.2} ms",
-                found.len()
-            );
-            for d in &found {
-                let id = d.id.map_or("unreadable".to_string(), |i| i.to_string());
-                println!(
-                    "  id {id} centre ({:.4}, {:.4}, {:.4}) m normal ({:.3}, {:.3}, {:.3}) {} points{}",
-                    d.centre.x,
-                    d.centre.y,
-                    d.centre.z,
-                    d.normal.x,
-                    d.normal.y,
-                    d.normal.z,
-                    d.points_on_marker,
-                    if d.sensor_from_marker.is_some() {
-                        ""
-                    } else {
-                        ", no square fit"
-                    }
-                );
-            }
-        }
-        reports.push(serde_json::json!({
-            "cloud": name,
-            "points": points,
-            "time_ms": time_ms,
-            "detections": found.iter().map(lidar_detection_json).collect::<Vec<_>>(),
-        }));
-    }
-    if progress {
-        eprintln!();
-    }
+            Ok(CloudReport {
+                cloud: path.display().to_string(),
+                points,
+                time_ms,
+                detections: found.iter().map(LidarDetectionReport::from).collect(),
+            })
+        },
+    )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports).expect("JSON"));
-    }
-    if failures == args.clouds.len() {
-        return Err(Error::invalid(
-            "clouds",
-            format!("none of the {failures} cloud(s) could be searched"),
-        ));
+        print_json(&reports);
     }
     Ok(())
 }
 
-fn lidar_detection_json(d: &artuga::sensing::lidar::LidarDetection) -> serde_json::Value {
-    let pose = d.sensor_from_marker.map(|p| {
-        let m = p.to_homogeneous();
-        (0..4)
-            .map(|r| (0..4).map(|c| m[(r, c)]).collect::<Vec<_>>())
-            .collect::<Vec<_>>()
-    });
-    serde_json::json!({
-        "id": d.id,
-        "hamming": d.hamming,
-        "centre": [d.centre.x, d.centre.y, d.centre.z],
-        "normal": [d.normal.x, d.normal.y, d.normal.z],
-        "pose": pose,
-        "points_on_marker": d.points_on_marker,
-        "bright_points": d.bright_points,
-        "agreement": d.agreement,
-        "centre_extremes": [d.centre_extremes.x, d.centre_extremes.y, d.centre_extremes.z],
-    })
+/// The text report of one cloud: a line for the cloud, one per marker.
+fn print_text(path: &Path, found: &[LidarDetection], points: usize, time_ms: f64) {
+    println!(
+        "{}: {} marker(s) among {points} returns in {time_ms:.2} ms",
+        path.display(),
+        found.len()
+    );
+    for d in found {
+        let id = d.id.map_or("unreadable".to_string(), |i| i.to_string());
+        println!(
+            "  id {id} centre ({:.4}, {:.4}, {:.4}) m normal ({:.3}, {:.3}, {:.3}) {} points{}",
+            d.centre.x,
+            d.centre.y,
+            d.centre.z,
+            d.normal.x,
+            d.normal.y,
+            d.normal.z,
+            d.points_on_marker,
+            if d.sensor_from_marker.is_some() {
+                ""
+            } else {
+                ", no square fit"
+            }
+        );
+    }
 }

@@ -62,21 +62,64 @@ pub enum Command {
     },
 }
 
+/// Why a command failed: the library's error, or the simulator's (which sits above the
+/// library's error, so it cannot be one of its variants).
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    /// Bad input or a failed write, from the library.
+    #[error(transparent)]
+    Artuga(#[from] Error),
+    /// A render could not be made: the camera or the scene is out of range.
+    #[error("{field}: {source}")]
+    Render {
+        /// The flag or file at fault (`camera`, `scene`).
+        field: &'static str,
+        /// What is wrong.
+        source: artuga::simulation::render::RenderError,
+    },
+}
+
+impl Failure {
+    /// The process exit code: 2 for bad input, 1 for a failure to write.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Artuga(e) => e.exit_code() as u8,
+            Failure::Render { .. } => 2,
+        }
+    }
+}
+
+/// The library's errors that a `?` in a command returning [`Failure`] meets directly.
+macro_rules! failure_from_library {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Failure {
+                Failure::Artuga(e.into())
+            }
+        }
+    )*};
+}
+failure_from_library!(
+    artuga::output::OutputError,
+    artuga::formats::cloud::CloudFileError,
+    artuga::formats::cloud::CloudWriteError
+);
+
 /// Runs one command.
-pub fn run(cli: Cli) -> Result<(), Error> {
-    match cli.command {
-        Command::Make(args) => make::run(*args),
-        Command::Dict { command } => dict::run(command),
-        Command::Detect(args) => detect::run(args),
-        Command::DetectBoard(args) => board::detect_board(args),
-        Command::Calibrate(args) => board::calibrate(args),
-        Command::Track(args) => track::run(args),
+pub fn run(cli: Cli) -> Result<(), Failure> {
+    Ok(match cli.command {
+        Command::Make(args) => make::run(*args)?,
+        Command::Dict { command } => dict::run(command)?,
+        Command::Detect(args) => detect::run(args)?,
+        Command::DetectBoard(args) => board::detect_board(args)?,
+        Command::Calibrate(args) => board::calibrate(args)?,
+        Command::Track(args) => track::run(args)?,
         Command::Lidar {
             command: lidar::LidarCommand::Detect(args),
-        } => lidar::run(args),
-        Command::Fuse(args) => fuse::run(args),
-        Command::Experiment { command } => experiment::run(command),
-        Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args),
-        Command::Render(args) => render::run(*args),
-    }
+        } => lidar::run(args)?,
+        Command::Fuse(args) => fuse::run(args)?,
+        Command::Experiment { command } => experiment::run(command)?,
+        Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args)?,
+        Command::Render(args) => render::run(*args)?,
+    })
 }

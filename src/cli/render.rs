@@ -1,9 +1,11 @@
 //! `artuga render`: synthetic visual, thermal and LiDAR data of a design, with its truth.
 
-use super::inputs::matrix_json;
+use super::Failure;
 use super::inputs::overlay;
+use super::inputs::read_camera;
 use artuga::designs::template as config;
 use artuga::error::Error;
+use artuga::model::transform::matrix_rows;
 use clap::Args;
 use nalgebra::Isometry3;
 use std::path::{Path, PathBuf};
@@ -163,7 +165,7 @@ fn design_from_manifest(
     Ok((kit, params))
 }
 
-pub fn run(args: RenderArgs) -> Result<(), Error> {
+pub fn run(args: RenderArgs) -> Result<(), Failure> {
     use artuga::model::camera::{Camera, CameraFromTarget};
     use artuga::model::target::Target;
     use artuga::simulation::render::{
@@ -191,19 +193,12 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             return Err(Error::invalid(
                 "modality",
                 format!("'{other}' is not a modality; allowed: visual, thermal, lidar"),
-            ));
+            )
+            .into());
         }
     };
     let camera = match &args.camera {
-        Some(path) => {
-            let name = path.display().to_string();
-            let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-                path: name.clone(),
-                source,
-            })?;
-            artuga::formats::camera_file::parse(&name, &text)
-                .map_err(|e| Error::invalid("camera", e.to_string()))?
-        }
+        Some(path) => read_camera("camera", path)?,
         None if thermal => Camera::thermal_preset(),
         None => Camera::visual_preset(),
     };
@@ -211,7 +206,8 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         return Err(Error::invalid(
             "distance",
             format!("{} m must be a positive distance in metres", args.distance),
-        ));
+        )
+        .into());
     }
     let pose = CameraFromTarget::frontal(args.x, args.y, args.distance).rotated_in_target(
         UnitQuaternion::from_euler_angles(
@@ -220,7 +216,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
             args.roll.to_radians(),
         ),
     );
-    let renderer = Renderer::new(camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
+    let renderer = Renderer::new(camera).map_err(|source| Failure::Render {
+        field: "camera",
+        source,
+    })?;
     let target: Box<dyn Target> = if kit {
         Box::new(KitTarget::new(&artuga::designs::artuga::Kit::new(&params)?))
     } else {
@@ -251,7 +250,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         }
         let (image, truth) = renderer
             .thermal(target.as_ref(), &pose, &scene, args.seed)
-            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+            .map_err(|source| Failure::Render {
+                field: "scene",
+                source,
+            })?;
         (image.to_png(), truth)
     } else {
         let mut scene = match &scene_text {
@@ -264,7 +266,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         overlay(&mut scene.clutter, &args.clutter);
         let (image, truth) = renderer
             .visual(target.as_ref(), &pose, &scene, args.seed)
-            .map_err(|e| Error::invalid("scene", e.to_string()))?;
+            .map_err(|source| Failure::Render {
+                field: "scene",
+                source,
+            })?;
         (image.to_png(), truth)
     };
     let truth_path = args.out.with_extension("truth.json");
@@ -283,7 +288,7 @@ fn render_lidar(
     args: &RenderArgs,
     kit: bool,
     params: &artuga::designs::artuga::ArtugaParams,
-) -> Result<(), Error> {
+) -> Result<(), Failure> {
     use artuga::formats::cloud::Encoding;
     use artuga::model::target::Target;
     use artuga::simulation::render::KitTarget;
@@ -295,16 +300,16 @@ fn render_lidar(
         return Err(Error::invalid(
             "distance",
             format!("{} m; allowed: above 0 and at most 200 m", args.distance),
-        ));
+        )
+        .into());
     }
     let encoding = match args.encoding.as_str() {
         "ascii" => Encoding::Ascii,
         "binary" => Encoding::Binary,
         other => {
-            return Err(Error::invalid(
-                "encoding",
-                format!("'{other}'; allowed: ascii, binary"),
-            ));
+            return Err(
+                Error::invalid("encoding", format!("'{other}'; allowed: ascii, binary")).into(),
+            );
         }
     };
     // The format is checked before any work (and again by the writer).
@@ -316,7 +321,8 @@ fn render_lidar(
             return Err(Error::invalid(
                 "half-fov-deg",
                 format!("{h}; allowed: above 0 and at most 90 degrees"),
-            ));
+            )
+            .into());
         }
         model = model.with_uniform_fov(h);
     }
@@ -351,15 +357,17 @@ fn render_lidar(
         ground_albedo: Some(args.ground_albedo),
     };
     let pose = looking_down(0.0, 0.0, depth_m + args.distance);
-    let frame = simulate(&model, &scene, &pose, args.seed)
-        .map_err(|e| Error::invalid("scene", e.to_string()))?;
+    let frame = simulate(&model, &scene, &pose, args.seed).map_err(|source| Failure::Render {
+        field: "scene",
+        source,
+    })?;
     let mut truth = frame.truth.to_json();
     truth["sensor"] = serde_json::json!({
         "model": "Ouster OS1-64",
         "columns": model.columns,
         "rate_hz": model.rate_hz,
         "frame": "sensor frame (x forward, y left, z up), metres; organised rows = beams",
-        "world_from_sensor": matrix_json(&pose),
+        "world_from_sensor": matrix_rows(&pose),
     });
     let truth_path = args.out.with_extension("truth.json");
     let bytes = artuga::formats::cloud::to_bytes(

@@ -20,6 +20,7 @@ use crate::model::camera::Camera;
 use crate::sensing::detect::Detection;
 use crate::sensing::pose::estimate_square;
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Vector3};
+use serde::Serialize;
 
 /// How the per-marker poses are combined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -300,6 +301,112 @@ pub fn track(
                     failed_sanity: false,
                 });
             }
+        }
+    }
+}
+
+/// One marker the tracker used, as `artuga track --json` reports it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UsedMarkerReport {
+    /// Its id.
+    pub id: usize,
+    /// The camera position its own pose gave (m, array frame g).
+    pub position: [f64; 3],
+    /// Its corners' RMS reprojection error under the final pose (px).
+    pub reprojection_rms_px: f64,
+}
+
+/// A marker the tracker dropped, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RejectedMarkerReport {
+    /// Its id.
+    pub id: usize,
+    /// Why it was dropped.
+    pub reason: String,
+}
+
+/// The camera's pose when the array was seen.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PoseInArrayReport {
+    /// M_{g,camera}'s rotation, row by row.
+    pub camera_rotation: [[f64; 3]; 3],
+    /// The markers used.
+    pub markers_used: Vec<UsedMarkerReport>,
+    /// The markers dropped.
+    pub markers_rejected: Vec<RejectedMarkerReport>,
+    /// RMS reprojection error of every used corner (px).
+    pub reprojection_rms_px: f64,
+    /// Whether the average method's sanity check rejected the image.
+    pub rejected_by_sanity_check: bool,
+    /// The position's covariance (m², joint method).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_covariance_m2: Option<[[f64; 3]; 3]>,
+}
+
+/// One image's entry in `artuga track --json` (`camera_position` null when no marker of the
+/// array was found).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackReport {
+    /// The image's path as given.
+    pub image: String,
+    /// Detection and tracking time (ms).
+    pub time_ms: f64,
+    /// The method.
+    pub method: Method,
+    /// The ids the detector found.
+    pub markers_detected: Vec<usize>,
+    /// The camera's position in the array frame g (m).
+    pub camera_position: Option<[f64; 3]>,
+    /// The rest of the pose, when there is one.
+    #[serde(flatten)]
+    pub pose: Option<PoseInArrayReport>,
+}
+
+fn rows3(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+impl TrackReport {
+    /// The report of one image: what was detected and what the tracker made of it.
+    pub fn new(
+        image: String,
+        time_ms: f64,
+        method: Method,
+        detected: &[Detection],
+        result: Option<&TrackResult>,
+    ) -> TrackReport {
+        TrackReport {
+            image,
+            time_ms,
+            method,
+            markers_detected: detected.iter().map(|d| d.id).collect(),
+            camera_position: result.map(|r| {
+                let p = r.camera_position();
+                [p.x, p.y, p.z]
+            }),
+            pose: result.map(|r| PoseInArrayReport {
+                camera_rotation: rows3(r.g_from_camera.rotation.to_rotation_matrix().matrix()),
+                markers_used: r
+                    .used
+                    .iter()
+                    .map(|u| UsedMarkerReport {
+                        id: u.id,
+                        position: [u.position.x, u.position.y, u.position.z],
+                        reprojection_rms_px: u.residual_px,
+                    })
+                    .collect(),
+                markers_rejected: r
+                    .rejected
+                    .iter()
+                    .map(|(id, why)| RejectedMarkerReport {
+                        id: *id,
+                        reason: why.clone(),
+                    })
+                    .collect(),
+                reprojection_rms_px: r.rms_px,
+                rejected_by_sanity_check: r.failed_sanity,
+                position_covariance_m2: r.position_covariance.as_ref().map(rows3),
+            }),
         }
     }
 }

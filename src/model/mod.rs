@@ -9,4 +9,5 @@ pub mod heat;
 pub mod image;
 pub mod marker;
 pub mod target;
+pub mod transform;
 pub mod units;

@@ -25,6 +25,7 @@
 
 pub mod extrinsic;
 pub mod homography;
+pub mod report;
 pub mod rigid;
 
 use crate::designs::board::CircleBoard;
@@ -671,4 +672,39 @@ pub fn coverage_png(views: &[Vec<Point2<f64>>], width: u32, height: u32) -> Vec<
         data,
     }
     .to_png()
+}
+
+/// The board's centres with the circles' perspective bias removed: through the camera and the
+/// board's pose when a camera is given, else through a homography fitted to the centres (two
+/// rounds). `None` when no pose or homography can be fitted.
+pub fn unbiased_centres(
+    board: &CircleBoard,
+    centres: &[Point2<f64>],
+    camera: Option<&Camera>,
+) -> Option<Vec<Point2<f64>>> {
+    let plane: Vec<Point2<f64>> = board
+        .object_points_m()
+        .iter()
+        .map(|p| Point2::new(p.x, p.y))
+        .collect();
+    let mut out = centres.to_vec();
+    match camera {
+        Some(camera) => {
+            let (pose, _) = extrinsic::board_pose(camera, board, centres)?;
+            let bias = perspective_bias(board, &|p| {
+                camera.project(&pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
+            });
+            for (o, b) in out.iter_mut().zip(bias) {
+                *o -= b;
+            }
+        }
+        None => {
+            for _ in 0..2 {
+                let h = homography::fit_homography(&plane, &out)?;
+                let bias = perspective_bias(board, &|p| homography::apply(&h, p));
+                out = centres.iter().zip(bias).map(|(c, b)| c - b).collect();
+            }
+        }
+    }
+    Some(out)
 }

@@ -282,6 +282,83 @@ pub fn parse_observations(
     Ok(out)
 }
 
+/// One pair of sensors fitted in marker mode: M_{a,b} (b's frame into a's) from the positions
+/// both saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairCalibration {
+    /// The first sensor's name (the frame the transform maps into).
+    pub a: String,
+    /// The second sensor's name.
+    pub b: String,
+    /// Marker positions both saw.
+    pub positions: usize,
+    /// The fit: its `b_from_a` is M_{a,b} here (the pairs are fitted as (b's view, a's view)).
+    pub fit: RigidFit,
+}
+
+/// Every pair of the sensors given, the first being the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorsCalibration {
+    /// The reference sensor (the first given).
+    pub reference: String,
+    /// Every pair (a, b) with a given before b; the reference's pairs give M_{ref,sensor}.
+    pub pairs: Vec<PairCalibration>,
+}
+
+/// Marker-mode extrinsics: each sensor's observations of the marker at the same positions, in
+/// the same order (`None` where it did not see it), and the marker side (m). Errors name the
+/// sensor: fewer than two sensors, different position counts, a pair with too few positions.
+pub fn calibrate_sensors(
+    sensors: &[(String, Vec<Option<Observed>>)],
+    side_m: f64,
+) -> Result<SensorsCalibration, Error> {
+    if sensors.len() < 2 {
+        return Err(Error::invalid(
+            "visual",
+            "marker mode needs the reports of at least two of --visual, --thermal, --lidar",
+        ));
+    }
+    let positions = sensors[0].1.len();
+    if let Some((name, obs)) = sensors.iter().find(|(_, o)| o.len() != positions) {
+        return Err(Error::invalid(
+            name,
+            format!(
+                "{} entries but the {} report has {positions}; give one entry per marker position, in the same order",
+                obs.len(),
+                sensors[0].0
+            ),
+        ));
+    }
+    let mut pairs = Vec::new();
+    for i in 0..sensors.len() {
+        for j in i + 1..sensors.len() {
+            let (a, b) = (&sensors[i], &sensors[j]);
+            // Fit M_{a,b} (b's frame into a's): pairs are (b's view, a's view).
+            let seen: Vec<(Observed, Observed)> =
+                a.1.iter()
+                    .zip(&b.1)
+                    .filter_map(|(p, q)| Some(((*q)?, (*p)?)))
+                    .collect();
+            let fit = fit_transform(&seen, side_m).map_err(|e| {
+                Error::invalid(
+                    format!("{}/{}", a.0, b.0),
+                    format!("{} positions seen by both: {e}", seen.len()),
+                )
+            })?;
+            pairs.push(PairCalibration {
+                a: a.0.clone(),
+                b: b.0.clone(),
+                positions: seen.len(),
+                fit,
+            });
+        }
+    }
+    Ok(SensorsCalibration {
+        reference: sensors[0].0.clone(),
+        pairs,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -181,6 +181,31 @@ impl Dictionary {
     }
 }
 
+/// Our dictionary name for a name written in a file of another tool: ours as it is, OpenCV's
+/// `DICT_…` names lower-cased without the prefix, the ArUco library's (`ARUCO_MIP_36h12`,
+/// `TAG36h11`, …) mapped to ours.
+///
+/// ```
+/// use artuga::model::dictionary::our_name;
+/// assert_eq!(our_name("DICT_4X4_50"), "4x4_50");
+/// assert_eq!(our_name("TAG36h11"), "apriltag_36h11");
+/// assert_eq!(our_name("5x5_100"), "5x5_100");
+/// ```
+pub fn our_name(name: &str) -> String {
+    match name {
+        "ARUCO" => "aruco_original".into(),
+        "ARUCO_MIP_36h12" => "aruco_mip_36h12".into(),
+        "TAG16h5" => "apriltag_16h5".into(),
+        "TAG25h9" => "apriltag_25h9".into(),
+        "TAG36h10" => "apriltag_36h10".into(),
+        "TAG36h11" => "apriltag_36h11".into(),
+        other => other
+            .strip_prefix("DICT_")
+            .unwrap_or(other)
+            .to_ascii_lowercase(),
+    }
+}
+
 /// Why [`resolve`] found no dictionary.
 #[derive(Debug, thiserror::Error)]
 pub enum ResolveError {

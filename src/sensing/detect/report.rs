@@ -1,38 +1,169 @@
-//! What `artuga detect` reports per image: the JSON objects, and pictures of the detections.
+//! What `artuga detect` reports per image: the report types its `--json` serialises, and
+//! pictures of the detections.
 
 use super::Detection;
+use super::DetectorConfig;
+use super::radiometric::{MarkerTemperatures, marker_temperatures};
+use crate::formats::radiometric::RadiometricScale;
 use crate::model::camera::Camera;
+use crate::model::dictionary::Dictionary;
 use crate::model::image::Gray8;
-use crate::sensing::pose::{PoseEstimate, PoseSolution};
+use crate::model::image::Gray16;
+use crate::sensing::pose::{PoseEstimate, PoseSolution, estimate_square};
 use nalgebra::{Point2, Point3};
+use serde::Serialize;
 
-fn solution_json(s: &PoseSolution) -> serde_json::Value {
-    let r = s.camera_from_marker.rvec();
-    let t = s.camera_from_marker.tvec();
-    serde_json::json!({
-        "rvec": [r.x, r.y, r.z],
-        "tvec": [t.x, t.y, t.z],
-        "reprojection_error_px": s.reprojection_error_px,
-    })
+/// One pose solution as `--json` reports it: OpenCV's `rvec`/`tvec` of M_{camera,marker}
+/// (metres) and the RMS reprojection error of the four corners.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SolutionReport {
+    /// Rotation vector (axis × angle, radians).
+    pub rvec: [f64; 3],
+    /// Translation (m).
+    pub tvec: [f64; 3],
+    /// RMS reprojection error of the corners (px).
+    pub reprojection_error_px: f64,
 }
 
-/// The JSON of one detection (`pose` is null without a camera and marker length).
-pub fn detection_json(d: &Detection, pose: Option<&PoseEstimate>) -> serde_json::Value {
-    let pose = pose.map(|p| {
-        let mut v = solution_json(&p.best);
-        v["alternative"] = p.alternative.as_ref().map_or(serde_json::Value::Null, solution_json);
-        v["ambiguity"] = serde_json::json!(p.ambiguity);
-        v["frame"] = serde_json::json!("M_{camera,marker}: OpenCV rvec/tvec, metres; marker frame x right, y up, z out of the face");
-        v
-    });
-    serde_json::json!({
-        "id": d.id,
-        "corners": d.corners.iter().map(|c| [c.x, c.y]).collect::<Vec<_>>(),
-        "hamming": d.hamming,
-        "confidence": d.confidence,
-        "inverted": d.inverted,
-        "pose": pose,
-    })
+impl From<&PoseSolution> for SolutionReport {
+    fn from(s: &PoseSolution) -> SolutionReport {
+        let (r, t) = (s.camera_from_marker.rvec(), s.camera_from_marker.tvec());
+        SolutionReport {
+            rvec: [r.x, r.y, r.z],
+            tvec: [t.x, t.y, t.z],
+            reprojection_error_px: s.reprojection_error_px,
+        }
+    }
+}
+
+/// The frame statement every reported pose carries.
+pub const POSE_FRAME: &str =
+    "M_{camera,marker}: OpenCV rvec/tvec, metres; marker frame x right, y up, z out of the face";
+
+/// A marker's pose: the better IPPE solution, the mirrored one and their ambiguity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PoseReport {
+    /// The solution with the smaller reprojection error.
+    #[serde(flatten)]
+    pub best: SolutionReport,
+    /// The mirrored solution, when there is one.
+    pub alternative: Option<SolutionReport>,
+    /// best error / alternative error (0..1; near 1 = ambiguous).
+    pub ambiguity: f64,
+    /// The frames and units ([`POSE_FRAME`]).
+    pub frame: &'static str,
+}
+
+impl From<&PoseEstimate> for PoseReport {
+    fn from(p: &PoseEstimate) -> PoseReport {
+        PoseReport {
+            best: (&p.best).into(),
+            alternative: p.alternative.as_ref().map(SolutionReport::from),
+            ambiguity: p.ambiguity,
+            frame: POSE_FRAME,
+        }
+    }
+}
+
+/// One detected marker as `artuga detect --json` reports it (`pose` is null without a camera
+/// and a marker length; `temperatures` only for radiometric frames).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DetectionReport {
+    /// Dictionary id.
+    pub id: usize,
+    /// Sub-pixel corners (px), OpenCV's order: top-left, top-right, bottom-right, bottom-left.
+    pub corners: Vec<[f64; 2]>,
+    /// Bits corrected.
+    pub hamming: u32,
+    /// The decoder's confidence (0..1).
+    pub confidence: f64,
+    /// Whether the marker was read light-on-dark.
+    pub inverted: bool,
+    /// The pose, with a camera and the marker's side.
+    pub pose: Option<PoseReport>,
+    /// The hot and cold cells' temperatures (radiometric frames).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperatures: Option<MarkerTemperatures>,
+}
+
+impl DetectionReport {
+    /// The report of `d`, with its pose when one was estimated.
+    pub fn new(d: &Detection, pose: Option<&PoseEstimate>) -> DetectionReport {
+        DetectionReport {
+            id: d.id,
+            corners: d.corners.iter().map(|c| [c.x, c.y]).collect(),
+            hamming: d.hamming,
+            confidence: d.confidence,
+            inverted: d.inverted,
+            pose: pose.map(PoseReport::from),
+            temperatures: None,
+        }
+    }
+}
+
+/// One image's entry in `artuga detect --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImageReport {
+    /// The image's path as given.
+    pub image: String,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// Detection (and pose) time (ms).
+    pub time_ms: f64,
+    /// The markers found.
+    pub detections: Vec<DetectionReport>,
+}
+
+/// A marker found in one image, with what the camera and a radiometric frame tell of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    /// The detection.
+    pub detection: Detection,
+    /// Its pose, given a camera and the marker's side.
+    pub pose: Option<PoseEstimate>,
+    /// Its hot and cold cells' temperatures, given the frame's radiometric counts.
+    pub temperatures: Option<MarkerTemperatures>,
+}
+
+impl Found {
+    /// The detection's report.
+    pub fn report(&self) -> DetectionReport {
+        DetectionReport {
+            temperatures: self.temperatures,
+            ..DetectionReport::new(&self.detection, self.pose.as_ref())
+        }
+    }
+}
+
+/// What `artuga detect` does to one image: the markers of `dictionary` ([`super::detect`]),
+/// each one's pose when a camera and the marker side (m) are given ([`estimate_square`]), and
+/// its temperatures when the frame's radiometric counts and scale are given
+/// ([`marker_temperatures`]).
+pub fn measure(
+    image: &Gray8,
+    dictionary: &Dictionary,
+    config: &DetectorConfig,
+    camera: Option<(&Camera, f64)>,
+    radiometric: Option<(&Gray16, &RadiometricScale)>,
+) -> Vec<Found> {
+    super::detect(image, dictionary, config)
+        .into_iter()
+        .map(|detection| Found {
+            temperatures: radiometric.and_then(|(counts, scale)| {
+                marker_temperatures(
+                    counts,
+                    scale,
+                    &detection,
+                    dictionary,
+                    config.decode.border_cells,
+                )
+            }),
+            pose: camera.and_then(|(c, side_m)| estimate_square(c, &detection.corners, side_m)),
+            detection,
+        })
+        .collect()
 }
 
 /// A 3 × 5 pixel font for the digits of ids.
@@ -104,19 +235,17 @@ impl Canvas {
 /// The image with each detection drawn: green outline, red dot on corner 0 (the printed
 /// top-left), the id in blue at the centre, and the pose axes (x red, y green, z blue, half a
 /// side long) when known. PNG bytes.
-pub fn draw(
-    image: &Gray8,
-    detections: &[(Detection, Option<PoseEstimate>)],
-    camera: Option<&Camera>,
-    side_m: f64,
-) -> Vec<u8> {
+pub fn draw(image: &Gray8, found: &[Found], camera: Option<&Camera>, side_m: f64) -> Vec<u8> {
     let mut canvas = Canvas {
         width: image.width as i64,
         height: image.height as i64,
         rgb: image.data.iter().flat_map(|&v| [v, v, v]).collect(),
     };
     let thick = ((image.width.max(image.height) / 600) as i64).max(1);
-    for (d, pose) in detections {
+    for Found {
+        detection: d, pose, ..
+    } in found
+    {
         for k in 0..4 {
             canvas.line(d.corners[k], d.corners[(k + 1) % 4], [0, 220, 0], thick);
         }

@@ -56,6 +56,7 @@
 
 mod detect;
 mod plane;
+pub mod report;
 mod square;
 
 use crate::formats::cloud::{CloudError, PointCloud};
