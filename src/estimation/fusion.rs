@@ -215,6 +215,241 @@ pub fn fuse(estimates: &[SensorEstimate; 3], weights: &Weights) -> Result<Option
     }))
 }
 
+/// One sensor's entry of `artuga fuse`'s input: the marker's position in the sensor's frame
+/// (null or absent: not detected) and M_{ref,sensor} (absent: the identity).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct SensorInput {
+    /// [x, y, z] (m).
+    #[serde(default)]
+    pub position: Option<[f64; 3]>,
+    /// A 4 × 4 rigid transform, row by row.
+    #[serde(default)]
+    pub ref_from_sensor: Option<[[f64; 4]; 4]>,
+}
+
+/// One fusion's input: an entry per sensor (an absent or null one did not detect the marker).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct FuseInput {
+    /// The visual camera's.
+    #[serde(default)]
+    pub visual: Option<SensorInput>,
+    /// The thermal camera's.
+    #[serde(default)]
+    pub thermal: Option<SensorInput>,
+    /// The LiDAR's.
+    #[serde(default)]
+    pub lidar: Option<SensorInput>,
+}
+
+/// What a bad entry of `fuse`'s input gets wrong, by field.
+fn input_problem(field: &str) -> &'static str {
+    match field {
+        "ref_from_sensor" => " must be a 4x4 matrix",
+        _ => " must be [x, y, z] (metres) or null",
+    }
+}
+
+impl FuseInput {
+    /// The estimates of the three sensors, in [`SENSORS`] order; `what` (`[0]`, `[3]`) names
+    /// the entry in errors.
+    pub fn estimates(&self, what: &str) -> Result<[SensorEstimate; 3], String> {
+        let none = SensorInput::default();
+        let entries = [&self.visual, &self.thermal, &self.lidar];
+        let mut out = Vec::with_capacity(3);
+        for (s, e) in SENSORS.iter().zip(entries) {
+            let e = e.as_ref().unwrap_or(&none);
+            if let Some(p) = e.position
+                && p.iter().any(|v| !v.is_finite())
+            {
+                return Err(format!("{what}.{s}.position{}", input_problem("position")));
+            }
+            let ref_from_sensor = match e.ref_from_sensor {
+                None => Isometry3::identity(),
+                Some(rows) => {
+                    let r = nalgebra::Matrix3::from_fn(|i, j| rows[i][j]);
+                    if ((r.transpose() * r) - nalgebra::Matrix3::identity()).norm() > 1e-6
+                        || r.determinant() < 0.0
+                    {
+                        return Err(format!(
+                            "{what}.{s}.ref_from_sensor: its rotation part is not a rotation"
+                        ));
+                    }
+                    Isometry3::from_parts(
+                        nalgebra::Translation3::new(rows[0][3], rows[1][3], rows[2][3]),
+                        nalgebra::UnitQuaternion::from_matrix(&r),
+                    )
+                }
+            };
+            out.push(SensorEstimate {
+                position: e.position.map(Point3::from),
+                ref_from_sensor,
+            });
+        }
+        Ok(out.try_into().expect("three sensors"))
+    }
+}
+
+/// Reads `artuga fuse`'s input file: one [`FuseInput`] object, or an array of them (`true`:
+/// it was one object). Errors name the file, the entry and the field (`input: in.json:
+/// [0].visual.position must be [x, y, z] (metres) or null`).
+pub fn parse_input(file: &str, text: &str) -> Result<(Vec<[SensorEstimate; 3]>, bool), Error> {
+    let bad = |m: String| Error::invalid("input", format!("{file}: {m}"));
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        bad(format!(
+            "not valid JSON (line {}, column {}): {e}",
+            e.line(),
+            e.column()
+        ))
+    })?;
+    let single = !value.is_array();
+    let items = match value {
+        serde_json::Value::Array(items) => items,
+        one => vec![one],
+    };
+    let mut out = Vec::with_capacity(items.len());
+    for (n, item) in items.into_iter().enumerate() {
+        let input: FuseInput = serde_path_to_error::deserialize(item).map_err(|e| {
+            let path = e.path().to_string();
+            let mut segments = path.split('.');
+            let (sensor, field) = (segments.next().unwrap_or(""), segments.next().unwrap_or(""));
+            let field = field.split('[').next().unwrap_or(field);
+            if SENSORS.contains(&sensor) && !field.is_empty() {
+                bad(format!("[{n}].{sensor}.{field}{}", input_problem(field)))
+            } else {
+                bad(format!("[{n}]: {}", e.into_inner()))
+            }
+        })?;
+        out.push(input.estimates(&format!("[{n}]")).map_err(bad)?);
+    }
+    Ok((out, single))
+}
+
+/// One sensor's weights (normalised over the sensors that contributed).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisWeights {
+    /// In the xOy plane.
+    pub xy: f64,
+    /// Along z.
+    pub z: f64,
+}
+
+/// One fusion's result as `artuga fuse` prints it (`position` null and no weights when no
+/// sensor detected the marker).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FusedReport {
+    /// X_F in the reference frame (m).
+    pub position: Option<[f64; 3]>,
+    /// The sensors that contributed.
+    pub contributed: Vec<&'static str>,
+    /// The weights used, by sensor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weights: Option<std::collections::BTreeMap<&'static str, AxisWeights>>,
+}
+
+impl From<Option<&Fused>> for FusedReport {
+    fn from(f: Option<&Fused>) -> FusedReport {
+        match f {
+            None => FusedReport {
+                position: None,
+                contributed: Vec::new(),
+                weights: None,
+            },
+            Some(f) => FusedReport {
+                position: Some([f.position.x, f.position.y, f.position.z]),
+                contributed: SENSORS
+                    .iter()
+                    .zip(f.contributed)
+                    .filter(|(_, c)| *c)
+                    .map(|(s, _)| *s)
+                    .collect(),
+                weights: Some(
+                    SENSORS
+                        .iter()
+                        .zip(f.weights)
+                        .map(|(s, (xy, z))| (*s, AxisWeights { xy, z }))
+                        .collect(),
+                ),
+            },
+        }
+    }
+}
+
+/// A weights file: eq. (3) or inverse variance from one characterisation per sensor, or eq. (3)
+/// per altitude band.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+struct WeightsFile {
+    /// `equation3` (default) or `inverse-variance`.
+    method: Option<String>,
+    /// One characterisation per sensor.
+    characterisation: Option<BySensor>,
+    /// Characterisations per altitude band.
+    by_altitude: Option<Vec<Band>>,
+}
+
+/// A characterisation per sensor (keys mean_xy, sd_xy, mean_z, sd_z; metres).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+struct BySensor {
+    visual: Characterisation,
+    thermal: Characterisation,
+    lidar: Characterisation,
+}
+
+/// One altitude band of a weights file.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+struct Band {
+    altitude_m: f64,
+    visual: Characterisation,
+    thermal: Characterisation,
+    lidar: Characterisation,
+}
+
+impl Weights {
+    /// `--weights`: `paper` (the published weights), `table1` (eq. 3 on the paper's Table 1),
+    /// or the text of a weights file named `path` (see [`Weights`]'s variants):
+    /// `{"method": "equation3" | "inverse-variance", "characterisation": {sensor: {mean_xy,
+    /// sd_xy, mean_z, sd_z}}}` or `{"by_altitude": [{"altitude_m", "visual", "thermal",
+    /// "lidar"}]}`.
+    pub fn parse_file(path: &str, text: &str) -> Result<Weights, Error> {
+        let bad = |m: String| Error::invalid("weights", format!("{path}: {m}"));
+        let mut de = serde_json::Deserializer::from_str(text);
+        let file: WeightsFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let at = e.path().to_string();
+            let inner = e.into_inner();
+            if inner.is_syntax() || inner.is_eof() {
+                bad(format!(
+                    "not valid JSON (line {}, column {}): {inner}",
+                    inner.line(),
+                    inner.column()
+                ))
+            } else {
+                bad(format!(
+                    "{at}: {inner} (keys mean_xy, sd_xy, mean_z, sd_z, metres)"
+                ))
+            }
+        })?;
+        let three = |c: BySensor| [c.visual, c.thermal, c.lidar];
+        if let Some(bands) = file.by_altitude {
+            let mut table: Vec<(f64, [Characterisation; 3])> = bands
+                .into_iter()
+                .map(|b| (b.altitude_m, [b.visual, b.thermal, b.lidar]))
+                .collect();
+            table.sort_by(|x, y| x.0.total_cmp(&y.0));
+            return Ok(Weights::ByAltitude(table));
+        }
+        let c = file
+            .characterisation
+            .map(three)
+            .ok_or_else(|| bad("needs \"characterisation\" or \"by_altitude\"".to_string()))?;
+        match file.method.as_deref().unwrap_or("equation3") {
+            "equation3" => Ok(Weights::Equation3(c)),
+            "inverse-variance" => Ok(Weights::InverseVariance(c)),
+            other => Err(bad(format!(
+                "method '{other}'; allowed: equation3, inverse-variance"
+            ))),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
