@@ -641,7 +641,7 @@ fn repo(rel: &str) -> String {
 }
 
 fn camera_yaml(camera: &artuga::model::camera::Camera) -> Vec<u8> {
-    artuga::formats::camera_file::to_opencv_yaml(&camera).into_bytes()
+    artuga::formats::camera_file::to_opencv_yaml(camera).into_bytes()
 }
 
 #[test]

@@ -294,8 +294,8 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         .unwrap_or_else(|| "camera".into());
     let report_bytes = format!("{}\n", json_text(&report)).into_bytes();
     let contents: [Vec<u8>; 4] = [
-        artuga::formats::camera_file::to_opencv_yaml(&c).into_bytes(),
-        artuga::formats::camera_file::to_ros_yaml(&c, &stem).into_bytes(),
+        artuga::formats::camera_file::to_opencv_yaml(c).into_bytes(),
+        artuga::formats::camera_file::to_ros_yaml(c, &stem).into_bytes(),
         report_bytes,
         calibrate::coverage_png(&views, width, height),
     ];

@@ -1,5 +1,6 @@
 //! `artuga dict list | show | generate`.
 
+use super::inputs::print_json;
 use artuga::error::Error;
 use clap::Subcommand;
 use std::path::PathBuf;
@@ -46,20 +47,17 @@ pub enum DictCommand {
     },
 }
 
+/// `artuga dict`.
 pub fn run(command: DictCommand) -> Result<(), Error> {
     use artuga::model::dictionary;
     match command {
         DictCommand::List { json } => {
-            let all = dictionary::builtin_all();
+            let all: Vec<_> = dictionary::builtin_all()
+                .iter()
+                .map(|d| d.summary())
+                .collect();
             if json {
-                let rows: Vec<_> = all
-                    .iter()
-                    .map(|d| {
-                        serde_json::json!({"name": d.name(), "bits": d.bits(), "codes": d.len(),
-                            "min_distance": d.min_distance(), "correctable_bits": d.correctable_bits()})
-                    })
-                    .collect();
-                println!("{}", serde_json::to_string_pretty(&rows).expect("JSON"));
+                print_json(&all);
             } else {
                 println!(
                     "{:<18} {:>4} {:>6} {:>13} {:>12}",
@@ -68,21 +66,16 @@ pub fn run(command: DictCommand) -> Result<(), Error> {
                 for d in all {
                     println!(
                         "{:<18} {:>4} {:>6} {:>13} {:>12}",
-                        d.name(),
-                        d.bits(),
-                        d.len(),
-                        d.min_distance(),
-                        d.correctable_bits()
+                        d.name, d.bits, d.codes, d.min_distance, d.correctable_bits
                     );
                 }
             }
         }
         DictCommand::Show { dict, id, json } => {
-            let d = artuga::model::dictionary::resolve(&dict)?;
-            let bits = d.bits();
+            let d = dictionary::resolve(&dict)?;
             match id {
                 Some(id) => {
-                    let code = d.code(id).ok_or_else(|| {
+                    let grid = d.code_grid(id).ok_or_else(|| {
                         Error::invalid(
                             "id",
                             format!(
@@ -92,46 +85,35 @@ pub fn run(command: DictCommand) -> Result<(), Error> {
                             ),
                         )
                     })?;
-                    let rows: Vec<String> = (0..bits)
-                        .map(|r| {
-                            (0..bits)
-                                .map(|c| if code.cell(bits, r, c) { '1' } else { '0' })
-                                .collect()
-                        })
-                        .collect();
                     if json {
-                        let v = serde_json::json!({"dictionary": d.name(), "id": id, "bits": bits, "rows": rows});
-                        println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+                        print_json(&grid);
                     } else {
                         println!(
                             "{} id {}: {}x{} bits, row-major from the top-left, 1 = white (border not shown)",
-                            d.name(),
-                            id,
-                            bits,
-                            bits
+                            grid.dictionary, id, grid.bits, grid.bits
                         );
-                        for row in rows {
+                        for row in grid.rows {
                             let spaced: Vec<String> = row.chars().map(String::from).collect();
                             println!("{}", spaced.join(" "));
                         }
                     }
                 }
                 None => {
-                    let codes: Vec<String> =
-                        d.codes().iter().map(|c| c.to_bit_string(bits)).collect();
+                    let list = d.code_list();
                     if json {
-                        let v = serde_json::json!({"name": d.name(), "bits": bits, "min_distance": d.min_distance(), "codes": codes});
-                        println!("{}", serde_json::to_string(&v).expect("JSON"));
+                        // One line: a dictionary of thousands of codes stays greppable.
+                        let value = serde_json::to_value(&list).expect("JSON");
+                        println!("{value}");
                     } else {
                         println!(
                             "# {}: {} codes of {}x{} bits, minimum distance {}",
-                            d.name(),
-                            d.len(),
-                            bits,
-                            bits,
-                            d.min_distance()
+                            list.name,
+                            list.codes.len(),
+                            list.bits,
+                            list.bits,
+                            list.min_distance
                         );
-                        for (i, c) in codes.iter().enumerate() {
+                        for (i, c) in list.codes.iter().enumerate() {
                             println!("{i:>5} {c}");
                         }
                     }

@@ -1,6 +1,6 @@
 //! `artuga experiment array | cage | altitude`: the papers' experiments in simulation.
 
-use super::inputs::read_camera;
+use super::inputs::{progress_bar, read_camera};
 use artuga::error::Error;
 use clap::Subcommand;
 use std::path::PathBuf;
@@ -72,7 +72,6 @@ pub enum ExperimentCommand {
 /// `artuga experiment …`.
 pub fn run(command: ExperimentCommand) -> Result<(), Error> {
     use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
-    use std::io::IsTerminal;
     let ExperimentCommand::Array {
         images,
         camera,
@@ -93,31 +92,16 @@ pub fn run(command: ExperimentCommand) -> Result<(), Error> {
     }
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
     artuga::output::check_target(&dir, force)?;
-    let terminal = std::io::stderr().is_terminal();
-    let results = array(&config, &mut |done, total| {
-        if terminal {
-            eprint!("\r[{done}/{total}] positions");
-        }
-    })?;
-    if terminal {
-        eprintln!();
-    }
+    let results = array(&config, &mut progress("array", "positions"))?;
     let md = markdown(&results, &config);
     let json = serde_json::to_vec_pretty(&results).expect("JSON");
     let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
     write_experiment(&dir, force, &md, json, "boxplot.svg", svg)
 }
 
-/// A progress bar on stderr when it is a terminal (hidden otherwise, so logs stay clean).
-fn progress_bar(what: &'static str) -> impl FnMut(usize, usize) {
-    let bar =
-        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples, {eta} left")
-            .expect("template")
-            .progress_chars("=> "),
-    );
-    bar.set_message(what);
+/// A progress callback of the experiments, drawn as [`progress_bar`] (hidden off a terminal).
+fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
+    let bar = progress_bar(what, unit);
     move |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -129,7 +113,6 @@ fn progress_bar(what: &'static str) -> impl FnMut(usize, usize) {
 
 /// `artuga experiment cage | altitude`.
 fn triops(command: ExperimentCommand) -> Result<(), Error> {
-    use ExperimentCommand;
     use artuga::simulation::experiment::triops;
     let (dir, force, md, json, svg) = match command {
         ExperimentCommand::Cage {
@@ -153,7 +136,7 @@ fn triops(command: ExperimentCommand) -> Result<(), Error> {
             };
             let dir = out.unwrap_or_else(|| "out/experiment-cage".into());
             artuga::output::check_target(&dir, force)?;
-            let result = triops::cage(&config, &mut progress_bar("cage"))?;
+            let result = triops::cage(&config, &mut progress("cage", "samples"))?;
             let md = triops::cage_markdown(&result, &config);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
             let svg = artuga::output::export::svg::to_svg(&triops::cage_plot(&result));
@@ -178,7 +161,7 @@ fn triops(command: ExperimentCommand) -> Result<(), Error> {
             }
             let dir = out.unwrap_or_else(|| "out/experiment-altitude".into());
             artuga::output::check_target(&dir, force)?;
-            let result = triops::altitude(&config, &mut progress_bar("altitude"))?;
+            let result = triops::altitude(&config, &mut progress("altitude", "samples"))?;
             let md = triops::altitude_markdown(&result);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
             let svg = artuga::output::export::svg::to_svg(&triops::altitude_plot(&result));

@@ -107,7 +107,7 @@ failure_from_library!(
 
 /// Runs one command.
 pub fn run(cli: Cli) -> Result<(), Failure> {
-    Ok(match cli.command {
+    match cli.command {
         Command::Make(args) => make::run(*args)?,
         Command::Dict { command } => dict::run(command)?,
         Command::Detect(args) => detect::run(args)?,
@@ -121,5 +121,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Experiment { command } => experiment::run(command)?,
         Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args)?,
         Command::Render(args) => render::run(*args)?,
-    })
+    }
+    Ok(())
 }

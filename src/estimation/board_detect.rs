@@ -136,7 +136,7 @@ pub fn detect_board(
 const GLOBAL_LEVELS: usize = 8;
 
 /// The dark blobs of `image` (dark discs on light): the blobs of the local threshold and of
-/// [`GLOBAL_LEVELS`] global thresholds between the 5th and 95th percentiles, grouped by
+/// `GLOBAL_LEVELS` global thresholds between the 5th and 95th percentiles, grouped by
 /// position; each group is represented by its member of median area, so a disc merged with a
 /// dark neighbour at one level is taken from the levels where it stands alone.
 pub fn blobs(image: &Gray8, count: usize, config: &BoardDetectorConfig) -> Vec<Blob> {

@@ -5,7 +5,7 @@
 //! characterisation data by eq. (3), w_ij = 1 / |ε̄_ij + σ_ij| (mean error and standard deviation
 //! of the sensor on that axis), normalised per axis to sum 1; or the paper's published weights
 //! ([`Weights::paper`]); or — beyond the paper — a table of ε̄, σ per altitude band, linearly
-//! interpolated at the estimate's altitude ([`Weights::by_altitude`]), or inverse variance
+//! interpolated at the estimate's altitude ([`Weights::ByAltitude`]), or inverse variance
 //! (w = 1/σ²). Positions given in different sensor frames are first brought into one reference
 //! frame through each sensor's extrinsic M_ref,sensor.
 //!

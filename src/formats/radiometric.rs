@@ -1,4 +1,4 @@
-//! Radiometric thermal images: 16-bit counts linear in scene temperature, T [K] =
+//! Radiometric thermal images: 16-bit counts linear in scene temperature, T \[K\] =
 //! counts × `kelvin_per_count` + `offset_k`, and their stretch to 8 bits for the detector.
 //!
 //! **Presets** (`--radiometric NAME`):
@@ -35,7 +35,7 @@ pub struct ScaleError {
     pub allowed: String,
 }
 
-/// A linear radiometric scale: T [K] = counts × `kelvin_per_count` + `offset_k`.
+/// A linear radiometric scale: T \[K\] = counts × `kelvin_per_count` + `offset_k`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadiometricScale {
     /// Kelvin per count (positive).

@@ -28,10 +28,10 @@ pub const ALUMINIUM_CONDUCTIVITY: f64 = 167.0;
 pub const TAPE_CONDUCTIVITY: f64 = 0.2;
 /// Thermal diffusivity of cork (m²/s; ~9 × 10⁻⁸ in SENSORS.md).
 pub const CORK_DIFFUSIVITY: f64 = 9e-8;
-/// The thicknesses [`ThermalScene::for_kit`] assumes for the aluminium and the tape (mm), which
-/// a [`KitTarget`] does not carry: the kit's defaults (6 mm, 0.2 mm).
+/// The thicknesses [`ThermalScene::for_kit`](crate::simulation::render::thermal::ThermalScene::for_kit) assumes for the aluminium and the tape (mm), which
+/// a [`KitTarget`](crate::simulation::render::KitTarget) does not carry: the kit's defaults (6 mm, 0.2 mm).
 pub const DEFAULT_ALUMINIUM_TAPE_MM: (f64, f64) = (6.0, 0.2);
-/// Radiometric counts per kelvin of [`ThermalOutput::Radiometric16`].
+/// Radiometric counts per kelvin of [`ThermalOutput::Radiometric16`](crate::simulation::render::thermal::ThermalOutput::Radiometric16).
 pub const COUNTS_PER_KELVIN: f64 = 100.0;
 
 /// Steady-state temperature (°C) of the top of a cork layer `cork_thickness_mm` thick on a bed

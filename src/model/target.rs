@@ -170,7 +170,7 @@ fn marker_cell_surface(marker: &Marker, row: i64, col: i64) -> Surface {
     }
 }
 
-/// A target placed in a multi-target scene ([`Renderer::visual_planes`]).
+/// A target placed in a multi-target scene ([`Renderer::visual_planes`](crate::simulation::render::Renderer::visual_planes)).
 pub struct Placed<'a> {
     /// The target.
     pub target: &'a dyn Target,

@@ -83,7 +83,7 @@ pub struct VisibilityMap {
     pub elevations_deg: Vec<f64>,
     /// Azimuths (degrees).
     pub azimuths_deg: Vec<f64>,
-    /// counts[r][β][ψ].
+    /// `counts[r][β][ψ]`.
     pub counts: Vec<Vec<Vec<usize>>>,
     /// Per marker, the number of viewpoints that see it.
     pub seen_by: Vec<usize>,

@@ -12,7 +12,7 @@
 //!   (the beam index) are optional fields: a cloud either has them for every point or not at
 //!   all, and the detector never needs them (solid-state scanners have no rings).
 //!
-//! Files: [`read`] and [`write`] choose the format by extension — `.pcd` ([`pcd`], PCL's
+//! Files: [`read()`] and [`write()`] choose the format by extension — `.pcd` ([`pcd`], PCL's
 //! format), `.ply` ([`ply`]), `.csv` ([`csv`]); every reader checks the cloud with
 //! [`PointCloud::validate`] and returns a one-line [`CloudFileError`].
 

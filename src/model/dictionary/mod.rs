@@ -8,7 +8,7 @@
 //!
 //! The 22 OpenCV predefined dictionaries are embedded from `dictionaries/*.txt` (produced by
 //! `scripts/export_dictionaries.py` from OpenCV's own tables) and parsed by the one parser in
-//! [`format`], which also reads users' files of the same format and OpenCV's dictionary YAML.
+//! [`format`](mod@format), which also reads users' files of the same format and OpenCV's dictionary YAML.
 
 mod builtin;
 pub mod format;
@@ -178,6 +178,92 @@ impl Dictionary {
     /// A lookup that decodes observed codes back to ids (all rotations, error correction).
     pub fn lookup(&self) -> Lookup {
         Lookup::new(self)
+    }
+}
+
+/// A dictionary's figures, as `artuga dict list --json` prints them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Its name.
+    pub name: String,
+    /// Bits per side.
+    pub bits: usize,
+    /// Number of codes.
+    pub codes: usize,
+    /// Minimum Hamming distance, rotations included.
+    pub min_distance: u32,
+    /// Bit errors every code survives.
+    pub correctable_bits: u32,
+}
+
+/// One code's bit grid, as `artuga dict show D ID --json` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CodeGrid {
+    /// The dictionary's name.
+    pub dictionary: String,
+    /// The id.
+    pub id: usize,
+    /// Bits per side.
+    pub bits: usize,
+    /// The rows from the top, each a string of `0` (black) and `1` (white).
+    pub rows: Vec<String>,
+}
+
+/// Every code of a dictionary, as `artuga dict show D --json` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CodeList {
+    /// Its name.
+    pub name: String,
+    /// Bits per side.
+    pub bits: usize,
+    /// Minimum Hamming distance, rotations included.
+    pub min_distance: u32,
+    /// Each code as a bit string, row-major from the top-left, id 0 first.
+    pub codes: Vec<String>,
+}
+
+impl Dictionary {
+    /// Its figures.
+    pub fn summary(&self) -> Summary {
+        Summary {
+            name: self.name().to_string(),
+            bits: self.bits(),
+            codes: self.len(),
+            min_distance: self.min_distance(),
+            correctable_bits: self.correctable_bits(),
+        }
+    }
+
+    /// The bit grid of `id`, or `None` when the dictionary has no such id.
+    pub fn code_grid(&self, id: usize) -> Option<CodeGrid> {
+        let code = self.code(id)?;
+        let bits = self.bits();
+        Some(CodeGrid {
+            dictionary: self.name().to_string(),
+            id,
+            bits,
+            rows: (0..bits)
+                .map(|r| {
+                    (0..bits)
+                        .map(|c| if code.cell(bits, r, c) { '1' } else { '0' })
+                        .collect()
+                })
+                .collect(),
+        })
+    }
+
+    /// Every code as a bit string.
+    pub fn code_list(&self) -> CodeList {
+        CodeList {
+            name: self.name().to_string(),
+            bits: self.bits(),
+            min_distance: self.min_distance(),
+            codes: self
+                .codes()
+                .iter()
+                .map(|c| c.to_bit_string(self.bits()))
+                .collect(),
+        }
     }
 }
 

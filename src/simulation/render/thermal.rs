@@ -4,18 +4,18 @@
 //!
 //! **Model** (constants from `SENSORS.md`, "Thermal appearance of the ArTuga stack"):
 //! 1. *Temperatures* ([`predict`], steady state, one-dimensional conduction through each layer
-//!    in series with convection to the air, h = [`CONVECTION_COEFFICIENT`]; a layer of
+//!    in series with convection to the air, h = [`CONVECTION_COEFFICIENT`](crate::model::heat::CONVECTION_COEFFICIENT); a layer of
 //!    conductance G = k/L rises by G / (G + h) of the bed's rise above ambient):
-//!    - cork (k = [`CORK_CONDUCTIVITY`]): [`cork_surface_c`]; 53 % of the rise for 3 mm, 36 %
+//!    - cork (k = [`CORK_CONDUCTIVITY`](crate::model::heat::CORK_CONDUCTIVITY)): [`cork_surface_c`](crate::model::heat::cork_surface_c); 53 % of the rise for 3 mm, 36 %
 //!      for 6 mm (contrast grows with thickness, as SENSORS.md says);
-//!    - aluminium (k = [`ALUMINIUM_CONDUCTIVITY`]) under the tape
-//!      (k = [`TAPE_CONDUCTIVITY`]): 6 mm of aluminium conducts 27 800 W/m²K, so its top is
+//!    - aluminium (k = [`ALUMINIUM_CONDUCTIVITY`](crate::model::heat::ALUMINIUM_CONDUCTIVITY)) under the tape
+//!      (k = [`TAPE_CONDUCTIVITY`](crate::model::heat::TAPE_CONDUCTIVITY)): 6 mm of aluminium conducts 27 800 W/m²K, so its top is
 //!      only 0.03 K below the bed at a 70 K rise — negligible next to the tape's own drop
 //!      (0.2 mm of polymer: 1000 W/m²K, 0.8 K) — both are modelled;
 //!    - what the camera reads (calibrated for emissivity 1): a grey body of emissivity ε
 //!      reflecting surroundings at ambient, T_app⁴ = ε T⁴ + (1 − ε) T_amb⁴ (kelvin): tape and
-//!      the cork's black paint ε = [`TAPE_EMISSIVITY`], [`PAINT_EMISSIVITY`]; bare aluminium
-//!      ε = [`ALUMINIUM_EMISSIVITY`] reads near ambient.
+//!      the cork's black paint ε = [`TAPE_EMISSIVITY`](crate::model::heat::TAPE_EMISSIVITY), [`PAINT_EMISSIVITY`](crate::model::heat::PAINT_EMISSIVITY); bare aluminium
+//!      ε = [`ALUMINIUM_EMISSIVITY`](crate::model::heat::ALUMINIUM_EMISSIVITY) reads near ambient.
 //!
 //!    The background reads `ambient-c`. A printed marker is treated as an ideally heated
 //!    print: paper white hot, ink cold. [`ThermalScene::for_kit`] and
@@ -27,7 +27,7 @@
 //!    (ignoring foreshortening) for tilted ones. Combined with the optics' `blur-sigma-px` in
 //!    quadrature, capped at 50 px.
 //! 3. *Time to steady state* ([`ThermalPrediction::settle_s`]): cork's diffusivity
-//!    ([`CORK_DIFFUSIVITY`]) makes L²/α ≈ 400 s for 6 mm (SENSORS.md); the slowest mode of a
+//!    ([`CORK_DIFFUSIVITY`](crate::model::heat::CORK_DIFFUSIVITY)) makes L²/α ≈ 400 s for 6 mm (SENSORS.md); the slowest mode of a
 //!    slab held at the bed below and cooled by h above decays with τ = L² / (α λ₁²),
 //!    λ₁ cot λ₁ = −Bi, Bi = hL/k, and the surface is within 5 % of steady state after 3 τ
 //!    (≈ 4 min for 6 mm, ≈ 1.2 min for 3 mm).
@@ -97,7 +97,7 @@ pub struct ThermalScene {
     /// Taped aluminium (and paper white) as read, °C. Default 86.5 ([`predict`] of the
     /// paper's kit: tape at 89.1 °C, emissivity 0.95). Allowed −100..=1000.
     pub hot_c: f64,
-    /// Painted cork (and ink) as read, °C. Default 43.9 ([`cork_surface_c`] of 90 °C, 20 °C,
+    /// Painted cork (and ink) as read, °C. Default 43.9 ([`cork_surface_c`](crate::model::heat::cork_surface_c) of 90 °C, 20 °C,
     /// 6 mm = 45.0 °C, emissivity 0.95). Allowed −100..=1000.
     pub cold_c: f64,
     /// Bare aluminium as read, °C. Default 24.8 (emissivity 0.05). Allowed −100..=1000.
