@@ -5,7 +5,7 @@ temperatures as our PNG, and OpenCV's COLORMAP_JET is our `jet` table (within 1 
 channel), so a frame coloured by cv2.applyColorMap reads with `artuga detect --palette jet`.
 
 The renders come from `artuga render --kit --modality thermal` (the ArTuga paper's kit: 6 mm cork
-and aluminium, 0.2 mm tape, 90 C bed, 20 C air; see src/render/thermal.rs for the model).
+and aluminium, 0.2 mm tape, 90 C bed, 20 C air; see src/model/heat.rs and src/simulation/render/thermal.rs for the model).
 """
 
 from __future__ import annotations
