@@ -1,5 +1,6 @@
 //! `artuga experiment array | cage | altitude`: the papers' experiments in simulation.
 
+use super::Failure;
 use super::inputs::{progress_bar, read_camera};
 use artuga::error::Error;
 use clap::Subcommand;
@@ -70,7 +71,7 @@ pub enum ExperimentCommand {
 }
 
 /// `artuga experiment …`.
-pub fn run(command: ExperimentCommand) -> Result<(), Error> {
+pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
     use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
     let ExperimentCommand::Array {
         images,
@@ -96,7 +97,14 @@ pub fn run(command: ExperimentCommand) -> Result<(), Error> {
     let md = markdown(&results, &config);
     let json = serde_json::to_vec_pretty(&results).expect("JSON");
     let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
-    write_experiment(&dir, force, &md, json, "boxplot.svg", svg)
+    Ok(write_experiment(
+        &dir,
+        force,
+        &md,
+        json,
+        "boxplot.svg",
+        svg,
+    )?)
 }
 
 /// A progress callback of the experiments, drawn as [`progress_bar`] (hidden off a terminal).
@@ -112,7 +120,7 @@ fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
 }
 
 /// `artuga experiment cage | altitude`.
-fn triops(command: ExperimentCommand) -> Result<(), Error> {
+fn triops(command: ExperimentCommand) -> Result<(), Failure> {
     use artuga::simulation::experiment::triops;
     let (dir, force, md, json, svg) = match command {
         ExperimentCommand::Cage {
@@ -126,7 +134,8 @@ fn triops(command: ExperimentCommand) -> Result<(), Error> {
                 return Err(Error::invalid(
                     "altitude",
                     format!("{altitude} m; allowed: 0.5..=20 m"),
-                ));
+                )
+                .into());
             }
             let config = triops::CageConfig {
                 samples,
@@ -171,7 +180,7 @@ fn triops(command: ExperimentCommand) -> Result<(), Error> {
             unreachable!("the array experiment is handled by board_commands")
         }
     };
-    write_experiment(&dir, force, &md, json, "plot.svg", svg)
+    Ok(write_experiment(&dir, force, &md, json, "plot.svg", svg)?)
 }
 
 /// Writes an experiment's report into `dir` (`results.md`, `results.json` and the plot as

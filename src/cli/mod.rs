@@ -12,7 +12,6 @@ pub mod make;
 pub mod render;
 pub mod track;
 
-use artuga::error::Error;
 use clap::{Parser, Subcommand};
 
 /// artuga: design fiducial markers, write the files to fabricate them, detect them back.
@@ -62,48 +61,9 @@ pub enum Command {
     },
 }
 
-/// Why a command failed: the library's error, or the simulator's (which sits above the
-/// library's error, so it cannot be one of its variants).
-#[derive(Debug, thiserror::Error)]
-pub enum Failure {
-    /// Bad input or a failed write, from the library.
-    #[error(transparent)]
-    Artuga(#[from] Error),
-    /// A render could not be made: the camera or the scene is out of range.
-    #[error("{field}: {source}")]
-    Render {
-        /// The flag or file at fault (`camera`, `scene`).
-        field: &'static str,
-        /// What is wrong.
-        source: artuga::simulation::render::RenderError,
-    },
-}
-
-impl Failure {
-    /// The process exit code: 2 for bad input, 1 for a failure to write.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            Failure::Artuga(e) => e.exit_code() as u8,
-            Failure::Render { .. } => 2,
-        }
-    }
-}
-
-/// The library's errors that a `?` in a command returning [`Failure`] meets directly.
-macro_rules! failure_from_library {
-    ($($t:ty),*) => {$(
-        impl From<$t> for Failure {
-            fn from(e: $t) -> Failure {
-                Failure::Artuga(e.into())
-            }
-        }
-    )*};
-}
-failure_from_library!(
-    artuga::output::OutputError,
-    artuga::formats::cloud::CloudFileError,
-    artuga::formats::cloud::CloudWriteError
-);
+/// Why a command failed: the library's error, or the simulator's (a camera or scene the
+/// renderers refuse), with the exit code each gives.
+pub type Failure = artuga::simulation::SimulationError;
 
 /// Runs one command.
 pub fn run(cli: Cli) -> Result<(), Failure> {

@@ -216,10 +216,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             args.roll.to_radians(),
         ),
     );
-    let renderer = Renderer::new(camera).map_err(|source| Failure::Render {
-        field: "camera",
-        source,
-    })?;
+    let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
     let target: Box<dyn Target> = if kit {
         Box::new(KitTarget::new(&artuga::designs::artuga::Kit::new(&params)?))
     } else {
@@ -250,10 +247,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
         let (image, truth) = renderer
             .thermal(target.as_ref(), &pose, &scene, args.seed)
-            .map_err(|source| Failure::Render {
-                field: "scene",
-                source,
-            })?;
+            .map_err(Failure::render("scene"))?;
         (image.to_png(), truth)
     } else {
         let mut scene = match &scene_text {
@@ -266,10 +260,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         overlay(&mut scene.clutter, &args.clutter);
         let (image, truth) = renderer
             .visual(target.as_ref(), &pose, &scene, args.seed)
-            .map_err(|source| Failure::Render {
-                field: "scene",
-                source,
-            })?;
+            .map_err(Failure::render("scene"))?;
         (image.to_png(), truth)
     };
     let truth_path = args.out.with_extension("truth.json");
@@ -357,10 +348,7 @@ fn render_lidar(
         ground_albedo: Some(args.ground_albedo),
     };
     let pose = looking_down(0.0, 0.0, depth_m + args.distance);
-    let frame = simulate(&model, &scene, &pose, args.seed).map_err(|source| Failure::Render {
-        field: "scene",
-        source,
-    })?;
+    let frame = simulate(&model, &scene, &pose, args.seed).map_err(Failure::render("scene"))?;
     let mut truth = frame.truth.to_json();
     truth["sensor"] = serde_json::json!({
         "model": "Ouster OS1-64",

@@ -21,6 +21,7 @@ use crate::model::camera::Camera;
 use crate::model::geometry::Point;
 use crate::output::drawing::{Drawing, Item, Role};
 use crate::sensing::detect::{DetectorConfig, detect};
+use crate::simulation::SimulationError;
 use crate::simulation::render::{Renderer, VisualScene};
 use nalgebra::Point3;
 
@@ -136,7 +137,7 @@ pub struct GroupResult {
 pub fn array(
     config: &ArrayExperiment,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<Vec<GroupResult>, Error> {
+) -> Result<Vec<GroupResult>, SimulationError> {
     if config.images == 0 || config.images > 10_000 {
         return Err(Error::invalid(
             "images",
@@ -144,7 +145,8 @@ pub fn array(
                 "{} is out of range; allowed 1..=10000 per position",
                 config.images
             ),
-        ));
+        )
+        .into());
     }
     let array = MarkerArray::new(&ArraySpec::default())?;
     let map = files::parse_map(
@@ -153,8 +155,7 @@ pub fn array(
     )?
     .0;
     let dictionary = crate::model::dictionary::builtin("4x4_50").expect("built in");
-    let renderer =
-        Renderer::new(config.camera).map_err(|e| Error::invalid("camera", e.to_string()))?;
+    let renderer = Renderer::new(config.camera).map_err(SimulationError::render("camera"))?;
     let scene = VisualScene {
         white_reflectance: 0.9,
         black_reflectance: 0.045,
@@ -218,7 +219,7 @@ pub fn array(
                     .wrapping_add((done * config.images + k) as u64);
                 let (image, _) = renderer
                     .visual_planes(&planes, &scene, seed)
-                    .map_err(|e| Error::invalid("camera", e.to_string()))?;
+                    .map_err(SimulationError::render("camera"))?;
                 let found = detect(&image, &dictionary, &DetectorConfig::default());
                 g.images += 1;
                 markers += found.len();

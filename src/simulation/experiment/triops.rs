@@ -33,6 +33,7 @@ use crate::output::drawing::{Drawing, Item, Role};
 use crate::sensing::detect::{DetectorConfig, detect};
 use crate::sensing::lidar::{LidarConfig, LidarDetector};
 use crate::sensing::pose::estimate_square;
+use crate::simulation::SimulationError;
 use crate::simulation::render::lidar::{LidarModel, LidarScene, artuga_on_ground, simulate};
 use crate::simulation::render::thermal::ThermalImage;
 use crate::simulation::render::{Glare, KitTarget, Renderer, ThermalScene, VisualScene};
@@ -177,7 +178,7 @@ pub struct Simulator {
 
 impl Simulator {
     /// The default ArTuga kit seen by `rig`.
-    pub fn new(rig: Rig) -> Result<Simulator, Error> {
+    pub fn new(rig: Rig) -> Result<Simulator, SimulationError> {
         let params = ArtugaParams::default();
         let kit = Kit::new(&params)?;
         let target = KitTarget::new(&kit);
@@ -192,9 +193,8 @@ impl Simulator {
                 ..LidarConfig::default()
             },
         )
-        .map_err(|e| Error::invalid("lidar", e.to_string()))?;
-        let bad_camera =
-            |e: crate::simulation::render::RenderError| Error::invalid("camera", e.to_string());
+        .map_err(Error::from)?;
+        let bad_camera = SimulationError::render("camera");
         Ok(Simulator {
             visual: Renderer::new(rig.visual).map_err(bad_camera)?,
             thermal: Renderer::new(rig.thermal).map_err(bad_camera)?,
@@ -214,7 +214,7 @@ impl Simulator {
     }
 
     /// Renders and detects one placement with every sensor.
-    pub fn observe(&self, p: &Placement, seed: u64) -> Result<Observation, Error> {
+    pub fn observe(&self, p: &Placement, seed: u64) -> Result<Observation, SimulationError> {
         let world_from_rig = Rig::world_from_rig(p.altitude_m);
         let world_from_target = Isometry3::from_parts(
             Translation3::new(p.x_m, p.y_m, FACE_HEIGHT_M),
@@ -223,8 +223,7 @@ impl Simulator {
         let rig_from_target = world_from_rig.inverse() * world_from_target;
         let truth_rig = Point3::from(rig_from_target.translation.vector);
         let sensor_from_target = |k: usize| self.rig.rig_from_sensor(k).inverse() * rig_from_target;
-        let bad =
-            |e: crate::simulation::render::RenderError| Error::invalid("scene", e.to_string());
+        let bad = SimulationError::render("scene");
         let mut false_positives = 0;
         let mut camera_reading = |k: usize, gray: &crate::model::image::Gray8, camera: &Camera| {
             let found = detect(gray, &self.dictionary, &DetectorConfig::default());
@@ -497,9 +496,9 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 pub fn cage(
     config: &CageConfig,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<CageResult, Error> {
+) -> Result<CageResult, SimulationError> {
     if config.samples == 0 || config.samples > 100_000 {
-        return Err(Error::invalid("samples", "1..=100000"));
+        return Err(Error::invalid("samples", "1..=100000").into());
     }
     let sim = Simulator::new(Rig::triops())?;
     let mut rng = crate::simulation::render::seeded(config.seed, 0xCA6E);
@@ -715,9 +714,9 @@ pub struct AltitudeResult {
 pub fn altitude(
     config: &AltitudeConfig,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<AltitudeResult, Error> {
+) -> Result<AltitudeResult, SimulationError> {
     if config.samples_per_altitude == 0 || config.samples_per_altitude > 100_000 {
-        return Err(Error::invalid("samples", "1..=100000 per altitude"));
+        return Err(Error::invalid("samples", "1..=100000 per altitude").into());
     }
     if config.altitudes_m.is_empty()
         || config
@@ -726,10 +725,7 @@ pub fn altitude(
             .chain(&config.lighting_altitudes_m)
             .any(|a| !(a.is_finite() && (0.1..=100.0).contains(a)))
     {
-        return Err(Error::invalid(
-            "altitudes",
-            "at least one, each 0.1..=100 m",
-        ));
+        return Err(Error::invalid("altitudes", "at least one, each 0.1..=100 m").into());
     }
     let sim = Simulator::new(Rig::triops())?;
     let mut rng = crate::simulation::render::seeded(config.seed, 0xA171);
