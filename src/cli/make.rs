@@ -1,10 +1,23 @@
 //! `artuga make`: a design's parameters (template, then flags) → files in the output folder.
+//!
+//! Each design's parameter struct is both its template's serde type and its flags
+//! (`clap::Args`, derived in the library under the `cli` feature). [`Flags`] parses those flags
+//! without defaults, so that only the flags given on the command line are laid over the
+//! template's values (or the serde defaults, without a template).
 
-use super::inputs::overlay;
+use artuga::designs::array::ArraySpec;
+use artuga::designs::artuga::ArtugaParams;
+use artuga::designs::board::make::BoardParams;
+use artuga::designs::marker::MarkerParams;
+use artuga::designs::sheet::SheetParams;
 use artuga::designs::template::{self as config, DesignKind};
 use artuga::designs::{self as make, Made};
 use artuga::error::Error;
-use clap::{Args, Subcommand};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Args, Command, FromArgMatches, Subcommand};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
 /// `artuga make [DESIGN] [--config FILE] [--out DIR] [--force]`.
@@ -28,202 +41,183 @@ pub struct MakeArgs {
 #[derive(Debug, Subcommand)]
 pub enum MakeDesign {
     /// One printed marker (SVG, PDF, PNG).
-    Marker(MarkerArgs),
+    Marker(Flags<MarkerParams>),
     /// Several markers on 1:1 pages with cut guides.
-    Sheet(SheetArgs),
+    Sheet(Flags<SheetParams>),
     /// The ArTuga fabrication kit: aluminium, cork and tape cut files, models, DRC, BOM.
-    Artuga(Box<ArtugaArgs>),
+    Artuga(Flags<ArtugaParams>),
     /// The asymmetric circle calibration board: print files, board.json/yaml, heated-bed kit.
-    Board(Box<BoardArgs>),
+    Board(Flags<BoardParams>),
     /// The spatial marker array: pose table, body and plate models, film cut files, visibility.
-    Array(ArrayArgs),
+    Array(Flags<ArraySpec>),
 }
 
-/// Flags shared by every printed design; each is also a template key of the same name.
-#[derive(Debug, Args)]
-pub struct PrintArgs {
-    /// Dictionary name (see `artuga dict list`) or dictionary file path [default: 4x4_50].
-    #[arg(long)]
-    pub dict: Option<String>,
-    /// Outer edge of the black border with a unit: mm, cm, m, in
-    /// [default: 220mm for a marker, 50mm on a sheet].
-    #[arg(long, allow_hyphen_values = true)]
-    pub size: Option<String>,
-    /// Black border width in cells [default: 1].
-    #[arg(long)]
-    pub border: Option<usize>,
-    /// White quiet zone in cells [default: 1].
-    #[arg(long)]
-    pub quiet_zone: Option<usize>,
-    /// Formats, comma-separated: svg, pdf, png [default: svg,pdf,png for a marker, pdf,svg on a sheet].
-    #[arg(long)]
-    pub format: Option<String>,
-    /// PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit [default: A4].
-    #[arg(long)]
-    pub page: Option<String>,
-    /// PNG resolution in dots per inch [default: 300].
-    #[arg(long)]
-    pub dpi: Option<f64>,
+/// The flags of a design whose parameters are `T`: `T`'s arguments with every default and
+/// `required` taken off, so that the matches hold only the flags given on the command line.
+/// The help still shows each default, taken from the serialised `T::default()`.
+pub struct Flags<T> {
+    matches: ArgMatches,
+    params: PhantomData<fn() -> T>,
 }
 
-/// Flags of `make marker`.
-#[derive(Debug, Args)]
-pub struct MarkerArgs {
-    /// Marker id [default: 0].
-    #[arg(long)]
-    pub id: Option<usize>,
-    /// The flags every printed design has.
-    #[command(flatten)]
-    pub print: PrintArgs,
+impl<T> std::fmt::Debug for Flags<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Flags")
+            .field("matches", &self.matches)
+            .finish()
+    }
 }
 
-/// Flags of `make sheet`.
-#[derive(Debug, Args)]
-pub struct SheetArgs {
-    /// Ids, e.g. 0-11 or 0,3,5-9 [default: 0-11].
-    #[arg(long)]
-    pub ids: Option<String>,
-    /// The flags every printed design has.
-    #[command(flatten)]
-    pub print: PrintArgs,
+impl<T: Args + Serialize + Default> Args for Flags<T> {
+    fn augment_args(cmd: Command) -> Command {
+        let defaults = serde_json::to_value(T::default()).expect("parameters serialise");
+        let before: Vec<clap::Id> = cmd.get_arguments().map(|a| a.get_id().clone()).collect();
+        T::augment_args(cmd).mut_args(|arg| {
+            if before.contains(arg.get_id()) {
+                return arg;
+            }
+            // Keys are the flags' names in kebab-case; switches (`--strict`) show no default.
+            let key = arg.get_id().as_str().replace('_', "-");
+            let shown = match defaults.get(&key) {
+                Some(value) if arg.get_action().takes_values() => default_text(value),
+                _ => None,
+            };
+            let mut arg = arg.default_value(None).required(false);
+            if let Some(text) = shown {
+                if let Some(help) = arg.get_help().map(|h| format!("{h} [default: {text}]")) {
+                    arg = arg.help(help);
+                }
+                if let Some(long) = arg
+                    .get_long_help()
+                    .map(|h| format!("{h} [default: {text}]"))
+                {
+                    arg = arg.long_help(long);
+                }
+            }
+            arg
+        })
+    }
+
+    fn augment_args_for_update(cmd: Command) -> Command {
+        Self::augment_args(cmd)
+    }
 }
 
-/// Flags of `make artuga`; each is also a template key of the same name.
-#[derive(Debug, Args)]
-pub struct ArtugaArgs {
-    /// Marker id [default: 0].
-    #[arg(long)]
-    pub id: Option<usize>,
-    /// The flags every printed design has (formats here: svg, dxf, pdf, stl, png; page: auto).
-    #[command(flatten)]
-    pub print: PrintArgs,
-    /// Kerf of the cork cutter; given, cork parts grow by kerf/2 [default: nominal, 0.3mm assumed].
-    #[arg(long, allow_hyphen_values = true)]
-    pub kerf_cork: Option<String>,
-    /// Kerf of the aluminium cutter; given, parts grow by kerf/2 [default: nominal, 0.1mm assumed].
-    #[arg(long, allow_hyphen_values = true)]
-    pub kerf_aluminium: Option<String>,
-    /// Inward move of every aluminium edge for a slip fit [default: 0mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub fit: Option<String>,
-    /// How far the tape stays inside its aluminium piece [default: 0.5mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub tape_inset: Option<String>,
-    /// Cork thickness [default: 6mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub cork_thickness: Option<String>,
-    /// Aluminium thickness [default: 6mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub aluminium_thickness: Option<String>,
-    /// Tape thickness, for the models [default: 0.2mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub tape_thickness: Option<String>,
-    /// Tape roll width; wider tape areas are cut into strips [default: 100mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub tape_roll_width: Option<String>,
-    /// Heated bed size WxH [default: 300x300mm].
-    #[arg(long)]
-    pub bed: Option<String>,
-    /// Bed set-point in degrees Celsius [default: 90].
-    #[arg(long, allow_hyphen_values = true)]
-    pub bed_temperature: Option<f64>,
-    /// Still air and surroundings in degrees Celsius, for the thermal-contrast rule [default: 20].
-    #[arg(long, allow_hyphen_values = true)]
-    pub ambient_temperature: Option<f64>,
-    /// The thermal camera's NETD in kelvin, for the thermal-contrast rule [default: 0.04].
-    #[arg(long, allow_hyphen_values = true)]
-    pub camera_netd: Option<f64>,
-    /// Stock sheet size WxH for nesting [default: 600x400mm].
-    #[arg(long)]
-    pub sheet: Option<String>,
-    /// The shop's minimum feature [default: 1mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub min_feature: Option<String>,
-    /// Treat design-rule warnings as errors.
-    #[arg(long)]
-    pub strict: bool,
+impl<T> FromArgMatches for Flags<T> {
+    fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
+        Ok(Flags {
+            matches: matches.clone(),
+            params: PhantomData,
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &ArgMatches) -> Result<(), clap::Error> {
+        self.matches = matches.clone();
+        Ok(())
+    }
 }
 
-/// Flags of `make board`; each is also a template key of the same name.
-#[derive(Debug, Args)]
-pub struct BoardArgs {
-    /// Circles per row (OpenCV's pattern width) [default: 4].
-    #[arg(long)]
-    pub cols: Option<usize>,
-    /// Rows (OpenCV's pattern height), odd [default: 11].
-    #[arg(long)]
-    pub rows: Option<usize>,
-    /// Centre spacing, OpenCV's square size (half the distance between neighbours in a row) [default: 30mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub spacing: Option<String>,
-    /// Circle diameter [default: 12mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub diameter: Option<String>,
-    /// Plain border around the outer circles [default: 20mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub margin: Option<String>,
-    /// Accept an even row count (OpenCV may then return the board in either order).
-    #[arg(long)]
-    pub allow_even_rows: bool,
-    /// Formats: svg, pdf, png (print), dxf, stl (kit) [default: all].
-    #[arg(long)]
-    pub format: Option<String>,
-    /// Page of the SVG/PDF print: auto, A4..A0, Letter, WxHmm [default: auto].
-    #[arg(long)]
-    pub page: Option<String>,
-    /// PNG resolution in dpi [default: 300].
-    #[arg(long)]
-    pub dpi: Option<f64>,
-    /// Kerf of the cork cutter; given, files are compensated [default: nominal, 0.3mm assumed].
-    #[arg(long, allow_hyphen_values = true)]
-    pub kerf_cork: Option<String>,
-    /// Kerf of the aluminium cutter; given, files are compensated [default: nominal, 0.1mm assumed].
-    #[arg(long, allow_hyphen_values = true)]
-    pub kerf_aluminium: Option<String>,
-    /// Radial clearance taken off every disc [default: 0mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub fit: Option<String>,
-    /// Cork thickness [default: 6mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub cork_thickness: Option<String>,
-    /// Disc thickness [default: 6mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub aluminium_thickness: Option<String>,
-    /// Heated bed size WxH [default: 400x400mm].
-    #[arg(long)]
-    pub bed: Option<String>,
-    /// Bed set-point in degrees Celsius [default: 90].
-    #[arg(long, allow_hyphen_values = true)]
-    pub bed_temperature: Option<f64>,
-    /// Aluminium stock sheet WxH [default: 300x200mm].
-    #[arg(long)]
-    pub sheet: Option<String>,
-    /// The shop's minimum feature [default: 1mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub min_feature: Option<String>,
-    /// Treat design-rule warnings as errors.
-    #[arg(long)]
-    pub strict: bool,
+impl<T: Args + FromArgMatches> Flags<T> {
+    /// Lays the flags given on the command line over `params`: clap's derived update assigns a
+    /// field only when its id is in the matches, which (defaults stripped) means given. A
+    /// switch still has the implied value `false` when absent (clap adds it when it builds the
+    /// command); that value is dropped, so a switch can only turn its setting on.
+    fn apply(&self, params: &mut T) {
+        let mut given = self.matches.clone();
+        for arg in T::augment_args(Command::new("flags")).get_arguments() {
+            let id = arg.get_id().as_str();
+            if given.value_source(id) == Some(ValueSource::DefaultValue) {
+                given
+                    .try_remove_one::<bool>(id)
+                    .expect("the only implied values are those of switches");
+            }
+        }
+        params
+            .update_from_arg_matches(&given)
+            .expect("the flags clap parsed fit the struct they were derived from");
+    }
 }
 
-/// Flags of `make array`; the markers come from a template (`--config`, `[[marker]]` tables).
-#[derive(Debug, Args)]
-pub struct ArrayArgs {
-    /// Footprint of the envelope WxD [default: 500x500mm].
-    #[arg(long)]
-    pub footprint: Option<String>,
-    /// Height of the envelope [default: 126mm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub height: Option<String>,
-    /// Dictionary of the markers [default: 4x4_50].
-    #[arg(long)]
-    pub dict: Option<String>,
-    /// Formats: svg, pdf, dxf (per-face film and print), stl [default: all].
-    #[arg(long)]
-    pub format: Option<String>,
-    /// Largest entrance angle in degrees at which a marker counts as visible [default: 75].
-    #[arg(long, allow_hyphen_values = true)]
-    pub max_entrance: Option<f64>,
+/// A default as the help shows it: strings bare, numbers as Rust prints them (`300`, `0.04`).
+fn default_text(value: &serde_json::Value) -> Option<String> {
+    match value {
+        serde_json::Value::Null => None,
+        serde_json::Value::String(s) => Some(s.clone()),
+        serde_json::Value::Number(n) => Some(match (n.as_u64(), n.as_i64(), n.as_f64()) {
+            (Some(u), _, _) => u.to_string(),
+            (_, Some(i), _) => i.to_string(),
+            (_, _, Some(f)) => f.to_string(),
+            _ => n.to_string(),
+        }),
+        serde_json::Value::Array(items) => Some(
+            items
+                .iter()
+                .filter_map(default_text)
+                .collect::<Vec<_>>()
+                .join(","),
+        ),
+        other => Some(other.to_string()),
+    }
+}
+
+/// A design `make` writes from its parameters.
+trait Design: Args + FromArgMatches + DeserializeOwned + Default {
+    /// The template's `design` key.
+    const KIND: DesignKind;
+    /// Its files.
+    fn make(&self) -> Result<Made, Error>;
+    /// Its default output folder, under `out/`.
+    fn folder(&self, made: &Made) -> String;
+}
+
+impl Design for MarkerParams {
+    const KIND: DesignKind = DesignKind::Marker;
+    fn make(&self) -> Result<Made, Error> {
+        make::marker::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("marker-{}-{}", dict_label(made), self.id)
+    }
+}
+
+impl Design for SheetParams {
+    const KIND: DesignKind = DesignKind::Sheet;
+    fn make(&self) -> Result<Made, Error> {
+        make::sheet::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("sheet-{}", dict_label(made))
+    }
+}
+
+impl Design for ArtugaParams {
+    const KIND: DesignKind = DesignKind::Artuga;
+    fn make(&self) -> Result<Made, Error> {
+        make::artuga::make::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("artuga-{}-{}", dict_label(made), self.id)
+    }
+}
+
+impl Design for BoardParams {
+    const KIND: DesignKind = DesignKind::Board;
+    fn make(&self) -> Result<Made, Error> {
+        make::board::make::make(self)
+    }
+    fn folder(&self, _: &Made) -> String {
+        format!("board-{}x{}", self.cols, self.rows)
+    }
+}
+
+impl Design for ArraySpec {
+    const KIND: DesignKind = DesignKind::Array;
+    fn make(&self) -> Result<Made, Error> {
+        make::array::make::make(self)
+    }
+    fn folder(&self, _: &Made) -> String {
+        "array".to_string()
+    }
 }
 
 /// Reads the template, if any, checking that it describes `expected` (when given).
@@ -249,196 +243,36 @@ fn template(
     Ok(Some((path.clone(), text, kind)))
 }
 
-fn marker_params(
-    args: &MakeArgs,
-    flags: Option<&MarkerArgs>,
-) -> Result<make::marker::MarkerParams, Error> {
-    let mut p = match template(args, Some(DesignKind::Marker))? {
+/// A design's parameters: the template's values (else the serde defaults), then the flags
+/// given; and its files with their default folder.
+fn build<T: Design>(args: &MakeArgs, flags: Option<&Flags<T>>) -> Result<(Made, PathBuf), Error> {
+    let mut params: T = match template(args, Some(T::KIND))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
-        None => make::marker::MarkerParams::default(),
+        None => T::default(),
     };
-    if let Some(f) = flags {
-        overlay(&mut p.id, &f.id);
-        overlay_print(&mut p, &f.print);
+    if let Some(flags) = flags {
+        flags.apply(&mut params);
     }
-    Ok(p)
+    let made = params.make()?;
+    let dir = PathBuf::from("out").join(params.folder(&made));
+    Ok((made, dir))
 }
 
-fn artuga_params(
-    args: &MakeArgs,
-    flags: Option<&ArtugaArgs>,
-) -> Result<artuga::designs::artuga::ArtugaParams, Error> {
-    let mut p = match template(args, Some(DesignKind::Artuga))? {
-        Some((path, text, _)) => config::parse(&path, &text)?,
-        None => artuga::designs::artuga::ArtugaParams::default(),
-    };
-    if let Some(f) = flags {
-        overlay(&mut p.id, &f.id);
-        overlay_print(&mut p, &f.print);
-        for (value, flag) in [
-            (&mut p.kerf_cork, &f.kerf_cork),
-            (&mut p.kerf_aluminium, &f.kerf_aluminium),
-        ] {
-            if flag.is_some() {
-                *value = flag.clone();
-            }
-        }
-        overlay(&mut p.fit, &f.fit);
-        overlay(&mut p.tape_inset, &f.tape_inset);
-        overlay(&mut p.cork_thickness, &f.cork_thickness);
-        overlay(&mut p.aluminium_thickness, &f.aluminium_thickness);
-        overlay(&mut p.tape_thickness, &f.tape_thickness);
-        overlay(&mut p.tape_roll_width, &f.tape_roll_width);
-        overlay(&mut p.bed, &f.bed);
-        overlay(&mut p.bed_temperature, &f.bed_temperature);
-        overlay(&mut p.ambient_temperature, &f.ambient_temperature);
-        overlay(&mut p.camera_netd, &f.camera_netd);
-        overlay(&mut p.sheet, &f.sheet);
-        overlay(&mut p.min_feature, &f.min_feature);
-        p.strict |= f.strict;
-    }
-    Ok(p)
-}
-
-fn board_params(
-    args: &MakeArgs,
-    flags: Option<&BoardArgs>,
-) -> Result<make::board::make::BoardParams, Error> {
-    let mut p = match template(args, Some(DesignKind::Board))? {
-        Some((path, text, _)) => config::parse(&path, &text)?,
-        None => make::board::make::BoardParams::default(),
-    };
-    if let Some(f) = flags {
-        overlay(&mut p.cols, &f.cols);
-        overlay(&mut p.rows, &f.rows);
-        overlay(&mut p.spacing, &f.spacing);
-        overlay(&mut p.diameter, &f.diameter);
-        overlay(&mut p.margin, &f.margin);
-        p.allow_even_rows |= f.allow_even_rows;
-        if let Some(format) = &f.format {
-            p.format = artuga::output::artifact::FormatList::Text(format.clone());
-        }
-        overlay(&mut p.page, &f.page);
-        overlay(&mut p.dpi, &f.dpi);
-        for (value, flag) in [
-            (&mut p.kerf_cork, &f.kerf_cork),
-            (&mut p.kerf_aluminium, &f.kerf_aluminium),
-        ] {
-            if flag.is_some() {
-                *value = flag.clone();
-            }
-        }
-        overlay(&mut p.fit, &f.fit);
-        overlay(&mut p.cork_thickness, &f.cork_thickness);
-        overlay(&mut p.aluminium_thickness, &f.aluminium_thickness);
-        overlay(&mut p.bed, &f.bed);
-        overlay(&mut p.bed_temperature, &f.bed_temperature);
-        overlay(&mut p.sheet, &f.sheet);
-        overlay(&mut p.min_feature, &f.min_feature);
-        p.strict |= f.strict;
-    }
-    Ok(p)
-}
-
-fn sheet_params(
-    args: &MakeArgs,
-    flags: Option<&SheetArgs>,
-) -> Result<make::sheet::SheetParams, Error> {
-    let mut p = match template(args, Some(DesignKind::Sheet))? {
-        Some((path, text, _)) => config::parse(&path, &text)?,
-        None => make::sheet::SheetParams::default(),
-    };
-    if let Some(f) = flags {
-        overlay(&mut p.ids, &f.ids);
-        overlay_print(&mut p, &f.print);
-    }
-    Ok(p)
-}
-
-/// Lays the flags given on the command line over a design's parameters.
-fn overlay_print(design: &mut impl make::PrintDesign, flags: &PrintArgs) {
-    let fields = design.print_fields();
-    overlay(fields.dict, &flags.dict);
-    overlay(fields.size, &flags.size);
-    overlay(fields.border, &flags.border);
-    overlay(fields.quiet_zone, &flags.quiet_zone);
-    overlay(fields.page, &flags.page);
-    overlay(fields.dpi, &flags.dpi);
-    if let Some(format) = &flags.format {
-        *fields.format = artuga::output::artifact::FormatList::Text(format.clone());
-    }
-}
 pub fn run(args: MakeArgs) -> Result<(), Error> {
-    let kind = match &args.design {
-        Some(MakeDesign::Marker(_)) => Some(DesignKind::Marker),
-        Some(MakeDesign::Sheet(_)) => Some(DesignKind::Sheet),
-        Some(MakeDesign::Artuga(_)) => Some(DesignKind::Artuga),
-        Some(MakeDesign::Board(_)) => Some(DesignKind::Board),
-        Some(MakeDesign::Array(_)) => Some(DesignKind::Array),
-        None => template(&args, None)?.map(|t| t.2),
-    };
-    let (made, default_dir): (Made, PathBuf) = match kind {
-        Some(DesignKind::Marker) => {
-            let flags = match &args.design {
-                Some(MakeDesign::Marker(f)) => Some(f),
-                _ => None,
-            };
-            let p = marker_params(&args, flags)?;
-            let made = make::marker::make(&p)?;
-            let dir = PathBuf::from("out").join(format!("marker-{}-{}", dict_label(&made), p.id));
-            (made, dir)
-        }
-        Some(DesignKind::Sheet) => {
-            let flags = match &args.design {
-                Some(MakeDesign::Sheet(f)) => Some(f),
-                _ => None,
-            };
-            let p = sheet_params(&args, flags)?;
-            let made = make::sheet::make(&p)?;
-            let dir = PathBuf::from("out").join(format!("sheet-{}", dict_label(&made)));
-            (made, dir)
-        }
-        Some(DesignKind::Artuga) => {
-            let flags = match &args.design {
-                Some(MakeDesign::Artuga(f)) => Some(f.as_ref()),
-                _ => None,
-            };
-            let p = artuga_params(&args, flags)?;
-            let made = make::artuga::make::make(&p)?;
-            let dir = PathBuf::from("out").join(format!("artuga-{}-{}", dict_label(&made), p.id));
-            (made, dir)
-        }
-        Some(DesignKind::Board) => {
-            let flags = match &args.design {
-                Some(MakeDesign::Board(f)) => Some(f.as_ref()),
-                _ => None,
-            };
-            let p = board_params(&args, flags)?;
-            let made = make::board::make::make(&p)?;
-            let dir = PathBuf::from("out").join(format!("board-{}x{}", p.cols, p.rows));
-            (made, dir)
-        }
-        Some(DesignKind::Array) => {
-            let mut spec: artuga::designs::array::ArraySpec =
-                match template(&args, Some(DesignKind::Array))? {
-                    Some((path, text, _)) => config::parse(&path, &text)?,
-                    None => artuga::designs::array::ArraySpec::default(),
-                };
-            if let Some(MakeDesign::Array(f)) = &args.design {
-                overlay(&mut spec.footprint, &f.footprint);
-                overlay(&mut spec.height, &f.height);
-                overlay(&mut spec.dict, &f.dict);
-                overlay(&mut spec.max_entrance, &f.max_entrance);
-                if let Some(format) = &f.format {
-                    spec.format = artuga::output::artifact::FormatList::Text(format.clone());
-                }
-            }
-            (
-                make::array::make::make(&spec)?,
-                PathBuf::from("out").join("array"),
-            )
-        }
-        Some(DesignKind::Kit) | None => (make::default_kit::make()?, PathBuf::from("out")),
+    let (made, default_dir) = match &args.design {
+        Some(MakeDesign::Marker(flags)) => build(&args, Some(flags))?,
+        Some(MakeDesign::Sheet(flags)) => build(&args, Some(flags))?,
+        Some(MakeDesign::Artuga(flags)) => build(&args, Some(flags))?,
+        Some(MakeDesign::Board(flags)) => build(&args, Some(flags))?,
+        Some(MakeDesign::Array(flags)) => build(&args, Some(flags))?,
+        None => match template(&args, None)?.map(|t| t.2) {
+            Some(DesignKind::Marker) => build::<MarkerParams>(&args, None)?,
+            Some(DesignKind::Sheet) => build::<SheetParams>(&args, None)?,
+            Some(DesignKind::Artuga) => build::<ArtugaParams>(&args, None)?,
+            Some(DesignKind::Board) => build::<BoardParams>(&args, None)?,
+            Some(DesignKind::Array) => build::<ArraySpec>(&args, None)?,
+            Some(DesignKind::Kit) | None => (make::default_kit::make()?, PathBuf::from("out")),
+        },
     };
     let made = made.with_manifest();
     let dir = args.out.clone().unwrap_or(default_dir);
@@ -460,4 +294,88 @@ fn dict_label(made: &Made) -> String {
         .and_then(|d| d["parameters"]["dictionary"].as_str())
         .unwrap_or("custom")
         .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flags<T: Args + Serialize + Default>(argv: &[&str]) -> Flags<T> {
+        let cmd = Flags::<T>::augment_args(Command::new("make"));
+        let matches = cmd
+            .try_get_matches_from(std::iter::once("make").chain(argv.iter().copied()))
+            .unwrap();
+        Flags::from_arg_matches(&matches).unwrap()
+    }
+
+    fn template<T: DeserializeOwned>(text: &str) -> T {
+        config::parse("t.toml", text).unwrap()
+    }
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        // clap's own consistency checks (they run in debug builds).
+        use clap::CommandFactory;
+        crate::cli::Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn only_the_flags_given_override_the_template() {
+        let mut p: MarkerParams = template("id = 3\nsize = \"50mm\"\nformat = [\"svg\"]\n");
+        flags::<MarkerParams>(&["--dpi", "150", "--format", "png,svg"]).apply(&mut p);
+        assert_eq!((p.id, p.size.as_str(), p.dpi), (3, "50mm", 150.0));
+        assert_eq!(
+            p.format,
+            artuga::output::artifact::FormatList::Text("png,svg".into())
+        );
+        assert_eq!(p.page, MarkerParams::default().page);
+        let mut q: MarkerParams = template("id = 3\n");
+        flags::<MarkerParams>(&[]).apply(&mut q);
+        assert_eq!(q, template::<MarkerParams>("id = 3\n"));
+    }
+
+    #[test]
+    fn a_switch_can_only_turn_its_setting_on() {
+        // clap gives an absent switch the implied value false; it must not undo the template.
+        let absent = flags::<ArtugaParams>(&["--id", "2"]);
+        assert_eq!(
+            absent.matches.value_source("strict"),
+            Some(ValueSource::DefaultValue)
+        );
+        let mut p: ArtugaParams = template("strict = true\n");
+        absent.apply(&mut p);
+        assert!(p.strict);
+        assert_eq!(p.id, 2);
+        let mut p: ArtugaParams = template("strict = false\n");
+        flags::<ArtugaParams>(&["--strict"]).apply(&mut p);
+        assert!(p.strict);
+        let mut p: BoardParams = template("rows = 10\nallow-even-rows = true\n");
+        flags::<BoardParams>(&["--cols", "5"]).apply(&mut p);
+        assert!(p.allow_even_rows);
+        assert_eq!((p.cols, p.rows), (5, 10));
+    }
+
+    #[test]
+    fn an_option_is_set_only_when_given() {
+        let mut p: BoardParams = template("kerf-cork = \"0.2mm\"\n");
+        flags::<BoardParams>(&["--kerf-aluminium", "0.1mm"]).apply(&mut p);
+        assert_eq!(p.kerf_cork.as_deref(), Some("0.2mm"));
+        assert_eq!(p.kerf_aluminium.as_deref(), Some("0.1mm"));
+    }
+
+    #[test]
+    fn the_help_shows_the_serde_defaults() {
+        let help = |mut cmd: Command| cmd.render_help().to_string();
+        let marker = help(Flags::<MarkerParams>::augment_args(Command::new("marker")));
+        assert!(marker.contains("[default: 220mm]"), "{marker}");
+        assert!(marker.contains("[default: svg,pdf,png]"), "{marker}");
+        assert!(marker.contains("[default: 300]"), "{marker}");
+        let sheet = help(Flags::<SheetParams>::augment_args(Command::new("sheet")));
+        assert!(sheet.contains("[default: 50mm]"), "{sheet}");
+        let artuga = help(Flags::<ArtugaParams>::augment_args(Command::new("artuga")));
+        assert!(artuga.contains("[default: 0.04]"), "{artuga}");
+        assert!(!artuga.contains("[default: false]"), "{artuga}");
+        let array = help(Flags::<ArraySpec>::augment_args(Command::new("array")));
+        assert!(array.contains("[default: 500x500mm]") && !array.contains("--marker"));
+    }
 }

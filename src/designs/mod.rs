@@ -1,9 +1,10 @@
 //! `artuga make`: designs → files in memory → a manifest, ready for [`crate::output::write_all`].
 //!
-//! Each design has a parameter struct whose fields are named exactly as the CLI flags
-//! (kebab-case in TOML), with the defaults documented on the field, so a saved template and a
-//! command line say the same thing. [`config`] reads templates; [`marker`], [`sheet`] and
-//! [`kit`] build the files.
+//! Each design has one parameter struct that is both its template's serde type (kebab-case
+//! keys, unknown keys refused, the defaults as serde defaults) and, with the `cli` feature, its
+//! command-line flags (`clap::Args`, the same names), so a saved template and a command line
+//! say the same thing. [`template`] reads templates; [`marker`], [`sheet`], [`artuga`],
+//! [`board`] and [`array`](mod@array) build the files, [`default_kit`] all of them.
 
 pub mod array;
 pub mod artuga;
@@ -14,7 +15,6 @@ pub mod sheet;
 pub mod template;
 
 use crate::error::Error;
-use crate::output::artifact::FormatList;
 use crate::output::{FileRole, Format, OutputFile};
 
 /// The output of a `make`: the files and the description of the design(s) they came from.
@@ -90,52 +90,6 @@ pub(crate) fn file(
         material: material.map(str::to_string),
         units: Some(units.to_string()),
     }
-}
-
-/// Mutable access to the fields every printed design shares, so that one function can lay
-/// command-line flags over a template for any of them.
-pub struct PrintFields<'a> {
-    /// Dictionary name or path.
-    pub dict: &'a mut String,
-    /// Marker side with a unit.
-    pub size: &'a mut String,
-    /// Border in cells.
-    pub border: &'a mut usize,
-    /// Quiet zone in cells.
-    pub quiet_zone: &'a mut usize,
-    /// Formats.
-    pub format: &'a mut FormatList,
-    /// Page.
-    pub page: &'a mut String,
-    /// PNG resolution.
-    pub dpi: &'a mut f64,
-}
-
-/// Designs printed from dictionary markers.
-pub trait PrintDesign {
-    /// The shared fields.
-    fn print_fields(&mut self) -> PrintFields<'_>;
-}
-
-/// Implements [`PrintDesign`] for a parameter struct with the shared field names.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! impl_print_design {
-    ($t:ty) => {
-        impl $crate::designs::PrintDesign for $t {
-            fn print_fields(&mut self) -> $crate::designs::PrintFields<'_> {
-                $crate::designs::PrintFields {
-                    dict: &mut self.dict,
-                    size: &mut self.size,
-                    border: &mut self.border,
-                    quiet_zone: &mut self.quiet_zone,
-                    format: &mut self.format,
-                    page: &mut self.page,
-                    dpi: &mut self.dpi,
-                }
-            }
-        }
-    };
 }
 
 pub(crate) fn default_dict() -> String {

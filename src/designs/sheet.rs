@@ -11,37 +11,48 @@ use crate::output::print::{PageSpec, sheet_pages};
 use crate::output::{FileRole, Format, OutputFile};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of a sheet of markers; field names are the CLI flags.
+/// Parameters of a sheet of markers: the keys of a `design = "sheet"` template and, with the
+/// `cli` feature, the flags of `artuga make sheet` (the same names, kebab-case). A key left out
+/// takes its serde default, which `artuga make sheet --help` shows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct SheetParams {
     /// Which design a template describes (`"sheet"`); ignored here.
     #[serde(default, skip_serializing)]
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Dictionary name or file path. Default `4x4_50`.
+    /// Dictionary name (see `artuga dict list`) or dictionary file path.
     #[serde(default = "default_dict")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dict: String,
-    /// Ids: ranges and lists, `0-11` or `0,3,5-9`. Default `0-11`.
+    /// Ids, ranges and lists: 0-11 or 0,3,5-9.
     #[serde(default = "default_ids")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub ids: String,
-    /// Outer edge of each marker's black border, with a unit. Default `50mm`.
+    /// Outer edge of each marker's black border with a unit: mm, cm, m, in.
     #[serde(default = "default_size")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub size: String,
-    /// Black border in cells. Default 1.
+    /// Black border width in cells.
     #[serde(default = "one")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub border: usize,
-    /// White quiet zone in cells. Default 1.
+    /// White quiet zone around each border, in cells.
     #[serde(default = "one")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub quiet_zone: usize,
-    /// Formats: `pdf` (all pages in one file), `svg` and `png` (one file per page).
-    /// Default `pdf,svg`.
+    /// Formats, comma-separated: pdf (all pages in one file), svg and png (one file per page).
     #[serde(default = "default_formats")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub format: FormatList,
-    /// Page: `A4` (default), `A3` … `A0`, `Letter`, `WxHmm`, or `fit` (one marker per page).
+    /// Page: A4, A3, A2, A1, A0, Letter, WxHmm, or fit (one marker per page).
     #[serde(default = "default_page")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub page: String,
-    /// PNG resolution (dpi). Default 300.
+    /// PNG resolution in dots per inch.
     #[serde(default = "default_dpi")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dpi: f64,
 }
 
@@ -54,8 +65,6 @@ fn default_size() -> String {
 fn default_formats() -> FormatList {
     FormatList::Text("pdf,svg".to_string())
 }
-
-crate::impl_print_design!(SheetParams);
 
 impl Default for SheetParams {
     fn default() -> SheetParams {

@@ -30,6 +30,13 @@ pub enum FormatList {
     List(Vec<String>),
 }
 
+/// A list as given on a command line (`--format svg,pdf`).
+impl From<String> for FormatList {
+    fn from(text: String) -> FormatList {
+        FormatList::Text(text)
+    }
+}
+
 impl FormatList {
     /// The formats, checked against `allowed`, in the order given, without repeats.
     pub fn resolve(&self, allowed: &[&str]) -> Result<Vec<String>, FormatError> {

@@ -63,43 +63,59 @@ pub struct MarkerSpec {
     pub position: Option<[f64; 3]>,
 }
 
-/// An array description (a TOML template with `design = "array"`, or JSON).
+/// An array description: the keys of a `design = "array"` template (TOML, or JSON) and, with the
+/// `cli` feature, the flags of `artuga make array` (the same names, kebab-case; the markers come
+/// only from a template). A key left out takes its serde default, which
+/// `artuga make array --help` shows (the defaults are the spatial-array paper's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct ArraySpec {
     /// Which design a template describes (`"array"`); ignored here.
     #[serde(default, skip_serializing)]
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Footprint of the envelope, `WxDmm`. Default `500x500mm` (the paper's).
+    /// Footprint of the envelope WxD.
     #[serde(default = "default_footprint")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub footprint: String,
-    /// Height of the envelope. Default `126mm` (the paper's).
+    /// Height of the envelope.
     #[serde(default = "default_height")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub height: String,
-    /// Default dictionary of the markers. Default `4x4_50`.
+    /// Dictionary of the markers that name none (see `artuga dict list`).
     #[serde(default = "crate::designs::default_dict")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dict: String,
-    /// White quiet zone around each marker's border, in cells (retroreflective film). Default 1.
+    /// White quiet zone around each marker's border, in cells (retroreflective film).
     #[serde(default = "crate::designs::one")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub quiet_zone: usize,
-    /// Thickness of each marker plate: film on a backing sheet. Default `1mm`.
+    /// Thickness of each marker plate: film on a backing sheet.
     #[serde(default = "default_plate")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub plate_thickness: String,
-    /// The markers. Default: the paper's nine.
+    /// The markers (`[[marker]]` tables of a template). Default: the paper's nine.
     #[serde(default = "paper_markers")]
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub marker: Vec<MarkerSpec>,
-    /// Formats: `svg`, `pdf`, `dxf` (per-face film and print), `stl` (models). Default all.
+    /// Formats, comma-separated: svg, pdf, dxf (per-face film and print), stl (models).
     #[serde(default = "default_formats")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub format: crate::output::artifact::FormatList,
-    /// PDF page of each face's print. Default `auto`.
+    /// PDF page of each face's print: auto (the smallest A-size that holds it), A4, A3, A2, A1, A0,
+    /// Letter, WxHmm.
     #[serde(default = "default_page")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub page: String,
-    /// Largest entrance angle (degrees) at which a marker counts as visible. Default 75.
+    /// Largest entrance angle in degrees at which a marker counts as visible.
     #[serde(default = "default_entrance")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub max_entrance: f64,
-    /// The visibility report's lowest elevation (degrees): the fewest markers seen from any
-    /// viewpoint at or above it is reported. Default 30.
+    /// Lowest elevation in degrees of the visibility report: it gives the fewest markers seen from
+    /// any viewpoint at or above it.
     #[serde(default = "default_min_elevation")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub min_elevation: f64,
 }
 

@@ -28,83 +28,112 @@ use crate::output::artifact::FormatList;
 use pieces::{Material, Piece};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the ArTuga kit; field names are the flags of `artuga make artuga`.
+/// Parameters of the ArTuga kit: the keys of a `design = "artuga"` template and, with the `cli`
+/// feature, the flags of `artuga make artuga` (the same names, kebab-case). A key left out takes
+/// its serde default, which `artuga make artuga --help` shows (the default kit is the paper's
+/// marker, 4x4_50 id 0, 220 mm).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct ArtugaParams {
     /// Which design a template describes (`"artuga"`); ignored here.
     #[serde(default, skip_serializing)]
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Dictionary name or file. Default `4x4_50`.
+    /// Dictionary name (see `artuga dict list`) or dictionary file path.
     #[serde(default = "default_dict")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dict: String,
-    /// Marker id. Default 0.
+    /// Marker id.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub id: usize,
-    /// Outer edge of the black border. Default `220mm` (the paper's).
+    /// Outer edge of the black border with a unit: mm, cm, m, in.
     #[serde(default = "default_size")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub size: String,
-    /// Black border in cells. Default 1.
+    /// Black border width in cells.
     #[serde(default = "one")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub border: usize,
-    /// Aluminium quiet-zone frame in cells. Default 1.
+    /// Aluminium quiet-zone frame around the border, in cells.
     #[serde(default = "one")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub quiet_zone: usize,
-    /// Kerf of the cork cutter. Not given: nominal cork files, and 0.3 mm assumed for gaps and
-    /// rules. Given: cork parts compensated by kerf/2.
+    /// Kerf of the cork cutter; given, cork parts grow by kerf/2; not given, the cork files are
+    /// nominal and 0.3 mm is assumed for gaps and rules.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub kerf_cork: Option<String>,
-    /// Kerf of the aluminium cutter. Not given: nominal files, 0.1 mm assumed (fibre laser).
+    /// Kerf of the aluminium cutter; given, parts grow by kerf/2; not given, the files are
+    /// nominal and 0.1 mm (fibre laser) is assumed.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub kerf_aluminium: Option<String>,
-    /// Inward move of every aluminium edge for a slip fit. Default `0mm`.
+    /// Inward move of every aluminium edge for a slip fit into its cork neighbours.
     #[serde(default = "zero")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub fit: String,
-    /// How far the tape stays inside its aluminium piece. Default `0.5mm`.
+    /// How far the tape stays inside its aluminium piece.
     #[serde(default = "default_inset")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub tape_inset: String,
-    /// Cork thickness. Default `6mm`.
+    /// Cork thickness.
     #[serde(default = "six")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub cork_thickness: String,
-    /// Aluminium thickness. Default `6mm` (flush with the cork).
+    /// Aluminium thickness (the default is flush with the cork).
     #[serde(default = "six")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub aluminium_thickness: String,
-    /// Tape thickness (for the models). Default `0.2mm`.
+    /// Tape thickness, for the models.
     #[serde(default = "default_tape_thickness")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub tape_thickness: String,
-    /// Width of the tape roll: wider tape areas are split into strips. Default `100mm`.
+    /// Tape roll width; wider tape areas are cut into strips.
     #[serde(default = "default_roll")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub tape_roll_width: String,
-    /// Heated bed size. Default `300x300mm`.
+    /// Heated bed size WxH.
     #[serde(default = "default_bed")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub bed: String,
-    /// Bed set-point in °C (cork's service limit is about 105 °C). Default 90.
+    /// Bed set-point in degrees Celsius (cork's service limit is about 105 °C).
     #[serde(default = "default_bed_temperature")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub bed_temperature: f64,
-    /// Still air and surroundings in °C, for the thermal-contrast rule. Default 20.
+    /// Still air and surroundings in degrees Celsius, for the thermal-contrast rule.
     #[serde(default = "default_ambient_temperature")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub ambient_temperature: f64,
-    /// The thermal camera's NETD in kelvin, for the thermal-contrast rule. Default 0.04 (the
-    /// paper's FLIR Boson 640: NETD < 40 mK, SENSORS.md).
+    /// The thermal camera's NETD in kelvin, for the thermal-contrast rule (the paper's FLIR Boson 640:
+    /// NETD < 40 mK, SENSORS.md).
     #[serde(default = "default_camera_netd")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub camera_netd: f64,
-    /// Stock sheet size for nesting. Default `600x400mm`.
+    /// Stock sheet size WxH for nesting.
     #[serde(default = "default_sheet")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub sheet: String,
-    /// The shop's minimum feature. Default `1mm`.
+    /// The shop's minimum feature.
     #[serde(default = "default_min_feature")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub min_feature: String,
-    /// Formats: `svg`, `dxf`, `pdf`, `stl`, `png` (previews). Default all.
+    /// Formats, comma-separated: svg, dxf, pdf, stl, png (previews).
     #[serde(default = "default_formats")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub format: FormatList,
-    /// PDF page. Default `auto` (smallest A-size holding the 1:1 plate).
+    /// PDF page: auto (the smallest A-size holding the 1:1 plate), A4, A3, A2, A1, A0, Letter, WxHmm.
     #[serde(default = "default_page")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub page: String,
-    /// Preview resolution (dpi). Default 100.
+    /// Preview PNG resolution in dots per inch.
     #[serde(default = "default_dpi")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dpi: f64,
-    /// Treat design-rule warnings as errors. Default false.
+    /// Treat design-rule warnings as errors.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub strict: bool,
 }
 
@@ -153,8 +182,6 @@ fn default_page() -> String {
 fn default_dpi() -> f64 {
     100.0
 }
-
-crate::impl_print_design!(ArtugaParams);
 
 impl Default for ArtugaParams {
     fn default() -> ArtugaParams {

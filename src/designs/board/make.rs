@@ -14,71 +14,96 @@ use crate::output::print::{PageSpec, print_page};
 use crate::output::{FileRole, Format};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of a circle board; field names are the flags of `artuga make board`.
+/// Parameters of a circle board: the keys of a `design = "board"` template and, with the `cli`
+/// feature, the flags of `artuga make board` (the same names, kebab-case). A key left out takes
+/// its serde default, which `artuga make board --help` shows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct BoardParams {
     /// Which design a template describes (`"board"`); ignored here.
     #[serde(default, skip_serializing)]
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Circles per row (OpenCV's pattern width). Default 4.
+    /// Circles per row (OpenCV's pattern width).
     #[serde(default = "default_cols")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub cols: usize,
-    /// Rows (OpenCV's pattern height); must be odd unless `allow-even-rows`. Default 11.
+    /// Rows (OpenCV's pattern height); odd unless allow-even-rows.
     #[serde(default = "default_rows")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub rows: usize,
-    /// Centre spacing (OpenCV's square size: half the distance between neighbours in a row).
-    /// Default `30mm`.
+    /// Centre spacing, OpenCV's square size (half the distance between neighbours in a row).
     #[serde(default = "default_spacing")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub spacing: String,
-    /// Circle diameter. Default `12mm` (OpenCV's gen_pattern radius spacing/5).
+    /// Circle diameter (the default is OpenCV's gen_pattern radius, spacing/5).
     #[serde(default = "default_diameter")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub diameter: String,
-    /// Plain border around the outer circles' edges. Default `20mm`.
+    /// Plain border around the outer circles' edges.
     #[serde(default = "default_margin")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub margin: String,
-    /// Accept an even row count (OpenCV may return such a board in either order). Default false.
+    /// Accept an even row count (OpenCV may then return the board in either order).
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub allow_even_rows: bool,
-    /// Formats: `svg`, `pdf`, `png` (print), `dxf`, `stl` (kit). Default all.
+    /// Formats, comma-separated: svg, pdf, png (print), dxf, stl (kit).
     #[serde(default = "default_formats")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub format: FormatList,
-    /// PDF/SVG page: `auto` (default: the smallest A-size holding the 1:1 board), `A4` … `A0`,
-    /// `Letter`, `WxHmm`.
+    /// Page of the SVG/PDF print: auto (the smallest A-size holding the 1:1 board), A4, A3, A2, A1,
+    /// A0, Letter, WxHmm.
     #[serde(default = "default_page")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub page: String,
-    /// PNG resolution (dpi). Default 300.
+    /// PNG resolution in dots per inch.
     #[serde(default = "default_dpi")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub dpi: f64,
-    /// Kerf of the cork cutter. Not given: nominal files, 0.3 mm assumed for the rules.
+    /// Kerf of the cork cutter; given, the files are compensated; not given, they are nominal and
+    /// 0.3 mm is assumed for the rules.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub kerf_cork: Option<String>,
-    /// Kerf of the aluminium cutter. Not given: nominal files, 0.1 mm assumed.
+    /// Kerf of the aluminium cutter; given, the files are compensated; not given, they are nominal
+    /// and 0.1 mm is assumed.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub kerf_aluminium: Option<String>,
-    /// Radial clearance taken off every disc for a slip fit. Default `0mm`.
+    /// Radial clearance taken off every disc for a slip fit.
     #[serde(default = "zero")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub fit: String,
-    /// Cork thickness. Default `6mm`.
+    /// Cork thickness.
     #[serde(default = "six")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub cork_thickness: String,
-    /// Disc thickness. Default `6mm` (flush with the cork).
+    /// Disc thickness (the default is flush with the cork).
     #[serde(default = "six")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub aluminium_thickness: String,
-    /// Heated bed. Default `400x400mm` (a silicone heater pad: the default board is 262 × 352 mm).
+    /// Heated bed size WxH (the default fits a silicone heater pad under the default board,
+    /// 262 x 352 mm).
     #[serde(default = "default_bed")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub bed: String,
-    /// Bed set-point (°C). Default 90.
+    /// Bed set-point in degrees Celsius.
     #[serde(default = "default_bed_temperature")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub bed_temperature: f64,
-    /// Aluminium stock sheet. Default `300x200mm`.
+    /// Aluminium stock sheet WxH.
     #[serde(default = "default_sheet")]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub sheet: String,
-    /// The shop's minimum feature. Default `1mm`.
+    /// The shop's minimum feature.
     #[serde(default = "default_min_feature")]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub min_feature: String,
-    /// Treat design-rule warnings as errors. Default false.
+    /// Treat design-rule warnings as errors.
     #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub strict: bool,
 }
 
