@@ -274,14 +274,14 @@ pub fn run(args: MakeArgs) -> Result<(), Error> {
             Some(DesignKind::Kit) | None => (make::default_kit::make()?, PathBuf::from("out")),
         },
     };
-    let made = made.with_manifest();
+    let files = made.files()?;
     let dir = args.out.clone().unwrap_or(default_dir);
-    artuga::output::write_all(&dir, &made.files, args.force)?;
+    artuga::output::write_all(&dir, &files, args.force)?;
     for line in make::artuga::make::summary(&made) {
         eprintln!("{line}");
     }
-    println!("wrote {} files to {}", made.files.len(), dir.display());
-    for f in &made.files {
+    println!("wrote {} files to {}", files.len(), dir.display());
+    for f in &files {
         println!("  {}", Path::new(&f.path).display());
     }
     Ok(())

@@ -24,11 +24,11 @@ pub fn make() -> Result<Made, Error> {
     let kit = artuga::make::make(&ArtugaParams::default())?.in_folder("artuga");
     let board = board::make::make(&board::make::BoardParams::default())?.in_folder("board");
     let array = array::make::make(&array::ArraySpec::default())?.in_folder("array");
-    let mut files = print.files;
+    let mut artifacts = print.artifacts;
     let mut designs = print.designs;
     for part in [kit, board, array] {
-        files.extend(part.files);
+        artifacts.extend(part.artifacts);
         designs.extend(part.designs);
     }
-    Ok(Made { files, designs })
+    Ok(Made { artifacts, designs })
 }

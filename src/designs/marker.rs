@@ -1,4 +1,4 @@
-//! `artuga make marker`: print files (SVG, PDF, PNG) of one marker.
+//! `artuga make marker`: the print artifacts (SVG, PDF, PNG) of one marker.
 
 use super::{Made, check_dpi, default_dict, default_dpi, default_page, one};
 use crate::error::Error;
@@ -6,11 +6,10 @@ use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::geometry::Region;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm};
-use crate::output::artifact::FormatList;
+use crate::output::FileRole;
+use crate::output::artifact::{Artifact, Content, FormatList, Raster};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
-use crate::output::export;
 use crate::output::print::{PageSpec, print_page};
-use crate::output::{FileRole, Format, OutputFile};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of one printed marker: the keys of a `design = "marker"` template and, with the
@@ -148,7 +147,7 @@ pub fn design_entry(marker: &Marker, kind: &str, extra: serde_json::Value) -> se
     serde_json::json!({"kind": kind, "folder": ".", "parameters": parameters})
 }
 
-/// Builds the print files of one marker: `marker-<dict>-<id>.{svg,pdf,png}`.
+/// Builds the print artifacts of one marker: `marker-<dict>-<id>.{svg,pdf,png}`.
 pub fn make(params: &MarkerParams) -> Result<Made, Error> {
     let marker = params.marker()?;
     let formats = params.format.resolve(&MARKER_FORMATS)?;
@@ -156,28 +155,21 @@ pub fn make(params: &MarkerParams) -> Result<Made, Error> {
     let dpi = check_dpi(params.dpi)?;
     let stem = format!("marker-{}-{}", marker.dictionary().name(), marker.id());
     let design = drawing(&marker);
-    let mut files = Vec::new();
+    let mut artifacts = Vec::new();
     for format in &formats {
-        let (bytes, format_kind, units) = match format.as_str() {
-            "svg" => (export::svg::to_svg(&design).into_bytes(), Format::Svg, "mm"),
-            "pdf" => {
-                let page = print_page(&design, &caption(&marker), &page)?;
-                (
-                    export::pdf::to_pdf(&design.title, &[page]),
-                    Format::Pdf,
-                    "mm",
-                )
-            }
-            _ => (export::png::to_png(&design, dpi)?, Format::Png, "px"),
+        let content = match format.as_str() {
+            "svg" => Content::Svg(design.clone()),
+            "pdf" => Content::Pdf {
+                title: design.title.clone(),
+                pages: vec![print_page(&design, &caption(&marker), &page)?],
+            },
+            _ => Content::Png(Raster::new(design.clone(), dpi)?),
         };
-        files.push(OutputFile {
-            path: format!("{stem}.{format}"),
-            bytes,
-            format: format_kind,
-            role: FileRole::Print,
-            material: None,
-            units: Some(units.to_string()),
-        });
+        artifacts.push(Artifact::new(
+            format!("{stem}.{format}"),
+            content,
+            FileRole::Print,
+        ));
     }
     let entry = design_entry(
         &marker,
@@ -185,7 +177,7 @@ pub fn make(params: &MarkerParams) -> Result<Made, Error> {
         serde_json::json!({"page": params.page, "dpi": dpi, "formats": formats}),
     );
     Ok(Made {
-        files,
+        artifacts,
         designs: vec![entry],
     })
 }

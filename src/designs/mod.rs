@@ -1,10 +1,11 @@
-//! `artuga make`: designs → files in memory → a manifest, ready for [`crate::output::write_all`].
+//! `artuga make`: designs → artifacts → files in memory and a manifest
+//! ([`Made::files`]), ready for [`crate::output::write_all`].
 //!
 //! Each design has one parameter struct that is both its template's serde type (kebab-case
 //! keys, unknown keys refused, the defaults as serde defaults) and, with the `cli` feature, its
 //! command-line flags (`clap::Args`, the same names), so a saved template and a command line
 //! say the same thing. [`template`] reads templates; [`marker`], [`sheet`], [`artuga`],
-//! [`board`] and [`array`](mod@array) build the files, [`default_kit`] all of them.
+//! [`board`] and [`array`](mod@array) build the artifacts, [`default_kit`] all of them.
 
 pub mod array;
 pub mod artuga;
@@ -15,80 +16,36 @@ pub mod sheet;
 pub mod template;
 
 use crate::error::Error;
-use crate::output::{FileRole, Format, OutputFile};
+use crate::output::OutputFile;
+use crate::output::artifact::{self, Artifact};
 
-/// The output of a `make`: the files and the description of the design(s) they came from.
+/// The output of a `make`: the artifacts and the description of the design(s) they came from.
 #[derive(Debug, Clone)]
 pub struct Made {
-    /// The files, paths relative to the output folder.
-    pub files: Vec<OutputFile>,
+    /// What the design(s) produced, in the order of the files; paths relative to the output
+    /// folder.
+    pub artifacts: Vec<Artifact>,
     /// One entry per design: `{"kind", "folder", "parameters"}`.
     pub designs: Vec<serde_json::Value>,
 }
 
 impl Made {
-    /// Appends `manifest.json`: the designs and, per file, path, format, role, material, units.
-    pub fn with_manifest(mut self) -> Made {
-        let files: Vec<serde_json::Value> = self
-            .files
-            .iter()
-            .map(|f| {
-                serde_json::json!({
-                    "path": f.path,
-                    "format": f.format,
-                    "role": f.role,
-                    "material": f.material,
-                    "units": f.units,
-                    "bytes": f.bytes.len(),
-                })
-            })
-            .collect();
-        let manifest = serde_json::json!({
-            "generator": format!("artuga {}", env!("CARGO_PKG_VERSION")),
-            "designs": self.designs,
-            "files": files,
-        });
-        let mut bytes = serde_json::to_vec_pretty(&manifest).expect("a JSON value serialises");
-        bytes.push(b'\n');
-        self.files.push(OutputFile {
-            path: "manifest.json".to_string(),
-            bytes,
-            format: Format::Json,
-            role: FileRole::Report,
-            material: None,
-            units: None,
-        });
-        self
+    /// The files: every artifact serialised, in order, then `manifest.json` (the designs and,
+    /// per file, path, format, role, material, units and byte length); see
+    /// [`artifact::to_files`].
+    pub fn files(&self) -> Result<Vec<OutputFile>, Error> {
+        Ok(artifact::to_files(&self.artifacts, &self.designs)?)
     }
 
-    /// The same files under `folder/`, for combining designs into a kit.
+    /// The same artifacts under `folder/`, for combining designs into a kit.
     pub fn in_folder(mut self, folder: &str) -> Made {
-        for f in &mut self.files {
-            f.path = format!("{folder}/{}", f.path);
+        for a in &mut self.artifacts {
+            a.path = format!("{folder}/{}", a.path);
         }
         for d in &mut self.designs {
             d["folder"] = serde_json::Value::String(folder.to_string());
         }
         self
-    }
-}
-
-/// An output file of a design (`units` as the manifest states them).
-pub(crate) fn file(
-    path: String,
-    bytes: Vec<u8>,
-    format: Format,
-    role: FileRole,
-    material: Option<&str>,
-    units: &str,
-) -> OutputFile {
-    OutputFile {
-        path,
-        bytes,
-        format,
-        role,
-        material: material.map(str::to_string),
-        units: Some(units.to_string()),
     }
 }
 

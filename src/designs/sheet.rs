@@ -5,10 +5,9 @@ use crate::error::Error;
 use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_length_mm};
-use crate::output::artifact::FormatList;
-use crate::output::export;
+use crate::output::FileRole;
+use crate::output::artifact::{Artifact, Content, FormatList, Raster};
 use crate::output::print::{PageSpec, sheet_pages};
-use crate::output::{FileRole, Format, OutputFile};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of a sheet of markers: the keys of a `design = "sheet"` template and, with the
@@ -151,39 +150,33 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
     )];
     let pages = sheet_pages(&designs, &footer, &page)?;
     let stem = format!("sheet-{}", dictionary.name());
-    let mut files = Vec::new();
+    let mut artifacts = Vec::new();
     for format in &formats {
         match format.as_str() {
-            "pdf" => files.push(OutputFile {
-                path: format!("{stem}.pdf"),
-                bytes: export::pdf::to_pdf(&stem, &pages),
-                format: Format::Pdf,
-                role: FileRole::Print,
-                material: None,
-                units: Some("mm".to_string()),
-            }),
+            "pdf" => artifacts.push(Artifact::new(
+                format!("{stem}.pdf"),
+                Content::Pdf {
+                    title: stem.clone(),
+                    pages: pages.clone(),
+                },
+                FileRole::Print,
+            )),
             "svg" => {
                 for (i, p) in pages.iter().enumerate() {
-                    files.push(OutputFile {
-                        path: format!("{stem}-p{}.svg", i + 1),
-                        bytes: export::svg::to_svg(p).into_bytes(),
-                        format: Format::Svg,
-                        role: FileRole::Print,
-                        material: None,
-                        units: Some("mm".to_string()),
-                    });
+                    artifacts.push(Artifact::new(
+                        format!("{stem}-p{}.svg", i + 1),
+                        Content::Svg(p.clone()),
+                        FileRole::Print,
+                    ));
                 }
             }
             _ => {
                 for (i, p) in pages.iter().enumerate() {
-                    files.push(OutputFile {
-                        path: format!("{stem}-p{}.png", i + 1),
-                        bytes: export::png::to_png(p, dpi)?,
-                        format: Format::Png,
-                        role: FileRole::Print,
-                        material: None,
-                        units: Some("px".to_string()),
-                    });
+                    artifacts.push(Artifact::new(
+                        format!("{stem}-p{}.png", i + 1),
+                        Content::Png(Raster::new(p.clone(), dpi)?),
+                        FileRole::Print,
+                    ));
                 }
             }
         }
@@ -204,7 +197,7 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
         }
     });
     Ok(Made {
-        files,
+        artifacts,
         designs: vec![entry],
     })
 }

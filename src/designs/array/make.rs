@@ -2,18 +2,21 @@
 //! MarkerMap, OpenCV Board), body and plate models, per-face film cut files and prints, and
 //! the visibility analysis.
 
+use crate::designs::Made;
 use crate::designs::array::visibility::{analyse, plot};
 use crate::designs::array::{ArraySpec, MarkerArray, body, pose_table as files};
-use crate::designs::{Made, file};
 use crate::error::Error;
 use crate::model::units::format_mm;
+use crate::output::artifact::{Artifact, Content};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
-use crate::output::export;
 use crate::output::print::{PageSpec, print_page};
 use crate::output::{FileRole, Format};
 
 /// The formats an array can be written in.
 pub const ARRAY_FORMATS: [&str; 4] = ["svg", "pdf", "dxf", "stl"];
+
+/// The material of the film cut files.
+const FILM: &str = "retroreflective film";
 
 /// Distances (m) of the visibility plot: the paper's.
 pub const VISIBILITY_DISTANCES_M: [f64; 3] = [1.0, 1.5, 2.5];
@@ -58,7 +61,7 @@ fn film_drawing(m: &crate::designs::array::ArrayMarker) -> Drawing {
     d
 }
 
-/// Builds the array's files, or fails on bad input or when a marker is never visible.
+/// Builds the array's artifacts, or fails on bad input or when a marker is never visible.
 pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
     let formats = spec.format.resolve(&ARRAY_FORMATS)?;
     let page = PageSpec::parse(&spec.page)?;
@@ -103,103 +106,72 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         ));
     }
     let has = |f: &str| formats.iter().any(|x| x == f);
-    let mut out = vec![
-        file(
-            "array.json".into(),
-            files::to_json(&array),
-            Format::Json,
-            FileRole::Table,
-            None,
-            "m",
-        ),
-        file(
-            "array.csv".into(),
-            files::to_csv(&array),
-            Format::Txt,
-            FileRole::Table,
-            None,
-            "m",
-        ),
-        file(
-            "array.yaml".into(),
-            files::to_yaml(&array),
-            Format::Yaml,
-            FileRole::Table,
-            None,
-            "m",
-        ),
-        file(
-            "markermap.yml".into(),
-            files::to_markermap(&array),
-            Format::Yaml,
-            FileRole::Table,
-            None,
-            "m",
-        ),
-        file(
-            "opencv_board.json".into(),
+    let mut out: Vec<Artifact> = [
+        ("array.json", files::to_json(&array), Format::Json),
+        ("array.csv", files::to_csv(&array), Format::Txt),
+        ("array.yaml", files::to_yaml(&array), Format::Yaml),
+        ("markermap.yml", files::to_markermap(&array), Format::Yaml),
+        (
+            "opencv_board.json",
             files::to_opencv_board(&array),
             Format::Json,
-            FileRole::Table,
-            None,
-            "m",
         ),
-    ];
+    ]
+    .into_iter()
+    .map(|(path, bytes, format)| {
+        Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m")
+    })
+    .collect();
+    let stl = |mesh, name: &str| Content::Stl {
+        mesh,
+        name: name.to_string(),
+    };
     if has("stl") {
         let body_mesh = body::body_mesh(&array);
         let mut assembly = body_mesh.clone();
-        out.push(file(
-            "body.stl".into(),
-            export::stl::to_stl(&body_mesh, "body"),
-            Format::Stl,
+        out.push(Artifact::new(
+            "body.stl",
+            stl(body_mesh, "body"),
             FileRole::Model,
-            None,
-            "mm",
         ));
         for (i, m) in array.markers.iter().enumerate() {
             let plate = body::plate_mesh(&array, i);
             assembly.append(&plate);
             let name = format!("plate-{}-id{}.stl", m.face, m.marker.id());
-            out.push(file(
+            out.push(Artifact::new(
                 name.clone(),
-                export::stl::to_stl(&plate, &name),
-                Format::Stl,
+                stl(plate, &name),
                 FileRole::Model,
-                None,
-                "mm",
             ));
         }
-        out.push(file(
-            "assembly.stl".into(),
-            export::stl::to_stl(&assembly, "assembly"),
-            Format::Stl,
+        out.push(Artifact::new(
+            "assembly.stl",
+            stl(assembly, "assembly"),
             FileRole::Model,
-            None,
-            "mm",
         ));
     }
     for m in &array.markers {
         let stem = format!("{}-id{}", m.face, m.marker.id());
         let film = film_drawing(m);
         if has("svg") {
-            out.push(file(
-                format!("film-{stem}.svg"),
-                export::svg::to_svg(&film).into_bytes(),
-                Format::Svg,
-                FileRole::Cut,
-                Some("retroreflective film"),
-                "mm",
-            ));
+            out.push(
+                Artifact::new(
+                    format!("film-{stem}.svg"),
+                    Content::Svg(film.clone()),
+                    FileRole::Cut,
+                )
+                .material(FILM),
+            );
         }
         if has("dxf") {
-            out.push(file(
-                format!("film-{stem}.dxf"),
-                export::dxf::to_dxf(&film),
-                Format::Dxf,
-                FileRole::Cut,
-                Some("retroreflective film"),
-                "mm",
-            ));
+            out.push(
+                Artifact::new(
+                    format!("film-{stem}.dxf"),
+                    Content::Dxf(film),
+                    FileRole::Cut,
+                )
+                .material(FILM),
+            );
         }
         if has("pdf") || has("svg") {
             let caption = vec![
@@ -216,23 +188,20 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
             ];
             let sheet = print_page(&crate::designs::marker::drawing(&m.marker), &caption, &page)?;
             if has("pdf") {
-                out.push(file(
+                out.push(Artifact::new(
                     format!("print-{stem}.pdf"),
-                    export::pdf::to_pdf(&sheet.title, std::slice::from_ref(&sheet)),
-                    Format::Pdf,
+                    Content::Pdf {
+                        title: sheet.title.clone(),
+                        pages: vec![sheet.clone()],
+                    },
                     FileRole::Print,
-                    None,
-                    "mm",
                 ));
             }
             if has("svg") {
-                out.push(file(
+                out.push(Artifact::new(
                     format!("print-{stem}.svg"),
-                    export::svg::to_svg(&sheet).into_bytes(),
-                    Format::Svg,
+                    Content::Svg(sheet),
                     FileRole::Print,
-                    None,
-                    "mm",
                 ));
             }
         }
@@ -247,23 +216,18 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         "min_elevation_deg": spec.min_elevation,
         "minimum_visible_at_or_above_min_elevation": map.minimum_above(spec.min_elevation),
     });
-    let mut vbytes = serde_json::to_vec_pretty(&visibility).expect("JSON");
-    vbytes.push(b'\n');
-    out.push(file(
-        "visibility.json".into(),
-        vbytes,
-        Format::Json,
+    out.push(
+        Artifact::new(
+            "visibility.json",
+            Content::json(&visibility),
+            FileRole::Report,
+        )
+        .units("m, degrees"),
+    );
+    out.push(Artifact::new(
+        "visibility.svg",
+        Content::Svg(plot(&map)),
         FileRole::Report,
-        None,
-        "m, degrees",
-    ));
-    out.push(file(
-        "visibility.svg".into(),
-        export::svg::to_svg(&plot(&map)).into_bytes(),
-        Format::Svg,
-        FileRole::Report,
-        None,
-        "mm",
     ));
     let entry = serde_json::json!({
         "kind": "array",
@@ -284,7 +248,7 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         },
     });
     Ok(Made {
-        files: out,
+        artifacts: out,
         designs: vec![entry],
     })
 }

@@ -1,4 +1,4 @@
-//! The kit's files: cut drawings per material and per stock sheet, labels, the PDF (assembly,
+//! The kit's artifacts: cut drawings per material and per stock sheet, labels, the PDF (assembly,
 //! templates, bill of materials), STL models, sensor previews, `bom.json` and `drc.json`.
 
 use super::pieces::{Material, Piece, x_range, y_range};
@@ -6,11 +6,11 @@ use super::{Kit, polygon};
 use crate::error::Error;
 use crate::model::geometry::{Point, Region};
 use crate::model::units::format_mm;
+use crate::output::FileRole;
+use crate::output::artifact::{Artifact, Content, Raster};
 use crate::output::drawing::{Drawing, Item, Layer as DrawingLayer, Role, Tone};
-use crate::output::export;
 use crate::output::print::{PageSpec, print_page};
 use crate::output::solid::{self, Mesh};
-use crate::output::{FileRole, Format, OutputFile};
 
 /// Thickness of the heated-bed plate in the models (mm).
 pub const BED_MODEL_THICKNESS_MM: f64 = 3.0;
@@ -449,86 +449,52 @@ pub fn bed_mesh(kit: &Kit) -> Mesh {
     )
 }
 
-fn file(
-    path: String,
-    bytes: Vec<u8>,
-    format: Format,
-    role: FileRole,
-    material: Option<Material>,
-    units: &str,
-) -> OutputFile {
-    OutputFile {
-        path,
-        bytes,
-        format,
-        role,
-        material: material.map(|m| m.name().to_string()),
-        units: Some(units.to_string()),
-    }
-}
-
-/// Every file of the kit for the chosen formats (checked against [`super::KIT_FORMATS`]).
-pub fn kit_files(
+/// Every artifact of the kit for the chosen formats (checked against [`super::KIT_FORMATS`]).
+pub fn kit_artifacts(
     kit: &Kit,
     formats: &[String],
     page: &PageSpec,
     dpi: f64,
-) -> Result<Vec<OutputFile>, Error> {
+) -> Result<Vec<Artifact>, Error> {
     let has = |f: &str| formats.iter().any(|x| x == f);
-    let mut files = Vec::new();
+    let cut = |path: String, content: Content, material: Material| {
+        Artifact::new(path, content, FileRole::Cut).material(material.name())
+    };
+    let mut artifacts = Vec::new();
     for material in MATERIALS {
         let drawing = material_drawing(kit, material);
         let sheets = sheet_drawings(kit, material);
         let name = material.name();
         if has("svg") {
-            files.push(file(
+            artifacts.push(cut(
                 format!("{name}.svg"),
-                export::svg::to_svg(&drawing).into_bytes(),
-                Format::Svg,
-                FileRole::Cut,
-                Some(material),
-                "mm",
+                Content::Svg(drawing.clone()),
+                material,
             ));
             for (i, s) in sheets.iter().enumerate() {
-                files.push(file(
+                artifacts.push(cut(
                     format!("{name}-sheet{}.svg", i + 1),
-                    export::svg::to_svg(s).into_bytes(),
-                    Format::Svg,
-                    FileRole::Cut,
-                    Some(material),
-                    "mm",
+                    Content::Svg(s.clone()),
+                    material,
                 ));
             }
         }
         if has("dxf") {
-            files.push(file(
-                format!("{name}.dxf"),
-                export::dxf::to_dxf(&drawing),
-                Format::Dxf,
-                FileRole::Cut,
-                Some(material),
-                "mm",
-            ));
-            for (i, s) in sheets.iter().enumerate() {
-                files.push(file(
+            artifacts.push(cut(format!("{name}.dxf"), Content::Dxf(drawing), material));
+            for (i, s) in sheets.into_iter().enumerate() {
+                artifacts.push(cut(
                     format!("{name}-sheet{}.dxf", i + 1),
-                    export::dxf::to_dxf(s),
-                    Format::Dxf,
-                    FileRole::Cut,
-                    Some(material),
-                    "mm",
+                    Content::Dxf(s),
+                    material,
                 ));
             }
         }
     }
     if has("svg") {
-        files.push(file(
-            "labels.svg".into(),
-            export::svg::to_svg(&labels_drawing(kit)).into_bytes(),
-            Format::Svg,
+        artifacts.push(Artifact::new(
+            "labels.svg",
+            Content::Svg(labels_drawing(kit)),
             FileRole::Label,
-            None,
-            "mm",
         ));
     }
     let bom = bom(kit);
@@ -555,81 +521,63 @@ pub fn kit_files(
             )?);
         }
         pages.extend(text_pages("bill of materials", &bom_lines(kit, &bom)));
-        files.push(file(
-            "artuga-kit.pdf".into(),
-            export::pdf::to_pdf(&format!("ArTuga kit {}", kit.stack.marker.title()), &pages),
-            Format::Pdf,
+        artifacts.push(Artifact::new(
+            "artuga-kit.pdf",
+            Content::Pdf {
+                title: format!("ArTuga kit {}", kit.stack.marker.title()),
+                pages,
+            },
             FileRole::Print,
-            None,
-            "mm",
         ));
     }
     if has("stl") {
+        let stl = |mesh, name: &str| Content::Stl {
+            mesh,
+            name: name.to_string(),
+        };
         let mut assembly = bed_mesh(kit);
         for material in MATERIALS {
             let mesh = material_mesh(kit, material);
-            files.push(file(
-                format!("{}.stl", material.name()),
-                export::stl::to_stl(&mesh, material.name()),
-                Format::Stl,
-                FileRole::Model,
-                Some(material),
-                "mm",
-            ));
             assembly.append(&mesh);
+            artifacts.push(
+                Artifact::new(
+                    format!("{}.stl", material.name()),
+                    stl(mesh, material.name()),
+                    FileRole::Model,
+                )
+                .material(material.name()),
+            );
         }
-        files.push(file(
-            "bed.stl".into(),
-            export::stl::to_stl(&bed_mesh(kit), "heated bed"),
-            Format::Stl,
+        artifacts.push(Artifact::new(
+            "bed.stl",
+            stl(bed_mesh(kit), "heated bed"),
             FileRole::Model,
-            None,
-            "mm",
         ));
-        files.push(file(
-            "assembly.stl".into(),
-            export::stl::to_stl(&assembly, "assembly"),
-            Format::Stl,
+        artifacts.push(Artifact::new(
+            "assembly.stl",
+            stl(assembly, "assembly"),
             FileRole::Model,
-            None,
-            "mm",
         ));
     }
     if has("png") {
         for modality in [Modality::Visual, Modality::Thermal, Modality::Lidar] {
-            let png = export::png::to_png(&preview_drawing(kit, modality), dpi)?;
-            files.push(file(
+            artifacts.push(Artifact::new(
                 format!("preview-{}.png", modality.name()),
-                png,
-                Format::Png,
+                Content::Png(Raster::new(preview_drawing(kit, modality), dpi)?),
                 FileRole::Report,
-                None,
-                "px",
             ));
         }
     }
-    let mut bom_bytes = serde_json::to_vec_pretty(&bom).expect("JSON");
-    bom_bytes.push(b'\n');
-    files.push(file(
-        "bom.json".into(),
-        bom_bytes,
-        Format::Json,
-        FileRole::Report,
-        None,
-        "mm",
-    ));
-    let mut drc_bytes =
-        serde_json::to_vec_pretty(&serde_json::json!({"findings": kit.findings})).expect("JSON");
-    drc_bytes.push(b'\n');
-    files.push(file(
-        "drc.json".into(),
-        drc_bytes,
-        Format::Json,
-        FileRole::Report,
-        None,
-        "mm",
-    ));
-    Ok(files)
+    artifacts.push(Artifact::new("bom.json", Content::json(&bom), FileRole::Report).units("mm"));
+    artifacts.push(
+        Artifact::new(
+            "drc.json",
+            Content::json(&serde_json::json!({"findings": kit.findings})),
+            FileRole::Report,
+        )
+        .units("mm"),
+    );
+    Ok(artifacts)
 }
 
 /// Pieces of a layer (re-exported for tests).

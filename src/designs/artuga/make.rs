@@ -5,7 +5,7 @@ use crate::designs::{Made, check_dpi};
 use crate::error::Error;
 use crate::output::print::PageSpec;
 
-/// Builds the kit's files, or fails on bad input or on design-rule errors (and, with
+/// Builds the kit's artifacts, or fails on bad input or on design-rule errors (and, with
 /// `strict`, warnings): then nothing is produced.
 pub fn make(params: &ArtugaParams) -> Result<Made, Error> {
     let formats = params.format.resolve(&KIT_FORMATS)?;
@@ -31,7 +31,7 @@ pub fn make(params: &ArtugaParams) -> Result<Made, Error> {
             ),
         ));
     }
-    let files = files::kit_files(&kit, &formats, &page, dpi)?;
+    let artifacts = files::kit_artifacts(&kit, &formats, &page, dpi)?;
     let s = &kit.stack;
     let mut entry = crate::designs::marker::design_entry(
         &s.marker,
@@ -67,7 +67,7 @@ pub fn make(params: &ArtugaParams) -> Result<Made, Error> {
     );
     entry["findings"] = serde_json::to_value(&kit.findings).expect("JSON");
     Ok(Made {
-        files,
+        artifacts,
         designs: vec![entry],
     })
 }

@@ -5,11 +5,10 @@ use crate::designs::artuga::drc;
 use crate::designs::artuga::{DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM};
 use crate::designs::board::heated::BoardKit;
 use crate::designs::board::{CircleBoard, description as board_files};
-use crate::designs::{Made, check_dpi, file};
+use crate::designs::{Made, check_dpi};
 use crate::error::Error;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
-use crate::output::artifact::FormatList;
-use crate::output::export;
+use crate::output::artifact::{Artifact, Content, FormatList, Raster};
 use crate::output::print::{PageSpec, print_page};
 use crate::output::{FileRole, Format};
 use serde::{Deserialize, Serialize};
@@ -244,7 +243,7 @@ impl BoardParams {
     }
 }
 
-/// Builds the board's files, or fails on bad input or on design-rule errors (and, with
+/// Builds the board's artifacts, or fails on bad input or on design-rule errors (and, with
 /// `strict`, warnings): then nothing is produced.
 pub fn make(params: &BoardParams) -> Result<Made, Error> {
     let formats = params.format.resolve(&BOARD_FORMATS)?;
@@ -263,96 +262,71 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
     let has = |f: &str| formats.iter().any(|x| x == f);
     let stem = format!("board-{}x{}", board.cols(), board.rows());
     let design = board.drawing();
-    let mut files = Vec::new();
+    let mut artifacts = Vec::new();
     if has("svg") || has("pdf") {
         let sheet = print_page(&design, &board.caption(), &page)?;
         if has("svg") {
-            files.push(file(
+            artifacts.push(Artifact::new(
                 format!("{stem}.svg"),
-                export::svg::to_svg(&sheet).into_bytes(),
-                Format::Svg,
+                Content::Svg(sheet.clone()),
                 FileRole::Print,
-                None,
-                "mm",
             ));
         }
         if has("pdf") {
-            files.push(file(
+            artifacts.push(Artifact::new(
                 format!("{stem}.pdf"),
-                export::pdf::to_pdf(&design.title, &[sheet]),
-                Format::Pdf,
+                Content::Pdf {
+                    title: design.title.clone(),
+                    pages: vec![sheet],
+                },
                 FileRole::Print,
-                None,
-                "mm",
             ));
         }
     }
     if has("png") {
-        files.push(file(
+        artifacts.push(Artifact::new(
             format!("{stem}.png"),
-            export::png::to_png(&design, dpi)?,
-            Format::Png,
+            Content::Png(Raster::new(design, dpi)?),
             FileRole::Print,
-            None,
-            "px",
         ));
     }
-    files.push(file(
-        "board.json".into(),
-        board_files::to_json(board),
-        Format::Json,
-        FileRole::Table,
-        None,
-        "m",
-    ));
-    files.push(file(
-        "board.yaml".into(),
-        board_files::to_yaml(board),
-        Format::Yaml,
-        FileRole::Table,
-        None,
-        "m",
-    ));
+    for (path, bytes, format) in [
+        ("board.json", board_files::to_json(board), Format::Json),
+        ("board.yaml", board_files::to_yaml(board), Format::Yaml),
+    ] {
+        artifacts.push(
+            Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),
+        );
+    }
     let cork = kit.cork_drawing();
     let sheets = kit.disc_sheets();
     if has("dxf") {
-        files.push(file(
-            "cork.dxf".into(),
-            export::dxf::to_dxf(&cork),
-            Format::Dxf,
-            FileRole::Cut,
-            Some("cork"),
-            "mm",
-        ));
+        artifacts.push(
+            Artifact::new("cork.dxf", Content::Dxf(cork.clone()), FileRole::Cut).material("cork"),
+        );
         for (i, s) in sheets.iter().enumerate() {
-            files.push(file(
-                format!("aluminium-sheet{}.dxf", i + 1),
-                export::dxf::to_dxf(s),
-                Format::Dxf,
-                FileRole::Cut,
-                Some("aluminium"),
-                "mm",
-            ));
+            artifacts.push(
+                Artifact::new(
+                    format!("aluminium-sheet{}.dxf", i + 1),
+                    Content::Dxf(s.clone()),
+                    FileRole::Cut,
+                )
+                .material("aluminium"),
+            );
         }
     }
     if has("svg") {
-        files.push(file(
-            "cork.svg".into(),
-            export::svg::to_svg(&cork).into_bytes(),
-            Format::Svg,
-            FileRole::Cut,
-            Some("cork"),
-            "mm",
-        ));
-        for (i, s) in sheets.iter().enumerate() {
-            files.push(file(
-                format!("aluminium-sheet{}.svg", i + 1),
-                export::svg::to_svg(s).into_bytes(),
-                Format::Svg,
-                FileRole::Cut,
-                Some("aluminium"),
-                "mm",
-            ));
+        artifacts
+            .push(Artifact::new("cork.svg", Content::Svg(cork), FileRole::Cut).material("cork"));
+        for (i, s) in sheets.into_iter().enumerate() {
+            artifacts.push(
+                Artifact::new(
+                    format!("aluminium-sheet{}.svg", i + 1),
+                    Content::Svg(s),
+                    FileRole::Cut,
+                )
+                .material("aluminium"),
+            );
         }
     }
     if has("stl") {
@@ -361,31 +335,23 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
         assembly.append(&discs);
         assembly.append(&bed);
         for (name, mesh, material) in [
-            ("cork.stl", &cork_mesh, Some("cork")),
-            ("aluminium.stl", &discs, Some("aluminium")),
-            ("bed.stl", &bed, None),
-            ("assembly.stl", &assembly, None),
+            ("cork.stl", cork_mesh, Some("cork")),
+            ("aluminium.stl", discs, Some("aluminium")),
+            ("bed.stl", bed, None),
+            ("assembly.stl", assembly, None),
         ] {
-            files.push(file(
-                name.into(),
-                export::stl::to_stl(mesh, name),
-                Format::Stl,
-                FileRole::Model,
-                material,
-                "mm",
-            ));
+            let stl = Content::Stl {
+                mesh,
+                name: name.to_string(),
+            };
+            artifacts.push(Artifact {
+                material: material.map(str::to_string),
+                ..Artifact::new(name, stl, FileRole::Model)
+            });
         }
     }
-    let mut bom = serde_json::to_vec_pretty(&kit.bom()).expect("JSON");
-    bom.push(b'\n');
-    files.push(file(
-        "bom.json".into(),
-        bom,
-        Format::Json,
-        FileRole::Report,
-        None,
-        "mm",
-    ));
+    artifacts
+        .push(Artifact::new("bom.json", Content::json(&kit.bom()), FileRole::Report).units("mm"));
     let (w, h) = board.extent_mm();
     let entry = serde_json::json!({
         "kind": "board",
@@ -413,7 +379,7 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
         "findings": findings,
     });
     Ok(Made {
-        files,
+        artifacts,
         designs: vec![entry],
     })
 }

@@ -62,8 +62,9 @@ fn add_ring(builder: &mut PathBuilder, ring: &[Point]) {
     builder.close();
 }
 
-/// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs).
-pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
+/// The image size of a drawing at `dpi` (see [`pixel_size`]), or why it cannot be rasterised:
+/// a resolution that is not positive, or a side of 0 or more than 30000 px.
+pub fn check_size(drawing: &Drawing, dpi: f64) -> Result<(u64, u64), PngError> {
     let (width, height) = pixel_size(drawing, dpi);
     if !(dpi.is_finite() && dpi > 0.0)
         || width == 0
@@ -73,6 +74,12 @@ pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
     {
         return Err(PngError::Size { dpi, width, height });
     }
+    Ok((width, height))
+}
+
+/// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs).
+pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
+    let (width, height) = check_size(drawing, dpi)?;
     let mut pixmap =
         Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
     pixmap.fill(tiny_skia::Color::WHITE);
