@@ -2,13 +2,13 @@
 
 use super::Failure;
 use super::inputs::overlay;
-use super::inputs::read_camera;
+use super::inputs::{read_camera, read_text};
 use artuga::designs::template as config;
 use artuga::error::Error;
 use artuga::model::transform::matrix_rows;
 use clap::Args;
 use nalgebra::Isometry3;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// `artuga render (--design MANIFEST | --dict D --id N --size S [--kit]) --distance M --out IMG`.
 #[derive(Debug, Args)]
@@ -97,74 +97,7 @@ pub struct RenderArgs {
     pub out: PathBuf,
 }
 
-/// The design a render shows, from a manifest: whether it is an ArTuga kit, and its
-/// parameters. For a kit these include the as-built stack (cork, aluminium and tape
-/// thickness, tape inset, fit, bed size and temperature, ambient, camera NETD), which drive the
-/// thermal and LiDAR models; for a plain marker only the code and geometry are set.
-fn design_from_manifest(
-    path: &Path,
-) -> Result<(bool, artuga::designs::artuga::ArtugaParams), Error> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-        path: name.clone(),
-        source,
-    })?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Config {
-        path: name.clone(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
-    let design = v["designs"]
-        .as_array()
-        .and_then(|d| {
-            d.iter()
-                .find(|d| d["kind"] == "marker" || d["kind"] == "artuga")
-        })
-        .ok_or_else(|| {
-            Error::invalid("design", format!("{name} holds no marker or artuga design"))
-        })?;
-    let p = &design["parameters"];
-    let missing =
-        |key: &str| Error::invalid("design", format!("{name}: parameters.{key} is missing"));
-    let count = |key: &str| {
-        p[key]
-            .as_u64()
-            .map(|v| v as usize)
-            .ok_or_else(|| missing(key))
-    };
-    let number = |key: &str| p[key].as_f64().ok_or_else(|| missing(key));
-    let mm = |key: &str| number(key).map(|v| format!("{v}mm"));
-    let dict = p["dictionary"]
-        .as_str()
-        .ok_or_else(|| missing("dictionary"))?;
-    let kit = design["kind"] == "artuga";
-    let mut params = artuga::designs::artuga::ArtugaParams {
-        dict: dict.to_string(),
-        id: count("id")?,
-        size: mm("side_mm")?,
-        border: count("border_cells")?,
-        quiet_zone: count("quiet_zone_cells")?,
-        ..Default::default()
-    };
-    if kit {
-        let bed = p["bed_mm"]
-            .as_array()
-            .and_then(|b| Some((b.first()?.as_f64()?, b.get(1)?.as_f64()?)))
-            .ok_or_else(|| missing("bed_mm"))?;
-        params.cork_thickness = mm("cork_thickness_mm")?;
-        params.aluminium_thickness = mm("aluminium_thickness_mm")?;
-        params.tape_thickness = mm("tape_thickness_mm")?;
-        params.tape_inset = mm("tape_inset_mm")?;
-        params.fit = mm("fit_mm")?;
-        params.bed = format!("{}x{}mm", bed.0, bed.1);
-        params.bed_temperature = number("bed_temperature_c")?;
-        params.ambient_temperature = number("ambient_temperature_c")?;
-        params.camera_netd = number("camera_netd_k")?;
-    }
-    Ok((kit, params))
-}
-
+/// `artuga render`.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     use artuga::model::camera::{Camera, CameraFromTarget};
     use artuga::model::target::Target;
@@ -173,7 +106,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     use nalgebra::UnitQuaternion;
     let (kit, params) = match &args.design {
-        Some(path) => design_from_manifest(path)?,
+        Some(path) => artuga::designs::artuga::ArtugaParams::from_manifest(
+            &path.display().to_string(),
+            &read_text(path)?,
+        )?,
         None => (
             args.kit,
             artuga::designs::artuga::ArtugaParams {

@@ -507,3 +507,103 @@ impl Kit {
             .unwrap_or(0)
     }
 }
+
+/// The marker entry's parameters in a manifest (`designs[].parameters` of kind `marker` or
+/// `artuga`), as [`ArtugaParams::from_manifest`] reads them back.
+#[derive(Debug, Deserialize)]
+struct MarkerEntry {
+    dictionary: String,
+    id: usize,
+    side_mm: f64,
+    border_cells: usize,
+    quiet_zone_cells: usize,
+}
+
+/// The as-built stack of an `artuga` entry in a manifest.
+#[derive(Debug, Deserialize)]
+struct StackEntry {
+    cork_thickness_mm: f64,
+    aluminium_thickness_mm: f64,
+    tape_thickness_mm: f64,
+    tape_inset_mm: f64,
+    fit_mm: f64,
+    bed_mm: [f64; 2],
+    bed_temperature_c: f64,
+    ambient_temperature_c: f64,
+    camera_netd_k: f64,
+}
+
+/// One design of a manifest.
+#[derive(Debug, Deserialize)]
+struct ManifestDesign {
+    kind: String,
+    #[serde(default)]
+    parameters: serde_json::Value,
+}
+
+/// The designs of a manifest (its files are not needed here).
+#[derive(Debug, Deserialize)]
+struct Manifest {
+    designs: Vec<ManifestDesign>,
+}
+
+impl ArtugaParams {
+    /// The first marker or ArTuga design of a `manifest.json` written by `artuga make`
+    /// (`name` names the file in errors): whether it is an ArTuga kit, and its parameters.
+    /// For a kit these include the as-built stack (cork, aluminium and tape thickness, tape
+    /// inset, fit, bed size and temperature, ambient, camera NETD), which drive the thermal and
+    /// LiDAR models; for a plain marker only the code and geometry are set.
+    pub fn from_manifest(name: &str, text: &str) -> Result<(bool, ArtugaParams), Error> {
+        let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::Config {
+            path: name.to_string(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        let design = manifest
+            .designs
+            .into_iter()
+            .find(|d| d.kind == "marker" || d.kind == "artuga")
+            .ok_or_else(|| {
+                Error::invalid("design", format!("{name} holds no marker or artuga design"))
+            })?;
+        let bad = |e: serde_path_to_error::Error<serde_json::Error>| {
+            let at = e.path().to_string();
+            let at = if at == "." {
+                String::new()
+            } else {
+                format!(".{at}")
+            };
+            Error::invalid(
+                "design",
+                format!("{name}: parameters{at}: {}", e.into_inner()),
+            )
+        };
+        let marker: MarkerEntry =
+            serde_path_to_error::deserialize(&design.parameters).map_err(bad)?;
+        let mm = |v: f64| format!("{v}mm");
+        let mut params = ArtugaParams {
+            dict: marker.dictionary,
+            id: marker.id,
+            size: mm(marker.side_mm),
+            border: marker.border_cells,
+            quiet_zone: marker.quiet_zone_cells,
+            ..Default::default()
+        };
+        let kit = design.kind == "artuga";
+        if kit {
+            let s: StackEntry =
+                serde_path_to_error::deserialize(&design.parameters).map_err(bad)?;
+            params.cork_thickness = mm(s.cork_thickness_mm);
+            params.aluminium_thickness = mm(s.aluminium_thickness_mm);
+            params.tape_thickness = mm(s.tape_thickness_mm);
+            params.tape_inset = mm(s.tape_inset_mm);
+            params.fit = mm(s.fit_mm);
+            params.bed = format!("{}x{}mm", s.bed_mm[0], s.bed_mm[1]);
+            params.bed_temperature = s.bed_temperature_c;
+            params.ambient_temperature = s.ambient_temperature_c;
+            params.camera_netd = s.camera_netd_k;
+        }
+        Ok((kit, params))
+    }
+}
