@@ -242,6 +242,35 @@ fn range_error(field: &str, value: f64, allowed: &str) -> Error {
     )
 }
 
+/// A cutter's kerf (mm) and whether the cut files compensate it: given, 0 ≤ kerf < 5 mm and
+/// compensated; not given, `assumed` for the gaps and rules, and nominal files. Shared by the
+/// ArTuga kit and the board's heated-bed kit.
+pub(crate) fn kerf_mm(
+    field: &str,
+    given: &Option<String>,
+    assumed: f64,
+) -> Result<(f64, bool), Error> {
+    match given {
+        None => Ok((assumed, false)),
+        Some(text) => {
+            let k = parse_clearance_mm(field, text)?;
+            if k >= 5.0 {
+                return Err(range_error(field, k, "0 ≤ kerf < 5 mm"));
+            }
+            Ok((k, true))
+        }
+    }
+}
+
+/// A plate's thickness (mm): 0 < thickness ≤ 100 mm.
+pub(crate) fn thickness_mm(field: &str, text: &str) -> Result<f64, Error> {
+    let t = parse_length_mm(field, text)?;
+    if t > 100.0 {
+        return Err(range_error(field, t, "0 < thickness ≤ 100 mm"));
+    }
+    Ok(t)
+}
+
 impl ArtugaParams {
     /// The printed marker of these parameters (dictionary, id, side, border, quiet zone), as a
     /// plain marker without the stack.
@@ -263,21 +292,8 @@ impl Stack {
     pub fn new(p: &ArtugaParams) -> Result<Stack, Error> {
         let marker = p.marker()?;
         let cell = marker.cell_mm();
-        let kerf =
-            |field: &str, given: &Option<String>, default: f64| -> Result<(f64, bool), Error> {
-                match given {
-                    None => Ok((default, false)),
-                    Some(text) => {
-                        let k = parse_clearance_mm(field, text)?;
-                        if k >= 5.0 {
-                            return Err(range_error(field, k, "0 ≤ kerf < 5 mm"));
-                        }
-                        Ok((k, true))
-                    }
-                }
-            };
-        let kerf_cork_mm = kerf("kerf-cork", &p.kerf_cork, DEFAULT_KERF_CORK_MM)?;
-        let kerf_aluminium_mm = kerf(
+        let kerf_cork_mm = kerf_mm("kerf-cork", &p.kerf_cork, DEFAULT_KERF_CORK_MM)?;
+        let kerf_aluminium_mm = kerf_mm(
             "kerf-aluminium",
             &p.kerf_aluminium,
             DEFAULT_KERF_ALUMINIUM_MM,
@@ -298,16 +314,9 @@ impl Stack {
                 &format!("0 ≤ inset < half a cell ({} mm)", format_mm(cell / 2.0)),
             ));
         }
-        let thickness = |field: &str, text: &str| -> Result<f64, Error> {
-            let t = parse_length_mm(field, text)?;
-            if t > 100.0 {
-                return Err(range_error(field, t, "0 < thickness ≤ 100 mm"));
-            }
-            Ok(t)
-        };
-        let cork_thickness_mm = thickness("cork-thickness", &p.cork_thickness)?;
-        let aluminium_thickness_mm = thickness("aluminium-thickness", &p.aluminium_thickness)?;
-        let tape_thickness_mm = thickness("tape-thickness", &p.tape_thickness)?;
+        let cork_thickness_mm = thickness_mm("cork-thickness", &p.cork_thickness)?;
+        let aluminium_thickness_mm = thickness_mm("aluminium-thickness", &p.aluminium_thickness)?;
+        let tape_thickness_mm = thickness_mm("tape-thickness", &p.tape_thickness)?;
         let roll_width_mm = parse_length_mm("tape-roll-width", &p.tape_roll_width)?;
         let bed_mm = parse_size_mm("bed", &p.bed)?;
         let sheet_mm = parse_size_mm("sheet", &p.sheet)?;

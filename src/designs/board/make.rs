@@ -2,7 +2,9 @@
 //! description (`board.json`, `board.yaml`) and its heated-bed fabrication kit.
 
 use crate::designs::artuga::drc;
-use crate::designs::artuga::{DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM};
+use crate::designs::artuga::{
+    DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, kerf_mm, thickness_mm,
+};
 use crate::designs::board::heated::BoardKit;
 use crate::designs::board::{CircleBoard, description as board_files};
 use crate::designs::{Made, check_dpi};
@@ -174,35 +176,6 @@ impl BoardParams {
     /// The board and its kit numbers, every error naming its field.
     pub fn kit(&self) -> Result<BoardKit, Error> {
         let board = self.board()?;
-        let kerf = |field: &str, given: &Option<String>, default: f64| match given {
-            None => Ok((default, false)),
-            Some(t) => {
-                let k = parse_clearance_mm(field, t)?;
-                if k >= 5.0 {
-                    return Err(Error::invalid(
-                        field,
-                        format!(
-                            "{} mm is out of range; allowed 0 ≤ kerf < 5 mm",
-                            format_mm(k)
-                        ),
-                    ));
-                }
-                Ok((k, true))
-            }
-        };
-        let thickness = |field: &str, t: &str| -> Result<f64, Error> {
-            let v = parse_length_mm(field, t)?;
-            if v > 100.0 {
-                return Err(Error::invalid(
-                    field,
-                    format!(
-                        "{} mm is out of range; allowed 0 < thickness ≤ 100 mm",
-                        format_mm(v)
-                    ),
-                ));
-            }
-            Ok(v)
-        };
         let fit_mm = parse_clearance_mm("fit", &self.fit)?;
         if fit_mm >= board.diameter_mm() / 4.0 {
             return Err(Error::invalid(
@@ -224,15 +197,15 @@ impl BoardParams {
             ));
         }
         Ok(BoardKit {
-            kerf_cork_mm: kerf("kerf-cork", &self.kerf_cork, DEFAULT_KERF_CORK_MM)?,
-            kerf_aluminium_mm: kerf(
+            kerf_cork_mm: kerf_mm("kerf-cork", &self.kerf_cork, DEFAULT_KERF_CORK_MM)?,
+            kerf_aluminium_mm: kerf_mm(
                 "kerf-aluminium",
                 &self.kerf_aluminium,
                 DEFAULT_KERF_ALUMINIUM_MM,
             )?,
             fit_mm,
-            cork_thickness_mm: thickness("cork-thickness", &self.cork_thickness)?,
-            aluminium_thickness_mm: thickness("aluminium-thickness", &self.aluminium_thickness)?,
+            cork_thickness_mm: thickness_mm("cork-thickness", &self.cork_thickness)?,
+            aluminium_thickness_mm: thickness_mm("aluminium-thickness", &self.aluminium_thickness)?,
             bed_mm: parse_size_mm("bed", &self.bed)?,
             bed_temperature_c: self.bed_temperature,
             sheet_mm: parse_size_mm("sheet", &self.sheet)?,
