@@ -72,57 +72,31 @@ pub enum ExperimentCommand {
 
 /// `artuga experiment …`.
 pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
-    use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown};
-    let ExperimentCommand::Array {
-        images,
-        camera,
-        seed,
-        out,
-        force,
-    } = command
-    else {
-        return triops(command);
-    };
-    let mut config = ArrayExperiment {
-        images,
-        seed,
-        ..ArrayExperiment::default()
-    };
-    if let Some(path) = &camera {
-        config.camera = read_camera("camera", path)?;
-    }
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
-    artuga::output::check_target(&dir, force)?;
-    let results = array(&config, &mut progress("array", "positions"))?;
-    let md = markdown(&results, &config);
-    let json = serde_json::to_vec_pretty(&results).expect("JSON");
-    let svg = artuga::output::export::svg::to_svg(&boxplot(&results));
-    Ok(write_experiment(
-        &dir,
-        force,
-        &md,
-        json,
-        "boxplot.svg",
-        svg,
-    )?)
-}
-
-/// A progress callback of the experiments, drawn as [`progress_bar`] (hidden off a terminal).
-fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
-    let bar = progress_bar(what, unit);
-    move |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-        if done == total {
-            bar.finish_and_clear();
+    use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown, triops};
+    let svg = |d: &artuga::output::drawing::Drawing| artuga::output::export::svg::to_svg(d);
+    let (dir, force, md, json, plot_name, plot) = match command {
+        ExperimentCommand::Array {
+            images,
+            camera,
+            seed,
+            out,
+            force,
+        } => {
+            let mut config = ArrayExperiment {
+                images,
+                seed,
+                ..ArrayExperiment::default()
+            };
+            if let Some(path) = &camera {
+                config.camera = read_camera("camera", path)?;
+            }
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
+            artuga::output::check_target(&dir, force)?;
+            let results = array(&config, &mut progress("array", "positions"))?;
+            let md = markdown(&results, &config);
+            let json = serde_json::to_vec_pretty(&results).expect("JSON");
+            (dir, force, md, json, "boxplot.svg", svg(&boxplot(&results)))
         }
-    }
-}
-
-/// `artuga experiment cage | altitude`.
-fn triops(command: ExperimentCommand) -> Result<(), Failure> {
-    use artuga::simulation::experiment::triops;
-    let (dir, force, md, json, svg) = match command {
         ExperimentCommand::Cage {
             samples,
             altitude,
@@ -148,8 +122,14 @@ fn triops(command: ExperimentCommand) -> Result<(), Failure> {
             let result = triops::cage(&config, &mut progress("cage", "samples"))?;
             let md = triops::cage_markdown(&result, &config);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
-            let svg = artuga::output::export::svg::to_svg(&triops::cage_plot(&result));
-            (dir, force, md, json, svg)
+            (
+                dir,
+                force,
+                md,
+                json,
+                "plot.svg",
+                svg(&triops::cage_plot(&result)),
+            )
         }
         ExperimentCommand::Altitude {
             samples,
@@ -173,14 +153,29 @@ fn triops(command: ExperimentCommand) -> Result<(), Failure> {
             let result = triops::altitude(&config, &mut progress("altitude", "samples"))?;
             let md = triops::altitude_markdown(&result);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
-            let svg = artuga::output::export::svg::to_svg(&triops::altitude_plot(&result));
-            (dir, force, md, json, svg)
-        }
-        ExperimentCommand::Array { .. } => {
-            unreachable!("the array experiment is handled by board_commands")
+            (
+                dir,
+                force,
+                md,
+                json,
+                "plot.svg",
+                svg(&triops::altitude_plot(&result)),
+            )
         }
     };
-    Ok(write_experiment(&dir, force, &md, json, "plot.svg", svg)?)
+    Ok(write_experiment(&dir, force, &md, json, plot_name, plot)?)
+}
+
+/// A progress callback of the experiments, drawn as [`progress_bar`] (hidden off a terminal).
+fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
+    let bar = progress_bar(what, unit);
+    move |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        if done == total {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// Writes an experiment's report into `dir` (`results.md`, `results.json` and the plot as
