@@ -10,52 +10,27 @@ use crate::output::FileRole;
 use crate::output::artifact::{Artifact, Content, FormatList, Raster};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
 use crate::output::print::{PageSpec, print_page};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of one printed marker: the keys of a `design = "marker"` template and, with the
-/// `cli` feature, the flags of `artuga make marker` (the same names, kebab-case). A key left out
-/// takes its serde default, which `artuga make marker --help` shows (the default marker is the
-/// ArTuga paper's: 4x4_50 id 0, 220 mm).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::Args))]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
-pub struct MarkerParams {
-    /// Which design a template describes (`"marker"`); ignored here.
-    #[serde(default, skip_serializing)]
-    #[cfg_attr(feature = "cli", arg(skip))]
-    pub design: Option<String>,
-    /// Dictionary name (see `artuga dict list`) or dictionary file path.
-    #[serde(default = "default_dict")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dict: String,
-    /// Marker id.
-    #[serde(default)]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub id: usize,
-    /// Outer edge of the black border with a unit: mm, cm, m, in.
-    #[serde(default = "default_size")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub size: String,
-    /// Black border width in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub border: usize,
-    /// White quiet zone around the border, in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub quiet_zone: usize,
-    /// Formats, comma-separated: svg, pdf, png.
-    #[serde(default = "default_formats")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub format: FormatList,
-    /// PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit.
-    #[serde(default = "default_page")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub page: String,
-    /// PNG resolution in dots per inch.
-    #[serde(default = "default_dpi")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dpi: f64,
+printed_design! {
+    /// Parameters of one printed marker: the keys of a `design = "marker"` template and, with the
+    /// `cli` feature, the flags of `artuga make marker` (the same names, kebab-case). A key left out
+    /// takes its serde default, which `artuga make marker --help` shows (the default marker is the
+    /// ArTuga paper's: 4x4_50 id 0, 220 mm).
+    pub struct MarkerParams for "marker" {
+        head {
+            /// Marker id.
+            #[serde(default)]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub id: usize,
+        }
+        size: " Outer edge of the black border with a unit: mm, cm, m, in.",
+        quiet_zone: " White quiet zone around the border, in cells.",
+        middle {}
+        format: " Formats, comma-separated: svg, pdf, png.",
+        page: " PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit.",
+        dpi: " PNG resolution in dots per inch.",
+        tail {}
+    }
 }
 
 fn default_size() -> String {
@@ -63,12 +38,6 @@ fn default_size() -> String {
 }
 fn default_formats() -> FormatList {
     FormatList::Text("svg,pdf,png".to_string())
-}
-
-impl Default for MarkerParams {
-    fn default() -> MarkerParams {
-        toml::from_str("").expect("every field has a default")
-    }
 }
 
 /// The formats a marker can be written in.

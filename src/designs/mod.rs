@@ -7,6 +7,78 @@
 //! say the same thing. [`template`] reads templates; [`marker`], [`sheet`], [`artuga`],
 //! [`board`] and [`array`](mod@array) build the artifacts, [`default_kit`] all of them.
 
+/// Declares a printed design's parameter struct (marker, sheet, ArTuga kit) with the print
+/// group's fields written once here: `design` (the template's design key), `dict`, then the
+/// design's `head` fields, `size`, `border`, `quiet-zone`, the `middle` fields, `format`,
+/// `page`, `dpi`, and the `tail` fields, in that order (serde's error for an unknown key lists
+/// them so). Each design gives the group's docs that differ (what the size, quiet zone, formats,
+/// page and resolution are for it) and, in its own module, the serde default functions
+/// `default_size`, `default_formats`, `default_page`, `default_dpi` (`default_dict` and `one`
+/// come from this module). Every field is a template key and, with the `cli` feature, a flag.
+macro_rules! printed_design {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident for $kind:literal {
+            head { $($head:tt)* }
+            size: $size_doc:literal,
+            quiet_zone: $quiet_doc:literal,
+            middle { $($middle:tt)* }
+            format: $format_doc:literal,
+            page: $page_doc:literal,
+            dpi: $dpi_doc:literal,
+            tail { $($tail:tt)* }
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
+        #[cfg_attr(feature = "cli", derive(clap::Args))]
+        #[serde(rename_all = "kebab-case", deny_unknown_fields)]
+        pub struct $name {
+            #[doc = concat!("Which design a template describes (`\"", $kind, "\"`); ignored here.")]
+            #[serde(default, skip_serializing)]
+            #[cfg_attr(feature = "cli", arg(skip))]
+            pub design: Option<String>,
+            /// Dictionary name (see `artuga dict list`) or dictionary file path.
+            #[serde(default = "default_dict")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub dict: String,
+            $($head)*
+            #[doc = $size_doc]
+            #[serde(default = "default_size")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub size: String,
+            /// Black border width in cells.
+            #[serde(default = "one")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub border: usize,
+            #[doc = $quiet_doc]
+            #[serde(default = "one")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub quiet_zone: usize,
+            $($middle)*
+            #[doc = $format_doc]
+            #[serde(default = "default_formats")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub format: $crate::output::artifact::FormatList,
+            #[doc = $page_doc]
+            #[serde(default = "default_page")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub page: String,
+            #[doc = $dpi_doc]
+            #[serde(default = "default_dpi")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub dpi: f64,
+            $($tail)*
+        }
+
+        impl Default for $name {
+            fn default() -> $name {
+                ::toml::from_str("").expect("every field has a default")
+            }
+        }
+    };
+}
+
 pub mod array;
 pub mod artuga;
 pub mod board;

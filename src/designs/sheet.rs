@@ -8,51 +8,26 @@ use crate::model::units::{format_mm, parse_length_mm};
 use crate::output::FileRole;
 use crate::output::artifact::{Artifact, Content, FormatList, Raster};
 use crate::output::print::{PageSpec, sheet_pages};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of a sheet of markers: the keys of a `design = "sheet"` template and, with the
-/// `cli` feature, the flags of `artuga make sheet` (the same names, kebab-case). A key left out
-/// takes its serde default, which `artuga make sheet --help` shows.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::Args))]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
-pub struct SheetParams {
-    /// Which design a template describes (`"sheet"`); ignored here.
-    #[serde(default, skip_serializing)]
-    #[cfg_attr(feature = "cli", arg(skip))]
-    pub design: Option<String>,
-    /// Dictionary name (see `artuga dict list`) or dictionary file path.
-    #[serde(default = "default_dict")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dict: String,
-    /// Ids, ranges and lists: 0-11 or 0,3,5-9.
-    #[serde(default = "default_ids")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub ids: String,
-    /// Outer edge of each marker's black border with a unit: mm, cm, m, in.
-    #[serde(default = "default_size")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub size: String,
-    /// Black border width in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub border: usize,
-    /// White quiet zone around each border, in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub quiet_zone: usize,
-    /// Formats, comma-separated: pdf (all pages in one file), svg and png (one file per page).
-    #[serde(default = "default_formats")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub format: FormatList,
-    /// Page: A4, A3, A2, A1, A0, Letter, WxHmm, or fit (one marker per page).
-    #[serde(default = "default_page")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub page: String,
-    /// PNG resolution in dots per inch.
-    #[serde(default = "default_dpi")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dpi: f64,
+printed_design! {
+    /// Parameters of a sheet of markers: the keys of a `design = "sheet"` template and, with the
+    /// `cli` feature, the flags of `artuga make sheet` (the same names, kebab-case). A key left out
+    /// takes its serde default, which `artuga make sheet --help` shows.
+    pub struct SheetParams for "sheet" {
+        head {
+            /// Ids, ranges and lists: 0-11 or 0,3,5-9.
+            #[serde(default = "default_ids")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub ids: String,
+        }
+        size: " Outer edge of each marker's black border with a unit: mm, cm, m, in.",
+        quiet_zone: " White quiet zone around each border, in cells.",
+        middle {}
+        format: " Formats, comma-separated: pdf (all pages in one file), svg and png (one file per page).",
+        page: " Page: A4, A3, A2, A1, A0, Letter, WxHmm, or fit (one marker per page).",
+        dpi: " PNG resolution in dots per inch.",
+        tail {}
+    }
 }
 
 fn default_ids() -> String {
@@ -63,12 +38,6 @@ fn default_size() -> String {
 }
 fn default_formats() -> FormatList {
     FormatList::Text("pdf,svg".to_string())
-}
-
-impl Default for SheetParams {
-    fn default() -> SheetParams {
-        toml::from_str("").expect("every field has a default")
-    }
 }
 
 /// Parses `0-11`, `0,3,5-9` into ids in the order given (repeats dropped).

@@ -26,115 +26,93 @@ use crate::model::marker::Marker;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
 use crate::output::artifact::FormatList;
 use pieces::{Material, Piece};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
-/// Parameters of the ArTuga kit: the keys of a `design = "artuga"` template and, with the `cli`
-/// feature, the flags of `artuga make artuga` (the same names, kebab-case). A key left out takes
-/// its serde default, which `artuga make artuga --help` shows (the default kit is the paper's
-/// marker, 4x4_50 id 0, 220 mm).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::Args))]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
-pub struct ArtugaParams {
-    /// Which design a template describes (`"artuga"`); ignored here.
-    #[serde(default, skip_serializing)]
-    #[cfg_attr(feature = "cli", arg(skip))]
-    pub design: Option<String>,
-    /// Dictionary name (see `artuga dict list`) or dictionary file path.
-    #[serde(default = "default_dict")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dict: String,
-    /// Marker id.
-    #[serde(default)]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub id: usize,
-    /// Outer edge of the black border with a unit: mm, cm, m, in.
-    #[serde(default = "default_size")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub size: String,
-    /// Black border width in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub border: usize,
-    /// Aluminium quiet-zone frame around the border, in cells.
-    #[serde(default = "one")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub quiet_zone: usize,
-    /// Kerf of the cork cutter; given, cork parts grow by kerf/2; not given, the cork files are
-    /// nominal and 0.3 mm is assumed for gaps and rules.
-    #[serde(default)]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub kerf_cork: Option<String>,
-    /// Kerf of the aluminium cutter; given, parts grow by kerf/2; not given, the files are
-    /// nominal and 0.1 mm (fibre laser) is assumed.
-    #[serde(default)]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub kerf_aluminium: Option<String>,
-    /// Inward move of every aluminium edge for a slip fit into its cork neighbours.
-    #[serde(default = "zero")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub fit: String,
-    /// How far the tape stays inside its aluminium piece.
-    #[serde(default = "default_inset")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub tape_inset: String,
-    /// Cork thickness.
-    #[serde(default = "six")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub cork_thickness: String,
-    /// Aluminium thickness (the default is flush with the cork).
-    #[serde(default = "six")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub aluminium_thickness: String,
-    /// Tape thickness, for the models.
-    #[serde(default = "default_tape_thickness")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub tape_thickness: String,
-    /// Tape roll width; wider tape areas are cut into strips.
-    #[serde(default = "default_roll")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub tape_roll_width: String,
-    /// Heated bed size WxH.
-    #[serde(default = "default_bed")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub bed: String,
-    /// Bed set-point in degrees Celsius (cork's service limit is about 105 °C).
-    #[serde(default = "default_bed_temperature")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub bed_temperature: f64,
-    /// Still air and surroundings in degrees Celsius, for the thermal-contrast rule.
-    #[serde(default = "default_ambient_temperature")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub ambient_temperature: f64,
-    /// The thermal camera's NETD in kelvin, for the thermal-contrast rule (the paper's FLIR Boson 640:
-    /// NETD < 40 mK, SENSORS.md).
-    #[serde(default = "default_camera_netd")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub camera_netd: f64,
-    /// Stock sheet size WxH for nesting.
-    #[serde(default = "default_sheet")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub sheet: String,
-    /// The shop's minimum feature.
-    #[serde(default = "default_min_feature")]
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub min_feature: String,
-    /// Formats, comma-separated: svg, dxf, pdf, stl, png (previews).
-    #[serde(default = "default_formats")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub format: FormatList,
-    /// PDF page: auto (the smallest A-size holding the 1:1 plate), A4, A3, A2, A1, A0, Letter, WxHmm.
-    #[serde(default = "default_page")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub page: String,
-    /// Preview PNG resolution in dots per inch.
-    #[serde(default = "default_dpi")]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dpi: f64,
-    /// Treat design-rule warnings as errors.
-    #[serde(default)]
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub strict: bool,
+printed_design! {
+    /// Parameters of the ArTuga kit: the keys of a `design = "artuga"` template and, with the `cli`
+    /// feature, the flags of `artuga make artuga` (the same names, kebab-case). A key left out takes
+    /// its serde default, which `artuga make artuga --help` shows (the default kit is the paper's
+    /// marker, 4x4_50 id 0, 220 mm).
+    pub struct ArtugaParams for "artuga" {
+        head {
+            /// Marker id.
+            #[serde(default)]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub id: usize,
+        }
+        size: " Outer edge of the black border with a unit: mm, cm, m, in.",
+        quiet_zone: " Aluminium quiet-zone frame around the border, in cells.",
+        middle {
+            /// Kerf of the cork cutter; given, cork parts grow by kerf/2; not given, the cork files are
+            /// nominal and 0.3 mm is assumed for gaps and rules.
+            #[serde(default)]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub kerf_cork: Option<String>,
+            /// Kerf of the aluminium cutter; given, parts grow by kerf/2; not given, the files are
+            /// nominal and 0.1 mm (fibre laser) is assumed.
+            #[serde(default)]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub kerf_aluminium: Option<String>,
+            /// Inward move of every aluminium edge for a slip fit into its cork neighbours.
+            #[serde(default = "zero")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub fit: String,
+            /// How far the tape stays inside its aluminium piece.
+            #[serde(default = "default_inset")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub tape_inset: String,
+            /// Cork thickness.
+            #[serde(default = "six")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub cork_thickness: String,
+            /// Aluminium thickness (the default is flush with the cork).
+            #[serde(default = "six")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub aluminium_thickness: String,
+            /// Tape thickness, for the models.
+            #[serde(default = "default_tape_thickness")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub tape_thickness: String,
+            /// Tape roll width; wider tape areas are cut into strips.
+            #[serde(default = "default_roll")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub tape_roll_width: String,
+            /// Heated bed size WxH.
+            #[serde(default = "default_bed")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub bed: String,
+            /// Bed set-point in degrees Celsius (cork's service limit is about 105 °C).
+            #[serde(default = "default_bed_temperature")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub bed_temperature: f64,
+            /// Still air and surroundings in degrees Celsius, for the thermal-contrast rule.
+            #[serde(default = "default_ambient_temperature")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub ambient_temperature: f64,
+            /// The thermal camera's NETD in kelvin, for the thermal-contrast rule (the paper's FLIR Boson 640:
+            /// NETD < 40 mK, SENSORS.md).
+            #[serde(default = "default_camera_netd")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub camera_netd: f64,
+            /// Stock sheet size WxH for nesting.
+            #[serde(default = "default_sheet")]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub sheet: String,
+            /// The shop's minimum feature.
+            #[serde(default = "default_min_feature")]
+            #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+            pub min_feature: String,
+        }
+        format: " Formats, comma-separated: svg, dxf, pdf, stl, png (previews).",
+        page: " PDF page: auto (the smallest A-size holding the 1:1 plate), A4, A3, A2, A1, A0, Letter, WxHmm.",
+        dpi: " Preview PNG resolution in dots per inch.",
+        tail {
+            /// Treat design-rule warnings as errors.
+            #[serde(default)]
+            #[cfg_attr(feature = "cli", arg(long))]
+            pub strict: bool,
+        }
+    }
 }
 
 fn default_size() -> String {
@@ -181,12 +159,6 @@ fn default_page() -> String {
 }
 fn default_dpi() -> f64 {
     100.0
-}
-
-impl Default for ArtugaParams {
-    fn default() -> ArtugaParams {
-        toml::from_str("").expect("every field has a default")
-    }
 }
 
 /// The formats the kit can be written in.
