@@ -22,7 +22,7 @@ pub struct DetectArgs {
     /// Marker side (outer edge of the black border): metres (0.22) or with a unit (22cm).
     #[arg(long)]
     pub length: Option<String>,
-    /// Black border width in cells [default: 1].
+    /// Black border width in cells.
     #[arg(long, default_value_t = 1)]
     pub border: usize,
     /// Also find inverted markers (light border on dark; black-hot thermal images).

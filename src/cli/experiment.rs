@@ -11,7 +11,7 @@ use std::path::PathBuf;
 pub enum ExperimentCommand {
     /// The spatial-array paper's grid (Tab. 1) in darkness: both trackers, beside the paper's figures.
     Array {
-        /// Images per position [default: 100, the paper's].
+        /// Images per position (100 is the paper's).
         #[arg(long, default_value_t = 100)]
         images: usize,
         /// Camera file [default: 752x480, 64 deg horizontal field of view].

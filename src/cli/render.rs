@@ -35,7 +35,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub camera: Option<PathBuf>,
     /// visual (1440x1080, 45 deg), thermal (640x512, 50 deg) or lidar (Ouster OS1-64 looking
-    /// down, a cloud file) [default: visual].
+    /// down, a cloud file).
     #[arg(long, default_value = "visual")]
     pub modality: String,
     /// Distance of the marker centre along the optical axis (metres); lidar: the sensor's

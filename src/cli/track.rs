@@ -23,7 +23,7 @@ pub struct TrackArgs {
     /// joint (one PnP over all corners, default) or average (the paper's mean with the 15 % check).
     #[arg(long, default_value = "joint")]
     pub method: String,
-    /// The average method's sanity fraction [default: 0.15].
+    /// The average method's sanity fraction.
     #[arg(long, default_value_t = 0.15)]
     pub sanity: f64,
     /// Dictionary, when the array file does not name one ArUco/OpenCV knows.
