@@ -87,17 +87,27 @@ fn main() {
             .expect("png");
     let seeds: Vec<Vec<u8>> = match target {
         "image" => vec![png.clone()],
-        "camera" => [
-            "tests/data/tutorial_camera_params.yml",
-            "tests/data/tutorial_camera_charuco.yml",
-        ]
-        .iter()
-        .map(|p| std::fs::read(format!("{root}/{p}")).expect("seed file"))
-        .collect(),
-        "dictionary" => vec![
-            std::fs::read(format!("{root}/tests/data/tutorial_dict.yml")).expect("seed"),
-            std::fs::read(format!("{root}/dictionaries/4x4_50.txt")).expect("seed"),
-        ],
+        "camera" => {
+            let camera = artuga::model::camera::Camera::visual_preset();
+            vec![
+                std::fs::read(format!("{root}/tests/data/ubiquity_camera.yml")).expect("seed"),
+                artuga::formats::camera_file::to_opencv_yaml(&camera).into_bytes(),
+                artuga::formats::camera_file::to_ros_yaml(&camera, "cam").into_bytes(),
+            ]
+        }
+        "dictionary" => {
+            let mut seeds =
+                vec![std::fs::read(format!("{root}/dictionaries/4x4_50.txt")).expect("seed")];
+            // OpenCV's dictionary YAML (the ArUco tutorial's), from the real data when present.
+            let realdata = std::env::var("ARTUGA_REALDATA")
+                .unwrap_or_else(|_| format!("{root}/../shared/realdata"));
+            if let Ok(yaml) =
+                std::fs::read(format!("{realdata}/opencv_contrib_aruco/tutorial_dict.yml"))
+            {
+                seeds.push(yaml);
+            }
+            seeds
+        }
         _ => Vec::new(),
     };
     let deadline = Instant::now() + Duration::from_secs(seconds);

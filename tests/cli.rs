@@ -403,23 +403,6 @@ fn a_malformed_config_is_refused_with_line_and_column() {
 }
 
 #[test]
-fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
-    let dir = tempfile::tempdir().unwrap();
-    let yaml = "tests/data/tutorial_dict.yml";
-    let path = repo(yaml);
-    let out = artuga(dir.path(), &["dict", "show", &path, "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["bits"], 6);
-    assert_eq!(v["codes"].as_array().unwrap().len(), 35);
-    assert_eq!(v["codes"][0], "101011111011111001001001101100000000");
-}
-
-#[test]
 fn dict_generate_writes_a_loadable_dictionary_and_reports_its_distance() {
     let dir = tempfile::tempdir().unwrap();
     let out = artuga(

@@ -29,10 +29,15 @@ fn marker_png(dir: &Path) -> String {
 fn json_output_follows_the_schema_with_poses() {
     let dir = tempfile::tempdir().unwrap();
     let png = marker_png(dir.path());
-    let camera = format!(
-        "{}/tests/data/tutorial_camera_params.yml",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    // An OpenCV camera file without an image size (as OpenCV's ArUco tutorial writes them):
+    // it takes the image's.
+    let camera = dir.path().join("camera.yml");
+    std::fs::write(
+        &camera,
+        "%YAML:1.0\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 600., 0., 157., 0., 600., 157., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n",
+    )
+    .unwrap();
+    let camera = camera.display().to_string();
     let out = artuga(
         dir.path(),
         &[

@@ -578,52 +578,6 @@ mod tests {
     }
 
     #[test]
-    fn reads_opencv_tutorial_camera_files() {
-        // OpenCV contrib ArUco tutorial data (tests/data/README.md).
-        let params = include_str!("../../tests/data/tutorial_camera_params.yml");
-        let e =
-            crate::formats::camera_file::parse("tutorial_camera_params.yml", params).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "tutorial_camera_params.yml: missing key 'image_width'; the image size in pixels (image_width, image_height)"
-        );
-        let c = crate::formats::camera_file::parse_for_image(
-            "tutorial_camera_params.yml",
-            params,
-            640,
-            480,
-        )
-        .unwrap();
-        assert_eq!((c.width, c.height), (640, 480));
-        assert_eq!(
-            (c.fx, c.fy, c.cx, c.cy),
-            (628.158, 628.156, 324.099, 260.908)
-        );
-        assert_eq!(
-            c.distortion,
-            [0.0995485, -0.206384, 0.00754589, 0.00336531, 0.0]
-        );
-
-        let charuco_text = include_str!("../../tests/data/tutorial_camera_charuco.yml");
-        let c = crate::formats::camera_file::parse("tutorial_camera_charuco.yml", charuco_text)
-            .unwrap();
-        assert_eq!(c, charuco());
-        let e = crate::formats::camera_file::parse_for_image(
-            "tutorial_camera_charuco.yml",
-            charuco_text,
-            1280,
-            960,
-        )
-        .unwrap_err();
-        assert!(
-            e.to_string().contains(
-                "line 4: image_width/image_height: the camera was calibrated at 640x480 px"
-            ),
-            "{e}"
-        );
-    }
-
-    #[test]
     fn ubiquity_camera_round_trips_through_both_layouts() {
         // ROS aruco_detect test camera (../shared/realdata/ubiquity_fiducials/groundtruth.json).
         let c = realistic();

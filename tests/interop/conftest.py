@@ -41,9 +41,21 @@ DICTIONARIES = [
 MM_PER_INCH = 25.4
 PT_PER_MM = 72.0 / MM_PER_INCH
 
+# Other people's real data (photos, scans, their files): $ARTUGA_REALDATA or ../shared/realdata
+# beside the checkout, read in place and never copied into the repository. CI always has it.
+REALDATA = Path(os.environ.get("ARTUGA_REALDATA") or (REPO.parent / "shared" / "realdata"))
+
 # OpenCV's dictionary YAML from its ArUco tutorial test data (opencv_contrib, Apache-2.0; 35 codes
-# of 6x6), vendored byte-for-byte in tests/data/ (see its README).
-TUTORIAL_DICT = REPO / "tests" / "data" / "tutorial_dict.yml"
+# of 6x6), in the real data.
+TUTORIAL_DICT = REALDATA / "opencv_contrib_aruco" / "tutorial_dict.yml"
+
+
+def need_realdata(what: Path) -> None:
+    """Skips the calling module, loudly (scripts/test runs pytest with -rs), when the real data
+    it reads is absent: a clone on its own still passes, and says what did not run."""
+    if not what.is_file():
+        pytest.skip(f"REAL DATA ABSENT: {what} is missing (set ARTUGA_REALDATA or put "
+                    f"../shared/realdata beside the repo)", allow_module_level=True)
 
 
 # --------------------------------------------------------------------------- peers

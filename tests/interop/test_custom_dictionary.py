@@ -1,11 +1,14 @@
 """A dictionary file in OpenCV's own YAML format: artuga prints it, OpenCV reads it back.
 
-The file is OpenCV's ArUco tutorial dictionary (data/tutorial_dict.yml, 35 codes of 6x6). OpenCV
-loads it with cv2.FileStorage + Dictionary.readDictionary, independently of artuga's parser.
+The file is OpenCV's ArUco tutorial dictionary (opencv_contrib_aruco/tutorial_dict.yml in the real
+data, 35 codes of 6x6). OpenCV loads it with cv2.FileStorage + Dictionary.readDictionary,
+independently of artuga's parser.
 """
 
-from conftest import (TUTORIAL_DICT, artuga_json, detect, make_marker, opencv_code, peer_module,
-                      rasterise_pdf, rasterise_svg, read_gray)
+from conftest import (TUTORIAL_DICT, artuga_json, detect, make_marker, need_realdata, opencv_code,
+                      peer_module, rasterise_pdf, rasterise_svg, read_gray)
+
+need_realdata(TUTORIAL_DICT)
 
 cv2 = peer_module("cv2")
 np = peer_module("numpy")
