@@ -1,6 +1,6 @@
 //! `artuga make marker`: the print artifacts (SVG, PDF, PNG) of one marker.
 
-use super::{Made, check_dpi, default_dict, default_dpi, default_page, one};
+use super::{Made, check_dpi, default_dict, default_dpi, one};
 use crate::error::Error;
 use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::geometry::Region;
@@ -27,7 +27,7 @@ printed_design! {
         quiet_zone: " White quiet zone around the border, in cells.",
         middle {}
         format: " Formats, comma-separated: svg, pdf, png.",
-        page: " PDF page: A4, A3, A2, A1, A0, Letter, WxHmm, auto, fit.",
+        page: " PDF page: auto (the smallest A-size that holds it), A4, A3, A2, A1, A0, Letter, WxHmm, fit.",
         dpi: " PNG resolution in dots per inch.",
         tail {}
     }
@@ -35,6 +35,11 @@ printed_design! {
 
 fn default_size() -> String {
     "220mm".to_string()
+}
+/// `auto`: the smallest A-size page that holds the marker, its crop marks and caption (A2 for
+/// the default 220 mm marker), so every default combination makes a PDF.
+fn default_page() -> String {
+    "auto".to_string()
 }
 fn default_formats() -> FormatList {
     FormatList::Text("svg,pdf,png".to_string())
