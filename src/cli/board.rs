@@ -1,7 +1,7 @@
 //! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`.
 
 use super::inputs::{
-    Noun, each_input, json_text, length_m, print_json, read_board, read_camera, read_text,
+    IMAGES, each_input, json_text, length_m, print_json, read_board, read_camera, read_text,
 };
 use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
@@ -113,13 +113,8 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
         .transpose()?;
     let config = BoardDetectorConfig::default();
     let mut found_any = false;
-    let images = Noun {
-        one: "image",
-        field: "images",
-        verb: "read",
-    };
     let reports = each_input(
-        &images,
+        &IMAGES,
         &args.images,
         |path| Ok(read_gray(path)?),
         |path, gray| {

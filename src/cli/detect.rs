@@ -1,6 +1,6 @@
 //! `artuga detect`: markers in images, with poses and thermal temperatures.
 
-use super::inputs::{CameraFile, Noun, each_input, length_m, print_json};
+use super::inputs::{CameraFile, IMAGES, each_input, length_m, print_json};
 use artuga::error::Error;
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
@@ -62,13 +62,8 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
     };
     config.decode.border_cells = args.border.max(1);
     let thermal = thermal_input(&args)?;
-    let images = Noun {
-        one: "image",
-        field: "images",
-        verb: "read",
-    };
     let reports = each_input(
-        &images,
+        &IMAGES,
         &args.images,
         |path| Ok(read_thermal(path, &thermal)?),
         |path, (gray, counts)| {

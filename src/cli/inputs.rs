@@ -28,11 +28,12 @@ pub fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
         .map_err(|source| Error::camera(field, source))
 }
 
-/// A camera file read once and parsed for each image's size (files without a size, such as
-/// OpenCV's ArUco tutorial cameras, take the image's).
+/// A camera file read once and parsed for the images' size (files without a size, such as
+/// OpenCV's ArUco tutorial cameras, take the image's); parsed again only when the size changes.
 pub struct CameraFile {
     name: String,
     text: String,
+    last: std::cell::Cell<Option<(u32, u32, Camera)>>,
 }
 
 impl CameraFile {
@@ -41,13 +42,22 @@ impl CameraFile {
         Ok(CameraFile {
             name: path.display().to_string(),
             text: read_text(path)?,
+            last: std::cell::Cell::new(None),
         })
     }
 
     /// The camera for `width × height` images (`--camera`'s error when it does not fit).
     pub fn for_image(&self, width: u32, height: u32) -> Result<Camera, Error> {
-        artuga::formats::camera_file::parse_for_image(&self.name, &self.text, width, height)
-            .map_err(|source| Error::camera("camera", source))
+        if let Some((w, h, camera)) = self.last.get()
+            && (w, h) == (width, height)
+        {
+            return Ok(camera);
+        }
+        let camera =
+            artuga::formats::camera_file::parse_for_image(&self.name, &self.text, width, height)
+                .map_err(|source| Error::camera("camera", source))?;
+        self.last.set(Some((width, height, camera)));
+        Ok(camera)
     }
 }
 
@@ -117,6 +127,20 @@ pub struct Noun {
     /// What could not be done to any of them (`read`, `searched`).
     pub verb: &'static str,
 }
+
+/// Images, which a command reads (`detect`, `detect-board`, `track`).
+pub const IMAGES: Noun = Noun {
+    one: "image",
+    field: "images",
+    verb: "read",
+};
+
+/// Point clouds, which `lidar detect` searches.
+pub const CLOUDS: Noun = Noun {
+    one: "cloud",
+    field: "clouds",
+    verb: "searched",
+};
 
 /// One input's entry in a command's report: its result, or `{"<noun>": path, "error": "…"}`.
 pub enum Entry<R> {

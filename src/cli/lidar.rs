@@ -1,6 +1,6 @@
 //! `artuga lidar detect`: the ArTuga in point clouds.
 
-use super::inputs::{Noun, each_input, length_m, print_json};
+use super::inputs::{CLOUDS, each_input, length_m, print_json};
 use artuga::error::Error;
 use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
 use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector};
@@ -47,13 +47,8 @@ pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
         ..LidarConfig::default()
     };
     let detector = LidarDetector::new(&dictionary, config)?;
-    let clouds = Noun {
-        one: "cloud",
-        field: "clouds",
-        verb: "searched",
-    };
     let reports = each_input(
-        &clouds,
+        &CLOUDS,
         &args.clouds,
         |path| {
             let cloud = artuga::formats::cloud::read(path)?;

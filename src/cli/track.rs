@@ -1,6 +1,6 @@
 //! `artuga track`: the camera's pose in the spatial array.
 
-use super::inputs::{CameraFile, Noun, each_input, print_json, read_text};
+use super::inputs::{CameraFile, IMAGES, each_input, print_json, read_text};
 use artuga::error::Error;
 use artuga::estimation::track::{Method, TrackConfig, TrackReport, TrackResult, track};
 use artuga::formats::image::read_gray;
@@ -64,13 +64,8 @@ pub fn run(args: TrackArgs) -> Result<(), Error> {
         sanity: args.sanity,
         ..TrackConfig::default()
     };
-    let images = Noun {
-        one: "image",
-        field: "images",
-        verb: "read",
-    };
     let reports = each_input(
-        &images,
+        &IMAGES,
         &args.images,
         |path| Ok(read_gray(path)?),
         |path, gray| {
