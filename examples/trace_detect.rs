@@ -1,5 +1,5 @@
 //! Prints the detector's per-stage times on an image: `cargo run --release --example
-//! trace_detect -- IMAGE DICT`.
+//! trace_detect -- IMAGE DICT [BORDER]`.
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 3 {
@@ -8,7 +8,10 @@ fn main() {
     }
     let gray = artuga::formats::image::read_gray(std::path::Path::new(&args[1])).expect("image");
     let dict = artuga::model::dictionary::resolve(&args[2]).expect("dictionary");
-    let config = artuga::sensing::detect::DetectorConfig::default();
+    let mut config = artuga::sensing::detect::DetectorConfig::default();
+    if let Some(b) = args.get(3) {
+        config.decode.border_cells = b.parse().expect("BORDER: a whole number of cells");
+    }
     for _ in 0..3 {
         let mut trace = artuga::sensing::detect::Trace::default();
         let found = artuga::sensing::detect::detect_traced(&gray, &dict, &config, Some(&mut trace));

@@ -411,3 +411,85 @@ fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
     assert_eq!(v["codes"].as_array().unwrap().len(), 35);
     assert_eq!(v["codes"][0], "101011111011111001001001101100000000");
 }
+
+/// Reads `truth.json`-style entries (`image`, `dict`, `ids`) and detects each image with
+/// `border` cells of black border: (image, found ids, expected ids).
+fn id_sets(
+    folder: &std::path::Path,
+    list: &str,
+    border: usize,
+) -> Vec<(String, Vec<usize>, Vec<usize>)> {
+    let entries: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join(list)).unwrap()).unwrap();
+    let mut config = DetectorConfig::default();
+    config.decode.border_cells = border;
+    entries
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let image = e["image"].as_str().unwrap().to_string();
+            let dict = e["dict"].as_str().unwrap();
+            let expected: Vec<usize> = e["ids"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap() as usize)
+                .collect();
+            let gray = read_gray(&folder.join(&image)).unwrap();
+            let found: Vec<usize> = detect(&gray, &dictionary(dict, folder), &config)
+                .iter()
+                .map(|d| d.id)
+                .collect();
+            (image, found, expected)
+        })
+        .collect()
+}
+
+/// Every listed id found once, no other id, per image.
+fn assert_ids(results: &[(String, Vec<usize>, Vec<usize>)]) {
+    let mut failures = Vec::new();
+    for (image, found, expected) in results {
+        let mut sorted = found.clone();
+        sorted.sort_unstable();
+        let mut wanted = expected.clone();
+        wanted.sort_unstable();
+        let hits = wanted.iter().filter(|id| sorted.contains(id)).count();
+        let wrong: Vec<usize> = sorted
+            .iter()
+            .copied()
+            .filter(|id| !wanted.contains(id))
+            .collect();
+        println!(
+            "{image}: found {hits}/{}, wrong ids {wrong:?}",
+            wanted.len()
+        );
+        if sorted != wanted {
+            failures.push(format!("{image}: found {sorted:?}, expected {wanted:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Kalibr AprilGrids (EuRoC, TUM-VI 16-bit fisheye frames, an iPhone photo of a monitor): the
+/// black corner squares touch every tag's border. OpenCV 5.1 reads 66 + 1 + 0 + 0 of the 174
+/// tags and AprilTag 3 none; the source's own detector asserts all of them (66 / 36 / 36 / 36),
+/// and so does this test: every tag, once, with Kalibr's two-cell border, and no other id.
+#[test]
+fn every_tag_of_the_real_aprilgrids_is_found() {
+    let Some(root) = realdata() else { return };
+    assert_ids(&id_sets(&root.join("aprilgrid_rs"), "truth.json", 2));
+}
+
+/// Webcam photos of 4x4_1000 markers on a desk, some on grid paper (a false-positive trap:
+/// OpenCV with that project's parameters reports ids that are not there), and one hand-held
+/// far / mid / near: every listed id, no other.
+#[test]
+fn the_desk_photos_give_their_ids_and_the_grid_paper_none() {
+    let Some(root) = realdata() else { return };
+    assert_ids(&id_sets(
+        &root.join("kerbaljeb_ece499"),
+        "groundtruth.json",
+        1,
+    ));
+}

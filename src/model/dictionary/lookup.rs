@@ -22,6 +22,8 @@ pub struct Match {
 /// A per-dictionary decoder, built once (see [`Dictionary::lookup`]).
 #[derive(Debug, Clone)]
 pub struct Lookup {
+    /// The dictionary's minimum distance between different ids, any rotation.
+    id_distance: u32,
     exact: HashMap<u64, (usize, usize)>,
     /// Code `i` turned `k` times is at `4 * i + k`.
     rotated: Vec<u64>,
@@ -41,7 +43,11 @@ impl Lookup {
                 exact.entry(r).or_insert((id, k));
             }
         }
-        Lookup { exact, rotated }
+        Lookup {
+            id_distance: dictionary.id_distance(),
+            exact,
+            rotated,
+        }
     }
 
     /// The closest code within `max_errors` bits, in any rotation; `None` if none is that close.
@@ -73,6 +79,51 @@ impl Lookup {
             id: index / 4,
             quarter_turns: index % 4,
             hamming,
+        })
+    }
+
+    /// The code that the certain cells of `observed` identify, where `erased` marks the cells
+    /// read too close to their threshold to count (erasures).
+    ///
+    /// A code with `e` errors among the certain cells and `f` erasures is accepted only when
+    /// `2e + f < d` (`d` the dictionary's minimum distance between different ids, any rotation,
+    /// [`Dictionary::id_distance`]): the errors-and-erasures bound of a code of distance `d`,
+    /// under which no other id can be as close, so the answer is unique whatever the erased
+    /// cells hold. `e` is also at most
+    /// `max_errors`. An observation whose uncertain cells could make it another valid code is so
+    /// refused, instead of being read as the nearest one.
+    pub fn decode_with_erasures(
+        &self,
+        observed: Code,
+        erased: Code,
+        max_errors: u32,
+    ) -> Option<Match> {
+        let f = erased.0.count_ones();
+        if f == 0 {
+            return self
+                .decode(observed, max_errors)
+                .filter(|m| 2 * m.hamming < self.id_distance);
+        }
+        if f >= self.id_distance {
+            return None;
+        }
+        let budget = ((self.id_distance - 1 - f) / 2).min(max_errors);
+        let certain = !erased.0;
+        let mut best: Option<(u32, usize)> = None;
+        for (index, r) in self.rotated.iter().enumerate() {
+            let distance = ((r ^ observed.0) & certain).count_ones();
+            if distance <= budget && best.is_none_or(|(d, _)| distance < d) {
+                best = Some((distance, index));
+                if distance == 0 {
+                    break;
+                }
+            }
+        }
+        // The bits corrected: the errors and the erased cells that differ from the code.
+        best.map(|(_, index)| Match {
+            id: index / 4,
+            quarter_turns: index % 4,
+            hamming: (self.rotated[index] ^ observed.0).count_ones(),
         })
     }
 }

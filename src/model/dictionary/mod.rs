@@ -85,6 +85,7 @@ pub struct Dictionary {
     bits: usize,
     codes: Vec<Code>,
     min_distance: u32,
+    id_distance: u32,
     max_correction_bits: Option<u32>,
 }
 
@@ -114,11 +115,13 @@ impl Dictionary {
             });
         }
         let min_distance = min_distance(bits, &codes);
+        let id_distance = id_distance(bits, &codes);
         Ok(Dictionary {
             name: name.to_string(),
             bits,
             codes,
             min_distance,
+            id_distance,
             max_correction_bits: None,
         })
     }
@@ -162,6 +165,13 @@ impl Dictionary {
     /// Minimum Hamming distance including rotations (see [`min_distance`]).
     pub fn min_distance(&self) -> u32 {
         self.min_distance
+    }
+
+    /// Minimum Hamming distance between different ids, in any rotation (see [`id_distance`]):
+    /// what tells one id from another; [`Dictionary::min_distance`] also counts a code against
+    /// its own rotations, which tells its orientation.
+    pub fn id_distance(&self) -> u32 {
+        self.id_distance
     }
 
     /// The number of bit errors any code can suffer and still decode uniquely:
@@ -354,6 +364,21 @@ pub fn min_distance(bits: usize, codes: &[Code]) -> u32 {
         }
         for other in &codes[i + 1..] {
             for r in rot_i {
+                best = best.min(r.hamming(*other));
+            }
+        }
+    }
+    best
+}
+
+/// Minimum Hamming distance between two different codes of a set, any rotation of one against
+/// the other ([`min_distance`]'s part (a)); `u32::MAX` for a single code.
+pub fn id_distance(bits: usize, codes: &[Code]) -> u32 {
+    let mut best = u32::MAX;
+    for (i, code) in codes.iter().enumerate() {
+        let rotations: [Code; 4] = std::array::from_fn(|k| code.rotated(bits, k));
+        for other in &codes[i + 1..] {
+            for r in &rotations {
                 best = best.min(r.hamming(*other));
             }
         }

@@ -105,6 +105,11 @@ pub struct Decoded {
     pub confidence: f64,
     /// Mean dark (border) and light (quiet zone) levels, for edge refinement.
     pub levels: (f64, f64),
+    /// The weakest data cell's distance from the threshold, as a fraction of the contrast
+    /// (light − dark); about 0.5 for a sharp, clean marker.
+    pub margin: f64,
+    /// Data cells read too close to the threshold to count, treated as erasures.
+    pub erasures: u32,
 }
 
 /// Settings of the decoder.
@@ -118,6 +123,10 @@ pub struct DecodeSettings {
     pub error_correction_rate: f64,
     /// Smallest difference between the dark and light levels (gray levels).
     pub min_contrast: f64,
+    /// A data cell closer to the threshold than this fraction of the contrast is an erasure
+    /// (also one closer than three times its noise: the image's noise σ over the 3 of the 9
+    /// samples that are independent).
+    pub min_cell_margin: f64,
 }
 
 impl Default for DecodeSettings {
@@ -127,17 +136,25 @@ impl Default for DecodeSettings {
             max_border_error_rate: 0.35,
             error_correction_rate: 0.6,
             min_contrast: 15.0,
+            min_cell_margin: 0.1,
         }
     }
 }
 
-/// Reads a candidate (corners clockwise on screen) against a dictionary.
+/// Reads a candidate (corners clockwise on screen) against a dictionary; `noise_sigma` is the
+/// image's noise σ in gray levels (0 when unknown).
+///
+/// Each data cell's margin is its distance from the threshold as a fraction of the contrast;
+/// cells under [`DecodeSettings::min_cell_margin`] (or within three noise σ of the threshold)
+/// are erasures, and the code is accepted only under the errors-and-erasures bound
+/// ([`Lookup::decode_with_erasures`]).
 pub fn decode(
     image: &Gray8,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
     lookup: &Lookup,
     settings: &DecodeSettings,
+    noise_sigma: f64,
 ) -> Option<Decoded> {
     let h = square_to_quad(corners)?;
     let bits = dictionary.bits();
@@ -204,18 +221,28 @@ pub fn decode(
     if border_errors as f64 > settings.max_border_error_rate * border.len() as f64 {
         return None;
     }
+    let contrast = light - dark;
+    let uncertain = settings.min_cell_margin.max(noise_sigma / contrast);
     let mut cells = Vec::with_capacity(bits * bits);
+    let mut erased = Vec::with_capacity(bits * bits);
     let mut weakest = f64::MAX;
     for r in b..b + bits {
         for c in b..b + bits {
             let v = values[r * n + c];
+            let margin = (v - threshold).abs() / contrast;
             cells.push(v > threshold);
-            weakest = weakest.min((v - threshold).abs());
+            erased.push(margin < uncertain);
+            weakest = weakest.min(margin);
         }
     }
     let max_errors =
         (f64::from(dictionary.correctable_bits()) * settings.error_correction_rate).floor() as u32;
-    let found = lookup.decode(Code::from_cells(&cells), max_errors)?;
+    let erasures = erased.iter().filter(|&&e| e).count() as u32;
+    let found = lookup.decode_with_erasures(
+        Code::from_cells(&cells),
+        Code::from_cells(&erased),
+        max_errors,
+    )?;
     // The code reads as the printed marker turned `k` quarter turns clockwise, so the printed
     // top-left corner is at our corner k.
     let k = found.quarter_turns;
@@ -229,8 +256,10 @@ pub fn decode(
         id: found.id,
         corners: ordered,
         hamming: found.hamming,
-        confidence: (2.0 * weakest / (light - dark)).clamp(0.0, 1.0),
+        confidence: (2.0 * weakest).clamp(0.0, 1.0),
         levels: (dark, light),
+        margin: weakest,
+        erasures,
     })
 }
 

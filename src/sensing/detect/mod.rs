@@ -1,7 +1,7 @@
 //! The marker detector: image → ids, sub-pixel corners (and, with a camera, poses).
 //!
 //! One spine, one file per stage, as AprilTag's and OpenCV's detectors are built:
-//! [`threshold`] → [`quads`] → [`decode`] → [`refine`] → [`reconcile`]. [`detect`] runs them in
+//! [`threshold`] → [`quads`] → [`decode`] (→ what held no marker cut at its pinches, [`quads::Pinches`], and decoded) → [`refine`] → [`reconcile`]. [`detect`] runs them in
 //! that order; a [`Trace`] records each stage's time (no second copy of the pipeline).
 //!
 //! **Conventions.** Pixel coordinates are OpenCV's (integer = pixel centre, x right, y down).
@@ -65,8 +65,16 @@ pub struct Detection {
     pub corners: [Point2<f64>; 4],
     /// Bits corrected.
     pub hamming: u32,
-    /// 0..1 confidence of the weakest cell.
+    /// 0..1 confidence of the weakest cell (twice its [`Detection::margin`], at most 1).
     pub confidence: f64,
+    /// The weakest data cell's distance from the marker's threshold, as a fraction of its
+    /// contrast (about 0.5 on a sharp, clean marker).
+    pub margin: f64,
+    /// Data cells read too close to the threshold to count (erasures in the decoding).
+    pub erasures: u32,
+    /// RMS distance (px) of the sampled edge points from the fitted sides; `None` when the
+    /// corners were not refined.
+    pub edge_residual_px: Option<f64>,
     /// Whether it was found as an inverted marker.
     pub inverted: bool,
 }
@@ -192,8 +200,9 @@ pub fn detect_traced(
             }
             clock = Instant::now();
         };
+        let sigma = noise_sigma(view);
         let smoothed;
-        let input = if noise_sigma(view) > config.pre_blur_noise_sigma {
+        let input = if sigma > config.pre_blur_noise_sigma {
             smoothed = box3(view);
             &smoothed
         } else {
@@ -205,13 +214,15 @@ pub fn detect_traced(
         let min_pixels = (4.0 * min_side * 0.5) as usize;
         let max_len =
             (config.quads.max_perimeter_rate * image.width.max(image.height) as f64 * 2.0) as usize;
+        let components = quads::labelled_components(&binary, min_pixels);
+        // Candidates with the component each came from.
         let mut candidates = Vec::new();
-        for start in quads::components(&binary, min_pixels) {
-            if let Some(boundary) = quads::trace(&binary, start, max_len)
+        for (index, component) in components.iter().enumerate() {
+            if let Some(boundary) = quads::trace(&binary, component.start, max_len)
                 && let Some(q) =
                     quads::fit_quad(&boundary, &config.quads, (binary.width, binary.height))
             {
-                candidates.push(q);
+                candidates.push((index, q));
             }
         }
         if let Some(t) = trace.as_deref_mut() {
@@ -219,24 +230,75 @@ pub fn detect_traced(
         }
         lap("quads", &mut trace);
         let cells = dictionary.bits() + 2 * config.decode.border_cells;
+        let read_at = |corners: &[nalgebra::Point2<f64>; 4]| {
+            decode::decode(view, corners, dictionary, &lookup, &config.decode, sigma)
+        };
+        let read_one = |q: &quads::Quad| read_at(&q.corners);
         let mut decoded = Vec::new();
-        for q in &candidates {
-            if let Some(d) = decode::decode(view, &q.corners, dictionary, &lookup, &config.decode) {
+        let mut read = vec![false; components.len()];
+        for (index, q) in &candidates {
+            if let Some(d) = read_one(q) {
+                read[*index] = true;
                 decoded.push(d);
             }
         }
         lap("decode", &mut trace);
+        // Components that held no marker may be markers joined to their neighbours at the
+        // corners: cut them at their pinches and read the pieces.
+        let mut pieces = 0;
+        for (component, _) in components
+            .iter()
+            .zip(&read)
+            .filter(|(c, read)| !**read && c.pixels >= 2 * min_pixels)
+        {
+            let size = (binary.width, binary.height);
+            let mut pinches = quads::Pinches::new(component, &config.quads, min_pixels, size);
+            for _ in 0..config.quads.max_pinch_px {
+                let quads = pinches.next_level();
+                pieces += quads.len();
+                decoded.extend(quads.iter().filter_map(read_one));
+                if pinches.is_empty() {
+                    break;
+                }
+            }
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.candidates += pieces;
+        }
+        lap("split", &mut trace);
         for d in decoded {
-            let corners = if config.refine {
-                refine::refine(view, &d.corners, d.levels, cells)
+            let (refined, d) = if config.refine {
+                let refined = refine::refine(view, &d.corners, d.levels, cells);
+                // A marker whose sides show no edge to fit is not certain enough to report:
+                // its corners would be the candidate's, pixels off.
+                if refined.edge_residual_px.is_none() {
+                    continue;
+                }
+                // Read again where the refined corners put the cells: the candidate's corners
+                // can be a pixel off, a third of a cell on a small marker. A reading that
+                // changes (another id or turn) is not certain; the second reading's margins
+                // are the ones reported.
+                match read_at(&refined.corners) {
+                    Some(again) if again.id == d.id && again.corners[0] == refined.corners[0] => {
+                        (refined, again)
+                    }
+                    _ => continue,
+                }
             } else {
-                d.corners
+                let unrefined = refine::Refined {
+                    corners: d.corners,
+                    edge_residual_px: None,
+                };
+                (unrefined, d)
             };
             found.push(Detection {
                 id: d.id,
-                corners,
+                corners: refined.corners,
                 hamming: d.hamming,
                 confidence: d.confidence,
+                margin: d.margin,
+                erasures: d.erasures,
+                edge_residual_px: refined.edge_residual_px,
                 inverted,
             });
         }

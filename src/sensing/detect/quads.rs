@@ -37,6 +37,9 @@ pub struct QuadLimits {
     pub min_side_ratio: f64,
     /// Corners closer than this to the image edge are refused (px).
     pub min_border_distance_px: f64,
+    /// Components that hold no marker are cut at their necks by eroding them k times with a
+    /// 3 × 3 square, k = 1 up to this ([`Pinches`]); 0 turns it off.
+    pub max_pinch_px: usize,
 }
 
 impl Default for QuadLimits {
@@ -47,6 +50,7 @@ impl Default for QuadLimits {
             max_side_deviation: 0.06,
             min_side_ratio: 0.15,
             min_border_distance_px: 1.0,
+            max_pinch_px: 2,
         }
     }
 }
@@ -79,6 +83,284 @@ pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// A dark component: its runs (raster order) and pixel count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Component {
+    /// Its first pixel in raster order (x, y), on its outer boundary.
+    pub start: (usize, usize),
+    /// Its runs, in raster order.
+    pub runs: Vec<Run>,
+    /// Its pixel count.
+    pub pixels: usize,
+    /// Its bounding box: smallest x and y, largest x and y (inclusive).
+    pub bounds: [u32; 4],
+}
+
+/// The 8-connected dark components with at least `min_pixels` pixels, each with its runs, in
+/// the raster order of their first pixels.
+pub fn labelled_components(binary: &Binary, min_pixels: usize) -> Vec<Component> {
+    let (runs, roots) = label_runs(binary);
+    grouped(&runs, &roots, min_pixels)
+}
+
+/// Runs grouped by their roots (from [`connect`]) into the components of at least `min_pixels`.
+fn grouped(runs: &[Run], roots: &[u32], min_pixels: usize) -> Vec<Component> {
+    let mut count = vec![0usize; runs.len()];
+    for (run, &root) in runs.iter().zip(roots) {
+        count[root as usize] += (run.2 - run.1) as usize;
+    }
+    // Each kept root's slot in the output.
+    let mut slot = vec![u32::MAX; runs.len()];
+    let mut out: Vec<Component> = Vec::new();
+    for i in 0..runs.len() {
+        if roots[i] as usize == i && count[i] >= min_pixels {
+            slot[i] = out.len() as u32;
+            out.push(Component {
+                start: (runs[i].1 as usize, runs[i].0 as usize),
+                runs: Vec::new(),
+                pixels: count[i],
+                bounds: [u32::MAX, runs[i].0, 0, 0],
+            });
+        }
+    }
+    for (run, &root) in runs.iter().zip(roots) {
+        let s = slot[root as usize];
+        if s != u32::MAX {
+            let c = &mut out[s as usize];
+            c.runs.push(*run);
+            c.bounds[0] = c.bounds[0].min(run.1);
+            c.bounds[2] = c.bounds[2].max(run.2 - 1);
+            c.bounds[3] = run.0;
+        }
+    }
+    out
+}
+
+/// A component cut at its pinches, one erosion at a time.
+///
+/// Markers whose corners touch other dark squares (a Kalibr AprilGrid's corner squares, an
+/// ArUco chessboard's neighbours) join them into one component through necks a few pixels wide
+/// at the touching corners. Each [`Pinches::next_level`] erodes the component once more with a
+/// 3 × 3 square (so level k is the erosion by a (2k + 1)-px square, which opens every neck
+/// narrower than that); the pieces are labelled, traced, and each piece's quad is grown back by
+/// the erosion (each side moves out by k(|nₓ| + |n_y|), the square's support along the side's
+/// normal), so its corners are as good as an unsplit candidate's for the decoder and the
+/// refinement. The erosion and the labelling work on runs, so a level costs in proportion to
+/// the component's runs; only pieces large enough to be a marker are traced.
+pub struct Pinches<'a> {
+    runs: Vec<Run>,
+    level: usize,
+    limits: &'a QuadLimits,
+    min_pixels: usize,
+    image_size: (usize, usize),
+}
+
+impl<'a> Pinches<'a> {
+    /// Starts from `component`, unsplit.
+    pub fn new(
+        component: &Component,
+        limits: &'a QuadLimits,
+        min_pixels: usize,
+        image_size: (usize, usize),
+    ) -> Pinches<'a> {
+        Pinches {
+            runs: component.runs.clone(),
+            level: 0,
+            limits,
+            min_pixels,
+            image_size,
+        }
+    }
+
+    /// Erodes once more and returns the quads of the pieces (none once nothing is left).
+    pub fn next_level(&mut self) -> Vec<Quad> {
+        self.runs = eroded(&self.runs);
+        self.level += 1;
+        let k = self.level as f64;
+        let roots = connect(&self.runs);
+        let pieces = grouped(&self.runs, &roots, self.min_pixels);
+        let limits = self.limits;
+        // The pieces are smaller than the marker by the erosion; the border-distance test is
+        // the whole image's, after growing.
+        let relaxed = QuadLimits {
+            min_border_distance_px: 0.0,
+            min_side_px: (limits.min_side_px - 2.0 * k).max(3.0),
+            ..limits.clone()
+        };
+        let max_len = (limits.max_perimeter_rate
+            * self.image_size.0.max(self.image_size.1) as f64
+            * 2.0) as usize;
+        let mut out = Vec::new();
+        for piece in pieces {
+            let [x0, y0, x1, y1] = piece.bounds;
+            let small = relaxed.min_side_px as u32;
+            if x1 - x0 + 1 < small || y1 - y0 + 1 < small {
+                continue;
+            }
+            let piece = piece.runs;
+            let (local, (ox, oy)) = rasterised(&piece);
+            let start = (
+                (piece[0].1 as i64 - ox) as usize,
+                (piece[0].0 as i64 - oy) as usize,
+            );
+            let Some(boundary) = trace(&local, start, max_len) else {
+                continue;
+            };
+            let Some(q) = fit_quad(&boundary, &relaxed, (local.width, local.height)) else {
+                continue;
+            };
+            let shifted = q
+                .corners
+                .map(|c| Point2::new(c.x + ox as f64, c.y + oy as f64));
+            if let Some(quad) = grown(&shifted, k, limits, self.image_size) {
+                out.push(quad);
+            }
+        }
+        out
+    }
+
+    /// Whether anything is left to erode.
+    pub fn is_empty(&self) -> bool {
+        self.runs.is_empty()
+    }
+}
+
+/// The erosion of a set of runs (raster order) by a 3 × 3 square, in raster order.
+fn eroded(runs: &[Run]) -> Vec<Run> {
+    // Rows as ranges of `runs`.
+    let mut rows: Vec<(u32, std::ops::Range<usize>)> = Vec::new();
+    let mut i = 0;
+    while i < runs.len() {
+        let y = runs[i].0;
+        let start = i;
+        while i < runs.len() && runs[i].0 == y {
+            i += 1;
+        }
+        rows.push((y, start..i));
+    }
+    let shrunk = |r: &Run| (r.1 + 1, r.2.saturating_sub(1));
+    let mut out = Vec::new();
+    for w in rows.windows(3) {
+        let [(y0, a), (y1, b), (y2, c)] = [&w[0], &w[1], &w[2]];
+        if *y1 != y0 + 1 || *y2 != y1 + 1 {
+            continue;
+        }
+        // Intersect the three rows' shrunk runs (each sorted by x).
+        let mut first: Vec<(u32, u32)> = Vec::new();
+        intersect_runs(&runs[a.clone()], &runs[b.clone()], shrunk, &mut first);
+        let mut k = 0;
+        let third: Vec<(u32, u32)> = runs[c.clone()].iter().map(shrunk).collect();
+        for (x0, x1) in first {
+            while k < third.len() && third[k].1 <= x0 {
+                k += 1;
+            }
+            let mut j = k;
+            while j < third.len() && third[j].0 < x1 {
+                let (lo, hi) = (x0.max(third[j].0), x1.min(third[j].1));
+                if lo < hi {
+                    out.push((*y1, lo, hi));
+                }
+                j += 1;
+            }
+        }
+    }
+    out
+}
+
+/// The intersections of two rows' runs, each shrunk by `shrunk`, sorted by x.
+fn intersect_runs(
+    a: &[Run],
+    b: &[Run],
+    shrunk: impl Fn(&Run) -> (u32, u32),
+    out: &mut Vec<(u32, u32)>,
+) {
+    let (a, b): (Vec<_>, Vec<_>) = (
+        a.iter().map(&shrunk).collect(),
+        b.iter().map(&shrunk).collect(),
+    );
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (lo, hi) = (a[i].0.max(b[j].0), a[i].1.min(b[j].1));
+        if lo < hi {
+            out.push((lo, hi));
+        }
+        if a[i].1 < b[j].1 {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+}
+
+/// A piece's runs drawn into a binary image of its bounding box plus a one-pixel margin, and
+/// that image's origin in the runs' coordinates.
+fn rasterised(piece: &[Run]) -> (Binary, (i64, i64)) {
+    let x0 = piece.iter().map(|r| r.1).min().unwrap_or(0) as i64 - 1;
+    let x1 = piece.iter().map(|r| r.2).max().unwrap_or(0) as i64 + 1;
+    let y0 = piece.first().map_or(0, |r| r.0) as i64 - 1;
+    let y1 = piece.last().map_or(0, |r| r.0) as i64 + 2;
+    let (w, h) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    let mut data = vec![0u8; w * h];
+    for &(y, a, b) in piece {
+        let row = (y as i64 - y0) as usize * w;
+        data[row + (a as i64 - x0) as usize..row + (b as i64 - x0) as usize].fill(1);
+    }
+    (
+        Binary {
+            width: w,
+            height: h,
+            data,
+        },
+        (x0, y0),
+    )
+}
+
+/// The quad (clockwise on screen) with each side moved out by `k(|nₓ| + |n_y|)`, or `None`
+/// when it is degenerate, too small or too near the image's edge.
+fn grown(
+    corners: &[Point2<f64>; 4],
+    k: f64,
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    // Each side as a point and a direction, moved along its outward normal (to the left of
+    // travel, clockwise on screen with y down).
+    let lines: Vec<(Point2<f64>, nalgebra::Vector2<f64>)> = (0..4)
+        .map(|i| {
+            let d = (corners[(i + 1) % 4] - corners[i]).normalize();
+            let n = nalgebra::Vector2::new(d.y, -d.x);
+            (corners[i] + n * (k * (n.x.abs() + n.y.abs())), d)
+        })
+        .collect();
+    let mut out = *corners;
+    for i in 0..4 {
+        let ((p, u), (q, v)) = (lines[(i + 3) % 4], lines[i]);
+        let det = v.x * u.y - u.x * v.y;
+        if det.abs() < 1e-9 {
+            return None;
+        }
+        let r = q - p;
+        let t = (v.x * r.y - r.x * v.y) / det;
+        out[i] = p + u * t;
+    }
+    let (w, h) = image_size;
+    let m = limits.min_border_distance_px;
+    if out
+        .iter()
+        .any(|c| !(c.x >= m && c.y >= m && c.x <= w as f64 - 1.0 - m && c.y <= h as f64 - 1.0 - m))
+    {
+        return None;
+    }
+    let sides: Vec<f64> = (0..4).map(|i| (out[(i + 1) % 4] - out[i]).norm()).collect();
+    if sides.iter().any(|&s| s < limits.min_side_px) {
+        return None;
+    }
+    Some(Quad {
+        corners: out,
+        perimeter: sides.iter().sum(),
+    })
+}
+
 /// A horizontal run of dark pixels: (y, x0, x1), x1 exclusive.
 pub type Run = (u32, u32, u32);
 
@@ -87,15 +369,10 @@ pub type Run = (u32, u32, u32);
 /// left-most), so roots are comparable across runs.
 pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     let (w, h) = (binary.width, binary.height);
-    // (y, x0, x1) with x1 exclusive, in raster order.
     let mut runs: Vec<Run> = Vec::new();
-    let mut parent: Vec<u32> = Vec::new();
-    let mut previous = 0..0; // runs of the row above
     for y in 0..h {
         let row = &binary.data[y * w..(y + 1) * w];
-        let row_start = runs.len();
         let mut x = 0;
-        let mut above = previous.start;
         while x < w {
             if row[x] == 0 {
                 x += 1;
@@ -105,29 +382,49 @@ pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
             while x < w && row[x] != 0 {
                 x += 1;
             }
-            let index = runs.len() as u32;
             runs.push((y as u32, x0 as u32, x as u32));
-            parent.push(index);
-            // Runs above overlapping [x0 − 1, x + 1) (8-connectivity).
-            while above < previous.end && (runs[above].2 as usize) < x0 {
-                above += 1;
-            }
-            let mut k = above;
-            while k < previous.end && (runs[k].1 as usize) <= x {
-                let (a, b) = (find(&mut parent, k as u32), find(&mut parent, index));
-                if a != b {
-                    let (lo, hi) = (a.min(b), a.max(b));
-                    parent[hi as usize] = lo;
-                }
-                k += 1;
-            }
         }
-        previous = row_start..runs.len();
     }
-    let roots = (0..runs.len() as u32)
-        .map(|i| find(&mut parent, i))
-        .collect();
+    let roots = connect(&runs);
     (runs, roots)
+}
+
+/// Per run (raster order), its 8-connected component's root: the index of the component's
+/// first run. A run joins every run of the row above that overlaps it or touches it
+/// diagonally.
+pub fn connect(runs: &[Run]) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    let mut previous = 0..0; // runs of the row above
+    let mut current_start = 0;
+    for index in 0..runs.len() {
+        let (y, x0, x1) = runs[index];
+        if index == 0 || runs[index - 1].0 != y {
+            // A new row: the row above is the previous one only when it is y − 1.
+            previous = if index > 0 && runs[index - 1].0 + 1 == y {
+                current_start..index
+            } else {
+                index..index
+            };
+            current_start = index;
+        }
+        let mut k = previous.start;
+        while k < previous.end && runs[k].2 < x0 {
+            k += 1;
+        }
+        // The first candidate for the next run of this row starts here too.
+        previous.start = k;
+        while k < previous.end && runs[k].1 <= x1 {
+            let (a, b) = (find(&mut parent, k as u32), find(&mut parent, index as u32));
+            if a != b {
+                let (lo, hi) = (a.min(b), a.max(b));
+                parent[hi as usize] = lo;
+            }
+            k += 1;
+        }
+    }
+    (0..runs.len() as u32)
+        .map(|i| find(&mut parent, i))
+        .collect()
 }
 
 /// The 8 neighbour offsets, clockwise on screen starting east.

@@ -160,6 +160,9 @@ mod tests {
             ],
             hamming: 0,
             confidence: 1.0,
+            margin: 0.5,
+            erasures: 0,
+            edge_residual_px: None,
             inverted: false,
         };
         let scale = RadiometricScale::parse("artuga").unwrap();

@@ -101,6 +101,17 @@ fn median(values: &mut [f64]) -> f64 {
     }
 }
 
+/// Refined corners and how well the edges fitted them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refined {
+    /// The corners (the input ones where a side could not be fitted).
+    pub corners: [Point2<f64>; 4],
+    /// RMS distance (px) of the edge crossings kept from their sides' fitted lines; `None`
+    /// when the corners were not refined. A straight, sharp edge gives a few hundredths of a
+    /// pixel; a curved side (lens distortion), an occluder or a wrong candidate more.
+    pub edge_residual_px: Option<f64>,
+}
+
 /// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
 /// dark/light `levels`; returns the input corners where a side cannot be fitted.
 pub fn refine(
@@ -108,7 +119,13 @@ pub fn refine(
     corners: &[Point2<f64>; 4],
     levels: (f64, f64),
     cells_per_side: usize,
-) -> [Point2<f64>; 4] {
+) -> Refined {
+    let unrefined = Refined {
+        corners: *corners,
+        edge_residual_px: None,
+    };
+    let mut squared = 0.0;
+    let mut crossings = 0usize;
     let mut lines = Vec::with_capacity(4);
     let mut unfitted = 0;
     for k in 0..4 {
@@ -116,7 +133,7 @@ pub fn refine(
         let along = b - a;
         let len = along.norm();
         if len < 4.0 {
-            return *corners;
+            return unrefined;
         }
         let dir = along / len;
         // Clockwise on screen with y down: the outside is to the left of the direction of travel.
@@ -190,12 +207,19 @@ pub fn refine(
                     .copied()
                     .filter(|p| (p - first.point).dot(&normal).abs() < 1.0)
                     .collect();
-                fit_line(&kept)
+                let line = fit_line(&kept)?;
+                let normal = Vector2::new(-line.direction.y, line.direction.x);
+                squared += kept
+                    .iter()
+                    .map(|p| (p - line.point).dot(&normal).powi(2))
+                    .sum::<f64>();
+                crossings += kept.len();
+                Some(line)
             })
         };
         match fitted {
             Some(line) => lines.push(line),
-            None if lifts.iter().filter(|v| v.is_nan()).count() < samples / 3 => return *corners,
+            None if lifts.iter().filter(|v| v.is_nan()).count() < samples / 3 => return unrefined,
             // Glare clips the side: the candidate's own side stands in, so that the other
             // corners are still refined.
             None => {
@@ -208,20 +232,23 @@ pub fn refine(
         }
     }
     if unfitted == 4 {
-        return *corners;
+        return unrefined;
     }
     let mut out = *corners;
     for k in 0..4 {
         // Corner k is where side k−1 (ending at it) meets side k (starting at it).
         let Some(p) = intersect(&lines[(k + 3) % 4], &lines[k]) else {
-            return *corners;
+            return unrefined;
         };
         if (p - corners[k]).norm() > 0.25 * (corners[(k + 1) % 4] - corners[k]).norm() + 2.0 {
-            return *corners;
+            return unrefined;
         }
         out[k] = p;
     }
-    out
+    Refined {
+        corners: out,
+        edge_residual_px: (crossings > 0).then(|| (squared / crossings as f64).sqrt()),
+    }
 }
 
 #[cfg(test)]
@@ -281,7 +308,7 @@ mod tests {
             ([150.0, 80.0], 20.0, 400.0, &[0, 3][..]),
         ] {
             let image = square_with_glare(square, levels, (centre, sigma, peak));
-            let found = refine(&image, &start, levels, 6);
+            let found = refine(&image, &start, levels, 6).corners;
             for &k in checked {
                 let err = (found[k] - truth[k]).norm();
                 assert!(

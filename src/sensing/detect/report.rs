@@ -77,6 +77,13 @@ pub struct DetectionReport {
     pub hamming: u32,
     /// The decoder's confidence (0..1).
     pub confidence: f64,
+    /// The weakest data cell's distance from the marker's threshold, as a fraction of its
+    /// contrast (about 0.5 when sharp and clean).
+    pub margin: f64,
+    /// Data cells too close to the threshold to count (decoded as erasures).
+    pub erasures: u32,
+    /// RMS distance (px) of the edge points from the fitted sides (null when unrefined).
+    pub edge_residual_px: Option<f64>,
     /// Whether the marker was read light-on-dark.
     pub inverted: bool,
     /// The pose, with a camera and the marker's side.
@@ -94,6 +101,9 @@ impl DetectionReport {
             corners: d.corners.iter().map(|c| [c.x, c.y]).collect(),
             hamming: d.hamming,
             confidence: d.confidence,
+            margin: d.margin,
+            erasures: d.erasures,
+            edge_residual_px: d.edge_residual_px,
             inverted: d.inverted,
             pose: pose.map(PoseReport::from),
             temperatures: None,
