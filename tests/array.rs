@@ -224,3 +224,111 @@ fn the_array_experiment_meets_its_targets() {
     );
     assert!(a25 > j25);
 }
+
+/// Fills the part of `image` inside the convex polygon `poly` (clockwise or not) with `value`.
+fn cover(image: &mut artuga::model::image::Gray8, poly: &[nalgebra::Point2<f64>], value: u8) {
+    let w = image.width as usize;
+    let inside = |x: f64, y: f64| {
+        let signs: Vec<f64> = (0..poly.len())
+            .map(|k| {
+                let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+                (b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x)
+            })
+            .collect();
+        signs.iter().all(|&s| s >= 0.0) || signs.iter().all(|&s| s <= 0.0)
+    };
+    for (i, v) in image.data.iter_mut().enumerate() {
+        if inside((i % w) as f64, (i / w) as f64) {
+            *v = value;
+        }
+    }
+}
+
+/// #14: a marker half covered (by a dark hand, or a light card) must not move the array's
+/// pose: every view of the visual preset at 1 m, the largest marker covered from one side to
+/// its middle. The covered marker is either not reported or reported with every corner within
+/// 3 px of the truth (a wrong reading otherwise), and the tracker (the default, joint, method)
+/// stays within 1 mm of the truth (the bound). The paper's average of single-marker
+/// poses is printed, not bounded: uncovered, it is already 2 mm off on view 7, where single
+/// poses of small tilted markers disagree.
+#[test]
+fn a_half_covered_marker_does_not_move_the_pose() {
+    let a = array();
+    let m = map(&a);
+    let cam = Camera::visual_preset();
+    let renderer = Renderer::new(cam).unwrap();
+    let dictionary = artuga::model::dictionary::builtin("4x4_50").unwrap();
+    let scene = VisualScene {
+        noise_sigma: 1.0,
+        ..VisualScene::default()
+    };
+    let mut worst: [f64; 2] = [0.0; 2];
+    for (k, (position, c_from_g)) in views().iter().enumerate() {
+        let planes = a.placed(c_from_g, &|_, _| 1.0);
+        let (image, truths) = renderer.visual_planes(&planes, &scene, k as u64).unwrap();
+        // The largest marker in view.
+        let area =
+            |c: &[nalgebra::Point2<f64>; 4]| 0.5 * ((c[2] - c[0]).perp(&(c[3] - c[1]))).abs();
+        let Some(corners) = truths
+            .iter()
+            .filter(|t| t.visible.first() == Some(&true))
+            .map(|t| t.corners_px[0])
+            .max_by(|a, b| area(a).total_cmp(&area(b)))
+        else {
+            continue;
+        };
+        for (shade, value) in [("dark", 20u8), ("light", 230u8)] {
+            let mut covered = image.clone();
+            // From its top side down to the middle of its left and right sides, and a little
+            // beyond the marker so the occluder is bigger than the half.
+            let centre = corners
+                .iter()
+                .fold(nalgebra::Vector2::zeros(), |s, c| s + c.coords)
+                / 4.0;
+            let out = |p: nalgebra::Point2<f64>| p + (p.coords - centre) * 0.3;
+            let half = [
+                out(corners[0]),
+                out(corners[1]),
+                nalgebra::Point2::from((corners[1].coords + corners[2].coords) / 2.0),
+                nalgebra::Point2::from((corners[3].coords + corners[0].coords) / 2.0),
+            ];
+            cover(&mut covered, &half, value);
+            let found = detect(&covered, &dictionary, &DetectorConfig::default());
+            let covered_id = truths
+                .iter()
+                .find(|t| t.corners_px[0] == corners)
+                .map(|t| t.ids[0]);
+            for d in found.iter().filter(|d| Some(d.id) == covered_id) {
+                let off = d
+                    .corners
+                    .iter()
+                    .zip(&corners)
+                    .map(|(a, b)| (a - b).norm())
+                    .fold(0.0, f64::max);
+                assert!(
+                    off < 3.0,
+                    "view {k}, {shade} cover: the covered marker reported {off:.1} px off"
+                );
+            }
+            for (n, method) in [Method::Joint, Method::Average].into_iter().enumerate() {
+                let config = TrackConfig {
+                    method,
+                    ..TrackConfig::default()
+                };
+                let r = track(&found, &m, &cam, &config).expect("a pose");
+                let error = (r.camera_position() - position).norm();
+                worst[n] = worst[n].max(error);
+            }
+        }
+    }
+    println!(
+        "half-covered marker, 20 views x 2 covers: worst error joint {:.2} mm, average {:.2} mm",
+        worst[0] * 1000.0,
+        worst[1] * 1000.0
+    );
+    assert!(
+        worst[0] < 0.001,
+        "joint tracker {:.2} mm off",
+        worst[0] * 1000.0
+    );
+}
