@@ -2,7 +2,10 @@
 //!
 //! **Pixel convention** (OpenCV's): pixel (x, y) is the sample at the *centre* of the pixel, so
 //! integer coordinates are pixel centres; x right, y down. Files are decoded with the `image`
-//! crate (PNG, JPEG, TIFF, PGM/PPM), colour converted to luma, and 16-bit data (thermal
+//! crate (PNG, JPEG, TIFF, PGM/PPM), colour converted to luma with the BT.601 weights
+//! (0.299 R + 0.587 G + 0.114 B, alpha ignored: what OpenCV's `cvtColor` and JPEG's Y give,
+//! so a colour photo reads as OpenCV's detector sees it; the `image` crate's own conversion
+//! uses BT.709's), and 16-bit data (thermal
 //! radiometric images) stretched to 8 bits between its k-th coldest and k-th hottest sample
 //! ([`radiometric::stretch_u16`], k = 0.02 % of the pixels): the same view the radiometric
 //! reader gives, so a small hot marker (a few hundred pixels at 5 m) keeps its contrast, where
@@ -117,13 +120,21 @@ pub fn from_dynamic(decoded: image::DynamicImage) -> Gray8 {
             let (w, h) = img.dimensions();
             radiometric::stretch_u16(w, h, img.as_raw(), 1.0, false)
         }
-        D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => {
-            let img = decoded.to_luma16();
+        D::ImageLumaA16(img) => {
             let (w, h) = img.dimensions();
-            radiometric::stretch_u16(w, h, img.as_raw(), 1.0, false)
+            let luma: Vec<u16> = img.pixels().map(|p| p.0[0]).collect();
+            radiometric::stretch_u16(w, h, &luma, 1.0, false)
         }
-        other => {
-            let img = other.to_luma8();
+        D::ImageRgb16(_) | D::ImageRgba16(_) => {
+            let img = decoded.to_rgb16();
+            let (w, h) = img.dimensions();
+            let luma: Vec<u16> = img
+                .pixels()
+                .map(|p| bt601(p.0.map(u32::from)) as u16)
+                .collect();
+            radiometric::stretch_u16(w, h, &luma, 1.0, false)
+        }
+        D::ImageLuma8(img) => {
             let (w, h) = img.dimensions();
             Gray8 {
                 width: w,
@@ -131,7 +142,32 @@ pub fn from_dynamic(decoded: image::DynamicImage) -> Gray8 {
                 data: img.into_raw(),
             }
         }
+        D::ImageLumaA8(img) => {
+            let (w, h) = img.dimensions();
+            Gray8 {
+                width: w,
+                height: h,
+                data: img.pixels().map(|p| p.0[0]).collect(),
+            }
+        }
+        other => {
+            let img = other.to_rgb8();
+            let (w, h) = img.dimensions();
+            Gray8 {
+                width: w,
+                height: h,
+                data: img
+                    .pixels()
+                    .map(|p| bt601(p.0.map(u32::from)) as u8)
+                    .collect(),
+            }
+        }
     }
+}
+
+/// BT.601 luma of an RGB triple, rounded: (299 R + 587 G + 114 B) / 1000.
+fn bt601([r, g, b]: [u32; 3]) -> u32 {
+    (299 * r + 587 * g + 114 * b + 500) / 1000
 }
 
 #[cfg(test)]
@@ -149,6 +185,24 @@ mod tests {
         assert_eq!(img.sample(1.0, 0.0), 100.0);
         assert_eq!(img.sample(0.5, 0.0), 50.0);
         assert_eq!(img.sample(-3.0, 0.0), 0.0, "clamped");
+    }
+
+    #[test]
+    fn colour_is_converted_with_the_bt601_weights_as_opencv_does() {
+        // OpenCV 5.1: cv2.cvtColor of these BGR pixels to gray gives 76, 150, 29, 128 and 0.
+        let rgb = image::RgbaImage::from_raw(
+            5,
+            1,
+            vec![
+                255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 128, 128, 128, 0, 0, 0, 0, 255,
+            ],
+        )
+        .unwrap();
+        let g = from_dynamic(image::DynamicImage::ImageRgba8(rgb.clone()));
+        assert_eq!(g.data, vec![76, 150, 29, 128, 0]);
+        let rgb8 = image::DynamicImage::ImageRgba8(rgb).to_rgb8();
+        let g = from_dynamic(image::DynamicImage::ImageRgb8(rgb8));
+        assert_eq!(g.data, vec![76, 150, 29, 128, 0]);
     }
 
     #[test]

@@ -246,11 +246,12 @@ pub fn detect_traced(
         // Components that held no marker may be markers joined to their neighbours at the
         // corners: cut them at their pinches and read the pieces.
         let mut pieces = 0;
-        for (component, _) in components
-            .iter()
-            .zip(&read)
-            .filter(|(c, read)| !**read && c.pixels >= 2 * min_pixels)
-        {
+        for (component, _) in components.iter().zip(&read).filter(|(c, read)| {
+            // Big enough to hold a marker and something joined to it.
+            let [x0, y0, x1, y1] = c.bounds;
+            let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
+            !**read && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
+        }) {
             let size = (binary.width, binary.height);
             let mut pinches = quads::Pinches::new(component, &config.quads, min_pixels, size);
             for _ in 0..config.quads.max_pinch_px {

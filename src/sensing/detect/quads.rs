@@ -50,7 +50,7 @@ impl Default for QuadLimits {
             max_side_deviation: 0.06,
             min_side_ratio: 0.15,
             min_border_distance_px: 1.0,
-            max_pinch_px: 2,
+            max_pinch_px: 1,
         }
     }
 }
@@ -149,6 +149,7 @@ fn grouped(runs: &[Run], roots: &[u32], min_pixels: usize) -> Vec<Component> {
 /// the component's runs; only pieces large enough to be a marker are traced.
 pub struct Pinches<'a> {
     runs: Vec<Run>,
+    bounds: [u32; 4],
     level: usize,
     limits: &'a QuadLimits,
     min_pixels: usize,
@@ -165,6 +166,7 @@ impl<'a> Pinches<'a> {
     ) -> Pinches<'a> {
         Pinches {
             runs: component.runs.clone(),
+            bounds: component.bounds,
             level: 0,
             limits,
             min_pixels,
@@ -195,6 +197,14 @@ impl<'a> Pinches<'a> {
             let [x0, y0, x1, y1] = piece.bounds;
             let small = relaxed.min_side_px as u32;
             if x1 - x0 + 1 < small || y1 - y0 + 1 < small {
+                continue;
+            }
+            // A piece whose box is the component's shrunk by the erosion on every side is the
+            // same outline, thinner, not a part cut off: what held no marker unsplit does not
+            // hold one now (and most clutter only shrinks).
+            let e = self.level as u32;
+            let [a0, b0, a1, b1] = self.bounds;
+            if [x0, y0, x1, y1] == [a0 + e, b0 + e, a1.saturating_sub(e), b1.saturating_sub(e)] {
                 continue;
             }
             let piece = piece.runs;
