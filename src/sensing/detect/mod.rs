@@ -217,8 +217,13 @@ pub fn detect_traced(
         let components = quads::labelled_components(&binary, min_pixels);
         // Candidates with the component each came from.
         let mut candidates = Vec::new();
-        for (index, component) in components.iter().enumerate() {
-            if let Some(boundary) = quads::trace(&binary, component.start, max_len)
+        for (index, component) in components.list.iter().enumerate() {
+            // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
+            // y: smaller components are not traced.
+            let [x0, y0, x1, y1] = component.bounds;
+            let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
+            if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
+                && let Some(boundary) = quads::trace(&binary, component.start, max_len)
                 && let Some(q) =
                     quads::fit_quad(&boundary, &config.quads, (binary.width, binary.height))
             {
@@ -235,7 +240,7 @@ pub fn detect_traced(
         };
         let read_one = |q: &quads::Quad| read_at(&q.corners);
         let mut decoded = Vec::new();
-        let mut read = vec![false; components.len()];
+        let mut read = vec![false; components.list.len()];
         for (index, q) in &candidates {
             if let Some(d) = read_one(q) {
                 read[*index] = true;
@@ -246,14 +251,15 @@ pub fn detect_traced(
         // Components that held no marker may be markers joined to their neighbours at the
         // corners: cut them at their pinches and read the pieces.
         let mut pieces = 0;
-        for (component, _) in components.iter().zip(&read).filter(|(c, read)| {
+        for (component, _) in components.list.iter().zip(&read).filter(|(c, read)| {
             // Big enough to hold a marker and something joined to it.
             let [x0, y0, x1, y1] = c.bounds;
             let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
             !**read && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
         }) {
             let size = (binary.width, binary.height);
-            let mut pinches = quads::Pinches::new(component, &config.quads, min_pixels, size);
+            let mut pinches =
+                quads::Pinches::new(&components, component, &config.quads, min_pixels, size);
             for _ in 0..config.quads.max_pinch_px {
                 let quads = pinches.next_level();
                 pieces += quads.len();

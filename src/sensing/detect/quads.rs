@@ -83,57 +83,80 @@ pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// A dark component: its runs (raster order) and pixel count.
+/// A dark component: where its runs are, its pixel count and bounding box.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Component {
     /// Its first pixel in raster order (x, y), on its outer boundary.
     pub start: (usize, usize),
-    /// Its runs, in raster order.
-    pub runs: Vec<Run>,
+    /// Its runs' place in [`Components::runs`].
+    pub span: std::ops::Range<usize>,
     /// Its pixel count.
     pub pixels: usize,
     /// Its bounding box: smallest x and y, largest x and y (inclusive).
     pub bounds: [u32; 4],
 }
 
-/// The 8-connected dark components with at least `min_pixels` pixels, each with its runs, in
-/// the raster order of their first pixels.
-pub fn labelled_components(binary: &Binary, min_pixels: usize) -> Vec<Component> {
+/// The components of a binary image (or of a set of runs), their runs grouped in one array.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Components {
+    /// The components of at least the asked size, in the raster order of their first pixels.
+    pub list: Vec<Component>,
+    /// Their runs, component after component, each component's in raster order.
+    flat: Vec<Run>,
+}
+
+impl Components {
+    /// The runs of `component` (one of [`Components::list`]), in raster order.
+    pub fn runs(&self, component: &Component) -> &[Run] {
+        &self.flat[component.span.clone()]
+    }
+}
+
+/// The 8-connected dark components with at least `min_pixels` pixels, with their runs, in the
+/// raster order of their first pixels.
+pub fn labelled_components(binary: &Binary, min_pixels: usize) -> Components {
     let (runs, roots) = label_runs(binary);
     grouped(&runs, &roots, min_pixels)
 }
 
-/// Runs grouped by their roots (from [`connect`]) into the components of at least `min_pixels`.
-fn grouped(runs: &[Run], roots: &[u32], min_pixels: usize) -> Vec<Component> {
+/// Runs grouped by their roots (from [`connect`]) into the components of at least `min_pixels`:
+/// a counting sort by component, so one array holds every kept component's runs.
+fn grouped(runs: &[Run], roots: &[u32], min_pixels: usize) -> Components {
     let mut count = vec![0usize; runs.len()];
+    let mut run_count = vec![0usize; runs.len()];
     for (run, &root) in runs.iter().zip(roots) {
         count[root as usize] += (run.2 - run.1) as usize;
+        run_count[root as usize] += 1;
     }
     // Each kept root's slot in the output.
     let mut slot = vec![u32::MAX; runs.len()];
-    let mut out: Vec<Component> = Vec::new();
+    let mut list: Vec<Component> = Vec::new();
+    let mut next = 0;
     for i in 0..runs.len() {
         if roots[i] as usize == i && count[i] >= min_pixels {
-            slot[i] = out.len() as u32;
-            out.push(Component {
+            slot[i] = list.len() as u32;
+            list.push(Component {
                 start: (runs[i].1 as usize, runs[i].0 as usize),
-                runs: Vec::new(),
+                span: next..next,
                 pixels: count[i],
                 bounds: [u32::MAX, runs[i].0, 0, 0],
             });
+            next += run_count[i];
         }
     }
+    let mut flat = vec![(0, 0, 0); next];
     for (run, &root) in runs.iter().zip(roots) {
         let s = slot[root as usize];
         if s != u32::MAX {
-            let c = &mut out[s as usize];
-            c.runs.push(*run);
+            let c = &mut list[s as usize];
+            flat[c.span.end] = *run;
+            c.span.end += 1;
             c.bounds[0] = c.bounds[0].min(run.1);
             c.bounds[2] = c.bounds[2].max(run.2 - 1);
             c.bounds[3] = run.0;
         }
     }
-    out
+    Components { list, flat }
 }
 
 /// A component cut at its pinches, one erosion at a time.
@@ -157,15 +180,16 @@ pub struct Pinches<'a> {
 }
 
 impl<'a> Pinches<'a> {
-    /// Starts from `component`, unsplit.
+    /// Starts from `component` (one of `components`), unsplit.
     pub fn new(
+        components: &Components,
         component: &Component,
         limits: &'a QuadLimits,
         min_pixels: usize,
         image_size: (usize, usize),
     ) -> Pinches<'a> {
         Pinches {
-            runs: component.runs.clone(),
+            runs: components.runs(component).to_vec(),
             bounds: component.bounds,
             level: 0,
             limits,
@@ -193,7 +217,7 @@ impl<'a> Pinches<'a> {
             * self.image_size.0.max(self.image_size.1) as f64
             * 2.0) as usize;
         let mut out = Vec::new();
-        for piece in pieces {
+        for piece in &pieces.list {
             let [x0, y0, x1, y1] = piece.bounds;
             let small = relaxed.min_side_px as u32;
             if x1 - x0 + 1 < small || y1 - y0 + 1 < small {
@@ -207,8 +231,8 @@ impl<'a> Pinches<'a> {
             if [x0, y0, x1, y1] == [a0 + e, b0 + e, a1.saturating_sub(e), b1.saturating_sub(e)] {
                 continue;
             }
-            let piece = piece.runs;
-            let (local, (ox, oy)) = rasterised(&piece);
+            let piece = pieces.runs(piece);
+            let (local, (ox, oy)) = rasterised(piece);
             let start = (
                 (piece[0].1 as i64 - ox) as usize,
                 (piece[0].0 as i64 - oy) as usize,
