@@ -32,9 +32,22 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            // One line: clap's first line names the flag and the problem.
+            // One line: clap's first line names the flag and the problem; its "did you mean"
+            // tip, when it has one, follows on the same line.
             let text = e.to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            let mut line = text
+                .lines()
+                .next()
+                .unwrap_or("error: bad arguments")
+                .to_string();
+            for tip in text
+                .lines()
+                .map(str::trim)
+                .filter(|l| l.starts_with("tip: a similar"))
+            {
+                line.push_str(&format!(" ({tip})"));
+            }
+            eprintln!("{line}");
             return ExitCode::from(2);
         }
     };

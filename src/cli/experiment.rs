@@ -172,6 +172,7 @@ fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
     move |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
+        super::inputs::show_progress(&bar);
         if done == total {
             bar.finish_and_clear();
         }

@@ -98,15 +98,11 @@ pub fn print_json(report: &impl Serialize) {
     println!("{}", json_text(report));
 }
 
-/// A progress bar on stderr when it is a terminal, hidden otherwise (so logs and pipes stay
-/// clean); `unit` names what is counted ("images", "samples").
+/// A progress bar, hidden until [`show_progress`] (so that its first line is never
+/// "0/0 …, 0s left"); `unit` names what is counted ("images", "samples").
 pub fn progress_bar(what: &str, unit: &str) -> indicatif::ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        indicatif::ProgressDrawTarget::stderr()
-    } else {
-        indicatif::ProgressDrawTarget::hidden()
-    };
-    let bar = indicatif::ProgressBar::with_draw_target(None, target);
+    let bar =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::hidden());
     bar.set_style(
         indicatif::ProgressStyle::with_template(&format!(
             "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{eta}} left"
@@ -116,6 +112,19 @@ pub fn progress_bar(what: &str, unit: &str) -> indicatif::ProgressBar {
     );
     bar.set_message(what.to_string());
     bar
+}
+
+/// Draws `bar` on stderr from now on, once it has a length and a first item done, when stderr
+/// is a terminal (logs and pipes stay clean).
+pub fn show_progress(bar: &indicatif::ProgressBar) {
+    if bar.is_hidden()
+        && bar.length().is_some_and(|n| n > 0)
+        && bar.position() > 0
+        && bar.position() < bar.length().unwrap_or(0)
+        && std::io::stderr().is_terminal()
+    {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    }
 }
 
 /// The kind of input files a command loops over, as its messages name them.
@@ -183,11 +192,7 @@ pub fn each_input<T, R>(
     mut process: impl FnMut(&Path, T) -> Result<R, Error>,
 ) -> Result<Vec<Entry<R>>, Error> {
     let bar = progress_bar(noun.field, noun.field);
-    if paths.len() > 1 {
-        bar.set_length(paths.len() as u64);
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    bar.set_length(paths.len() as u64);
     let mut entries = Vec::with_capacity(paths.len());
     let mut failures = 0;
     for path in paths {
@@ -205,6 +210,7 @@ pub fn each_input<T, R>(
             }
         }
         bar.inc(1);
+        show_progress(&bar);
     }
     bar.finish_and_clear();
     if failures == paths.len() {
