@@ -144,11 +144,28 @@ fn plain_make_writes_the_default_kit_into_out() {
             .iter()
             .any(|f| f["path"] == "artuga/cork.dxf")
     );
-    // A second run refuses to overwrite; --force does.
+    // A second run replaces the files the first wrote (its manifest lists them) and keeps
+    // a file of someone else's beside them.
+    std::fs::write(dir.path().join("out/notes.txt"), "mine").unwrap();
     let again = artuga(dir.path(), &["make"]);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(files_in(&dir.path().join("out")).len(), files.len() + 1);
+    // Without the manifest the folder is not known to be artuga's: refused, naming --force,
+    // nothing written; --force writes.
+    std::fs::remove_file(dir.path().join("out/manifest.json")).unwrap();
+    let refused = artuga(dir.path(), &["make"]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--force"));
+    assert!(!dir.path().join("out/manifest.json").exists());
     assert!(artuga(dir.path(), &["make", "--force"]).status.success());
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("out/notes.txt")).unwrap(),
+        "mine"
+    );
 }
 
 #[test]

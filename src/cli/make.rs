@@ -32,7 +32,8 @@ pub struct MakeArgs {
     /// Output folder (default: out/ for the kit, out/<design-name>/ for one design).
     #[arg(long, global = true, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Write into a folder that already holds files.
+    /// Write into the folder whatever it holds (without it, only an earlier make of the same
+    /// design there, known from its manifest.json, is replaced).
     #[arg(long, global = true)]
     pub force: bool,
 }

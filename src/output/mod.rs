@@ -75,11 +75,33 @@ pub struct OutputFile {
 pub enum OutputError {
     /// The folder already holds files and `--force` was not given.
     #[error(
-        "out: {dir} already holds files; choose an empty or new folder, or pass --force to overwrite"
+        "out: {dir} already holds files and no manifest.json of an earlier 'artuga make'; choose an empty or new folder, or pass --force to overwrite"
     )]
     NotEmpty {
         /// The folder.
         dir: String,
+    },
+    /// The folder holds an earlier run's files of another design.
+    #[error(
+        "out: {dir} holds the files of an earlier 'artuga make' of {was} (its manifest.json), not of {now}; choose another folder, or pass --force to write into it anyway"
+    )]
+    OtherDesign {
+        /// The folder.
+        dir: String,
+        /// The design kinds of the earlier manifest.
+        was: String,
+        /// The design kinds of this one.
+        now: String,
+    },
+    /// A file to write exists and the earlier run's manifest does not list it.
+    #[error(
+        "out: {path} exists and artuga did not write it (it is not in {dir}/manifest.json); move it away, choose another folder, or pass --force to overwrite it"
+    )]
+    Foreign {
+        /// The folder.
+        dir: String,
+        /// The file.
+        path: String,
     },
     /// The target exists and is not a folder.
     #[error("out: {dir} exists and is not a folder")]
@@ -157,9 +179,88 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.artuga-partial"))
 }
 
+/// The design kinds (`designs[].kind`) and the file paths a manifest lists, itself included.
+fn manifest_contents(bytes: &[u8]) -> Option<(Vec<String>, Vec<String>)> {
+    let manifest: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let kinds = manifest["designs"]
+        .as_array()?
+        .iter()
+        .map(|d| d["kind"].as_str().map(str::to_string))
+        .collect::<Option<Vec<_>>>()?;
+    let mut paths = manifest["files"]
+        .as_array()?
+        .iter()
+        .map(|f| f["path"].as_str().map(str::to_string))
+        .collect::<Option<Vec<_>>>()?;
+    paths.push("manifest.json".to_string());
+    Some((kinds, paths))
+}
+
+/// Checks that `files` may be written into `dir` without `--force`, and returns the files of
+/// the earlier run to remove afterwards. A folder that is new or empty (but for `.gitkeep`)
+/// takes anything. A folder that holds files takes the files of a `manifest.json` only when
+/// it holds the `manifest.json` of an earlier run of the same design kinds, and only files
+/// that run wrote are replaced: a file to write that exists and is not in the earlier
+/// manifest (someone else's) is an error. The earlier run's files that this one does not
+/// write are returned, to be removed once the new ones are in place.
+fn replaceable(dir: &Path, files: &[OutputFile]) -> Result<Vec<PathBuf>, OutputError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::NotAFolder {
+            dir: dir.display().to_string(),
+        });
+    }
+    if !holds_files(dir)? {
+        return Ok(Vec::new());
+    }
+    let not_empty = || OutputError::NotEmpty {
+        dir: dir.display().to_string(),
+    };
+    let new = files
+        .iter()
+        .find(|f| f.path == "manifest.json")
+        .and_then(|f| manifest_contents(&f.bytes))
+        .ok_or_else(not_empty)?;
+    let old = std::fs::read(dir.join("manifest.json"))
+        .ok()
+        .and_then(|bytes| manifest_contents(&bytes))
+        .ok_or_else(not_empty)?;
+    if old.0 != new.0 {
+        return Err(OutputError::OtherDesign {
+            dir: dir.display().to_string(),
+            was: old.0.join(" + "),
+            now: new.0.join(" + "),
+        });
+    }
+    for file in files {
+        let target = dir.join(&file.path);
+        if target.exists() && !old.1.contains(&file.path) {
+            return Err(OutputError::Foreign {
+                dir: dir.display().to_string(),
+                path: target.display().to_string(),
+            });
+        }
+    }
+    Ok(old
+        .1
+        .iter()
+        .filter(|path| !files.iter().any(|f| &f.path == *path))
+        .map(|path| dir.join(path))
+        .filter(|path| path.is_file())
+        .collect())
+}
+
 /// Writes every file under `dir`: all to temporaries first, then all renamed into place.
+/// Without `force`, `dir` must be new or empty, or hold an earlier run of the same design
+/// (its `manifest.json`), whose files are then replaced; files artuga did not write are never
+/// overwritten ([`OutputError::Foreign`]). With `force`, files are written over whatever is
+/// there and nothing is removed.
 pub fn write_all(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
-    check_target(dir, force)?;
+    let stale = if force {
+        check_target(dir, force)?;
+        Vec::new()
+    } else {
+        replaceable(dir, files)?
+    };
     let mut written: Vec<(PathBuf, PathBuf)> = Vec::new();
     let cleanup = |written: &[(PathBuf, PathBuf)]| {
         for (temp, _) in written {
@@ -186,6 +287,9 @@ pub fn write_all(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), Ou
             return Err(io(target)(e));
         }
     }
+    for path in stale {
+        std::fs::remove_file(&path).map_err(io(&path))?;
+    }
     Ok(())
 }
 
@@ -202,6 +306,52 @@ mod tests {
             material: None,
             units: None,
         }
+    }
+
+    fn manifest(kind: &str, paths: &[&str]) -> OutputFile {
+        let files: Vec<_> = paths
+            .iter()
+            .map(|p| serde_json::json!({ "path": p }))
+            .collect();
+        OutputFile {
+            path: "manifest.json".to_string(),
+            bytes: serde_json::to_vec(
+                &serde_json::json!({ "designs": [{ "kind": kind }], "files": files }),
+            )
+            .unwrap(),
+            ..file("manifest.json")
+        }
+    }
+
+    fn run(kind: &str, paths: &[&str]) -> Vec<OutputFile> {
+        let mut files: Vec<_> = paths.iter().map(|p| file(p)).collect();
+        files.push(manifest(kind, paths));
+        files
+    }
+
+    #[test]
+    fn a_rerun_replaces_its_own_files_and_never_anyone_elses() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        write_all(d, &run("marker", &["a.svg", "p/2.svg"]), false).unwrap();
+        // The same design again: its files are replaced, the ones it no longer writes removed.
+        write_all(d, &run("marker", &["a.svg", "b.svg"]), false).unwrap();
+        assert!(d.join("b.svg").is_file() && !d.join("p/2.svg").exists());
+        // A file of someone else's beside them is kept; one in the way is not overwritten.
+        std::fs::write(d.join("mine.txt"), "mine").unwrap();
+        write_all(d, &run("marker", &["a.svg"]), false).unwrap();
+        assert_eq!(std::fs::read_to_string(d.join("mine.txt")).unwrap(), "mine");
+        let e = write_all(d, &run("marker", &["a.svg", "mine.txt"]), false).unwrap_err();
+        assert!(matches!(e, OutputError::Foreign { .. }), "{e}");
+        assert!(e.to_string().contains("--force"), "{e}");
+        assert_eq!(std::fs::read_to_string(d.join("mine.txt")).unwrap(), "mine");
+        // Another design kind is refused, naming both.
+        let e = write_all(d, &run("board", &["a.svg"]), false).unwrap_err();
+        assert!(e.to_string().contains("of marker") && e.to_string().contains("not of board"));
+        // No manifest (or an unreadable one): the folder is someone else's.
+        std::fs::write(d.join("manifest.json"), "{").unwrap();
+        let e = write_all(d, &run("marker", &["a.svg"]), false).unwrap_err();
+        assert!(matches!(e, OutputError::NotEmpty { .. }), "{e}");
     }
 
     #[test]
