@@ -849,3 +849,190 @@ fn fuse_weights_the_sensors_per_axis_and_refuses_bad_input() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("visual.position"));
 }
+
+fn json_of(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detectors_read_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert!(artuga(d, &["make"]).status.success());
+    for preset in ["visual", "thermal"] {
+        let out = artuga(
+            d,
+            &[
+                "camera",
+                "preset",
+                preset,
+                "--out",
+                &format!("{preset}.yaml"),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let render = |args: &[&str]| {
+        let mut all = vec!["render", "--design", "out/manifest.json"];
+        all.extend_from_slice(args);
+        let out = artuga(d, &all);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    // The board, printed (visual) and as built (thermal): detect-board finds every circle
+    // where the truth puts it.
+    for (modality, camera) in [("visual", "visual.yaml"), ("thermal", "thermal.yaml")] {
+        let png = format!("board-{modality}.png");
+        render(&[
+            modality,
+            "--kind",
+            "board",
+            "--camera",
+            camera,
+            "--distance",
+            "1",
+            "--tilt",
+            "25",
+            "--yaw",
+            "-15",
+            "--out",
+            &png,
+        ]);
+        let found = json_of(&artuga(
+            d,
+            &[
+                "detect-board",
+                &png,
+                "--board",
+                "out/board/board.json",
+                "--json",
+            ],
+        ));
+        let truth: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(d.join(format!("board-{modality}.truth.json"))).unwrap(),
+        )
+        .unwrap();
+        let (centres, true_centres) = (
+            found[0]["centres"].as_array().unwrap(),
+            truth["centres_px"].as_array().unwrap(),
+        );
+        assert_eq!(centres.len(), 44, "{modality}");
+        for (c, t) in centres.iter().zip(true_centres) {
+            let e = (c[0].as_f64().unwrap() - t[0].as_f64().unwrap())
+                .hypot(c[1].as_f64().unwrap() - t[1].as_f64().unwrap());
+            assert!(e < 0.5, "{modality}: {c} vs {t}");
+        }
+    }
+    // The array: track puts the camera where the truth's M_{c,g} does.
+    render(&[
+        "--kind",
+        "array",
+        "--camera",
+        "visual.yaml",
+        "--distance",
+        "1.2",
+        "--tilt",
+        "35",
+        "--yaw",
+        "10",
+        "--out",
+        "array.png",
+    ]);
+    let tracked = json_of(&artuga(
+        d,
+        &[
+            "track",
+            "array.png",
+            "--array",
+            "out/array/array.json",
+            "--camera",
+            "visual.yaml",
+            "--json",
+        ],
+    ));
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("array.truth.json")).unwrap()).unwrap();
+    let m = |r: usize, c: usize| truth["camera_from_array"][r][c].as_f64().unwrap();
+    // The camera in g: −Rᵀ t.
+    let position: Vec<f64> = (0..3)
+        .map(|c| -(0..3).map(|r| m(r, c) * m(r, 3)).sum::<f64>())
+        .collect();
+    for (axis, p) in position.iter().enumerate() {
+        let got = tracked[0]["camera_position"][axis].as_f64().unwrap();
+        assert!((got - p).abs() < 0.005, "axis {axis}: {got} vs {p}");
+    }
+    assert!((position.iter().map(|p| p * p).sum::<f64>().sqrt() - 1.2).abs() < 1e-9);
+    // The marker and the kit, as before: detect reads the id.
+    render(&[
+        "--kind",
+        "artuga",
+        "thermal",
+        "--distance",
+        "2",
+        "--out",
+        "kit.png",
+    ]);
+    let found = json_of(&artuga(
+        d,
+        &["detect", "kit.png", "--dict", "4x4_50", "--json"],
+    ));
+    assert_eq!(found[0]["detections"][0]["id"], 0);
+    // What does not apply is refused, naming the field and what is allowed.
+    for (args, needle) in [
+        (vec!["thermal", "--kind", "array"], "allowed: visual"),
+        (vec!["lidar", "--kind", "board"], "--kind marker, artuga"),
+        (
+            vec!["--kind", "plate"],
+            "allowed: marker, artuga, board, array",
+        ),
+    ] {
+        let mut all = vec!["render", "--distance", "1", "--out", "x.png"];
+        all.extend(args);
+        let out = artuga(d, &all);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(needle),
+            "{needle}"
+        );
+        assert!(!d.join("x.png").exists());
+    }
+    assert!(
+        artuga(d, &["make", "marker", "--size", "50mm", "--out", "m"])
+            .status
+            .success()
+    );
+    let marker_only = artuga(
+        d,
+        &[
+            "render",
+            "--design",
+            "m/manifest.json",
+            "--kind",
+            "board",
+            "--distance",
+            "1",
+            "--out",
+            "y.png",
+        ],
+    );
+    assert_eq!(marker_only.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&marker_only.stderr)
+            .contains("holds no board design; it holds: marker")
+    );
+    let bad = artuga(d, &["camera", "preset", "infrared", "--out", "c.yaml"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("allowed: visual, thermal"));
+}

@@ -71,6 +71,10 @@ const CASES: &[&str] = &[
     "make_artuga_for_render",
     "render_kit_thermal",
     "detect_kit_thermal_json",
+    "camera_preset_thermal",
+    "make_board_for_render",
+    "render_board_thermal",
+    "render_array_view",
     // circle board
     "inputs_board_views",
     "make_board_for_views",
@@ -132,6 +136,8 @@ const CASES: &[&str] = &[
     "help_calibrate",
     "help_calibrate_extrinsic",
     "help_render",
+    "help_camera",
+    "help_camera_preset",
     "help_dict",
     "help_dict_list",
     "help_dict_show",
@@ -980,6 +986,54 @@ fn render_and_detect() {
         &["detect", "hot.png", "--dict", "4x4_50", "--json"],
         Out::TimedJson,
     );
+    // Every design kind renders from its manifest through a camera file at a pose.
+    s.run(
+        "camera_preset_thermal",
+        &["camera", "preset", "thermal", "--out", "thermal.yaml"],
+        Out::Plain,
+    );
+    s.run(
+        "make_board_for_render",
+        &["make", "board", "--format", "svg", "--out", "board"],
+        Out::Plain,
+    );
+    s.run(
+        "render_board_thermal",
+        &[
+            "render",
+            "thermal",
+            "--design",
+            "board/manifest.json",
+            "--camera",
+            "thermal.yaml",
+            "--distance",
+            "1",
+            "--tilt",
+            "20",
+            "--yaw",
+            "-10",
+            "--out",
+            "board.png",
+        ],
+        Out::Plain,
+    );
+    s.run(
+        "render_array_view",
+        &[
+            "render",
+            "--kind",
+            "array",
+            "--distance",
+            "1.2",
+            "--tilt",
+            "35",
+            "--yaw",
+            "10",
+            "--out",
+            "array.png",
+        ],
+        Out::Plain,
+    );
     s.finish();
 }
 
@@ -1371,6 +1425,8 @@ fn help_texts() {
         "calibrate",
         "calibrate-extrinsic",
         "render",
+        "camera",
+        "camera preset",
         "dict",
         "dict list",
         "dict show",

@@ -2,6 +2,7 @@
 //! its result into files, a report and an exit code; [`inputs`] holds what they share.
 
 pub mod board;
+pub mod camera;
 pub mod detect;
 pub mod dict;
 pub mod experiment;
@@ -53,6 +54,12 @@ pub enum Command {
     CalibrateExtrinsic(board::CalibrateExtrinsicArgs),
     /// Render a design as a camera would see it, with its exact ground truth.
     Render(Box<render::RenderArgs>),
+    /// Write the papers' preset cameras as camera files (OpenCV or ROS YAML).
+    Camera {
+        /// The camera command.
+        #[command(subcommand)]
+        command: camera::CameraCommand,
+    },
     /// List, show and generate dictionaries.
     Dict {
         /// The dictionary command.
@@ -81,6 +88,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Experiment { command } => experiment::run(command)?,
         Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args)?,
         Command::Render(args) => render::run(*args)?,
+        Command::Camera { command } => camera::run(command)?,
     }
     Ok(())
 }

@@ -10,15 +10,28 @@ use clap::Args;
 use nalgebra::Isometry3;
 use std::path::PathBuf;
 
-/// `artuga render (--design MANIFEST | --dict D --id N --size S [--kit]) --distance M --out IMG`.
+/// `artuga render [MODALITY] (--design MANIFEST [--kind K] | --kind K | --dict D --id N --size S
+/// [--kit]) --distance M [pose] --out IMG`.
+///
+/// One convention for every design and modality (DESIGN.md's frames): the design's own frame
+/// (a marker's or board's: centre origin, x right, y up as printed, z out of the face; the
+/// array's g: footprint centre on the ground, z up) is placed facing the camera, its origin at
+/// (--x, --y, --distance) in the camera frame (OpenCV's: x right, y down, z forward), then
+/// turned about its own axes: --tilt about x, --yaw about y, --roll about z.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// visual, thermal or lidar (the same as --modality; `artuga render lidar …`).
     #[arg(value_name = "MODALITY")]
     pub which: Option<String>,
-    /// A `manifest.json` written by `artuga make` (its first marker or ArTuga design).
+    /// A `manifest.json` written by `artuga make`; --kind picks one of its designs (default: the
+    /// first).
     #[arg(long)]
     pub design: Option<PathBuf>,
+    /// marker, artuga (the fabrication kit), board (printed in visual, its heated-bed kit in
+    /// thermal) or array (visual only): the design of --design's manifest to render, or without
+    /// --design the default design of that kind [default: the manifest's first; marker].
+    #[arg(long)]
+    pub kind: Option<String>,
     /// Dictionary (without --design) [default: 4x4_50].
     #[arg(long)]
     pub dict: Option<String>,
@@ -28,7 +41,8 @@ pub struct RenderArgs {
     /// Marker side with a unit (without --design) [default: 220mm].
     #[arg(long)]
     pub size: Option<String>,
-    /// Render the ArTuga fabrication stack (aluminium, cork, tape) instead of a printed marker.
+    /// Render the ArTuga fabrication stack (aluminium, cork, tape) instead of a printed marker
+    /// (the same as --kind artuga).
     #[arg(long)]
     pub kit: bool,
     /// Camera file (OpenCV or ROS YAML); default: the preset of the modality.
@@ -38,7 +52,7 @@ pub struct RenderArgs {
     /// down, a cloud file).
     #[arg(long, default_value = "visual")]
     pub modality: String,
-    /// Distance of the marker centre along the optical axis (metres); lidar: the sensor's
+    /// Distance of the design's origin along the optical axis (metres); lidar: the sensor's
     /// height above the marker's face.
     #[arg(long)]
     pub distance: f64,
@@ -58,19 +72,21 @@ pub struct RenderArgs {
     /// LiDAR: ascii or binary (PCD and PLY; CSV is text).
     #[arg(long, default_value = "binary")]
     pub encoding: String,
-    /// Sideways offset of the marker centre (metres, camera x: right).
+    /// Offset of the design's origin along the camera's x (metres, right); lidar: along the
+    /// ground frame's x (the sensor's forward axis).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub x: f64,
-    /// Vertical offset of the marker centre (metres, camera y: down).
+    /// Offset of the design's origin along the camera's y (metres, down); lidar: along the
+    /// ground frame's y (the sensor's left).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub y: f64,
-    /// Turn about the marker's vertical axis (degrees).
+    /// Turn about the design's y axis (up as printed; degrees).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw: f64,
-    /// Tilt about the marker's horizontal axis (degrees).
+    /// Tilt about the design's x axis (right as printed; degrees).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub tilt: f64,
-    /// Roll in the marker's plane (degrees).
+    /// Roll about the design's z axis (out of its face; degrees).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub roll: f64,
     /// A TOML scene (the visual or thermal scene's fields, kebab-case) to start from.
@@ -99,32 +115,14 @@ pub struct RenderArgs {
 
 /// `artuga render`.
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
-    use artuga::model::camera::{Camera, CameraFromTarget};
+    use artuga::designs::manifest::ManifestDesign;
     use artuga::model::target::Target;
-    use artuga::simulation::render::{
-        KitTarget, Renderer, thermal::ThermalScene, visual::VisualScene,
-    };
-    use nalgebra::UnitQuaternion;
-    let (kit, params) = match &args.design {
-        Some(path) => artuga::designs::artuga::ArtugaParams::from_manifest(
-            &path.display().to_string(),
-            &read_text(path)?,
-        )?,
-        None => (
-            args.kit,
-            artuga::designs::artuga::ArtugaParams {
-                dict: args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
-                id: args.id.unwrap_or(0),
-                size: args.size.clone().unwrap_or_else(|| "220mm".into()),
-                ..Default::default()
-            },
-        ),
-    };
+    use artuga::simulation::render::{KitTarget, Renderer, thermal::ThermalScene};
     let modality = args.which.clone().unwrap_or_else(|| args.modality.clone());
     let thermal = match modality.as_str() {
         "visual" => false,
         "thermal" => true,
-        "lidar" => return render_lidar(&args, kit, &params),
+        "lidar" => false,
         other => {
             return Err(Error::invalid(
                 "modality",
@@ -133,41 +131,43 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .into());
         }
     };
-    let camera = match &args.camera {
-        Some(path) => read_camera("camera", path)?,
-        None if thermal => Camera::thermal_preset(),
-        None => Camera::visual_preset(),
+    let (kit, params) = match subject(&args)? {
+        ManifestDesign::Marker(p) => (false, p),
+        ManifestDesign::Artuga(p) => (true, p),
+        ManifestDesign::Board(_) | ManifestDesign::Array(_) if modality == "lidar" => {
+            return Err(Error::invalid(
+                "modality",
+                "render lidar renders a marker or the ArTuga kit (--kind marker, artuga); a board renders in visual and thermal, the array in visual",
+            )
+            .into());
+        }
+        ManifestDesign::Board(board) => return render_board(&args, board, thermal),
+        ManifestDesign::Array(_) if thermal => {
+            return Err(Error::invalid(
+                "modality",
+                "'thermal' for the array (it is not heated); allowed: visual",
+            )
+            .into());
+        }
+        ManifestDesign::Array(spec) => return render_array(&args, &spec),
     };
-    if !(args.distance.is_finite() && args.distance > 0.0) {
-        return Err(Error::invalid(
-            "distance",
-            format!("{} m must be a positive distance in metres", args.distance),
-        )
-        .into());
+    if modality == "lidar" {
+        return render_lidar(&args, kit, &params);
     }
-    let pose = CameraFromTarget::frontal(args.x, args.y, args.distance).rotated_in_target(
-        UnitQuaternion::from_euler_angles(
-            args.tilt.to_radians(),
-            args.yaw.to_radians(),
-            args.roll.to_radians(),
-        ),
-    );
+    let camera = camera_of(&args, thermal)?;
+    let pose = pose_of(&args)?;
     let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
     let target: Box<dyn Target> = if kit {
         Box::new(KitTarget::new(&artuga::designs::artuga::Kit::new(&params)?))
     } else {
         Box::new(params.marker()?)
     };
-    let scene_text = match &args.scene {
-        Some(path) => Some((
-            path.display().to_string(),
-            config::read(&path.display().to_string())?,
-        )),
-        None => None,
-    };
     let (png, truth) = if thermal {
-        let mut scene = match (&scene_text, kit) {
-            (Some((path, text)), _) => config::parse::<ThermalScene>(path, text)?,
+        let mut scene = match (&args.scene, kit) {
+            (Some(path), _) => {
+                let path = path.display().to_string();
+                config::parse::<ThermalScene>(&path, &config::read(&path)?)?
+            }
             // The kit's own stack and ambient (from its manifest, or the defaults).
             (None, true) => ThermalScene::for_stack(
                 &artuga::designs::artuga::Stack::new(&params)?,
@@ -186,26 +186,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .map_err(Failure::render("scene"))?;
         (image.to_png(), truth)
     } else {
-        let mut scene = match &scene_text {
-            Some((path, text)) => config::parse::<VisualScene>(path, text)?,
-            None => VisualScene::default(),
-        };
-        overlay(&mut scene.blur_sigma_px, &args.blur);
-        overlay(&mut scene.noise_sigma, &args.noise);
-        overlay(&mut scene.illumination, &args.illumination);
-        overlay(&mut scene.clutter, &args.clutter);
         let (image, truth) = renderer
-            .visual(target.as_ref(), &pose, &scene, args.seed)
+            .visual(target.as_ref(), &pose, &visual_scene(&args)?, args.seed)
             .map_err(Failure::render("scene"))?;
         (image.to_png(), truth)
     };
-    let truth_path = args.out.with_extension("truth.json");
-    let mut truth_json = serde_json::to_vec_pretty(&truth.to_json()).expect("JSON");
-    truth_json.push(b'\n');
-    artuga::output::write_atomic(&args.out, &png)?;
-    artuga::output::write_atomic(&truth_path, &truth_json)?;
-    println!("wrote {} and {}", args.out.display(), truth_path.display());
-    Ok(())
+    write_render(&args, &png, &truth.to_json())
 }
 
 /// `artuga render lidar`: an OS1-64 scan of the design lying on the ground, the sensor looking
@@ -311,4 +297,174 @@ fn render_lidar(
         truth_path.display()
     );
     Ok(())
+}
+
+/// The design to render: `--design`'s manifest entry of `--kind` (or its first), or without a
+/// manifest the default design of `--kind` (`--kit`: artuga; the marker takes --dict, --id and
+/// --size).
+fn subject(args: &RenderArgs) -> Result<artuga::designs::manifest::ManifestDesign, Error> {
+    use artuga::designs::manifest::{KINDS, ManifestDesign, read};
+    let kind = args
+        .kind
+        .clone()
+        .or_else(|| args.kit.then(|| "artuga".to_string()));
+    if let Some(path) = &args.design {
+        return read(
+            &path.display().to_string(),
+            &read_text(path)?,
+            kind.as_deref(),
+        );
+    }
+    let params = || artuga::designs::artuga::ArtugaParams {
+        dict: args.dict.clone().unwrap_or_else(|| "4x4_50".into()),
+        id: args.id.unwrap_or(0),
+        size: args.size.clone().unwrap_or_else(|| "220mm".into()),
+        ..Default::default()
+    };
+    Ok(match kind.as_deref().unwrap_or("marker") {
+        "marker" => ManifestDesign::Marker(params()),
+        "artuga" => ManifestDesign::Artuga(params()),
+        "board" => {
+            ManifestDesign::Board(artuga::designs::board::make::BoardParams::default().board()?)
+        }
+        "array" => ManifestDesign::Array(artuga::designs::array::ArraySpec::default()),
+        other => {
+            return Err(Error::invalid(
+                "kind",
+                format!("'{other}'; allowed: {}", KINDS.join(", ")),
+            ));
+        }
+    })
+}
+
+/// The camera of `--camera`, or the preset of the modality.
+fn camera_of(args: &RenderArgs, thermal: bool) -> Result<artuga::model::camera::Camera, Error> {
+    use artuga::model::camera::Camera;
+    Ok(match &args.camera {
+        Some(path) => read_camera("camera", path)?,
+        None if thermal => Camera::thermal_preset(),
+        None => Camera::visual_preset(),
+    })
+}
+
+/// The pose of the flags: the design's frame facing the camera, its origin at (--x, --y,
+/// --distance) in the camera frame, turned about its own axes.
+fn pose_of(args: &RenderArgs) -> Result<artuga::model::camera::CameraFromTarget, Error> {
+    use artuga::model::camera::CameraFromTarget;
+    if !(args.distance.is_finite() && args.distance > 0.0) {
+        return Err(Error::invalid(
+            "distance",
+            format!("{} m must be a positive distance in metres", args.distance),
+        ));
+    }
+    Ok(
+        CameraFromTarget::frontal(args.x, args.y, args.distance).rotated_in_target(
+            nalgebra::UnitQuaternion::from_euler_angles(
+                args.tilt.to_radians(),
+                args.yaw.to_radians(),
+                args.roll.to_radians(),
+            ),
+        ),
+    )
+}
+
+/// The visual scene of `--scene` and the flags.
+fn visual_scene(args: &RenderArgs) -> Result<artuga::simulation::render::VisualScene, Error> {
+    use artuga::simulation::render::visual::VisualScene;
+    let mut scene = match &args.scene {
+        Some(path) => {
+            let path = path.display().to_string();
+            config::parse::<VisualScene>(&path, &config::read(&path)?)?
+        }
+        None => VisualScene::default(),
+    };
+    overlay(&mut scene.blur_sigma_px, &args.blur);
+    overlay(&mut scene.noise_sigma, &args.noise);
+    overlay(&mut scene.illumination, &args.illumination);
+    overlay(&mut scene.clutter, &args.clutter);
+    Ok(scene)
+}
+
+/// Writes the image and its truth (`<out>.truth.json`) and says so.
+fn write_render(args: &RenderArgs, png: &[u8], truth: &serde_json::Value) -> Result<(), Failure> {
+    let truth_path = args.out.with_extension("truth.json");
+    let mut truth_json = serde_json::to_vec_pretty(truth).expect("JSON");
+    truth_json.push(b'\n');
+    artuga::output::write_atomic(&args.out, png)?;
+    artuga::output::write_atomic(&truth_path, &truth_json)?;
+    println!("wrote {} and {}", args.out.display(), truth_path.display());
+    Ok(())
+}
+
+/// The circle board, printed (visual) or as built (thermal: its heated-bed kit, white-hot);
+/// the truth adds the circle centres in pixels, OpenCV's order.
+fn render_board(
+    args: &RenderArgs,
+    board: artuga::designs::board::CircleBoard,
+    thermal: bool,
+) -> Result<(), Failure> {
+    use artuga::designs::board::BoardTarget;
+    use artuga::simulation::render::{Renderer, thermal::ThermalScene};
+    let camera = camera_of(args, thermal)?;
+    let pose = pose_of(args)?;
+    let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
+    let target = BoardTarget {
+        board,
+        as_built: thermal,
+    };
+    let (png, truth) = if thermal {
+        let mut scene = match &args.scene {
+            Some(path) => {
+                let path = path.display().to_string();
+                config::parse::<ThermalScene>(&path, &config::read(&path)?)?
+            }
+            None => ThermalScene::default(),
+        };
+        if let Some(b) = args.blur {
+            scene.blur_sigma_px = b;
+        }
+        if let Some(n) = args.noise {
+            scene.netd_k = n;
+        }
+        let (image, truth) = renderer
+            .thermal(&target, &pose, &scene, args.seed)
+            .map_err(Failure::render("scene"))?;
+        (image.to_png(), truth)
+    } else {
+        let (image, truth) = renderer
+            .visual(&target, &pose, &visual_scene(args)?, args.seed)
+            .map_err(Failure::render("scene"))?;
+        (image.to_png(), truth)
+    };
+    let centres: Vec<Option<[f64; 2]>> = target
+        .centres_m()
+        .iter()
+        .map(|c| camera.project(&pose.transform_point(c)).map(|p| [p.x, p.y]))
+        .collect();
+    let mut truth = truth.to_json();
+    truth["centres_px"] = serde_json::json!(centres);
+    write_render(args, &png, &truth)
+}
+
+/// The spatial array in visual light, seen from the pose of the flags (its g frame placed as
+/// a design's frame); the truth gives M_{c,g} and each marker's corners.
+fn render_array(
+    args: &RenderArgs,
+    spec: &artuga::designs::array::ArraySpec,
+) -> Result<(), Failure> {
+    use artuga::simulation::render::Renderer;
+    let array = artuga::designs::array::MarkerArray::new(spec)?;
+    let camera = camera_of(args, false)?;
+    let pose = pose_of(args)?;
+    let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
+    let planes = array.placed(&pose.0, &|_, _| 1.0);
+    let (image, truths) = renderer
+        .visual_planes(&planes, &visual_scene(args)?, args.seed)
+        .map_err(Failure::render("scene"))?;
+    let truth = serde_json::json!({
+        "frame": "g: the array's frame (footprint centre on the ground, z up); metres",
+        "camera_from_array": matrix_rows(&pose.0),
+        "markers": truths.iter().map(|t| t.to_json()).collect::<Vec<_>>(),
+    });
+    write_render(args, &image.to_png(), &truth)
 }

@@ -83,6 +83,7 @@ pub mod array;
 pub mod artuga;
 pub mod board;
 pub mod default_kit;
+pub mod manifest;
 pub mod marker;
 pub mod sheet;
 pub mod template;

@@ -235,6 +235,7 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         "parameters": {
             "envelope_mm": [array.footprint_mm.0, array.footprint_mm.1, array.height_mm],
             "plate_thickness_mm": array.plate_thickness_mm,
+            "quiet_zone_cells": spec.quiet_zone,
             "frames": files::FRAMES,
             "markers": array.markers.iter().map(|m| {
                 let c = m.centre();

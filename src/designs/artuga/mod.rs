@@ -548,6 +548,16 @@ impl ArtugaParams {
             .ok_or_else(|| {
                 Error::invalid("design", format!("{name} holds no marker or artuga design"))
             })?;
+        ArtugaParams::from_manifest_entry(name, &design.kind, &design.parameters)
+    }
+
+    /// One `marker` or `artuga` entry of a manifest (its `kind` and `parameters`), as
+    /// [`ArtugaParams::from_manifest`] reads it.
+    pub fn from_manifest_entry(
+        name: &str,
+        kind: &str,
+        parameters: &serde_json::Value,
+    ) -> Result<(bool, ArtugaParams), Error> {
         let bad = |e: serde_path_to_error::Error<serde_json::Error>| {
             let at = e.path().to_string();
             let at = if at == "." {
@@ -560,8 +570,7 @@ impl ArtugaParams {
                 format!("{name}: parameters{at}: {}", e.into_inner()),
             )
         };
-        let marker: MarkerEntry =
-            serde_path_to_error::deserialize(&design.parameters).map_err(bad)?;
+        let marker: MarkerEntry = serde_path_to_error::deserialize(parameters).map_err(bad)?;
         let mm = |v: f64| format!("{v}mm");
         let mut params = ArtugaParams {
             dict: marker.dictionary,
@@ -571,10 +580,9 @@ impl ArtugaParams {
             quiet_zone: marker.quiet_zone_cells,
             ..Default::default()
         };
-        let kit = design.kind == "artuga";
+        let kit = kind == "artuga";
         if kit {
-            let s: StackEntry =
-                serde_path_to_error::deserialize(&design.parameters).map_err(bad)?;
+            let s: StackEntry = serde_path_to_error::deserialize(parameters).map_err(bad)?;
             params.cork_thickness = mm(s.cork_thickness_mm);
             params.aluminium_thickness = mm(s.aluminium_thickness_mm);
             params.tape_thickness = mm(s.tape_thickness_mm);

@@ -1,0 +1,224 @@
+//! A design read back from the `manifest.json` that `artuga make` wrote: what `artuga render`
+//! renders. A manifest lists its designs (`designs[].kind`: `marker`, `artuga`, `board`,
+//! `array`; the default kit's holds all four) with the parameters they were made with.
+
+use super::array::{ArraySpec, MarkerSpec};
+use super::artuga::ArtugaParams;
+use super::board::CircleBoard;
+use crate::error::Error;
+use serde::Deserialize;
+
+/// The design kinds a manifest can hold, as its `designs[].kind` names them.
+pub const KINDS: [&str; 4] = ["marker", "artuga", "board", "array"];
+
+/// One design of a manifest, rebuilt from its parameters.
+#[derive(Debug, Clone)]
+pub enum ManifestDesign {
+    /// A printed marker.
+    Marker(ArtugaParams),
+    /// The ArTuga fabrication kit (the marker and its as-built stack).
+    Artuga(ArtugaParams),
+    /// The circle calibration board.
+    Board(CircleBoard),
+    /// The spatial marker array.
+    Array(ArraySpec),
+}
+
+#[derive(Debug, Deserialize)]
+struct Entry {
+    kind: String,
+    #[serde(default)]
+    parameters: serde_json::Value,
+}
+
+#[derive(Debug, Deserialize)]
+struct Manifest {
+    designs: Vec<Entry>,
+}
+
+#[derive(Debug, Deserialize)]
+struct BoardEntry {
+    cols: usize,
+    rows: usize,
+    spacing_mm: f64,
+    diameter_mm: f64,
+    margin_mm: f64,
+}
+
+#[derive(Debug, Deserialize)]
+struct ArrayMarkerEntry {
+    id: usize,
+    dictionary: String,
+    side_mm: f64,
+    azimuth_deg: f64,
+    tilt_deg: f64,
+    position_mm: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+struct ArrayEntry {
+    envelope_mm: [f64; 3],
+    plate_thickness_mm: f64,
+    #[serde(default = "super::one")]
+    quiet_zone_cells: usize,
+    markers: Vec<ArrayMarkerEntry>,
+}
+
+/// The design of kind `kind` (one of [`KINDS`]; `None`: the first) in the manifest `text`
+/// (`name` names the file in errors). A kind the manifest does not hold is refused, naming the
+/// kinds it holds.
+pub fn read(name: &str, text: &str, kind: Option<&str>) -> Result<ManifestDesign, Error> {
+    if let Some(kind) = kind
+        && !KINDS.contains(&kind)
+    {
+        return Err(Error::invalid(
+            "kind",
+            format!("'{kind}'; allowed: {}", KINDS.join(", ")),
+        ));
+    }
+    let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::Config {
+        path: name.to_string(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })?;
+    let held: Vec<&str> = manifest.designs.iter().map(|d| d.kind.as_str()).collect();
+    let entry = match kind {
+        Some(kind) => manifest.designs.iter().find(|d| d.kind == kind),
+        None => manifest.designs.first(),
+    }
+    .ok_or_else(|| {
+        Error::invalid(
+            "kind",
+            format!(
+                "{name} holds no {} design; it holds: {}",
+                kind.unwrap_or("known"),
+                if held.is_empty() {
+                    "nothing".to_string()
+                } else {
+                    held.join(", ")
+                }
+            ),
+        )
+    })?;
+    let bad = |e: serde_path_to_error::Error<serde_json::Error>| {
+        let at = e.path().to_string();
+        Error::invalid(
+            "design",
+            format!("{name}: parameters.{at}: {}", e.into_inner()),
+        )
+    };
+    let mm = |v: f64| format!("{v}mm");
+    match entry.kind.as_str() {
+        "marker" | "artuga" => {
+            let (kit, params) =
+                ArtugaParams::from_manifest_entry(name, &entry.kind, &entry.parameters)?;
+            Ok(if kit {
+                ManifestDesign::Artuga(params)
+            } else {
+                ManifestDesign::Marker(params)
+            })
+        }
+        "board" => {
+            let b: BoardEntry = serde_path_to_error::deserialize(&entry.parameters).map_err(bad)?;
+            Ok(ManifestDesign::Board(CircleBoard::new(
+                b.cols,
+                b.rows,
+                b.spacing_mm,
+                b.diameter_mm,
+                b.margin_mm,
+                b.rows.is_multiple_of(2),
+            )?))
+        }
+        "array" => {
+            let a: ArrayEntry = serde_path_to_error::deserialize(&entry.parameters).map_err(bad)?;
+            Ok(ManifestDesign::Array(ArraySpec {
+                footprint: format!("{}x{}mm", a.envelope_mm[0], a.envelope_mm[1]),
+                height: mm(a.envelope_mm[2]),
+                plate_thickness: mm(a.plate_thickness_mm),
+                quiet_zone: a.quiet_zone_cells,
+                marker: a
+                    .markers
+                    .into_iter()
+                    .map(|m| MarkerSpec {
+                        dict: Some(m.dictionary),
+                        id: m.id,
+                        size: mm(m.side_mm),
+                        azimuth: m.azimuth_deg,
+                        tilt: m.tilt_deg,
+                        position: Some(m.position_mm),
+                    })
+                    .collect(),
+                ..ArraySpec::default()
+            }))
+        }
+        other => Err(Error::invalid(
+            "design",
+            format!(
+                "{name}: design kind '{other}'; allowed: {}",
+                KINDS.join(", ")
+            ),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::designs::Made;
+
+    fn manifest(made: &Made) -> String {
+        let files = made.files().unwrap();
+        let m = files.iter().find(|f| f.path == "manifest.json").unwrap();
+        String::from_utf8(m.bytes.clone()).unwrap()
+    }
+
+    #[test]
+    fn every_kind_of_the_default_kit_reads_back_as_made() {
+        let text = manifest(&crate::designs::default_kit::make().unwrap());
+        assert!(matches!(
+            read("m", &text, None).unwrap(),
+            ManifestDesign::Marker(p) if p.size == "220mm" && p.id == 0
+        ));
+        assert!(matches!(
+            read("m", &text, Some("artuga")).unwrap(),
+            ManifestDesign::Artuga(p) if p.cork_thickness == "6mm"
+        ));
+        let ManifestDesign::Board(board) = read("m", &text, Some("board")).unwrap() else {
+            panic!("not a board")
+        };
+        assert_eq!(
+            board,
+            CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false).unwrap()
+        );
+        let ManifestDesign::Array(spec) = read("m", &text, Some("array")).unwrap() else {
+            panic!("not an array")
+        };
+        let (back, made) = (
+            crate::designs::array::MarkerArray::new(&spec).unwrap(),
+            crate::designs::array::MarkerArray::new(&ArraySpec::default()).unwrap(),
+        );
+        assert_eq!(back.markers.len(), made.markers.len());
+        for (a, b) in back.markers.iter().zip(&made.markers) {
+            assert!(
+                (a.g_from_marker.translation.vector - b.g_from_marker.translation.vector).norm()
+                    < 1e-9
+            );
+            assert!(a.g_from_marker.rotation.angle_to(&b.g_from_marker.rotation) < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_kind_the_manifest_lacks_or_an_unknown_one_is_refused() {
+        let made = crate::designs::marker::make(&Default::default()).unwrap();
+        let text = manifest(&made);
+        let e = read("m.json", &text, Some("board"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("holds no board design; it holds: marker"), "{e}");
+        let e = read("m.json", &text, Some("plate"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("allowed: marker, artuga, board, array"), "{e}");
+    }
+}
