@@ -1036,3 +1036,41 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("allowed: visual, thermal"));
 }
+
+#[test]
+fn every_design_makes_with_its_defaults_also_beside_the_default_kit_and_again() {
+    // The defaults of every design fit together (e.g. the page holds the default size), each
+    // default folder differs from the kit's, and a rerun replaces its own files.
+    let dir = tempfile::tempdir().unwrap();
+    assert!(artuga(dir.path(), &["make"]).status.success());
+    for design in ["marker", "sheet", "artuga", "board", "array"] {
+        for run in ["first", "again"] {
+            let out = artuga(dir.path(), &["make", design]);
+            assert!(
+                out.status.success(),
+                "make {design} ({run}): {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+    let mut folders: Vec<String> = std::fs::read_dir(dir.path().join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    folders.sort();
+    assert_eq!(
+        folders,
+        [
+            "array",
+            "array-4x4_50",
+            "artuga",
+            "artuga-4x4_50-0",
+            "board",
+            "board-4x11",
+            "manifest.json",
+            "marker",
+            "marker-4x4_50-0",
+            "sheet-4x4_50"
+        ]
+    );
+}

@@ -217,7 +217,8 @@ impl Design for ArraySpec {
         make::array::make::make(self)
     }
     fn folder(&self, _: &Made) -> String {
-        "array".to_string()
+        // Not "array": that is the default kit's folder for its array (out/array).
+        format!("array-{}", self.dict)
     }
 }
 
