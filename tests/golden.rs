@@ -174,7 +174,11 @@ fn realdata() -> Option<PathBuf> {
     let dir = std::env::var_os("ARTUGA_REALDATA")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(REPO).join("../shared/realdata"));
-    dir.canonicalize().ok().filter(|d| d.is_dir())
+    // As tests/realdata.rs: the folder counts only with its README.md (an empty folder, as
+    // .ci/run gives to check the repository alone, is "absent").
+    dir.canonicalize()
+        .ok()
+        .filter(|d| d.join("README.md").is_file())
 }
 
 /// How a case's stdout is normalised before hashing.

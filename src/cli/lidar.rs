@@ -11,6 +11,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Subcommand)]
 pub enum LidarCommand {
     /// Find ArTuga markers in point clouds (centre, normal, 6-DoF pose, id when readable).
+    #[command(
+        after_help = "Frames: centre, normal and pose are in the cloud's own frame (the sensor's: for an Ouster, x forward, y left, z up), metres; the pose is M_sensor,marker with the marker frame of DESIGN.md (centre, x right, y up as printed, z out of the face)."
+    )]
     Detect(LidarDetectArgs),
 }
 

@@ -24,12 +24,22 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The frames of `detect`'s output (DESIGN.md's conventions).
+const FRAMES_DETECT: &str = "Frames: corners in pixels (OpenCV: x right, y down, integer coordinates at pixel centres), top-left, top-right, bottom-right, bottom-left of the printed marker; a pose (rvec, tvec) is M_camera,marker: the marker frame (centre, x right, y up as printed, z out of the face) in the camera frame (x right, y down, z forward), metres.";
+
+/// The frames of `track`'s output.
+const FRAMES_TRACK: &str = "Frames: camera_position and camera_rotation are M_g,camera: the camera frame (OpenCV: x right, y down, z forward) in the array's frame g (footprint centre on the ground, x/y along the footprint, z up), metres.";
+
+/// The one pose convention of every render.
+const FRAMES_RENDER: &str = "Frames (every design and camera modality): the design's frame (a marker's or board's centre, x right, y up as printed, z out of the face; the array's g: footprint centre on the ground, z up) faces the camera with its origin at (--x, --y, --distance) in the camera frame (OpenCV: x right, y down, z forward), then turns about its own axes: --tilt about x, --yaw about y, --roll about z. The truth's rvec/tvec (camera_from_array for the array) is that pose. render lidar: the sensor looks down from --distance above the marker's face; --x/--y move the marker on the ground (x forward, y left of the sensor).";
+
 /// The commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Write print and fabrication files (no design: the default kit into out/).
     Make(Box<make::MakeArgs>),
     /// Find markers in images (ids, sub-pixel corners, and poses with a calibrated camera).
+    #[command(after_help = FRAMES_DETECT)]
     Detect(detect::DetectArgs),
     /// Find the asymmetric circle board in images (centres in OpenCV's order).
     DetectBoard(board::DetectBoardArgs),
@@ -41,6 +51,7 @@ pub enum Command {
         command: experiment::ExperimentCommand,
     },
     /// The camera's pose in the spatial array's frame from the markers it sees.
+    #[command(after_help = FRAMES_TRACK)]
     Track(track::TrackArgs),
     /// The ArTuga marker in LiDAR point clouds.
     Lidar {
@@ -53,6 +64,7 @@ pub enum Command {
     /// Calibrate the transform between two calibrated cameras from simultaneous board images.
     CalibrateExtrinsic(board::CalibrateExtrinsicArgs),
     /// Render a design as a camera would see it, with its exact ground truth.
+    #[command(after_help = FRAMES_RENDER)]
     Render(Box<render::RenderArgs>),
     /// Write the papers' preset cameras as camera files (OpenCV or ROS YAML).
     Camera {
