@@ -111,12 +111,17 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
             )
         })
         .collect();
-    let footer = vec![format!(
-        "artuga sheet: dictionary {}, marker side {} mm (outer edge of the black border), cell {} mm. Print at 100 % / actual size; cut along the dashed lines.",
-        dictionary.name(),
-        format_mm(side_mm),
-        format_mm(markers[0].cell_mm())
-    )];
+    // Three short lines, so that the footer stays on an A4 page (one line ran off it).
+    let footer = vec![
+        format!(
+            "artuga sheet: dictionary {}, marker side {} mm, cell {} mm",
+            dictionary.name(),
+            format_mm(side_mm),
+            format_mm(markers[0].cell_mm())
+        ),
+        "(the marker side is the outer edge of the black border).".to_string(),
+        "Print at 100 % / actual size; cut along the dashed lines.".to_string(),
+    ];
     let pages = sheet_pages(&designs, &footer, &page)?;
     let stem = format!("sheet-{}", dictionary.name());
     let mut artifacts = Vec::new();

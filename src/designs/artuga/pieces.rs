@@ -248,11 +248,37 @@ pub fn tape_pieces(aluminium: &[Piece], inset_mm: f64, roll_width_mm: f64) -> Ve
     strips
 }
 
-/// A point inside a region, near its lowest-leftmost corner (for labels of odd shapes).
+/// The point of a 32 × 32 grid over a region that lies inside it farthest from its edges (where
+/// a piece's label fits best; for the tape strips, whose first inside point was at the plate's
+/// edge and put labels outside their pieces).
 fn inner_point(region: &Region) -> Option<Point> {
     let (x0, x1) = x_range(region);
     let (y0, y1) = y_range(region);
-    let steps = 16;
+    let steps = 32;
+    let edges = |ring: &[Point]| {
+        (0..ring.len())
+            .map(|i| (ring[i], ring[(i + 1) % ring.len()]))
+            .collect::<Vec<_>>()
+    };
+    let mut all = edges(&region.outer);
+    for hole in &region.holes {
+        all.extend(edges(hole));
+    }
+    let clearance = |p: Point| {
+        all.iter()
+            .map(|&(a, b)| {
+                let (dx, dy) = (b.x - a.x, b.y - a.y);
+                let len2 = dx * dx + dy * dy;
+                let t = if len2 > 0.0 {
+                    (((p.x - a.x) * dx + (p.y - a.y) * dy) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (p.x - a.x - t * dx).hypot(p.y - a.y - t * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut best: Option<(f64, Point)> = None;
     for j in 0..steps {
         for i in 0..steps {
             let p = Point::new(
@@ -260,11 +286,15 @@ fn inner_point(region: &Region) -> Option<Point> {
                 y1 - (y1 - y0) * (j as f64 + 0.5) / steps as f64,
             );
             if region_contains(region, p) {
-                return Some(p);
+                let c = clearance(p);
+                // Strictly better only: the first of equals (top-left first) is kept.
+                if best.is_none_or(|(b, _)| c > b + 1e-9) {
+                    best = Some((c, p));
+                }
             }
         }
     }
-    None
+    best.map(|(_, p)| p)
 }
 
 /// (min, max) of x over the outer ring.

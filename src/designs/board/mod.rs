@@ -258,9 +258,12 @@ impl CircleBoard {
                 format_mm(self.diameter_mm)
             ),
             format!(
-                "OpenCV: findCirclesGrid(img, ({}, {}), flags=CALIB_CB_ASYMMETRIC_GRID), point (i, j) = ((2j + i%2) * {}, i * {}) mm; board {} x {} mm. Print at 100 %.",
-                self.cols,
-                self.rows,
+                "OpenCV: findCirclesGrid(img, ({}, {}), flags=CALIB_CB_ASYMMETRIC_GRID),",
+                self.cols, self.rows,
+            ),
+            // Two lines, so that the caption stays on the page (one ran off an A3 page).
+            format!(
+                "point (i, j) = ((2j + i%2) * {}, i * {}) mm; board {} x {} mm. Print at 100 %.",
                 format_mm(self.spacing_mm),
                 format_mm(self.spacing_mm),
                 format_mm(w),

@@ -853,8 +853,9 @@ pub fn altitude_markdown(r: &AltitudeResult) -> String {
     s
 }
 
-/// A line chart of the detection rate versus altitude: visual, thermal, LiDAR and TriOPS
-/// (solid: detected; dashed: id read).
+/// A line chart of the detection rate versus altitude: visual, thermal, LiDAR and TriOPS, told
+/// apart by line width and by a symbol at every point (filled circle, square, triangle, open
+/// circle), drawn in the legend beside their names (solid: detected; dashed: id read).
 pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
     let (left, bottom, width, height) = (20.0, 16.0, 150.0, 80.0);
     let mut d = Drawing::new(
@@ -868,6 +869,7 @@ pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
     let y_of = |f: f64| bottom + height * f;
     let mut lines = Vec::new();
     let mut text = Vec::new();
+    let mut symbols = Vec::new();
     for k in 0..=4 {
         let y = y_of(k as f64 / 4.0);
         lines.push(Item::Line {
@@ -889,7 +891,8 @@ pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
             text: format!("{a} m"),
         });
     }
-    // (name, sensor index or None for TriOPS as a whole, line width mm).
+    // (name, sensor index or None for TriOPS as a whole, line width mm); series i's symbol is
+    // `symbol(i, …)`.
     let series = [
         ("visual", Some(0usize), 0.25),
         ("thermal", Some(1), 0.4),
@@ -914,6 +917,7 @@ pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
                     )
                 })
                 .collect();
+            symbols.extend(points.iter().flat_map(|p| symbol(i, *p)));
             if points.len() > 1 {
                 lines.push(Item::Line {
                     points,
@@ -923,10 +927,21 @@ pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
                 });
             }
         }
+        let y = bottom + height - 8.0 * i as f64;
+        lines.push(Item::Line {
+            points: vec![
+                Point::new(left + width + 3.0, y + 1.0),
+                Point::new(left + width + 11.0, y + 1.0),
+            ],
+            closed: false,
+            width_mm: *w,
+            dash_mm: None,
+        });
+        symbols.extend(symbol(i, Point::new(left + width + 7.0, y + 1.0)));
         text.push(Item::Text {
-            at: Point::new(left + width + 4.0, bottom + height - 8.0 * i as f64),
+            at: Point::new(left + width + 13.0, y),
             size_mm: 3.0,
-            text: format!("{name} ({w} mm line)"),
+            text: name.to_string(),
         });
     }
     text.push(Item::Text {
@@ -935,14 +950,66 @@ pub fn altitude_plot(r: &AltitudeResult) -> Drawing {
         text: "detection rate vs altitude: solid detected, dashed id read".into(),
     });
     d.layer("plot", Role::Label).items = lines;
+    d.layer("symbols", Role::Label).items = symbols;
     d.layer("text", Role::Label).items = text;
     d
 }
 
-/// A box plot of the cage errors per row (log scale 0.01 mm … 100 mm), xOy left, z right.
+/// Series `i`'s symbol centred at `at`: a filled circle, a filled square, a filled triangle,
+/// an open circle.
+fn symbol(i: usize, at: Point) -> Vec<Item> {
+    use crate::model::geometry::Region;
+    use crate::output::drawing::Tone;
+    let r = 0.9;
+    let circle = |radius_mm, fill| Item::Circle {
+        centre: at,
+        radius_mm,
+        fill,
+    };
+    match i % 4 {
+        0 => vec![circle(r, Tone::Black)],
+        1 => vec![Item::Region {
+            region: Region::rectangle(at.x - r, at.y - r, 2.0 * r, 2.0 * r),
+            fill: Tone::Black,
+        }],
+        2 => vec![Item::Region {
+            region: Region {
+                outer: vec![
+                    Point::new(at.x - 1.2 * r, at.y - r),
+                    Point::new(at.x + 1.2 * r, at.y - r),
+                    Point::new(at.x, at.y + 1.2 * r),
+                ],
+                holes: Vec::new(),
+            },
+            fill: Tone::Black,
+        }],
+        _ => vec![circle(1.2 * r, Tone::Black), circle(0.7 * r, Tone::White)],
+    }
+}
+
+/// `name` broken at spaces into lines of at most `max` characters (a longer word is a line).
+fn wrap(name: &str, max: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in name.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if line.len() + 1 + word.len() <= max => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// A box plot of the cage errors per row (log scale 0.01 mm … 100 mm), xOy left (grey), z
+/// right (white), with a drawn legend and every row's whole name.
 pub fn cage_plot(r: &CageResult) -> Drawing {
+    use crate::model::geometry::Region;
+    use crate::output::drawing::Tone;
     let (left, bottom, height, slot) = (24.0, 14.0, 80.0, 22.0);
     let w = left + r.rows.len() as f64 * slot + 8.0;
+    let w = w.max(150.0);
     let mut d = Drawing::new(w, bottom + height + 14.0, "TriOPS cage errors");
     d.description = "Box plots of the xOy (left) and z (right) errors per sensor and fusion, log scale; whiskers min-max.".into();
     let y_of = |e: f64| bottom + height * ((e.max(1e-5).log10() + 5.0) / 4.0).clamp(0.0, 1.0);
@@ -968,13 +1035,26 @@ pub fn cage_plot(r: &CageResult) -> Drawing {
             text: label.into(),
         });
     }
+    let mut shading = Vec::new();
     for (k, row) in r.rows.iter().enumerate() {
         let x0 = left + k as f64 * slot;
-        text.push(Item::Text {
-            at: Point::new(x0, 6.0),
-            size_mm: 2.0,
-            text: row.name.chars().take(14).collect(),
-        });
+        for (n, line) in wrap(&row.name, 18).into_iter().take(4).enumerate() {
+            text.push(Item::Text {
+                at: Point::new(x0, bottom - 4.0 - 2.6 * n as f64),
+                size_mm: 2.0,
+                text: line,
+            });
+        }
+        let mut xy = row.errors_xy_m.clone();
+        xy.sort_by(f64::total_cmp);
+        if let (Some(_), Some(_)) = (xy.first(), xy.last()) {
+            let q = |p: f64| y_of(xy[((xy.len() - 1) as f64 * p).round() as usize]);
+            let (q1, q3) = (q(0.25), q(0.75));
+            shading.push(Item::Region {
+                region: Region::rectangle(x0 + 2.0, q1, 6.0, (q3 - q1).max(0.0)),
+                fill: Tone::Grey(200),
+            });
+        }
         for (offset, errors) in [(2.0, &row.errors_xy_m), (10.0, &row.errors_z_m)] {
             lines.extend(super::box_lines(
                 errors,
@@ -985,6 +1065,49 @@ pub fn cage_plot(r: &CageResult) -> Drawing {
             ));
         }
     }
+    // The legend, drawn in the top margin.
+    let y = bottom + height + 6.0;
+    shading.push(Item::Region {
+        region: Region::rectangle(left, y, 3.0, 3.0),
+        fill: Tone::Grey(200),
+    });
+    lines.push(Item::Line {
+        points: vec![
+            Point::new(left, y),
+            Point::new(left + 3.0, y),
+            Point::new(left + 3.0, y + 3.0),
+            Point::new(left, y + 3.0),
+        ],
+        closed: true,
+        width_mm: 0.25,
+        dash_mm: None,
+    });
+    lines.push(Item::Line {
+        points: vec![
+            Point::new(left + 24.0, y),
+            Point::new(left + 27.0, y),
+            Point::new(left + 27.0, y + 3.0),
+            Point::new(left + 24.0, y + 3.0),
+        ],
+        closed: true,
+        width_mm: 0.25,
+        dash_mm: None,
+    });
+    for (x, label) in [
+        (left + 4.5, "xOy error"),
+        (left + 28.5, "z error"),
+        (
+            left + 46.0,
+            "box: quartiles, bar: median, whiskers: min-max",
+        ),
+    ] {
+        text.push(Item::Text {
+            at: Point::new(x, y + 0.4),
+            size_mm: 2.5,
+            text: label.into(),
+        });
+    }
+    d.layer("shading", Role::Label).items = shading;
     d.layer("plot", Role::Label).items = lines;
     d.layer("text", Role::Label).items = text;
     d
