@@ -4,9 +4,11 @@
 //! with the built `artuga` first on the `PATH`, as `cargo install --path .` would put it. A
 //! command that exits non-zero fails the test, naming the block's line and the command.
 //!
-//! Blocks fenced `sh norun` (the set-up: `cargo run --release -- make`, `./scripts/test`,
-//! `cargo install`) are not run, nor `text` blocks; the set-up's `make` is run first as
-//! `artuga make`, since every later block starts from the default kit in `out/`. A block in
+//! Blocks fenced `text` (the set-up: `cargo run --release -- make`, `./scripts/test`,
+//! `cargo install`; commands that need data of your own) are not run; the set-up's `make` is
+//! run first as
+//! `artuga make`, since every later block starts from the default kit in `out/`. The README's
+//! pictures must be byte for byte the files those commands write ([`PICTURES`]). A block in
 //! another shell language (`bash`, `shell`, `console`, `zsh`) is an error, so that no command
 //! is left untested by a spelling.
 
@@ -14,6 +16,24 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const REPO: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The README's pictures (in `docs/`) and the file the set-up's make or a README command
+/// writes that each must equal.
+const PICTURES: [(&str, &str); 7] = [
+    ("docs/marker-4x4_50-0.png", "out/marker/marker-4x4_50-0.png"),
+    (
+        "docs/kit-preview-visual.png",
+        "out/artuga/preview-visual.png",
+    ),
+    (
+        "docs/kit-preview-thermal.png",
+        "out/artuga/preview-thermal.png",
+    ),
+    ("docs/kit-preview-lidar.png", "out/artuga/preview-lidar.png"),
+    ("docs/board-4x11.png", "out/board/board-4x11.png"),
+    ("docs/array-view.png", "out/array-view.png"),
+    ("docs/cage-plot.svg", "out/cage/plot.svg"),
+];
 
 /// A fenced block: the line of its opening fence (1-based), its info string, its body.
 struct Block {
@@ -61,16 +81,15 @@ fn run_blocks(readme: &str, dir: &Path, bin: &Path) -> Result<usize, String> {
         let language = block.info.split_whitespace().next().unwrap_or("");
         match (language, block.info.split_whitespace().nth(1)) {
             ("sh", None) => {}
-            ("sh", Some("norun")) => continue,
             ("sh", Some(other)) => {
                 return Err(format!(
-                    "README.md:{}: ```sh {other}: allowed marks: norun",
+                    "README.md:{}: ```sh {other}: a block not to run is ```text",
                     block.line
                 ));
             }
             ("bash" | "shell" | "console" | "zsh" | "sh-session", _) => {
                 return Err(format!(
-                    "README.md:{}: a ```{language} block; shell blocks are ```sh (run by this test) or ```sh norun",
+                    "README.md:{}: a ```{language} block; shell blocks are ```sh (run by this test) or ```text (not run)",
                     block.line
                 ));
             }
@@ -152,7 +171,18 @@ fn every_readme_command_runs_as_written() {
         "README: {ran} sh blocks ran in {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    assert!(ran >= 7, "only {ran} sh blocks ran");
+    assert!(ran >= 8, "only {ran} sh blocks ran");
+    // The README's pictures are what make and the README's commands wrote.
+    for (picture, written) in PICTURES {
+        let (a, b) = (
+            std::fs::read(Path::new(REPO).join(picture)).unwrap(),
+            std::fs::read(dir.path().join(written)).unwrap_or_else(|e| panic!("{written}: {e}")),
+        );
+        assert!(
+            a == b,
+            "{picture} is not what the README's commands write as {written}: copy it over"
+        );
+    }
     // Examples write into out/, never beside the data.
     let mut top: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -167,7 +197,7 @@ fn a_failing_command_an_unmarked_shell_block_and_a_stray_mark_fail() {
     let dir = tempfile::tempdir().unwrap();
     let run = |readme: &str| run_blocks(readme, dir.path(), &bin_dir());
     assert_eq!(
-        run("```sh\ntrue\n```\n```sh norun\nfalse\n```\n```text\nfalse\n```\n"),
+        run("```sh\ntrue\n```\n```text\nfalse\n```\n```rust\nfalse\n```\n"),
         Ok(1)
     );
     let e = run("```sh\ntrue\nfalse\ntrue\n```\n").unwrap_err();
@@ -186,7 +216,7 @@ fn a_failing_command_an_unmarked_shell_block_and_a_stray_mark_fail() {
     assert!(
         run("```sh skip\ntrue\n```\n")
             .unwrap_err()
-            .contains("allowed marks: norun")
+            .contains("not to run is ```text")
     );
     assert!(run("```sh\ntrue\n").unwrap_err().contains("unclosed"));
 }

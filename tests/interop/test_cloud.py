@@ -14,6 +14,7 @@ wrote; binary files carry the float32 bits themselves.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -24,7 +25,8 @@ from conftest import REPO, peer_module, run_example
 np = peer_module("numpy")
 o3d = peer_module("open3d")
 
-EXAMPLE = REPO / "target" / "release" / "examples" / "cloud_samples"
+# Where cargo builds it: CARGO_TARGET_DIR when set (absolute), else <repo>/target.
+EXAMPLE = Path(os.environ.get("CARGO_TARGET_DIR") or REPO / "target") / "release" / "examples" / "cloud_samples"
 OURS = [f"{shape}_{enc}.{ext}" for shape in ("unorganised", "organised")
         for enc, ext in [("ascii", "pcd"), ("binary", "pcd"), ("compressed", "pcd"),
                          ("ascii", "ply"), ("binary", "ply")]]
