@@ -32,7 +32,8 @@ pub struct MakeArgs {
     /// Output folder (default: out/ for the kit, out/<design-name>/ for one design).
     #[arg(long, global = true, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Write into a folder that already holds files.
+    /// Write into the folder whatever it holds (without it, only an earlier make of the same
+    /// design there, known from its manifest.json, is replaced).
     #[arg(long, global = true)]
     pub force: bool,
 }
@@ -216,7 +217,8 @@ impl Design for ArraySpec {
         make::array::make::make(self)
     }
     fn folder(&self, _: &Made) -> String {
-        "array".to_string()
+        // Not "array": that is the default kit's folder for its array (out/array).
+        format!("array-{}", self.dict)
     }
 }
 
