@@ -404,15 +404,27 @@ pub type Run = (u32, u32, u32);
 pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     let (w, h) = (binary.width, binary.height);
     let mut runs: Vec<Run> = Vec::new();
+    // Eight pixels at a time where they are all light (most of an image: the threshold leaves
+    // flat areas unclassified) or all dark.
+    let word =
+        |row: &[u8], x: usize| u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([0; 8]));
+    const ALL_DARK: u64 = 0x0101_0101_0101_0101;
     for y in 0..h {
         let row = &binary.data[y * w..(y + 1) * w];
         let mut x = 0;
         while x < w {
+            if x + 8 <= w && word(row, x) == 0 {
+                x += 8;
+                continue;
+            }
             if row[x] == 0 {
                 x += 1;
                 continue;
             }
             let x0 = x;
+            while x + 8 <= w && word(row, x) == ALL_DARK {
+                x += 8;
+            }
             while x < w && row[x] != 0 {
                 x += 1;
             }
@@ -517,15 +529,6 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
     }
 }
 
-fn dist_to_line(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len = ab.norm();
-    if len < 1e-12 {
-        return (p - a).norm();
-    }
-    ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs() / len
-}
-
 /// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
 pub fn fit_quad(
     boundary: &[(i64, i64)],
@@ -552,16 +555,27 @@ pub fn fit_quad(
             })
             .unwrap_or(0)
     };
-    // The farthest point from the chord `from`–`to` on the boundary walked from `from` to `to`.
+    // The farthest point from the chord `from`–`to` on the boundary walked from `from` to `to`
+    // (the chord's unit normal once, no division or square root per point).
     let farthest = |from: usize, to: usize| -> (f64, usize) {
+        let (a, b) = (pts[from], pts[to]);
+        let ab = b - a;
+        let len = ab.norm();
         let mut best = (-1.0, from);
-        let mut i = (from + 1) % n;
+        let mut i = if from + 1 == n { 0 } else { from + 1 };
         while i != to {
-            let d = dist_to_line(pts[i], pts[from], pts[to]);
+            let d = if len < 1e-12 {
+                (pts[i] - a).norm()
+            } else {
+                ((pts[i].x - a.x) * ab.y - (pts[i].y - a.y) * ab.x).abs() / len
+            };
             if d > best.0 {
                 best = (d, i);
             }
-            i = (i + 1) % n;
+            i += 1;
+            if i == n {
+                i = 0;
+            }
         }
         best
     };
@@ -634,12 +648,18 @@ fn quad_at(
             return None;
         }
         let allowed = limits.max_side_deviation * len + 1.5;
+        // |cross(p − a, b − a)| / len > allowed, without a division per point.
+        let (ab, limit) = (b - a, allowed * len);
         let mut i = idx[k];
         while i != idx[(k + 1) % 4] {
-            if dist_to_line(pts[i], a, b) > allowed {
+            let p = pts[i];
+            if ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs() > limit {
                 return None;
             }
-            i = (i + 1) % n;
+            i += 1;
+            if i == n {
+                i = 0;
+            }
         }
     }
     let (w, h) = image_size;
