@@ -1,6 +1,12 @@
-//! The LiDAR detector on a simulated Ouster OS1-64 1024 × 10 frame (64 × 1024 = 65 536 points)
-//! with one ArTuga (22 cm, 4x4_50) in view, single-threaded. Target (issue 7): ≥ 200 frames/s,
-//! i.e. ≤ 5 ms per frame.
+//! The LiDAR detector, single-threaded, on full frames. Target (issues 7 and 15): ≥ 200
+//! frames/s, i.e. ≤ 5 ms per frame.
+//! - Simulated: an Ouster OS1-64 1024 × 10 frame (64 × 1024 = 65 536 points) with one ArTuga
+//!   (22 cm, 4x4_50) on the ground below the sensor, 1–3 m.
+//! - Real: the two 113 k-point 64-ring factory scans of `../shared/realdata/pjlab_lidar/`
+//!   (or `$ARTUGA_REALDATA/pjlab_lidar/`), which hold no marker, at the default 22 cm and at
+//!   10 cm (the smallest side the real-negative test covers, with the most candidates). Where
+//!   the real data are absent the bench says so in one loud line and runs the simulated
+//!   frames only.
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::dictionary::builtin;
@@ -8,8 +14,9 @@ use artuga::sensing::lidar::{LidarConfig, LidarDetector};
 use artuga::simulation::render::lidar::{LidarModel, kit_scan_down};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::path::PathBuf;
 
-fn frames(c: &mut Criterion) {
+fn simulated(c: &mut Criterion) {
     let kit = Kit::new(&ArtugaParams {
         id: 7,
         ..ArtugaParams::default()
@@ -42,5 +49,48 @@ fn frames(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, frames);
+/// The real-data folder, as `tests/realdata.rs` finds it.
+fn realdata() -> Option<PathBuf> {
+    let dir = std::env::var_os("ARTUGA_REALDATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/realdata"));
+    if dir.join("pjlab_lidar").is_dir() {
+        return Some(dir);
+    }
+    eprintln!(
+        "REAL DATA ABSENT: the real-frame LiDAR benches did NOT run: no {} (set ARTUGA_REALDATA or put ../shared/realdata beside the repo)",
+        dir.join("pjlab_lidar").display()
+    );
+    None
+}
+
+fn real(c: &mut Criterion) {
+    let Some(dir) = realdata() else {
+        return;
+    };
+    let mut group = c.benchmark_group("lidar_detect_real");
+    for name in ["factory_1", "factory_10"] {
+        let cloud =
+            artuga::formats::cloud::read(&dir.join("pjlab_lidar").join(format!("{name}.pcd")))
+                .unwrap();
+        assert!(cloud.points.len() > 100_000, "a full 64-ring frame");
+        for side_m in [0.22, 0.1] {
+            let config = LidarConfig {
+                side_m,
+                ..LidarConfig::default()
+            };
+            let detector = LidarDetector::new(&builtin("4x4_50").unwrap(), config).unwrap();
+            assert!(
+                detector.detect(&cloud).unwrap().is_empty(),
+                "{name} holds no marker"
+            );
+            group.bench_function(format!("{name}_113k_side_{side_m}m"), |b| {
+                b.iter(|| black_box(detector.detect(black_box(&cloud)).unwrap()))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, simulated, real);
 criterion_main!(benches);

@@ -315,6 +315,36 @@ fn unorganised_clouds_without_rings_work_alike() {
     assert!((a[0].centre - b[0].centre).norm() < 2e-3);
 }
 
+/// Issue 15: both no-return conventions of real files — NaN (PCL) and (0, 0, 0) with
+/// intensity 0 (Ouster's range 0) — organised or not, give the same detection: a no-return is
+/// never a return at the sensor's origin.
+#[test]
+fn nan_and_zero_no_returns_are_alike() {
+    let frame = scan_down(5, 1.5, 0.1, 0.0, 40.0, 9);
+    let det = detector();
+    let a = det.detect(&frame.cloud).unwrap();
+    let mut zeros = frame.cloud.clone();
+    let mut replaced = 0;
+    for p in &mut zeros.points {
+        if !p.is_return() {
+            *p = CloudPoint::new(0.0, 0.0, 0.0, 0.0);
+            replaced += 1;
+        }
+    }
+    // The frame looks down: half the sweep sees the sky.
+    assert!(replaced > 10_000, "{replaced}");
+    let b = det.detect(&zeros).unwrap();
+    let unorganised = PointCloud::unorganised(zeros.points.clone(), Fields::default());
+    let c = det.detect(&unorganised).unwrap();
+    assert_eq!(zeros.returns().count(), frame.cloud.returns().count());
+    for found in [&b, &c] {
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].id, Some(5));
+        // The same returns: the same marker (RANSAC draws the same indices only organised).
+        assert!((a[0].centre - found[0].centre).norm() < 2e-3);
+    }
+}
+
 #[test]
 fn bad_clouds_and_settings_are_errors() {
     let det = detector();

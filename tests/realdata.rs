@@ -411,3 +411,49 @@ fn the_opencv_yaml_of_the_tutorial_loads_as_a_dictionary() {
     assert_eq!(v["codes"].as_array().unwrap().len(), 35);
     assert_eq!(v["codes"][0], "101011111011111001001001101100000000");
 }
+
+/// Issue 15: the two real 64-ring factory scans (`pjlab_lidar/`, 113 k points, no ArTuga in
+/// them: road signs, reflective tape and hole boards) give no marker, with or without an id,
+/// for every built-in dictionary and every marker side from 10 to 50 cm. Before issue 15 the
+/// detector reported 633 markers over these 440 runs. Also prints the detection time per
+/// frame (the bench, `benches/lidar.rs`, is where the time is measured).
+#[test]
+fn real_lidar_scans_without_a_marker_give_no_marker() {
+    use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+    let Some(dir) = realdata() else {
+        return;
+    };
+    let mut reported = Vec::new();
+    let mut runs = 0;
+    for name in ["factory_1.pcd", "factory_10.pcd"] {
+        let cloud = artuga::formats::cloud::read(&dir.join("pjlab_lidar").join(name)).unwrap();
+        // A full frame: the test is about real scenes, not a crop.
+        assert!(cloud.returns().count() > 100_000, "{name}");
+        let mut slowest: f64 = 0.0;
+        for dictionary in artuga::model::dictionary::builtin_all() {
+            for side_cm in [10, 15, 20, 22, 25, 30, 35, 40, 45, 50] {
+                let config = LidarConfig {
+                    side_m: f64::from(side_cm) / 100.0,
+                    ..LidarConfig::default()
+                };
+                let detector = LidarDetector::new(&dictionary, config).unwrap();
+                let start = std::time::Instant::now();
+                let found = detector.detect(&cloud).unwrap();
+                slowest = slowest.max(start.elapsed().as_secs_f64() * 1e3);
+                runs += 1;
+                for d in found {
+                    reported.push(format!(
+                        "{name} {} {side_cm} cm: id {:?} at {:?} confidence {:.2}",
+                        dictionary.name(),
+                        d.id,
+                        d.centre,
+                        d.confidence
+                    ));
+                }
+            }
+        }
+        println!("{name}: slowest detection {slowest:.1} ms (a test run, not the bench)");
+    }
+    assert_eq!(runs, 440);
+    assert!(reported.is_empty(), "{}", reported.join("\n"));
+}

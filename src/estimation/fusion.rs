@@ -9,6 +9,12 @@
 //! (w = 1/σ²). Positions given in different sensor frames are first brought into one reference
 //! frame through each sensor's extrinsic M_ref,sensor.
 //!
+//! Beyond the paper, each estimate carries a confidence c_i in 0..1 (default 1) that scales its
+//! weights: λ_i w_ij becomes λ_i c_i w_ij. The LiDAR detector reports one
+//! (`artuga lidar detect --json`, `confidence`), at most half for a detection without an id:
+//! an id-less bright square is the likeliest to be some other retroreflector, and with
+//! c = 0.5 it moves a fusion half as far as before.
+//!
 //! Note: eq. (3) applied to the paper's Table 1 gives xOy weights 0.607 / 0.344 / 0.049 and z
 //! weights 0.216 / 0.234 / 0.551 (visual / thermal / LiDAR), not the footnote's 0.6053 / 0.3596
 //! / 0.0351 and 0.2518 / 0.1702 / 0.5780; the preset uses the published numbers as printed.
@@ -152,6 +158,9 @@ pub struct SensorEstimate {
     pub position: Option<Point3<f64>>,
     /// M_ref,sensor: the sensor's frame in the reference frame.
     pub ref_from_sensor: Isometry3<f64>,
+    /// How much to trust the position (0..1; 1 = the sensor's full weight): it scales the
+    /// sensor's weights.
+    pub confidence: f64,
 }
 
 /// The fused estimate.
@@ -188,11 +197,13 @@ pub fn fuse(estimates: &[SensorEstimate; 3], weights: &Weights) -> Result<Option
     let mut acc = [0.0; 3];
     for (k, p) in positions.iter().enumerate() {
         if let Some(p) = p {
-            sx += w[k].0;
-            sz += w[k].1;
-            acc[0] += w[k].0 * p.x;
-            acc[1] += w[k].0 * p.y;
-            acc[2] += w[k].1 * p.z;
+            let c = estimates[k].confidence;
+            let (wx, wz) = (w[k].0 * c, w[k].1 * c);
+            sx += wx;
+            sz += wz;
+            acc[0] += wx * p.x;
+            acc[1] += wx * p.y;
+            acc[2] += wz * p.z;
         }
     }
     if !(sx > 0.0 && sz > 0.0) {
@@ -203,7 +214,8 @@ pub fn fuse(estimates: &[SensorEstimate; 3], weights: &Weights) -> Result<Option
     }
     let used = std::array::from_fn(|k| {
         if contributed[k] {
-            (w[k].0 / sx, w[k].1 / sz)
+            let c = estimates[k].confidence;
+            (w[k].0 * c / sx, w[k].1 * c / sz)
         } else {
             (0.0, 0.0)
         }
@@ -225,6 +237,10 @@ pub struct SensorInput {
     /// A 4 × 4 rigid transform, row by row.
     #[serde(default)]
     pub ref_from_sensor: Option<[[f64; 4]; 4]>,
+    /// The detection's confidence, 0..1 (absent: 1), as `artuga lidar detect --json` reports
+    /// it; it scales the sensor's weights.
+    #[serde(default)]
+    pub confidence: Option<f64>,
 }
 
 /// One fusion's input: an entry per sensor (an absent or null one did not detect the marker).
@@ -245,6 +261,7 @@ pub struct FuseInput {
 fn input_problem(field: &str) -> &'static str {
     match field {
         "ref_from_sensor" => " must be a 4x4 matrix",
+        "confidence" => " must be a number in 0..1",
         _ => " must be [x, y, z] (metres) or null",
     }
 }
@@ -280,9 +297,17 @@ impl FuseInput {
                     )
                 }
             };
+            let confidence = e.confidence.unwrap_or(1.0);
+            if !(0.0..=1.0).contains(&confidence) {
+                return Err(format!(
+                    "{what}.{s}.confidence{}",
+                    input_problem("confidence")
+                ));
+            }
             out.push(SensorEstimate {
                 position: e.position.map(Point3::from),
                 ref_from_sensor,
+                confidence,
             });
         }
         Ok(out.try_into().expect("three sensors"))
@@ -458,7 +483,29 @@ mod tests {
         SensorEstimate {
             position: p.map(|p| Point3::new(p[0], p[1], p[2])),
             ref_from_sensor: Isometry3::identity(),
+            confidence: 1.0,
         }
+    }
+
+    #[test]
+    fn an_id_less_lidar_detection_weighs_less() {
+        // The LiDAR alone 1 m off in x: with confidence 0.5 (an id-less detection) it pulls
+        // the fusion half as hard.
+        let estimates = |c: f64| {
+            let mut e = [
+                at(Some([0.0, 0.0, 1.0])),
+                at(Some([0.0, 0.0, 1.0])),
+                at(Some([1.0, 0.0, 1.0])),
+            ];
+            e[2].confidence = c;
+            e
+        };
+        let full = fuse(&estimates(1.0), &Weights::paper()).unwrap().unwrap();
+        let half = fuse(&estimates(0.5), &Weights::paper()).unwrap().unwrap();
+        let (a, b) = (0.6053 + 0.3596, 0.0351);
+        assert!((full.position.x - b / (a + b)).abs() < 1e-12);
+        assert!((half.position.x - 0.5 * b / (a + 0.5 * b)).abs() < 1e-12);
+        assert!((half.weights[2].0 - 0.5 * b / (a + 0.5 * b)).abs() < 1e-12);
     }
 
     #[test]

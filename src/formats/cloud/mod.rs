@@ -6,7 +6,8 @@
 //! - A cloud is **organised** when it keeps the scan's grid (`height` rows of `width` columns,
 //!   row-major, row = beam, as an Ouster frame is); a beam with no return is then a point whose
 //!   position is NaN (PCL's convention, `is_dense = false`). An **unorganised** cloud has
-//!   `height == 1` and only finite points.
+//!   `height == 1`. Wherever it appears, a point at NaN (all three coordinates) or at
+//!   (0, 0, 0) (Ouster's drivers write range 0 so) is no return ([`CloudPoint::is_return`]).
 //! - `intensity` is the sensor's return strength (Ouster "signal", photon counts; other
 //!   scanners their own scale); `reflectivity` (Ouster's calibrated 8/16-bit value) and `ring`
 //!   (the beam index) are optional fields: a cloud either has them for every point or not at
@@ -60,9 +61,11 @@ impl CloudPoint {
         }
     }
 
-    /// Whether the point is a return (all three coordinates finite).
+    /// Whether the point is a return: all three coordinates finite and not all zero. Drivers
+    /// write "no return" either way: NaN (PCL's organised clouds) or (0, 0, 0) (Ouster's
+    /// range 0), and no surface lies at the sensor's own origin.
     pub fn is_return(&self) -> bool {
-        self.position.iter().all(|v| v.is_finite())
+        self.position.iter().all(|v| v.is_finite()) && self.position != [0.0; 3]
     }
 }
 
@@ -141,7 +144,7 @@ impl fmt::Display for CloudError {
             ),
             CloudError::NonFinite { index, field } => write!(
                 f,
-                "cloud: point {index} has a non-finite {field}; allowed: finite values (NaN positions only as no-return points of an organised cloud)"
+                "cloud: point {index} has a non-finite {field}; allowed: finite values (NaN only as a no-return point, all three coordinates)"
             ),
             CloudError::Empty => write!(f, "cloud: no points with a return; allowed: at least one"),
         }
@@ -172,8 +175,9 @@ impl PointCloud {
     }
 
     /// Checks the invariants of the module docs: `width × height` points; finite intensities;
-    /// finite positions, except NaN (all three) no-return points of an organised cloud; at
-    /// least one return.
+    /// finite positions, except NaN (all three) no-return points (PCL writes them in organised
+    /// and in unorganised `is_dense false` clouds alike); at least one return (a point that
+    /// [`CloudPoint::is_return`]: (0, 0, 0) is a no-return too).
     pub fn validate(&self) -> Result<(), CloudError> {
         if self.width.checked_mul(self.height) != Some(self.points.len()) {
             return Err(CloudError::Shape {
@@ -190,7 +194,7 @@ impl PointCloud {
                     field: "intensity",
                 });
             }
-            let no_return = self.is_organised() && p.position.iter().all(|v| v.is_nan());
+            let no_return = p.position.iter().all(|v| v.is_nan());
             if no_return {
                 continue;
             }
@@ -199,7 +203,7 @@ impl PointCloud {
                     return Err(CloudError::NonFinite { index, field: axis });
                 }
             }
-            returns += 1;
+            returns += usize::from(p.is_return());
         }
         if returns == 0 {
             return Err(CloudError::Empty);
@@ -371,8 +375,12 @@ mod tests {
         bad.width = 3;
         assert!(matches!(bad.validate(), Err(CloudError::Shape { .. })));
         let nan = CloudPoint::no_return(0);
-        // NaN is "no return" only in an organised cloud.
+        // NaN in all three coordinates is "no return" in any cloud (issue 15: PCL writes
+        // them in unorganised `is_dense false` clouds too); NaN in one is an error.
         let un = PointCloud::unorganised(vec![p, nan], Fields::default());
+        assert!(un.validate().is_ok());
+        let half = CloudPoint::new(f32::NAN, 2.0, 3.0, 1.0);
+        let un = PointCloud::unorganised(vec![p, half], Fields::default());
         assert_eq!(
             un.validate(),
             Err(CloudError::NonFinite {
@@ -380,6 +388,11 @@ mod tests {
                 field: "x"
             })
         );
+        // (0, 0, 0) is a no-return too: a cloud of only those has no returns.
+        let zero = CloudPoint::new(0.0, 0.0, 0.0, 0.0);
+        assert!(!zero.is_return());
+        let only_zeros = PointCloud::unorganised(vec![zero, zero], Fields::default());
+        assert_eq!(only_zeros.validate(), Err(CloudError::Empty));
         let org = PointCloud {
             points: vec![p, nan],
             width: 1,

@@ -9,7 +9,7 @@
 //!
 //! PLY has no notion of a scan grid. We write an organised cloud's shape as the header line
 //! `obj_info width W height H` (with every grid point, NaN for no return) and read it back; a
-//! file without it is unorganised (where NaN points are an error, as everywhere).
+//! file without it is unorganised (a point NaN in all three coordinates is a no-return, as everywhere).
 //!
 //! Writing: `float` x, y, z, intensity, `ushort` ring and reflectivity; deterministic bytes.
 

@@ -1,13 +1,20 @@
-//! The stages: threshold, clustering, per-cluster plane, square and code.
+//! The stages: threshold, clustering, per-cluster plane and outline on the bright returns
+//! alone, one pass gathering every return near the surviving candidates, then per candidate
+//! the square, the code and the evidence that it is a marker.
+//!
+//! Where the time goes (`benches/lidar.rs`, a 113 k-point real frame): one pass over the
+//! returns for the intensity range and the threshold, one to pick the bright ones, one to
+//! gather the returns near the candidates (a bounding-box test per return); the rest is
+//! proportional to the bright returns, not to the cloud.
 
 use super::plane;
 use super::square::{self, Layout, Planar, Square, Template};
-use super::{CLUSTER_VOXEL_CELLS, LidarDetection, LidarDetector, LidarError};
+use super::{CLUSTER_VOXEL_CELLS, LidarDetection, LidarDetector, LidarError, LidarEvidence};
 use crate::formats::cloud::{CloudPoint, PointCloud};
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// Largest distance (m) a return may lie from the marker plane along its line of sight.
 const RANGE_SLACK_M: f64 = 0.3;
@@ -28,12 +35,53 @@ const COARSE_POINTS: usize = 1600;
 /// Histogram bins of Otsu's threshold.
 const OTSU_BINS: usize = 1024;
 
+/// Otsu's separability η (between-class over total variance) at which a split is taken to
+/// separate two modes: a uniform distribution, which has no modes, gives η = 0.75 at its best
+/// split, and a single Gaussian 2/π ≈ 0.64; two modes apart by more than their spreads give
+/// more. Below it the split cuts one mode (the diffuse surfaces of a real scene), and the
+/// search goes on in the brighter class (recursive Otsu: Cheriet, Said & Suen, IEEE TIP 1998).
+const MODE_SEPARABILITY: f64 = 0.75;
+
+/// Brightness ratio (mean of the bright class over the dark class's) at which a split is
+/// taken to separate retroreflective from diffuse returns whatever its separability: a
+/// retroreflector returns ~6× the brightest diffuse surface on an Ouster (~6000 counts
+/// against 0–1000) and 16× in the simulator, more against the mean of the darker surfaces;
+/// two classes of diffuse surfaces rarely stand 4× apart (on a real 64-beam factory scan,
+/// 2.5 at the first split).
+const RETRO_RATIO: f64 = 4.0;
+
+/// Most levels of the recursive threshold (each keeps the brighter class).
+const OTSU_LEVELS: usize = 8;
+
 /// Smallest share of the quiet zone's returns that must read bright, and of the border's that
-/// must read dark, for a cluster to be a marker.
+/// must read dark, for a cluster to be a marker. Applied to each side of the quiet zone too.
 const MIN_LAYOUT_SHARE: f64 = 0.6;
 
 /// Fewest returns on the quiet zone and on the border (margins excluded) to judge them.
 const MIN_LAYOUT_RETURNS: usize = 3;
+
+/// Weight of a detection without an id in its confidence: the code, which no other object
+/// carries, is half of the evidence (the layout the other half).
+const ID_LESS_WEIGHT: f64 = 0.5;
+
+/// A cluster that passed the bright-only tests: its plane, in-plane basis and outline,
+/// and the returns gathered around it.
+struct Seed {
+    members: usize,
+    origin: Vector3<f64>,
+    nz: Vector3<f64>,
+    u: Vector3<f64>,
+    v: Vector3<f64>,
+    reach: f64,
+    centre_extremes: Point3<f64>,
+    side_m: f64,
+    /// Bounding box of the gathering sphere.
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+    planar: Vec<Planar>,
+    /// Distances of the planar returns from the plane along the normal (m).
+    heights: Vec<f64>,
+}
 
 pub(super) fn run(
     detector: &LidarDetector,
@@ -42,21 +90,24 @@ pub(super) fn run(
     cloud.validate()?;
     let config = &detector.config;
     let (mut lo, mut hi) = (f32::MAX, f32::MIN);
-    for p in cloud.returns() {
-        lo = lo.min(p.intensity);
-        hi = hi.max(p.intensity);
+    for p in &cloud.points {
+        if p.is_return() {
+            lo = lo.min(p.intensity);
+            hi = hi.max(p.intensity);
+        }
     }
     if lo == 0.0 && hi == 0.0 {
         return Err(LidarError::ZeroIntensity);
     }
     let threshold = match config.min_intensity {
         Some(t) => t,
-        None => otsu(cloud, lo, hi),
+        None if hi <= lo => f32::INFINITY,
+        None => recursive_otsu(&Histogram::new(&cloud.points, lo, hi), config.min_points),
     };
     let bright: Vec<usize> = (0..cloud.points.len())
         .filter(|&i| {
             let p = &cloud.points[i];
-            p.is_return() && p.intensity >= threshold
+            p.intensity >= threshold && p.is_return()
         })
         .collect();
     let layout = Layout::new(
@@ -67,12 +118,19 @@ pub(super) fn run(
     );
     let mut clusters = cluster(&cloud.points, &bright, CLUSTER_VOXEL_CELLS * layout.cell);
     clusters.sort_by_key(|c| std::cmp::Reverse(c.len()));
-    let mut found: Vec<LidarDetection> = Vec::new();
+    let mut seeds: Vec<Seed> = Vec::new();
     for (k, members) in clusters.iter().enumerate() {
         if members.len() < config.min_points {
             break;
         }
-        if let Some(d) = candidate(detector, cloud, members, &layout, threshold, k as u64) {
+        if let Some(s) = seed(detector, cloud, members, &layout, k as u64) {
+            seeds.push(s);
+        }
+    }
+    gather(cloud, &mut seeds, threshold, config.plane_tolerance_m);
+    let mut found: Vec<LidarDetection> = Vec::new();
+    for s in &seeds {
+        if let Some(d) = verify(detector, s, &layout, threshold) {
             let near = found
                 .iter()
                 .any(|f| (f.centre - d.centre).norm() < 0.5 * config.side_m);
@@ -81,50 +139,138 @@ pub(super) fn run(
             }
         }
     }
+    found.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
     Ok(found)
 }
 
-/// Otsu's threshold on a histogram of the returns' intensities in [lo, hi]: the lower edge of
-/// the first bin of the bright class.
-fn otsu(cloud: &PointCloud, lo: f32, hi: f32) -> f32 {
-    if hi <= lo {
-        // One intensity: nothing stands out.
-        return f32::INFINITY;
+/// A histogram of the returns' intensities: per bin the count, the sum and the sum of squares
+/// (so that every class's mean and variance are exact, whatever the bin width).
+struct Histogram {
+    lo: f64,
+    scale: f64,
+    count: Vec<f64>,
+    sum: Vec<f64>,
+    squares: Vec<f64>,
+}
+
+impl Histogram {
+    /// [`OTSU_BINS`] bins over [lo, hi] of the returns of `points`.
+    fn new(points: &[CloudPoint], lo: f32, hi: f32) -> Histogram {
+        let (lo, hi) = (f64::from(lo), f64::from(hi));
+        let scale = OTSU_BINS as f64 / (hi - lo).max(f64::MIN_POSITIVE);
+        let mut h = Histogram {
+            lo,
+            scale,
+            count: vec![0.0; OTSU_BINS],
+            sum: vec![0.0; OTSU_BINS],
+            squares: vec![0.0; OTSU_BINS],
+        };
+        for p in points {
+            if p.is_return() {
+                let v = f64::from(p.intensity);
+                let b = (((v - lo) * scale) as usize).min(OTSU_BINS - 1);
+                h.count[b] += 1.0;
+                h.sum[b] += v;
+                h.squares[b] += v * v;
+            }
+        }
+        h
     }
-    let (lo, hi) = (f64::from(lo), f64::from(hi));
-    let scale = OTSU_BINS as f64 / (hi - lo);
-    let mut count = [0f64; OTSU_BINS];
-    let mut sum = [0f64; OTSU_BINS];
-    for p in cloud.returns() {
-        let v = f64::from(p.intensity);
-        let b = (((v - lo) * scale) as usize).min(OTSU_BINS - 1);
-        count[b] += 1.0;
-        sum[b] += v;
+
+    /// The lower edge of bin `b`.
+    fn edge(&self, b: usize) -> f32 {
+        (self.lo + b as f64 / self.scale) as f32
     }
-    let (n, total): (f64, f64) = (count.iter().sum(), sum.iter().sum());
+}
+
+/// The intensity threshold: Otsu's (IEEE SMC 1979) on the histogram, repeated on the brighter
+/// class until a split separates two modes ([`MODE_SEPARABILITY`]) or the retroreflective
+/// from the diffuse ([`RETRO_RATIO`]), the brighter class holds fewer than `min_points`, or
+/// [`OTSU_LEVELS`] levels. On a scan whose bright class is the tape (a simulated marker on the
+/// ground, Ouster signal ~20 000 against ~1 000) the first split is taken; on a real scene
+/// whose surfaces spread over the whole scale (a 64-beam factory scan, 0–254 with its median
+/// at 131) the first split cuts the diffuse mode in two and the retroreflective returns are
+/// found a few levels up. Every level reuses the one histogram (its bins above the last
+/// split), so the threshold costs one pass over the returns.
+fn recursive_otsu(histogram: &Histogram, min_points: usize) -> f32 {
+    let mut first = 0;
+    let mut threshold = f32::INFINITY;
+    for _ in 0..OTSU_LEVELS {
+        let Some(split) = otsu(histogram, first) else {
+            break;
+        };
+        threshold = histogram.edge(split.bin);
+        first = split.bin;
+        if split.separability >= MODE_SEPARABILITY
+            || split.ratio >= RETRO_RATIO
+            || split.bright < min_points as f64
+        {
+            break;
+        }
+    }
+    threshold
+}
+
+/// One Otsu split of a histogram's bins `first..`.
+struct Split {
+    /// The first bin of the bright class.
+    bin: usize,
+    /// Between-class over total variance.
+    separability: f64,
+    /// The bright class's mean over the dark class's.
+    ratio: f64,
+    /// Returns in the bright class.
+    bright: f64,
+}
+
+/// Otsu's split of the bins `first..` of `h`; `None` when they hold fewer than two distinct
+/// occupied bins.
+fn otsu(h: &Histogram, first: usize) -> Option<Split> {
+    let bins = first..OTSU_BINS;
+    let n: f64 = h.count[bins.clone()].iter().sum();
+    let total: f64 = h.sum[bins.clone()].iter().sum();
+    let squares: f64 = h.squares[bins.clone()].iter().sum();
+    if n <= 0.0 {
+        return None;
+    }
+    let variance = squares / n - (total / n).powi(2);
     let (mut w0, mut s0) = (0.0, 0.0);
-    let mut best = (f64::MIN, OTSU_BINS - 1);
-    for b in 0..OTSU_BINS - 1 {
-        w0 += count[b];
-        s0 += sum[b];
+    let mut best: Option<(f64, usize, f64, f64)> = None;
+    for b in first..OTSU_BINS - 1 {
+        w0 += h.count[b];
+        s0 += h.sum[b];
         let w1 = n - w0;
         if w0 == 0.0 || w1 == 0.0 {
             continue;
         }
-        let d = s0 / w0 - (total - s0) / w1;
-        let between = w0 * w1 * d * d;
-        if between > best.0 {
-            best = (between, b + 1);
+        let (m0, m1) = (s0 / w0, (total - s0) / w1);
+        let between = w0 * w1 * (m0 - m1) * (m0 - m1);
+        if best.is_none_or(|x| between > x.0) {
+            best = Some((between, b + 1, m0, m1));
         }
     }
-    (lo + best.1 as f64 / scale) as f32
+    let (between, bin, m0, m1) = best?;
+    let bright: f64 = h.count[bin..].iter().sum();
+    Some(Split {
+        bin,
+        separability: if variance > 0.0 {
+            between / (n * n) / variance
+        } else {
+            0.0
+        },
+        ratio: m1 / m0.max(f64::MIN_POSITIVE),
+        bright,
+    })
 }
 
 /// Euclidean clusters of `members` (indices into `points`) on a voxel hash of side `voxel`:
-/// points in 26-connected occupied voxels join.
+/// points in 26-connected occupied voxels join. The hash is rustc-hash's FxHash: the keys are
+/// small integer triples, for which SipHash's resistance to chosen keys buys nothing and costs
+/// most of the clustering's time.
 fn cluster(points: &[CloudPoint], members: &[usize], voxel: f64) -> Vec<Vec<usize>> {
     let key = |p: &CloudPoint| p.position.map(|v| (f64::from(v) / voxel).floor() as i32);
-    let mut voxels: HashMap<[i32; 3], usize> = HashMap::with_capacity(members.len());
+    let mut voxels: FxHashMap<[i32; 3], usize> =
+        FxHashMap::with_capacity_and_hasher(members.len(), Default::default());
     let mut of_point = Vec::with_capacity(members.len());
     for &i in members {
         let next = voxels.len();
@@ -160,16 +306,15 @@ fn cluster(points: &[CloudPoint], members: &[usize], voxel: f64) -> Vec<Vec<usiz
             }
         }
     }
-    let mut index_of_root: HashMap<usize, usize> = HashMap::new();
+    let mut cluster_of_root: Vec<usize> = vec![usize::MAX; parent.len()];
     let mut clusters: Vec<Vec<usize>> = Vec::new();
     for (&i, &v) in members.iter().zip(&of_point) {
         let r = root(&mut parent, v);
-        let next = clusters.len();
-        let c = *index_of_root.entry(r).or_insert(next);
-        if c == clusters.len() {
+        if cluster_of_root[r] == usize::MAX {
+            cluster_of_root[r] = clusters.len();
             clusters.push(Vec::new());
         }
-        clusters[c].push(i);
+        clusters[cluster_of_root[r]].push(i);
     }
     clusters
 }
@@ -182,15 +327,22 @@ fn position(p: &CloudPoint) -> Vector3<f64> {
     )
 }
 
-/// One cluster: a detection, or `None` when it is not marker-like.
-fn candidate(
+/// The largest gap between consecutive values of `along` (sorted in place): the sampling
+/// step of the returns along that direction (the beam rows' spacing across them).
+fn largest_gap(along: &mut [f64]) -> f64 {
+    along.sort_by(f64::total_cmp);
+    along.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+}
+
+/// The bright-only tests of one cluster: size, plane, and an outline with the quiet-zone
+/// frame's square shape and side. `None` when it is not marker-like.
+fn seed(
     detector: &LidarDetector,
     cloud: &PointCloud,
     members: &[usize],
     layout: &Layout,
-    threshold: f32,
     index: u64,
-) -> Option<LidarDetection> {
+) -> Option<Seed> {
     let config = &detector.config;
     let outer = layout.outer_m();
     let pts: Vec<Vector3<f64>> = members
@@ -214,12 +366,10 @@ fn candidate(
     if inliers.len() * 10 < pts.len() * 7 || v2 < 0.15 * v1 || v3.sqrt() > 0.5 * v2.sqrt() {
         return None;
     }
-    let mut normal = plane.normal.into_inner();
-    if normal.dot(&plane.centroid) > 0.0 {
-        normal = -normal;
+    let mut nz = plane.normal.into_inner();
+    if nz.dot(&plane.centroid) > 0.0 {
+        nz = -nz;
     }
-    let nz = normal;
-    let normal = Unit::new_unchecked(normal);
     // The paper's centre: mid-point of the filtered points' extremes.
     let (mut lo, mut hi) = (pts[inliers[0]], pts[inliers[0]]);
     for &i in &inliers {
@@ -228,7 +378,7 @@ fn candidate(
     }
     let centre_extremes = Point3::from(0.5 * (lo + hi));
     // In-plane basis: v = the sensor's up (or x when the plane faces up/down) projected.
-    let reference = if normal.z.abs() < 0.9 {
+    let reference = if nz.z.abs() < 0.9 {
         Vector3::z()
     } else {
         Vector3::x()
@@ -236,58 +386,152 @@ fn candidate(
     let v = (reference - nz * nz.dot(&reference)).normalize();
     let u = v.cross(&nz);
     let origin = plane.centroid;
-    // Every return in the slab within reach of the outline.
+    // The bright outline from the bright inliers alone (they lie on the plane).
+    let bright_xy: Vec<(f64, f64)> = inliers
+        .iter()
+        .map(|&i| {
+            let d = pts[i] - origin;
+            (u.dot(&d), v.dot(&d))
+        })
+        .collect();
+    let (init, w, h) = square::outline(&bright_xy)?;
+    // Shape and side: the outline of returns sampled every s along an axis falls short of the
+    // true side by less than 2 s (the first and last sample each lie within s of an edge);
+    // range noise and the halo around a retroreflector widen it by up to the plane tolerance
+    // (3σ of the range noise). A strip or a square of another size is outside these bounds.
+    let (s, c) = init.theta.sin_cos();
+    let mut along: Vec<f64> = bright_xy.iter().map(|&(x, y)| c * x + s * y).collect();
+    let gap_w = largest_gap(&mut along).min(0.5 * outer);
+    let mut along: Vec<f64> = bright_xy.iter().map(|&(x, y)| -s * x + c * y).collect();
+    let gap_h = largest_gap(&mut along).min(0.5 * outer);
+    let noise = config.plane_tolerance_m;
+    let fits = |side: f64, gap: f64| (outer - 2.0 * gap - noise..=outer + noise).contains(&side);
+    if !(fits(w, gap_w) && fits(h, gap_h)) {
+        return None;
+    }
     let reach = 0.5 * outer * std::f64::consts::SQRT_2 + layout.cell;
     let slack = config.plane_tolerance_m.max(RANGE_SLACK_M);
-    // A kept return lies within `reach` of the origin in the plane and within `slack` of the
-    // plane along its ray, hence within reach + slack of the origin: a cheap first test.
-    let within = (reach + slack).powi(2);
-    let mut planar = Vec::new();
-    for p in cloud.returns() {
-        let q = position(p);
-        let d = q - origin;
-        if d.norm_squared() > within {
-            continue;
-        }
-        let h = nz.dot(&d);
-        // Range noise moves a return along its line of sight, not across it: take the return
-        // back to the plane along the ray from the sensor's origin. Dark surfaces (cork, SNR
-        // ~30) scatter by ~6 cm in range, so a slab of ±plane_tolerance would lose most of the
-        // dark cells; up to RANGE_SLACK_M along the ray is accepted (3σ at SNR 12).
-        let ray = q;
-        let facing = nz.dot(&ray);
-        if h.abs() > slack || facing.abs() < 0.1 * ray.norm() {
-            continue;
-        }
-        let t = h / facing;
-        if (t * ray).norm() > slack {
-            continue;
-        }
-        let d = d - t * ray;
-        let (x, y) = (u.dot(&d), v.dot(&d));
-        if x * x + y * y > reach * reach {
-            continue;
-        }
-        planar.push(Planar {
-            x,
-            y,
-            bright: p.intensity >= threshold,
-            intensity: p.intensity,
-        });
+    let r = Vector3::repeat(reach + slack);
+    Some(Seed {
+        members: members.len(),
+        origin,
+        nz,
+        u,
+        v,
+        reach,
+        centre_extremes,
+        side_m: 0.5 * (w + h),
+        lo: origin - r,
+        hi: origin + r,
+        planar: Vec::new(),
+        heights: Vec::new(),
+    })
+}
+
+/// One pass over the returns: each one within a seed's reach of its plane (bright and dark:
+/// the cork returns carry the black cells) is taken back to the plane along its ray and kept
+/// in the seed's in-plane coordinates.
+fn gather(cloud: &PointCloud, seeds: &mut [Seed], threshold: f32, tolerance: f64) {
+    if seeds.is_empty() {
+        return;
     }
+    let slack = tolerance.max(RANGE_SLACK_M);
+    let (mut lo, mut hi) = (seeds[0].lo, seeds[0].hi);
+    for s in seeds.iter() {
+        lo = lo.inf(&s.lo);
+        hi = hi.sup(&s.hi);
+    }
+    let (lo, hi) = (lo.cast::<f32>(), hi.cast::<f32>());
+    for p in &cloud.points {
+        let [x, y, z] = p.position;
+        // NaN fails every comparison: no-return points drop out here.
+        if !(x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y && z >= lo.z && z <= hi.z) {
+            continue;
+        }
+        if !p.is_return() {
+            continue;
+        }
+        let q = position(p);
+        for s in seeds.iter_mut() {
+            if !(q.x >= s.lo.x
+                && q.x <= s.hi.x
+                && q.y >= s.lo.y
+                && q.y <= s.hi.y
+                && q.z >= s.lo.z
+                && q.z <= s.hi.z)
+            {
+                continue;
+            }
+            let d = q - s.origin;
+            let h = s.nz.dot(&d);
+            // Range noise moves a return along its line of sight, not across it: take the
+            // return back to the plane along the ray from the sensor's origin. Dark surfaces
+            // (cork, SNR ~30) scatter by ~6 cm in range, so a slab of ±plane_tolerance would
+            // lose most of the dark cells; up to RANGE_SLACK_M along the ray is accepted (3σ
+            // at SNR 12).
+            let ray = q;
+            let facing = s.nz.dot(&ray);
+            if h.abs() > slack || facing.abs() < 0.1 * ray.norm() {
+                continue;
+            }
+            let t = h / facing;
+            if (t * ray).norm() > slack {
+                continue;
+            }
+            let d = d - t * ray;
+            let (px, py) = (s.u.dot(&d), s.v.dot(&d));
+            if px * px + py * py > s.reach * s.reach {
+                continue;
+            }
+            s.planar.push(Planar {
+                x: px,
+                y: py,
+                bright: p.intensity >= threshold,
+                intensity: p.intensity,
+            });
+            s.heights.push(h);
+        }
+    }
+}
+
+/// One seed: a detection, or `None` when its returns do not read as the marker's layout.
+fn verify(
+    detector: &LidarDetector,
+    seed: &Seed,
+    layout: &Layout,
+    threshold: f32,
+) -> Option<LidarDetection> {
+    let config = &detector.config;
+    let outer = layout.outer_m();
+    let planar = &seed.planar;
+    // The outline again from every bright return gathered on the plane (the cluster's and
+    // any the clustering left out): the square fit starts from it.
     let bright_xy: Vec<(f64, f64)> = planar
         .iter()
         .filter(|p| p.bright)
         .map(|p| (p.x, p.y))
         .collect();
     let (init, w, h) = square::outline(&bright_xy)?;
-    if !(0.5 * outer..=1.4 * outer).contains(&w) || !(0.5 * outer..=1.4 * outer).contains(&h) {
+    // Enough returns for the layout at this range, and the outline's side: the sampling steps
+    // from the returns on the square (the smaller: the median nearest-neighbour distance; the
+    // larger: the area per return over the smaller). Rows further apart than two cells can
+    // miss the one-cell border and quiet zone on a side, and returns further apart than a
+    // cell along the rows, whole cells: such a scan cannot show the layout (an OS1-64 at
+    // 1024 columns reaches it for the 22 cm ArTuga at ~6 m: 0.7° × 6 m = 73 mm, two cells).
+    let on_square = inside_square(planar, layout, &init);
+    let (step_min, step_max) = sampling_steps(&on_square, outer);
+    if step_min > layout.cell || step_max > 2.0 * layout.cell {
         return None;
     }
+    let noise = config.plane_tolerance_m;
+    let fits = |side: f64| (outer - 2.0 * step_max - noise..=outer + noise).contains(&side);
+    if !(fits(w) && fits(h)) {
+        return None;
+    }
+
+    let (origin, u, v, nz) = (seed.origin, seed.u, seed.v, seed.nz);
     // Point spacing from the density inside the outline; the edge width is half of it.
-    let inside = square::agreement(&planar, layout, &init, None)
-        .inside
-        .max(1);
+    let inside = square::agreement(planar, layout, &init, None).inside.max(1);
     let spacing = (outer * outer / inside as f64).sqrt();
     let fine = (0.5 * spacing).clamp(0.05 * layout.cell, 0.25 * layout.cell);
     let unknown = Template::new(*layout, None);
@@ -297,16 +541,19 @@ fn candidate(
     let k = planar.len().div_ceil(COARSE_POINTS).max(1);
     let sparse: Vec<Planar> = planar.iter().step_by(k).copied().collect();
     let coarse = square::refine(&sparse, &unknown, init, 0.25 * layout.cell);
-    let fit = square::refine(&planar, &unknown, coarse.square, fine);
+    let fit = square::refine(planar, &unknown, coarse.square, fine);
     let (ok1, ok2, mut sq) = (coarse.converged, fit.converged, fit.square);
     let mut converged = ok1 && ok2 && moved_little(&init, &sq, layout.cell);
     if !converged {
         sq = init;
     }
+    // The quiet zone and border must read before the code is worth decoding (soft decision
+    // fits the layout 8 more times); they are checked again on the final square.
+    layout_reads(planar, layout, &sq, None)?;
     let mut id = None;
     let mut hamming = None;
     let mut code = None;
-    if let Some(cells) = square::read_cells(&planar, layout, &sq, threshold) {
+    if let Some(cells) = square::read_cells(planar, layout, &sq, threshold) {
         let max_errors = (f64::from(detector.dictionary.correctable_bits())
             * config.error_correction_rate)
             .floor() as u32;
@@ -315,13 +562,13 @@ fn candidate(
         {
             let c = detector.dictionary.code(found)?;
             let known = Template::new(*layout, Some(c));
-            let refit = square::refine(&planar, &known, printed, fine);
+            let refit = square::refine(planar, &known, printed, fine);
             let (refit, ok) = (refit.square, refit.converged);
             let refit_ok = ok && moved_little(&printed, &refit, layout.cell);
             let final_sq = if refit_ok { refit } else { printed };
             converged = converged || refit_ok;
             // Keep the id only if the data cells still agree after the refit.
-            let check = square::agreement(&planar, layout, &final_sq, Some(c));
+            let check = square::agreement(planar, layout, &final_sq, Some(c));
 
             if check.data > 0 && check.data_agree * 10 >= check.data * 8 {
                 sq = final_sq;
@@ -332,26 +579,82 @@ fn candidate(
         }
     }
     if id.is_none()
-        && let Some((found, printed)) = soft_decode(detector, &planar, layout, &sq, fine)
+        && let Some((found, printed)) = soft_decode(detector, planar, layout, &sq, fine)
     {
         let c = detector.dictionary.code(found)?;
         sq = printed;
         id = Some(found);
         code = Some(c);
         converged = true;
-        hamming = square::read_cells(&planar, layout, &sq, threshold)
+        hamming = square::read_cells(planar, layout, &sq, threshold)
             .map(|cells| crate::model::dictionary::Code::from_cells(&cells).hamming(c));
     }
-    let mut a = square::agreement(&planar, layout, &sq, code);
-    if a.quiet < MIN_LAYOUT_RETURNS || a.border < MIN_LAYOUT_RETURNS {
-        a = square::agreement_with_margin(&planar, layout, &sq, code, 0.0);
-    }
-    let share = |good: usize, all: usize| {
-        all >= MIN_LAYOUT_RETURNS && good as f64 >= MIN_LAYOUT_SHARE * all as f64
+    let a = layout_reads(planar, layout, &sq, code)?;
+    // The data cells: the code's black cells are cork, which returns (a hole, through which
+    // the beam goes on, does not) and reads dark. With an id, count the black cells of the
+    // code that read dark; without, the cells that read dark, and the dictionary's codes all
+    // have some black and some white cells: at a density where most cells have a return,
+    // require at least half as many of each as the dictionary's least.
+    let votes = square::vote_cells(planar, layout, &sq, threshold);
+    let n_bits = layout.bits;
+    let (dark_cells, bright_cells, voted) = match code {
+        Some(c) => {
+            let dark = votes
+                .iter()
+                .enumerate()
+                .filter(|&(k, vote)| {
+                    !c.cell(n_bits, k / n_bits, k % n_bits) && *vote == Some(false)
+                })
+                .count();
+            let bright = votes
+                .iter()
+                .enumerate()
+                .filter(|&(k, vote)| c.cell(n_bits, k / n_bits, k % n_bits) && *vote == Some(true))
+                .count();
+            (dark, bright, votes.iter().filter(|v| v.is_some()).count())
+        }
+        None => (
+            votes.iter().filter(|v| **v == Some(false)).count(),
+            votes.iter().filter(|v| **v == Some(true)).count(),
+            votes.iter().filter(|v| v.is_some()).count(),
+        ),
     };
-    if !(share(a.quiet_bright, a.quiet) && share(a.border_dark, a.border)) {
+    let (min_black, min_white) = detector.cell_extremes;
+    let seen = voted as f64 / (n_bits * n_bits) as f64;
+    let need = |least: usize| (0.5 * least as f64 * seen).floor() as usize;
+    if dark_cells < need(min_black).max(1) || bright_cells < need(min_white) {
         return None;
     }
+    // Planarity: the median distance from the plane of the returns on the marker (the
+    // median, since cork's low signal scatters a few returns far in range).
+    let to_marker = |x: f64, y: f64| {
+        let (s, c) = sq.theta.sin_cos();
+        let (dx, dy) = (x - sq.tx, y - sq.ty);
+        (c * dx + s * dy, -s * dx + c * dy)
+    };
+    let half = 0.5 * outer;
+    let mut on: Vec<f64> = planar
+        .iter()
+        .zip(&seed.heights)
+        .filter(|(p, _)| {
+            let (mx, my) = to_marker(p.x, p.y);
+            mx.abs() <= half && my.abs() <= half
+        })
+        .map(|(_, h)| h.abs())
+        .collect();
+    let returns = on.len();
+    let mid = returns / 2;
+    let planarity_m = if returns == 0 {
+        0.0
+    } else {
+        *on.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    if planarity_m > config.plane_tolerance_m {
+        return None;
+    }
+    let (covered, cells) = square::cells_with_returns(planar, layout, &sq);
+    let coverage = covered as f64 / cells as f64;
+    let confidence = a.share() * coverage * if id.is_some() { 1.0 } else { ID_LESS_WEIGHT };
     let (s, c) = sq.theta.sin_cos();
     let x_axis = u * c + v * s;
     let y_axis = -u * s + v * c;
@@ -365,13 +668,114 @@ fn candidate(
         id,
         hamming,
         centre: Point3::from(centre),
-        normal,
+        normal: Unit::new_unchecked(nz),
         sensor_from_marker: converged.then_some(pose),
         points_on_marker: a.inside,
-        bright_points: members.len(),
-        centre_extremes,
+        bright_points: seed.members,
+        centre_extremes: seed.centre_extremes,
         agreement: a.share(),
+        confidence,
+        evidence: LidarEvidence {
+            side_m: seed.side_m * layout.side_from_outer(),
+            planarity_m,
+            dark_cells,
+            returns,
+        },
     })
+}
+
+/// The layout's code-independent part read on `sq`: the quiet zone bright and the border dark
+/// ([`MIN_LAYOUT_SHARE`] of their returns), and the frame bright all round; the agreement
+/// (data cells from `code`), or `None` when it does not read.
+fn layout_reads(
+    planar: &[Planar],
+    layout: &Layout,
+    sq: &Square,
+    code: Option<crate::model::dictionary::Code>,
+) -> Option<square::Agreement> {
+    let mut a = square::agreement(planar, layout, sq, code);
+    if a.quiet < MIN_LAYOUT_RETURNS || a.border < MIN_LAYOUT_RETURNS {
+        a = square::agreement_with_margin(planar, layout, sq, code, 0.0);
+    }
+    let share = |good: usize, all: usize| {
+        all >= MIN_LAYOUT_RETURNS && good as f64 >= MIN_LAYOUT_SHARE * all as f64
+    };
+    if !(share(a.quiet_bright, a.quiet) && share(a.border_dark, a.border)) {
+        return None;
+    }
+    // The frame is bright all round: each side of the quiet zone with enough returns to judge
+    // (MIN_LAYOUT_RETURNS) reads bright in the majority (a side has few returns, so half
+    // rather than MIN_LAYOUT_SHARE), and so do its four corner cells together. Where the grid
+    // has 4 returns a cell or more, the sampling step is under a cell for any anisotropy up to
+    // 4:1 (an OS1-64's is 2:1), so every cell holds a return: then at most one side may go
+    // unjudged (a grazing view) and at least three corner cells must have returns. A disc (a
+    // road sign) has the outline's size but no surface at the corners of its square; a wall
+    // behind it reads dark there.
+    let (sides, corners) = square::quiet_frame(planar, layout, sq);
+    let majority = |(n, b): (usize, usize)| 2 * b >= n;
+    let judged: Vec<(usize, usize)> = sides
+        .iter()
+        .copied()
+        .filter(|s| s.0 >= MIN_LAYOUT_RETURNS)
+        .collect();
+    let corner_sum = corners
+        .iter()
+        .fold((0, 0), |acc, c| (acc.0 + c.0, acc.1 + c.1));
+    let corners_seen = corners.iter().filter(|c| c.0 > 0).count();
+    let per_cell = a.inside as f64 / (layout.total * layout.total) as f64;
+    if !judged.iter().all(|&s| majority(s))
+        || (corner_sum.0 >= MIN_LAYOUT_RETURNS && !majority(corner_sum))
+        || (per_cell >= 4.0 && (judged.len() < 3 || corners_seen < 3))
+    {
+        return None;
+    }
+    Some(a)
+}
+
+/// The returns inside the square's bright outline, in plane coordinates.
+fn inside_square(planar: &[Planar], layout: &Layout, sq: &Square) -> Vec<(f64, f64)> {
+    let half = 0.5 * layout.outer_m();
+    let (s, c) = sq.theta.sin_cos();
+    planar
+        .iter()
+        .filter(|p| {
+            let (dx, dy) = (p.x - sq.tx, p.y - sq.ty);
+            (c * dx + s * dy).abs() <= half && (-s * dx + c * dy).abs() <= half
+        })
+        .map(|p| (p.x, p.y))
+        .collect()
+}
+
+/// Most returns whose nearest neighbour [`sampling_steps`] measures.
+const STEP_PROBES: usize = 64;
+
+/// The sampling steps of `points` spread over a square of side `side`: the smaller, the
+/// median distance from a return to its nearest neighbour (over at most [`STEP_PROBES`]
+/// returns, spread through the list); the larger, the area per return over the smaller (a
+/// lattice of steps a × b has area a·b per return). Infinite for fewer than 2 returns.
+fn sampling_steps(points: &[(f64, f64)], side: f64) -> (f64, f64) {
+    if points.len() < 2 {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let k = points.len().div_ceil(STEP_PROBES).max(1);
+    let mut nearest: Vec<f64> = points
+        .iter()
+        .enumerate()
+        .step_by(k)
+        .map(|(i, a)| {
+            points
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, b)| (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2))
+                .fold(f64::INFINITY, f64::min)
+                .sqrt()
+        })
+        .collect();
+    let mid = nearest.len() / 2;
+    let step_min = *nearest.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let area = side * side / points.len() as f64;
+    (step_min, (area / step_min.max(1e-9)).max(step_min))
 }
 
 /// Soft-decision decoding with the fit: the [`SOFT_HYPOTHESES`] codes and turns that explain

@@ -6,8 +6,14 @@
 //!
 //! **The paper's method** (stages in [`detect`]):
 //! 1. *Intensity high-pass filter*: the threshold is Otsu's (IEEE SMC 1979) on a 1024-bin
-//!    histogram of the returns' intensities, or `min_intensity` when given. The retroreflective
-//!    tape returns far more signal than cork or ground (Ouster: ~6000 counts against 0–1000).
+//!    histogram of the returns' intensities, repeated on the brighter class while a split
+//!    cuts one mode rather than separating the retroreflective from the diffuse (recursive
+//!    Otsu, Cheriet et al. 1998; see `detect::recursive_otsu`), or `min_intensity` when
+//!    given. The retroreflective tape returns far more signal than cork or ground (Ouster:
+//!    ~6000 counts against 0–1000); on a real scene whose diffuse surfaces fill the whole
+//!    scale (a 64-beam scanner's 0–255) the first split alone would call 60 % of the returns
+//!    bright. Only the bright returns are clustered and tested: the rest of the cloud is read
+//!    once more, to gather the returns around the few candidates that pass.
 //! 2. *Euclidean clustering* of the bright points on a voxel hash (voxel side
 //!    [`CLUSTER_VOXEL_CELLS`] marker cells; 26-connected voxels join): any two bright points
 //!    closer than a voxel side end up in one cluster, so the quiet-zone frame and the white
@@ -47,10 +53,29 @@
 //!     3–4 m, where the OS1-64's beam rows fall about one per cell: over 40 random poses
 //!     each, ids are read at 3.5 m in 29 poses (19 by the vote alone) and at 4 m in 5 (1).
 //!   - Otherwise `id` is `None` ("not dense enough", as at 5.5 m in the paper's Fig. 12).
-//! - *Rejection*: a cluster is a marker only when it is planar, its outline has the size of
-//!   the quiet-zone frame for the given side, and after the square fit its quiet zone reads
-//!   bright and its border dark (see [`LidarConfig`]): ground, walls and uniformly bright
-//!   objects (road signs) are not markers.
+//! - *Rejection* (issue 15: real scans hold road signs, tape on equipment and hole boards):
+//!   a cluster is a marker only when
+//!   - its bright returns are planar and their outline is a square (not a strip) whose side is
+//!     the quiet-zone frame's for the given `side_m`, within twice the sampling step (the
+//!     outline of returns sampled every s falls short by less than 2 s) and the range noise
+//!     (`plane_tolerance_m`);
+//!   - the scan can show the layout: along the rows the returns are at most a cell apart and
+//!     the rows at most two cells (otherwise nothing tells a marker from a bright patch);
+//!   - after the square fit its quiet zone reads bright and its border dark
+//!     ([`LidarConfig`]), each side of the frame and its corners bright (a disc has no
+//!     surface at the corners of its square);
+//!   - its data cells hold cork: cells with returns on the plane that read dark, as many as
+//!     the code's black cells (with an id), or at least half the fewest black and white cells
+//!     of any code of the dictionary (without); a hole, through which the beam goes on,
+//!     gives no return on the plane;
+//!   - the returns on it lie on the plane (median distance at most `plane_tolerance_m`).
+//!
+//!   Each detection reports these as [`LidarEvidence`] and a `confidence` (id-less ones at
+//!   most half), which `fuse` uses as the LiDAR's weight. Ground, walls, uniformly bright
+//!   objects (road signs), tape strips and squares of another size are not markers.
+//!
+//! **No returns**: a point at NaN or at (0, 0, 0) is no return (both conventions appear in
+//! real files), organised or not ([`crate::formats::cloud::CloudPoint::is_return`]).
 //!
 //! Every random process takes [`LidarConfig::seed`]; the same cloud gives the same answer.
 
@@ -156,6 +181,29 @@ pub struct LidarDetection {
     /// Share (0..1) of the returns on the known part of the layout that read as expected
     /// (bright quiet zone, dark border; the data cells once decoded).
     pub agreement: f64,
+    /// How much the detection is to be trusted (0..1): `agreement` × the share of the grid's
+    /// cells (quiet zone included) that hold a return × 1 with an id, 0.5 without (the code,
+    /// which nothing else carries, is half of the evidence). `fuse` weighs the LiDAR by it.
+    pub confidence: f64,
+    /// What makes it a marker.
+    pub evidence: LidarEvidence,
+}
+
+/// The evidence that a detection is an ArTuga and not some other retroreflector: every
+/// reported detection passed the tests these numbers stand for (module docs, *Rejection*).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarEvidence {
+    /// The marker side (the black border's outer edge) measured from the bright outline (m);
+    /// within the sampling step and range noise of [`LidarConfig::side_m`].
+    pub side_m: f64,
+    /// Median distance of the returns on the marker from its plane (m); at most
+    /// [`LidarConfig::plane_tolerance_m`].
+    pub planarity_m: f64,
+    /// Data cells that read dark with returns on the plane (cork; with an id: the code's black
+    /// cells that read dark).
+    pub dark_cells: usize,
+    /// Returns on the marker's square (its plane, inside the quiet zone's outer edge).
+    pub returns: usize,
 }
 
 /// The detector for one dictionary and configuration; build once, run on many clouds.
@@ -164,6 +212,8 @@ pub struct LidarDetector {
     dictionary: Dictionary,
     lookup: Lookup,
     config: LidarConfig,
+    /// The fewest black and the fewest white data cells of any code of the dictionary.
+    cell_extremes: (usize, usize),
 }
 
 impl LidarDetector {
@@ -216,10 +266,26 @@ impl LidarDetector {
                 "0..=1",
             );
         }
+        let n = dictionary.bits() * dictionary.bits();
+        let (mut black, mut white) = (n, n);
+        for code in dictionary.codes() {
+            let ones = (0..n)
+                .filter(|&k| {
+                    code.cell(
+                        dictionary.bits(),
+                        k / dictionary.bits(),
+                        k % dictionary.bits(),
+                    )
+                })
+                .count();
+            black = black.min(n - ones);
+            white = white.min(ones);
+        }
         Ok(LidarDetector {
             dictionary: dictionary.clone(),
             lookup: dictionary.lookup(),
             config,
+            cell_extremes: (black, white),
         })
     }
 

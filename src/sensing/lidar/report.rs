@@ -25,6 +25,16 @@ pub struct LidarDetectionReport {
     pub agreement: f64,
     /// The paper's centre: the mid-point of the filtered points' extremes.
     pub centre_extremes: [f64; 3],
+    /// How much to trust it (0..1; id-less detections at most half): `fuse`'s LiDAR weight.
+    pub confidence: f64,
+    /// The marker side measured from the bright outline (m).
+    pub side_m: f64,
+    /// Median distance of the returns on the marker from its plane (m).
+    pub planarity_m: f64,
+    /// Data cells read dark with returns on the plane (the cork).
+    pub dark_cells: usize,
+    /// Returns on the marker's square.
+    pub returns: usize,
 }
 
 impl From<&LidarDetection> for LidarDetectionReport {
@@ -43,6 +53,11 @@ impl From<&LidarDetection> for LidarDetectionReport {
                 d.centre_extremes.y,
                 d.centre_extremes.z,
             ],
+            confidence: d.confidence,
+            side_m: d.evidence.side_m,
+            planarity_m: d.evidence.planarity_m,
+            dark_cells: d.evidence.dark_cells,
+            returns: d.evidence.returns,
         }
     }
 }

@@ -57,6 +57,11 @@ impl Layout {
         self.cell * self.total as f64
     }
 
+    /// The marker's side (the black border's outer edge) over the bright outline's.
+    pub fn side_from_outer(&self) -> f64 {
+        (self.bits + 2 * self.border) as f64 / self.total as f64
+    }
+
     fn kind(&self, row: i64, col: i64) -> Kind {
         let t = self.total as i64;
         if row < 0 || col < 0 || row >= t || col >= t {
@@ -646,6 +651,18 @@ pub(super) fn read_cells(
     sq: &Square,
     threshold: f32,
 ) -> Option<Vec<bool>> {
+    vote_cells(points, layout, sq, threshold)
+        .into_iter()
+        .collect()
+}
+
+/// [`read_cells`] per cell: `None` for a data cell with no return.
+pub(super) fn vote_cells(
+    points: &[Planar],
+    layout: &Layout,
+    sq: &Square,
+    threshold: f32,
+) -> Vec<Option<bool>> {
     let n = layout.bits;
     let first = (layout.quiet + layout.border) as f64;
     // Per cell: weighted bright votes, total weight, weighted intensity.
@@ -677,6 +694,77 @@ pub(super) fn read_cells(
             }
         })
         .collect()
+}
+
+/// (returns, bright returns) on a part of the layout.
+pub(super) type Tally = (usize, usize);
+
+/// How the quiet-zone frame reads side by side and at its corners: (returns, bright returns)
+/// per side (left, right, top, bottom in marker coordinates; a corner cell counts for both its
+/// sides; cell margins of [`CELL_MARGIN`] excluded) and per corner cell (whole cells). A disc's or a
+/// strip's outline can have the marker's size, but not a bright frame all round with bright
+/// corners.
+pub(super) fn quiet_frame(
+    points: &[Planar],
+    layout: &Layout,
+    sq: &Square,
+) -> ([Tally; 4], [Tally; 4]) {
+    let mut sides = [(0usize, 0usize); 4];
+    let mut corners = [(0usize, 0usize); 4];
+    let to_marker = sq.to_marker();
+    let t = layout.total as i64;
+    let q = layout.quiet as i64;
+    for p in points {
+        let (mx, my) = to_marker(p.x, p.y);
+        let (y, x) = layout.grid(mx, my);
+        let (fy, fx) = (y - y.floor(), x - x.floor());
+        let clear = |f: f64| (CELL_MARGIN..=1.0 - CELL_MARGIN).contains(&f);
+        let (row, col) = (y.floor() as i64, x.floor() as i64);
+        if layout.kind(row, col) != Kind::Quiet {
+            continue;
+        }
+        let on = [col < q, col >= t - q, row < q, row >= t - q];
+        if clear(fx) && clear(fy) {
+            for (k, &o) in on.iter().enumerate() {
+                if o {
+                    sides[k].0 += 1;
+                    sides[k].1 += usize::from(p.bright);
+                }
+            }
+        }
+        let corner = match (on[0], on[1], on[2], on[3]) {
+            (true, _, true, _) => Some(0),
+            (_, true, true, _) => Some(1),
+            (_, true, _, true) => Some(2),
+            (true, _, _, true) => Some(3),
+            _ => None,
+        };
+        if let Some(k) = corner {
+            corners[k].0 += 1;
+            corners[k].1 += usize::from(p.bright);
+        }
+    }
+    (sides, corners)
+}
+
+/// Cells of the whole grid (quiet zone included) holding at least one return, and the
+/// grid's cell count.
+pub(super) fn cells_with_returns(
+    points: &[Planar],
+    layout: &Layout,
+    sq: &Square,
+) -> (usize, usize) {
+    let t = layout.total;
+    let mut seen = vec![false; t * t];
+    let to_marker = sq.to_marker();
+    for p in points {
+        let (mx, my) = to_marker(p.x, p.y);
+        let (y, x) = layout.grid(mx, my);
+        if (0.0..t as f64).contains(&x) && (0.0..t as f64).contains(&y) {
+            seen[y as usize * t + x as usize] = true;
+        }
+    }
+    (seen.iter().filter(|&&s| s).count(), t * t)
 }
 
 /// The decoded id: (id, hamming, square in the printed orientation).

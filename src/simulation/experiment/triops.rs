@@ -561,6 +561,8 @@ pub fn cage_result(observations: &[Observation]) -> CageResult {
                 let estimates = std::array::from_fn(|k| SensorEstimate {
                     position: o.readings[k].map(|r| r.position_rig),
                     ref_from_sensor: Isometry3::identity(),
+                    // The paper's fusion (λ_i = 1 for every sensor that detected).
+                    confidence: 1.0,
                 });
                 fuse(&estimates, &weights)
                     .ok()
