@@ -523,9 +523,24 @@ fn verify(
     if step_min > layout.cell || step_max > 2.0 * layout.cell {
         return None;
     }
+    // The side: each extreme of the bright outline lies within one sampling step g of the
+    // frame's straight edge, where g along an axis is the larger of the largest gap between
+    // the returns' projections on it (rows crossing the edge) and the step along a row
+    // (`step_min`: a row running nearly along the edge stops short of it by up to that much);
+    // so the outline falls short of the frame's side by less than 2 g, and range noise
+    // (along the ray, taken back to the plane) does not shrink it. The halo around a
+    // retroreflector and the range noise on an oblique view widen it by up to the plane
+    // tolerance. On the clutter sweep (tests/lidar_clutter.rs) the ArTuga's outlines fall
+    // 0–15 mm short of its 293 mm; a tape frame 27 % smaller, 80 mm.
+    let (s, c) = init.theta.sin_cos();
+    let mut along: Vec<f64> = on_square.iter().map(|&(x, y)| c * x + s * y).collect();
+    let gap_w = largest_gap(&mut along);
+    let mut along: Vec<f64> = on_square.iter().map(|&(x, y)| -s * x + c * y).collect();
+    let gap_h = largest_gap(&mut along);
     let noise = config.plane_tolerance_m;
-    let fits = |side: f64| (outer - 2.0 * step_max - noise..=outer + noise).contains(&side);
-    if !(fits(w) && fits(h)) {
+    let fits =
+        |side: f64, gap: f64| (outer - 2.0 * gap.max(step_min)..=outer + noise).contains(&side);
+    if !(fits(w, gap_w) && fits(h, gap_h)) {
         return None;
     }
 
