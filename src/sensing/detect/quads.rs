@@ -71,15 +71,10 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
 /// row above that overlaps it or touches it diagonally, so the work is proportional to the
 /// number of runs, not of pixels.
 pub fn components(binary: &Binary, min_pixels: usize) -> Vec<(usize, usize)> {
-    let (runs, roots) = label_runs(binary);
-    let mut count = vec![0usize; runs.len()];
-    for (run, &root) in runs.iter().zip(&roots) {
-        count[root as usize] += (run.2 - run.1) as usize;
-    }
-    // A root is its component's smallest run index, i.e. its first run in raster order.
-    (0..runs.len())
-        .filter(|&i| roots[i] as usize == i && count[i] >= min_pixels)
-        .map(|i| (runs[i].1 as usize, runs[i].0 as usize))
+    labelled_components(binary, min_pixels)
+        .list
+        .iter()
+        .map(|c| c.start)
         .collect()
 }
 
