@@ -52,8 +52,8 @@ pub struct RenderArgs {
     /// down, a cloud file).
     #[arg(long, default_value = "visual")]
     pub modality: String,
-    /// Distance of the design's origin along the optical axis (metres); lidar: the sensor's
-    /// height above the marker's face.
+    /// Distance of the design's origin along the optical axis (metres; lidar: along the
+    /// sensor's forward axis, which looks down: its height above the marker's face).
     #[arg(long)]
     pub distance: f64,
     /// LiDAR: measurements per rotation (512, 1024, 2048).
@@ -72,12 +72,12 @@ pub struct RenderArgs {
     /// LiDAR: ascii or binary (PCD and PLY; CSV is text).
     #[arg(long, default_value = "binary")]
     pub encoding: String,
-    /// Offset of the design's origin along the camera's x (metres, right); lidar: along the
-    /// ground frame's x (the sensor's forward axis).
+    /// Offset of the design's origin along the camera's x (metres, right; lidar: the camera's
+    /// x of a camera mounted with the sensor, its right, the sensor's −y).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub x: f64,
-    /// Offset of the design's origin along the camera's y (metres, down); lidar: along the
-    /// ground frame's y (the sensor's left).
+    /// Offset of the design's origin along the camera's y (metres, down; lidar: the mounted
+    /// camera's y, the sensor's −z).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub y: f64,
     /// Turn about the design's y axis (up as printed; degrees).
@@ -208,7 +208,7 @@ fn render_lidar(
     use artuga::simulation::render::lidar::{
         LidarModel, LidarScene, LidarTarget, looking_down, simulate,
     };
-    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    use nalgebra::{Translation3, UnitQuaternion};
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
             "distance",
@@ -252,11 +252,21 @@ fn render_lidar(
         let h = m.extent_mm() / 2000.0;
         (Box::new(m), [h, h], 0.001)
     };
-    let world_from_target = Isometry3::from_parts(
-        Translation3::new(args.x, args.y, depth_m),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), (args.yaw + args.roll).to_radians())
-            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), args.tilt.to_radians()),
+    // One convention for every render (`pose_of`): the design's pose in the frame of a camera
+    // mounted with the sensor, looking where it looks (camera z = the sensor's forward x,
+    // camera x = its −y, camera y = its −z), so the same flags put the design at the same place
+    // before a camera and before the LiDAR of one rig. The sensor hangs above the ground origin
+    // at the design's face height plus --distance.
+    let world_from_sensor = looking_down(0.0, 0.0, depth_m + args.distance);
+    let sensor_from_camera = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
+            0.0, 0.0, 1.0, //
+            -1.0, 0.0, 0.0, //
+            0.0, -1.0, 0.0,
+        )),
     );
+    let world_from_target = world_from_sensor * sensor_from_camera * pose_of(args)?.0;
     let scene = LidarScene {
         targets: vec![LidarTarget {
             target: target.as_ref(),
@@ -269,7 +279,7 @@ fn render_lidar(
         occluders: vec![],
         ground_albedo: Some(args.ground_albedo),
     };
-    let pose = looking_down(0.0, 0.0, depth_m + args.distance);
+    let pose = world_from_sensor;
     let frame = simulate(&model, &scene, &pose, args.seed).map_err(Failure::render("scene"))?;
     let mut truth = frame.truth.to_json();
     truth["sensor"] = serde_json::json!({
