@@ -474,11 +474,12 @@ fn assert_ids(results: &[(String, Vec<usize>, Vec<usize>)]) {
 /// Kalibr AprilGrids (EuRoC, TUM-VI 16-bit fisheye frames, an iPhone photo of a monitor): the
 /// black corner squares touch every tag's border. OpenCV 5.1 reads 66 + 1 + 0 + 0 of the 174
 /// tags and AprilTag 3 none; the source's own detector asserts all of them (66 / 36 / 36 / 36),
-/// and so does this test: every tag, once, with Kalibr's two-cell border, and no other id.
+/// and so does this test: every tag, once, and no other id, with the default border (the
+/// decoder also reads a border one cell wider than asked: Kalibr's two cells).
 #[test]
 fn every_tag_of_the_real_aprilgrids_is_found() {
     let Some(root) = realdata() else { return };
-    assert_ids(&id_sets(&root.join("aprilgrid_rs"), "truth.json", 2));
+    assert_ids(&id_sets(&root.join("aprilgrid_rs"), "truth.json", 1));
 }
 
 /// Webcam photos of 4x4_1000 markers on a desk, some on grid paper (a false-positive trap:

@@ -108,6 +108,8 @@ pub struct Decoded {
     /// The weakest data cell's distance from the threshold, as a fraction of the contrast
     /// (light − dark); about 0.5 for a sharp, clean marker.
     pub margin: f64,
+    /// The marker's border width in cells as read (the asked one, or one more).
+    pub border_cells: usize,
     /// Data cells read too close to the threshold to count, treated as erasures.
     pub erasures: u32,
 }
@@ -156,9 +158,46 @@ pub fn decode(
     settings: &DecodeSettings,
     noise_sigma: f64,
 ) -> Option<Decoded> {
+    // A marker's black border may be wider than asked (Kalibr prints its AprilGrid tags with
+    // two cells): read with the asked border, then with one cell more, where every border cell
+    // must then read dark (a marker of the asked border read that way would need a whole ring
+    // of its data cells dark, and a weak dictionary's codes can otherwise meet another code).
+    let b = settings.border_cells;
+    read_cells(
+        image,
+        corners,
+        dictionary,
+        lookup,
+        settings,
+        noise_sigma,
+        (b, settings.max_border_error_rate),
+    )
+    .or_else(|| {
+        read_cells(
+            image,
+            corners,
+            dictionary,
+            lookup,
+            settings,
+            noise_sigma,
+            (b + 1, 0.0),
+        )
+    })
+}
+
+/// [`decode`] with a border of exactly `b` cells, of which at most `max_border_error_rate`
+/// may read light.
+fn read_cells(
+    image: &Gray8,
+    corners: &[Point2<f64>; 4],
+    dictionary: &Dictionary,
+    lookup: &Lookup,
+    settings: &DecodeSettings,
+    noise_sigma: f64,
+    (b, max_border_error_rate): (usize, f64),
+) -> Option<Decoded> {
     let h = square_to_quad(corners)?;
     let bits = dictionary.bits();
-    let b = settings.border_cells;
     let n = bits + 2 * b;
     let cell = 1.0 / n as f64;
     let mut values = vec![0.0; n * n];
@@ -218,7 +257,7 @@ pub fn decode(
         return None;
     }
     let border_errors = border.iter().filter(|&&v| v > threshold).count();
-    if border_errors as f64 > settings.max_border_error_rate * border.len() as f64 {
+    if border_errors as f64 > max_border_error_rate * border.len() as f64 {
         return None;
     }
     let contrast = light - dark;
@@ -259,6 +298,7 @@ pub fn decode(
         confidence: (2.0 * weakest).clamp(0.0, 1.0),
         levels: (dark, light),
         margin: weakest,
+        border_cells: b,
         erasures,
     })
 }

@@ -234,7 +234,6 @@ pub fn detect_traced(
             t.candidates += candidates.len();
         }
         lap("quads", &mut trace);
-        let cells = dictionary.bits() + 2 * config.decode.border_cells;
         let read_at = |corners: &[nalgebra::Point2<f64>; 4]| {
             decode::decode(view, corners, dictionary, &lookup, &config.decode, sigma)
         };
@@ -275,6 +274,7 @@ pub fn detect_traced(
         lap("split", &mut trace);
         for d in decoded {
             let (refined, d) = if config.refine {
+                let cells = dictionary.bits() + 2 * d.border_cells;
                 let refined = refine::refine(view, &d.corners, d.levels, cells);
                 // A marker whose sides show no edge to fit is not certain enough to report:
                 // its corners would be the candidate's, pixels off.
