@@ -40,13 +40,22 @@ impl Gray8 {
     #[inline]
     pub fn sample(&self, x: f64, y: f64) -> f64 {
         let (w, h) = (self.width as i64, self.height as i64);
-        let fx = x.floor();
-        let fy = y.floor();
-        let (ax, ay) = (x - fx, y - fy);
-        let x0 = (fx as i64).clamp(0, w - 1) as usize;
-        let y0 = (fy as i64).clamp(0, h - 1) as usize;
-        let x1 = (fx as i64 + 1).clamp(0, w - 1) as usize;
-        let y1 = (fy as i64 + 1).clamp(0, h - 1) as usize;
+        // floor by truncation and a correction below zero: `f64::floor` is a libm call on the
+        // baseline x86-64 target, and this is the detector's innermost sampling.
+        let floor = |v: f64| {
+            let t = v as i64;
+            if (t as f64) > v {
+                t.saturating_sub(1)
+            } else {
+                t
+            }
+        };
+        let (fx, fy) = (floor(x), floor(y));
+        let (ax, ay) = (x - fx as f64, y - fy as f64);
+        let x0 = fx.clamp(0, w - 1) as usize;
+        let y0 = fy.clamp(0, h - 1) as usize;
+        let x1 = (fx + 1).clamp(0, w - 1) as usize;
+        let y1 = (fy + 1).clamp(0, h - 1) as usize;
         let w = self.width as usize;
         let p = |xx: usize, yy: usize| f64::from(self.data[yy * w + xx]);
         let top = p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax;

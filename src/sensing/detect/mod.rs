@@ -115,42 +115,59 @@ pub fn noise_sigma(image: &Gray8) -> f64 {
     if w < 3 || h < 3 {
         return 0.0;
     }
-    let p = |x: usize, y: usize| i32::from(image.data[y * w + x]);
     let mut sum = 0u64;
     let mut count = 0u64;
     for y in (1..h - 1).step_by(8) {
-        for x in (1..w - 1).step_by(2) {
-            let v = p(x - 1, y - 1) - 2 * p(x, y - 1) + p(x + 1, y - 1) - 2 * p(x - 1, y)
-                + 4 * p(x, y)
-                - 2 * p(x + 1, y)
-                + p(x - 1, y + 1)
-                - 2 * p(x, y + 1)
-                + p(x + 1, y + 1);
-            sum += v.unsigned_abs() as u64;
-            count += 1;
+        let rows = &image.data[(y - 1) * w..(y + 2) * w];
+        let (up, rest) = rows.split_at(w);
+        let (mid, down) = rest.split_at(w);
+        // The Laplacian difference at every 2nd pixel (x = 1, 3, …): computed at every pixel
+        // of the row with the odd ones weighted 0, a loop without gathers that vectorises.
+        let n = w - 2;
+        let (a0, a1, a2) = (&up[..n], &up[1..n + 1], &up[2..n + 2]);
+        let (b0, b1, b2) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
+        let (c0, c1, c2) = (&down[..n], &down[1..n + 1], &down[2..n + 2]);
+        // |v| ≤ 16 · 255 fits i16, so eight lanes at a time.
+        let mut row_sum = 0u32;
+        for k in 0..n {
+            let p = |r: &[u8]| i16::from(r[k]);
+            let v = p(a0) - 2 * p(a1) + p(a2) - 2 * p(b0) + 4 * p(b1) - 2 * p(b2) + p(c0)
+                - 2 * p(c1)
+                + p(c2);
+            row_sum += u32::from(v.unsigned_abs() * u16::from(k % 2 == 0));
         }
+        sum += u64::from(row_sum);
+        count += (w - 2).div_ceil(2) as u64;
     }
     (std::f64::consts::FRAC_PI_2).sqrt() * sum as f64 / (6.0 * count.max(1) as f64)
 }
 
 /// A 3 × 3 box blur (edges replicated), used only to steady the threshold.
-pub(crate) fn box3(image: &Gray8) -> Gray8 {
+pub fn box3(image: &Gray8) -> Gray8 {
     let (w, h) = (image.width as usize, image.height as usize);
+    if w < 2 || h < 1 {
+        return image.clone();
+    }
+    // Row sums of three (edges replicated), then column sums of three row sums: whole-row
+    // loops without per-pixel index arithmetic, so they vectorise.
     let mut horizontal = vec![0u16; w * h];
-    for y in 0..h {
-        let row = &image.data[y * w..(y + 1) * w];
-        for x in 0..w {
-            let l = row[x.saturating_sub(1)] as u16;
-            let r = row[(x + 1).min(w - 1)] as u16;
-            horizontal[y * w + x] = l + row[x] as u16 + r;
+    for (row, out) in image
+        .data
+        .chunks_exact(w)
+        .zip(horizontal.chunks_exact_mut(w))
+    {
+        out[0] = 2 * u16::from(row[0]) + u16::from(row[1]);
+        out[w - 1] = 2 * u16::from(row[w - 1]) + u16::from(row[w - 2]);
+        for (o, t) in out[1..w - 1].iter_mut().zip(row.windows(3)) {
+            *o = u16::from(t[0]) + u16::from(t[1]) + u16::from(t[2]);
         }
     }
     let mut data = vec![0u8; w * h];
-    for y in 0..h {
+    for (y, out) in data.chunks_exact_mut(w).enumerate() {
         let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        for x in 0..w {
-            let s = horizontal[up * w + x] + horizontal[y * w + x] + horizontal[down * w + x];
-            data[y * w + x] = ((s + 4) / 9) as u8;
+        let row = |r: usize| &horizontal[r * w..(r + 1) * w];
+        for (((o, &a), &b), &c) in out.iter_mut().zip(row(up)).zip(row(y)).zip(row(down)) {
+            *o = ((a + b + c + 4) / 9) as u8;
         }
     }
     Gray8 {
@@ -223,7 +240,11 @@ pub fn detect_traced(
             let [x0, y0, x1, y1] = component.bounds;
             let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
             if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
-                && let Some(boundary) = quads::trace(&binary, component.start, max_len)
+                && let Some(boundary) = quads::trace(
+                    &binary,
+                    component.start,
+                    quads::boundary_limit(component.bounds, max_len),
+                )
                 && let Some(q) =
                     quads::fit_quad(&boundary, &config.quads, (binary.width, binary.height))
             {

@@ -226,13 +226,14 @@ impl<'a> Pinches<'a> {
             if [x0, y0, x1, y1] == [a0 + e, b0 + e, a1.saturating_sub(e), b1.saturating_sub(e)] {
                 continue;
             }
+            let piece_bounds = piece.bounds;
             let piece = pieces.runs(piece);
             let (local, (ox, oy)) = rasterised(piece);
             let start = (
                 (piece[0].1 as i64 - ox) as usize,
                 (piece[0].0 as i64 - oy) as usize,
             );
-            let Some(boundary) = trace(&local, start, max_len) else {
+            let Some(boundary) = trace(&local, start, boundary_limit(piece_bounds, max_len)) else {
                 continue;
             };
             let Some(q) = fit_quad(&boundary, &relaxed, (local.width, local.height)) else {
@@ -255,6 +256,10 @@ impl<'a> Pinches<'a> {
 }
 
 /// The erosion of a set of runs (raster order) by a 3 × 3 square, in raster order.
+///
+/// A pixel survives when its row and the rows above and below are dark from x − 1 to x + 1:
+/// each run shrunk by one pixel at both ends, and the three rows' shrunk runs intersected (two
+/// sorted merges per row, into buffers reused from row to row).
 fn eroded(runs: &[Run]) -> Vec<Run> {
     // Rows as ranges of `runs`.
     let mut rows: Vec<(u32, std::ops::Range<usize>)> = Vec::new();
@@ -269,54 +274,47 @@ fn eroded(runs: &[Run]) -> Vec<Run> {
     }
     let shrunk = |r: &Run| (r.1 + 1, r.2.saturating_sub(1));
     let mut out = Vec::new();
+    let mut first: Vec<(u32, u32)> = Vec::new();
+    let mut both: Vec<(u32, u32)> = Vec::new();
     for w in rows.windows(3) {
         let [(y0, a), (y1, b), (y2, c)] = [&w[0], &w[1], &w[2]];
         if *y1 != y0 + 1 || *y2 != y1 + 1 {
             continue;
         }
-        // Intersect the three rows' shrunk runs (each sorted by x).
-        let mut first: Vec<(u32, u32)> = Vec::new();
-        intersect_runs(&runs[a.clone()], &runs[b.clone()], shrunk, &mut first);
-        let mut k = 0;
-        let third: Vec<(u32, u32)> = runs[c.clone()].iter().map(shrunk).collect();
-        for (x0, x1) in first {
-            while k < third.len() && third[k].1 <= x0 {
-                k += 1;
-            }
-            let mut j = k;
-            while j < third.len() && third[j].0 < x1 {
-                let (lo, hi) = (x0.max(third[j].0), x1.min(third[j].1));
-                if lo < hi {
-                    out.push((*y1, lo, hi));
-                }
-                j += 1;
-            }
-        }
+        first.clear();
+        intersect_runs(
+            runs[a.clone()].iter().map(shrunk),
+            runs[b.clone()].iter().map(shrunk),
+            &mut first,
+        );
+        both.clear();
+        intersect_runs(
+            first.iter().copied(),
+            runs[c.clone()].iter().map(shrunk),
+            &mut both,
+        );
+        out.extend(both.iter().map(|&(lo, hi)| (*y1, lo, hi)));
     }
     out
 }
 
-/// The intersections of two rows' runs, each shrunk by `shrunk`, sorted by x.
+/// The non-empty intersections of two sorted lists of half-open x ranges, sorted by x, appended
+/// to `out`.
 fn intersect_runs(
-    a: &[Run],
-    b: &[Run],
-    shrunk: impl Fn(&Run) -> (u32, u32),
+    a: impl Iterator<Item = (u32, u32)>,
+    b: impl Iterator<Item = (u32, u32)>,
     out: &mut Vec<(u32, u32)>,
 ) {
-    let (a, b): (Vec<_>, Vec<_>) = (
-        a.iter().map(&shrunk).collect(),
-        b.iter().map(&shrunk).collect(),
-    );
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        let (lo, hi) = (a[i].0.max(b[j].0), a[i].1.min(b[j].1));
+    let (mut a, mut b) = (a.peekable(), b.peekable());
+    while let (Some(&p), Some(&q)) = (a.peek(), b.peek()) {
+        let (lo, hi) = (p.0.max(q.0), p.1.min(q.1));
         if lo < hi {
             out.push((lo, hi));
         }
-        if a[i].1 < b[j].1 {
-            i += 1;
+        if p.1 < q.1 {
+            a.next();
         } else {
-            j += 1;
+            b.next();
         }
     }
 }
@@ -480,12 +478,30 @@ const DIRS: [(i64, i64); 8] = [
     (1, -1),
 ];
 
+/// The longest boundary worth tracing for a component with bounding box `bounds` (smallest x
+/// and y, largest x and y), at most `max_len`.
+///
+/// The 8-connected outer boundary of a convex shape has at most about 2(w + h) pixels for a
+/// w × h bounding box (an axis-aligned square has exactly that); on the quads the fit accepts
+/// the ratio is at most 1.23 on the rendered bench scenes and 1.42 on the real photos in
+/// `../shared/realdata` (measured: noise and lens distortion make the outline ragged). Allowing
+/// 1.75× plus 8 px stops the tracing of ragged clutter (glare gradients, noise) early, which
+/// makes up most of the boundary pixels traced on a cluttered frame, without refusing a quad.
+pub fn boundary_limit(bounds: [u32; 4], max_len: usize) -> usize {
+    let [x0, y0, x1, y1] = bounds;
+    let box_perimeter = 2 * ((x1 - x0 + 1) + (y1 - y0 + 1)) as usize;
+    (box_perimeter * 7 / 4 + 8).min(max_len)
+}
+
 /// Traces the outer boundary of the component containing `start` (its first raster pixel),
 /// clockwise on screen; stops after `max_len` pixels (then returns `None`).
 pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<Vec<(i64, i64)>> {
-    let (w, h) = (binary.width as i64, binary.height as i64);
+    let (w, h) = (binary.width, binary.height);
+    // One unsigned comparison per coordinate covers both image edges.
     let dark = |x: i64, y: i64| {
-        x >= 0 && y >= 0 && x < w && y < h && binary.data[(y * w + x) as usize] == 1
+        (x as u64) < w as u64
+            && (y as u64) < h as u64
+            && binary.data[y as usize * w + x as usize] == 1
     };
     let s = (start.0 as i64, start.1 as i64);
     let mut boundary = vec![s];
@@ -496,7 +512,7 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
     loop {
         let mut found = None;
         for k in 0..8 {
-            let d = (dir + k) % 8;
+            let d = (dir + k) & 7;
             let (dx, dy) = DIRS[d];
             let n = (current.0 + dx, current.1 + dy);
             if dark(n.0, n.1) {
@@ -520,7 +536,7 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
         }
         current = next;
         // The next search starts at the neighbour clockwise after the pixel we came from.
-        dir = (d + 5) % 8;
+        dir = (d + 5) & 7;
     }
 }
 

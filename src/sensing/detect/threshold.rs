@@ -45,28 +45,28 @@ pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
         max: dmax,
         ..
     } = tile_extrema(image, tile);
-    // Expand each tile row's thresholds to one value per column (−1 where the contrast is too
-    // low, so that no pixel passes), then compare whole rows: a loop the compiler vectorises.
-    let mut data = vec![0u8; w * h];
-    let mut limits = vec![-1i16; w];
-    for y in 0..h {
-        let ty = y / tile;
+    // Expand each tile row's thresholds to one value per column, with a mask that is 0 where
+    // the contrast is too low (so that no pixel passes), then compare whole rows in u8: a loop
+    // the compiler vectorises 16 pixels at a time.
+    // Written row by row, never zeroed first.
+    let mut data = Vec::with_capacity(w * h);
+    let mut limits = vec![0u8; w];
+    let mut masks = vec![0u8; w];
+    for (y, row) in image.data.chunks_exact(w).enumerate() {
         if y % tile == 0 {
-            for (x, limit) in limits.iter_mut().enumerate() {
-                let i = ty * tw + x / tile;
-                let (lo, hi) = (dmin[i], dmax[i]);
-                *limit = if hi - lo < min_contrast {
-                    -1
-                } else {
-                    ((u16::from(lo) + u16::from(hi)) / 2) as i16
-                };
-            }
+            let ty = y / tile;
+            let (lows, highs) = (&dmin[ty * tw..(ty + 1) * tw], &dmax[ty * tw..(ty + 1) * tw]);
+            let limit = |(&lo, &hi): (&u8, &u8)| ((u16::from(lo) + u16::from(hi)) / 2) as u8;
+            let mask = |(&lo, &hi): (&u8, &u8)| u8::from(hi - lo >= min_contrast);
+            expand(&mut limits, tile, lows.iter().zip(highs).map(limit));
+            expand(&mut masks, tile, lows.iter().zip(highs).map(mask));
         }
-        let row = &image.data[y * w..(y + 1) * w];
-        let out = &mut data[y * w..(y + 1) * w];
-        for ((v, b), &limit) in row.iter().zip(out.iter_mut()).zip(&limits) {
-            *b = u8::from(i16::from(*v) <= limit);
-        }
+        data.extend(
+            row.iter()
+                .zip(&limits)
+                .zip(&masks)
+                .map(|((&v, &limit), &mask)| u8::from(v <= limit) & mask),
+        );
     }
     Binary {
         width: w,
@@ -87,10 +87,13 @@ pub fn tile_extrema(image: &Gray8, tile: usize) -> TileExtrema {
     let mut col_min = vec![255u8; w];
     let mut col_max = vec![0u8; w];
     for ty in 0..th {
-        col_min.fill(255);
-        col_max.fill(0);
-        for y in ty * tile..((ty + 1) * tile).min(h) {
-            let row = &image.data[y * w..(y + 1) * w];
+        let rows = &image.data[ty * tile * w..((ty + 1) * tile).min(h) * w];
+        let mut rows = rows.chunks_exact(w);
+        if let Some(first) = rows.next() {
+            col_min.copy_from_slice(first);
+            col_max.copy_from_slice(first);
+        }
+        for row in rows {
             for ((lo, hi), &v) in col_min.iter_mut().zip(col_max.iter_mut()).zip(row) {
                 *lo = (*lo).min(v);
                 *hi = (*hi).max(v);
@@ -100,40 +103,34 @@ pub fn tile_extrema(image: &Gray8, tile: usize) -> TileExtrema {
             &mut tmin[ty * tw..(ty + 1) * tw],
             &mut tmax[ty * tw..(ty + 1) * tw],
         );
-        for (tx, (lo, hi)) in col_min.chunks(tile).zip(col_max.chunks(tile)).enumerate() {
-            mins[tx] = lo.iter().copied().fold(255u8, u8::min);
-            maxs[tx] = hi.iter().copied().fold(0u8, u8::max);
-        }
+        reduce_tiles(&col_min, tile, mins, u8::min);
+        reduce_tiles(&col_max, tile, maxs, u8::max);
     }
     // Dilate over the 3 × 3 tile neighbourhood so that edges on tile borders see both sides:
     // separably, along rows then along columns.
     let dilate = |values: &[u8], combine: fn(u8, u8) -> u8| -> Vec<u8> {
         let mut across = values.to_vec();
-        for ty in 0..th {
-            let row = &values[ty * tw..(ty + 1) * tw];
-            let out = &mut across[ty * tw..(ty + 1) * tw];
-            for tx in 0..tw {
-                let mut v = row[tx];
-                if tx > 0 {
-                    v = combine(v, row[tx - 1]);
-                }
-                if tx + 1 < tw {
-                    v = combine(v, row[tx + 1]);
-                }
-                out[tx] = v;
+        for (row, out) in values.chunks_exact(tw).zip(across.chunks_exact_mut(tw)) {
+            if tw >= 2 {
+                out[0] = combine(row[0], row[1]);
+                out[tw - 1] = combine(row[tw - 1], row[tw - 2]);
+            }
+            for (o, t) in out[1..tw.max(2) - 1].iter_mut().zip(row.windows(3)) {
+                *o = combine(combine(t[0], t[1]), t[2]);
             }
         }
         let mut down = across.clone();
         for ty in 0..th {
-            for tx in 0..tw {
-                let mut v = across[ty * tw + tx];
-                if ty > 0 {
-                    v = combine(v, across[(ty - 1) * tw + tx]);
+            let out = &mut down[ty * tw..(ty + 1) * tw];
+            if ty > 0 {
+                for (o, &v) in out.iter_mut().zip(&across[(ty - 1) * tw..ty * tw]) {
+                    *o = combine(*o, v);
                 }
-                if ty + 1 < th {
-                    v = combine(v, across[(ty + 1) * tw + tx]);
+            }
+            if ty + 1 < th {
+                for (o, &v) in out.iter_mut().zip(&across[(ty + 1) * tw..(ty + 2) * tw]) {
+                    *o = combine(*o, v);
                 }
-                down[ty * tw + tx] = v;
             }
         }
         down
@@ -144,6 +141,49 @@ pub fn tile_extrema(image: &Gray8, tile: usize) -> TileExtrema {
         tiles_y: th,
         min: dilate(&tmin, u8::min),
         max: dilate(&tmax, u8::max),
+    }
+}
+
+/// Writes each of `values` into `tile` consecutive entries of `out` (the last run may be
+/// partial); the common tile of 4 as one 4-byte store per value.
+fn expand(out: &mut [u8], tile: usize, values: impl Iterator<Item = u8>) {
+    if tile == 4 {
+        let mut chunks = out.chunks_exact_mut(4);
+        let mut values = values;
+        for (chunk, v) in (&mut chunks).zip(&mut values) {
+            chunk.copy_from_slice(&[v; 4]);
+        }
+        if let Some(v) = values.next() {
+            for o in chunks.into_remainder() {
+                *o = v;
+            }
+        }
+    } else {
+        for (chunk, v) in out.chunks_mut(tile).zip(values) {
+            for o in chunk {
+                *o = v;
+            }
+        }
+    }
+}
+
+/// Combines each `tile` consecutive values of `columns` into one of `out` (the last tile may be
+/// partial); the common tile of 4 gets a fixed-width loop the compiler unrolls.
+fn reduce_tiles(columns: &[u8], tile: usize, out: &mut [u8], combine: fn(u8, u8) -> u8) {
+    if tile == 4 {
+        let mut chunks = columns.chunks_exact(4);
+        for (o, c) in out.iter_mut().zip(&mut chunks) {
+            *o = combine(combine(c[0], c[1]), combine(c[2], c[3]));
+        }
+        if let (Some(o), Some(&first)) =
+            (out.get_mut(columns.len() / 4), chunks.remainder().first())
+        {
+            *o = chunks.remainder().iter().copied().fold(first, combine);
+        }
+    } else {
+        for (o, c) in out.iter_mut().zip(columns.chunks(tile)) {
+            *o = c.iter().copied().fold(c[0], combine);
+        }
     }
 }
 
