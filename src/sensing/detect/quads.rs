@@ -504,7 +504,8 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
             && binary.data[y as usize * w + x as usize] == 1
     };
     let s = (start.0 as i64, start.1 as i64);
-    let mut boundary = vec![s];
+    let mut boundary = Vec::with_capacity(max_len.min(4096) + 1);
+    boundary.push(s);
     // The first raster pixel has only light neighbours to its west and north: start there.
     let mut dir = 4usize;
     let mut current = s;
@@ -557,36 +558,49 @@ pub fn fit_quad(
     let centroid = pts
         .iter()
         .fold(Point2::origin(), |acc, p| acc + p.coords / n as f64);
+    // The boundary point farthest from `from` (the last of equals, as `Iterator::max_by`).
     let far = |from: Point2<f64>| -> usize {
-        (0..n)
-            .max_by(|&a, &b| {
-                (pts[a] - from)
-                    .norm_squared()
-                    .total_cmp(&(pts[b] - from).norm_squared())
-            })
-            .unwrap_or(0)
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (i, p) in pts.iter().enumerate() {
+            let d = (p.x - from.x) * (p.x - from.x) + (p.y - from.y) * (p.y - from.y);
+            if d >= best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
     };
     // The farthest point from the chord `from`–`to` on the boundary walked from `from` to `to`
-    // (the chord's unit normal once, no division or square root per point).
+    // (exclusive): the largest |cross product| with the chord, divided by its length once; the
+    // walk is two plain ranges, without a wrap test per point.
     let farthest = |from: usize, to: usize| -> (f64, usize) {
         let (a, b) = (pts[from], pts[to]);
         let ab = b - a;
         let len = ab.norm();
+        let first = if from + 1 == n { 0 } else { from + 1 };
+        let (head, tail) = if first <= to {
+            (first..to, 0..0)
+        } else {
+            (first..n, 0..to)
+        };
         let mut best = (-1.0, from);
-        let mut i = if from + 1 == n { 0 } else { from + 1 };
-        while i != to {
-            let d = if len < 1e-12 {
-                (pts[i] - a).norm()
-            } else {
-                ((pts[i].x - a.x) * ab.y - (pts[i].y - a.y) * ab.x).abs() / len
-            };
-            if d > best.0 {
-                best = (d, i);
+        if len < 1e-12 {
+            for i in head.chain(tail) {
+                let d = (pts[i] - a).norm();
+                if d > best.0 {
+                    best = (d, i);
+                }
             }
-            i += 1;
-            if i == n {
-                i = 0;
+            return best;
+        }
+        for i in head.chain(tail) {
+            let p = pts[i];
+            let c = ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs();
+            if c > best.0 {
+                best = (c, i);
             }
+        }
+        if best.1 != from {
+            best.0 /= len;
         }
         best
     };
@@ -595,9 +609,17 @@ pub fn fit_quad(
     // corners are the farthest points on each side of it.
     let i0 = far(centroid);
     let i2 = far(pts[i0]);
-    let diagonal = [i0, farthest(i0, i2).1, i2, farthest(i2, i0).1];
+    let ((d1, i1), (d3, i3)) = (farthest(i0, i2), farthest(i2, i0));
+    let diagonal = [i0, i1, i2, i3];
     if let Some(quad) = quad_at(diagonal, &pts, limits, image_size) {
         return Some(quad);
+    }
+    // Adjacent corners i0, i2 leave one side of their chord straight: its boundary within the
+    // deviation a side is allowed. Where both sides bulge, i0–i2 is a diagonal, the corners
+    // above were the quad's, and what failed fails again.
+    let chord = (pts[i2] - pts[i0]).norm();
+    if d1.min(d3) > limits.max_side_deviation * chord + 1.5 {
+        return None;
     }
     // Under strong perspective the longest side can be longer than the diagonals, and i0, i2
     // adjacent corners: split as Douglas–Peucker does, twice adding the point farthest from the
@@ -620,13 +642,21 @@ pub fn fit_quad(
     // A split point can land anywhere along a side nearly parallel to its chord: move each
     // corner to the point farthest from the chord of its neighbours, which a true corner is,
     // until none moves.
+    // A corner is looked at again only when one of its neighbours has moved since.
+    let mut stale = [true; 4];
     for _ in 0..4 {
         let mut moved = false;
         for k in 0..4 {
+            if !stale[k] {
+                continue;
+            }
+            stale[k] = false;
             let (d, at) = farthest(idx[(k + 3) % 4], idx[(k + 1) % 4]);
             if d > 0.0 && at != idx[k] {
                 idx[k] = at;
                 moved = true;
+                stale[(k + 1) % 4] = true;
+                stale[(k + 3) % 4] = true;
             }
         }
         if !moved {
