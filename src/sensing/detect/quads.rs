@@ -397,31 +397,18 @@ pub type Run = (u32, u32, u32);
 pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     let (w, h) = (binary.width, binary.height);
     let mut runs: Vec<Run> = Vec::new();
-    // Eight pixels at a time where they are all light (most of an image: the threshold leaves
-    // flat areas unclassified) or all dark.
-    let word =
-        |row: &[u8], x: usize| u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([0; 8]));
-    const ALL_DARK: u64 = 0x0101_0101_0101_0101;
-    for y in 0..h {
-        let row = &binary.data[y * w..(y + 1) * w];
+    // Each run's start is the next dark (1) byte and its end the next light (0) one: memchr's
+    // vectorised byte search, so the light majority of an image (the threshold leaves flat areas
+    // unclassified) costs a fraction of an instruction per pixel.
+    for (y, row) in binary.data.chunks_exact(w.max(1)).take(h).enumerate() {
         let mut x = 0;
-        while x < w {
-            if x + 8 <= w && word(row, x) == 0 {
-                x += 8;
-                continue;
-            }
-            if row[x] == 0 {
-                x += 1;
-                continue;
-            }
-            let x0 = x;
-            while x + 8 <= w && word(row, x) == ALL_DARK {
-                x += 8;
-            }
-            while x < w && row[x] != 0 {
-                x += 1;
-            }
+        while let Some(offset) = memchr::memchr(1, &row[x..]) {
+            let x0 = x + offset;
+            x = memchr::memchr(0, &row[x0..]).map_or(w, |end| x0 + end);
             runs.push((y as u32, x0 as u32, x as u32));
+            if x >= w {
+                break;
+            }
         }
     }
     let roots = connect(&runs);
@@ -452,11 +439,14 @@ pub fn connect(runs: &[Run]) -> Vec<u32> {
         }
         // The first candidate for the next run of this row starts here too.
         previous.start = k;
+        // This run's root, kept as the unions go (no search for it).
+        let mut mine = index as u32;
         while k < previous.end && runs[k].1 <= x1 {
-            let (a, b) = (find(&mut parent, k as u32), find(&mut parent, index as u32));
-            if a != b {
-                let (lo, hi) = (a.min(b), a.max(b));
+            let a = find(&mut parent, k as u32);
+            if a != mine {
+                let (lo, hi) = (a.min(mine), a.max(mine));
                 parent[hi as usize] = lo;
+                mine = lo;
             }
             k += 1;
         }
@@ -497,12 +487,13 @@ pub fn boundary_limit(bounds: [u32; 4], max_len: usize) -> usize {
 /// clockwise on screen; stops after `max_len` pixels (then returns `None`).
 pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<Vec<(i64, i64)>> {
     let (w, h) = (binary.width, binary.height);
+    let data = &binary.data;
     // One unsigned comparison per coordinate covers both image edges.
     let dark = |x: i64, y: i64| {
-        (x as u64) < w as u64
-            && (y as u64) < h as u64
-            && binary.data[y as usize * w + x as usize] == 1
+        (x as u64) < w as u64 && (y as u64) < h as u64 && data[y as usize * w + x as usize] == 1
     };
+    // Away from the image's edge every neighbour exists: look them up by index offset.
+    let offsets = DIRS.map(|(dx, dy)| dx as isize + dy as isize * w as isize);
     let s = (start.0 as i64, start.1 as i64);
     let mut boundary = Vec::with_capacity(max_len.min(4096) + 1);
     boundary.push(s);
@@ -511,14 +502,26 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
     let mut current = s;
     let mut second: Option<(i64, i64)> = None;
     loop {
+        let (x, y) = current;
+        let inside = x > 0 && y > 0 && x + 1 < w as i64 && y + 1 < h as i64;
         let mut found = None;
-        for k in 0..8 {
-            let d = (dir + k) & 7;
-            let (dx, dy) = DIRS[d];
-            let n = (current.0 + dx, current.1 + dy);
-            if dark(n.0, n.1) {
-                found = Some((n, d));
-                break;
+        if inside {
+            let at = y as usize * w + x as usize;
+            for k in 0..8 {
+                let d = (dir + k) & 7;
+                if data[at.wrapping_add_signed(offsets[d])] == 1 {
+                    found = Some(((x + DIRS[d].0, y + DIRS[d].1), d));
+                    break;
+                }
+            }
+        } else {
+            for k in 0..8 {
+                let d = (dir + k) & 7;
+                let (dx, dy) = DIRS[d];
+                if dark(x + dx, y + dy) {
+                    found = Some(((x + dx, y + dy), d));
+                    break;
+                }
             }
         }
         let Some((next, d)) = found else {
