@@ -39,6 +39,18 @@ impl Gray8 {
     /// clamped to the border.
     #[inline]
     pub fn sample(&self, x: f64, y: f64) -> f64 {
+        // Inside the image (the common case): four neighbours that all exist, no clamping.
+        let (wf, hf) = (f64::from(self.width), f64::from(self.height));
+        if x >= 0.0 && y >= 0.0 && x < wf - 1.0 && y < hf - 1.0 {
+            let (ix, iy) = (x as usize, y as usize);
+            let (ax, ay) = (x - ix as f64, y - iy as f64);
+            let w = self.width as usize;
+            let at = iy * w + ix;
+            let p = |i: usize| f64::from(self.data[i]);
+            let top = p(at) * (1.0 - ax) + p(at + 1) * ax;
+            let bottom = p(at + w) * (1.0 - ax) + p(at + w + 1) * ax;
+            return top * (1.0 - ay) + bottom * ay;
+        }
         let (w, h) = (self.width as i64, self.height as i64);
         // floor by truncation and a correction below zero: `f64::floor` is a libm call on the
         // baseline x86-64 target, and this is the detector's innermost sampling.

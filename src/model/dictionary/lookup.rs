@@ -65,16 +65,7 @@ impl Lookup {
         if max_errors == 0 {
             return None;
         }
-        let mut best: Option<(u32, usize)> = None;
-        for (index, r) in self.rotated.iter().enumerate() {
-            let distance = (r ^ observed.0).count_ones();
-            if distance <= max_errors && best.is_none_or(|(d, _)| distance < d) {
-                best = Some((distance, index));
-                if distance == 1 {
-                    break;
-                }
-            }
-        }
+        let best = nearest(&self.rotated, observed.0, u64::MAX, max_errors, 1);
         best.map(|(hamming, index)| Match {
             id: index / 4,
             quarter_turns: index % 4,
@@ -109,16 +100,7 @@ impl Lookup {
         }
         let budget = ((self.id_distance - 1 - f) / 2).min(max_errors);
         let certain = !erased.0;
-        let mut best: Option<(u32, usize)> = None;
-        for (index, r) in self.rotated.iter().enumerate() {
-            let distance = ((r ^ observed.0) & certain).count_ones();
-            if distance <= budget && best.is_none_or(|(d, _)| distance < d) {
-                best = Some((distance, index));
-                if distance == 0 {
-                    break;
-                }
-            }
-        }
+        let best = nearest(&self.rotated, observed.0, certain, budget, 0);
         // The bits corrected: the errors and the erased cells that differ from the code.
         best.map(|(_, index)| Match {
             id: index / 4,
@@ -126,4 +108,54 @@ impl Lookup {
             hamming: (self.rotated[index] ^ observed.0).count_ones(),
         })
     }
+}
+
+/// The first code of `codes` closest to `observed` on the bits of `mask`, within `limit` bits:
+/// (distance, index); the scan stops at the first code `stop` bits away or closer.
+///
+/// This is the decoder's linear scan (4 × the dictionary per uncertain reading). On x86-64 it
+/// runs a build with the `popcnt` instruction when the processor has it (every x86-64 processor
+/// since 2008): the baseline target counts bits with a dozen shifts and masks instead.
+fn nearest(codes: &[u64], observed: u64, mask: u64, limit: u32, stop: u32) -> Option<(u32, usize)> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: the processor supports `popcnt`, checked just above.
+        return unsafe { nearest_popcnt(codes, observed, mask, limit, stop) };
+    }
+    nearest_scan(codes, observed, mask, limit, stop)
+}
+
+/// [`nearest`] compiled for processors with `popcnt`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "popcnt")]
+fn nearest_popcnt(
+    codes: &[u64],
+    observed: u64,
+    mask: u64,
+    limit: u32,
+    stop: u32,
+) -> Option<(u32, usize)> {
+    nearest_scan(codes, observed, mask, limit, stop)
+}
+
+/// [`nearest`]'s loop, inlined into each build.
+#[inline(always)]
+fn nearest_scan(
+    codes: &[u64],
+    observed: u64,
+    mask: u64,
+    limit: u32,
+    stop: u32,
+) -> Option<(u32, usize)> {
+    let mut best: Option<(u32, usize)> = None;
+    for (index, r) in codes.iter().enumerate() {
+        let distance = ((r ^ observed) & mask).count_ones();
+        if distance <= limit && best.is_none_or(|(d, _)| distance < d) {
+            best = Some((distance, index));
+            if distance <= stop {
+                break;
+            }
+        }
+    }
+    best
 }

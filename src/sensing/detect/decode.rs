@@ -239,10 +239,15 @@ fn read_cells(
     all.extend_from_slice(&outside);
     let threshold = otsu(&all);
     let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
-    let border: Vec<f64> = (0..n * n)
-        .filter(|&i| is_border(i / n, i % n))
-        .map(|i| values[i])
-        .collect();
+    let mut border = Vec::with_capacity(4 * b * n);
+    for (r, row) in values.chunks_exact(n).enumerate() {
+        border.extend(
+            row.iter()
+                .enumerate()
+                .filter(|&(c, _)| is_border(r, c))
+                .map(|(_, &v)| v),
+        );
+    }
     let dark = mean(&border);
     let light = if outside.is_empty() {
         let inner: Vec<f64> = values.iter().copied().filter(|&v| v > threshold).collect();
