@@ -200,19 +200,31 @@ fn read_cells(
     let bits = dictionary.bits();
     let n = bits + 2 * b;
     let cell = 1.0 / n as f64;
+    // A cell's value: the mean of 3 × 3 samples spread over its middle.
+    let cell_value = |r: usize, c: usize| {
+        let mut sum = 0.0;
+        for sy in 0..3 {
+            for sx in 0..3 {
+                let u = (c as f64 + 0.25 + 0.25 * sx as f64) * cell;
+                let v = (r as f64 + 0.25 + 0.25 * sy as f64) * cell;
+                let p = apply(&h, u, v);
+                sum += image.sample(p.x, p.y);
+            }
+        }
+        sum / 9.0
+    };
+    let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
+    // The border cells first (row by row), then the quiet zone: with them the contrast test
+    // can refuse a candidate before its data cells are sampled.
     let mut values = vec![0.0; n * n];
+    let mut border = Vec::with_capacity(4 * b * n);
     for r in 0..n {
         for c in 0..n {
-            let mut sum = 0.0;
-            for sy in 0..3 {
-                for sx in 0..3 {
-                    let u = (c as f64 + 0.25 + 0.25 * sx as f64) * cell;
-                    let v = (r as f64 + 0.25 + 0.25 * sy as f64) * cell;
-                    let p = apply(&h, u, v);
-                    sum += image.sample(p.x, p.y);
-                }
+            if is_border(r, c) {
+                let v = cell_value(r, c);
+                values[r * n + c] = v;
+                border.push(v);
             }
-            values[r * n + c] = sum / 9.0;
         }
     }
     // Quiet zone: a ring half a cell outside the border.
@@ -235,20 +247,18 @@ fn read_cells(
             }
         }
     }
+    let dark = mean(&border);
+    if !outside.is_empty() && mean(&outside) - dark < settings.min_contrast {
+        return None;
+    }
+    for r in b..n - b {
+        for c in b..n - b {
+            values[r * n + c] = cell_value(r, c);
+        }
+    }
     let mut all = values.clone();
     all.extend_from_slice(&outside);
     let threshold = otsu(&all);
-    let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
-    let mut border = Vec::with_capacity(4 * b * n);
-    for (r, row) in values.chunks_exact(n).enumerate() {
-        border.extend(
-            row.iter()
-                .enumerate()
-                .filter(|&(c, _)| is_border(r, c))
-                .map(|(_, &v)| v),
-        );
-    }
-    let dark = mean(&border);
     let light = if outside.is_empty() {
         let inner: Vec<f64> = values.iter().copied().filter(|&v| v > threshold).collect();
         if inner.is_empty() {
