@@ -39,10 +39,12 @@ except ImportError:  # the table says so instead of silently dropping the column
     pupil_apriltags = None
 
 OPENCV_DICTS = {
+    "4x4_50": cv2.aruco.DICT_4X4_50,
     "4x4_1000": cv2.aruco.DICT_4X4_1000,
     "5x5_1000": cv2.aruco.DICT_5X5_1000,
     "6x6_250": cv2.aruco.DICT_6X6_250,
     "apriltag_36h11": cv2.aruco.DICT_APRILTAG_36h11,
+    "aruco_original": cv2.aruco.DICT_ARUCO_ORIGINAL,
 }
 APRILTAG_FAMILIES = {"apriltag_36h11": "tag36h11"}
 

@@ -1,6 +1,6 @@
 //! Writes the benchmark scene set of `benches/compare_opencv.py` (issue 4, "Numbers it must
 //! reach"): `cargo run --release --example bench_scenes -- DIR [--count N] [--empty M]
-//! [--seed S]`.
+//! [--seed S] [--extra]`.
 //!
 //! `N` scenes (default 360) show one 22 cm printed marker, `M` scenes (default 60) none. Every
 //! scene draws its parameters from its own seeded stream (`ChaCha8Rng::seed_from_u64(S)` with
@@ -34,6 +34,13 @@
 //! (top-left, top-right, bottom-right, bottom-left as printed; pixel centres at integers),
 //! `side_px` the shortest projected side, `rvec`/`tvec` M_{camera,marker} (metres) and `params`
 //! every drawn parameter. `id`, `corners_px`, `side_px`, `rvec`, `tvec` are null on empty scenes.
+//!
+//! **Extra set** (`--extra`, issue #14; into `DIR/extra`, the main set untouched): 120 scenes of
+//! one weak-dictionary marker (`aruco_original` and `4x4_1000` in turn, mean side 15–30 px, tilt
+//! 0–45°) and 40 boards (a Kalibr AprilGrid and an ArUco chessboard in turn,
+//! [`artuga::simulation::render::touching`]); each truth entry lists `"markers"` (id, corners,
+//! sides; those wholly in the image), its `"family"` and `"border"`. Scored by
+//! `benches/compare_extra.py`.
 
 use artuga::model::camera::{Camera, CameraFromTarget};
 use artuga::model::dictionary::builtin;
@@ -213,6 +220,49 @@ fn fits(camera: &Camera, c: &[Point2<f64>; 4]) -> bool {
     })
 }
 
+/// A position for a target at `range_m` turned by `rotation`: up to 100 random pixels for its
+/// centre's ray, until `in_view` accepts the pose; then the range is raised by 10 % and again,
+/// 20 times at most. With `keep_range` the range stays and the centre goes to the principal
+/// point instead.
+fn place(
+    draw: &mut Draw,
+    camera: &Camera,
+    range_m: &mut f64,
+    rotation: UnitQuaternion<f64>,
+    keep_range: bool,
+    in_view: impl Fn(&CameraFromTarget) -> bool,
+) -> (Point2<f64>, CameraFromTarget) {
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    for _ in 0..20 {
+        for _ in 0..100 {
+            let at = Point2::new(draw.range(0.0, w - 1.0), draw.range(0.0, h - 1.0));
+            let pose = pose_at(camera, at, *range_m, rotation);
+            if in_view(&pose) {
+                return (at, pose);
+            }
+        }
+        if keep_range {
+            // The pose condition keeps its 1 m: centre the marker in the image instead.
+            let at = Point2::new(camera.cx, camera.cy);
+            return (at, pose_at(camera, at, *range_m, rotation));
+        }
+        *range_m *= 1.1;
+    }
+    panic!("no position in view")
+}
+
+/// A random orientation: tilted by `tilt_deg` about an in-plane axis at `tilt_axis_deg`, after
+/// `roll_deg` in the plane.
+fn orientation(tilt_deg: f64, tilt_axis_deg: f64, roll_deg: f64) -> UnitQuaternion<f64> {
+    let axis = Unit::new_normalize(Vector3::new(
+        tilt_axis_deg.to_radians().cos(),
+        tilt_axis_deg.to_radians().sin(),
+        0.0,
+    ));
+    UnitQuaternion::from_axis_angle(&axis, tilt_deg.to_radians())
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians())
+}
+
 /// Renders marker scene `index`: its PNG bytes and truth entry.
 fn marker_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, Value) {
     let mut draw = Draw::new(seed, index as u64);
@@ -230,35 +280,19 @@ fn marker_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, V
     let tilt_deg = draw.range(0.0, 60.0);
     let tilt_axis_deg = draw.range(0.0, 360.0);
     let roll_deg = draw.range(0.0, 360.0);
-    let axis = Unit::new_normalize(Vector3::new(
-        tilt_axis_deg.to_radians().cos(),
-        tilt_axis_deg.to_radians().sin(),
-        0.0,
-    ));
-    let rotation = UnitQuaternion::from_axis_angle(&axis, tilt_deg.to_radians())
-        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians());
+    let rotation = orientation(tilt_deg, tilt_axis_deg, roll_deg);
     let camera = &cam.camera;
-    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
-    let mut found = None;
-    'search: for _ in 0..20 {
-        for _ in 0..100 {
-            let at = Point2::new(draw.range(0.0, w - 1.0), draw.range(0.0, h - 1.0));
-            let pose = pose_at(camera, at, range_m, rotation);
-            let truth = artuga::simulation::render::truth(camera, &marker, &pose);
-            if truth.visible[0] && fits(camera, &extent_px(camera, &marker, &pose)) {
-                found = Some((at, pose));
-                break 'search;
-            }
-        }
-        if pose_set {
-            // The pose condition keeps its 1 m: centre the marker in the image instead.
-            let at = Point2::new(camera.cx, camera.cy);
-            found = Some((at, pose_at(camera, at, range_m, rotation)));
-            break;
-        }
-        range_m *= 1.1;
-    }
-    let (at, pose) = found.expect("a position in view");
+    let (at, pose) = place(
+        &mut draw,
+        camera,
+        &mut range_m,
+        rotation,
+        pose_set,
+        |pose| {
+            let truth = artuga::simulation::render::truth(camera, &marker, pose);
+            truth.visible[0] && fits(camera, &extent_px(camera, &marker, pose))
+        },
+    );
     let truth = artuga::simulation::render::truth(camera, &marker, &pose);
     let corners = truth.corners_px[0];
     let side = sides(&corners);
@@ -368,17 +402,165 @@ fn empty_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, Va
     (file, image.to_png(), entry)
 }
 
+/// The markers of a rendered multi-marker scene, as truth entries: id, corners (OpenCV's order),
+/// shortest and mean side; only the markers wholly in the image.
+fn marker_entries(truth: &artuga::simulation::render::RenderTruth) -> Vec<Value> {
+    truth
+        .ids
+        .iter()
+        .zip(&truth.corners_px)
+        .zip(&truth.visible)
+        .filter(|(_, visible)| **visible)
+        .map(|((id, corners), _)| {
+            let side = sides(corners);
+            json!({
+                "id": id,
+                "corners_px": corners.map(|p| [p.x, p.y]),
+                "side_px": side.iter().cloned().fold(f64::MAX, f64::min),
+                "mean_side_px": side.iter().sum::<f64>() / 4.0,
+            })
+        })
+        .collect()
+}
+
+/// Scenes of the extra set (`--extra`): weak-dictionary markers and boards.
+const EXTRA_WEAK: usize = 120;
+/// See [`EXTRA_WEAK`].
+const EXTRA_BOARDS: usize = 40;
+
+/// The weak dictionaries' small markers: `aruco_original` and `4x4_1000` in turn.
+const WEAK_DICTIONARIES: [&str; 2] = ["aruco_original", "4x4_1000"];
+
+/// Renders weak-dictionary scene `index` of the extra set: one marker whose shortest side is
+/// drawn uniform in 15–30 px (the range set from the camera's focal length, then raised until
+/// the design fits), tilt 0–45°, and the main set's light, clutter, glare, blur and noise.
+fn weak_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, Value) {
+    let mut draw = Draw::new(seed, (2 << 32) + index as u64);
+    let cam = &cams[(index / 2) % 2];
+    let dict_name = WEAK_DICTIONARIES[index % 2];
+    let dictionary = builtin(dict_name).expect("built-in dictionary");
+    let id = draw.below(dictionary.len());
+    let marker = Marker::new(dictionary, id, MARKER_SIDE_MM, 1, 1).expect("marker");
+    let camera = &cam.camera;
+    let wanted_side_px = draw.range(15.0, 30.0);
+    let mut range_m = camera.fx * MARKER_SIDE_MM / 1000.0 / wanted_side_px;
+    let (tilt_deg, tilt_axis_deg, roll_deg) = (
+        draw.range(0.0, 45.0),
+        draw.range(0.0, 360.0),
+        draw.range(0.0, 360.0),
+    );
+    let rotation = orientation(tilt_deg, tilt_axis_deg, roll_deg);
+    let (_, pose) = place(&mut draw, camera, &mut range_m, rotation, false, |pose| {
+        let truth = artuga::simulation::render::truth(camera, &marker, pose);
+        truth.visible[0] && fits(camera, &extent_px(camera, &marker, pose))
+    });
+    let truth = artuga::simulation::render::truth(camera, &marker, &pose);
+    let corners = truth.corners_px[0];
+    let mean_side = sides(&corners).iter().sum::<f64>() / 4.0;
+    let centre = Point2::from(
+        corners
+            .iter()
+            .fold(nalgebra::Vector2::zeros(), |a, p| a + p.coords)
+            / 4.0,
+    );
+    let (mut scene, mut params) =
+        scene_model(&mut draw, camera, 0.5, 80, 0.2, Some((centre, mean_side)));
+    scene.supersampling = 4;
+    let render_seed = seed
+        .wrapping_mul(1_000_003)
+        .wrapping_add((2 << 32) + index as u64);
+    params["range_m"] = json!(range_m);
+    params["tilt_deg"] = json!(tilt_deg);
+    params["render_seed"] = json!(render_seed);
+    let (image, truth) = cam
+        .renderer
+        .visual(&marker, &pose, &scene, render_seed)
+        .expect("render");
+    let file = format!("weak_{index:04}.png");
+    let entry = json!({
+        "file": file, "family": "weak", "camera": cam.name, "width": camera.width,
+        "height": camera.height, "dict": dict_name, "border": 1,
+        "markers": marker_entries(&truth), "params": params,
+    });
+    (file, image.to_png(), entry)
+}
+
+/// Renders board scene `index` of the extra set: in turn a Kalibr AprilGrid (6 × 6 tag36h11 of
+/// 88 mm, spacing 0.3, two-cell borders) and an ArUco chessboard (7 × 5 squares of 60 mm,
+/// 4x4_50), spanning 35–90 % of the image width, tilt 0–40°, any in-plane turn; the main set's
+/// light, glare, blur and noise, clutter behind the board on a third.
+fn board_scene(index: usize, seed: u64, cams: &[Cam; 2]) -> (String, Vec<u8>, Value) {
+    use artuga::simulation::render::touching::TouchingGrid;
+    let mut draw = Draw::new(seed, (3 << 32) + index as u64);
+    let cam = &cams[(index / 2) % 2];
+    let (kind, grid, dict_name, border) = if index.is_multiple_of(2) {
+        (
+            "aprilgrid",
+            TouchingGrid::aprilgrid(6, 0.088, 0.3),
+            "apriltag_36h11",
+            2,
+        )
+    } else {
+        (
+            "aruco_chessboard",
+            TouchingGrid::aruco_chessboard(7, 5, 0.06),
+            "4x4_50",
+            1,
+        )
+    };
+    let camera = &cam.camera;
+    let [x0, y0, x1, y1] = grid.paper;
+    let span = draw.range(0.35, 0.9);
+    let mut range_m = camera.fx * (x1 - x0) / (span * f64::from(camera.width));
+    let (tilt_deg, tilt_axis_deg, roll_deg) = (
+        draw.range(0.0, 40.0),
+        draw.range(0.0, 360.0),
+        draw.range(0.0, 360.0),
+    );
+    let rotation = orientation(tilt_deg, tilt_axis_deg, roll_deg);
+    let paper = [(x0, y1), (x1, y1), (x1, y0), (x0, y0)];
+    let (_, pose) = place(&mut draw, camera, &mut range_m, rotation, false, |pose| {
+        let c = paper.map(|(x, y)| {
+            camera
+                .project(&pose.transform_point(&nalgebra::Point3::new(x, y, 0.0)))
+                .unwrap_or(Point2::new(f64::NAN, f64::NAN))
+        });
+        fits(camera, &c)
+    });
+    let (mut scene, mut params) = scene_model(&mut draw, camera, 0.33, 40, 0.2, None);
+    scene.supersampling = 4;
+    let render_seed = seed
+        .wrapping_mul(1_000_003)
+        .wrapping_add((3 << 32) + index as u64);
+    params["kind"] = json!(kind);
+    params["range_m"] = json!(range_m);
+    params["tilt_deg"] = json!(tilt_deg);
+    params["render_seed"] = json!(render_seed);
+    let (image, truth) = cam
+        .renderer
+        .visual(&grid, &pose, &scene, render_seed)
+        .expect("render");
+    let file = format!("board_{index:04}.png");
+    let entry = json!({
+        "file": file, "family": kind, "camera": cam.name, "width": camera.width,
+        "height": camera.height, "dict": dict_name, "border": border,
+        "markers": marker_entries(&truth), "params": params,
+    });
+    (file, image.to_png(), entry)
+}
+
 struct Args {
     dir: PathBuf,
     count: usize,
     empty: usize,
     seed: u64,
+    extra: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut args = std::env::args().skip(1);
     let mut dir = None;
-    let (mut count, mut empty, mut seed) = (360, 60, 4);
+    let (mut count, mut empty, mut seed, mut extra) = (360, 60, 4, false);
     while let Some(a) = args.next() {
         let mut number = |name: &str| -> Result<u64, String> {
             args.next()
@@ -389,6 +571,7 @@ fn parse_args() -> Result<Args, String> {
             "--count" => count = number("--count")? as usize,
             "--empty" => empty = number("--empty")? as usize,
             "--seed" => seed = number("--seed")?,
+            "--extra" => extra = true,
             _ if a.starts_with("--") => return Err(format!("unknown option {a}")),
             _ if dir.is_none() => dir = Some(PathBuf::from(a)),
             _ => return Err(format!("unexpected argument {a}")),
@@ -399,6 +582,7 @@ fn parse_args() -> Result<Args, String> {
         count,
         empty,
         seed,
+        extra,
     })
 }
 
@@ -414,7 +598,7 @@ fn main() {
         Ok(a) => a,
         Err(e) => {
             eprintln!(
-                "error: {e}\nusage: bench_scenes DIR [--count N (360)] [--empty M (60)] [--seed S (4)]"
+                "error: {e}\nusage: bench_scenes DIR [--count N (360)] [--empty M (60)] [--seed S (4)] [--extra]"
             );
             std::process::exit(2);
         }
@@ -438,7 +622,27 @@ fn main() {
             artuga::formats::camera_file::to_opencv_yaml(&c.camera).as_bytes(),
         );
     }
-    let total = args.count + args.empty;
+    // With --extra: the weak-dictionary and board scenes instead, into DIR/extra.
+    type Scene = fn(usize, u64, &[Cam; 2]) -> (String, Vec<u8>, Value);
+    let (dir, jobs): (PathBuf, Vec<(Scene, usize)>) = if args.extra {
+        let families: [(Scene, usize); 2] = [(weak_scene, EXTRA_WEAK), (board_scene, EXTRA_BOARDS)];
+        let jobs = families
+            .iter()
+            .flat_map(|&(f, n)| (0..n).map(move |i| (f, i)))
+            .collect();
+        (args.dir.join("extra"), jobs)
+    } else {
+        let jobs = (0..args.count)
+            .map(|i| (marker_scene as Scene, i))
+            .chain((0..args.empty).map(|i| (empty_scene as Scene, i)))
+            .collect();
+        (args.dir.clone(), jobs)
+    };
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: {}: {e}", dir.display());
+        std::process::exit(1);
+    }
+    let total = jobs.len();
     let next = AtomicUsize::new(0);
     let entries: Mutex<Vec<Option<Value>>> = Mutex::new(vec![None; total]);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -451,12 +655,9 @@ fn main() {
                     if k >= total {
                         break;
                     }
-                    let (file, png, entry) = if k < args.count {
-                        marker_scene(k, args.seed, &cams)
-                    } else {
-                        empty_scene(k - args.count, args.seed, &cams)
-                    };
-                    write(&args.dir.join(&file), &png);
+                    let (scene, i) = jobs[k];
+                    let (file, png, entry) = scene(i, args.seed, &cams);
+                    write(&dir.join(&file), &png);
                     entries.lock().expect("no panic while locked")[k] = Some(entry);
                 }
             });
@@ -469,7 +670,15 @@ fn main() {
         .map(|e| e.expect("every scene rendered"))
         .collect();
     let text = serde_json::to_string_pretty(&entries).expect("JSON");
-    write(&args.dir.join("truth.json"), text.as_bytes());
+    write(&dir.join("truth.json"), text.as_bytes());
+    if args.extra {
+        println!(
+            "{EXTRA_WEAK} weak-dictionary and {EXTRA_BOARDS} board scenes in {} ({:.1} s)",
+            dir.display(),
+            started.elapsed().as_secs_f64()
+        );
+        return;
+    }
     println!(
         "{} marker scenes and {} empty scenes in {} ({:.1} s)",
         args.count,

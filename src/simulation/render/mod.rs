@@ -51,6 +51,7 @@
 
 pub mod lidar;
 pub mod thermal;
+pub mod touching;
 pub mod visual;
 
 use crate::designs::artuga::Kit;
