@@ -617,31 +617,31 @@ pub fn fit_quad(
     if let Some(quad) = quad_at(diagonal, &pts, limits, image_size) {
         return Some(quad);
     }
-    // Adjacent corners i0, i2 leave one side of their chord straight: its boundary within the
-    // deviation a side is allowed. Where both sides bulge, i0–i2 is a diagonal, the corners
-    // above were the quad's, and what failed fails again.
-    let chord = (pts[i2] - pts[i0]).norm();
-    if d1.min(d3) > limits.max_side_deviation * chord + 1.5 {
-        return None;
-    }
     // Under strong perspective the longest side can be longer than the diagonals, and i0, i2
     // adjacent corners: split as Douglas–Peucker does, twice adding the point farthest from the
-    // chord of its stretch of boundary.
-    let mut idx = vec![i0, i2];
-    for _ in 0..2 {
-        let m = idx.len();
-        let (d, at, split) = (0..m)
-            .map(|k| {
-                let (d, i) = farthest(idx[k], idx[(k + 1) % m]);
-                (d, i, k + 1)
-            })
-            .max_by(|a, b| a.0.total_cmp(&b.0))?;
-        if d <= 0.0 || at == idx[split - 1] {
-            return None;
+    // chord of its stretch of boundary. Adjacent corners leave one side of their chord straight
+    // (its boundary within the deviation a side is allowed); where both sides bulge, i0–i2 is a
+    // diagonal, the splits would add i1 and i3 again, and only the polishing below is left.
+    let chord = (pts[i2] - pts[i0]).norm();
+    let mut idx = if d1.min(d3) > limits.max_side_deviation * chord + 1.5 {
+        diagonal
+    } else {
+        let mut idx = vec![i0, i2];
+        for _ in 0..2 {
+            let m = idx.len();
+            let (d, at, split) = (0..m)
+                .map(|k| {
+                    let (d, i) = farthest(idx[k], idx[(k + 1) % m]);
+                    (d, i, k + 1)
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0))?;
+            if d <= 0.0 || at == idx[split - 1] {
+                return None;
+            }
+            idx.insert(split, at);
         }
-        idx.insert(split, at);
-    }
-    let mut idx = [idx[0], idx[1], idx[2], idx[3]];
+        [idx[0], idx[1], idx[2], idx[3]]
+    };
     // A split point can land anywhere along a side nearly parallel to its chord: move each
     // corner to the point farthest from the chord of its neighbours, which a true corner is,
     // until none moves.
