@@ -29,7 +29,8 @@ Scoring (truth.json of the scene set):
   `solvePnP(SOLVEPNP_IPPE_SQUARE)` on its corners; median |error| across (x, y) and in z (mm).
 
 It prints one table (Markdown) with the issue's targets, then the misses, corner errors and false
-positives by category, so a missed target says where it is missed. "glare saturating the
+positives by category, so a missed target says where it is missed, and last AprilTag 3
+(`pupil-apriltags`, decimate 1 and 2) on the tag36h11 scenes beside artuga's results of the run. "glare saturating the
 marker": 0.1 x illumination + the glare blob reaches full scale at one of the marker's corners
 or its centre (part of the black border or cells is pure white there).
 """
@@ -400,6 +401,53 @@ def main():
             p = e["params"]
             print(f"  {e['file']} {e['camera']} {e['dict']}: id {d['id']} ({kind}); light {p['light']} "
                   f"glare {'yes' if p['glare'] else 'no'} clutter {p['clutter']} noise {p['noise_sigma']:.1f}")
+    apriltag_table(truth, ours, args)
+
+
+def apriltag_table(truth, ours, args):
+    """AprilTag 3 (`pupil-apriltags`, one thread, quad_decimate 1 and 2) on the tag36h11 scenes,
+    beside artuga's results of the same run: found by side band, false positives, median time."""
+    try:
+        import pupil_apriltags
+    except ImportError:
+        print("\nAprilTag 3 NOT RUN: pupil-apriltags is not installed in this venv.")
+        return
+    entries = [e for e in truth if e["dict"] == "apriltag_36h11"]
+    results = {"artuga": {e["file"]: ours[e["file"]] for e in entries}}
+    for dec in (1, 2):
+        detector = pupil_apriltags.Detector(families="tag36h11", nthreads=1, quad_decimate=dec)
+        found = {}
+        for e in entries:
+            gray = cv2.imread(os.path.join(args.scenes, e["file"]), cv2.IMREAD_GRAYSCALE)
+            times = []
+            for _ in range(args.repeat):
+                start = time.perf_counter()
+                tags = detector.detect(gray)
+                times.append((time.perf_counter() - start) * 1e3)
+            # pupil-apriltags lists the corners as (OpenCV's) top-right, top-left, bottom-left,
+            # bottom-right (checked against the truth of these scenes): swapped in pairs.
+            dets = [{"id": int(t.tag_id), "corners": [t.corners[k].tolist() for k in (1, 0, 3, 2)]}
+                    for t in tags]
+            found[e["file"]] = (dets, times)
+        results[f"AprilTag 3 dec {dec}"] = found
+    bands = [("< 25 px", 0, SMALL_SIDE_PX), ("25-40 px", SMALL_SIDE_PX, 40), (">= 40 px", 40, 1e9)]
+    marker = [e for e in entries if e["id"] is not None]
+    print(f"\nAprilTag 3 on the {len(marker)} tag36h11 marker scenes and "
+          f"{len(entries) - len(marker)} empty ones (same run, repeat {args.repeat}):\n")
+    head = " | ".join(f"found, side {b[0]}" for b in bands)
+    print(f"| peer | found | {head} | false positives | median ms 1440x1080 | median ms 640x512 |")
+    print("|---|---|" + "---|" * len(bands) + "---|---|---|")
+    for name, res in results.items():
+        hits = {e["file"] for e in marker if score(e, res[e["file"]][0])[0] is not None}
+        fps = sum(len(score(e, res[e["file"]][0])[1]) for e in entries)
+        cells = []
+        for _, lo, hi in bands:
+            band = [e for e in marker if lo <= e["side_px"] < hi]
+            cells.append(f"{sum(e['file'] in hits for e in band)} / {len(band)}")
+        t = {w: statistics.median(statistics.median(res[e["file"]][1]) for e in entries if e["width"] == w)
+             for w in (1440, 640)}
+        print(f"| {name} | {len(hits)} / {len(marker)} | {' | '.join(cells)} | {fps} | "
+              f"{t[1440]:.2f} | {t[640]:.2f} |")
 
 
 if __name__ == "__main__":

@@ -145,12 +145,12 @@ def run_opencv(detector, gray, repeat):
 
 def run_apriltag(detector, gray, repeat):
     tags, ms = timed(lambda: detector.detect(gray), repeat)
-    # AprilTag's corners run counter-clockwise from the bottom-left in the tag's frame; OpenCV's
-    # order (tl, tr, br, bl) is theirs reversed and rotated.
+    # pupil-apriltags lists the corners as (OpenCV's) top-right, top-left, bottom-left,
+    # bottom-right (checked on the bench's rendered tag36h11 scenes): swapped in pairs.
     found = []
     for t in tags:
         c = t.corners.tolist()
-        found.append((int(t.tag_id), [c[3], c[2], c[1], c[0]]))
+        found.append((int(t.tag_id), [c[1], c[0], c[3], c[2]]))
     return found, ms
 
 
