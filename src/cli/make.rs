@@ -218,7 +218,7 @@ impl Design for ArraySpec {
     }
     fn folder(&self, _: &Made) -> String {
         // Not "array": that is the default kit's folder for its array (out/array).
-        format!("array-{}", self.dict)
+        format!("array-{}", artuga::output::file_name_part(&self.dict))
     }
 }
 
@@ -294,8 +294,7 @@ fn dict_label(made: &Made) -> String {
     made.designs
         .first()
         .and_then(|d| d["parameters"]["dictionary"].as_str())
-        .unwrap_or("custom")
-        .to_string()
+        .map_or_else(|| "custom".to_string(), artuga::output::file_name_part)
 }
 
 #[cfg(test)]

@@ -127,7 +127,11 @@ pub fn make(params: &MarkerParams) -> Result<Made, Error> {
     let formats = params.format.resolve(&MARKER_FORMATS)?;
     let page = PageSpec::parse(&params.page)?;
     let dpi = check_dpi(params.dpi)?;
-    let stem = format!("marker-{}-{}", marker.dictionary().name(), marker.id());
+    let stem = format!(
+        "marker-{}-{}",
+        crate::output::file_name_part(marker.dictionary().name()),
+        marker.id()
+    );
     let design = drawing(&marker);
     let mut artifacts = Vec::new();
     for format in &formats {

@@ -123,7 +123,7 @@ pub fn make(params: &SheetParams) -> Result<Made, Error> {
         "Print at 100 % / actual size; cut along the dashed lines.".to_string(),
     ];
     let pages = sheet_pages(&designs, &footer, &page)?;
-    let stem = format!("sheet-{}", dictionary.name());
+    let stem = format!("sheet-{}", crate::output::file_name_part(dictionary.name()));
     let mut artifacts = Vec::new();
     for format in &formats {
         match format.as_str() {

@@ -73,6 +73,14 @@ pub struct OutputFile {
 /// Why files could not be written.
 #[derive(Debug, Error)]
 pub enum OutputError {
+    /// A design asked for a file outside its output folder.
+    #[error(
+        "out: {path} would lie outside the output folder; file names are made of the design's names, never of paths"
+    )]
+    Outside {
+        /// The path asked for.
+        path: String,
+    },
     /// The folder already holds files and `--force` was not given.
     #[error(
         "out: {dir} already holds files and no manifest.json of an earlier 'artuga make'; choose an empty or new folder, or pass --force to overwrite"
@@ -160,23 +168,72 @@ pub fn check_target(dir: &Path, force: bool) -> Result<(), OutputError> {
 
 /// Writes one file atomically (temporary file beside it, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let temp = temp_path(path);
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(io(parent))?;
-    }
-    std::fs::write(&temp, bytes).map_err(io(&temp))?;
-    std::fs::rename(&temp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temp);
-        io(path)(e)
-    })
+    let temp = temporary(path, bytes)?;
+    temp.persist(path).map_err(|e| io(path)(e.error))?;
+    Ok(())
 }
 
-fn temp_path(path: &Path) -> PathBuf {
+/// `bytes` in a new temporary file beside `path` (its folder created): a random name created
+/// exclusively, so nothing planted at a predictable name is followed, removed when dropped.
+fn temporary(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile, OutputError> {
+    use std::io::Write;
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(io(parent))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.artuga-partial"))
+    let mut temp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".artuga-partial")
+        .tempfile_in(parent)
+        .map_err(io(parent))?;
+    temp.write_all(bytes).map_err(io(temp.path()))?;
+    Ok(temp)
+}
+
+/// `text` as a file-name part: ASCII letters, digits, `_`, `-` and `.` kept, anything else
+/// (`/`, `\\`, spaces, …) turned into `_`, and a leading `.` too, so that a name from a user's
+/// file (a dictionary's `# name:` line) or flag is display text and never a path
+/// (`../x` → `_._x`).
+pub fn file_name_part(text: &str) -> String {
+    let mut part: String = text
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if part.starts_with('.') {
+        part.replace_range(..1, "_");
+    }
+    if part.is_empty() {
+        part.push('_');
+    }
+    part
+}
+
+/// Refuses an output path that could leave the output folder: absolute, or with a `..`, a
+/// root or a prefix component. Every path a design writes is relative and made of names.
+fn check_inside(file: &OutputFile) -> Result<(), OutputError> {
+    let path = Path::new(&file.path);
+    let inside = !file.path.is_empty()
+        && path
+            .components()
+            .all(|c| matches!(c, std::path::Component::Normal(_)));
+    if inside {
+        Ok(())
+    } else {
+        Err(OutputError::Outside {
+            path: file.path.clone(),
+        })
+    }
 }
 
 /// The design kinds (`designs[].kind`) and the file paths a manifest lists, itself included.
@@ -255,37 +312,22 @@ fn replaceable(dir: &Path, files: &[OutputFile]) -> Result<Vec<PathBuf>, OutputE
 /// overwritten ([`OutputError::Foreign`]). With `force`, files are written over whatever is
 /// there and nothing is removed.
 pub fn write_all(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
+    files.iter().try_for_each(check_inside)?;
     let stale = if force {
         check_target(dir, force)?;
         Vec::new()
     } else {
         replaceable(dir, files)?
     };
-    let mut written: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let cleanup = |written: &[(PathBuf, PathBuf)]| {
-        for (temp, _) in written {
-            let _ = std::fs::remove_file(temp);
-        }
-    };
+    // Every temporary first (those written are removed when dropped, on any error), then
+    // every rename.
+    let mut written = Vec::with_capacity(files.len());
     for file in files {
         let target = dir.join(&file.path);
-        let temp = temp_path(&target);
-        let result = target
-            .parent()
-            .map(|p| std::fs::create_dir_all(p).map_err(io(p)))
-            .unwrap_or(Ok(()))
-            .and_then(|()| std::fs::write(&temp, &file.bytes).map_err(io(&temp)));
-        if let Err(e) = result {
-            cleanup(&written);
-            return Err(e);
-        }
-        written.push((temp, target));
+        written.push((temporary(&target, &file.bytes)?, target));
     }
-    for (i, (temp, target)) in written.iter().enumerate() {
-        if let Err(e) = std::fs::rename(temp, target) {
-            cleanup(&written[i..]);
-            return Err(io(target)(e));
-        }
+    for (temp, target) in written {
+        temp.persist(&target).map_err(|e| io(&target)(e.error))?;
     }
     for path in stale {
         std::fs::remove_file(&path).map_err(io(&path))?;

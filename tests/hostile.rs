@@ -1,0 +1,122 @@
+//! Hostile input (#16): a dictionary's name never makes a path that leaves `--out`, and the
+//! temporaries are random names created exclusively (nothing planted at a predictable name is
+//! followed) that never outlive the run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Every file under `dir`, relative to it.
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() && !path.is_symlink() {
+                stack.push(path);
+            } else {
+                out.push(path.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A copy of the built-in 4x4_50 dictionary file under another `# name:`.
+fn renamed_dictionary(dir: &Path, name: &str) -> PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("dictionaries/4x4_50.txt"),
+    )
+    .unwrap();
+    let text = text.replacen("# name: 4x4_50", &format!("# name: {name}"), 1);
+    let path = dir.join("evil.txt");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn make(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_dictionary_name_with_a_path_writes_inside_out() {
+    for name in ["../../../../escaped", "/tmp/escaped-abs", "a/../../b"] {
+        let root = tempfile::tempdir().unwrap();
+        // Deep enough that "../../../.." stays inside the temporary root.
+        let work = root.path().join("a/b/c/d");
+        std::fs::create_dir_all(&work).unwrap();
+        renamed_dictionary(&work, name);
+        for kind in [
+            &["make", "marker", "--dict", "evil.txt", "--id", "1", "--out", "O"][..],
+            &["make", "sheet", "--dict", "evil.txt", "--ids", "0-3", "--out", "S"][..],
+        ] {
+            let out = make(&work, kind);
+            assert!(
+                out.status.success(),
+                "{name}: {kind:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        let all = files(root.path());
+        let outside: Vec<_> = all
+            .iter()
+            .filter(|p| {
+                !p.starts_with("a/b/c/d/O")
+                    && !p.starts_with("a/b/c/d/S")
+                    && *p != Path::new("a/b/c/d/evil.txt")
+            })
+            .collect();
+        assert!(outside.is_empty(), "{name}: written outside --out: {outside:?}");
+        assert!(!Path::new("/tmp/escaped-abs-1.svg").exists());
+        let inside = files(&work.join("O"));
+        assert!(
+            inside.iter().any(|p| p.extension().is_some_and(|e| e == "svg")),
+            "{name}: {inside:?}"
+        );
+    }
+}
+
+#[test]
+fn a_symlink_at_the_old_temporary_name_is_not_followed_and_no_temporary_is_left() {
+    let root = tempfile::tempdir().unwrap();
+    let victim = root.path().join("victim.txt");
+    std::fs::write(&victim, "keep me").unwrap();
+    let out_dir = root.path().join("O");
+    // A first run, to learn the file names.
+    let first = make(root.path(), &["make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O"]);
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let names = files(&out_dir);
+    // Plant a symlink at every name the old code used for its temporaries.
+    for name in &names {
+        let file = name.file_name().unwrap().to_string_lossy();
+        let planted = out_dir
+            .join(name.parent().unwrap())
+            .join(format!(".{file}.artuga-partial"));
+        std::os::unix::fs::symlink(&victim, planted).unwrap();
+    }
+    let again = make(
+        root.path(),
+        &["make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O", "--force"],
+    );
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+    // Only the planted links carry the old temporary suffix: nothing of this run is left.
+    let left: Vec<_> = files(&out_dir)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("artuga-partial"))
+        .filter(|p| !out_dir.join(p).is_symlink())
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+    assert_eq!(
+        files(&out_dir)
+            .into_iter()
+            .filter(|p| !out_dir.join(p).is_symlink())
+            .collect::<Vec<_>>(),
+        names
+    );
+}
