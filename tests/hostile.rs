@@ -52,8 +52,12 @@ fn a_dictionary_name_with_a_path_writes_inside_out() {
         std::fs::create_dir_all(&work).unwrap();
         renamed_dictionary(&work, name);
         for kind in [
-            &["make", "marker", "--dict", "evil.txt", "--id", "1", "--out", "O"][..],
-            &["make", "sheet", "--dict", "evil.txt", "--ids", "0-3", "--out", "S"][..],
+            &[
+                "make", "marker", "--dict", "evil.txt", "--id", "1", "--out", "O",
+            ][..],
+            &[
+                "make", "sheet", "--dict", "evil.txt", "--ids", "0-3", "--out", "S",
+            ][..],
         ] {
             let out = make(&work, kind);
             assert!(
@@ -71,11 +75,16 @@ fn a_dictionary_name_with_a_path_writes_inside_out() {
                     && *p != Path::new("a/b/c/d/evil.txt")
             })
             .collect();
-        assert!(outside.is_empty(), "{name}: written outside --out: {outside:?}");
+        assert!(
+            outside.is_empty(),
+            "{name}: written outside --out: {outside:?}"
+        );
         assert!(!Path::new("/tmp/escaped-abs-1.svg").exists());
         let inside = files(&work.join("O"));
         assert!(
-            inside.iter().any(|p| p.extension().is_some_and(|e| e == "svg")),
+            inside
+                .iter()
+                .any(|p| p.extension().is_some_and(|e| e == "svg")),
             "{name}: {inside:?}"
         );
     }
@@ -88,8 +97,17 @@ fn a_symlink_at_the_old_temporary_name_is_not_followed_and_no_temporary_is_left(
     std::fs::write(&victim, "keep me").unwrap();
     let out_dir = root.path().join("O");
     // A first run, to learn the file names.
-    let first = make(root.path(), &["make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O"]);
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let first = make(
+        root.path(),
+        &[
+            "make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O",
+        ],
+    );
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     let names = files(&out_dir);
     // Plant a symlink at every name the old code used for its temporaries.
     for name in &names {
@@ -101,9 +119,15 @@ fn a_symlink_at_the_old_temporary_name_is_not_followed_and_no_temporary_is_left(
     }
     let again = make(
         root.path(),
-        &["make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O", "--force"],
+        &[
+            "make", "marker", "--dict", "4x4_50", "--id", "3", "--out", "O", "--force",
+        ],
     );
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
     // Only the planted links carry the old temporary suffix: nothing of this run is left.
     let left: Vec<_> = files(&out_dir)
@@ -119,4 +143,39 @@ fn a_symlink_at_the_old_temporary_name_is_not_followed_and_no_temporary_is_left(
             .collect::<Vec<_>>(),
         names
     );
+}
+
+/// Runs `artuga args…` in `dir` and returns (exit code, stderr).
+fn refused(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = make(dir, args);
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
+    let root = tempfile::tempdir().unwrap();
+    let image = root.path().join("blank.png");
+    std::fs::write(
+        &image,
+        artuga::model::image::Gray8::filled(64, 64, 200).to_png(),
+    )
+    .unwrap();
+    let yaml = root.path().join("huge.yml");
+    std::fs::write(
+        &yaml,
+        "%YAML:1.0\nnmarkers: 18446744073709551615\nmarkersize: 4\nmaxCorrectionBits: 0\nmarker_0: \"1000100010001000\"\n",
+    )
+    .unwrap();
+    for (args, field) in [
+        (
+            vec!["detect", "blank.png", "--dict", "4x4_50", "--border", "100000"],
+            "--border",
+        ),
+        (vec!["detect", "blank.png", "--dict", "huge.yml"], "nmarkers"),
+    ] {
+        let (code, stderr) = refused(root.path(), &args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(field), "{args:?}: {stderr}");
+    }
 }

@@ -22,8 +22,8 @@ pub struct DetectArgs {
     /// Marker side (outer edge of the black border): metres (0.22) or with a unit (22cm).
     #[arg(long)]
     pub length: Option<String>,
-    /// Black border width in cells.
-    #[arg(long, default_value_t = 1)]
+    /// Black border width in cells, 1 to 16 (a border one cell wider is read too).
+    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=16))]
     pub border: usize,
     /// Also find inverted markers (light border on dark; black-hot thermal images).
     #[arg(long)]

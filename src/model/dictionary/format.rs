@@ -270,6 +270,18 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
         source_name: source_name.to_string(),
         reason: "missing 'nmarkers'".to_string(),
     })?;
+    // Every marker must be listed, so a count beyond the listed ones is refused before it
+    // becomes an allocation (a hostile `nmarkers: 18446744073709551615` would otherwise ask
+    // for exabytes).
+    if count > markers.len() {
+        return Err(DictionaryError::Invalid {
+            source_name: source_name.to_string(),
+            reason: format!(
+                "nmarkers: {count} but the file lists {} markers; allowed: the number of marker_<i> lines",
+                markers.len()
+            ),
+        });
+    }
     let mut codes: Vec<Option<Code>> = vec![None; count];
     for (id, line_no, column, text) in &markers {
         let code = parse_bits(source_name, *line_no, *column, text, bits * bits)?;
