@@ -148,7 +148,10 @@ fn a_symlink_at_the_old_temporary_name_is_not_followed_and_no_temporary_is_left(
 /// Runs `artuga args…` in `dir` and returns (exit code, stderr).
 fn refused(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
     let out = make(dir, args);
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -168,14 +171,56 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
     .unwrap();
     for (args, field) in [
         (
-            vec!["detect", "blank.png", "--dict", "4x4_50", "--border", "100000"],
+            vec![
+                "detect",
+                "blank.png",
+                "--dict",
+                "4x4_50",
+                "--border",
+                "100000",
+            ],
             "--border",
         ),
-        (vec!["detect", "blank.png", "--dict", "huge.yml"], "nmarkers"),
+        (
+            vec!["detect", "blank.png", "--dict", "huge.yml"],
+            "nmarkers",
+        ),
+        // Was a panic in the polygon clipper (1e300) and 24 GB of tape strips (1e12).
+        (
+            vec!["make", "artuga", "--size", "1e300mm", "--out", "K1"],
+            "size",
+        ),
+        (
+            vec!["make", "artuga", "--size", "1e12mm", "--out", "K2"],
+            "size",
+        ),
+        (
+            vec![
+                "make",
+                "marker",
+                "--size",
+                "1e308mm",
+                "--quiet-zone",
+                "16",
+                "--page",
+                "fit",
+                "--format",
+                "svg",
+                "--out",
+                "M",
+            ],
+            "size",
+        ),
     ] {
         let (code, stderr) = refused(root.path(), &args);
         assert_eq!(code, Some(2), "{args:?}: {stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
         assert!(stderr.contains(field), "{args:?}: {stderr}");
+    }
+    for refused_out in ["K1", "K2", "M"] {
+        assert!(
+            !root.path().join(refused_out).exists(),
+            "{refused_out} written"
+        );
     }
 }

@@ -28,6 +28,14 @@ pub enum LengthError {
         /// The text as given.
         text: String,
     },
+    /// The length is beyond what a workshop makes or a sensor sees.
+    #[error("{field}: '{text}' is too large; allowed up to {MAX_LENGTH_M} m")]
+    TooLarge {
+        /// The field or flag being read.
+        field: String,
+        /// The text as given.
+        text: String,
+    },
     /// The length is zero, negative or not finite.
     #[error("{field}: '{text}' must be a positive length (greater than 0)")]
     NotPositive {
@@ -37,6 +45,11 @@ pub enum LengthError {
         text: String,
     },
 }
+
+/// The longest length any field accepts (m): a marker, kit, board, array or tape roll larger
+/// than this is not made in a workshop, and a value beyond it is a typo or hostile input that
+/// would otherwise become a huge allocation or a non-finite coordinate downstream.
+pub const MAX_LENGTH_M: f64 = 10.0;
 
 /// Millimetres per unit for every unit we accept.
 const UNITS: [(&str, f64); 4] = [("mm", 1.0), ("cm", 10.0), ("in", 25.4), ("m", 1000.0)];
@@ -65,6 +78,12 @@ pub fn parse_length_mm(field: &str, text: &str) -> Result<f64, LengthError> {
     let mm = value * scale;
     if !mm.is_finite() || mm <= 0.0 {
         return Err(LengthError::NotPositive {
+            field: field.to_string(),
+            text: text.to_string(),
+        });
+    }
+    if mm > MAX_LENGTH_M * 1000.0 {
+        return Err(LengthError::TooLarge {
             field: field.to_string(),
             text: text.to_string(),
         });
