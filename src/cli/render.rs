@@ -7,7 +7,6 @@ use artuga::designs::template as config;
 use artuga::error::Error;
 use artuga::model::transform::matrix_rows;
 use clap::Args;
-use nalgebra::Isometry3;
 use std::path::PathBuf;
 
 /// `artuga render [MODALITY] (--design MANIFEST [--kind K] | --kind K | --dict D --id N --size S
@@ -194,9 +193,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     write_render(&args, &png, &truth.to_json())
 }
 
-/// `artuga render lidar`: an OS1-64 scan of the design lying on the ground, the sensor looking
-/// down from `--distance` above its face (the TriOPS mount), written as a cloud file with the
-/// truth beside it.
+/// `artuga render lidar`: an OS1-64 scan of the design resting on the ground (tilted: propped
+/// on its lowest corner), the sensor looking down at it from `--distance` along its forward
+/// axis (the TriOPS mount), written as a cloud file with the truth beside it.
 fn render_lidar(
     args: &RenderArgs,
     kit: bool,
@@ -205,10 +204,7 @@ fn render_lidar(
     use artuga::formats::cloud::Encoding;
     use artuga::model::target::Target;
     use artuga::simulation::render::KitTarget;
-    use artuga::simulation::render::lidar::{
-        LidarModel, LidarScene, LidarTarget, looking_down, simulate,
-    };
-    use nalgebra::{Translation3, UnitQuaternion};
+    use artuga::simulation::render::lidar::{LidarModel, scan_resting};
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
             "distance",
@@ -253,34 +249,19 @@ fn render_lidar(
         (Box::new(m), [h, h], 0.001)
     };
     // One convention for every render (`pose_of`): the design's pose in the frame of a camera
-    // mounted with the sensor, looking where it looks (camera z = the sensor's forward x,
-    // camera x = its −y, camera y = its −z), so the same flags put the design at the same place
-    // before a camera and before the LiDAR of one rig. The sensor hangs above the ground origin
-    // at the design's face height plus --distance.
-    let world_from_sensor = looking_down(0.0, 0.0, depth_m + args.distance);
-    let sensor_from_camera = Isometry3::from_parts(
-        Translation3::identity(),
-        UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
-            0.0, 0.0, 1.0, //
-            -1.0, 0.0, 0.0, //
-            0.0, -1.0, 0.0,
-        )),
-    );
-    let world_from_target = world_from_sensor * sensor_from_camera * pose_of(args)?.0;
-    let scene = LidarScene {
-        targets: vec![LidarTarget {
-            target: target.as_ref(),
-            world_from_target,
-            half_extent_m: half_m,
-            depth_m,
-            slab_albedo: 0.1,
-            white_is_retroreflective: false,
-        }],
-        occluders: vec![],
-        ground_albedo: Some(args.ground_albedo),
-    };
-    let pose = world_from_sensor;
-    let frame = simulate(&model, &scene, &pose, args.seed).map_err(Failure::render("scene"))?;
+    // mounted with the sensor, looking where it looks, so the same flags put the design at the
+    // same place before a camera and before the LiDAR of one rig. The design rests on the
+    // ground at its lowest corner (a tilted kit is propped on its low edge), and the sensor
+    // hangs above it (`scan_resting`).
+    let (frame, pose) = scan_resting(
+        &model,
+        target.as_ref(),
+        (half_m, depth_m),
+        &pose_of(args)?.0,
+        args.ground_albedo,
+        args.seed,
+    )
+    .map_err(Failure::render("scene"))?;
     let mut truth = frame.truth.to_json();
     truth["sensor"] = serde_json::json!({
         "model": "Ouster OS1-64",

@@ -701,9 +701,14 @@ pub(super) type Tally = (usize, usize);
 
 /// How the quiet-zone frame reads side by side and at its corners: (returns, bright returns)
 /// per side (left, right, top, bottom in marker coordinates; a corner cell counts for both its
-/// sides; cell margins of [`CELL_MARGIN`] excluded) and per corner cell (whole cells). A disc's or a
-/// strip's outline can have the marker's size, but not a bright frame all round with bright
-/// corners.
+/// sides) and per corner cell, cell margins of [`CELL_MARGIN`] excluded from both. A disc's or
+/// a strip's outline can have the marker's size, but not a bright frame all round with bright
+/// corners: the clear part of a corner cell lies wholly outside the disc inscribed in the
+/// outline (for the ArTuga's 8 × 8 grid its inner corner is 3.15 √2 = 4.45 cells from the
+/// centre, the disc's radius 4). The corners were counted whole cells before; at 4 m a square fit off by
+/// a few millimetres then put the bed's dark returns on the frame's outer edge into them (one
+/// tilted kit in 700, `tests/lidar_tilt.rs`), where the margin, as for the sides, keeps them
+/// out.
 pub(super) fn quiet_frame(
     points: &[Planar],
     layout: &Layout,
@@ -720,16 +725,14 @@ pub(super) fn quiet_frame(
         let (fy, fx) = (y - y.floor(), x - x.floor());
         let clear = |f: f64| (CELL_MARGIN..=1.0 - CELL_MARGIN).contains(&f);
         let (row, col) = (y.floor() as i64, x.floor() as i64);
-        if layout.kind(row, col) != Kind::Quiet {
+        if layout.kind(row, col) != Kind::Quiet || !(clear(fx) && clear(fy)) {
             continue;
         }
         let on = [col < q, col >= t - q, row < q, row >= t - q];
-        if clear(fx) && clear(fy) {
-            for (k, &o) in on.iter().enumerate() {
-                if o {
-                    sides[k].0 += 1;
-                    sides[k].1 += usize::from(p.bright);
-                }
+        for (k, &o) in on.iter().enumerate() {
+            if o {
+                sides[k].0 += 1;
+                sides[k].1 += usize::from(p.bright);
             }
         }
         let corner = match (on[0], on[1], on[2], on[3]) {

@@ -331,6 +331,73 @@ pub fn kit_scan_down(
     simulate(model, &scene, &looking_down(0.0, 0.0, altitude_m), seed)
 }
 
+/// M_{sensor,camera} of a camera mounted with a [`looking_down`] sensor and looking where it
+/// looks, the one pose convention of every render: camera z = the sensor's forward x, camera
+/// x = its −y, camera y = its −z.
+pub fn sensor_from_camera() -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
+            0.0, 0.0, 1.0, //
+            -1.0, 0.0, 0.0, //
+            0.0, -1.0, 0.0,
+        )),
+    )
+}
+
+/// The scene of `render lidar`: `target` on a slab of half sizes `half_extent_m` and depth
+/// `depth_m` (albedo 0.1), placed at M_{camera,target} = `camera_from_target` before a camera
+/// mounted with a [`looking_down`] sensor ([`sensor_from_camera`]), **resting on the ground**:
+/// the ground plane (albedo `ground_albedo`) passes through the slab's lowest corner, so a
+/// tilted design stands propped on its low edge instead of sinking into the ground. (Through
+/// the face centre's height less the depth, as before, a 10° tilt buried the lower cell of the
+/// ArTuga's quiet zone and its bed: 0.147 m × sin 10° = 25 mm below a face 20 mm up.) Flat,
+/// the ground lies `depth_m` below the face. Returns the scan and M_{world,sensor} (the sensor
+/// above the world origin).
+pub fn scan_resting(
+    model: &LidarModel,
+    target: &dyn Target,
+    (half_extent_m, depth_m): ([f64; 2], f64),
+    camera_from_target: &Isometry3<f64>,
+    ground_albedo: f64,
+    seed: u64,
+) -> Result<(LidarFrame, Isometry3<f64>), RenderError> {
+    let camera_in_world = looking_down(0.0, 0.0, 0.0) * sensor_from_camera();
+    let placed = camera_in_world * camera_from_target;
+    let [hx, hy] = half_extent_m;
+    let mut lowest = f64::INFINITY;
+    for (x, y, z) in [-1.0, 1.0]
+        .into_iter()
+        .flat_map(|sx| [-1.0, 1.0].map(move |sy| (sx * hx, sy * hy)))
+        .flat_map(|(x, y)| [0.0, -depth_m].map(move |z| (x, y, z)))
+    {
+        lowest = lowest.min((placed * Point3::new(x, y, z)).z);
+    }
+    if !lowest.is_finite() {
+        return Err(RenderError::Invalid {
+            field: "pose",
+            value: lowest,
+            allowed: "a finite pose",
+        });
+    }
+    // The sensor hangs above the ground by the design's lowest point's depth below it.
+    let world_from_sensor = looking_down(0.0, 0.0, -lowest);
+    let scene = LidarScene {
+        targets: vec![LidarTarget {
+            target,
+            world_from_target: world_from_sensor * sensor_from_camera() * camera_from_target,
+            half_extent_m,
+            depth_m,
+            slab_albedo: 0.1,
+            white_is_retroreflective: false,
+        }],
+        occluders: vec![],
+        ground_albedo: Some(ground_albedo),
+    };
+    let frame = simulate(model, &scene, &world_from_sensor, seed)?;
+    Ok((frame, world_from_sensor))
+}
+
 /// The spatial array standing on the ground with M_{world,g} = `world_from_g`: each marker a
 /// target on its plate (its white is retroreflective film), the body an occluder (albedo 0.4,
 /// printed plastic [est.]). `None` when the body mesh cannot be built.
