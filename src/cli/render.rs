@@ -47,22 +47,31 @@ pub struct RenderArgs {
     /// Camera file (OpenCV or ROS YAML); default: the preset of the modality.
     #[arg(long)]
     pub camera: Option<PathBuf>,
-    /// visual (1440x1080, 45 deg), thermal (640x512, 50 deg) or lidar (Ouster OS1-64 looking
-    /// down, a cloud file).
+    /// visual (1440x1080, 45 deg), thermal (640x512, 50 deg) or lidar (a cloud file; the
+    /// sensor looks down at the design resting on the ground; --sensor picks the model).
     #[arg(long, default_value = "visual")]
     pub modality: String,
     /// Distance of the design's origin along the optical axis (metres; lidar: along the
     /// sensor's forward axis, which looks down: its height above the marker's face).
     #[arg(long)]
     pub distance: f64,
-    /// LiDAR: measurements per rotation (512, 1024, 2048).
-    #[arg(long, default_value_t = 1024)]
-    pub columns: usize,
+    /// LiDAR model: os0-32, os0-64, os0-128, os1-32, os1-64, os1-128, os2-32, os2-64, os2-128
+    /// (Ouster: intensity = signal, photon counts; reflectivity field 0-100 diffuse, 101-255
+    /// retroreflective), vlp-16, vlp-32c, hdl-32e (Velodyne: intensity = calibrated
+    /// reflectivity 0-100 diffuse, 101-255 retroreflective), pandar-xt32, pandar-qt64 (Hesai:
+    /// intensity = reflectivity %, 0-255), avia, mid-360 (Livox non-repetitive scans,
+    /// unorganised: intensity = reflectivity 0-150 diffuse, 151-255 retroreflective).
+    #[arg(long, default_value = "os1-64")]
+    pub sensor: String,
+    /// LiDAR: measurements per rotation of an Ouster (512, 1024, 2048) [default: 1024]; the
+    /// other sensors have their one mode at 10 Hz.
+    #[arg(long)]
+    pub columns: Option<usize>,
     /// LiDAR: rotation rate (10 or 20 Hz).
     #[arg(long, default_value_t = 10.0)]
     pub rate_hz: f64,
-    /// LiDAR: spread the 64 beams uniformly over +-this many degrees [default: the OS1-64
-    /// calibration table, +21.02 to -21.41].
+    /// LiDAR: spread the spinning sensor's beams uniformly over +-this many degrees [default:
+    /// the sensor's table; the OS1-64's calibration, +21.02 to -21.41].
     #[arg(long)]
     pub half_fov_deg: Option<f64>,
     /// LiDAR: ground albedo at 865 nm (0..=1).
@@ -204,7 +213,8 @@ fn render_lidar(
     use artuga::formats::cloud::Encoding;
     use artuga::model::target::Target;
     use artuga::simulation::render::KitTarget;
-    use artuga::simulation::render::lidar::{LidarModel, scan_resting};
+    use artuga::simulation::render::lidar::{ScanPattern, scan_resting};
+    use artuga::simulation::render::lidar_sensors;
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
             "distance",
@@ -223,8 +233,37 @@ fn render_lidar(
     };
     // The format is checked before any work (and again by the writer).
     artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
-    let mut model = LidarModel::os1_64(args.columns);
+    let mut model =
+        lidar_sensors::sensor(&args.sensor, args.columns.unwrap_or(1024)).ok_or_else(|| {
+            Error::invalid(
+                "sensor",
+                format!("'{}'; allowed: {}", args.sensor, lidar_sensors::NAMES_LINE),
+            )
+        })?;
     model.rate_hz = args.rate_hz;
+    let spinning = model.pattern == ScanPattern::Spinning;
+    if let Some(c) = args.columns
+        && model.intensity != artuga::simulation::render::lidar::IntensityScale::OusterSignal
+    {
+        return Err(Error::invalid(
+            "columns",
+            format!(
+                "{c}; allowed: only with an Ouster (--sensor os0-*, os1-*, os2-*); {} has one mode",
+                model.name
+            ),
+        )
+        .into());
+    }
+    if !spinning && args.half_fov_deg.is_some() {
+        return Err(Error::invalid(
+            "half-fov-deg",
+            format!(
+                "is for spinning sensors; allowed: not with --sensor {}",
+                args.sensor
+            ),
+        )
+        .into());
+    }
     if let Some(h) = args.half_fov_deg {
         if !(h.is_finite() && h > 0.0 && h <= 90.0) {
             return Err(Error::invalid(
@@ -264,10 +303,19 @@ fn render_lidar(
     .map_err(Failure::render("scene"))?;
     let mut truth = frame.truth.to_json();
     truth["sensor"] = serde_json::json!({
-        "model": "Ouster OS1-64",
-        "columns": model.columns,
+        "model": model.name,
+        "columns": model.grid().1,
+        "rows": model.grid().0,
+        "intensity": match model.intensity {
+            artuga::simulation::render::lidar::IntensityScale::OusterSignal => "Ouster signal (photon counts); reflectivity field: 0-100 diffuse, 101-255 retroreflective".to_string(),
+            artuga::simulation::render::lidar::IntensityScale::Reflectivity { diffuse_max } => format!("calibrated reflectivity: 0-{diffuse_max} diffuse, above retroreflective, at most 255"),
+        },
         "rate_hz": model.rate_hz,
-        "frame": "sensor frame (x forward, y left, z up), metres; organised rows = beams",
+        "frame": if spinning {
+            "sensor frame (x forward, y left, z up), metres; organised rows = beams, top first"
+        } else {
+            "sensor frame (x forward, y left, z up), metres; unorganised, returns only"
+        },
         "world_from_sensor": matrix_rows(&pose),
     });
     let truth_path = args.out.with_extension("truth.json");

@@ -171,7 +171,7 @@ pub(crate) enum Role {
 }
 
 /// The field names each role is recognised by (case-insensitive).
-pub(crate) const NAMES: &str = "x, y, z; intensity (or signal, scalar_intensity); optional ring (or scalar_ring), reflectivity (or scalar_reflectivity)";
+pub(crate) const NAMES: &str = "x, y, z; intensity (or signal, scalar_intensity; without one, reflectivity); optional ring (or scalar_ring), reflectivity (or scalar_reflectivity)";
 
 impl Role {
     /// The role of a field name, if we use it: `intensity` also as Ouster's `signal` and
@@ -212,8 +212,16 @@ impl Slots {
         Ok(())
     }
 
-    /// An error naming the first missing required field.
-    pub(crate) fn require(&self) -> Result<(), String> {
+    /// An error naming the first missing required field. The return strength is the
+    /// `intensity` a driver writes (Ouster's ROS driver: the signal, photon counts; Velodyne's
+    /// and Hesai's: the calibrated reflectivity, 0–255; Livox's `PointXYZI`: its reflectivity)
+    /// or Ouster's `signal`; a file with neither but a `reflectivity` field (Livox's
+    /// `CustomMsg` points, an Ouster export without signal) takes its reflectivity as the
+    /// return strength, and then has no separate reflectivity field.
+    pub(crate) fn require(&mut self) -> Result<(), String> {
+        if self.0[Role::Intensity as usize].is_none() {
+            self.0[Role::Intensity as usize] = self.0[Role::Reflectivity as usize].take();
+        }
         for role in [Role::X, Role::Y, Role::Z, Role::Intensity] {
             if self.0[role as usize].is_none() {
                 return Err(format!("no {} field; allowed names: {NAMES}", role.name()));

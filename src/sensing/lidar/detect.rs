@@ -60,6 +60,14 @@ const MIN_LAYOUT_SHARE: f64 = 0.6;
 /// Fewest returns on the quiet zone and on the border (margins excluded) to judge them.
 const MIN_LAYOUT_RETURNS: usize = 3;
 
+/// Largest spacing of the scan's rows (the larger sampling step, and the widest gap across
+/// the square's axes), in cells, at which the code is read. Up to it the OS1-64's ids are read
+/// to 3.5 m (rows 42 mm apart, 1.15 cells: `tests/lidar.rs`); beyond it rows of cells go
+/// unseen in their interior, and over 2 240 scans of 16 sensor models the sparser scans gave
+/// wrong ids from the vote itself (an HDL-32E at 2 m, rows 46 mm = 1.27 cells; a VLP-32C at
+/// 4 m).
+const ID_MAX_ROW_CELLS: f64 = 1.2;
+
 /// Weight of a detection without an id in its confidence: the code, which no other object
 /// carries, is half of the evidence (the layout the other half).
 const ID_LESS_WEIGHT: f64 = 0.5;
@@ -564,47 +572,69 @@ fn verify(
     }
     // The quiet zone and border must read before the code is worth decoding (soft decision
     // fits the layout 8 more times); they are checked again on the final square.
-    layout_reads(planar, layout, &sq, None)?;
+    // Rows at most 3/4 of a cell apart (see `layout_reads`): on average (`step_max`) and
+    // at the widest gap across the square's axes (a VLP-32C's rows are 0.33° apart near the
+    // horizon and up to 4° elsewhere: the average alone hides the gaps).
+    let rows_close = step_max.max(gap_w).max(gap_h) <= 0.75 * layout.cell;
+    layout_reads(planar, layout, &sq, None, rows_close)?;
     let mut id = None;
     let mut hamming = None;
     let mut code = None;
-    if let Some(cells) = square::read_cells(planar, layout, &sq, threshold) {
-        let max_errors = (f64::from(detector.dictionary.correctable_bits())
-            * config.error_correction_rate)
-            .floor() as u32;
-        if let Some((found, errors, printed)) =
+    // Rows further apart than ID_MAX_ROW_CELLS cells leave rows of cells seen only at their
+    // edges or not at all, and the code is not read (the marker is still reported).
+    let rows_resolve_cells = step_max.max(gap_w).max(gap_h) <= ID_MAX_ROW_CELLS * layout.cell;
+    let max_errors = (f64::from(detector.dictionary.correctable_bits())
+        * config.error_correction_rate)
+        .floor() as u32;
+    if rows_resolve_cells
+        && let Some(cells) = square::read_cells(planar, layout, &sq, threshold)
+        && let Some((found, errors, printed)) =
             square::decode(&cells, &detector.lookup, max_errors, &sq)
-        {
-            let c = detector.dictionary.code(found)?;
-            let known = Template::new(*layout, Some(c));
-            let refit = square::refine(planar, &known, printed, fine);
-            let (refit, ok) = (refit.square, refit.converged);
-            let refit_ok = ok && moved_little(&printed, &refit, layout.cell);
-            let final_sq = if refit_ok { refit } else { printed };
-            converged = converged || refit_ok;
-            // Keep the id only if the data cells still agree after the refit.
-            let check = square::agreement(planar, layout, &final_sq, Some(c));
+    {
+        let c = detector.dictionary.code(found)?;
+        let known = Template::new(*layout, Some(c));
+        let refit = square::refine(planar, &known, printed, fine);
+        let (refit, ok) = (refit.square, refit.converged);
+        let refit_ok = ok && moved_little(&printed, &refit, layout.cell);
+        let final_sq = if refit_ok { refit } else { printed };
+        converged = converged || refit_ok;
+        // Keep the id only if the data cells still agree after the refit.
+        let check = square::agreement(planar, layout, &final_sq, Some(c));
 
-            if check.data > 0 && check.data_agree * 10 >= check.data * 8 {
-                sq = final_sq;
-                id = Some(found);
-                hamming = Some(errors);
-                code = Some(c);
-            }
+        if check.data > 0 && check.data_agree * 10 >= check.data * 8 {
+            sq = final_sq;
+            id = Some(found);
+            hamming = Some(errors);
+            code = Some(c);
         }
     }
     if id.is_none()
+        && rows_resolve_cells
         && let Some((found, printed)) = soft_decode(detector, planar, layout, &sq, fine)
     {
         let c = detector.dictionary.code(found)?;
-        sq = printed;
-        id = Some(found);
-        code = Some(c);
-        converged = true;
-        hamming = square::read_cells(planar, layout, &sq, threshold)
-            .map(|cells| crate::model::dictionary::Code::from_cells(&cells).hamming(c));
+        // The soft decision must not contradict the cells' own votes beyond the error
+        // correction: over the cells with returns, the code may differ from the vote in at
+        // most `max_errors` cells. (Without this check, over 2 240 simulated scans of 16
+        // sensor models, 10 ids were wrong, the vote disagreeing with them in 3–4 cells of 16
+        // where it could read them.)
+        let votes = square::vote_cells(planar, layout, &printed, threshold);
+        let n = layout.bits;
+        let disagree = votes
+            .iter()
+            .enumerate()
+            .filter(|&(k, v)| v.is_some_and(|white| white != c.cell(n, k / n, k % n)))
+            .count() as u32;
+        if disagree <= max_errors {
+            sq = printed;
+            id = Some(found);
+            code = Some(c);
+            converged = true;
+            hamming = square::read_cells(planar, layout, &sq, threshold)
+                .map(|cells| crate::model::dictionary::Code::from_cells(&cells).hamming(c));
+        }
     }
-    let a = layout_reads(planar, layout, &sq, code)?;
+    let a = layout_reads(planar, layout, &sq, code, rows_close)?;
     // The data cells: the code's black cells are cork, which returns (a hole, through which
     // the beam goes on, does not) and reads dark. With an id, count the black cells of the
     // code that read dark; without, the cells that read dark, and the dictionary's codes all
@@ -701,12 +731,14 @@ fn verify(
 
 /// The layout's code-independent part read on `sq`: the quiet zone bright and the border dark
 /// ([`MIN_LAYOUT_SHARE`] of their returns), and the frame bright all round; the agreement
-/// (data cells from `code`), or `None` when it does not read.
+/// (data cells from `code`), or `None` when it does not read. `rows_close`: the scan's rows
+/// (the larger sampling step) are at most 3/4 of a cell apart.
 fn layout_reads(
     planar: &[Planar],
     layout: &Layout,
     sq: &Square,
     code: Option<crate::model::dictionary::Code>,
+    rows_close: bool,
 ) -> Option<square::Agreement> {
     let mut a = square::agreement(planar, layout, sq, code);
     if a.quiet < MIN_LAYOUT_RETURNS || a.border < MIN_LAYOUT_RETURNS {
@@ -721,9 +753,12 @@ fn layout_reads(
     // The frame is bright all round: each side of the quiet zone with enough returns to judge
     // (MIN_LAYOUT_RETURNS) reads bright in the majority (a side has few returns, so half
     // rather than MIN_LAYOUT_SHARE), and so do its four corner cells together. Where the grid
-    // has 4 returns a cell or more, the sampling step is under a cell for any anisotropy up to
-    // 4:1 (an OS1-64's is 2:1), so every cell holds a return: then at most one side may go
-    // unjudged (a grazing view) and at least three corner cells must have returns. A disc (a
+    // has 4 returns a cell or more and the rows are at most 3/4 of a cell apart, every cell
+    // holds a return: then at most one side may go unjudged (a grazing view) and at least
+    // three corner cells must have returns. (4 returns a cell alone does not say so: an
+    // OS0-32's rows are 2.9° apart, 51 mm at 1 m, 8 times its column step, and they can miss
+    // a corner cell of 37 mm; that rule rejected 5 of 6 of its scans of the kit at 1 m. For
+    // the OS1-64 the two agree to 2 m, where its rows are 0.66 cells apart.) A disc (a
     // road sign) has the outline's size but no surface at the corners of its square; a wall
     // behind it reads dark there.
     let (sides, corners) = square::quiet_frame(planar, layout, sq);
@@ -740,7 +775,7 @@ fn layout_reads(
     let per_cell = a.inside as f64 / (layout.total * layout.total) as f64;
     if !judged.iter().all(|&s| majority(s))
         || (corner_sum.0 >= MIN_LAYOUT_RETURNS && !majority(corner_sum))
-        || (per_cell >= 4.0 && (judged.len() < 3 || corners_seen < 3))
+        || (per_cell >= 4.0 && rows_close && (judged.len() < 3 || corners_seen < 3))
     {
         return None;
     }

@@ -1,6 +1,8 @@
-//! The synthetic LiDAR: an Ouster OS1-64 model scanning planar targets (the ArTuga stack, the
-//! spatial array's markers, printed markers), mesh occluders (the array's body) and a ground
-//! plane, with the sensor's noise and its retroreflector artefacts, and exact ground truth.
+//! The synthetic LiDAR: an Ouster OS1-64 model (and, through [`ScanPattern`] and
+//! [`IntensityScale`], the other spinning heads and Livox's non-repetitive scanners of
+//! [`super::lidar_sensors`]) scanning planar targets (the ArTuga stack, the spatial array's
+//! markers, printed markers), mesh occluders (the array's body) and a ground plane, with the
+//! sensor's noise and its retroreflector artefacts, and exact ground truth.
 //!
 //! **Geometry** (Ouster's user guide §8.2, SENSORS.md). Beam `b` has an elevation φ_b and an
 //! azimuth offset θ_b; measurement `m` of `columns` has the encoder angle
@@ -69,17 +71,90 @@ pub fn os1_64_azimuths_deg() -> Vec<f64> {
         .collect()
 }
 
-/// An Ouster-style spinning LiDAR (defaults: OS1-64).
+/// How the beams sweep the scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScanPattern {
+    /// A spinning head: every beam of `altitudes_deg` fires at `columns` encoder angles per
+    /// rotation; the cloud is organised (rows = beams, top first; columns = measurements).
+    Spinning,
+    /// Livox's non-repetitive rosette (Avia, Mid-40/70: two counter-rotating Risley prisms):
+    /// point k at time t = k / point rate + `phase_s` has the direction
+    /// ((cos 2π f₁t + cos 2π f₂t)/2 · `half_fov_deg`[0], (sin 2π f₁t + sin 2π f₂t)/2 ·
+    /// `half_fov_deg`[1]) off the forward axis (horizontal, vertical). The cloud is
+    /// unorganised (no rings), without the no-return points, as Livox's drivers write it.
+    Rosette {
+        /// Half fields of view, horizontal and vertical (degrees).
+        half_fov_deg: [f64; 2],
+        /// The prisms' rotation rates f₁, f₂ (Hz; opposite signs) [est.].
+        prism_hz: [f64; 2],
+        /// Points per frame.
+        points: usize,
+        /// Start time of the frame in the pattern (s): successive frames differ.
+        phase_s: f64,
+    },
+    /// A non-repetitive 360° band (Livox Mid-360): point k has the azimuth 2π·frac(k a₁ + p)
+    /// and the elevation lo + (hi − lo)·frac(k a₂ + p) (the R2 low-discrepancy sequence,
+    /// a₁ = 1/g, a₂ = 1/g², g = 1.3247… the plastic number; p = `phase`) [est.: the real head's
+    /// pattern is denser at some elevations; this spreads the datasheet's point rate evenly].
+    /// Unorganised, no-return points dropped.
+    Band {
+        /// Lowest and highest elevation (degrees).
+        elevation_deg: [f64; 2],
+        /// Points per frame.
+        points: usize,
+        /// Offset in the sequence (successive frames differ).
+        phase: f64,
+    },
+}
+
+/// What a cloud's `intensity` holds, as the sensor's driver writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IntensityScale {
+    /// Ouster's `signal` (photon counts, u16): retroreflectors saturate (~6000 here), ordinary
+    /// surfaces 0–1000; the `reflectivity` field holds the calibrated 8-bit value (0–100
+    /// diffuse, 101–255 retroreflective [est.]).
+    OusterSignal,
+    /// A calibrated 8-bit reflectivity: diffuse surfaces 0..=`diffuse_max` (albedo 0–100 %),
+    /// retroreflectors above it up to 255. Velodyne (`intensity`, 0–100 diffuse, 101–255
+    /// retroreflective: VLP-16 / HDL-32E user manuals, "calibrated reflectivity"), Hesai
+    /// (`intensity`, "reflectivity in percentage, 0 to 255 %": Pandar XT32 user manual),
+    /// Livox (`reflectivity` / `intensity`, 0–150 diffuse, 151–255 retroreflective: Livox SDK
+    /// protocol).
+    Reflectivity {
+        /// The top of the diffuse range (100 or 150).
+        diffuse_max: f64,
+    },
+}
+
+/// A LiDAR: a spinning multi-beam head (Ouster, Velodyne, Hesai) or a non-repetitive scanner
+/// (Livox). The catalogue of real models is [`super::lidar_sensors`]; the default constructor
+/// is the OS1-64.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LidarModel {
-    /// Beam elevations φ (degrees), row order (top first).
+    /// The model's name (e.g. "Ouster OS1-64"), written in the truth.
+    pub name: String,
+    /// How the beams sweep the scene.
+    pub pattern: ScanPattern,
+    /// What `intensity` holds.
+    pub intensity: IntensityScale,
+    /// Beam elevations φ (degrees), row order (top first); spinning heads only.
     pub altitudes_deg: Vec<f64>,
     /// Beam azimuth offsets θ (degrees), one per beam.
     pub azimuths_deg: Vec<f64>,
-    /// Measurements per rotation: 512, 1024 or 2048.
+    /// Measurements per rotation (spinning): Ouster 512, 1024 or 2048; others their one mode at
+    /// `rate_hz` (`column_modes`).
     pub columns: usize,
-    /// Rotation rate (Hz): 10 or 20 (2048 columns only at 10).
+    /// The column counts the head offers (empty: any from 16 to 8192).
+    pub column_modes: Vec<usize>,
+    /// Most measurements per second per beam (Ouster 20 480: 2048 columns only at 10 Hz).
+    pub max_columns_per_s: f64,
+    /// Rotation (frame) rate (Hz).
     pub rate_hz: f64,
+    /// The frame rates offered.
+    pub rate_modes: Vec<f64>,
+    /// 1σ range noise at high signal (m); the SNR dependence is the OS1's data sheet's, scaled
+    /// to it.
+    pub range_sigma_m: f64,
     /// Beam-origin offset n (m).
     pub beam_origin_m: f64,
     /// Height of the lidar frame above the sensor frame's origin (m).
@@ -107,10 +182,17 @@ impl LidarModel {
     /// The OS1-64 with `columns` measurements per rotation at 10 Hz.
     pub fn os1_64(columns: usize) -> LidarModel {
         LidarModel {
+            name: "Ouster OS1-64".into(),
+            pattern: ScanPattern::Spinning,
+            intensity: IntensityScale::OusterSignal,
             altitudes_deg: os1_64_altitudes_deg(),
             azimuths_deg: os1_64_azimuths_deg(),
             columns,
+            column_modes: vec![512, 1024, 2048],
+            max_columns_per_s: 20480.0,
             rate_hz: 10.0,
+            rate_modes: vec![10.0, 20.0],
+            range_sigma_m: 0.015,
             beam_origin_m: 0.015806,
             lidar_origin_z_m: 0.03618,
             min_range_m: 0.8,
@@ -136,19 +218,94 @@ impl LidarModel {
 
     /// Checks every parameter (one error naming the field).
     pub fn validate(&self) -> Result<(), RenderError> {
-        if !matches!(self.columns, 512 | 1024 | 2048) {
-            return Err(RenderError::Invalid {
-                field: "columns",
-                value: self.columns as f64,
-                allowed: "512, 1024 or 2048",
-            });
+        let invalid = |field, value, allowed| {
+            Err(RenderError::Invalid {
+                field,
+                value,
+                allowed,
+            })
+        };
+        match self.pattern {
+            ScanPattern::Spinning => {
+                let ouster = self.column_modes == [512, 1024, 2048];
+                if !(self.column_modes.contains(&self.columns)
+                    || (self.column_modes.is_empty() && (16..=8192).contains(&self.columns)))
+                {
+                    return invalid(
+                        "columns",
+                        self.columns as f64,
+                        if ouster {
+                            "512, 1024 or 2048"
+                        } else {
+                            "the sensor's column count (artuga render --help)"
+                        },
+                    );
+                }
+                if !(self.rate_modes.contains(&self.rate_hz)
+                    && self.columns as f64 * self.rate_hz <= self.max_columns_per_s)
+                {
+                    return invalid(
+                        "rate-hz",
+                        self.rate_hz,
+                        if ouster {
+                            "10, or 20 with 512 or 1024 columns"
+                        } else {
+                            "the sensor's frame rate, 10 Hz"
+                        },
+                    );
+                }
+            }
+            ScanPattern::Rosette {
+                half_fov_deg,
+                prism_hz,
+                points,
+                phase_s,
+            } => {
+                for h in half_fov_deg {
+                    check("half-fov-deg", h, 0.1, 80.0, "0.1..=80 degrees")?;
+                }
+                for f in prism_hz {
+                    check("prism-hz", f, -1e4, 1e4, "-10000..=10000 Hz")?;
+                }
+                check("phase-s", phase_s, 0.0, 1e6, "0..=1e6 s")?;
+                if !(1..=2_000_000).contains(&points) {
+                    return invalid("points", points as f64, "1..=2000000 per frame");
+                }
+            }
+            ScanPattern::Band {
+                elevation_deg,
+                points,
+                phase,
+            } => {
+                check(
+                    "elevation-deg",
+                    elevation_deg[0],
+                    -90.0,
+                    90.0,
+                    "-90..=90 degrees",
+                )?;
+                check(
+                    "elevation-deg",
+                    elevation_deg[1],
+                    elevation_deg[0],
+                    90.0,
+                    "above the lowest, at most 90 degrees",
+                )?;
+                check("phase", phase, 0.0, 1.0, "0..=1")?;
+                if !(1..=2_000_000).contains(&points) {
+                    return invalid("points", points as f64, "1..=2000000 per frame");
+                }
+            }
         }
-        if !(self.rate_hz == 10.0 || (self.rate_hz == 20.0 && self.columns != 2048)) {
-            return Err(RenderError::Invalid {
-                field: "rate-hz",
-                value: self.rate_hz,
-                allowed: "10, or 20 with 512 or 1024 columns",
-            });
+        if self.pattern != ScanPattern::Spinning && !self.rate_modes.contains(&self.rate_hz) {
+            return invalid("rate-hz", self.rate_hz, "the sensor's frame rate, 10 Hz");
+        }
+        if let IntensityScale::Reflectivity { diffuse_max } = self.intensity {
+            check("diffuse-max", diffuse_max, 1.0, 254.0, "1..=254")?;
+        }
+        check("range-sigma-m", self.range_sigma_m, 0.0, 1.0, "0..=1 m")?;
+        if self.pattern != ScanPattern::Spinning {
+            return self.validate_common();
         }
         let beams = self.altitudes_deg.len();
         if beams == 0 || beams > 256 || self.azimuths_deg.len() != beams {
@@ -164,6 +321,11 @@ impl LidarModel {
         for &a in &self.azimuths_deg {
             check("beam-azimuth-deg", a, -180.0, 180.0, "-180..=180 degrees")?;
         }
+        self.validate_common()
+    }
+
+    /// The checks every pattern shares.
+    fn validate_common(&self) -> Result<(), RenderError> {
         check("beam-origin-m", self.beam_origin_m, 0.0, 0.5, "0..=0.5 m")?;
         check(
             "lidar-origin-z-m",
@@ -200,6 +362,66 @@ impl LidarModel {
         Ok(())
     }
 
+    /// The beams (rows) and measurements (columns) of one frame: a spinning head's beams ×
+    /// columns; a non-repetitive scanner's 1 × points.
+    pub fn grid(&self) -> (usize, usize) {
+        match self.pattern {
+            ScanPattern::Spinning => (self.altitudes_deg.len(), self.columns),
+            ScanPattern::Rosette { points, .. } | ScanPattern::Band { points, .. } => (1, points),
+        }
+    }
+
+    /// Whether a point (sensor frame) lies inside the field of view, `margin_deg` within its
+    /// edges: between the outermost beams (spinning), inside the rosette's ellipse, or within
+    /// the band's elevations. A marker is wholly seen when its quiet zone's corners are.
+    pub fn in_view(&self, p: &Point3<f64>, margin_deg: f64) -> bool {
+        // Seen from the lidar frame's origin (36 mm above the sensor frame's on an Ouster: 2°
+        // at 1 m).
+        let z = p.z - self.lidar_origin_z_m;
+        let elevation = z.atan2(p.x.hypot(p.y)).to_degrees();
+        match self.pattern {
+            ScanPattern::Spinning => {
+                let (top, bottom) = self
+                    .altitudes_deg
+                    .iter()
+                    .fold((f64::MIN, f64::MAX), |(t, b), &a| (t.max(a), b.min(a)));
+                elevation < top - margin_deg && elevation > bottom + margin_deg
+            }
+            ScanPattern::Rosette { half_fov_deg, .. } => {
+                if p.x <= 0.0 {
+                    return false;
+                }
+                let h = p.y.atan2(p.x).to_degrees() / (half_fov_deg[0] - margin_deg).max(1e-3);
+                let v = p.z.atan2(p.x).to_degrees() / (half_fov_deg[1] - margin_deg).max(1e-3);
+                h * h + v * v < 1.0
+            }
+            ScanPattern::Band { elevation_deg, .. } => {
+                elevation > elevation_deg[0] + margin_deg
+                    && elevation < elevation_deg[1] - margin_deg
+            }
+        }
+    }
+
+    /// The angle between neighbouring beams (degrees): a spinning head's mean spacing; 0 for
+    /// the non-repetitive scanners.
+    pub fn beam_spacing_deg(&self) -> f64 {
+        let n = self.altitudes_deg.len();
+        if self.pattern != ScanPattern::Spinning || n < 2 {
+            return 0.0;
+        }
+        let (top, bottom) = self
+            .altitudes_deg
+            .iter()
+            .fold((f64::MIN, f64::MAX), |(t, b), &a| (t.max(a), b.min(a)));
+        (top - bottom) / (n - 1) as f64
+    }
+
+    /// 1σ range noise (m) of this sensor at a signal-to-noise ratio: the OS1's curve
+    /// ([`LidarModel::range_sigma_m`]) scaled so that high signal gives `range_sigma_m`.
+    pub fn sigma_at(&self, snr: f64) -> f64 {
+        LidarModel::range_sigma_m(snr) * self.range_sigma_m / 0.015
+    }
+
     /// 1σ range noise (m) at a signal-to-noise ratio.
     pub fn range_sigma_m(snr: f64) -> f64 {
         // (SNR, σ) from the data sheet; log-log between them.
@@ -226,6 +448,41 @@ impl LidarModel {
 
     /// Beam origin and unit direction in the sensor frame of (beam, measurement).
     pub fn ray(&self, beam: usize, measurement: usize) -> (Point3<f64>, Vector3<f64>) {
+        match self.pattern {
+            ScanPattern::Spinning => {}
+            ScanPattern::Rosette {
+                half_fov_deg,
+                prism_hz,
+                phase_s,
+                ..
+            } => {
+                let rate = self.rate_hz * self.grid().1 as f64;
+                let t = phase_s + measurement as f64 / rate;
+                let (a, b) = (
+                    std::f64::consts::TAU * prism_hz[0] * t,
+                    std::f64::consts::TAU * prism_hz[1] * t,
+                );
+                let h = (0.5 * (a.cos() + b.cos()) * half_fov_deg[0]).to_radians();
+                let v = (0.5 * (a.sin() + b.sin()) * half_fov_deg[1]).to_radians();
+                // Horizontal off-axis angle to the left (+y), vertical up (+z).
+                let dir = Vector3::new(1.0, h.tan(), v.tan()).normalize();
+                return (Point3::origin(), dir);
+            }
+            ScanPattern::Band {
+                elevation_deg,
+                phase,
+                ..
+            } => {
+                const G: f64 = 1.324_717_957_244_746;
+                let k = measurement as f64;
+                let az = std::f64::consts::TAU * (k / G + phase).fract();
+                let el = (elevation_deg[0]
+                    + (elevation_deg[1] - elevation_deg[0]) * (k / (G * G) + phase).fract())
+                .to_radians();
+                let dir = Vector3::new(az.cos() * el.cos(), az.sin() * el.cos(), el.sin());
+                return (Point3::origin(), dir);
+            }
+        }
         let enc = std::f64::consts::TAU * (1.0 - measurement as f64 / self.columns as f64);
         let az = enc + self.azimuths_deg[beam].to_radians();
         let phi = self.altitudes_deg[beam].to_radians();
@@ -783,7 +1040,7 @@ pub fn simulate(
     }
     let prepared = Prepared::new(scene);
     let sensor_from_world = world_from_sensor.inverse();
-    let (beams, columns) = (model.altitudes_deg.len(), model.columns);
+    let (beams, columns) = model.grid();
     let mut rng = seeded(seed, 0x11DA5);
     let mut gauss = super::Gaussian::new(seed, 0x11DA6);
     let mut points = Vec::with_capacity(beams * columns);
@@ -865,14 +1122,28 @@ pub fn simulate(
             });
         }
     }
+    let spinning = model.pattern == ScanPattern::Spinning;
+    let (points, truths, width, height) = if spinning || beams > 1 {
+        (points, truths, columns, beams)
+    } else {
+        // A non-repetitive scanner's driver writes the returns only.
+        let (p, t): (Vec<CloudPoint>, Vec<PointTruth>) = points
+            .into_iter()
+            .zip(truths)
+            .filter(|(p, _)| p.is_return())
+            .unzip();
+        let n = p.len();
+        (p, t, n, 1)
+    };
+    let ouster = model.intensity == IntensityScale::OusterSignal;
     Ok(LidarFrame {
         cloud: PointCloud {
             points,
-            width: columns,
-            height: beams,
+            width,
+            height,
             fields: Fields {
-                ring: true,
-                reflectivity: true,
+                ring: spinning,
+                reflectivity: ouster,
             },
         },
         truth: LidarTruth {
@@ -927,7 +1198,7 @@ fn shade(
         return None;
     }
     let noise = if model.noise { 1.0 } else { 0.0 };
-    let sigma = LidarModel::range_sigma_m(snr) * noise;
+    let sigma = model.sigma_at(snr) * noise;
     let mut measured = range + bias + sigma * gauss.sample();
     if model.range_quantum_m > 0.0 {
         measured = (measured / model.range_quantum_m).round() * model.range_quantum_m;
@@ -935,7 +1206,28 @@ fn shade(
     if measured < model.min_range_m || measured > model.max_range_m {
         return None;
     }
-    let intensity = (signal + noise * signal.sqrt() * gauss.sample()).clamp(0.0, model.saturation);
+    let shot = noise * signal.sqrt() * gauss.sample();
+    let intensity = match model.intensity {
+        IntensityScale::OusterSignal => (signal + shot).clamp(0.0, model.saturation),
+        // The calibrated value: the diffuse surface's albedo × cos θ on 0..=diffuse_max, the
+        // film's gain above it, with the signal's relative shot noise.
+        IntensityScale::Reflectivity { diffuse_max } => {
+            let value = if retro || halo {
+                let g = if halo {
+                    signal / model.saturation
+                } else {
+                    retro_gain(cos_i.clamp(0.0, 1.0).acos())
+                };
+                diffuse_max + 1.0 + (254.0 - diffuse_max) * g.clamp(0.0, 1.0)
+            } else {
+                match resp {
+                    Response::Diffuse(rho) => (diffuse_max * rho * cos_i).min(diffuse_max),
+                    Response::Retro => diffuse_max,
+                }
+            };
+            (value * (1.0 + shot / signal)).clamp(0.0, 255.0)
+        }
+    };
     Some((
         measured,
         intensity.round(),

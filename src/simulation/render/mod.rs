@@ -50,6 +50,7 @@
 //! ```
 
 pub mod lidar;
+pub mod lidar_sensors;
 pub mod thermal;
 pub mod visual;
 
