@@ -244,8 +244,8 @@ fn ids_over_random_poses_by_altitude() {
     // The bar: the right id to 3 m. Measured 40/40 at 2.5 and 3 m; 95 % allows for a
     // pose whose beam rows fall on the cell edges (the fixed-pose test above has one).
     assert!(rates[0] >= 0.95 && rates[1] >= 0.95, "{rates:?}");
-    // Soft decision reads most poses at 3.5 m (measured 29/40, the vote alone 19): more than
-    // half, or it has stopped working.
+    // Soft decision reads most poses at 3.5 m (measured 25/40; 29 before bits went uncorrected
+    // where rows are over 3/4 cell apart): more than half, or it has stopped working.
     assert!(rates[2] > 0.5, "{rates:?}");
 }
 

@@ -583,9 +583,15 @@ fn verify(
     // Rows further apart than ID_MAX_ROW_CELLS cells leave rows of cells seen only at their
     // edges or not at all, and the code is not read (the marker is still reported).
     let rows_resolve_cells = step_max.max(gap_w).max(gap_h) <= ID_MAX_ROW_CELLS * layout.cell;
-    let max_errors = (f64::from(detector.dictionary.correctable_bits())
-        * config.error_correction_rate)
-        .floor() as u32;
+    // Where the rows are more than 3/4 of a cell apart (rows_close false) a cell's vote rests
+    // on one row, and an error in it is as likely as a neighbouring code: no bit is corrected
+    // there (the VLP-32C at 5.5 and 7 m read 2 wrong ids in 5 120 scans with one corrected).
+    let max_errors = if rows_close {
+        (f64::from(detector.dictionary.correctable_bits()) * config.error_correction_rate).floor()
+            as u32
+    } else {
+        0
+    };
     if rows_resolve_cells
         && let Some(cells) = square::read_cells(planar, layout, &sq, threshold)
         && let Some((found, errors, printed)) =
@@ -615,9 +621,9 @@ fn verify(
         let c = detector.dictionary.code(found)?;
         // The soft decision must not contradict the cells' own votes beyond the error
         // correction: over the cells with returns, the code may differ from the vote in at
-        // most `max_errors` cells. (Without this check, over 2 240 simulated scans of 16
-        // sensor models, 10 ids were wrong, the vote disagreeing with them in 3–4 cells of 16
-        // where it could read them.)
+        // most `max_errors` cells. (Before this check and ID_MAX_ROW_CELLS, 10 ids were wrong
+        // over 2 240 simulated scans of 16 sensor models, 9 of them soft-decoded, 3 of those
+        // with the vote disagreeing in 3–4 of the 16 cells.)
         let votes = square::vote_cells(planar, layout, &printed, threshold);
         let n = layout.bits;
         let disagree = votes

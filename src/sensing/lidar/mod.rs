@@ -51,10 +51,11 @@
 //!     weighs least. The 8 best are each fitted with their full layout and the lowest fitted
 //!     cost wins if it beats the runner-up by the equivalent of 1.5 returns. This matters at
 //!     3–4 m, where the OS1-64's beam rows fall about one per cell: over 40 random poses
-//!     each, ids are read at 3.5 m in 29 poses and at 4 m in none (rows 49 mm apart, 1.3 cells:
+//!     each, ids are read at 3.5 m in 25 poses and at 4 m in none (rows 49 mm apart, 1.3 cells:
 //!     beyond the density at which the code is read, below; 5 before that rule).
 //!     A soft-decoded code must not contradict the cells' votes: where cells have returns,
-//!     it differs from their vote in at most the error correction's bits.
+//!     it differs from their vote in at most the error correction's bits. Where the rows are
+//!     more than 3/4 of a cell apart, no bit is corrected (by the vote or the soft decision).
 //!   - The code is read only where the scan's rows are at most `ID_MAX_ROW_CELLS` (1.2)
 //!     cells apart (the larger sampling step and the widest gap across the square's axes):
 //!     sparser rows see whole rows of cells only at their edges, and the sparser sensors of
