@@ -20,7 +20,11 @@ pub enum LidarCommand {
 /// `artuga lidar detect CLOUD… --dict D --length L [--json] [--min-intensity X]`.
 #[derive(Debug, Args)]
 pub struct LidarDetectArgs {
-    /// Point clouds: PCD, PLY or CSV (x, y, z, intensity; organised or not).
+    /// Point clouds: PCD, PLY or CSV, organised or not; a point at NaN or (0, 0, 0) is no
+    /// return. The return strength is the field `intensity` as the drivers write it (Ouster:
+    /// signal, photon counts; Velodyne, Hesai: calibrated reflectivity 0-255, 0-100 diffuse;
+    /// Livox: reflectivity 0-150 diffuse, 151-255 retroreflective), or `signal`, or without
+    /// either `reflectivity` (Livox CustomMsg); the threshold adapts to the units.
     #[arg(required = true)]
     pub clouds: Vec<PathBuf>,
     /// Dictionary name or dictionary file (artuga .txt or OpenCV .yml).
