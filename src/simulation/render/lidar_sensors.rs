@@ -38,6 +38,15 @@
 //!   10 Hz frame), 0.1–40 m (at 10 %: [est.] of "40 m @ 10 %, 70 m @ 80 %"), 1σ 2 cm;
 //!   intensity as the Avia. The pattern is [`ScanPattern::Band`] [est.].
 //!
+//! Checked against a copy of the cited source when this catalogue was written: the VLP-16's
+//! 16 beams over 30° (2°) and ~300 000 points/s; the VLP-32C's laser table; the Pandar
+//! XT32's reflectivity "in percentage (0 to 255 %)"; the Ouster families' 90° / 45° / 22.5°
+//! vertical fields and 512/1024/2048 × 10/20 Hz modes; the Avia's 70.4° horizontal field.
+//! The other figures (ranges, accuracies, firing periods, the QT64's and Livox's fields and
+//! point rates, Livox's 0–150 / 151–255 reflectivity split) are the makers' published
+//! figures as quoted from their data sheets and manuals, not re-read here: check them against
+//! the current data sheet before relying on a range or an accuracy.
+//!
 //! The signal model behind every sensor's intensity (tape saturates, cork and ground dim, the
 //! SNR that decides range noise and drop-outs) is the OS1-64's of [`super::lidar`], scaled to
 //! each model's range noise; only the scale a driver writes differs ([`IntensityScale`]).
