@@ -991,22 +991,27 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
     assert_eq!(found[0]["detections"][0]["id"], 0);
     // What does not apply is refused, naming the field and what is allowed.
     for (args, needle) in [
-        (vec!["thermal", "--kind", "array"], "allowed: visual"),
-        (vec!["lidar", "--kind", "board"], "--kind marker, artuga"),
+        (vec!["thermal", "--kind", "array"], "it is not heated"),
+        (
+            vec!["lidar", "--kit", "--tilt", "100", "--out", "x.pcd"],
+            "below the design's face",
+        ),
         (
             vec!["--kind", "plate"],
             "allowed: marker, artuga, board, array",
         ),
     ] {
-        let mut all = vec!["render", "--distance", "1", "--out", "x.png"];
+        let mut all = vec!["render", "--distance", "1"];
+        if !args.contains(&"--out") {
+            all.extend(["--out", "x.png"]);
+        }
         all.extend(args);
         let out = artuga(d, &all);
         assert_eq!(out.status.code(), Some(2));
-        assert!(
-            String::from_utf8_lossy(&out.stderr).contains(needle),
-            "{needle}"
-        );
-        assert!(!d.join("x.png").exists());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{needle}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(!d.join("x.png").exists() && !d.join("x.pcd").exists());
     }
     assert!(
         artuga(d, &["make", "marker", "--size", "50mm", "--out", "m"])

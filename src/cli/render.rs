@@ -17,7 +17,9 @@ use std::path::PathBuf;
 /// (a marker's or board's: centre origin, x right, y up as printed, z out of the face; the
 /// array's g: footprint centre on the ground, z up) is placed facing the camera, its origin at
 /// (--x, --y, --distance) in the camera frame (OpenCV's: x right, y down, z forward), then
-/// turned about its own axes: --tilt about x, --yaw about y, --roll about z.
+/// turned about its own axes: --tilt about x, --yaw about y, --roll about z. LiDAR scans keep
+/// the design lying on the ground and place the sensor so that this holds in the frame of a
+/// camera mounted with it.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// visual, thermal or lidar (the same as --modality; `artuga render lidar …`).
@@ -27,9 +29,10 @@ pub struct RenderArgs {
     /// first).
     #[arg(long)]
     pub design: Option<PathBuf>,
-    /// marker, artuga (the fabrication kit), board (printed in visual, its heated-bed kit in
-    /// thermal) or array (visual only): the design of --design's manifest to render, or without
-    /// --design the default design of that kind [default: the manifest's first; marker].
+    /// marker, artuga (the fabrication kit), board (printed in visual; as built, on its heated
+    /// bed, in thermal and lidar) or array (visual and lidar; it is not heated, so no thermal):
+    /// the design of --design's manifest to render, or without --design the default design of
+    /// that kind [default: the manifest's first; marker].
     #[arg(long)]
     pub kind: Option<String>,
     /// Dictionary (without --design) [default: 4x4_50].
@@ -53,7 +56,8 @@ pub struct RenderArgs {
     #[arg(long, default_value = "visual")]
     pub modality: String,
     /// Distance of the design's origin along the optical axis (metres; lidar: along the
-    /// sensor's forward axis, which looks down: its height above the marker's face).
+    /// sensor's forward axis; unturned, the sensor looks straight down from this height above
+    /// the design's origin: a marker's, kit's or board's face, the array's footprint centre).
     #[arg(long)]
     pub distance: f64,
     /// LiDAR: measurements per rotation (512, 1024, 2048).
@@ -131,29 +135,23 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .into());
         }
     };
-    let (kit, params) = match subject(&args)? {
+    let design = subject(&args)?;
+    if modality == "lidar" {
+        return render_lidar(&args, &design);
+    }
+    let (kit, params) = match design {
         ManifestDesign::Marker(p) => (false, p),
         ManifestDesign::Artuga(p) => (true, p),
-        ManifestDesign::Board(_) | ManifestDesign::Array(_) if modality == "lidar" => {
-            return Err(Error::invalid(
-                "modality",
-                "render lidar renders a marker or the ArTuga kit (--kind marker, artuga); a board renders in visual and thermal, the array in visual",
-            )
-            .into());
-        }
         ManifestDesign::Board(board) => return render_board(&args, board, thermal),
         ManifestDesign::Array(_) if thermal => {
             return Err(Error::invalid(
                 "modality",
-                "'thermal' for the array (it is not heated); allowed: visual",
+                "'thermal' for the array: it is not heated, so a thermal camera sees no code on it; allowed: visual, lidar",
             )
             .into());
         }
         ManifestDesign::Array(spec) => return render_array(&args, &spec),
     };
-    if modality == "lidar" {
-        return render_lidar(&args, kit, &params);
-    }
     let camera = camera_of(&args, thermal)?;
     let pose = pose_of(&args)?;
     let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
@@ -194,21 +192,30 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     write_render(&args, &png, &truth.to_json())
 }
 
-/// `artuga render lidar`: an OS1-64 scan of the design lying on the ground, the sensor looking
-/// down from `--distance` above its face (the TriOPS mount), written as a cloud file with the
-/// truth beside it.
+/// Height (m) of a printed marker's face above the ground when its sheet lies there.
+const PRINTED_FACE_HEIGHT_M: f64 = 0.001;
+
+/// `artuga render lidar`: an OS1-64 scan of the design lying on the ground as built (a printed
+/// marker on its sheet, the kit and the board on their heated beds, the array standing on its
+/// footprint), written as a cloud file with the truth beside it. The sensor is placed so that
+/// the design has the pose of the flags in the frame of a camera mounted with the sensor and
+/// looking where it looks (`pose_of`: the one convention of every render): with no turn it looks
+/// straight down (the TriOPS mount) from --distance above the design's origin (a marker's,
+/// kit's or board's face; the array's footprint centre on the ground); a turn tilts the sensor,
+/// never the design into the ground.
 fn render_lidar(
     args: &RenderArgs,
-    kit: bool,
-    params: &artuga::designs::artuga::ArtugaParams,
+    design: &artuga::designs::manifest::ManifestDesign,
 ) -> Result<(), Failure> {
+    use artuga::designs::board::BoardTarget;
+    use artuga::designs::manifest::ManifestDesign;
     use artuga::formats::cloud::Encoding;
-    use artuga::model::target::Target;
+    use artuga::model::camera::CameraFromTarget;
     use artuga::simulation::render::KitTarget;
     use artuga::simulation::render::lidar::{
-        LidarModel, LidarScene, LidarTarget, looking_down, simulate,
+        KIT_FACE_HEIGHT_M, LidarModel, LidarScene, LidarTarget, array_scene, looking_down, simulate,
     };
-    use nalgebra::{Translation3, UnitQuaternion};
+    use nalgebra::{Point3, Translation3, UnitQuaternion};
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
             "distance",
@@ -226,7 +233,7 @@ fn render_lidar(
         }
     };
     // The format is checked before any work (and again by the writer).
-    artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
+    let format = artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
     let mut model = LidarModel::os1_64(args.columns);
     model.rate_hz = args.rate_hz;
     if let Some(h) = args.half_fov_deg {
@@ -239,25 +246,14 @@ fn render_lidar(
         }
         model = model.with_uniform_fov(h);
     }
-    let (target, half_m, depth_m): (Box<dyn Target>, [f64; 2], f64) = if kit {
-        let kit = artuga::designs::artuga::Kit::new(params)?;
-        let bed = [kit.stack.bed_mm.0 / 2000.0, kit.stack.bed_mm.1 / 2000.0];
-        (
-            Box::new(KitTarget::new(&kit)),
-            bed,
-            artuga::simulation::render::lidar::KIT_FACE_HEIGHT_M,
-        )
-    } else {
-        let m = params.marker()?;
-        let h = m.extent_mm() / 2000.0;
-        (Box::new(m), [h, h], 0.001)
+    // The design's frame origin above the ground (m).
+    let origin_height_m = match design {
+        ManifestDesign::Marker(_) => PRINTED_FACE_HEIGHT_M,
+        ManifestDesign::Artuga(_) | ManifestDesign::Board(_) => KIT_FACE_HEIGHT_M,
+        ManifestDesign::Array(_) => 0.0,
     };
-    // One convention for every render (`pose_of`): the design's pose in the frame of a camera
-    // mounted with the sensor, looking where it looks (camera z = the sensor's forward x,
-    // camera x = its −y, camera y = its −z), so the same flags put the design at the same place
-    // before a camera and before the LiDAR of one rig. The sensor hangs above the ground origin
-    // at the design's face height plus --distance.
-    let world_from_sensor = looking_down(0.0, 0.0, depth_m + args.distance);
+    // A camera mounted with the sensor, looking where it looks: camera z = the sensor's forward
+    // x, camera x = its −y, camera y = its −z.
     let sensor_from_camera = Isometry3::from_parts(
         Translation3::identity(),
         UnitQuaternion::from_matrix(&nalgebra::Matrix3::new(
@@ -266,35 +262,126 @@ fn render_lidar(
             0.0, -1.0, 0.0,
         )),
     );
-    let world_from_target = world_from_sensor * sensor_from_camera * pose_of(args)?.0;
-    let scene = LidarScene {
-        targets: vec![LidarTarget {
-            target: target.as_ref(),
-            world_from_target,
-            half_extent_m: half_m,
-            depth_m,
-            slab_albedo: 0.1,
-            white_is_retroreflective: false,
-        }],
-        occluders: vec![],
-        ground_albedo: Some(args.ground_albedo),
+    // The design lies on the ground where the sensor looking straight down from --distance
+    // above it sees it untouched; the flags' pose then places the sensor.
+    let world_from_design = looking_down(0.0, 0.0, origin_height_m + args.distance)
+        * sensor_from_camera
+        * CameraFromTarget::frontal(0.0, 0.0, args.distance).0;
+    let camera_from_design = pose_of(args)?.0;
+    let world_from_sensor =
+        world_from_design * camera_from_design.inverse() * sensor_from_camera.inverse();
+    let height = world_from_sensor.translation.z;
+    if height <= origin_height_m {
+        return Err(Error::invalid(
+            "tilt",
+            format!(
+                "--tilt {} --yaw {} would put the sensor {:.3} m below the design's face; allowed: a turn that keeps the sensor above the design (tilt and yaw within 90 deg together)",
+                args.tilt,
+                args.yaw,
+                origin_height_m - height
+            ),
+        )
+        .into());
+    }
+    let sensor_from_design = world_from_sensor.inverse() * world_from_design;
+    fn slab<'a>(
+        target: &'a dyn artuga::model::target::Target,
+        world_from_target: Isometry3<f64>,
+        half_extent_m: [f64; 2],
+        depth_m: f64,
+    ) -> LidarScene<'a> {
+        LidarScene {
+            targets: vec![LidarTarget {
+                target,
+                world_from_target,
+                half_extent_m,
+                depth_m,
+                slab_albedo: 0.1,
+                white_is_retroreflective: false,
+            }],
+            occluders: vec![],
+            ground_albedo: None,
+        }
+    }
+    // The owned designs the scene borrows.
+    let (kit, marker, board, array);
+    let mut centres = None;
+    let (mut scene, what) = match design {
+        ManifestDesign::Artuga(params) => {
+            let built = artuga::designs::artuga::Kit::new(params)?;
+            let bed = [built.stack.bed_mm.0 / 2000.0, built.stack.bed_mm.1 / 2000.0];
+            kit = KitTarget::new(&built);
+            (
+                slab(&kit, world_from_design, bed, KIT_FACE_HEIGHT_M),
+                "the ArTuga kit on its heated bed",
+            )
+        }
+        ManifestDesign::Marker(params) => {
+            marker = params.marker()?;
+            let h = marker.extent_mm() / 2000.0;
+            (
+                slab(&marker, world_from_design, [h, h], PRINTED_FACE_HEIGHT_M),
+                "a printed marker (paper and ink, no retroreflective film)",
+            )
+        }
+        ManifestDesign::Board(b) => {
+            let (w, h) = b.extent_mm();
+            board = BoardTarget {
+                board: b.clone(),
+                as_built: true,
+            };
+            centres = Some(
+                board
+                    .centres_m()
+                    .iter()
+                    .map(|c| {
+                        let p = sensor_from_design * Point3::new(c.x, c.y, c.z);
+                        [p.x, p.y, p.z]
+                    })
+                    .collect::<Vec<[f64; 3]>>(),
+            );
+            (
+                slab(
+                    &board,
+                    world_from_design,
+                    [w / 2000.0, h / 2000.0],
+                    KIT_FACE_HEIGHT_M,
+                ),
+                "the circle board as built (black aluminium discs in white cork) on its heated bed",
+            )
+        }
+        ManifestDesign::Array(spec) => {
+            array = artuga::designs::array::MarkerArray::new(spec)?;
+            let scene = array_scene(&array, &world_from_design).ok_or_else(|| {
+                Error::invalid(
+                    "array",
+                    "its body mesh could not be built for the LiDAR; allowed: a design `make array` accepts",
+                )
+            })?;
+            (
+                scene,
+                "the spatial array standing on its footprint (white retroreflective film)",
+            )
+        }
     };
-    let pose = world_from_sensor;
-    let frame = simulate(&model, &scene, &pose, args.seed).map_err(Failure::render("scene"))?;
+    scene.ground_albedo = Some(args.ground_albedo);
+    let frame = simulate(&model, &scene, &world_from_sensor, args.seed)
+        .map_err(Failure::render("scene"))?;
     let mut truth = frame.truth.to_json();
+    truth["design"] = serde_json::json!(what);
+    truth["sensor_from_design"] = serde_json::json!(matrix_rows(&sensor_from_design));
+    if let Some(centres) = centres {
+        truth["centres"] = serde_json::json!(centres);
+    }
     truth["sensor"] = serde_json::json!({
         "model": "Ouster OS1-64",
         "columns": model.columns,
         "rate_hz": model.rate_hz,
         "frame": "sensor frame (x forward, y left, z up), metres; organised rows = beams",
-        "world_from_sensor": matrix_rows(&pose),
+        "world_from_sensor": matrix_rows(&world_from_sensor),
     });
     let truth_path = args.out.with_extension("truth.json");
-    let bytes = artuga::formats::cloud::to_bytes(
-        &frame.cloud,
-        artuga::formats::cloud::CloudFormat::of_path(&args.out)?,
-        encoding,
-    )?;
+    let bytes = artuga::formats::cloud::to_bytes(&frame.cloud, format, encoding)?;
     let mut truth_bytes = serde_json::to_vec_pretty(&truth).expect("JSON");
     truth_bytes.push(b'\n');
     artuga::output::write_atomic(&args.out, &bytes)?;
