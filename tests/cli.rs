@@ -997,6 +997,14 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
             "below the design's face",
         ),
         (
+            vec!["lidar", "--kit", "--camera", "c.yaml", "--out", "x.pcd"],
+            "camera: does not apply to render lidar",
+        ),
+        (
+            vec!["thermal", "--kit", "--clutter", "5"],
+            "clutter: does not apply to render thermal",
+        ),
+        (
             vec!["--kind", "plate"],
             "allowed: marker, artuga, board, array",
         ),

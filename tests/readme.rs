@@ -165,6 +165,7 @@ fn every_readme_command_runs_as_written() {
         "{}",
         String::from_utf8_lossy(&setup.stderr)
     );
+    let data_before = data_files(dir.path());
     let started = std::time::Instant::now();
     let ran = run_blocks(&readme, dir.path(), &bin_dir()).unwrap_or_else(|e| panic!("{e}"));
     eprintln!(
@@ -190,6 +191,46 @@ fn every_readme_command_runs_as_written() {
         .collect();
     top.sort();
     assert_eq!(top, ["dictionaries", "docs", "out", "templates", "tests"]);
+    // ... and the repository's data is neither added to nor changed.
+    let data_after = data_files(dir.path());
+    for (path, bytes) in &data_after {
+        match data_before.iter().find(|(p, _)| p == path) {
+            None => panic!("a README command wrote {} outside out/", path.display()),
+            Some((_, before)) => assert!(
+                before == bytes,
+                "a README command changed {}",
+                path.display()
+            ),
+        }
+    }
+    assert_eq!(
+        data_before.len(),
+        data_after.len(),
+        "a README command removed data"
+    );
+}
+
+/// Every file under the folder except `out/`, with its bytes, in path order.
+fn data_files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(root: &Path, dir: &Path, files: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let entry = entry.unwrap();
+            let path = entry.path();
+            let relative = path.strip_prefix(root).unwrap().to_path_buf();
+            if relative == Path::new("out") {
+                continue;
+            }
+            if entry.file_type().unwrap().is_dir() {
+                walk(root, &path, files);
+            } else {
+                files.push((relative, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(dir, dir, &mut files);
+    files.sort();
+    files
 }
 
 #[test]

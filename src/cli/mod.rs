@@ -61,9 +61,10 @@ pub enum Command {
     },
     /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
     Calibrate(board::CalibrateArgs),
-    /// Calibrate the transform between two calibrated cameras from simultaneous board images.
+    /// Extrinsics: two cameras from simultaneous board images, or the visual, thermal and LiDAR
+    /// from their reports of one marker.
     CalibrateExtrinsic(board::CalibrateExtrinsicArgs),
-    /// Render a design as a camera would see it, with its exact ground truth.
+    /// Render a design as a camera or a LiDAR sees it (image or point cloud), with its truth.
     #[command(after_help = FRAMES_RENDER)]
     Render(Box<render::RenderArgs>),
     /// Write the papers' preset cameras as camera files (OpenCV or ROS YAML).

@@ -25,8 +25,7 @@ pub struct RenderArgs {
     /// visual, thermal or lidar (the same as --modality; `artuga render lidar …`).
     #[arg(value_name = "MODALITY")]
     pub which: Option<String>,
-    /// A `manifest.json` written by `artuga make`; --kind picks one of its designs (default: the
-    /// first).
+    /// A `manifest.json` written by `artuga make`; --kind picks which of its designs.
     #[arg(long)]
     pub design: Option<PathBuf>,
     /// marker, artuga (the fabrication kit), board (printed in visual; as built, on its heated
@@ -135,6 +134,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .into());
         }
     };
+    refuse_flags_of_other_modalities(&args, &modality)?;
     let design = subject(&args)?;
     if modality == "lidar" {
         return render_lidar(&args, &design);
@@ -394,6 +394,40 @@ fn render_lidar(
         truth_path.display()
     );
     Ok(())
+}
+
+/// A flag of another modality is refused rather than ignored (e.g. `--camera` for a LiDAR
+/// scan, which has no camera).
+fn refuse_flags_of_other_modalities(args: &RenderArgs, modality: &str) -> Result<(), Error> {
+    let camera_flags = [
+        ("camera", args.camera.is_some()),
+        ("scene", args.scene.is_some()),
+        ("blur", args.blur.is_some()),
+        ("noise", args.noise.is_some()),
+    ];
+    let visual_flags = [
+        ("illumination", args.illumination.is_some()),
+        ("clutter", args.clutter.is_some()),
+    ];
+    let refused = match modality {
+        "lidar" => camera_flags
+            .iter()
+            .chain(&visual_flags)
+            .find(|(_, given)| *given)
+            .map(|(flag, _)| (*flag, "visual and thermal renders (render lidar simulates an Ouster OS1-64: --columns, --rate-hz, --half-fov-deg, --ground-albedo)")),
+        "thermal" => visual_flags
+            .iter()
+            .find(|(_, given)| *given)
+            .map(|(flag, _)| (*flag, "visual renders (thermal: --blur, --noise as NETD, --scene)")),
+        _ => None,
+    };
+    match refused {
+        Some((flag, allowed)) => Err(Error::invalid(
+            flag,
+            format!("does not apply to render {modality}; it is for {allowed}"),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The design to render: `--design`'s manifest entry of `--kind` (or its first), or without a

@@ -20,7 +20,7 @@ pub struct TrackArgs {
     /// Camera file (OpenCV YAML or ROS camera_info YAML).
     #[arg(long)]
     pub camera: PathBuf,
-    /// joint (one PnP over all corners, default) or average (the paper's mean with the 15 % check).
+    /// joint (one PnP over all corners) or average (the paper's mean with the 15 % check).
     #[arg(long, default_value = "joint")]
     pub method: String,
     /// The average method's sanity fraction.
