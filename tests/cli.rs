@@ -1005,6 +1005,14 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
             "clutter: does not apply to render thermal",
         ),
         (
+            vec!["--kind", "board", "--out", "x.pcd"],
+            "out: 'x.pcd': render visual writes a PNG",
+        ),
+        (
+            vec!["--encoding", "ascii"],
+            "encoding: does not apply to render visual",
+        ),
+        (
             vec!["--kind", "plate"],
             "allowed: marker, artuga, board, array",
         ),

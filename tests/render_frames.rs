@@ -380,3 +380,27 @@ fn the_board_scanned_by_the_lidar_shows_its_discs_where_the_pose_puts_them() {
     assert!(light >= 500, "{light} light returns on the cork");
     assert_eq!(wrong, 0);
 }
+
+/// A CSV cloud needs no --encoding (it is always text), and the PCD and PLY ones default to
+/// binary.
+#[test]
+fn render_lidar_writes_each_cloud_format_with_its_default_encoding() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for name in ["s.csv", "s.pcd", "s.ply"] {
+        artuga(
+            d,
+            &["render", "lidar", "--kit", "--distance", "2", "--out", name],
+        );
+        let cloud = artuga::formats::cloud::read(&d.join(name)).unwrap();
+        let returns = cloud.points.iter().filter(|p| p.is_return()).count();
+        assert!(returns > 20000, "{name}: {returns} returns");
+    }
+    let header = |name: &str| {
+        let bytes = std::fs::read(d.join(name)).unwrap();
+        String::from_utf8_lossy(&bytes[..300]).into_owned()
+    };
+    assert!(header("s.pcd").contains("DATA binary"));
+    assert!(header("s.ply").contains("format binary_little_endian"));
+    assert!(header("s.csv").contains("\nx,y,z,intensity,"));
+}

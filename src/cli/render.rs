@@ -72,9 +72,9 @@ pub struct RenderArgs {
     /// LiDAR: ground albedo at 865 nm (0..=1).
     #[arg(long, default_value_t = 0.3)]
     pub ground_albedo: f64,
-    /// LiDAR: ascii or binary (PCD and PLY; CSV is text).
-    #[arg(long, default_value = "binary")]
-    pub encoding: String,
+    /// LiDAR: ascii or binary, for PCD and PLY [default: binary; CSV is always ascii].
+    #[arg(long)]
+    pub encoding: Option<String>,
     /// Offset of the design's origin along the camera's x (metres, right; lidar: the camera's
     /// x of a camera mounted with the sensor, its right, the sensor's −y).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
@@ -135,6 +135,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
     refuse_flags_of_other_modalities(&args, &modality)?;
+    if modality != "lidar" && !has_extension(&args.out, "png") {
+        return Err(Error::invalid(
+            "out",
+            format!(
+                "'{}': render {modality} writes a PNG; allowed: a .png path (a point cloud .pcd, .ply or .csv is render lidar's)",
+                args.out.display()
+            ),
+        )
+        .into());
+    }
     let design = subject(&args)?;
     if modality == "lidar" {
         return render_lidar(&args, &design);
@@ -223,17 +233,19 @@ fn render_lidar(
         )
         .into());
     }
-    let encoding = match args.encoding.as_str() {
-        "ascii" => Encoding::Ascii,
-        "binary" => Encoding::Binary,
-        other => {
+    // The format is checked before any work (and again by the writer).
+    let format = artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
+    let csv = format == artuga::formats::cloud::CloudFormat::Csv;
+    let encoding = match args.encoding.as_deref() {
+        None if csv => Encoding::Ascii,
+        None | Some("binary") => Encoding::Binary,
+        Some("ascii") => Encoding::Ascii,
+        Some(other) => {
             return Err(
                 Error::invalid("encoding", format!("'{other}'; allowed: ascii, binary")).into(),
             );
         }
     };
-    // The format is checked before any work (and again by the writer).
-    let format = artuga::formats::cloud::CloudFormat::of_path(&args.out)?;
     let mut model = LidarModel::os1_64(args.columns);
     model.rate_hz = args.rate_hz;
     if let Some(h) = args.half_fov_deg {
@@ -396,6 +408,13 @@ fn render_lidar(
     Ok(())
 }
 
+/// Whether `path` ends in `.ext` (any case).
+fn has_extension(path: &std::path::Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
 /// A flag of another modality is refused rather than ignored (e.g. `--camera` for a LiDAR
 /// scan, which has no camera).
 fn refuse_flags_of_other_modalities(args: &RenderArgs, modality: &str) -> Result<(), Error> {
@@ -405,6 +424,7 @@ fn refuse_flags_of_other_modalities(args: &RenderArgs, modality: &str) -> Result
         ("blur", args.blur.is_some()),
         ("noise", args.noise.is_some()),
     ];
+    let lidar_flags = [("encoding", args.encoding.is_some())];
     let visual_flags = [
         ("illumination", args.illumination.is_some()),
         ("clutter", args.clutter.is_some()),
@@ -418,8 +438,12 @@ fn refuse_flags_of_other_modalities(args: &RenderArgs, modality: &str) -> Result
         "thermal" => visual_flags
             .iter()
             .find(|(_, given)| *given)
-            .map(|(flag, _)| (*flag, "visual renders (thermal: --blur, --noise as NETD, --scene)")),
-        _ => None,
+            .map(|(flag, _)| (*flag, "visual renders (thermal: --blur, --noise as NETD, --scene)"))
+            .or_else(|| lidar_flags.iter().find(|(_, given)| *given).map(|(flag, _)| (*flag, "render lidar's cloud files"))),
+        _ => lidar_flags
+            .iter()
+            .find(|(_, given)| *given)
+            .map(|(flag, _)| (*flag, "render lidar's cloud files")),
     };
     match refused {
         Some((flag, allowed)) => Err(Error::invalid(
