@@ -1053,6 +1053,30 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
         String::from_utf8_lossy(&marker_only.stderr)
             .contains("holds no board design; it holds: marker")
     );
+    assert!(
+        artuga(d, &["make", "sheet", "--ids", "0-3", "--out", "sh"])
+            .status
+            .success()
+    );
+    let sheet = artuga(
+        d,
+        &[
+            "render",
+            "--design",
+            "sh/manifest.json",
+            "--distance",
+            "1",
+            "--out",
+            "s.png",
+        ],
+    );
+    assert_eq!(sheet.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&sheet.stderr);
+    assert!(
+        stderr.contains("is a sheet") && stderr.contains("render --dict 4x4_50 --id N --size 50mm"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim_end().lines().count(), 1);
     let bad = artuga(d, &["camera", "preset", "infrared", "--out", "c.yaml"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("allowed: visual, thermal"));

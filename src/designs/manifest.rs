@@ -152,6 +152,20 @@ pub fn read(name: &str, text: &str, kind: Option<&str>) -> Result<ManifestDesign
                 ..ArraySpec::default()
             }))
         }
+        "sheet" => {
+            let p = &entry.parameters;
+            Err(Error::invalid(
+                "design",
+                format!(
+                    "{name} is a sheet: pages of markers to print and cut apart, not one object a sensor sees, so it is not rendered; allowed: {}, or one of its markers (render --dict {} --id N --size {}mm)",
+                    KINDS.join(", "),
+                    p["dictionary"].as_str().unwrap_or("D"),
+                    p["side_mm"]
+                        .as_f64()
+                        .map_or("S".to_string(), |v| v.to_string()),
+                ),
+            ))
+        }
         other => Err(Error::invalid(
             "design",
             format!(
