@@ -1119,3 +1119,92 @@ fn every_design_makes_with_its_defaults_also_beside_the_default_kit_and_again() 
         ]
     );
 }
+
+/// #21 item 5 for experiments and calibrate: running the same command again into its own
+/// output replaces what the earlier run wrote; a file artuga did not write stops it, naming
+/// --force.
+#[test]
+fn experiments_and_calibrate_run_again_into_their_own_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cage = ["experiment", "cage", "--samples", "2", "--out", "cage"];
+    assert!(artuga(d, &cage).status.success());
+    let again = artuga(d, &cage);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(
+        files_in(&d.join("cage")),
+        ["manifest.json", "plot.svg", "results.json", "results.md"]
+    );
+    // Another experiment's folder, or one with a file of someone else's, is not written into.
+    let other = artuga(
+        d,
+        &["experiment", "array", "--images", "1", "--out", "cage"],
+    );
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("--force"));
+    std::fs::create_dir(d.join("notes")).unwrap();
+    std::fs::write(d.join("notes/results.md"), "my notes").unwrap();
+    let foreign = artuga(
+        d,
+        &["experiment", "cage", "--samples", "2", "--out", "notes"],
+    );
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&foreign.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(d.join("notes/results.md")).unwrap(),
+        "my notes"
+    );
+    // calibrate: the same --out again replaces its four files; a camera file of one's own at
+    // --out is kept.
+    assert!(artuga(d, &["make", "board", "--out", "b"]).status.success());
+    let mut shots = Vec::new();
+    for (k, pose) in [
+        ["--tilt", "25"],
+        ["--tilt", "-25"],
+        ["--yaw", "25"],
+        ["--yaw", "-25"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let shot = format!("v{k}.png");
+        let mut args = vec![
+            "render",
+            "--design",
+            "b/manifest.json",
+            "--distance",
+            "1",
+            "--out",
+            &shot,
+        ];
+        args.extend(pose);
+        assert!(artuga(d, &args).status.success());
+        shots.push(shot);
+    }
+    let calibrate = |out: &str| {
+        let mut args = vec!["calibrate", "--board", "b/board.json", "--out", out];
+        args.extend(shots.iter().map(String::as_str));
+        artuga(d, &args)
+    };
+    assert!(calibrate("cam.yaml").status.success());
+    let again = calibrate("cam.yaml");
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    std::fs::write(d.join("own.yaml"), "mine").unwrap();
+    let own = calibrate("own.yaml");
+    assert_eq!(own.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&own.stderr);
+    assert!(
+        stderr.contains("out: own.yaml exists and is not an earlier calibrate's")
+            && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(d.join("own.yaml")).unwrap(), "mine");
+}

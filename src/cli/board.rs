@@ -55,7 +55,8 @@ pub struct CalibrateArgs {
     /// (`.report.json`) and the coverage heat map (`.coverage.png`) are written beside it.
     #[arg(long)]
     pub out: PathBuf,
-    /// Overwrite existing output files.
+    /// Overwrite existing output files (without it, only an earlier calibrate's files at this
+    /// --out, known by its report, are replaced).
     #[arg(long)]
     pub force: bool,
     /// Print the report as JSON on stdout.
@@ -264,12 +265,27 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         beside(&args.out, ".report.json"),
         beside(&args.out, ".coverage.png"),
     ];
+    // A rerun replaces an earlier calibrate's four files, known by its report beside them;
+    // anything else there is left alone unless --force.
+    let earlier_calibrate = std::fs::read(&outputs[2])
+        .ok()
+        .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok())
+        .is_some_and(|report| {
+            ["board", "camera", "model", "views", "rms_px"]
+                .iter()
+                .all(|key| report.get(key).is_some())
+        });
     if !args.force
+        && !earlier_calibrate
         && let Some(existing) = outputs.iter().find(|p| p.exists())
     {
         return Err(Error::invalid(
             "out",
-            format!("{} exists; use --force to overwrite", existing.display()),
+            format!(
+                "{} exists and is not an earlier calibrate's (no report of one at {}); choose another --out, or use --force to overwrite",
+                existing.display(),
+                outputs[2].display()
+            ),
         ));
     }
     let (views, (width, height)) = board_views(&board, &args.images)?;

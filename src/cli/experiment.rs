@@ -23,7 +23,8 @@ pub enum ExperimentCommand {
         /// Output folder [default: out/experiment-array].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write into a folder that holds files.
+        /// Write into a folder whatever it holds (without it, only an earlier run of this
+        /// experiment there, known from its manifest.json, is replaced).
         #[arg(long)]
         force: bool,
     },
@@ -42,7 +43,8 @@ pub enum ExperimentCommand {
         /// Output folder [default: out/experiment-cage].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write into a folder that holds files.
+        /// Write into a folder whatever it holds (without it, only an earlier run of this
+        /// experiment there, known from its manifest.json, is replaced).
         #[arg(long)]
         force: bool,
     },
@@ -64,7 +66,8 @@ pub enum ExperimentCommand {
         /// Output folder [default: out/experiment-altitude].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write into a folder that holds files.
+        /// Write into a folder whatever it holds (without it, only an earlier run of this
+        /// experiment there, known from its manifest.json, is replaced).
         #[arg(long)]
         force: bool,
     },
@@ -74,7 +77,7 @@ pub enum ExperimentCommand {
 pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
     use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown, triops};
     let svg = |d: &artuga::output::drawing::Drawing| artuga::output::export::svg::to_svg(d);
-    let (dir, force, md, json, plot_name, plot) = match command {
+    let (kind, dir, force, md, json, plot_name, plot) = match command {
         ExperimentCommand::Array {
             images,
             camera,
@@ -91,11 +94,19 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 config.camera = read_camera("camera", path)?;
             }
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join("experiment-array"));
-            artuga::output::check_target(&dir, force)?;
+            check_rerun(&dir, force, "array", "boxplot.svg")?;
             let results = array(&config, &mut progress("array", "positions"))?;
             let md = markdown(&results, &config);
             let json = serde_json::to_vec_pretty(&results).expect("JSON");
-            (dir, force, md, json, "boxplot.svg", svg(&boxplot(&results)))
+            (
+                "array",
+                dir,
+                force,
+                md,
+                json,
+                "boxplot.svg",
+                svg(&boxplot(&results)),
+            )
         }
         ExperimentCommand::Cage {
             samples,
@@ -118,11 +129,12 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 ..triops::CageConfig::default()
             };
             let dir = out.unwrap_or_else(|| "out/experiment-cage".into());
-            artuga::output::check_target(&dir, force)?;
+            check_rerun(&dir, force, "cage", "plot.svg")?;
             let result = triops::cage(&config, &mut progress("cage", "samples"))?;
             let md = triops::cage_markdown(&result, &config);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
             (
+                "cage",
                 dir,
                 force,
                 md,
@@ -149,11 +161,12 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 config.altitudes_m = a;
             }
             let dir = out.unwrap_or_else(|| "out/experiment-altitude".into());
-            artuga::output::check_target(&dir, force)?;
+            check_rerun(&dir, force, "altitude", "plot.svg")?;
             let result = triops::altitude(&config, &mut progress("altitude", "samples"))?;
             let md = triops::altitude_markdown(&result);
             let json = serde_json::to_vec_pretty(&result).expect("JSON");
             (
+                "altitude",
                 dir,
                 force,
                 md,
@@ -163,7 +176,9 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
             )
         }
     };
-    Ok(write_experiment(&dir, force, &md, json, plot_name, plot)?)
+    Ok(write_experiment(
+        kind, &dir, force, &md, json, plot_name, plot,
+    )?)
 }
 
 /// A progress callback of the experiments, drawn as [`progress_bar`] (hidden off a terminal).
@@ -179,18 +194,17 @@ fn progress(what: &str, unit: &str) -> impl FnMut(usize, usize) {
     }
 }
 
-/// Writes an experiment's report into `dir` (`results.md`, `results.json` and the plot as
-/// `plot_name`) and prints the markdown.
-pub fn write_experiment(
-    dir: &std::path::Path,
-    force: bool,
+/// The files of an experiment's folder: `results.md`, `results.json`, the plot as
+/// `plot_name`, and a `manifest.json` listing them (kind `experiment-<kind>`), so that a rerun
+/// into the same folder replaces them and nothing else.
+fn experiment_files(
+    kind: &str,
     md: &str,
-    mut json: Vec<u8>,
+    json: Vec<u8>,
     plot_name: &str,
     svg: String,
-) -> Result<(), Error> {
+) -> Vec<artuga::output::OutputFile> {
     use artuga::output::{FileRole, Format, OutputFile};
-    json.push(b'\n');
     let file = |path: &str, bytes: Vec<u8>, format| OutputFile {
         path: path.into(),
         bytes,
@@ -199,15 +213,56 @@ pub fn write_experiment(
         material: None,
         units: Some("m".into()),
     };
-    let files = [
+    let mut files = vec![
         file("results.md", md.as_bytes().to_vec(), Format::Txt),
         file("results.json", json, Format::Json),
         file(plot_name, svg.into_bytes(), Format::Svg),
     ];
+    let manifest = serde_json::json!({
+        "designs": [{ "kind": format!("experiment-{kind}"), "folder": "." }],
+        "files": files
+            .iter()
+            .map(|f| serde_json::json!({ "path": f.path, "format": f.format, "role": f.role }))
+            .collect::<Vec<_>>(),
+    });
+    let mut bytes = serde_json::to_vec_pretty(&manifest).expect("JSON");
+    bytes.push(b'\n');
+    files.push(OutputFile {
+        units: None,
+        ..file("manifest.json", bytes, Format::Json)
+    });
+    files
+}
+
+/// Before the experiment runs: `dir` may take its files (new or empty, an earlier run of the
+/// same experiment, or `--force`).
+fn check_rerun(
+    dir: &std::path::Path,
+    force: bool,
+    kind: &str,
+    plot_name: &str,
+) -> Result<(), Error> {
+    let files = experiment_files(kind, "", Vec::new(), plot_name, String::new());
+    Ok(artuga::output::check_writable(dir, &files, force)?)
+}
+
+/// Writes an experiment's report into `dir` (`results.md`, `results.json`, the plot as
+/// `plot_name` and their `manifest.json`) and prints the markdown.
+pub fn write_experiment(
+    kind: &str,
+    dir: &std::path::Path,
+    force: bool,
+    md: &str,
+    mut json: Vec<u8>,
+    plot_name: &str,
+    svg: String,
+) -> Result<(), Error> {
+    json.push(b'\n');
+    let files = experiment_files(kind, md, json, plot_name, svg);
     artuga::output::write_all(dir, &files, force)?;
     println!("{md}");
     println!(
-        "wrote results.md, results.json, {plot_name} to {}",
+        "wrote results.md, results.json, {plot_name} and manifest.json to {}",
         dir.display()
     );
     Ok(())

@@ -75,7 +75,7 @@ pub struct OutputFile {
 pub enum OutputError {
     /// The folder already holds files and `--force` was not given.
     #[error(
-        "out: {dir} already holds files and no manifest.json of an earlier 'artuga make'; choose an empty or new folder, or pass --force to overwrite"
+        "out: {dir} already holds files and no manifest.json of an earlier artuga run (make, experiment); choose an empty or new folder, or pass --force to overwrite"
     )]
     NotEmpty {
         /// The folder.
@@ -83,7 +83,7 @@ pub enum OutputError {
     },
     /// The folder holds an earlier run's files of another design.
     #[error(
-        "out: {dir} holds the files of an earlier 'artuga make' of {was} (its manifest.json), not of {now}; choose another folder, or pass --force to write into it anyway"
+        "out: {dir} holds the files of an earlier artuga run of {was} (its manifest.json), not of {now}; choose another folder, or pass --force to write into it anyway"
     )]
     OtherDesign {
         /// The folder.
@@ -247,6 +247,16 @@ fn replaceable(dir: &Path, files: &[OutputFile]) -> Result<Vec<PathBuf>, OutputE
         .map(|path| dir.join(path))
         .filter(|path| path.is_file())
         .collect())
+}
+
+/// Checks, before any work, that `files` may be written into `dir` as [`write_all`] will
+/// (only their paths and the manifest's contents matter).
+pub fn check_writable(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
+    if force {
+        check_target(dir, force)
+    } else {
+        replaceable(dir, files).map(|_| ())
+    }
 }
 
 /// Writes every file under `dir`: all to temporaries first, then all renamed into place.
