@@ -1158,6 +1158,24 @@ fn experiments_and_calibrate_run_again_into_their_own_outputs() {
         std::fs::read_to_string(d.join("notes/results.md")).unwrap(),
         "my notes"
     );
+    // dict generate: the same command again rewrites its file; another seed would change
+    // the codes of markers printed from it, and is refused.
+    let generate = |seed: &str| {
+        artuga(
+            d,
+            &[
+                "dict", "generate", "--bits", "4", "--count", "8", "--seed", seed, "--out",
+                "my.txt",
+            ],
+        )
+    };
+    assert!(generate("1").status.success());
+    let first = std::fs::read(d.join("my.txt")).unwrap();
+    assert!(generate("1").status.success());
+    let other = generate("2");
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("not this command's dictionary"));
+    assert_eq!(std::fs::read(d.join("my.txt")).unwrap(), first);
     // calibrate: the same --out again replaces its four files; a camera file of one's own at
     // --out is kept.
     assert!(artuga(d, &["make", "board", "--out", "b"]).status.success());

@@ -41,7 +41,8 @@ pub enum DictCommand {
         /// Name written in the file [default: the file's stem].
         #[arg(long)]
         name: Option<String>,
-        /// Overwrite an existing file.
+        /// Overwrite an existing file (without it, only a file this same command wrote is
+        /// rewritten).
         #[arg(long)]
         force: bool,
     },
@@ -128,26 +129,35 @@ pub fn run(command: DictCommand) -> Result<(), Error> {
             name,
             force,
         } => {
-            if out.exists() && !force {
-                return Err(Error::invalid(
-                    "out",
-                    format!(
-                        "{} already exists; pass --force to overwrite",
-                        out.display()
-                    ),
-                ));
-            }
             let name = name.unwrap_or_else(|| {
                 out.file_stem()
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_else(|| "generated".into())
             });
-            let config = dictionary::generate::GenerateConfig::new(&name, bits, count, seed);
-            let d = dictionary::generate::generate(&config)?;
             let source = format!(
                 "artuga {} dict generate --bits {bits} --count {count} --seed {seed}",
                 env!("CARGO_PKG_VERSION")
             );
+            // Generation is deterministic: a file this same command wrote is rewritten as it
+            // is. Any other file there (another dictionary: markers printed from it would no
+            // longer read) is kept unless --force.
+            if out.exists() && !force {
+                let text = std::fs::read_to_string(&out).unwrap_or_default();
+                let header: Vec<&str> = text.lines().take_while(|l| l.starts_with('#')).collect();
+                let same = header.contains(&format!("# name: {name}").as_str())
+                    && header.contains(&format!("# source: {source}").as_str());
+                if !same {
+                    return Err(Error::invalid(
+                        "out",
+                        format!(
+                            "{} already exists and is not this command's dictionary (same name, bits, count and seed); choose another --out, or pass --force to overwrite",
+                            out.display()
+                        ),
+                    ));
+                }
+            }
+            let config = dictionary::generate::GenerateConfig::new(&name, bits, count, seed);
+            let d = dictionary::generate::generate(&config)?;
             artuga::output::write_atomic(
                 &out,
                 dictionary::format::write_text(&d, &source).as_bytes(),
