@@ -2,7 +2,9 @@
 //! script (`set -euo pipefail`) in one temporary folder that holds a fresh copy of the
 //! repository's data (`templates/`, `dictionaries/`, `docs/`, `tests/data/`, an empty `out/`),
 //! with the built `artuga` first on the `PATH`, as `cargo install --path .` would put it. A
-//! command that exits non-zero fails the test, naming the block's line and the command.
+//! command that exits non-zero fails the test, naming the block's line and the command. It
+//! then runs the set-up's make and every block a second time in the same folder, as a newcomer
+//! trying things again would.
 //!
 //! Blocks fenced `text` (the set-up: `cargo run --release -- make`, `./scripts/test`,
 //! `cargo install`; commands that need data of your own) are not run; the set-up's `make` is
@@ -173,6 +175,20 @@ fn every_readme_command_runs_as_written() {
         started.elapsed().as_secs_f64()
     );
     assert!(ran >= 8, "only {ran} sh blocks ran");
+    // A newcomer runs it all again in the same folder (#21 item 5): the set-up's make and every
+    // block replace what they wrote the first time.
+    let again = Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .arg("make")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "the set-up's make, run again: {}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    run_blocks(&readme, dir.path(), &bin_dir())
+        .unwrap_or_else(|e| panic!("the README run a second time in the same folder: {e}"));
     // The README's pictures are what make and the README's commands wrote.
     for (picture, written) in PICTURES {
         let (a, b) = (
