@@ -1226,3 +1226,32 @@ fn experiments_and_calibrate_run_again_into_their_own_outputs() {
     );
     assert_eq!(std::fs::read_to_string(d.join("own.yaml")).unwrap(), "mine");
 }
+
+/// #21 item 3: the default page holds any marker: `auto` is the smallest A-size that holds
+/// it, and beyond A0 a page as large as it needs (a 1 m marker failed with its defaults).
+#[test]
+fn a_marker_larger_than_a0_makes_with_the_default_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(
+        dir.path(),
+        &[
+            "make", "marker", "--size", "1m", "--format", "pdf", "--out", "m",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sheet = artuga(
+        dir.path(),
+        &[
+            "make", "sheet", "--size", "300mm", "--ids", "0-1", "--page", "auto", "--out", "s",
+        ],
+    );
+    assert!(
+        sheet.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sheet.stderr)
+    );
+}

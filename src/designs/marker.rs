@@ -27,7 +27,7 @@ printed_design! {
         quiet_zone: " White quiet zone around the border, in cells.",
         middle {}
         format: " Formats, comma-separated: svg, pdf, png.",
-        page: " PDF page: auto (the smallest A-size that holds it), A4, A3, A2, A1, A0, Letter, WxHmm, fit.",
+        page: " PDF page: auto (the smallest A-size that holds it; beyond A0, fit), A4, A3, A2, A1, A0, Letter, WxHmm, fit.",
         dpi: " PNG resolution in dots per inch.",
         tail {}
     }

@@ -24,7 +24,7 @@ printed_design! {
         quiet_zone: " White quiet zone around each border, in cells.",
         middle {}
         format: " Formats, comma-separated: pdf (all pages in one file), svg and png (one file per page).",
-        page: " Page: A4, A3, A2, A1, A0, Letter, WxHmm, or fit (one marker per page).",
+        page: " Page: A4, A3, A2, A1, A0, Letter, WxHmm, auto (A4, or the smallest A-size that holds one marker; beyond A0, fit) or fit (one marker per page).",
         dpi: " PNG resolution in dots per inch.",
         tail {}
     }

@@ -88,7 +88,8 @@ pub enum PageSpec {
         /// Height (mm).
         height_mm: f64,
     },
-    /// The smallest of A4, A3, A2, A1, A0 that holds the design.
+    /// The smallest of A4, A3, A2, A1, A0 that holds the design; beyond A0, a page exactly as
+    /// large as it needs ([`PageSpec::Fit`]).
     Auto,
     /// A custom page exactly as large as the design, its marks and caption need.
     Fit,
@@ -165,11 +166,11 @@ impl PageSpec {
                     Err(too_small(name, *width_mm, *height_mm))
                 }
             }
-            PageSpec::Auto => PAPER_SIZES[..5]
+            PageSpec::Auto => Ok(PAPER_SIZES[..5]
                 .iter()
                 .find(|(_, w, h)| fits(*w, *h))
                 .map(|(n, w, h)| (n.to_string(), *w, *h))
-                .ok_or_else(|| too_small("A0", 841.0, 1189.0)),
+                .unwrap_or_else(|| ("fit".to_string(), need_w, need_h))),
             PageSpec::Fit => Ok(("fit".to_string(), need_w, need_h)),
         }
     }
@@ -299,8 +300,16 @@ pub fn sheet_pages(
     let footer_h = caption_height(footer.len());
     let need_w = tile_w.max(SCALE_BAR_MM + 40.0) + 2.0 * PAGE_MARGIN_MM;
     let need_h = tile_h + footer_h + 2.0 * PAGE_MARGIN_MM;
+    // A sheet's auto: A4, or the smallest page that holds one marker when A4 does not.
     let page = match page {
-        PageSpec::Auto => PageSpec::parse("A4").expect("A4 is a page"),
+        PageSpec::Auto => {
+            let a4 = PageSpec::parse("A4").expect("A4 is a page");
+            if a4.resolve(need_w, need_h).is_ok() {
+                a4
+            } else {
+                PageSpec::Auto
+            }
+        }
         other => other.clone(),
     };
     let (_, page_w, page_h) = page.resolve(need_w, need_h)?;
@@ -412,6 +421,14 @@ mod tests {
         );
         let page = print_page(&design, &["x".to_string()], &PageSpec::Auto).unwrap();
         assert_eq!((page.width_mm, page.height_mm), (420.0, 594.0));
+        // Beyond A0, auto is a page as large as the design needs.
+        let huge = Drawing::new(1200.0, 1200.0, "huge");
+        let page = print_page(&huge, &["x".to_string()], &PageSpec::Auto).unwrap();
+        assert!(
+            page.width_mm > 1200.0 && page.width_mm < 1300.0,
+            "{}",
+            page.width_mm
+        );
     }
 
     #[test]

@@ -103,7 +103,7 @@ pub struct ArraySpec {
     #[serde(default = "default_formats")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub format: crate::output::artifact::FormatList,
-    /// PDF page of each face's print: auto (the smallest A-size that holds it), A4, A3, A2, A1, A0,
+    /// PDF page of each face's print: auto (the smallest A-size that holds it; beyond A0, fit), A4, A3, A2, A1, A0,
     /// Letter, WxHmm.
     #[serde(default = "default_page")]
     #[cfg_attr(feature = "cli", arg(long))]

@@ -104,7 +104,7 @@ printed_design! {
             pub min_feature: String,
         }
         format: " Formats, comma-separated: svg, dxf, pdf, stl, png (previews).",
-        page: " PDF page: auto (the smallest A-size holding the 1:1 plate), A4, A3, A2, A1, A0, Letter, WxHmm.",
+        page: " PDF page: auto (the smallest A-size holding the 1:1 plate; beyond A0, fit), A4, A3, A2, A1, A0, Letter, WxHmm.",
         dpi: " Preview PNG resolution in dots per inch.",
         tail {
             /// Treat design-rule warnings as errors.

@@ -54,7 +54,7 @@ pub struct BoardParams {
     #[serde(default = "default_formats")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub format: FormatList,
-    /// Page of the SVG/PDF print: auto (the smallest A-size holding the 1:1 board), A4, A3, A2, A1,
+    /// Page of the SVG/PDF print: auto (the smallest A-size holding the 1:1 board; beyond A0, fit), A4, A3, A2, A1,
     /// A0, Letter, WxHmm.
     #[serde(default = "default_page")]
     #[cfg_attr(feature = "cli", arg(long))]
