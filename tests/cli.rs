@@ -991,22 +991,43 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
     assert_eq!(found[0]["detections"][0]["id"], 0);
     // What does not apply is refused, naming the field and what is allowed.
     for (args, needle) in [
-        (vec!["thermal", "--kind", "array"], "allowed: visual"),
-        (vec!["lidar", "--kind", "board"], "--kind marker, artuga"),
+        (vec!["thermal", "--kind", "array"], "it is not heated"),
+        (
+            vec!["lidar", "--kit", "--tilt", "100", "--out", "x.pcd"],
+            "below the design's face",
+        ),
+        (
+            vec!["lidar", "--kit", "--camera", "c.yaml", "--out", "x.pcd"],
+            "camera: does not apply to render lidar",
+        ),
+        (
+            vec!["thermal", "--kit", "--clutter", "5"],
+            "clutter: does not apply to render thermal",
+        ),
+        (
+            vec!["--kind", "board", "--out", "x.pcd"],
+            "out: 'x.pcd': render visual writes a PNG",
+        ),
+        (
+            vec!["--encoding", "ascii"],
+            "encoding: does not apply to render visual",
+        ),
         (
             vec!["--kind", "plate"],
             "allowed: marker, artuga, board, array",
         ),
     ] {
-        let mut all = vec!["render", "--distance", "1", "--out", "x.png"];
+        let mut all = vec!["render", "--distance", "1"];
+        if !args.contains(&"--out") {
+            all.extend(["--out", "x.png"]);
+        }
         all.extend(args);
         let out = artuga(d, &all);
         assert_eq!(out.status.code(), Some(2));
-        assert!(
-            String::from_utf8_lossy(&out.stderr).contains(needle),
-            "{needle}"
-        );
-        assert!(!d.join("x.png").exists());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{needle}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(!d.join("x.png").exists() && !d.join("x.pcd").exists());
     }
     assert!(
         artuga(d, &["make", "marker", "--size", "50mm", "--out", "m"])
@@ -1032,6 +1053,30 @@ fn render_renders_every_design_kind_through_a_preset_camera_file_and_the_detecto
         String::from_utf8_lossy(&marker_only.stderr)
             .contains("holds no board design; it holds: marker")
     );
+    assert!(
+        artuga(d, &["make", "sheet", "--ids", "0-3", "--out", "sh"])
+            .status
+            .success()
+    );
+    let sheet = artuga(
+        d,
+        &[
+            "render",
+            "--design",
+            "sh/manifest.json",
+            "--distance",
+            "1",
+            "--out",
+            "s.png",
+        ],
+    );
+    assert_eq!(sheet.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&sheet.stderr);
+    assert!(
+        stderr.contains("is a sheet") && stderr.contains("render --dict 4x4_50 --id N --size 50mm"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim_end().lines().count(), 1);
     let bad = artuga(d, &["camera", "preset", "infrared", "--out", "c.yaml"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("allowed: visual, thermal"));
@@ -1072,5 +1117,141 @@ fn every_design_makes_with_its_defaults_also_beside_the_default_kit_and_again() 
             "marker-4x4_50-0",
             "sheet-4x4_50"
         ]
+    );
+}
+
+/// #21 item 5 for experiments and calibrate: running the same command again into its own
+/// output replaces what the earlier run wrote; a file artuga did not write stops it, naming
+/// --force.
+#[test]
+fn experiments_and_calibrate_run_again_into_their_own_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cage = ["experiment", "cage", "--samples", "2", "--out", "cage"];
+    assert!(artuga(d, &cage).status.success());
+    let again = artuga(d, &cage);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(
+        files_in(&d.join("cage")),
+        ["manifest.json", "plot.svg", "results.json", "results.md"]
+    );
+    // Another experiment's folder, or one with a file of someone else's, is not written into.
+    let other = artuga(
+        d,
+        &["experiment", "array", "--images", "1", "--out", "cage"],
+    );
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("--force"));
+    std::fs::create_dir(d.join("notes")).unwrap();
+    std::fs::write(d.join("notes/results.md"), "my notes").unwrap();
+    let foreign = artuga(
+        d,
+        &["experiment", "cage", "--samples", "2", "--out", "notes"],
+    );
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&foreign.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(d.join("notes/results.md")).unwrap(),
+        "my notes"
+    );
+    // dict generate: the same command again rewrites its file; another seed would change
+    // the codes of markers printed from it, and is refused.
+    let generate = |seed: &str| {
+        artuga(
+            d,
+            &[
+                "dict", "generate", "--bits", "4", "--count", "8", "--seed", seed, "--out",
+                "my.txt",
+            ],
+        )
+    };
+    assert!(generate("1").status.success());
+    let first = std::fs::read(d.join("my.txt")).unwrap();
+    assert!(generate("1").status.success());
+    let other = generate("2");
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("not this command's dictionary"));
+    assert_eq!(std::fs::read(d.join("my.txt")).unwrap(), first);
+    // calibrate: the same --out again replaces its four files; a camera file of one's own at
+    // --out is kept.
+    assert!(artuga(d, &["make", "board", "--out", "b"]).status.success());
+    let mut shots = Vec::new();
+    for (k, pose) in [
+        ["--tilt", "25"],
+        ["--tilt", "-25"],
+        ["--yaw", "25"],
+        ["--yaw", "-25"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let shot = format!("v{k}.png");
+        let mut args = vec![
+            "render",
+            "--design",
+            "b/manifest.json",
+            "--distance",
+            "1",
+            "--out",
+            &shot,
+        ];
+        args.extend(pose);
+        assert!(artuga(d, &args).status.success());
+        shots.push(shot);
+    }
+    let calibrate = |out: &str| {
+        let mut args = vec!["calibrate", "--board", "b/board.json", "--out", out];
+        args.extend(shots.iter().map(String::as_str));
+        artuga(d, &args)
+    };
+    assert!(calibrate("cam.yaml").status.success());
+    let again = calibrate("cam.yaml");
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    std::fs::write(d.join("own.yaml"), "mine").unwrap();
+    let own = calibrate("own.yaml");
+    assert_eq!(own.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&own.stderr);
+    assert!(
+        stderr.contains("out: own.yaml exists and is not an earlier calibrate's")
+            && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(d.join("own.yaml")).unwrap(), "mine");
+}
+
+/// #21 item 3: the default page holds any marker: `auto` is the smallest A-size that holds
+/// it, and beyond A0 a page as large as it needs (a 1 m marker failed with its defaults).
+#[test]
+fn a_marker_larger_than_a0_makes_with_the_default_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(
+        dir.path(),
+        &[
+            "make", "marker", "--size", "1m", "--format", "pdf", "--out", "m",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sheet = artuga(
+        dir.path(),
+        &[
+            "make", "sheet", "--size", "300mm", "--ids", "0-1", "--page", "auto", "--out", "s",
+        ],
+    );
+    assert!(
+        sheet.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sheet.stderr)
     );
 }

@@ -2,7 +2,9 @@
 //! script (`set -euo pipefail`) in one temporary folder that holds a fresh copy of the
 //! repository's data (`templates/`, `dictionaries/`, `docs/`, `tests/data/`, an empty `out/`),
 //! with the built `artuga` first on the `PATH`, as `cargo install --path .` would put it. A
-//! command that exits non-zero fails the test, naming the block's line and the command.
+//! command that exits non-zero fails the test, naming the block's line and the command. It
+//! then runs the set-up's make and every block a second time in the same folder, as a newcomer
+//! trying things again would.
 //!
 //! Blocks fenced `text` (the set-up: `cargo run --release -- make`, `./scripts/test`,
 //! `cargo install`; commands that need data of your own) are not run; the set-up's `make` is
@@ -165,6 +167,7 @@ fn every_readme_command_runs_as_written() {
         "{}",
         String::from_utf8_lossy(&setup.stderr)
     );
+    let data_before = data_files(dir.path());
     let started = std::time::Instant::now();
     let ran = run_blocks(&readme, dir.path(), &bin_dir()).unwrap_or_else(|e| panic!("{e}"));
     eprintln!(
@@ -172,6 +175,20 @@ fn every_readme_command_runs_as_written() {
         started.elapsed().as_secs_f64()
     );
     assert!(ran >= 8, "only {ran} sh blocks ran");
+    // A newcomer runs it all again in the same folder (#21 item 5): the set-up's make and every
+    // block replace what they wrote the first time.
+    let again = Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .arg("make")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "the set-up's make, run again: {}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    run_blocks(&readme, dir.path(), &bin_dir())
+        .unwrap_or_else(|e| panic!("the README run a second time in the same folder: {e}"));
     // The README's pictures are what make and the README's commands wrote.
     for (picture, written) in PICTURES {
         let (a, b) = (
@@ -190,6 +207,46 @@ fn every_readme_command_runs_as_written() {
         .collect();
     top.sort();
     assert_eq!(top, ["dictionaries", "docs", "out", "templates", "tests"]);
+    // ... and the repository's data is neither added to nor changed.
+    let data_after = data_files(dir.path());
+    for (path, bytes) in &data_after {
+        match data_before.iter().find(|(p, _)| p == path) {
+            None => panic!("a README command wrote {} outside out/", path.display()),
+            Some((_, before)) => assert!(
+                before == bytes,
+                "a README command changed {}",
+                path.display()
+            ),
+        }
+    }
+    assert_eq!(
+        data_before.len(),
+        data_after.len(),
+        "a README command removed data"
+    );
+}
+
+/// Every file under the folder except `out/`, with its bytes, in path order.
+fn data_files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(root: &Path, dir: &Path, files: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let entry = entry.unwrap();
+            let path = entry.path();
+            let relative = path.strip_prefix(root).unwrap().to_path_buf();
+            if relative == Path::new("out") {
+                continue;
+            }
+            if entry.file_type().unwrap().is_dir() {
+                walk(root, &path, files);
+            } else {
+                files.push((relative, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(dir, dir, &mut files);
+    files.sort();
+    files
 }
 
 #[test]

@@ -31,7 +31,7 @@ const FRAMES_DETECT: &str = "Frames: corners in pixels (OpenCV: x right, y down,
 const FRAMES_TRACK: &str = "Frames: camera_position and camera_rotation are M_g,camera: the camera frame (OpenCV: x right, y down, z forward) in the array's frame g (footprint centre on the ground, x/y along the footprint, z up), metres.";
 
 /// The one pose convention of every render.
-const FRAMES_RENDER: &str = "Frames (every design and camera modality): the design's frame (a marker's or board's centre, x right, y up as printed, z out of the face; the array's g: footprint centre on the ground, z up) faces the camera with its origin at (--x, --y, --distance) in the camera frame (OpenCV: x right, y down, z forward), then turns about its own axes: --tilt about x, --yaw about y, --roll about z. The truth's rvec/tvec (camera_from_array for the array) is that pose. render lidar: the same pose in the frame of a camera mounted with the sensor and looking where it looks (camera z = the sensor's forward x, which looks down; camera x = the sensor's -y; camera y = its -z), so one set of flags puts the design at the same place before the camera and the LiDAR of a rig; --distance is the sensor's height above the design's face.";
+const FRAMES_RENDER: &str = "Frames (every design and camera modality): the design's frame (a marker's or board's centre, x right, y up as printed, z out of the face; the array's g: footprint centre on the ground, z up) faces the camera with its origin at (--x, --y, --distance) in the camera frame (OpenCV: x right, y down, z forward), then turns about its own axes: --tilt about x, --yaw about y, --roll about z. The truth's rvec/tvec (camera_from_array for the array) is that pose. render lidar: the same pose in the frame of a camera mounted with the sensor and looking where it looks (camera z = the sensor's forward x, which looks down; camera x = the sensor's -y; camera y = its -z), so one set of flags puts the design at the same place before the camera and the LiDAR of a rig. The design lies on the ground and the pose places the sensor: unturned, it looks straight down from --distance above the design's origin (a face; the array's footprint centre); a turn tilts the sensor, and one that would put it below the design is refused. The truth gives sensor_from_design and each marker's centre, normal and corners in the sensor frame.";
 
 /// The commands.
 #[derive(Debug, Subcommand)]
@@ -61,9 +61,10 @@ pub enum Command {
     },
     /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
     Calibrate(board::CalibrateArgs),
-    /// Calibrate the transform between two calibrated cameras from simultaneous board images.
+    /// Extrinsics: two cameras from simultaneous board images, or the visual, thermal and LiDAR
+    /// from their reports of one marker.
     CalibrateExtrinsic(board::CalibrateExtrinsicArgs),
-    /// Render a design as a camera would see it, with its exact ground truth.
+    /// Render a design as a camera or a LiDAR sees it (image or point cloud), with its truth.
     #[command(after_help = FRAMES_RENDER)]
     Render(Box<render::RenderArgs>),
     /// Write the papers' preset cameras as camera files (OpenCV or ROS YAML).
