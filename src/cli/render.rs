@@ -231,10 +231,11 @@ fn render_lidar(
     use artuga::formats::cloud::Encoding;
     use artuga::model::camera::CameraFromTarget;
     use artuga::simulation::render::KitTarget;
-        use artuga::simulation::render::lidar_sensors;
     use artuga::simulation::render::lidar::{
-        KIT_FACE_HEIGHT_M, LidarScene, ScanPattern, LidarTarget, array_scene, looking_down, simulate,
+        KIT_FACE_HEIGHT_M, LidarScene, LidarTarget, ScanPattern, array_scene, looking_down,
+        simulate,
     };
+    use artuga::simulation::render::lidar_sensors;
     use nalgebra::{Point3, Translation3, UnitQuaternion};
     if !(args.distance.is_finite() && args.distance > 0.0 && args.distance <= 200.0) {
         return Err(Error::invalid(
