@@ -98,6 +98,16 @@ pub enum Error {
 }
 
 impl Error {
+    /// A JSON file's parse error, with its line and column ([`Error::Config`]).
+    pub fn json(path: &str, e: serde_json::Error) -> Error {
+        Error::Config {
+            path: path.to_string(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        }
+    }
+
     /// The process exit code for this error: 2 for bad input, 1 for a failure to write.
     pub fn exit_code(&self) -> i32 {
         match self {

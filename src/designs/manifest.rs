@@ -76,12 +76,7 @@ pub fn read(name: &str, text: &str, kind: Option<&str>) -> Result<ManifestDesign
             format!("'{kind}'; allowed: {}", KINDS.join(", ")),
         ));
     }
-    let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::Config {
-        path: name.to_string(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
+    let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::json(name, e))?;
     let held: Vec<&str> = manifest.designs.iter().map(|d| d.kind.as_str()).collect();
     let entry = match kind {
         Some(kind) => manifest.designs.iter().find(|d| d.kind == kind),

@@ -53,12 +53,7 @@ fn is_json(text: &str) -> bool {
 
 /// A JSON template as a TOML table (same keys), or its parse error with line and column.
 fn json_table(path: &str, text: &str) -> Result<toml::Table, Error> {
-    serde_json::from_str::<toml::Table>(text).map_err(|e| Error::Config {
-        path: path.to_string(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })
+    serde_json::from_str::<toml::Table>(text).map_err(|e| Error::json(path, e))
 }
 
 /// The `design` key of a template (`marker` when absent).
@@ -95,12 +90,7 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
 /// JSON templates (a `{ … }` object with the same keys) are read too.
 pub fn parse<T: DeserializeOwned>(path: &str, text: &str) -> Result<T, Error> {
     if is_json(text) {
-        return serde_json::from_str(text).map_err(|e| Error::Config {
-            path: path.to_string(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
-        });
+        return serde_json::from_str(text).map_err(|e| Error::json(path, e));
     }
     toml::from_str(text).map_err(|e| config_error(path, text, &e))
 }

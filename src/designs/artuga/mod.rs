@@ -535,12 +535,7 @@ impl ArtugaParams {
     /// inset, fit, bed size and temperature, ambient, camera NETD), which drive the thermal and
     /// LiDAR models; for a plain marker only the code and geometry are set.
     pub fn from_manifest(name: &str, text: &str) -> Result<(bool, ArtugaParams), Error> {
-        let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::Config {
-            path: name.to_string(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
-        })?;
+        let manifest: Manifest = serde_json::from_str(text).map_err(|e| Error::json(name, e))?;
         let design = manifest
             .designs
             .into_iter()
