@@ -224,3 +224,258 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
         );
     }
 }
+
+/// Every file under `dir` and its bytes.
+fn contents(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    files(dir)
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::read(dir.join(&p)).unwrap();
+            (p, bytes)
+        })
+        .collect()
+}
+
+/// The files a reader sees (no hidden temporaries or pending listings).
+fn visible(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    contents(dir)
+        .into_iter()
+        .filter(|(p, _)| {
+            !p.components()
+                .any(|c| c.as_os_str().to_string_lossy().starts_with('.'))
+        })
+        .collect()
+}
+
+/// Whether strace can run here; `scripts/test` installs it, and on CI its absence fails.
+fn have_strace() -> bool {
+    let ok = Command::new("strace")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "strace is missing on CI; scripts/test installs it"
+        );
+        eprintln!("SKIPPED LOUDLY: strace is not installed (apt-get install strace)");
+    }
+    ok
+}
+
+/// The two kits of the kill tests: an earlier run and the one that is killed (the same design
+/// kind, so the second replaces the first without --force).
+const EARLIER: [&str; 4] = ["make", "artuga", "--size", "220mm"];
+const LATER: [&str; 4] = ["make", "artuga", "--size", "180mm"];
+
+fn run_into(root: &Path, args: &[&str], out: &str) {
+    let mut all = args.to_vec();
+    all.extend(["--out", out]);
+    let result = make(root, &all);
+    assert!(
+        result.status.success(),
+        "{all:?}: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+}
+
+/// After a kill: the reader sees the earlier kit whole, or the later one whole, or no
+/// `manifest.json` (not a kit); then the killed command, rerun without --force, completes and
+/// leaves exactly the clean run's files (no temporaries, no pending listing).
+fn check_after_kill(
+    root: &Path,
+    out: &str,
+    earlier: &std::collections::BTreeMap<PathBuf, Vec<u8>>,
+    later: &std::collections::BTreeMap<PathBuf, Vec<u8>>,
+    when: &str,
+) {
+    let dir = root.join(out);
+    let seen = visible(&dir);
+    if seen.contains_key(Path::new("manifest.json")) {
+        assert!(
+            seen == *earlier || seen == *later,
+            "{when}: manifest.json vouches for a mixed folder"
+        );
+    }
+    run_into(root, &LATER, out);
+    assert!(
+        contents(&dir) == *later,
+        "{when}: the rerun did not leave exactly the clean kit: {:?}",
+        files(&dir)
+    );
+}
+
+#[test]
+fn a_make_killed_at_any_rename_leaves_a_whole_kit_or_none_and_a_rerun_completes() {
+    if !have_strace() {
+        return;
+    }
+    let root = tempfile::tempdir().unwrap();
+    let root = root.path();
+    run_into(root, &EARLIER, "earlier");
+    run_into(root, &LATER, "later");
+    let (earlier, later) = (
+        contents(&root.join("earlier")),
+        contents(&root.join("later")),
+    );
+    assert_ne!(earlier, later);
+    // One rename per file, and one for the pending listing.
+    let renames = later.len() + 1;
+    let mut at: Vec<usize> = (1..=renames + 1).step_by(7).collect();
+    at.extend([2, renames - 1, renames]);
+    at.sort();
+    at.dedup();
+    for n in at {
+        let out = format!("kill-{n}");
+        run_into(root, &EARLIER, &out);
+        let inject = format!("inject=rename,renameat,renameat2:signal=SIGKILL:when={n}");
+        let mut args = vec![
+            "-f",
+            "-o",
+            "/dev/null",
+            "-e",
+            "trace=rename,renameat,renameat2",
+            "-e",
+            &inject,
+            env!("CARGO_BIN_EXE_artuga"),
+        ];
+        args.extend(LATER);
+        args.extend(["--out", &out]);
+        let status = Command::new("strace")
+            .current_dir(root)
+            .args(&args)
+            .output()
+            .unwrap();
+        if n <= renames {
+            assert!(!status.status.success(), "rename {n}: not killed");
+        }
+        check_after_kill(root, &out, &earlier, &later, &format!("rename {n}"));
+    }
+}
+
+#[test]
+fn a_make_killed_at_a_random_time_leaves_a_whole_kit_or_none() {
+    let root = tempfile::tempdir().unwrap();
+    let root = root.path();
+    run_into(root, &EARLIER, "earlier");
+    run_into(root, &LATER, "later");
+    let (earlier, later) = (
+        contents(&root.join("earlier")),
+        contents(&root.join("later")),
+    );
+    // Delays spread over a run (about 0.2-0.5 s on this machine; the reader's check holds
+    // whatever the moment, so the spread only decides how many phases are hit).
+    for (k, ms) in [1u64, 10, 30, 60, 100, 150, 220, 320]
+        .into_iter()
+        .enumerate()
+    {
+        let out = format!("random-{k}");
+        run_into(root, &EARLIER, &out);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_artuga"))
+            .current_dir(root)
+            .args(LATER)
+            .args(["--out", &out])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        check_after_kill(root, &out, &earlier, &later, &format!("kill after {ms} ms"));
+    }
+}
+
+#[test]
+fn two_forced_makes_into_one_folder_leave_one_whole_kit() {
+    let root = tempfile::tempdir().unwrap();
+    let root = root.path();
+    run_into(root, &EARLIER, "earlier");
+    run_into(root, &LATER, "later");
+    let (earlier, later) = (visible(&root.join("earlier")), visible(&root.join("later")));
+    for k in 0..4 {
+        let out = format!("both-{k}");
+        let spawn = |args: &[&str]| {
+            Command::new(env!("CARGO_BIN_EXE_artuga"))
+                .current_dir(root)
+                .args(args)
+                .args(["--out", &out, "--force"])
+                .output()
+        };
+        let (a, b) = std::thread::scope(|s| {
+            let a = s.spawn(|| spawn(&EARLIER).unwrap());
+            let b = s.spawn(|| spawn(&LATER).unwrap());
+            (a.join().unwrap(), b.join().unwrap())
+        });
+        assert!(a.status.success() && b.status.success());
+        let seen = visible(&root.join(&out));
+        assert!(
+            seen == earlier || seen == later,
+            "run {k}: two runs mixed their files"
+        );
+    }
+}
+
+/// `artuga args…` in `dir` through `sh -c` with `prelude` (umask, ulimit) before it.
+fn shell(dir: &Path, prelude: &str, args: &[&str]) -> std::process::Output {
+    let command = format!(
+        "{prelude}; exec \"{}\" {}",
+        env!("CARGO_BIN_EXE_artuga"),
+        args.join(" ")
+    );
+    Command::new("sh")
+        .current_dir(dir)
+        .args(["-c", &command])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn outputs_get_the_mode_the_umask_gives() {
+    use std::os::unix::fs::PermissionsExt;
+    let root = tempfile::tempdir().unwrap();
+    for (umask, mode) in [("022", 0o644), ("077", 0o600)] {
+        let out = format!("P{umask}");
+        let result = shell(
+            root.path(),
+            &format!("umask {umask}"),
+            &["make", "marker", "--out", &out],
+        );
+        assert!(result.status.success());
+        for file in files(&root.path().join(&out)) {
+            let meta = std::fs::metadata(root.path().join(&out).join(&file)).unwrap();
+            assert_eq!(
+                meta.permissions().mode() & 0o777,
+                mode,
+                "umask {umask}: {file:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_largest_marker_png_is_made_in_bounded_memory() {
+    // 1.9 m at the marker's default resolution is 29921 px square: the whole RGBA raster
+    // would take 3.6 GB and its gray copy 0.9 GB, far beyond this 600 MB address-space cap
+    // (the old writer aborted on the 0.9 GB); rasterised in bands of 64 MB it needs about
+    // 75 MB resident.
+    let root = tempfile::tempdir().unwrap();
+    let result = shell(
+        root.path(),
+        "ulimit -v 600000",
+        &[
+            "make", "marker", "--size", "1.9m", "--format", "png", "--out", "L",
+        ],
+    );
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let png = std::fs::read(root.path().join("L/marker-4x4_50-0.png")).unwrap();
+    let header = png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .unwrap();
+    let info = header.info();
+    assert_eq!((info.width, info.height), (29921, 29921));
+}

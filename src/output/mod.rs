@@ -166,12 +166,24 @@ pub fn check_target(dir: &Path, force: bool) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Writes one file atomically (temporary file beside it, then rename).
+/// Writes one file atomically (temporary file beside it, then rename), holding its folder's
+/// lock so that a `make` into the same folder neither mixes with it nor takes its temporary
+/// for a killed run's.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(io(parent))?;
+    let _lock = lock(parent)?;
     let temp = temporary(path, bytes)?;
     temp.persist(path).map_err(|e| io(path)(e.error))?;
     Ok(())
 }
+
+/// The end of every temporary's name (`.NAME.RANDOM.artuga-partial`): what a run that was
+/// killed leaves behind, removed by the next run into the same folder.
+pub const TEMPORARY_SUFFIX: &str = ".artuga-partial";
 
 /// `bytes` in a new temporary file beside `path` (its folder created): a random name created
 /// exclusively, so nothing planted at a predictable name is followed, removed when dropped.
@@ -186,11 +198,14 @@ fn temporary(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile, Outpu
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut temp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".artuga-partial")
-        .tempfile_in(parent)
-        .map_err(io(parent))?;
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(TEMPORARY_SUFFIX);
+    // The mode a plain `File::create` gives (0666 less the umask), not tempfile's private
+    // 0600: the outputs are for the user's other programs and colleagues to read.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut temp = builder.tempfile_in(parent).map_err(io(parent))?;
     temp.write_all(bytes).map_err(io(temp.path()))?;
     Ok(temp)
 }
@@ -278,6 +293,7 @@ fn replaceable(dir: &Path, files: &[OutputFile]) -> Result<Vec<PathBuf>, OutputE
         .and_then(|f| manifest_contents(&f.bytes))
         .ok_or_else(not_empty)?;
     let old = std::fs::read(dir.join("manifest.json"))
+        .or_else(|_| std::fs::read(dir.join(PENDING)))
         .ok()
         .and_then(|bytes| manifest_contents(&bytes))
         .ok_or_else(not_empty)?;
@@ -316,31 +332,151 @@ pub fn check_writable(dir: &Path, files: &[OutputFile], force: bool) -> Result<(
     }
 }
 
-/// Writes every file under `dir`: all to temporaries first, then all renamed into place.
+/// Where a run that writes a `manifest.json` lists, while it renames its files into place, the
+/// files of the earlier run and its own (the manifest's shape): the folder holds a mix of both
+/// then, and no `manifest.json`, so no reader takes it for a whole set; a rerun reads this to
+/// know which files are artuga's to replace.
+pub const PENDING: &str = ".artuga-pending.json";
+
+/// Holds the folder's lock (an advisory `flock` on the folder itself) while alive: one artuga
+/// run writes into a folder at a time; another waits.
+struct FolderLock(#[allow(dead_code)] std::fs::File);
+
+fn lock(dir: &Path) -> Result<FolderLock, OutputError> {
+    let handle = std::fs::File::open(dir).map_err(io(dir))?;
+    match handle.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => handle.lock().map_err(io(dir))?,
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(dir)(e)),
+    }
+    Ok(FolderLock(handle))
+}
+
+/// Removes the temporaries (`.NAME.RANDOM.artuga-partial`) that a killed run left in the
+/// folders these files go to.
+fn remove_leftovers(dir: &Path, files: &[OutputFile]) -> Result<(), OutputError> {
+    let mut folders: Vec<PathBuf> = files
+        .iter()
+        .filter_map(|f| dir.join(&f.path).parent().map(Path::to_path_buf))
+        .collect();
+    folders.sort();
+    folders.dedup();
+    for folder in folders {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries {
+            let entry = entry.map_err(io(&folder))?;
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name.starts_with('.')
+                && name.ends_with(TEMPORARY_SUFFIX)
+                && entry.file_type().map_err(io(&folder))?.is_file()
+            {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(io(&path))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The listing [`PENDING`] holds: the new manifest with its `files` the union of the earlier
+/// run's and its own, or `None` when there is no new manifest.
+fn pending_listing(dir: &Path, files: &[OutputFile]) -> Option<Vec<u8>> {
+    let new = files.iter().find(|f| f.path == "manifest.json")?;
+    let mut manifest: serde_json::Value = serde_json::from_slice(&new.bytes).ok()?;
+    let earlier = std::fs::read(dir.join("manifest.json"))
+        .or_else(|_| std::fs::read(dir.join(PENDING)))
+        .ok()
+        .and_then(|bytes| manifest_contents(&bytes))
+        .map(|(_, paths)| paths)
+        .unwrap_or_default();
+    let listed = manifest["files"].as_array_mut()?;
+    for path in earlier {
+        if path != "manifest.json" && !listed.iter().any(|f| f["path"] == path.as_str()) {
+            listed.push(serde_json::json!({ "path": path }));
+        }
+    }
+    serde_json::to_vec_pretty(&manifest).ok()
+}
+
+/// Writes every file under `dir` so that a reader sees either the earlier set or the whole new
+/// one, whatever happens (an error, a full disk, a kill):
+/// 1. the folder is locked (another artuga run writing into it waits), and the temporaries a
+///    killed run left there are removed;
+/// 2. every file goes to a temporary beside its target (those written are removed on any
+///    error);
+/// 3. the [`PENDING`] listing is written and the earlier `manifest.json` removed, then every
+///    file but the manifest is renamed into place and the earlier run's files this one does
+///    not write are removed;
+/// 4. `manifest.json` is renamed into place last, and the listing removed.
+///
 /// Without `force`, `dir` must be new or empty, or hold an earlier run of the same design
-/// (its `manifest.json`), whose files are then replaced; files artuga did not write are never
-/// overwritten ([`OutputError::Foreign`]). With `force`, files are written over whatever is
-/// there and nothing is removed.
+/// (its `manifest.json`, or the listing of a run that was interrupted), whose files are then
+/// replaced; files artuga did not write are never overwritten ([`OutputError::Foreign`]).
+/// With `force`, files are written over whatever is there and nothing is removed.
 pub fn write_all(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
     files.iter().try_for_each(check_inside)?;
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::NotAFolder {
+            dir: dir.display().to_string(),
+        });
+    }
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let result = write_locked(dir, files, force);
+    if result.is_err() && created {
+        // Only succeeds when the folder is still empty: nothing of the user's is touched.
+        let _ = std::fs::remove_dir(dir);
+    }
+    result
+}
+
+fn write_locked(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
+    let _lock = lock(dir)?;
+    remove_leftovers(dir, files)?;
     let stale = if force {
         check_target(dir, force)?;
         Vec::new()
     } else {
         replaceable(dir, files)?
     };
-    // Every temporary first (those written are removed when dropped, on any error), then
-    // every rename.
     let mut written = Vec::with_capacity(files.len());
     for file in files {
         let target = dir.join(&file.path);
         written.push((temporary(&target, &file.bytes)?, target));
+    }
+    let manifest = written
+        .iter()
+        .position(|(_, target)| *target == dir.join("manifest.json"))
+        .map(|k| written.remove(k));
+    if manifest.is_some() {
+        if let Some(listing) = pending_listing(dir, files) {
+            let path = dir.join(PENDING);
+            temporary(&path, &listing)?
+                .persist(&path)
+                .map_err(|e| io(&path)(e.error))?;
+        }
+        let earlier = dir.join("manifest.json");
+        match std::fs::remove_file(&earlier) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&earlier)(e)),
+            _ => {}
+        }
     }
     for (temp, target) in written {
         temp.persist(&target).map_err(|e| io(&target)(e.error))?;
     }
     for path in stale {
         std::fs::remove_file(&path).map_err(io(&path))?;
+    }
+    if let Some((temp, target)) = manifest {
+        temp.persist(&target).map_err(|e| io(&target)(e.error))?;
+        let path = dir.join(PENDING);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&path)(e)),
+            _ => {}
+        }
     }
     Ok(())
 }

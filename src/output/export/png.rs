@@ -77,18 +77,22 @@ pub fn check_size(drawing: &Drawing, dpi: f64) -> Result<(u64, u64), PngError> {
     Ok((width, height))
 }
 
-/// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs).
-pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
-    let (width, height) = check_size(drawing, dpi)?;
-    let mut pixmap =
-        Pixmap::new(width as u32, height as u32).ok_or(PngError::Size { dpi, width, height })?;
-    pixmap.fill(tiny_skia::Color::WHITE);
-    let scale = (dpi / 25.4) as f32;
-    // mm, y up → pixels, y down; the design centred, so the rounding of the image size to
-    // whole pixels takes the same slack from opposite sides.
-    let tx = (width as f32 - drawing.width_mm as f32 * scale) / 2.0;
-    let ty = (height as f32 + drawing.height_mm as f32 * scale) / 2.0;
-    let transform = Transform::from_row(scale, 0.0, 0.0, -scale, tx, ty);
+/// Most bytes of RGBA pixels held at once: a larger image is rasterised in bands of rows, each
+/// streamed into the PNG encoder, so the memory a raster takes is bounded by this and not by
+/// its pixel count (a 30000 x 30000 px sheet would otherwise take 3.6 GB).
+const BAND_BYTES: u64 = 64 << 20;
+
+/// One thing to paint: its path in mm and how.
+struct Mark {
+    path: tiny_skia::Path,
+    /// Filled with this paint, or stroked with this paint and stroke.
+    paint: Paint<'static>,
+    stroke: Option<Stroke>,
+}
+
+/// The drawing's items as paths and paints, in painting order (text is skipped).
+fn marks(drawing: &Drawing, dpi: f64) -> Vec<Mark> {
+    let mut marks = Vec::new();
     for layer in &drawing.layers {
         let outline = matches!(layer.role, Role::Cut | Role::Score);
         for item in &layer.items {
@@ -133,9 +137,11 @@ pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
                 continue;
             };
             match fill {
-                Some(tone) if !outline => {
-                    pixmap.fill_path(&path, &tone_paint(tone), FillRule::EvenOdd, transform, None);
-                }
+                Some(tone) if !outline => marks.push(Mark {
+                    path,
+                    paint: tone_paint(tone),
+                    stroke: None,
+                }),
                 _ => {
                     // At least one pixel wide so hairlines stay visible on screen.
                     let min_mm = 25.4 / dpi;
@@ -146,34 +152,45 @@ pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
                     if let Some(d) = dash {
                         stroke.dash = StrokeDash::new(vec![d as f32, d as f32], 0.0);
                     }
-                    pixmap.stroke_path(&path, &stroke_paint(layer.role), &stroke, transform, None);
+                    marks.push(Mark {
+                        path,
+                        paint: stroke_paint(layer.role),
+                        stroke: Some(stroke),
+                    });
                 }
             }
         }
     }
-    Ok(encode_gray(&pixmap, dpi))
+    marks
 }
 
-/// Encodes the pixmap as 8-bit grayscale (luma of the RGB) or RGB when it has colour.
-fn encode_gray(pixmap: &Pixmap, dpi: f64) -> Vec<u8> {
-    let data = pixmap.data();
-    let coloured = data.chunks_exact(4).any(|p| p[0] != p[1] || p[1] != p[2]);
-    let (colour_type, pixels): (png::ColorType, Vec<u8>) = if coloured {
-        (
-            png::ColorType::Rgb,
-            data.chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect(),
-        )
+/// Rasterises a drawing on a white background at `dpi` into PNG bytes (8-bit gray + pHYs, or
+/// RGB when it has cut or score lines, which are drawn in colour), band by band of at most
+/// [`BAND_BYTES`] of pixels.
+pub fn to_png(drawing: &Drawing, dpi: f64) -> Result<Vec<u8>, PngError> {
+    let (width, height) = check_size(drawing, dpi)?;
+    let band_rows = (BAND_BYTES / (4 * width)).clamp(1, height);
+    let mut pixmap =
+        Pixmap::new(width as u32, band_rows as u32).ok_or(PngError::Size { dpi, width, height })?;
+    let scale = (dpi / 25.4) as f32;
+    // mm, y up → pixels, y down; the design centred, so the rounding of the image size to
+    // whole pixels takes the same slack from opposite sides.
+    let tx = (width as f32 - drawing.width_mm as f32 * scale) / 2.0;
+    let ty = (height as f32 + drawing.height_mm as f32 * scale) / 2.0;
+    let marks = marks(drawing, dpi);
+    // Only cut and score lines have colour (red, blue); everything else is a gray level.
+    let coloured = marks.iter().any(|m| match &m.paint.shader {
+        tiny_skia::Shader::SolidColor(c) => c.red() != c.green() || c.green() != c.blue(),
+        _ => false,
+    });
+    let (colour_type, channels) = if coloured {
+        (png::ColorType::Rgb, 3)
     } else {
-        (
-            png::ColorType::Grayscale,
-            data.chunks_exact(4).map(|p| p[0]).collect(),
-        )
+        (png::ColorType::Grayscale, 1)
     };
     let mut bytes = Vec::new();
     {
-        let mut encoder = png::Encoder::new(&mut bytes, pixmap.width(), pixmap.height());
+        let mut encoder = png::Encoder::new(&mut bytes, width as u32, height as u32);
         encoder.set_color(colour_type);
         encoder.set_depth(png::BitDepth::Eight);
         let dots_per_metre = (dpi / 0.0254).round() as u32;
@@ -182,9 +199,48 @@ fn encode_gray(pixmap: &Pixmap, dpi: f64) -> Vec<u8> {
             yppu: dots_per_metre,
             unit: png::Unit::Meter,
         }));
-        // Encoding into memory cannot fail for a valid pixmap.
+        // Encoding into memory cannot fail for a checked size and these settings.
         let mut writer = encoder.write_header().expect("png header");
-        writer.write_image_data(&pixels).expect("png data");
+        let mut stream = writer.stream_writer().expect("png stream");
+        let mut row = Vec::with_capacity(width as usize * channels);
+        let mut y0 = 0;
+        while y0 < height {
+            let rows = band_rows.min(height - y0);
+            if rows < band_rows {
+                pixmap = Pixmap::new(width as u32, rows as u32).ok_or(PngError::Size {
+                    dpi,
+                    width,
+                    height,
+                })?;
+            }
+            pixmap.fill(tiny_skia::Color::WHITE);
+            let transform = Transform::from_row(scale, 0.0, 0.0, -scale, tx, ty - y0 as f32);
+            for mark in &marks {
+                match &mark.stroke {
+                    None => pixmap.fill_path(
+                        &mark.path,
+                        &mark.paint,
+                        FillRule::EvenOdd,
+                        transform,
+                        None,
+                    ),
+                    Some(stroke) => {
+                        pixmap.stroke_path(&mark.path, &mark.paint, stroke, transform, None)
+                    }
+                }
+            }
+            for line in pixmap.data().chunks_exact(4 * width as usize) {
+                row.clear();
+                if coloured {
+                    row.extend(line.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
+                } else {
+                    row.extend(line.chunks_exact(4).map(|p| p[0]));
+                }
+                std::io::Write::write_all(&mut stream, &row).expect("png data");
+            }
+            y0 += rows;
+        }
+        stream.finish().expect("png end");
     }
-    bytes
+    Ok(bytes)
 }
