@@ -479,3 +479,110 @@ fn the_largest_marker_png_is_made_in_bounded_memory() {
     let info = header.info();
     assert_eq!((info.width, info.height), (29921, 29921));
 }
+
+#[test]
+fn a_file_or_a_dangling_link_where_a_folder_goes_is_refused_in_one_line() {
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    std::fs::write(
+        r.join("view.png"),
+        artuga::model::image::Gray8::filled(64, 64, 200).to_png(),
+    )
+    .unwrap();
+    std::fs::write(r.join("a-file"), "mine").unwrap();
+    std::os::unix::fs::symlink(r.join("nowhere/at-all"), r.join("dangling")).unwrap();
+    for (args, expected) in [
+        (
+            vec!["detect", "view.png", "--dict", "4x4_50", "--draw", "a-file"],
+            "draw: a-file exists and is not a folder",
+        ),
+        (
+            vec![
+                "detect", "view.png", "--dict", "4x4_50", "--draw", "dangling",
+            ],
+            "draw: dangling is a symbolic link to",
+        ),
+        (
+            vec!["make", "marker", "--out", "dangling"],
+            "out: dangling is a symbolic link to",
+        ),
+        (
+            vec!["make", "marker", "--out", "a-file"],
+            "out: a-file exists and is not a folder",
+        ),
+    ] {
+        let (code, stderr) = refused(r, &args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+    assert_eq!(std::fs::read_to_string(r.join("a-file")).unwrap(), "mine");
+    assert!(!r.join("nowhere").exists());
+}
+
+#[test]
+fn render_replaces_its_own_earlier_render_but_not_a_users_file() {
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    let render = |out: &str, force: bool| {
+        let mut args = vec!["render", "--distance", "1", "--out", out];
+        if force {
+            args.push("--force");
+        }
+        refused(r, &args)
+    };
+    assert_eq!(render("view.png", false).0, Some(0));
+    assert_eq!(render("view.png", false).0, Some(0), "a rerun replaces it");
+    std::fs::write(r.join("photo.png"), "a photo").unwrap();
+    let (code, stderr) = render("photo.png", false);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.starts_with("error: out: photo.png exists and is not an earlier render"));
+    assert_eq!(
+        std::fs::read_to_string(r.join("photo.png")).unwrap(),
+        "a photo"
+    );
+    assert!(!r.join("photo.truth.json").exists());
+    assert_eq!(render("photo.png", true).0, Some(0), "--force overwrites");
+}
+
+#[test]
+fn a_full_disk_leaves_no_temporary_and_no_new_folder() {
+    // `ulimit -f` (with SIGXFSZ ignored, so the write fails with EFBIG instead of killing the
+    // process) stands in for a full disk: every write past the limit fails as ENOSPC would.
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    std::fs::write(
+        r.join("view.png"),
+        artuga::model::image::Gray8::filled(640, 480, 200).to_png(),
+    )
+    .unwrap();
+    for (args, made) in [
+        (vec!["make", "--out", "kit/new"], "kit"),
+        (vec!["render", "--distance", "1", "--out", "r/v.png"], "r"),
+        (
+            vec!["detect", "view.png", "--dict", "4x4_50", "--draw", "d/x"],
+            "d",
+        ),
+        (
+            vec![
+                "dict", "generate", "--bits", "5", "--count", "20", "--seed", "1", "--out",
+                "g/d.txt",
+            ],
+            "g",
+        ),
+    ] {
+        // 1 block of 512 bytes: every output of these commands is larger.
+        let out = shell(r, "trap '' XFSZ; ulimit -f 1", &args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains("File too large"), "{args:?}: {stderr}");
+        assert!(!stderr.contains("artuga-partial"), "{args:?}: {stderr}");
+        assert!(!r.join(made).exists(), "{args:?}: {made} left behind");
+    }
+    let left: Vec<_> = files(r)
+        .into_iter()
+        .filter(|p| p != Path::new("view.png"))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

@@ -62,6 +62,9 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
     };
     config.decode.border_cells = args.border.max(1);
     let thermal = thermal_input(&args)?;
+    if let Some(dir) = &args.draw {
+        artuga::output::check_folder("draw", dir)?;
+    }
     let reports = each_input(
         &IMAGES,
         &args.images,

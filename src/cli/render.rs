@@ -8,7 +8,7 @@ use artuga::error::Error;
 use artuga::model::transform::matrix_rows;
 use clap::Args;
 use nalgebra::Isometry3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `artuga render [MODALITY] (--design MANIFEST [--kind K] | --kind K | --dict D --id N --size S
 /// [--kit]) --distance M [pose] --out IMG`.
@@ -123,6 +123,33 @@ pub struct RenderArgs {
     /// <name>.truth.json.
     #[arg(long)]
     pub out: PathBuf,
+    /// Overwrite --out even when it is not an earlier render (one without its .truth.json).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Refuses an `--out` that holds something other than an earlier render: a folder, or a file
+/// without the `<name>.truth.json` every render writes beside its output (a photo, say),
+/// unless `--force`. An earlier render is replaced, so a rerun works.
+fn check_out(out: &Path, force: bool) -> Result<(), Error> {
+    if out.is_dir() {
+        return Err(Error::invalid(
+            "out",
+            format!("{} is a folder; name the file to write", out.display()),
+        ));
+    }
+    let truth = out.with_extension("truth.json");
+    if !force && std::fs::symlink_metadata(out).is_ok() && !truth.exists() {
+        return Err(Error::invalid(
+            "out",
+            format!(
+                "{} exists and is not an earlier render (no {} beside it); choose another name, or pass --force to overwrite it",
+                out.display(),
+                truth.display()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// `artuga render`.
@@ -130,6 +157,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     use artuga::designs::manifest::ManifestDesign;
     use artuga::model::target::Target;
     use artuga::simulation::render::{KitTarget, Renderer, thermal::ThermalScene};
+    check_out(&args.out, args.force)?;
     let modality = args.which.clone().unwrap_or_else(|| args.modality.clone());
     let thermal = match modality.as_str() {
         "visual" => false,

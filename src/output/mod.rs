@@ -112,10 +112,24 @@ pub enum OutputError {
         path: String,
     },
     /// The target exists and is not a folder.
-    #[error("out: {dir} exists and is not a folder")]
+    #[error("{flag}: {dir} exists and is not a folder")]
     NotAFolder {
+        /// The flag that named it (`out`, `draw`).
+        flag: &'static str,
         /// The path.
         dir: String,
+    },
+    /// The target is a symbolic link to nothing.
+    #[error(
+        "{flag}: {dir} is a symbolic link to {target}, which does not exist; create it or choose another folder"
+    )]
+    Dangling {
+        /// The flag that named it (`out`, `draw`).
+        flag: &'static str,
+        /// The link.
+        dir: String,
+        /// Where it points.
+        target: String,
     },
     /// An I/O error.
     #[error("{path}: {source}")]
@@ -125,6 +139,22 @@ pub enum OutputError {
         /// The underlying error.
         source: std::io::Error,
     },
+}
+
+/// `tempfile`'s error without the temporary's path it adds (" at path …"): the caller names the
+/// target instead.
+fn without_path(e: std::io::Error) -> std::io::Error {
+    let inner = e
+        .get_ref()
+        .and_then(|inner| inner.source())
+        .and_then(|source| source.downcast_ref::<std::io::Error>());
+    match inner {
+        Some(inner) => match inner.raw_os_error() {
+            Some(code) => std::io::Error::from_raw_os_error(code),
+            None => std::io::Error::new(inner.kind(), inner.to_string()),
+        },
+        None => e,
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -151,13 +181,34 @@ fn holds_files(dir: &Path) -> Result<bool, OutputError> {
     }
 }
 
+/// Checks that `dir`, the folder the flag `flag` names, is a folder or can be made one:
+/// nothing there, a folder, or a link to a folder; a file, or a link that leads nowhere, is
+/// refused.
+pub fn check_folder(flag: &'static str, dir: &Path) -> Result<(), OutputError> {
+    let Ok(meta) = std::fs::symlink_metadata(dir) else {
+        return Ok(());
+    };
+    if dir.is_dir() {
+        Ok(())
+    } else if meta.file_type().is_symlink() && !dir.exists() {
+        Err(OutputError::Dangling {
+            flag,
+            dir: dir.display().to_string(),
+            target: std::fs::read_link(dir)
+                .map(|t| t.display().to_string())
+                .unwrap_or_default(),
+        })
+    } else {
+        Err(OutputError::NotAFolder {
+            flag,
+            dir: dir.display().to_string(),
+        })
+    }
+}
+
 /// Checks that `dir` may receive output (new, empty but for `.gitkeep`, or `force`).
 pub fn check_target(dir: &Path, force: bool) -> Result<(), OutputError> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(OutputError::NotAFolder {
-            dir: dir.display().to_string(),
-        });
-    }
+    check_folder("out", dir)?;
     if !force && holds_files(dir)? {
         return Err(OutputError::NotEmpty {
             dir: dir.display().to_string(),
@@ -174,11 +225,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(io(parent))?;
-    let _lock = lock(parent)?;
-    let temp = temporary(path, bytes)?;
-    temp.persist(path).map_err(|e| io(path)(e.error))?;
-    Ok(())
+    let made = missing_folders([path.to_path_buf()]);
+    let result = (|| {
+        std::fs::create_dir_all(parent).map_err(io(parent))?;
+        let _lock = lock(parent)?;
+        let temp = temporary(path, bytes)?;
+        temp.persist(path).map_err(|e| io(path)(e.error))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        remove_made(&made);
+    }
+    result
 }
 
 /// The end of every temporary's name (`.NAME.RANDOM.artuga-partial`): what a run that was
@@ -205,8 +263,12 @@ fn temporary(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile, Outpu
     // 0600: the outputs are for the user's other programs and colleagues to read.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut temp = builder.tempfile_in(parent).map_err(io(parent))?;
-    temp.write_all(bytes).map_err(io(temp.path()))?;
+    let mut temp = builder
+        .tempfile_in(parent)
+        .map_err(|e| io(path)(without_path(e)))?;
+    // Through the plain file, so that an error names the target (`out/a.stl: No space left on
+    // device`), not the temporary's random name.
+    temp.as_file_mut().write_all(bytes).map_err(io(path))?;
     Ok(temp)
 }
 
@@ -276,11 +338,7 @@ fn manifest_contents(bytes: &[u8]) -> Option<(Vec<String>, Vec<String>)> {
 /// manifest (someone else's) is an error. The earlier run's files that this one does not
 /// write are returned, to be removed once the new ones are in place.
 fn replaceable(dir: &Path, files: &[OutputFile]) -> Result<Vec<PathBuf>, OutputError> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(OutputError::NotAFolder {
-            dir: dir.display().to_string(),
-        });
-    }
+    check_folder("out", dir)?;
     if !holds_files(dir)? {
         return Ok(Vec::new());
     }
@@ -418,19 +476,40 @@ fn pending_listing(dir: &Path, files: &[OutputFile]) -> Option<Vec<u8>> {
 /// With `force`, files are written over whatever is there and nothing is removed.
 pub fn write_all(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
     files.iter().try_for_each(check_inside)?;
-    if dir.exists() && !dir.is_dir() {
-        return Err(OutputError::NotAFolder {
-            dir: dir.display().to_string(),
-        });
-    }
-    let created = !dir.exists();
+    check_folder("out", dir)?;
+    let made = missing_folders(files.iter().map(|f| dir.join(&f.path)));
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let result = write_locked(dir, files, force);
-    if result.is_err() && created {
-        // Only succeeds when the folder is still empty: nothing of the user's is touched.
-        let _ = std::fs::remove_dir(dir);
+    if result.is_err() {
+        remove_made(&made);
     }
     result
+}
+
+/// The folders on the way to each of `paths` that do not exist yet, outermost first: the ones
+/// a write makes, to remove again if it fails.
+fn missing_folders(paths: impl IntoIterator<Item = PathBuf>) -> Vec<PathBuf> {
+    let mut made: Vec<PathBuf> = Vec::new();
+    for mut folder in paths {
+        let mut chain = Vec::new();
+        while folder.pop() && !folder.as_os_str().is_empty() && !folder.exists() {
+            chain.push(folder.clone());
+        }
+        for folder in chain.into_iter().rev() {
+            if !made.contains(&folder) {
+                made.push(folder);
+            }
+        }
+    }
+    made
+}
+
+/// Removes the folders [`missing_folders`] listed, innermost first, where they are empty
+/// (`remove_dir` takes nothing else, so nothing of the user's is touched).
+fn remove_made(made: &[PathBuf]) {
+    for folder in made.iter().rev() {
+        let _ = std::fs::remove_dir(folder);
+    }
 }
 
 fn write_locked(dir: &Path, files: &[OutputFile], force: bool) -> Result<(), OutputError> {
