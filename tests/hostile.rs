@@ -586,3 +586,36 @@ fn a_full_disk_leaves_no_temporary_and_no_new_folder() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+#[test]
+fn tiny_sizes_and_rolls_are_refused_naming_their_flag_in_a_short_line() {
+    let root = tempfile::tempdir().unwrap();
+    for (args, field) in [
+        // Was 6.5 GB of tape strips and growing.
+        (
+            vec!["make", "artuga", "--tape-roll-width", "0.0001mm"],
+            "tape-roll-width",
+        ),
+        // Blamed tape-inset (0.5 mm against "half a cell (0 mm)").
+        (vec!["make", "artuga", "--size", "0.001mm"], "size"),
+        // Printed the size with 300 digits.
+        (vec!["make", "marker", "--size", "1e-300mm"], "size"),
+        (vec!["make", "board", "--spacing", "1e-300mm"], "spacing"),
+    ] {
+        let mut all = args.clone();
+        all.extend(["--out", "Z"]);
+        let (code, stderr) = refused(root.path(), &all);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with(&format!("error: {field}:")),
+            "{args:?}: {stderr}"
+        );
+        assert!(
+            stderr.len() < 240,
+            "{args:?}: {} bytes: {stderr}",
+            stderr.len()
+        );
+        assert!(!root.path().join("Z").exists());
+    }
+}

@@ -15,6 +15,10 @@ use thiserror::Error;
 /// Largest border and quiet zone, in cells, that a marker may have.
 pub const MAX_FRAME_CELLS: usize = 16;
 
+/// The smallest marker side (mm) a workshop can make: about a printer's or a laser's finest
+/// features, a few cells of 0.1-0.2 mm.
+pub const MIN_SIDE_MM: f64 = 1.0;
+
 /// Why a marker cannot be built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MarkerError {
@@ -28,8 +32,12 @@ pub enum MarkerError {
         /// Largest id.
         max: usize,
     },
-    /// The side length is not positive.
-    #[error("size: {side_mm} mm must be a positive length")]
+    /// The side length is below [`MIN_SIDE_MM`] (or not a number).
+    #[error(
+        "size: {} mm is out of range; allowed {MIN_SIDE_MM} mm to {} m",
+        crate::model::units::display_mm(*side_mm),
+        crate::model::units::MAX_LENGTH_M
+    )]
     Size {
         /// Requested side (mm).
         side_mm: f64,
@@ -84,7 +92,7 @@ impl Marker {
                 dictionary: dictionary.name().to_string(),
                 max: dictionary.len() - 1,
             })?;
-        if !side_mm.is_finite() || side_mm <= 0.0 {
+        if !side_mm.is_finite() || side_mm < MIN_SIDE_MM {
             return Err(MarkerError::Size { side_mm });
         }
         if !(1..=MAX_FRAME_CELLS).contains(&border_cells) {

@@ -133,6 +133,20 @@ pub fn parse_size_mm(field: &str, text: &str) -> Result<(f64, f64), LengthError>
     Ok((width, height))
 }
 
+/// A length in mm for a message: as [`format_mm`] where that shows it (0.001 mm to 10⁹ mm), and
+/// in scientific notation with 3 significant digits where it would read 0 or run to many digits
+/// (`1e-300` → `1e-300`, not `0`; `1e300` → `1e300`, not 301 digits).
+pub fn display_mm(mm: f64) -> String {
+    if mm != 0.0 && mm.is_finite() && !(0.0005..1e9).contains(&mm.abs()) {
+        let s = format!("{mm:.2e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        format!("{mantissa}e{exponent}")
+    } else {
+        format_mm(mm)
+    }
+}
+
 /// Formats millimetres compactly (up to 3 decimals, trailing zeros removed).
 pub fn format_mm(mm: f64) -> String {
     let s = format!("{mm:.3}");
@@ -143,6 +157,16 @@ pub fn format_mm(mm: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn message_lengths_stay_short_and_never_read_zero() {
+        assert_eq!(display_mm(1e-300), "1e-300");
+        assert_eq!(display_mm(1e300), "1e300");
+        assert_eq!(display_mm(0.000167), "1.67e-4");
+        assert_eq!(display_mm(0.5), "0.5");
+        assert_eq!(display_mm(220.0), "220");
+        assert_eq!(display_mm(0.0), "0");
+    }
 
     #[test]
     fn every_unit_converts_to_millimetres() {

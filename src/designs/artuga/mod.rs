@@ -23,7 +23,9 @@ use crate::designs::{default_dict, one};
 use crate::error::Error;
 use crate::model::dictionary::resolve as resolve_dictionary;
 use crate::model::marker::Marker;
-use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
+use crate::model::units::{
+    display_mm, format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm,
+};
 use crate::output::artifact::FormatList;
 use pieces::{Material, Piece};
 use serde::Deserialize;
@@ -210,7 +212,10 @@ pub struct Stack {
 fn range_error(field: &str, value: f64, allowed: &str) -> Error {
     Error::invalid(
         field,
-        format!("{} mm is out of range; allowed {allowed}", format_mm(value)),
+        format!(
+            "{} mm is out of range; allowed {allowed}",
+            display_mm(value)
+        ),
     )
 }
 
@@ -233,6 +238,9 @@ pub(crate) fn kerf_mm(
         }
     }
 }
+
+/// The narrowest tape roll (mm): retroreflective tape is sold from about 6 mm wide.
+pub const MIN_ROLL_WIDTH_MM: f64 = 1.0;
 
 /// A plate's thickness (mm): 0 < thickness ≤ 100 mm.
 pub(crate) fn thickness_mm(field: &str, text: &str) -> Result<f64, Error> {
@@ -275,7 +283,10 @@ impl Stack {
             return Err(range_error(
                 "fit",
                 fit_mm,
-                &format!("0 ≤ fit < a quarter cell ({} mm)", format_mm(cell / 4.0)),
+                &format!(
+                    "0 ≤ fit < a quarter cell ({} mm; or a larger --size)",
+                    display_mm(cell / 4.0)
+                ),
             ));
         }
         let tape_inset_mm = parse_clearance_mm("tape-inset", &p.tape_inset)?;
@@ -283,7 +294,10 @@ impl Stack {
             return Err(range_error(
                 "tape-inset",
                 tape_inset_mm,
-                &format!("0 ≤ inset < half a cell ({} mm)", format_mm(cell / 2.0)),
+                &format!(
+                    "0 ≤ inset < half a cell ({} mm; or a larger --size)",
+                    display_mm(cell / 2.0)
+                ),
             ));
         }
         let cork_thickness_mm = thickness_mm("cork-thickness", &p.cork_thickness)?;
@@ -293,6 +307,19 @@ impl Stack {
         let bed_mm = parse_size_mm("bed", &p.bed)?;
         let sheet_mm = parse_size_mm("sheet", &p.sheet)?;
         let min_feature_mm = parse_length_mm("min-feature", &p.min_feature)?;
+        // A roll narrower than the smallest feature cannot be laid, and each millimetre less
+        // is more strips (the strip count is the plate over the roll width).
+        let narrowest_roll_mm = min_feature_mm.max(MIN_ROLL_WIDTH_MM);
+        if roll_width_mm < narrowest_roll_mm {
+            return Err(range_error(
+                "tape-roll-width",
+                roll_width_mm,
+                &format!(
+                    "≥ {} mm (the larger of {MIN_ROLL_WIDTH_MM} mm and min-feature)",
+                    display_mm(narrowest_roll_mm)
+                ),
+            ));
+        }
         if !p.bed_temperature.is_finite() || !(-40.0..=300.0).contains(&p.bed_temperature) {
             return Err(Error::invalid(
                 "bed-temperature",

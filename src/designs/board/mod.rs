@@ -30,7 +30,7 @@ pub mod make;
 use crate::error::Error;
 use crate::model::geometry::{Point, Region};
 use crate::model::target::{Surface, Target};
-use crate::model::units::format_mm;
+use crate::model::units::{display_mm, format_mm};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 
@@ -82,13 +82,18 @@ impl CircleBoard {
                 ),
             ));
         }
+        // At least what a workshop can make (a marker's smallest side), at most 10 m.
         let finite_positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 && v <= 10_000.0 {
+            let least = crate::model::marker::MIN_SIDE_MM;
+            if v.is_finite() && (least..=10_000.0).contains(&v) {
                 Ok(())
             } else {
                 Err(Error::invalid(
                     field,
-                    format!("{} is out of range; allowed > 0 and ≤ 10 m", format_mm(v)),
+                    format!(
+                        "{} mm is out of range; allowed {least} mm to 10 m",
+                        display_mm(v)
+                    ),
                 ))
             }
         };
@@ -97,7 +102,10 @@ impl CircleBoard {
         if !(margin_mm.is_finite() && (0.0..=10_000.0).contains(&margin_mm)) {
             return Err(Error::invalid(
                 "margin",
-                format!("{} is out of range; allowed 0 … 10 m", format_mm(margin_mm)),
+                format!(
+                    "{} is out of range; allowed 0 … 10 m",
+                    display_mm(margin_mm)
+                ),
             ));
         }
         // Nearest neighbours are the diagonal ones, s·√2 apart.
@@ -108,11 +116,11 @@ impl CircleBoard {
                 "diameter",
                 format!(
                     "{} mm is too large for spacing {} mm: neighbouring circles are {} mm apart (spacing × √2) and need a gap of at least {} × the diameter; allowed ≤ {} mm",
-                    format_mm(diameter_mm),
-                    format_mm(spacing_mm),
-                    format_mm(pitch),
+                    display_mm(diameter_mm),
+                    display_mm(spacing_mm),
+                    display_mm(pitch),
                     MIN_GAP_FRACTION,
-                    format_mm(max_diameter)
+                    display_mm(max_diameter)
                 ),
             ));
         }
