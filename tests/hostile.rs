@@ -619,3 +619,44 @@ fn tiny_sizes_and_rolls_are_refused_naming_their_flag_in_a_short_line() {
         assert!(!root.path().join("Z").exists());
     }
 }
+
+#[test]
+fn damaged_images_are_reported_in_one_line_naming_the_damage() {
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    // A noisy 640x480 frame, so the entropy-coded data is most of the JPEG.
+    let mut img = image::GrayImage::new(640, 480);
+    for (k, p) in img.pixels_mut().enumerate() {
+        p.0[0] = ((k * 7919) % 251) as u8;
+    }
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90)
+        .encode_image(&img)
+        .unwrap();
+    std::fs::write(r.join("whole.jpg"), &jpeg).unwrap();
+    std::fs::write(r.join("half.jpg"), &jpeg[..jpeg.len() / 2]).unwrap();
+    std::fs::write(r.join("head.jpg"), &jpeg[..300]).unwrap();
+    let pgm = [b"P5\n640 480\n255\n".as_slice(), &vec![9u8; 1000]].concat();
+    std::fs::write(r.join("short.pgm"), pgm).unwrap();
+    std::fs::write(r.join("empty.pgm"), b"").unwrap();
+    let ok = refused(r, &["detect", "whole.jpg", "--dict", "4x4_50"]);
+    assert_eq!(ok.0, Some(0), "{}", ok.1);
+    for (file, says) in [
+        // Decoded silently with gray in the missing half, exit 0.
+        ("half.jpg", "damaged JPEG"),
+        // Ended with a blank line.
+        ("head.jpg", "Jpeg"),
+        // Said only "failed to fill whole buffer".
+        ("short.pgm", "damaged image"),
+        ("empty.pgm", "damaged image"),
+    ] {
+        let (code, stderr) = refused(r, &["detect", file, "--dict", "4x4_50"]);
+        assert_eq!(code, Some(2), "{file}: {stderr}");
+        assert!(
+            stderr.ends_with('\n') && !stderr.ends_with("\n\n"),
+            "{file}: {stderr:?}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{file}: {stderr:?}");
+        assert!(stderr.contains(says), "{file}: {stderr}");
+    }
+}

@@ -67,7 +67,22 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
         None => Ok(DesignKind::Marker),
         Some(toml::Value::String(s)) if s == "marker" => Ok(DesignKind::Marker),
         Some(toml::Value::String(s)) if s == "sheet" => Ok(DesignKind::Sheet),
-        Some(toml::Value::String(s)) if s == "kit" => Ok(DesignKind::Kit),
+        Some(toml::Value::String(s)) if s == "kit" => match table.keys().find(|k| *k != "design") {
+            // The default kit is fixed: a key beside `design` would be silently ignored.
+            Some(key) => {
+                let at = text.find(key.as_str()).unwrap_or(0);
+                let (line, column) = line_column(text, at);
+                Err(Error::Config {
+                    path: path.to_string(),
+                    line,
+                    column,
+                    message: format!(
+                        "{key}: design = \"kit\" (the default kit) takes no other keys; to set parameters, use design = \"artuga\", \"board\", \"array\" or \"marker\""
+                    ),
+                })
+            }
+            None => Ok(DesignKind::Kit),
+        },
         Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
         Some(toml::Value::String(s)) if s == "board" => Ok(DesignKind::Board),
         Some(toml::Value::String(s)) if s == "array" => Ok(DesignKind::Array),

@@ -94,7 +94,7 @@ pub fn read_image(path: &std::path::Path) -> Result<image::DynamicImage, ImageEr
         .map_err(|e| decode(e.to_string()))?;
     let (width, height) = reader
         .into_dimensions()
-        .map_err(|e| decode(e.to_string()))?;
+        .map_err(|e| decode(decode_reason(&e)))?;
     if width < 2 || height < 2 || u64::from(width) * u64::from(height) > MAX_PIXELS {
         return Err(ImageError::Size {
             path: name,
@@ -109,7 +109,91 @@ pub fn read_image(path: &std::path::Path) -> Result<image::DynamicImage, ImageEr
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_PIXELS * 8);
     reader.limits(limits);
-    reader.decode().map_err(|e| decode(e.to_string()))
+    let format = reader.format();
+    let decoded = reader.decode().map_err(|e| decode(decode_reason(&e)))?;
+    if format == Some(image::ImageFormat::Jpeg) {
+        let bytes = std::fs::read(path).map_err(|e| decode(e.to_string()))?;
+        if !jpeg_is_whole(&bytes) {
+            // The decoder fills what is missing with gray and says nothing; a detection in
+            // such a frame would be a detection in made-up pixels.
+            return Err(decode(
+                "damaged JPEG: the file ends before its end-of-image marker (truncated); allowed: whole files".to_string(),
+            ));
+        }
+    }
+    Ok(decoded)
+}
+
+/// One line naming what failed and, where a format is not read, what is: the `image` crate's
+/// messages end with a blank line (JPEG), name colour types by their codes (TIFF) or only say
+/// "failed to fill whole buffer" (a truncated PGM or TIFF).
+fn decode_reason(e: &image::ImageError) -> String {
+    let one_line = |text: String| {
+        text.split('\n')
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    match e {
+        image::ImageError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "damaged image: the file ends before its pixel data does (truncated)".to_string()
+        }
+        image::ImageError::Unsupported(_) => one_line(format!(
+            "{e}; allowed: 8- or 16-bit gray, gray+alpha, RGB or RGBA (PNG, JPEG, TIFF, PGM/PPM)"
+        )),
+        _ => one_line(e.to_string()),
+    }
+}
+
+/// Whether a JPEG file runs to its end-of-image marker: its segments walked from the start
+/// (lengths skipped, so an EXIF thumbnail's own end marker is not taken for the image's), and
+/// each scan's entropy-coded data to the next marker (`FF` followed by anything but a stuffed
+/// `00` or a restart marker `D0`-`D7`).
+pub fn jpeg_is_whole(bytes: &[u8]) -> bool {
+    if bytes.len() < 4 || bytes[0] != 0xFF || bytes[1] != 0xD8 {
+        return false;
+    }
+    let mut at = 2;
+    loop {
+        // Markers may be padded with extra FF bytes.
+        while at < bytes.len() && bytes[at] == 0xFF && bytes.get(at + 1) == Some(&0xFF) {
+            at += 1;
+        }
+        let (Some(&0xFF), Some(&marker)) = (bytes.get(at), bytes.get(at + 1)) else {
+            return false;
+        };
+        at += 2;
+        match marker {
+            0xD9 => return true,
+            0x01 | 0xD0..=0xD7 => continue,
+            _ => {}
+        }
+        let Some(len) = bytes
+            .get(at..at + 2)
+            .map(|b| usize::from(u16::from_be_bytes([b[0], b[1]])))
+        else {
+            return false;
+        };
+        if len < 2 {
+            return false;
+        }
+        at += len;
+        if marker == 0xDA {
+            // Entropy-coded data up to the next marker.
+            loop {
+                let Some(k) = memchr::memchr(0xFF, bytes.get(at..).unwrap_or(&[])) else {
+                    return false;
+                };
+                at += k;
+                match bytes.get(at + 1) {
+                    None => return false,
+                    Some(0x00 | 0xD0..=0xD7) => at += 2,
+                    Some(_) => break,
+                }
+            }
+        }
+    }
 }
 
 /// Converts a decoded image to 8-bit gray.
@@ -229,5 +313,35 @@ mod tests {
         assert_eq!(patch, 255);
         // The background's 100 counts take under 4 % of the 4050-count span: ≤ 10 levels.
         assert!(background_max <= 10, "{background_max}");
+    }
+
+    /// SOI, an APP1 segment holding a whole thumbnail (its own SOI … EOI), a scan header and
+    /// entropy-coded data with a stuffed `FF 00` and a restart marker, then `tail`.
+    fn jpeg(tail: &[u8]) -> Vec<u8> {
+        let thumbnail = [0xFF, 0xD8, 0xFF, 0xDA, 0x00, 0x02, 0x12, 0xFF, 0xD9];
+        let mut out = vec![0xFF, 0xD8, 0xFF, 0xE1];
+        out.extend(((thumbnail.len() + 2) as u16).to_be_bytes());
+        out.extend(thumbnail);
+        out.extend([0xFF, 0xDA, 0x00, 0x04, 0x01, 0x02]);
+        out.extend([0x12, 0xFF, 0x00, 0x34, 0xFF, 0xD3, 0x56]);
+        out.extend(tail);
+        out
+    }
+
+    #[test]
+    fn a_jpeg_is_whole_only_with_its_own_end_marker() {
+        assert!(jpeg_is_whole(&jpeg(&[0xFF, 0xD9])));
+        // Bytes after the end marker (some cameras append data) do not matter.
+        assert!(jpeg_is_whole(&jpeg(&[0xFF, 0xD9, 1, 2, 3])));
+        // Cut inside the scan: the thumbnail's end marker is not the image's.
+        assert!(!jpeg_is_whole(&jpeg(&[])));
+        assert!(!jpeg_is_whole(&jpeg(&[0xFF])));
+        // A second (progressive) scan, cut.
+        assert!(!jpeg_is_whole(&jpeg(&[0xFF, 0xDA, 0x00, 0x03, 0x01, 0x77])));
+        assert!(jpeg_is_whole(&jpeg(&[
+            0xFF, 0xDA, 0x00, 0x03, 0x01, 0x77, 0xFF, 0xD9
+        ])));
+        assert!(!jpeg_is_whole(&[0xFF, 0xD8]));
+        assert!(!jpeg_is_whole(b"not a jpeg"));
     }
 }
