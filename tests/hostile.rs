@@ -660,3 +660,45 @@ fn damaged_images_are_reported_in_one_line_naming_the_damage() {
         assert!(stderr.contains(says), "{file}: {stderr}");
     }
 }
+
+#[test]
+fn fuse_streams_a_long_input_in_bounded_memory() {
+    // 200 000 entries, 46 MB of JSON: the old reader held about 22x that (1.0 GB resident),
+    // far beyond this 200 MB address-space cap; streamed it needs about 6 MB resident.
+    let root = tempfile::tempdir().unwrap();
+    let mut text = String::from("[");
+    for k in 0..200_000u32 {
+        let x = f64::from(k % 1000) * 1e-3;
+        let entry = format!(
+            "{{\"visual\": {{\"position\": [{x}, 0.25, 1.5]}}, \"thermal\": {{\"position\": [0.1, {x}, 1.52]}}, \"lidar\": {{\"position\": null}}}}"
+        );
+        if k > 0 {
+            text.push_str(",\n");
+        }
+        text.push_str(&entry);
+    }
+    text.push(']');
+    std::fs::write(root.path().join("long.json"), &text).unwrap();
+    let result = shell(root.path(), "ulimit -v 200000", &["fuse", "long.json"]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let reports: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+    let reports = reports.as_array().unwrap();
+    assert_eq!(reports.len(), 200_000);
+    assert_eq!(
+        reports[7]["contributed"],
+        serde_json::json!(["visual", "thermal"])
+    );
+    // A bad entry near the end: one line naming it, and no half report on stdout.
+    text.insert_str(text.len() - 1, ", {\"visual\": 5}");
+    std::fs::write(root.path().join("long.json"), &text).unwrap();
+    let result = shell(root.path(), "ulimit -v 200000", &["fuse", "long.json"]);
+    assert_eq!(result.status.code(), Some(2));
+    assert!(result.stdout.is_empty());
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("[200000]"), "{stderr}");
+}

@@ -316,23 +316,69 @@ impl FuseInput {
 
 /// Reads `artuga fuse`'s input file: one [`FuseInput`] object, or an array of them (`true`:
 /// it was one object). Errors name the file, the entry and the field (`input: in.json:
-/// [0].visual.position must be [x, y, z] (metres) or null`).
+/// [0].visual.position must be [x, y, z] (metres) or null`). Holds every entry; see
+/// [`for_each_input`] to take them one at a time.
 pub fn parse_input(file: &str, text: &str) -> Result<(Vec<[SensorEstimate; 3]>, bool), Error> {
+    let mut out = Vec::new();
+    let single = for_each_input(file, text.as_bytes(), |_, estimates| {
+        out.push(estimates);
+        Ok(())
+    })?;
+    Ok((out, single))
+}
+
+/// Reads `artuga fuse`'s input as [`parse_input`] does, from `reader`, and hands `each` every
+/// entry (its index and estimates) as soon as it is read: the memory is one entry's whatever
+/// the input's size. Returns whether the input was one object. An error from `each` stops the
+/// reading and is returned as it is.
+pub fn for_each_input(
+    file: &str,
+    reader: impl std::io::Read,
+    each: impl FnMut(usize, [SensorEstimate; 3]) -> Result<(), Error>,
+) -> Result<bool, Error> {
     let bad = |m: String| Error::invalid("input", format!("{file}: {m}"));
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-        bad(format!(
+    let mut entries = Entries {
+        file,
+        each,
+        failed: None,
+    };
+    let mut de = serde_json::Deserializer::from_reader(std::io::BufReader::new(reader));
+    let read = serde::Deserializer::deserialize_any(&mut de, &mut entries).and_then(|single| {
+        de.end()?;
+        Ok(single)
+    });
+    match (read, entries.failed) {
+        (_, Some(e)) => Err(e),
+        (Ok(single), None) => Ok(single),
+        // Valid JSON of the wrong kind (a number, a string): the entry is at fault.
+        (Err(e), None) if e.classify() == serde_json::error::Category::Data => {
+            let text = e.to_string();
+            let message = text
+                .rsplit_once(" at line ")
+                .map_or(text.as_str(), |(m, _)| m);
+            Err(bad(format!("[0]: {message}")))
+        }
+        (Err(e), None) => Err(bad(format!(
             "not valid JSON (line {}, column {}): {e}",
             e.line(),
             e.column()
-        ))
-    })?;
-    let single = !value.is_array();
-    let items = match value {
-        serde_json::Value::Array(items) => items,
-        one => vec![one],
-    };
-    let mut out = Vec::with_capacity(items.len());
-    for (n, item) in items.into_iter().enumerate() {
+        ))),
+    }
+}
+
+/// The visitor of [`for_each_input`]: an array's elements or one object, each checked and
+/// handed on; the first error is kept in `failed` (serde's own error would add a position to it).
+struct Entries<'a, F> {
+    file: &'a str,
+    each: F,
+    failed: Option<Error>,
+}
+
+impl<F: FnMut(usize, [SensorEstimate; 3]) -> Result<(), Error>> Entries<'_, F> {
+    /// Checks entry `n` and hands it on.
+    fn entry(&mut self, n: usize, item: serde_json::Value) -> Result<(), Error> {
+        let file = self.file;
+        let bad = |m: String| Error::invalid("input", format!("{file}: {m}"));
         let input: FuseInput = serde_path_to_error::deserialize(item).map_err(|e| {
             let path = e.path().to_string();
             let mut segments = path.split('.');
@@ -344,9 +390,43 @@ pub fn parse_input(file: &str, text: &str) -> Result<(Vec<[SensorEstimate; 3]>, 
                 bad(format!("[{n}]: {}", e.into_inner()))
             }
         })?;
-        out.push(input.estimates(&format!("[{n}]")).map_err(bad)?);
+        let estimates = input.estimates(&format!("[{n}]")).map_err(bad)?;
+        (self.each)(n, estimates)
     }
-    Ok((out, single))
+
+    /// Entry `n`'s result as the visitor returns it: an error is kept, and serde is told to stop.
+    fn handled<E: serde::de::Error>(&mut self, n: usize, item: serde_json::Value) -> Result<(), E> {
+        self.entry(n, item).map_err(|e| {
+            self.failed = Some(e);
+            E::custom("entry refused")
+        })
+    }
+}
+
+impl<'de, F: FnMut(usize, [SensorEstimate; 3]) -> Result<(), Error>> serde::de::Visitor<'de>
+    for &mut Entries<'_, F>
+{
+    type Value = bool;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("an object with visual, thermal and lidar entries, or an array of them")
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<bool, A::Error> {
+        let mut n = 0;
+        while let Some(item) = seq.next_element::<serde_json::Value>()? {
+            self.handled(n, item)?;
+            n += 1;
+        }
+        Ok(false)
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<bool, A::Error> {
+        let item =
+            serde_json::Value::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+        self.handled(0, item)?;
+        Ok(true)
+    }
 }
 
 /// One sensor's weights (normalised over the sensors that contributed).
