@@ -1,6 +1,7 @@
 //! Hostile input (#16): a dictionary's name never makes a path that leaves `--out`, and the
 //! temporaries are random names created exclusively (nothing planted at a predictable name is
-//! followed) that never outlive the run.
+//! followed) that never outlive the run; the LiDAR detector's time is linear in the cloud
+//! however many marker-sized bright patches it holds.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -222,5 +223,76 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
             !root.path().join(refused_out).exists(),
             "{refused_out} written"
         );
+    }
+}
+
+/// `points` returns on a wall 10 m ahead, `patches` of them marker-sized bright squares
+/// (8 × 8 returns 40 mm apart, 0.6 m apart on a grid): every patch passes the detector's
+/// bright-only tests and becomes a candidate, which the layout test rejects (no dark border).
+/// The recipe of `examples/lidar_patches.rs`, which measures the same cloud.
+fn bright_patches(points: usize, patches: usize) -> artuga::formats::cloud::PointCloud {
+    use artuga::formats::cloud::{CloudPoint, Fields, PointCloud};
+    let per_side = (patches as f64).sqrt().ceil() as usize;
+    let half = 0.3 * per_side as f64;
+    let mut out = Vec::with_capacity(points);
+    for k in 0..patches {
+        let (cy, cz) = (
+            -half + 0.6 * ((k % per_side) as f64 + 0.5),
+            -half + 0.6 * ((k / per_side) as f64 + 0.5),
+        );
+        for i in 0..64 {
+            let y = cy + 0.04 * ((i % 8) as f64 - 3.5);
+            let z = cz + 0.04 * ((i / 8) as f64 - 3.5);
+            out.push(CloudPoint::new(10.0, y as f32, z as f32, 5000.0));
+        }
+    }
+    let rest = points - out.len();
+    let side = (rest as f64).sqrt().ceil() as usize;
+    for k in 0..rest {
+        let y = -half + 2.0 * half * ((k % side) as f64 + 0.5) / side as f64;
+        let z = -half + 2.0 * half * ((k / side) as f64 + 0.5) / side as f64;
+        out.push(CloudPoint::new(10.0, y as f32, z as f32, 100.0));
+    }
+    PointCloud::unorganised(out, Fields::default())
+}
+
+/// Issue 16: the detector tested every return against every marker-sized candidate, so 1 M
+/// returns in 10 000 bright patches took 29 s, 2 M 149 s and 5 M 186 s
+/// (`examples/lidar_patches.rs`, release, 2 cores at load 3-6). Now the candidates sit on a
+/// grid and each return meets only its cell's: 2 M returns in 10 000 patches take 2.6 s in a
+/// release build. The bound, 30 s, is over 10 times that so that a loaded machine does not
+/// fail it, and 5 times under what the old loop took; a debug build (unoptimised, ~20 times
+/// slower) gets 20 times the bound.
+#[test]
+fn the_lidar_detector_is_linear_in_a_cloud_of_many_marker_sized_bright_patches() {
+    use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+    let cloud = bright_patches(2_000_000, 10_000);
+    let detector = LidarDetector::new(
+        &artuga::model::dictionary::builtin("4x4_50").unwrap(),
+        LidarConfig::default(),
+    )
+    .unwrap();
+    let bound = std::time::Duration::from_secs(if cfg!(debug_assertions) { 600 } else { 30 });
+    let (tx, rx) = std::sync::mpsc::channel();
+    let start = std::time::Instant::now();
+    std::thread::spawn(move || {
+        let _ = tx.send(detector.detect(&cloud).map(|found| found.len()));
+    });
+    match rx.recv_timeout(bound) {
+        Ok(result) => {
+            println!(
+                "2 M returns, 10 000 patches: {:.2} s",
+                start.elapsed().as_secs_f64()
+            );
+            assert_eq!(
+                result.unwrap(),
+                0,
+                "a bright patch without a border is no marker"
+            );
+        }
+        Err(_) => panic!(
+            "the LiDAR detector took over {} s on 2 M returns in 10 000 patches",
+            bound.as_secs()
+        ),
     }
 }

@@ -449,6 +449,26 @@ fn gather(cloud: &PointCloud, seeds: &mut [Seed], threshold: f32, tolerance: f64
         lo = lo.inf(&s.lo);
         hi = hi.sup(&s.hi);
     }
+    // The seeds on a grid of cells as large as the largest seed box, so that a box overlaps
+    // at most 2 × 2 × 2 cells and a return is tested against the seeds of its own cell only:
+    // one pass over the returns whatever the number of seeds (issue 16: testing every return
+    // against every seed took 29 s for 1 M returns in 10 000 marker-sized bright patches).
+    let cell = seeds
+        .iter()
+        .map(|s| (s.hi - s.lo).max())
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let key = |q: &Vector3<f64>| q.map(|v| (v / cell).floor() as i64);
+    let mut by_cell: FxHashMap<Vector3<i64>, Vec<usize>> = FxHashMap::default();
+    for (k, s) in seeds.iter().enumerate() {
+        let (a, b) = (key(&s.lo), key(&s.hi));
+        for cx in a.x..=b.x {
+            for cy in a.y..=b.y {
+                for cz in a.z..=b.z {
+                    by_cell.entry(Vector3::new(cx, cy, cz)).or_default().push(k);
+                }
+            }
+        }
+    }
     let (lo, hi) = (lo.cast::<f32>(), hi.cast::<f32>());
     for p in &cloud.points {
         let [x, y, z] = p.position;
@@ -460,7 +480,11 @@ fn gather(cloud: &PointCloud, seeds: &mut [Seed], threshold: f32, tolerance: f64
             continue;
         }
         let q = position(p);
-        for s in seeds.iter_mut() {
+        let Some(near) = by_cell.get(&key(&q)) else {
+            continue;
+        };
+        for &k in near {
+            let s = &mut seeds[k];
             if !(q.x >= s.lo.x
                 && q.x <= s.hi.x
                 && q.y >= s.lo.y
