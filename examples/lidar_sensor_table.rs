@@ -4,7 +4,10 @@
 //! the kit wholly in the field of view, and the last range at which at least half the ids
 //! are read.
 //!
-//! `cargo run --release --example lidar_sensor_table [POSES]` (default 20 poses per cell).
+//! `cargo run --release --example lidar_sensor_table [POSES] [--sensor]` (default 20 poses per
+//! cell). With `--sensor` the detector is given each scan's model (`lidar detect --sensor`),
+//! and the smallest share of the model's expected returns a found marker held is printed per
+//! sensor on stderr.
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::camera::CameraFromTarget;
@@ -28,7 +31,7 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
-    let detector = LidarDetector::new(&builtin("4x4_50").unwrap(), LidarConfig::default()).unwrap();
+    let with_sensor = std::env::args().any(|a| a == "--sensor");
     let kits: Vec<(usize, Kit)> = (0..50)
         .step_by(7)
         .map(|id| {
@@ -55,6 +58,12 @@ fn main() {
     let mut wrong_total = 0;
     for name in NAMES {
         let model = sensor(name, 1024).unwrap();
+        let config = LidarConfig {
+            sensor: with_sensor.then(|| model.clone()),
+            ..LidarConfig::default()
+        };
+        let detector = LidarDetector::new(&builtin("4x4_50").unwrap(), config).unwrap();
+        let mut least_share = f64::INFINITY;
         let mut rng = ChaCha8Rng::seed_from_u64(1515);
         let margin = model.beam_spacing_deg().max(1.0);
         let h = 0.22 * 8.0 / 6.0 / 2.0;
@@ -105,6 +114,10 @@ fn main() {
                     .find(|d| (d.centre - centre).norm() < 0.11)
                 {
                     found += 1;
+                    if let Some(e) = d.evidence.sensor {
+                        least_share = least_share
+                            .min(d.evidence.returns as f64 / e.expected_returns.max(1) as f64);
+                    }
                     read += usize::from(d.id == Some(*id));
                     wrong += usize::from(d.id.is_some_and(|i| i != *id));
                     if d.id.is_some_and(|i| i != *id) {
@@ -130,6 +143,9 @@ fn main() {
                 };
                 format!("{:.0} / {:.0}{w}", pct(found), pct(read))
             });
+        }
+        if with_sensor {
+            eprintln!("{name}: least share of the expected returns held {least_share:.3}");
         }
         print!("| {} |", model.name);
         for c in &cells {

@@ -240,3 +240,227 @@ fn unknown_sensors_and_bad_flags_are_one_line_errors_with_exit_code_2() {
         );
     }
 }
+
+/// The README table's last range at which at least half the ids are read, per sensor (with
+/// and without `--sensor`: `cargo run --release --example lidar_sensor_table 40 [--sensor]`),
+/// and the first range after it at which the table reads none but finds the kit (`None`: it
+/// finds none there either, or reads some at every range).
+const READ_TO: [(&str, f64, Option<f64>); 16] = [
+    ("os0-32", 0.0, Some(1.0)),
+    ("os0-64", 1.5, Some(2.0)),
+    ("os0-128", 3.0, Some(4.0)),
+    ("os1-32", 1.5, Some(2.0)),
+    ("os1-64", 3.0, Some(4.0)),
+    ("os1-128", 5.5, None),
+    ("os2-32", 3.0, Some(4.0)),
+    ("os2-64", 5.5, None),
+    ("os2-128", 5.5, Some(10.0)),
+    ("vlp-16", 1.0, Some(1.5)),
+    ("vlp-32c", 2.0, Some(5.5)),
+    ("hdl-32e", 1.5, Some(2.0)),
+    ("pandar-xt32", 1.5, Some(3.0)),
+    ("pandar-qt64", 1.0, Some(2.0)),
+    ("avia", 2.0, Some(3.0)),
+    ("mid-360", 1.0, Some(2.0)),
+];
+
+/// `lidar detect --sensor`: with each scan's own model the detector finds exactly the kits it
+/// finds without one (the expected-returns rule rejects no marker the sensor made), reads no
+/// id it does not read without one and never a wrong one, reads an id only where the model
+/// says the rows resolve the cells, still reads ids at the README's "id read to" range, and
+/// says "not readable" at the first range where the table reads none.
+#[test]
+fn with_its_sensor_model_the_detector_keeps_every_kit_and_the_read_ranges() {
+    let dictionary = builtin("4x4_50").unwrap();
+    let plain = LidarDetector::new(&dictionary, LidarConfig::default()).unwrap();
+    assert_eq!(READ_TO.map(|r| r.0), NAMES);
+    let mut failures = Vec::new();
+    println!("sensor | range | found | read | model readable | least share of expected");
+    for (name, read_to, none_at) in READ_TO {
+        let model = sensor(name, 1024).unwrap();
+        let with = LidarDetector::new(
+            &dictionary,
+            LidarConfig {
+                sensor: Some(model.clone()),
+                ..LidarConfig::default()
+            },
+        )
+        .unwrap();
+        let mut ranges = vec![1.0, read_to];
+        ranges.extend(none_at);
+        ranges.retain(|&r| r > 0.0);
+        ranges.dedup();
+        for range in ranges {
+            let (mut found, mut read, mut readable, mut least) = (0, 0, 0, f64::INFINITY);
+            for k in 0..3u64 {
+                let id = (k as usize * 17 + 3) % 50;
+                let kit = kit(id);
+                let mut offset = (0.05 - 0.05 * k as f64, 0.03 * k as f64 - 0.03);
+                while !wholly_in_view(&model, &pose(range, offset, 0.0)) && offset.0.abs() > 1e-3 {
+                    offset = (offset.0 / 2.0, offset.1 / 2.0);
+                }
+                let frame = scan(&model, &kit, range, offset, 29.0 * k as f64, 90 + k);
+                let centre = frame.truth.markers[0].centre_m();
+                let near =
+                    |d: &&artuga::sensing::lidar::LidarDetection| (d.centre - centre).norm() < 0.11;
+                let a = plain.detect(&frame.cloud).unwrap();
+                let b = with.detect(&frame.cloud).unwrap();
+                let (a, b) = (a.iter().find(near), b.iter().find(near));
+                if a.is_some() != b.is_some() {
+                    failures.push(format!(
+                        "{name} at {range} m pose {k}: found without the model {}, with {}",
+                        a.is_some(),
+                        b.is_some()
+                    ));
+                }
+                let Some(b) = b else { continue };
+                found += 1;
+                let e = b.evidence.sensor.expect("the sensor's evidence");
+                least = least.min(b.evidence.returns as f64 / e.expected_returns as f64);
+                readable += usize::from(e.id_readable);
+                read += usize::from(b.id == Some(id));
+                if b.id.is_some_and(|i| i != id)
+                    || (b.id.is_some() && !e.id_readable)
+                    || (b.id.is_some() && a.and_then(|a| a.id).is_none())
+                {
+                    failures.push(format!(
+                        "{name} at {range} m pose {k}: id {:?} (true {id}, without the model {:?}), model readable {}",
+                        b.id,
+                        a.and_then(|a| a.id),
+                        e.id_readable
+                    ));
+                }
+            }
+            println!("{name} | {range} | {found}/3 | {read} | {readable} | {least:.2}");
+            if range == read_to && read == 0 {
+                failures.push(format!("{name}: no id read at {range} m, the read range"));
+            }
+            if Some(range) == none_at && (read > 0 || (found > 0 && readable == found)) {
+                failures.push(format!(
+                    "{name} at {range} m: {read} ids read, the model says readable in {readable} of {found}"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A scan sparser than its sensor can give: an OS1-128 scan of the kit at 1.5 m with every
+/// other row and every other column turned into no-returns (an OS1-64's density at 512
+/// columns) is still found without a model (its density alone reads as a marker's), and with
+/// `--sensor os1-128` it holds a quarter of the returns the sensor gives a marker there, below
+/// MIN_EXPECTED_SHARE: rejected. The whole scan is found with the model.
+#[test]
+fn a_candidate_with_far_fewer_returns_than_its_sensor_gives_is_rejected() {
+    use artuga::sensing::lidar::MIN_EXPECTED_SHARE;
+    let model = sensor("os1-128", 1024).unwrap();
+    let kit = kit(21);
+    let frame = scan(&model, &kit, 1.5, (0.03, -0.02), 10.0, 5);
+    let centre = frame.truth.markers[0].centre_m();
+    let mut sparse = frame.cloud.clone();
+    assert_eq!((sparse.height, sparse.width), (128, 1024));
+    for (i, p) in sparse.points.iter_mut().enumerate() {
+        let (row, column) = (i / 1024, i % 1024);
+        if row % 2 == 1 || column % 2 == 1 {
+            *p = artuga::formats::cloud::CloudPoint::no_return(p.ring);
+        }
+    }
+    let dictionary = builtin("4x4_50").unwrap();
+    let plain = LidarDetector::new(&dictionary, LidarConfig::default()).unwrap();
+    let with = LidarDetector::new(
+        &dictionary,
+        LidarConfig {
+            sensor: Some(model),
+            ..LidarConfig::default()
+        },
+    )
+    .unwrap();
+    let at_kit = |found: Vec<artuga::sensing::lidar::LidarDetection>| {
+        found
+            .into_iter()
+            .find(|d| (d.centre - centre).norm() < 0.11)
+    };
+    let whole = at_kit(with.detect(&frame.cloud).unwrap()).expect("the whole scan is found");
+    let e = whole.evidence.sensor.unwrap();
+    assert!(
+        whole.evidence.returns as f64 >= 0.9 * e.expected_returns as f64,
+        "{} of {}",
+        whole.evidence.returns,
+        e.expected_returns
+    );
+    let thin = at_kit(plain.detect(&sparse).unwrap()).expect("found without the model");
+    // A quarter of the whole scan's returns, within the cells' edges.
+    let share = thin.evidence.returns as f64 / e.expected_returns as f64;
+    assert!((0.2..0.3).contains(&share), "{share}");
+    assert!(share < MIN_EXPECTED_SHARE);
+    assert!(
+        at_kit(with.detect(&sparse).unwrap()).is_none(),
+        "the sensor cannot have given so few returns there"
+    );
+}
+
+#[test]
+fn lidar_detect_sensor_flags_are_one_line_errors_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_artuga");
+    let render = std::process::Command::new(bin)
+        .current_dir(dir.path())
+        .args([
+            "render",
+            "lidar",
+            "--kit",
+            "--distance",
+            "1.5",
+            "--out",
+            "s.pcd",
+        ])
+        .output()
+        .unwrap();
+    assert!(render.status.success());
+    for (args, field) in [
+        (vec!["--sensor", "hdl-64e"], "sensor"),
+        (vec!["--sensor", "vlp-16", "--columns", "1024"], "columns"),
+        (vec!["--sensor", "os1-64", "--columns", "1000"], "columns"),
+        (vec!["--columns", "1024"], "columns"),
+    ] {
+        let out = std::process::Command::new(bin)
+            .current_dir(dir.path())
+            .args(["lidar", "detect", "s.pcd"])
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains(field) && err.contains("allowed"),
+            "{args:?}: {err}"
+        );
+    }
+    // The allowed names are the catalogue's.
+    let out = std::process::Command::new(bin)
+        .current_dir(dir.path())
+        .args(["lidar", "detect", "s.pcd", "--sensor", "nope"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(NAMES.iter().all(|n| err.contains(n)), "{err}");
+    // With the scan's sensor the report carries the model's evidence.
+    let out = std::process::Command::new(bin)
+        .current_dir(dir.path())
+        .args(["lidar", "detect", "s.pcd", "--sensor", "os1-64", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v[0]["detections"][0]["sensor"];
+    assert!(s["expected_returns"].as_u64().unwrap() > 100, "{s}");
+    assert_eq!(s["id_readable"], true, "{s}");
+    assert!(
+        s["id_readable_reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("readable at 1."),
+        "{s}"
+    );
+}

@@ -540,3 +540,49 @@ fn real_lidar_scans_without_a_marker_give_no_marker() {
     assert_eq!(runs, 440);
     assert!(reported.is_empty(), "{}", reported.join("\n"));
 }
+
+/// `lidar detect --sensor` on the real negatives: the factory frames' 64-ring head is not
+/// named by their source (OpenCalib) and is none of the catalogue's, so every model of the
+/// catalogue is tried: with each, no marker for the two dictionaries that gave the most false
+/// markers before issue 15 (4x4_50 and aruco_original) at every side from 10 to 50 cm. (The
+/// issue's two Ouster OS1-64 lab frames are not in the real-data folder: not tested here.)
+#[test]
+fn real_lidar_scans_without_a_marker_give_no_marker_with_any_sensor_model() {
+    use artuga::model::lidar_sensors::{NAMES, sensor};
+    use artuga::sensing::lidar::{LidarConfig, LidarDetector};
+    let Some(dir) = realdata() else {
+        return;
+    };
+    let mut reported = Vec::new();
+    let mut runs = 0;
+    for name in ["factory_1.pcd", "factory_10.pcd"] {
+        let cloud = artuga::formats::cloud::read(&dir.join("pjlab_lidar").join(name)).unwrap();
+        assert!(cloud.returns().count() > 100_000, "{name}");
+        for model in NAMES {
+            for dict in ["4x4_50", "aruco_original"] {
+                let dictionary = artuga::model::dictionary::builtin(dict).unwrap();
+                for side_cm in [10, 15, 20, 22, 25, 30, 35, 40, 45, 50] {
+                    let config = LidarConfig {
+                        side_m: f64::from(side_cm) / 100.0,
+                        sensor: Some(sensor(model, 1024).unwrap()),
+                        ..LidarConfig::default()
+                    };
+                    let found = LidarDetector::new(&dictionary, config)
+                        .unwrap()
+                        .detect(&cloud)
+                        .unwrap();
+                    runs += 1;
+                    for d in found {
+                        reported.push(format!(
+                            "{name} --sensor {model} {dict} {side_cm} cm: id {:?} at {:?}",
+                            d.id, d.centre
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    println!("{runs} runs, {} markers reported", reported.len());
+    assert_eq!(runs, 640);
+    assert!(reported.is_empty(), "{}", reported.join("\n"));
+}

@@ -2,6 +2,8 @@
 
 use super::inputs::{CLOUDS, each_input, length_m, print_json};
 use artuga::error::Error;
+use artuga::model::lidar::IntensityScale;
+use artuga::model::lidar_sensors;
 use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
 use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector};
 use clap::{Args, Subcommand};
@@ -36,6 +38,19 @@ pub struct LidarDetectArgs {
     /// Intensity threshold of the high-pass filter (sensor units) [default: Otsu's].
     #[arg(long, allow_hyphen_values = true)]
     pub min_intensity: Option<f32>,
+    /// The sensor that made the clouds, from `render lidar`'s catalogue: os0-32, os0-64,
+    /// os0-128, os1-32, os1-64, os1-128, os2-32, os2-64, os2-128, vlp-16, vlp-32c, hdl-32e,
+    /// pandar-xt32, pandar-qt64, avia, mid-360. With it, a marker must hold enough of the
+    /// returns the sensor's beams give a marker of --length at its range, and its id is read
+    /// only where the beam layout's rows resolve the cells; the report says both (--json:
+    /// `sensor`) [default: none, the density is judged from the returns alone].
+    #[arg(long)]
+    pub sensor: Option<String>,
+    /// Measurements per rotation of an Ouster --sensor (512, 1024, 2048) for unorganised
+    /// clouds [default: 1024]; an organised cloud's own width is taken when the sensor offers
+    /// it. The other sensors have one mode.
+    #[arg(long)]
+    pub columns: Option<usize>,
     /// Seed of the RANSAC plane fit.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -47,10 +62,44 @@ pub struct LidarDetectArgs {
 /// `artuga lidar detect`.
 pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
+    let sensor = match &args.sensor {
+        None => {
+            if let Some(c) = args.columns {
+                return Err(Error::invalid(
+                    "columns",
+                    format!("{c}; allowed: only with an Ouster --sensor (os0-*, os1-*, os2-*)"),
+                ));
+            }
+            None
+        }
+        Some(name) => {
+            let model =
+                lidar_sensors::sensor(name, args.columns.unwrap_or(1024)).ok_or_else(|| {
+                    Error::invalid(
+                        "sensor",
+                        format!("'{name}'; allowed: {}", lidar_sensors::NAMES_LINE),
+                    )
+                })?;
+            if let Some(c) = args.columns
+                && !(model.intensity == IntensityScale::OusterSignal
+                    && model.column_modes.contains(&c))
+            {
+                return Err(Error::invalid(
+                    "columns",
+                    format!(
+                        "{c}; allowed: 512, 1024 or 2048, with an Ouster (--sensor os0-*, os1-*, os2-*); {} has one mode",
+                        model.name
+                    ),
+                ));
+            }
+            Some(model)
+        }
+    };
     let config = LidarConfig {
         side_m: length_m(&args.length)?,
         min_intensity: args.min_intensity,
         seed: args.seed,
+        sensor,
         ..LidarConfig::default()
     };
     let detector = LidarDetector::new(&dictionary, config)?;
@@ -111,5 +160,21 @@ fn print_text(path: &Path, found: &[LidarDetection], points: usize, time_ms: f64
                 ", no square fit"
             }
         );
+        if let Some(e) = d.evidence.sensor {
+            let cells = |rows: f64| rows / e.cell_m;
+            println!(
+                "    sensor: {} of {} expected returns at {:.2} m; rows {:.2} cells apart (beam layout), {:.2} measured: id {}",
+                d.evidence.returns,
+                e.expected_returns,
+                e.range_m,
+                cells(e.rows_m),
+                cells(d.evidence.rows_m),
+                if e.id_readable {
+                    "readable"
+                } else {
+                    "not readable"
+                }
+            );
+        }
     }
 }

@@ -8,9 +8,14 @@
 //! proportional to the bright returns, not to the cloud.
 
 use super::plane;
+use super::sampling::{self, largest_gap, sampling_steps};
 use super::square::{self, Layout, Planar, Square, Template};
-use super::{CLUSTER_VOXEL_CELLS, LidarDetection, LidarDetector, LidarError, LidarEvidence};
+use super::{
+    CLUSTER_VOXEL_CELLS, ID_MAX_ROW_CELLS, LidarDetection, LidarDetector, LidarError,
+    LidarEvidence, MIN_EXPECTED_SHARE, SensorEvidence,
+};
 use crate::formats::cloud::{CloudPoint, PointCloud};
+use crate::model::lidar::{LidarModel, ScanPattern};
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };
@@ -59,14 +64,6 @@ const MIN_LAYOUT_SHARE: f64 = 0.6;
 
 /// Fewest returns on the quiet zone and on the border (margins excluded) to judge them.
 const MIN_LAYOUT_RETURNS: usize = 3;
-
-/// Largest spacing of the scan's rows (the larger sampling step, and the widest gap across
-/// the square's axes), in cells, at which the code is read. Up to it the OS1-64's ids are read
-/// to 3.5 m (rows 42 mm apart, 1.15 cells: `tests/lidar.rs`); beyond it rows of cells go
-/// unseen in their interior, and over 2 240 scans of 16 sensor models the sparser scans gave
-/// wrong ids from the vote itself (an HDL-32E at 2 m, rows 46 mm = 1.27 cells; a VLP-32C at
-/// 4 m).
-const ID_MAX_ROW_CELLS: f64 = 1.2;
 
 /// Weight of a detection without an id in its confidence: the code, which no other object
 /// carries, is half of the evidence (the layout the other half).
@@ -136,9 +133,22 @@ pub(super) fn run(
         }
     }
     gather(cloud, &mut seeds, threshold, config.plane_tolerance_m);
+    // A spinning model scans at the organised cloud's column count when it offers it.
+    let sensor: Option<LidarModel> = config.sensor.as_ref().map(|m| {
+        let offered = m.column_modes.contains(&cloud.width)
+            || (m.column_modes.is_empty() && (16..=65_536).contains(&cloud.width));
+        if m.pattern == ScanPattern::Spinning && cloud.is_organised() && offered {
+            LidarModel {
+                columns: cloud.width,
+                ..m.clone()
+            }
+        } else {
+            m.clone()
+        }
+    });
     let mut found: Vec<LidarDetection> = Vec::new();
     for s in &seeds {
-        if let Some(d) = verify(detector, s, &layout, threshold) {
+        if let Some(d) = verify(detector, s, &layout, threshold, sensor.as_ref()) {
             let near = found
                 .iter()
                 .any(|f| (f.centre - d.centre).norm() < 0.5 * config.side_m);
@@ -335,13 +345,6 @@ fn position(p: &CloudPoint) -> Vector3<f64> {
     )
 }
 
-/// The largest gap between consecutive values of `along` (sorted in place): the sampling
-/// step of the returns along that direction (the beam rows' spacing across them).
-fn largest_gap(along: &mut [f64]) -> f64 {
-    along.sort_by(f64::total_cmp);
-    along.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
-}
-
 /// The bright-only tests of one cluster: size, plane, and an outline with the quiet-zone
 /// frame's square shape and side. `None` when it is not marker-like.
 fn seed(
@@ -532,6 +535,7 @@ fn verify(
     seed: &Seed,
     layout: &Layout,
     threshold: f32,
+    sensor: Option<&LidarModel>,
 ) -> Option<LidarDetection> {
     let config = &detector.config;
     let outer = layout.outer_m();
@@ -606,7 +610,30 @@ fn verify(
     let mut code = None;
     // Rows further apart than ID_MAX_ROW_CELLS cells leave rows of cells seen only at their
     // edges or not at all, and the code is not read (the marker is still reported).
-    let rows_resolve_cells = step_max.max(gap_w).max(gap_h) <= ID_MAX_ROW_CELLS * layout.cell;
+    let rows_m = step_max.max(gap_w).max(gap_h);
+    let mut rows_resolve_cells = rows_m <= ID_MAX_ROW_CELLS * layout.cell;
+    // With a sensor model: what its beams give on the square at this pose. The code is read
+    // only where the model's rows, too, resolve the cells (a scan can look denser than its
+    // sensor allows, never the reverse: returns are lost, not made).
+    let expected = sensor.map(|model| {
+        let (s, c) = sq.theta.sin_cos();
+        let centre = origin + u * sq.tx + v * sq.ty;
+        let e = sampling::expected(
+            model,
+            &centre,
+            &(u * c + v * s),
+            &(-u * s + v * c),
+            &nz,
+            outer,
+        );
+        (e, centre.norm(), model)
+    });
+    if let Some((e, range, model)) = &expected {
+        if !(model.min_range_m..=model.max_range_m).contains(range) {
+            return None;
+        }
+        rows_resolve_cells = rows_resolve_cells && e.rows_m <= ID_MAX_ROW_CELLS * layout.cell;
+    }
     // Where the rows are more than 3/4 of a cell apart (rows_close false) a cell's vote rests
     // on one row, and an error in it is as likely as a neighbouring code: no bit is corrected
     // there (the VLP-32C at 5.5 and 7 m read 2 wrong ids in 5 120 scans with one corrected).
@@ -727,6 +754,13 @@ fn verify(
     if planarity_m > config.plane_tolerance_m {
         return None;
     }
+    // Enough returns for its range: a sensor gives a marker at this pose `expected_returns`
+    // rays; far fewer, and what was seen is not a marker there.
+    if let Some((e, _, _)) = &expected
+        && (returns as f64) < MIN_EXPECTED_SHARE * e.returns as f64
+    {
+        return None;
+    }
     let (covered, cells) = square::cells_with_returns(planar, layout, &sq);
     let coverage = covered as f64 / cells as f64;
     let confidence = a.share() * coverage * if id.is_some() { 1.0 } else { ID_LESS_WEIGHT };
@@ -755,6 +789,14 @@ fn verify(
             planarity_m,
             dark_cells,
             returns,
+            rows_m,
+            sensor: expected.map(|(e, range_m, _)| SensorEvidence {
+                expected_returns: e.returns,
+                rows_m: e.rows_m,
+                range_m,
+                cell_m: layout.cell,
+                id_readable: rows_resolve_cells,
+            }),
         },
     })
 }
@@ -824,38 +866,6 @@ fn inside_square(planar: &[Planar], layout: &Layout, sq: &Square) -> Vec<(f64, f
         })
         .map(|p| (p.x, p.y))
         .collect()
-}
-
-/// Most returns whose nearest neighbour [`sampling_steps`] measures.
-const STEP_PROBES: usize = 64;
-
-/// The sampling steps of `points` spread over a square of side `side`: the smaller, the
-/// median distance from a return to its nearest neighbour (over at most [`STEP_PROBES`]
-/// returns, spread through the list); the larger, the area per return over the smaller (a
-/// lattice of steps a × b has area a·b per return). Infinite for fewer than 2 returns.
-fn sampling_steps(points: &[(f64, f64)], side: f64) -> (f64, f64) {
-    if points.len() < 2 {
-        return (f64::INFINITY, f64::INFINITY);
-    }
-    let k = points.len().div_ceil(STEP_PROBES).max(1);
-    let mut nearest: Vec<f64> = points
-        .iter()
-        .enumerate()
-        .step_by(k)
-        .map(|(i, a)| {
-            points
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, b)| (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2))
-                .fold(f64::INFINITY, f64::min)
-                .sqrt()
-        })
-        .collect();
-    let mid = nearest.len() / 2;
-    let step_min = *nearest.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let area = side * side / points.len() as f64;
-    (step_min, (area / step_min.max(1e-9)).max(step_min))
 }
 
 /// Soft-decision decoding with the fit: the [`SOFT_HYPOTHESES`] codes and turns that explain

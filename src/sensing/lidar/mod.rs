@@ -82,6 +82,17 @@
 //!   most half), which `fuse` uses as the LiDAR's weight. Ground, walls, uniformly bright
 //!   objects (road signs), tape strips and squares of another size are not markers.
 //!
+//! **Sensor model** (`lidar detect --sensor NAME`, [`LidarConfig::sensor`]; the catalogue of
+//! `render lidar`, [`crate::model::lidar_sensors`]): without one, the density is judged from
+//! the returns alone (the rules above). With one, the detector also casts the model's rays of
+//! one frame at each candidate's square (its plane and fitted square, `side_m`'s quiet-zone
+//! outline): the rays that meet it within the sensor's range are the returns the sensor gives
+//! a marker there, and their rows' spacing is the density the beam layout allows. A
+//! candidate is then a marker only if it lies within the sensor's range and holds at least
+//! [`MIN_EXPECTED_SHARE`] of those returns ("enough returns for its range"), and its code is
+//! read only where the model's rows, as well as the measured ones, are at most
+//! [`ID_MAX_ROW_CELLS`] cells apart. Both are reported ([`SensorEvidence`]).
+//!
 //! **No returns**: a point at NaN or at (0, 0, 0) is no return (both conventions appear in
 //! real files), organised or not ([`crate::formats::cloud::CloudPoint::is_return`]).
 //!
@@ -90,10 +101,12 @@
 mod detect;
 mod plane;
 pub mod report;
+mod sampling;
 mod square;
 
 use crate::formats::cloud::{CloudError, PointCloud};
 use crate::model::dictionary::{Dictionary, Lookup};
+use crate::model::lidar::{LidarModel, ScanPattern};
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use thiserror::Error;
 
@@ -144,7 +157,28 @@ pub struct LidarConfig {
     pub error_correction_rate: f64,
     /// Seed of the RANSAC sampler.
     pub seed: u64,
+    /// The sensor that made the clouds (a model of [`crate::model::lidar_sensors`], `lidar
+    /// detect --sensor NAME`), or `None`: the density is then judged from the returns alone.
+    /// With a sensor, a candidate must also hold enough of the returns the sensor's beams give
+    /// on a marker of `side_m` at its pose ([`MIN_EXPECTED_SHARE`]) and lie within the
+    /// sensor's range, and its id is read only where the model's rows, too, are close enough
+    /// for it (module docs, *Sensor model*). A spinning model takes the column count of an
+    /// organised cloud it offers (an Ouster's 512, 1024 or 2048), else its own `columns`.
+    pub sensor: Option<LidarModel>,
 }
+
+/// Smallest share of the returns a sensor's beams give on the marker square
+/// ([`LidarConfig::sensor`]) that a candidate must hold: fewer, and the sensor cannot have
+/// seen a marker there (a bright patch sampled more sparsely than the beams allow: an object
+/// at another range than it seems, or a decimated or merged cloud). A marker loses returns
+/// to the cork's low signal at range, to range noise and the halo moving a few off the plane,
+/// and, on a non-repetitive scanner, to the frame's phase in its pattern. Over the 5 120
+/// simulated scans of the README's sensor table (16 models, 1-10 m, `cargo run --release
+/// --example lidar_sensor_table 40 --sensor`) every marker found held at least 0.59 of them
+/// (the Livox Avia's rosette; the HDL-32E 0.73, every other model 0.95 or more); 0.35 leaves
+/// a margin of 0.24 below that for real drop-outs and still rejects a scan with every other
+/// row and every other column missing (a quarter).
+pub const MIN_EXPECTED_SHARE: f64 = 0.35;
 
 impl Default for LidarConfig {
     fn default() -> LidarConfig {
@@ -157,6 +191,7 @@ impl Default for LidarConfig {
             min_points: 8,
             error_correction_rate: 1.0,
             seed: 0,
+            sensor: None,
         }
     }
 }
@@ -212,7 +247,39 @@ pub struct LidarEvidence {
     pub dark_cells: usize,
     /// Returns on the marker's square (its plane, inside the quiet zone's outer edge).
     pub returns: usize,
+    /// The spacing of the scan's rows on the marker measured from its returns (m): the larger
+    /// sampling step and the widest gap across the square's axes.
+    pub rows_m: f64,
+    /// What the sensor model says of this pose, with [`LidarConfig::sensor`].
+    pub sensor: Option<SensorEvidence>,
 }
+
+/// What the sensor model ([`LidarConfig::sensor`]) expects of a marker at a detection's pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorEvidence {
+    /// The rays of one frame that meet the marker's square within the sensor's range: the
+    /// returns it gives there when every ray returns. The detection held at least
+    /// [`MIN_EXPECTED_SHARE`] of them ([`LidarEvidence::returns`]).
+    pub expected_returns: usize,
+    /// The rows' spacing on the marker from the beam layout (m), measured as
+    /// [`LidarEvidence::rows_m`] is from the returns.
+    pub rows_m: f64,
+    /// Range of the marker's centre (m).
+    pub range_m: f64,
+    /// The code's cell for [`LidarConfig::side_m`] (m).
+    pub cell_m: f64,
+    /// Whether the code is readable at this pose: the rows, by the model and as measured, at
+    /// most [`ID_MAX_ROW_CELLS`] cells apart (the id is read only then).
+    pub id_readable: bool,
+}
+
+/// Largest spacing of the scan's rows (the larger sampling step, and the widest gap across
+/// the square's axes), in cells, at which the code is read. Up to it the OS1-64's ids are read
+/// to 3.5 m (rows 42 mm apart, 1.15 cells: `tests/lidar.rs`); beyond it rows of cells go
+/// unseen in their interior, and over 2 240 scans of 16 sensor models the sparser scans gave
+/// wrong ids from the vote itself (an HDL-32E at 2 m, rows 46 mm = 1.27 cells; a VLP-32C at
+/// 4 m).
+pub const ID_MAX_ROW_CELLS: f64 = 1.2;
 
 /// The detector for one dictionary and configuration; build once, run on many clouds.
 #[derive(Debug, Clone)]
@@ -274,6 +341,13 @@ impl LidarDetector {
                 "0..=1",
             );
         }
+        if let Some(model) = &config.sensor {
+            check_sensor(model).map_err(|allowed| LidarError::Invalid {
+                field: "sensor",
+                value: model.grid().0 as f64,
+                allowed,
+            })?;
+        }
         let n = dictionary.bits() * dictionary.bits();
         let (mut black, mut white) = (n, n);
         for code in dictionary.codes() {
@@ -307,6 +381,67 @@ impl LidarDetector {
     pub fn detect(&self, cloud: &PointCloud) -> Result<Vec<LidarDetection>, LidarError> {
         detect::run(self, cloud)
     }
+}
+
+/// The checks the detector needs of a sensor model to cast its rays (the simulator's
+/// `LidarModel::validate` checks every field): `Err` holds what is allowed.
+fn check_sensor(model: &LidarModel) -> Result<(), &'static str> {
+    let finite = |v: f64| v.is_finite();
+    if !(finite(model.min_range_m)
+        && finite(model.max_range_m)
+        && model.min_range_m >= 0.0
+        && model.max_range_m > model.min_range_m
+        && finite(model.beam_origin_m)
+        && finite(model.lidar_origin_z_m))
+    {
+        return Err("a model with finite ranges, the maximum above the minimum");
+    }
+    match model.pattern {
+        ScanPattern::Spinning => {
+            let beams = model.altitudes_deg.len();
+            if !(1..=256).contains(&beams)
+                || model.azimuths_deg.len() != beams
+                || !(1..=65_536).contains(&model.columns)
+                || !model
+                    .altitudes_deg
+                    .iter()
+                    .chain(&model.azimuths_deg)
+                    .all(|a| a.is_finite() && a.abs() <= 180.0)
+            {
+                return Err(
+                    "1..=256 beams with finite angles, one azimuth offset each, 1..=65536 columns",
+                );
+            }
+        }
+        ScanPattern::Rosette {
+            half_fov_deg,
+            prism_hz,
+            points,
+            phase_s,
+        } => {
+            if !((1..=2_000_000).contains(&points)
+                && half_fov_deg.iter().chain(&prism_hz).all(|v| v.is_finite())
+                && phase_s.is_finite()
+                && model.rate_hz.is_finite()
+                && model.rate_hz > 0.0)
+            {
+                return Err("1..=2000000 points a frame, finite angles and rates");
+            }
+        }
+        ScanPattern::Band {
+            elevation_deg,
+            points,
+            phase,
+        } => {
+            if !((1..=2_000_000).contains(&points)
+                && elevation_deg.iter().all(|v| v.is_finite())
+                && phase.is_finite())
+            {
+                return Err("1..=2000000 points a frame, finite angles");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Shorthand: [`LidarDetector::new`] then [`LidarDetector::detect`].

@@ -1,6 +1,6 @@
 //! What `artuga lidar detect --json` reports per cloud: the report types it serialises.
 
-use super::LidarDetection;
+use super::{ID_MAX_ROW_CELLS, LidarDetection, MIN_EXPECTED_SHARE};
 use crate::model::transform::matrix_rows;
 use serde::Serialize;
 
@@ -35,6 +35,36 @@ pub struct LidarDetectionReport {
     pub dark_cells: usize,
     /// Returns on the marker's square.
     pub returns: usize,
+    /// With `--sensor`: what the sensor model expects of a marker at this pose (absent
+    /// without it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorReport>,
+}
+
+/// What the sensor model (`--sensor`) expects of a marker at a detection's pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorReport {
+    /// Range of the marker's centre (m).
+    pub range_m: f64,
+    /// Rays of one frame that meet the marker's square within the sensor's range.
+    pub expected_returns: usize,
+    /// `returns` over `expected_returns`: a marker needs at least `min_share`.
+    pub returns_share: f64,
+    /// The smallest share of the expected returns a marker must hold.
+    pub min_share: f64,
+    /// The rows' spacing on the marker from the sensor's beam layout (m).
+    pub rows_m: f64,
+    /// The rows' spacing measured from the returns (m).
+    pub measured_rows_m: f64,
+    /// The code's cell (m): the id is read where both spacings are at most
+    /// `id_max_row_cells` of it.
+    pub cell_m: f64,
+    /// The largest row spacing, in cells, at which the id is read.
+    pub id_max_row_cells: f64,
+    /// Whether the id is readable at this pose (both spacings within the limit).
+    pub id_readable: bool,
+    /// Why, in words.
+    pub id_readable_reason: String,
 }
 
 impl From<&LidarDetection> for LidarDetectionReport {
@@ -58,6 +88,40 @@ impl From<&LidarDetection> for LidarDetectionReport {
             planarity_m: d.evidence.planarity_m,
             dark_cells: d.evidence.dark_cells,
             returns: d.evidence.returns,
+            sensor: d.evidence.sensor.map(|e| {
+                let cell_m = e.cell_m;
+                let limit = ID_MAX_ROW_CELLS * cell_m;
+                let says = |what: &str, rows: f64| {
+                    format!(
+                        "{what} rows {:.0} mm apart = {:.2} cells ({} {ID_MAX_ROW_CELLS})",
+                        rows * 1e3,
+                        rows / cell_m,
+                        if rows <= limit { "<=" } else { ">" }
+                    )
+                };
+                SensorReport {
+                    range_m: e.range_m,
+                    expected_returns: e.expected_returns,
+                    returns_share: d.evidence.returns as f64 / e.expected_returns.max(1) as f64,
+                    min_share: MIN_EXPECTED_SHARE,
+                    rows_m: e.rows_m,
+                    measured_rows_m: d.evidence.rows_m,
+                    cell_m,
+                    id_max_row_cells: ID_MAX_ROW_CELLS,
+                    id_readable: e.id_readable,
+                    id_readable_reason: format!(
+                        "{} at {:.2} m: the sensor's {}, the measured {}",
+                        if e.id_readable {
+                            "readable"
+                        } else {
+                            "not readable"
+                        },
+                        e.range_m,
+                        says("beam layout's", e.rows_m),
+                        says("", d.evidence.rows_m).trim_start()
+                    ),
+                }
+            }),
         }
     }
 }
