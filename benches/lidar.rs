@@ -7,6 +7,9 @@
 //!   10 cm (the smallest side the real-negative test covers, with the most candidates). Where
 //!   the real data are absent the bench says so in one loud line and runs the simulated
 //!   frames only.
+//! - The same frames with `--sensor` (`LidarConfig::sensor`: the OS1-64 for the simulated
+//!   frames, and for the real ones too, whose 64-ring head is none of the catalogue's): the
+//!   cost of casting the model's rays at each candidate.
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::dictionary::builtin;
@@ -45,8 +48,24 @@ fn simulated(c: &mut Criterion) {
         group.bench_function(format!("os1_64_1024_marker_at_{altitude}m"), |b| {
             b.iter(|| black_box(detector.detect(black_box(&frame.cloud)).unwrap()))
         });
+        let with_sensor = with_os1_64(LidarConfig::default());
+        let found = with_sensor.detect(&frame.cloud).unwrap();
+        assert_eq!(found.len(), 1, "found with the sensor model too");
+        group.bench_function(format!("os1_64_1024_marker_at_{altitude}m_sensor"), |b| {
+            b.iter(|| black_box(with_sensor.detect(black_box(&frame.cloud)).unwrap()))
+        });
     }
     group.finish();
+}
+
+/// A 4x4_50 detector with `config` and the OS1-64 model (`--sensor os1-64`).
+fn with_os1_64(config: LidarConfig) -> LidarDetector {
+    let sensor = artuga::model::lidar_sensors::sensor("os1-64", 1024);
+    LidarDetector::new(
+        &builtin("4x4_50").unwrap(),
+        LidarConfig { sensor, ..config },
+    )
+    .unwrap()
 }
 
 /// The real-data folder, as `tests/realdata.rs` finds it.
@@ -86,6 +105,14 @@ fn real(c: &mut Criterion) {
             );
             group.bench_function(format!("{name}_113k_side_{side_m}m"), |b| {
                 b.iter(|| black_box(detector.detect(black_box(&cloud)).unwrap()))
+            });
+            let with_sensor = with_os1_64(LidarConfig {
+                side_m,
+                ..LidarConfig::default()
+            });
+            assert!(with_sensor.detect(&cloud).unwrap().is_empty());
+            group.bench_function(format!("{name}_113k_side_{side_m}m_sensor"), |b| {
+                b.iter(|| black_box(with_sensor.detect(black_box(&cloud)).unwrap()))
             });
         }
     }

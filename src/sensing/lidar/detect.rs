@@ -439,6 +439,10 @@ fn seed(
     })
 }
 
+/// Most seeds [`gather`] tests every return against directly; with more it puts them on a
+/// grid first.
+const GRID_MIN_SEEDS: usize = 8;
+
 /// One pass over the returns: each one within a seed's reach of its plane (bright and dark:
 /// the cork returns carry the black cells) is taken back to the plane along its ray and kept
 /// in the seed's in-plane coordinates.
@@ -461,8 +465,12 @@ fn gather(cloud: &PointCloud, seeds: &mut [Seed], threshold: f32, tolerance: f64
         .map(|s| (s.hi - s.lo).max())
         .fold(f64::MIN_POSITIVE, f64::max);
     let key = |q: &Vector3<f64>| q.map(|v| (v / cell).floor() as i64);
+    // A frame's usual one or two seeds are tested directly: the grid's lookup per return
+    // would cost more than the box tests it saves.
+    let every: Vec<usize> = (0..seeds.len()).collect();
+    let grid = seeds.len() > GRID_MIN_SEEDS;
     let mut by_cell: FxHashMap<Vector3<i64>, Vec<usize>> = FxHashMap::default();
-    for (k, s) in seeds.iter().enumerate() {
+    for (k, s) in seeds.iter().enumerate().filter(|_| grid) {
         let (a, b) = (key(&s.lo), key(&s.hi));
         for cx in a.x..=b.x {
             for cy in a.y..=b.y {
@@ -483,8 +491,13 @@ fn gather(cloud: &PointCloud, seeds: &mut [Seed], threshold: f32, tolerance: f64
             continue;
         }
         let q = position(p);
-        let Some(near) = by_cell.get(&key(&q)) else {
-            continue;
+        let near = if grid {
+            match by_cell.get(&key(&q)) {
+                Some(near) => near.as_slice(),
+                None => continue,
+            }
+        } else {
+            every.as_slice()
         };
         for &k in near {
             let s = &mut seeds[k];
