@@ -9,8 +9,8 @@
 //! applies 1–4 mutations — intensities scaled, zeroed, saturated or randomised; blocks of
 //! points moved, collapsed onto one point, onto one line or one plane; bright points scattered
 //! or stacked; coordinates scaled to 1e-6 or 1e6 m; returns turned into no-returns; the cloud
-//! cropped to a few points or made unorganised — and runs the detector, default settings and a
-//! fixed `min_intensity`, under `catch_unwind`. Prints iterations, detections and errors, and
+//! cropped to a few points or made unorganised — and runs the detector, default settings, a
+//! fixed `min_intensity`, and with the OS1-64 and Avia sensor models, under `catch_unwind`. Prints iterations, detections and errors, and
 //! exits 1 after a panic (its seed and iteration are printed to replay it).
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
@@ -178,6 +178,23 @@ fn main() {
             },
         )
         .expect("valid settings"),
+        // With a sensor model (`--sensor`): its rays are cast at every candidate.
+        LidarDetector::new(
+            &dictionary,
+            LidarConfig {
+                sensor: artuga::model::lidar_sensors::sensor("os1-64", 512),
+                ..LidarConfig::default()
+            },
+        )
+        .expect("valid settings"),
+        LidarDetector::new(
+            &dictionary,
+            LidarConfig {
+                sensor: artuga::model::lidar_sensors::sensor("avia", 512),
+                ..LidarConfig::default()
+            },
+        )
+        .expect("valid settings"),
     ];
     std::panic::set_hook(Box::new(|_| {}));
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -188,7 +205,7 @@ fn main() {
         for _ in 0..1 + rng.next_u32() % 4 {
             mutate(&mut rng, &mut cloud);
         }
-        let detector = &detectors[rng.next_u32() as usize % 2];
+        let detector = &detectors[rng.next_u32() as usize % detectors.len()];
         match catch_unwind(AssertUnwindSafe(|| detector.detect(&cloud))) {
             Ok(Ok(found)) => detections += found.len() as u64,
             Ok(Err(_)) => errors += 1,
