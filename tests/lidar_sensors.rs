@@ -1,7 +1,10 @@
 //! Issue 15, "the sensors people fly": every model of `render lidar --sensor`
 //! (`artuga::simulation::render::lidar_sensors`) scans the as-built kit and the detector finds
 //! it, never with a wrong id; each sensor writes its driver's intensity convention; clouds whose
-//! return strength is only a `reflectivity` field (Livox's `CustomMsg` points) are read.
+//! return strength is only a `reflectivity` field (Livox's `CustomMsg` points) are read. With
+//! the same models in the detector (`lidar detect --sensor`, `LidarConfig::sensor`): the kits
+//! and read ranges hold, a scan sparser than its sensor gives is rejected, bad models and flags
+//! are refused.
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::formats::cloud::{self, CloudFormat, Encoding};
@@ -463,4 +466,28 @@ fn lidar_detect_sensor_flags_are_one_line_errors_with_exit_code_2() {
             .starts_with("readable at 1."),
         "{s}"
     );
+}
+
+/// A model the detector cannot cast rays with is refused by name, never a panic later.
+#[test]
+fn a_sensor_model_without_a_ray_per_beam_is_refused_naming_the_sensor() {
+    use artuga::sensing::lidar::LidarError;
+    let dictionary = builtin("4x4_50").unwrap();
+    let mut broken = sensor("os1-64", 1024).unwrap();
+    broken.azimuths_deg.pop();
+    let mut no_columns = sensor("vlp-16", 1024).unwrap();
+    no_columns.columns = 0;
+    let mut nan_range = sensor("avia", 1024).unwrap();
+    nan_range.max_range_m = f64::NAN;
+    for model in [broken, no_columns, nan_range] {
+        let name = model.name.clone();
+        let config = LidarConfig {
+            sensor: Some(model),
+            ..LidarConfig::default()
+        };
+        match LidarDetector::new(&dictionary, config) {
+            Err(LidarError::Invalid { field, .. }) => assert_eq!(field, "sensor", "{name}"),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
 }
