@@ -3,7 +3,8 @@
 //! to count instructions (`perf stat -e instructions:u`), which unlike wall time does not
 //! depend on the machine's load.
 //!
-//! `cargo run --release --example lidar_profile -- [altitude_m] [repeats]`
+//! `cargo run --release --example lidar_profile -- [altitude_m] [repeats] [--sensor]`
+//! (`--sensor`: with the OS1-64 model in the detector, `lidar detect --sensor os1-64`).
 
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::dictionary::builtin;
@@ -27,7 +28,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         1,
     )?;
     let dictionary = builtin("4x4_50").ok_or("4x4_50 is built in")?;
-    let detector = LidarDetector::new(&dictionary, LidarConfig::default())?;
+    let sensor = args
+        .next()
+        .filter(|a| a == "--sensor")
+        .and_then(|_| artuga::model::lidar_sensors::sensor("os1-64", 1024));
+    let detector = LidarDetector::new(
+        &dictionary,
+        LidarConfig {
+            sensor,
+            ..LidarConfig::default()
+        },
+    )?;
     let start = std::time::Instant::now();
     let mut found = 0;
     for _ in 0..repeats {

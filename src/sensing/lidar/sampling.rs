@@ -2,7 +2,7 @@
 //! [`largest_gap`]) and, for a known sensor, expected from its beam layout ([`expected`]).
 
 use crate::model::lidar::{LidarModel, ScanPattern};
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
 
 /// The largest gap between consecutive values of `along` (sorted in place): the sampling
 /// step of the returns along that direction (the beam rows' spacing across them).
@@ -76,8 +76,7 @@ pub(super) fn expected(
     let half = 0.5 * side;
     let radius = half * std::f64::consts::SQRT_2;
     let mut hits: Vec<(f64, f64)> = Vec::new();
-    let mut probe = |beam: usize, m: usize| {
-        let (o, d) = model.ray(beam, m);
+    let mut probe = |(o, d): (Point3<f64>, Vector3<f64>)| {
         let facing = normal.dot(&d);
         if facing.abs() < 1e-9 {
             return;
@@ -108,13 +107,15 @@ pub(super) fn expected(
             let range = centre.norm().max(1e-9);
             let elevation = (centre.z - model.lidar_origin_z_m).atan2(rho);
             let reach_el = (radius / range).min(1.0).asin() + 1f64.to_radians();
-            let rows: Vec<usize> = (0..beams)
+            let rows: Vec<(usize, [f64; 4])> = (0..beams)
                 .filter(|&b| (model.altitudes_deg[b].to_radians() - elevation).abs() <= reach_el)
+                .map(|b| (b, beam_trig(model, b)))
                 .collect();
             if rho <= radius + model.beam_origin_m {
                 for m in 0..columns {
-                    for &b in &rows {
-                        probe(b, m);
+                    let enc = column_trig(model, m);
+                    for (_, t) in &rows {
+                        probe(spinning_ray(model, t, enc));
                     }
                 }
             } else {
@@ -131,9 +132,9 @@ pub(super) fn expected(
                 let count = ((2.0 * reach / step).ceil() as usize + 1).min(columns);
                 let first = first.floor().rem_euclid(columns as f64) as usize;
                 for k in 0..count {
-                    let m = (first + k) % columns;
-                    for &b in &rows {
-                        probe(b, m);
+                    let enc = column_trig(model, (first + k) % columns);
+                    for (_, t) in &rows {
+                        probe(spinning_ray(model, t, enc));
                     }
                 }
             }
@@ -141,7 +142,7 @@ pub(super) fn expected(
         ScanPattern::Spinning => {}
         ScanPattern::Rosette { .. } | ScanPattern::Band { .. } => {
             for m in 0..columns {
-                probe(0, m);
+                probe(model.ray(0, m));
             }
         }
     }
@@ -157,5 +158,63 @@ pub(super) fn expected(
     Expected {
         returns: hits.len(),
         rows_m,
+    }
+}
+
+/// A spinning head's beam `b` by its angles' cosines and sines: (cos φ, sin φ, cos θ, sin θ)
+/// of its elevation φ and azimuth offset θ.
+fn beam_trig(model: &LidarModel, b: usize) -> [f64; 4] {
+    let (sa, ca) = model.altitudes_deg[b].to_radians().sin_cos();
+    let (sz, cz) = model.azimuths_deg[b].to_radians().sin_cos();
+    [ca, sa, cz, sz]
+}
+
+/// (sin, cos) of measurement `m`'s encoder angle θ_enc = 2π(1 − m / columns).
+fn column_trig(model: &LidarModel, m: usize) -> (f64, f64) {
+    (std::f64::consts::TAU * (1.0 - m as f64 / model.columns as f64)).sin_cos()
+}
+
+/// [`LidarModel::ray`] of a spinning head from its beam's and column's angles computed once
+/// ([`beam_trig`], [`column_trig`]): the same ray (to rounding), three sines and cosines
+/// fewer per ray. In the lidar frame the beam leaves n (cos θ_enc, sin θ_enc, 0) along
+/// (cos(θ_enc + θ) cos φ, sin(θ_enc + θ) cos φ, sin φ); the sensor frame is the lidar frame
+/// turned by π about z and raised by the lidar origin's height.
+fn spinning_ray(
+    model: &LidarModel,
+    beam: &[f64; 4],
+    (se, ce): (f64, f64),
+) -> (Point3<f64>, Vector3<f64>) {
+    let [ca, sa, cz, sz] = *beam;
+    let (c, s) = (ce * cz - se * sz, se * cz + ce * sz);
+    let n = model.beam_origin_m;
+    (
+        Point3::new(-n * ce, -n * se, model.lidar_origin_z_m),
+        Vector3::new(-c * ca, -s * ca, sa),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::lidar_sensors::sensor;
+
+    /// The by-parts rays are the model's own, for every beam of two heads at a few columns.
+    #[test]
+    fn spinning_rays_by_parts_are_the_models_rays() {
+        for name in ["os1-64", "vlp-32c", "os0-128"] {
+            let model = sensor(name, 1024).unwrap();
+            let (beams, columns) = model.grid();
+            for b in 0..beams {
+                for m in [0, 1, columns / 3, columns - 1] {
+                    let (o, d) = model.ray(b, m);
+                    let (o2, d2) =
+                        spinning_ray(&model, &beam_trig(&model, b), column_trig(&model, m));
+                    assert!(
+                        (o - o2).norm() < 1e-12 && (d - d2).norm() < 1e-12,
+                        "{name} {b} {m}"
+                    );
+                }
+            }
+        }
     }
 }
