@@ -150,7 +150,7 @@ fn random_numbers(rng: &mut ChaCha8Rng, template: &str) -> String {
     let mut out = String::new();
     for line in template.lines() {
         match line.split_once('=') {
-            Some((key, rest)) if rng.next_u32() % 2 == 0 => {
+            Some((key, rest)) if rng.next_u32().is_multiple_of(2) => {
                 let rest = rest.trim();
                 let v = value(rng);
                 if rest.starts_with('"') {
