@@ -417,10 +417,16 @@ fn two_forced_makes_into_one_folder_leave_one_whole_kit() {
     }
 }
 
-/// `artuga args…` in `dir` through `sh -c` with `prelude` (umask, ulimit) before it.
+/// The time cap of every run through [`shell`]: each takes under 10 s here, so a run that
+/// hangs (the old unbounded loops) fails with timeout's exit code 124 instead of stalling the
+/// suite.
+const TIME_CAP_S: u32 = 300;
+
+/// `artuga args…` in `dir` through `sh -c` with `prelude` (umask, ulimit) before it, under
+/// [`TIME_CAP_S`].
 fn shell(dir: &Path, prelude: &str, args: &[&str]) -> std::process::Output {
     let command = format!(
-        "{prelude}; exec \"{}\" {}",
+        "{prelude}; exec timeout {TIME_CAP_S} \"{}\" {}",
         env!("CARGO_BIN_EXE_artuga"),
         args.join(" ")
     );

@@ -140,7 +140,7 @@ fn decode_reason(e: &image::ImageError) -> String {
             "damaged image: the file ends before its pixel data does (truncated)".to_string()
         }
         image::ImageError::Unsupported(_) => one_line(format!(
-            "{e}; allowed: 8- or 16-bit gray, gray+alpha, RGB or RGBA (PNG, JPEG, TIFF, PGM/PPM)"
+            "{e}; allowed: 8- or 16-bit (TIFF also 32-bit float) gray, gray+alpha, RGB or RGBA (PNG, JPEG, TIFF, PGM/PPM)"
         )),
         _ => one_line(e.to_string()),
     }
