@@ -17,6 +17,7 @@ import pytest
 from conftest import peer_module, run_example
 
 ezdxf = peer_module("ezdxf")
+peer_module("ezdxf.recover")
 trimesh = peer_module("trimesh")
 np = peer_module("numpy")
 
@@ -66,13 +67,15 @@ def test_dxf_has_one_coloured_layer_per_operation(dxf_doc):
     assert used == {"CUT", "SCORE", "ENGRAVE"}
 
 
-def test_dxf_audit_finds_no_errors(dxf_doc):
-    """ezdxf's auditor finds no error. The only thing it repairs is a known limitation of the
-    `dxf` crate (0.6): TABLE heads written without a handle (INVALID_TABLE_HANDLE)."""
-    auditor = dxf_doc.audit()
-    assert not auditor.has_errors, [e.message for e in auditor.errors]
-    fixes = {fix.code for fix in auditor.fixes}
-    assert fixes <= {ezdxf.audit.AuditError.INVALID_TABLE_HANDLE}, [f.message for f in auditor.fixes]
+def test_dxf_audit_finds_no_errors_and_makes_no_fixes(samples):
+    """ezdxf's recover (the tolerant loader) and its auditor find nothing to report and nothing
+    to repair: table heads carry handles (#17; the `dxf` crate 0.6 leaves them out and we add
+    them), so no INVALID_TABLE_HANDLE fix either."""
+    doc, recovered = ezdxf.recover.readfile(samples / "sample.dxf")
+    auditor = doc.audit()
+    for report in (recovered, auditor):
+        assert not report.has_errors, [e.message for e in report.errors]
+        assert not report.has_fixes, [f.message for f in report.fixes]
 
 
 def test_dxf_cut_polylines_are_closed_exact_and_holes_come_first(dxf_doc):

@@ -105,9 +105,14 @@ fn build(drawing: &Drawing) -> dxf::Drawing {
     document.header.version = AcadVersion::R2000;
     document.header.default_drawing_units = Units::Millimeters;
     document.header.drawing_units = DrawingUnits::Metric;
-    document.header.minimum_drawing_limits = point(&Point::new(0.0, 0.0));
-    document.header.maximum_drawing_limits =
-        point(&Point::new(drawing.width_mm, drawing.height_mm));
+    // Limits (model and paper space): the page, grown to hold whatever is drawn outside it, so
+    // a plotter (LibreCAD's dxf2pdf prints the paper-space limits) prints 1:1 on a page that
+    // holds the drawing; the crate's defaults are AutoCAD's imperial 12 × 9.
+    let (limit_low, limit_high) = limits(drawing);
+    document.header.minimum_drawing_limits = point(&limit_low);
+    document.header.maximum_drawing_limits = point(&limit_high);
+    document.header.paperspace_minimum_drawing_limits = point(&limit_low);
+    document.header.paperspace_maximum_drawing_limits = point(&limit_high);
     if let Some((low, high)) = extents(drawing) {
         document.header.minimum_drawing_extents = point(&low);
         document.header.maximum_drawing_extents = point(&high);
@@ -203,6 +208,21 @@ fn point(p: &Point) -> dxf::Point {
     dxf::Point::new(p.x + 0.0, p.y + 0.0, 0.0)
 }
 
+/// The drawing limits: from (0, 0) to the page's width × height (mm), grown to the extents of
+/// what is drawn; a page size that is not finite and positive counts as 0.
+fn limits(drawing: &Drawing) -> (Point, Point) {
+    let size = |v: f64| if v.is_finite() && v > 0.0 { v } else { 0.0 };
+    let (mut low, mut high) = (
+        Point::new(0.0, 0.0),
+        Point::new(size(drawing.width_mm), size(drawing.height_mm)),
+    );
+    if let Some((a, b)) = extents(drawing) {
+        low = Point::new(low.x.min(a.x), low.y.min(a.y));
+        high = Point::new(high.x.max(b.x), high.y.max(b.y));
+    }
+    (low, high)
+}
+
 /// The bounding box of everything drawn (texts by their insertion point), if anything is.
 fn extents(drawing: &Drawing) -> Option<(Point, Point)> {
     let mut points: Vec<Point> = Vec::new();
@@ -261,13 +281,45 @@ fn set_fixed_header(document: &mut dxf::Drawing, fingerprint: &str, version: &st
     }
 }
 
-/// Writes the drawing as ASCII DXF into memory.
+/// Writes the drawing as ASCII DXF into memory, with handles on the table heads.
 fn save(document: &dxf::Drawing) -> Vec<u8> {
     let mut bytes = Vec::new();
     // Only I/O can fail here, and writing into a Vec cannot (no thumbnail is set).
     let saved = document.save(&mut bytes);
     debug_assert!(saved.is_ok(), "writing DXF into memory cannot fail");
-    bytes
+    with_table_handles(&bytes).unwrap_or(bytes)
+}
+
+/// The file with a handle (group 5) and owner 0 (group 330) added to every table head.
+///
+/// R2000 gives every object a handle, table heads included; the `dxf` crate 0.6 writes its
+/// table heads without one (its generator leaves this as a to-do), and ezdxf's audit then
+/// "fixes" seven tables in every file. The handles are taken from `$HANDSEED` (the next free
+/// handle, greater than every handle the crate wrote), which is then moved past them. `None`
+/// when the file does not have the shape the crate writes (then it is kept as written).
+fn with_table_handles(bytes: &[u8]) -> Option<Vec<u8>> {
+    const SEED: &str = "  9\r\n$HANDSEED\r\n  5\r\n";
+    const HEAD: &str = "  0\r\nTABLE\r\n  2\r\n";
+    let text = std::str::from_utf8(bytes).ok()?;
+    let seed_at = text.find(SEED)? + SEED.len();
+    let seed_len = text[seed_at..].find("\r\n")?;
+    let mut next = u64::from_str_radix(&text[seed_at..seed_at + seed_len], 16).ok()?;
+    let mut out = String::with_capacity(text.len() + 256);
+    let mut rest = &text[seed_at + seed_len..];
+    out.push_str(&text[..seed_at]);
+    // The new seed is known only at the end: mark its place.
+    let seed_slot = out.len();
+    while let Some(at) = rest.find(HEAD) {
+        let name_start = at + HEAD.len();
+        let name_end = name_start + rest[name_start..].find("\r\n")? + 2;
+        out.push_str(&rest[..name_end]);
+        out.push_str(&format!("  5\r\n{next:X}\r\n330\r\n0\r\n"));
+        next += 1;
+        rest = &rest[name_end..];
+    }
+    out.push_str(rest);
+    out.insert_str(seed_slot, &format!("{next:X}"));
+    Some(out.into_bytes())
 }
 
 /// A 64-bit FNV-1a hash of `bytes`, seeded so that several independent words can be drawn.
@@ -435,6 +487,61 @@ mod tests {
         assert!(text.contains("  9\r\n$MEASUREMENT\r\n 70\r\n     1\r\n"));
         assert!(text.contains("  9\r\n$TDCREATE\r\n 40\r\n2451544.5\r\n"));
         assert!(text.contains("  9\r\n$TDUUPDATE\r\n 40\r\n2451544.5\r\n"));
+    }
+
+    #[test]
+    fn limits_follow_the_page_in_millimetres_in_model_and_paper_space() {
+        let document = read(&to_dxf(&sample()));
+        let h = &document.header;
+        for (p, want) in [
+            (&h.minimum_drawing_limits, (0.0, 0.0)),
+            (&h.maximum_drawing_limits, (120.0, 80.0)),
+            (&h.paperspace_minimum_drawing_limits, (0.0, 0.0)),
+            (&h.paperspace_maximum_drawing_limits, (120.0, 80.0)),
+            (&h.minimum_drawing_extents, (0.0, 0.0)),
+            (&h.maximum_drawing_extents, (100.0, 75.0)),
+        ] {
+            assert_eq!((p.x, p.y), want);
+        }
+        // Something drawn beyond the page grows the limits to hold it.
+        let mut wide = sample();
+        wide.layers[0].items.push(Item::Circle {
+            centre: Point::new(130.0, 40.0),
+            radius_mm: 5.0,
+            fill: Tone::Black,
+        });
+        let h = read(&to_dxf(&wide)).header;
+        assert_eq!(h.paperspace_maximum_drawing_limits.x, 135.0);
+    }
+
+    #[test]
+    fn every_table_head_has_its_own_handle_below_the_seed() {
+        let text = String::from_utf8(to_dxf(&sample())).unwrap();
+        let lines: Vec<&str> = text.split("\r\n").collect();
+        let mut handles = Vec::new();
+        let mut tables = 0;
+        for (i, w) in lines.windows(6).enumerate() {
+            if w[0] == "  0" && w[1] == "TABLE" {
+                tables += 1;
+                assert_eq!((w[4], w[5]), ("  5", lines[i + 5]), "{}", w[3]);
+            }
+            if w[0] == "  5" && lines[i.saturating_sub(1)] != "$HANDSEED" {
+                handles.push(u64::from_str_radix(w[1], 16).expect("hex handle"));
+            }
+        }
+        assert!(
+            tables >= 7,
+            "the crate writes at least seven tables: {tables}"
+        );
+        let seed_at = lines.iter().position(|l| *l == "$HANDSEED").unwrap();
+        let seed = u64::from_str_radix(lines[seed_at + 2], 16).unwrap();
+        let mut unique = handles.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), handles.len(), "handles are unique");
+        assert!(handles.iter().all(|&h| h < seed), "{handles:?} vs {seed:X}");
+        // The crate still reads it.
+        assert_eq!(read(text.as_bytes()).entities().count(), 5);
     }
 
     #[test]
