@@ -224,3 +224,74 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
         );
     }
 }
+
+/// Runs `work` on its own thread and fails if it has not finished within `limit`.
+fn within<T: Send + 'static>(
+    limit: std::time::Duration,
+    what: &str,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> T {
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = send.send(work());
+    });
+    receive
+        .recv_timeout(limit)
+        .unwrap_or_else(|_| panic!("{what} did not finish within {limit:?}"))
+}
+
+/// A file with 200 000 keys (#17): reading it was quadratic (a linear scan for duplicate keys
+/// per key; 100 000 keys took 34 s, a 100 000-code dictionary 62 s on the 2-core machine, the
+/// dictionary's distance compared every pair). Linear, each takes well under a second there;
+/// the bound of 20 s is generous so that a loaded machine never fails it, while a quadratic
+/// reader (about 4 × the 100 000-key times) always does.
+#[test]
+fn files_with_200k_keys_are_read_in_linear_time() {
+    const KEYS: usize = 200_000;
+    let limit = std::time::Duration::from_secs(20);
+    let mut camera = String::from(
+        "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 600., 0., 319.5, 0., 600., 239.5, 0., 0., 1. ]\n",
+    );
+    for i in 0..KEYS {
+        camera.push_str(&format!("extra_{i}: {i}\n"));
+    }
+    let parsed = within(limit, "a camera file with 200k keys", move || {
+        artuga::formats::camera_file::parse("many.yml", &camera).map(|c| c.fx)
+    });
+    assert_eq!(parsed, Ok(600.0));
+
+    // 200 000 distinct 6x6 codes (a fixed xorshift sequence), OpenCV's dictionary YAML.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut dictionary =
+        format!("%YAML:1.0\nnmarkers: {KEYS}\nmarkersize: 6\nmaxCorrectionBits: 0\n");
+    for i in 0..KEYS {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        dictionary.push_str(&format!("marker_{i}: \"{:036b}\"\n", state >> 28));
+    }
+    let read = within(limit, "a dictionary of 200k codes", move || {
+        artuga::model::dictionary::format::parse_any("many.yml", &dictionary)
+            .map(|d| (d.len(), d.min_distance()))
+    });
+    let (len, distance) = read.expect("a valid dictionary");
+    assert_eq!(len, KEYS);
+    assert!(
+        distance <= 2,
+        "200k random 36-bit codes lie close: {distance}"
+    );
+
+    // And a duplicate among many keys is still found, naming it.
+    let mut duplicated: String = (0..KEYS).map(|i| format!("k{i}: {i}\n")).collect();
+    duplicated.push_str("k7: again\n");
+    let error = within(limit, "a duplicate among 200k keys", move || {
+        artuga::formats::yaml::parse(&duplicated).map(|e| e.len())
+    })
+    .unwrap_err();
+    assert_eq!(error.line, KEYS + 1);
+    assert!(
+        error.reason.contains("k7: duplicate key"),
+        "{}",
+        error.reason
+    );
+}

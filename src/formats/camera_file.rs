@@ -3,7 +3,7 @@
 //! ROS `camera_info` YAML (`camera_matrix: {rows, cols, data}`, `distortion_model: plumb_bob`),
 //! read through [`crate::formats::yaml`] and written back exactly.
 
-use crate::formats::yaml::{Entry, Reader, Value, parse_number};
+use crate::formats::yaml::{self, Entry, Value, parse_number};
 use crate::model::camera::{Camera, CameraError, DISTORTION_NAMES};
 
 /// Reads a camera from OpenCV FileStorage YAML or ROS `camera_info` YAML (see the module
@@ -109,7 +109,7 @@ impl Extractor<'_> {
     }
 
     fn find<'e>(entries: &'e [Entry], key: &str) -> Option<&'e Entry> {
-        entries.iter().find(|e| e.key == key)
+        yaml::find(entries, key)
     }
 
     fn missing(&self, key: &str, hint: &str) -> CameraError {
@@ -121,7 +121,7 @@ impl Extractor<'_> {
     }
 
     fn integer(&self, entry: &Entry, what: &str) -> Result<u32, CameraError> {
-        match &entry.value {
+        match &entry.node.value {
             Value::Scalar(s) => s.trim().parse::<u32>().map_err(|_| {
                 self.error(
                     entry.line,
@@ -152,11 +152,11 @@ impl Extractor<'_> {
         let Some(entry) = Self::find(&self.entries, key) else {
             return Ok(None);
         };
-        let items = match &entry.value {
+        let items = match &entry.node.value {
             Value::Map(fields) => {
                 let data = Self::find(fields, "data")
                     .ok_or_else(|| self.error(entry.line, format!("{key}: missing 'data'")))?;
-                let Value::Sequence(items) = &data.value else {
+                let Value::Sequence(items) = &data.node.value else {
                     return Err(self.error(data.line, format!("{key}: data must be [ … ]")));
                 };
                 let dim = |name: &str| -> Result<Option<u32>, CameraError> {
@@ -189,10 +189,11 @@ impl Extractor<'_> {
         };
         let numbers = items
             .iter()
-            .map(|(text, line)| {
-                parse_number(text)
-                    .map(|v| (v, *line))
-                    .ok_or_else(|| self.error(*line, format!("{key}: '{text}' is not a number")))
+            .map(|item| {
+                let text = item.scalar().unwrap_or("[ … ]");
+                parse_number(text).map(|v| (v, item.line)).ok_or_else(|| {
+                    self.error(item.line, format!("{key}: '{text}' is not a number"))
+                })
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Some((numbers, entry.line)))
@@ -204,7 +205,11 @@ fn parse_camera(
     text: &str,
     image: Option<(u32, u32)>,
 ) -> Result<Camera, CameraError> {
-    let entries = Reader::new(source_name, text).document()?;
+    let entries = yaml::parse(text).map_err(|e| CameraError::Syntax {
+        source_name: source_name.to_string(),
+        line: e.line,
+        reason: e.reason,
+    })?;
     let x = Extractor {
         source_name,
         entries,
@@ -276,7 +281,7 @@ fn parse_camera(
         }
     }
     if let Some(model) = Extractor::find(&x.entries, "distortion_model") {
-        let name = match &model.value {
+        let name = match &model.node.value {
             Value::Scalar(s) => s.trim().to_string(),
             _ => String::new(),
         };

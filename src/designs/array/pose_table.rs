@@ -4,7 +4,7 @@
 
 use super::MarkerArray;
 use crate::error::Error;
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
 
 /// The frames and units line every pose-table file states.
 pub const FRAMES: &str = "g: array frame, origin at the footprint centre on the ground, x/y along the footprint edges, z up; m_i: marker frame, origin at the marker centre, x right, y up as printed, z out of the face; X_mi = M_mi_g X_g; metres; corners top-left, top-right, bottom-right, bottom-left (OpenCV's order)";
@@ -278,51 +278,88 @@ pub fn parse_map(path: &str, text: &str) -> Result<(Vec<MapMarker>, Option<Strin
         check_unique(&out).map_err(bad)?;
         return Ok((out, dict));
     }
-    // MarkerMap YAML: flow mappings `- { id:N, corners:[ [x,y,z], … ] }`.
-    let mut scale = 1.0;
-    let mut dict = None;
-    let mut out = Vec::new();
-    for line in text.lines() {
-        let l = line.trim();
-        if let Some(v) = l.strip_prefix("aruco_bc_mInfoType:") {
-            // 0: pixels (no metric information), 1: metres.
-            if v.trim() != "1" {
-                return Err(bad(
-                    "aruco_bc_mInfoType must be 1 (metres); a map in pixels has no scale".into(),
-                ));
-            }
-            scale = 1.0;
-        } else if let Some(v) = l.strip_prefix("aruco_bc_dict:") {
-            dict = Some(v.trim().to_string());
-        } else if l.starts_with("- {") || l.starts_with("-{") {
-            let id_at = l.find("id:").ok_or_else(|| bad(format!("'{l}': no id")))?;
-            let id_text: String = l[id_at + 3..]
-                .trim_start()
-                .chars()
-                .take_while(|c| c.is_ascii_digit())
-                .collect();
-            let id: usize = id_text.parse().map_err(|_| bad(format!("'{l}': bad id")))?;
-            let corners_at = l
-                .find("corners:")
-                .ok_or_else(|| bad(format!("marker {id}: no corners")))?;
-            let numbers: Vec<f64> = l[corners_at + 8..]
-                .split(|c: char| c == '[' || c == ']' || c == ',' || c == '}' || c.is_whitespace())
-                .filter(|s| !s.is_empty())
-                .map(|s| s.parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| bad(format!("marker {id}: corners must be numbers")))?;
-            if numbers.len() != 12 {
-                return Err(bad(format!(
-                    "marker {id}: corners must be 4 points of 3 numbers"
-                )));
-            }
-            let c: [Point3<f64>; 4] = std::array::from_fn(|k| {
-                Point3::from(
-                    Vector3::new(numbers[3 * k], numbers[3 * k + 1], numbers[3 * k + 2]) * scale,
-                )
-            });
-            out.push(frame_from_corners(id, &c).map_err(bad)?);
+    // MarkerMap YAML, as the ArUco library's MarkerMap::saveToFile writes it through
+    // cv::FileStorage: `aruco_bc_markers` a sequence of `{ id:N, corners:[ [x,y,z], … ] }`,
+    // read as YAML (the flow mappings may wrap over several lines, or be block mappings).
+    let entries = crate::formats::yaml::parse(text).map_err(|e| {
+        bad(format!(
+            "line {}, column {}: {}",
+            e.line, e.column, e.reason
+        ))
+    })?;
+    let at = |line: usize| format!("line {line}: ");
+    let find = |key: &str| crate::formats::yaml::find(&entries, key);
+    if let Some(info) = find("aruco_bc_mInfoType") {
+        // 0: pixels (no metric information), 1: metres.
+        if info.node.scalar().map(str::trim) != Some("1") {
+            return Err(bad(format!(
+                "{}aruco_bc_mInfoType must be 1 (metres); a map in pixels has no scale",
+                at(info.line)
+            )));
         }
+    }
+    let dict = find("aruco_bc_dict")
+        .and_then(|d| d.node.scalar())
+        .map(|d| d.trim().to_string())
+        .filter(|d| !d.is_empty());
+    let markers = find("aruco_bc_markers").ok_or_else(|| {
+        bad(
+            "no markers (expected our array.json or an ArUco MarkerMap with aruco_bc_markers)"
+                .into(),
+        )
+    })?;
+    let items = markers.node.items().ok_or_else(|| {
+        bad(format!(
+            "{}aruco_bc_markers must be a sequence of {{ id, corners }}",
+            at(markers.line)
+        ))
+    })?;
+    let mut out = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        let here = at(item.line);
+        let id_entry = item
+            .get("id")
+            .ok_or_else(|| bad(format!("{here}aruco_bc_markers[{i}]: no id")))?;
+        let id: usize = id_entry
+            .node
+            .scalar()
+            .and_then(|t| t.trim().parse().ok())
+            .ok_or_else(|| {
+                bad(format!(
+                    "{}aruco_bc_markers[{i}]: id must be a whole number ≥ 0",
+                    at(id_entry.line)
+                ))
+            })?;
+        let corners = item
+            .get("corners")
+            .and_then(|c| c.node.items())
+            .ok_or_else(|| bad(format!("{here}marker {id}: no corners")))?;
+        let numbers: Vec<Vec<f64>> = corners
+            .iter()
+            .map(|p| {
+                p.items()
+                    .map(|xyz| {
+                        xyz.iter()
+                            .filter_map(|v| v.scalar().and_then(crate::formats::yaml::parse_number))
+                            .filter(|v| v.is_finite())
+                            .collect::<Vec<f64>>()
+                    })
+                    .unwrap_or_default()
+            })
+            .collect();
+        let well_formed = numbers.len() == 4
+            && numbers
+                .iter()
+                .zip(corners)
+                .all(|(n, p)| n.len() == 3 && p.items().is_some_and(|xyz| xyz.len() == 3));
+        if !well_formed {
+            return Err(bad(format!(
+                "{here}marker {id}: corners must be 4 points of 3 finite numbers"
+            )));
+        }
+        let c: [Point3<f64>; 4] =
+            std::array::from_fn(|k| Point3::new(numbers[k][0], numbers[k][1], numbers[k][2]));
+        out.push(frame_from_corners(id, &c).map_err(bad)?);
     }
     if out.is_empty() {
         return Err(bad(
@@ -335,8 +372,9 @@ pub fn parse_map(path: &str, text: &str) -> Result<(Vec<MapMarker>, Option<Strin
 }
 
 fn check_unique(markers: &[MapMarker]) -> Result<(), String> {
-    for (i, m) in markers.iter().enumerate() {
-        if markers[..i].iter().any(|o| o.id == m.id) {
+    let mut seen = std::collections::HashSet::new();
+    for m in markers {
+        if !seen.insert(m.id) {
             return Err(format!("marker id {} appears twice", m.id));
         }
     }

@@ -104,50 +104,54 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             points,
         )
     } else {
-        let mut map = std::collections::HashMap::new();
-        let mut data = None;
-        for raw in text.lines() {
-            let top_level = !raw.starts_with([' ', '\t']);
-            let line = raw.trim();
-            if let Some(rest) = line.strip_prefix("data:") {
-                let inner = rest.trim().trim_start_matches('[').trim_end_matches(']');
-                data = Some(
-                    inner
-                        .split(',')
-                        .filter(|s| !s.trim().is_empty())
-                        .map(|s| s.trim().parse::<f64>())
-                        .collect::<Result<Vec<f64>, _>>()
-                        .map_err(|_| {
-                            bad("object_points: data has a value that is not a number".into())
-                        })?,
-                );
-                continue;
-            }
-            if let Some((key, value)) = line.split_once(':')
-                && top_level
-                && !line.starts_with('#')
-            {
-                map.insert(key.trim().to_string(), value.trim().to_string());
-            }
-        }
-        let number = |key: &str| -> Result<f64, Error> {
-            let v = map
-                .get(key)
-                .ok_or_else(|| bad(format!("missing key '{key}'")))?;
-            v.parse::<f64>()
-                .map_err(|_| bad(format!("{key}: '{v}' is not a number")))
+        // OpenCV FileStorage YAML (as we write it, or as cv2.FileStorage rewrites it).
+        let entries = crate::formats::yaml::parse(text).map_err(|e| {
+            bad(format!(
+                "line {}, column {}: {}",
+                e.line, e.column, e.reason
+            ))
+        })?;
+        let scalar = |key: &str| {
+            crate::formats::yaml::find(&entries, key)
+                .and_then(|e| e.node.scalar())
+                .map(str::trim)
         };
-        if let Some(p) = map.get("pattern")
+        let number = |key: &str| -> Result<f64, Error> {
+            let v = scalar(key).ok_or_else(|| bad(format!("missing key '{key}'")))?;
+            crate::formats::yaml::parse_number(v)
+                .ok_or_else(|| bad(format!("{key}: '{v}' is not a number")))
+        };
+        if let Some(p) = scalar("pattern")
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
                 "pattern '{p}' is not supported; allowed: asymmetric_circles"
             )));
         }
-        let margin = map
-            .get("margin_m")
-            .and_then(|m| m.parse::<f64>().ok())
+        let margin = scalar("margin_m")
+            .and_then(crate::formats::yaml::parse_number)
             .unwrap_or(0.0);
+        let data = match crate::formats::yaml::find(&entries, "object_points") {
+            None => None,
+            Some(points) => {
+                let items = points
+                    .node
+                    .get("data")
+                    .and_then(|d| d.node.items())
+                    .ok_or_else(|| {
+                        bad("object_points: expected an opencv-matrix with data: [ … ]".into())
+                    })?;
+                Some(
+                    items
+                        .iter()
+                        .map(|v| v.scalar().and_then(crate::formats::yaml::parse_number))
+                        .collect::<Option<Vec<f64>>>()
+                        .ok_or_else(|| {
+                            bad("object_points: data has a value that is not a number".into())
+                        })?,
+                )
+            }
+        };
         (
             number("cols")?,
             number("rows")?,

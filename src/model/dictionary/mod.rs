@@ -352,28 +352,105 @@ pub fn resolve(name_or_path: &str) -> Result<std::sync::Arc<Dictionary>, Resolve
 /// The minimum over (a) every pair of distinct codes and every rotation of one of them, and (b)
 /// every code against its own three non-trivial rotations (a code that looks like itself turned
 /// cannot tell its orientation). A dictionary of one code reports (b) alone.
+///
+/// Computed as `min(`(b)`, `[`id_distance`]`)`, so in the time [`id_distance`] takes.
 pub fn min_distance(bits: usize, codes: &[Code]) -> u32 {
-    let rotations: Vec<[Code; 4]> = codes
+    let own = codes
         .iter()
-        .map(|c| std::array::from_fn(|k| c.rotated(bits, k)))
-        .collect();
-    let mut best = u32::MAX;
-    for (i, rot_i) in rotations.iter().enumerate() {
-        for r in &rot_i[1..] {
-            best = best.min(rot_i[0].hamming(*r));
-        }
-        for other in &codes[i + 1..] {
-            for r in rot_i {
-                best = best.min(r.hamming(*other));
-            }
-        }
-    }
-    best
+        .flat_map(|c| (1..4).map(move |k| c.hamming(c.rotated(bits, k))))
+        .min()
+        .unwrap_or(u32::MAX);
+    own.min(id_distance(bits, codes))
 }
 
 /// Minimum Hamming distance between two different codes of a set, any rotation of one against
 /// the other ([`min_distance`]'s part (a)); `u32::MAX` for a single code.
+///
+/// Exact, and linear in the number of codes where that is cheaper than comparing every pair:
+/// every rotation of every code goes into a hash map, then for r = 0, 1, 2, … each code's
+/// neighbours at distance exactly r (the C(bits², r) codes that differ in r cells) are looked
+/// up; the first r with a neighbour that is another id's rotation is the distance. Many codes
+/// force a small distance (they cannot all be far apart in 2^(bits²) codes), so large
+/// dictionaries stop at a small r. When the next radius would cost more lookups than the n²/2
+/// pair comparisons (small or well-spread dictionaries, such as the predefined ones), the
+/// pairs are compared instead.
 pub fn id_distance(bits: usize, codes: &[Code]) -> u32 {
+    let n = codes.len();
+    if n < 2 {
+        return u32::MAX;
+    }
+    let cells = bits * bits;
+    let pairs = (n as f64) * (n as f64 - 1.0) / 2.0 * 4.0;
+    // Each rotation's value → up to two distinct ids holding it (two are enough to tell
+    // "another id" from "this id's own rotation").
+    const NONE: u32 = u32::MAX;
+    let mut table: rustc_hash::FxHashMap<u64, [u32; 2]> = rustc_hash::FxHashMap::default();
+    let mut spent = 0.0;
+    let mut built = false;
+    let mut ball = 1.0_f64; // C(cells, r)
+    for r in 0..=cells {
+        let cost = ball * n as f64 + if built { 0.0 } else { 4.0 * n as f64 };
+        if spent + cost > pairs {
+            return id_distance_pairwise(bits, codes);
+        }
+        spent += cost;
+        if !built {
+            table.reserve(4 * n);
+            for (id, code) in codes.iter().enumerate() {
+                for k in 0..4 {
+                    let slot = table.entry(code.rotated(bits, k).0).or_insert([NONE; 2]);
+                    let id = id as u32;
+                    if slot[0] == NONE {
+                        slot[0] = id;
+                    } else if slot[0] != id && slot[1] == NONE {
+                        slot[1] = id;
+                    }
+                }
+            }
+            built = true;
+        }
+        let found = codes.iter().enumerate().any(|(id, code)| {
+            let id = id as u32;
+            any_pattern(cells, r, |flip| {
+                table
+                    .get(&(code.0 ^ flip))
+                    .is_some_and(|slot| slot.iter().any(|&o| o != NONE && o != id))
+            })
+        });
+        if found {
+            return r as u32;
+        }
+        ball = ball * (cells - r) as f64 / (r + 1) as f64;
+    }
+    // Unreachable in practice (two codes differ in at most bits² cells); kept exact.
+    id_distance_pairwise(bits, codes)
+}
+
+/// Whether `hit` holds for some word with exactly `r` of its low `cells` bits set (every
+/// combination is tried, in lexicographic order of the set positions, until one hits).
+fn any_pattern(cells: usize, r: usize, mut hit: impl FnMut(u64) -> bool) -> bool {
+    if r > cells {
+        return false;
+    }
+    let mut at: Vec<usize> = (0..r).collect();
+    loop {
+        let word = at.iter().fold(0u64, |w, &b| w | (1u64 << b));
+        if hit(word) {
+            return true;
+        }
+        // The next combination: the rightmost position that can move, moved, the rest after it.
+        let Some(i) = (0..r).rev().find(|&i| at[i] < cells - r + i) else {
+            return false;
+        };
+        at[i] += 1;
+        for j in i + 1..r {
+            at[j] = at[j - 1] + 1;
+        }
+    }
+}
+
+/// [`id_distance`] by comparing every pair (every rotation of one against the other).
+fn id_distance_pairwise(bits: usize, codes: &[Code]) -> u32 {
     let mut best = u32::MAX;
     for (i, code) in codes.iter().enumerate() {
         let rotations: [Code; 4] = std::array::from_fn(|k| code.rotated(bits, k));
@@ -389,6 +466,48 @@ pub fn id_distance(bits: usize, codes: &[Code]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_neighbourhood_search_gives_the_pairwise_distances() {
+        // Random sets from tiny (pairs are compared) to large (the search stops early), of
+        // several sizes; both methods must agree exactly.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (bits, n) in [
+            (2, 3),
+            (3, 20),
+            (4, 50),
+            (4, 3000),
+            (5, 800),
+            (6, 5000),
+            (8, 300),
+        ] {
+            let mask = if bits * bits == 64 {
+                u64::MAX
+            } else {
+                (1u64 << (bits * bits)) - 1
+            };
+            let codes: Vec<Code> = (0..n).map(|_| Code(next() & mask)).collect();
+            assert_eq!(
+                id_distance(bits, &codes),
+                id_distance_pairwise(bits, &codes),
+                "{bits} bits, {n} codes"
+            );
+        }
+        let mut seen = 0;
+        assert!(!any_pattern(6, 2, |w| {
+            seen += 1;
+            assert_eq!(w.count_ones(), 2);
+            false
+        }));
+        assert_eq!(seen, 15, "C(6, 2)");
+        assert!(any_pattern(4, 0, |w| w == 0));
+    }
 
     #[test]
     fn code_round_trips_through_its_bit_string() {
