@@ -402,5 +402,6 @@ fn render_lidar_writes_each_cloud_format_with_its_default_encoding() {
     };
     assert!(header("s.pcd").contains("DATA binary"));
     assert!(header("s.ply").contains("format binary_little_endian"));
-    assert!(header("s.csv").contains("\nx,y,z,intensity,"));
+    // The header row is the first line (#17): CSV readers take the first line as the header.
+    assert!(header("s.csv").starts_with("x,y,z,intensity,"));
 }

@@ -82,20 +82,60 @@ def test_open3d_reads_our_points(samples, name):
 
 @pytest.mark.parametrize("shape", ["unorganised", "organised"])
 def test_numpy_reads_our_csv(samples, shape):
+    """The first line is the header row (#17: it was a `# width W height H` comment, which
+    CSV readers take as the header): numpy's loadtxt with skiprows=1 reads the numbers, and
+    genfromtxt with names=True the columns by name."""
     out, truth = samples
+    path = out / f"{shape}.csv"
     positions, intensity, ring, reflectivity = truth_arrays(truth[shape])
-    # numpy takes the names from the first line even when it is a comment: skip the shape line.
-    table = np.genfromtxt(out / f"{shape}.csv", delimiter=",", names=True, comments="#",
-                          skip_header=1 if shape == "organised" else 0, dtype=np.float64)
+    header = path.read_text().splitlines()[0].split(",")
+    organised = shape == "organised"
+    want = ["x", "y", "z", "intensity"] + (["ring", "reflectivity", "row", "column"] if organised else [])
+    assert header == want
+    values = np.loadtxt(path, delimiter=",", skiprows=1, dtype=np.float64)
+    assert values.shape == (positions.shape[0], len(header))
+    np.testing.assert_array_equal(values[:, :3].astype(np.float32), positions)
+    table = np.genfromtxt(path, delimiter=",", names=True, dtype=np.float64)
     assert table.shape == (positions.shape[0],)
-    theirs = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float32)
-    np.testing.assert_array_equal(theirs, positions)
     np.testing.assert_array_equal(table["intensity"].astype(np.float32), intensity)
-    if shape == "organised":
+    if organised:
         np.testing.assert_array_equal(table["ring"].astype(np.uint16), ring)
         np.testing.assert_array_equal(table["reflectivity"].astype(np.uint16), reflectivity)
-        first = (out / f"{shape}.csv").read_text().splitlines()[0]
-        assert first == f"# width {truth[shape]['width']} height {truth[shape]['height']}"
+        width, height = truth[shape]["width"], truth[shape]["height"]
+        k = np.arange(width * height)
+        np.testing.assert_array_equal(table["row"], k // width)
+        np.testing.assert_array_equal(table["column"], k % width)
+
+
+def test_render_lidar_writes_csv_by_its_extension_and_reads_it_back(tmp_path):
+    """`render lidar --out scan.csv` with the default encoding (it was refused: "CSV is text
+    only"), read by numpy as plain CSV and by `lidar detect`; a copy without the header row
+    and one in the old commented layout read the same."""
+    from conftest import run_artuga
+    scan = tmp_path / "scan.csv"
+    run_artuga("render", "lidar", "--kit", "--distance", "1.5", "--out", scan)
+    text = scan.read_text()
+    header = text.splitlines()[0].split(",")
+    assert header[:4] == ["x", "y", "z", "intensity"] and header[-2:] == ["row", "column"], header
+    values = np.loadtxt(scan, delimiter=",", skiprows=1)
+    assert values.shape[1] == len(header) and values.shape[0] > 1000
+    finite = values[np.isfinite(values[:, 0])]
+    assert finite.shape[0] > 100
+    width = int(values[:, header.index("column")].max()) + 1
+    height = values.shape[0] // width
+    body = text.split("\n", 1)[1]
+    old = tmp_path / "old.csv"
+    old.write_text(f"# width {width} height {height}\n" + ",".join(header[:-2]) + "\n"
+                   + "\n".join(",".join(line.split(",")[:-2]) for line in body.splitlines()) + "\n")
+    headerless = tmp_path / "headerless.csv"
+    headerless.write_text("\n".join(",".join(line.split(",")[:4]) for line in body.splitlines()) + "\n")
+    reports = [json.loads(run_artuga("lidar", "detect", "--json", f).stdout)[0]
+               for f in (scan, old, headerless)]
+    assert reports[0]["detections"], "the kit at 1.5 m is found"
+    for report in reports:
+        assert report["points"] == reports[0]["points"]
+        assert [d["centre"] for d in report["detections"]] == [
+            d["centre"] for d in reports[0]["detections"]]
 
 
 def test_we_read_back_every_file_we_wrote_as_written(samples):

@@ -3,12 +3,15 @@
 //! Columns are found by name in any order (`x,y,z,intensity`, `intensity` also as `signal` or
 //! `scalar_intensity`; optional `ring`, `reflectivity`), case-insensitive; other columns are
 //! ignored. Values are decimal numbers (`nan` for a no-return point of an organised cloud);
-//! ring and reflectivity integers 0–65535.
+//! ring and reflectivity integers 0–65535. A file without a header row (its first row all
+//! numbers) is read by position: `x,y,z,intensity[,ring[,reflectivity]]`.
 //!
-//! Organised clouds: a comment line `# width W height H` before the header row gives the grid
-//! (rows of the file row-major, W × H of them); without it the cloud is unorganised. Other
-//! lines starting with `#` are comments. We write the comment only for organised clouds, so an
-//! unorganised cloud's file is plain CSV any tool reads (pandas reads `nan` as NaN).
+//! Organised clouds: columns `row,column` give each point's place in the grid (rows of the
+//! file row-major, so point k is at row k / W, column k mod W of a W × H grid); without them
+//! the cloud is unorganised. We write the first line as the header row, so that any CSV reader
+//! (pandas, `numpy.loadtxt(…, delimiter=",", skiprows=1)`, a spreadsheet) takes it as one.
+//! Files of earlier versions stated the grid in a comment line `# width W height H` before the
+//! header row; it is still read. Other lines starting with `#` are comments.
 //!
 //! Parsing uses the `csv` crate (quoting, CRLF, positions in errors).
 
@@ -39,6 +42,8 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PointCloud, CloudFileError> {
         }
     }
     let mut reader = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
         .comment(Some(b'#'))
         .trim(::csv::Trim::All)
         .from_reader(bytes);
@@ -61,8 +66,38 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PointCloud, CloudFileError> {
             None => CloudFileError::file(file, message),
         }
     };
-    let headers = reader.headers().map_err(csv_error)?.clone();
-    let header_line = headers.position().map_or(1, |p| p.line() as usize);
+    let mut record = ::csv::StringRecord::new();
+    if !reader.read_record(&mut record).map_err(csv_error)? {
+        return Err(CloudFileError::file(
+            file,
+            format!(
+                "no header row; allowed: a first row naming the columns ({})",
+                codec::NAMES
+            ),
+        ));
+    }
+    // A first row of numbers is data: the columns are then x, y, z, intensity, ring,
+    // reflectivity by position.
+    let headerless = record.iter().all(|t| t.parse::<f64>().is_ok());
+    let headers = if headerless {
+        if !(4..=6).contains(&record.len()) {
+            return Err(CloudFileError::line(
+                file,
+                record.position().map_or(1, |p| p.line() as usize),
+                format!(
+                    "{} columns and no header row; allowed: a header row naming the columns ({}), or 4 to 6 columns x,y,z,intensity[,ring[,reflectivity]]",
+                    record.len(),
+                    codec::NAMES
+                ),
+            ));
+        }
+        ::csv::StringRecord::from(
+            ["x", "y", "z", "intensity", "ring", "reflectivity"][..record.len()].to_vec(),
+        )
+    } else {
+        record.clone()
+    };
+    let header_line = record.position().map_or(1, |p| p.line() as usize);
     if headers.is_empty() || headers.iter().all(str::is_empty) {
         return Err(CloudFileError::file(
             file,
@@ -73,26 +108,58 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PointCloud, CloudFileError> {
         ));
     }
     let mut slots = Slots::default();
+    let (mut row_column, mut column_column) = (None, None);
     for (i, name) in headers.iter().enumerate() {
         if let Some(role) = Role::of(name) {
             slots
                 .assign(role, i, name)
                 .map_err(|m| CloudFileError::line(file, header_line.max(1), m))?;
         }
+        match name.trim().to_ascii_lowercase().as_str() {
+            "row" if row_column.is_none() => row_column = Some(i),
+            "column" if column_column.is_none() => column_column = Some(i),
+            _ => {}
+        }
     }
     slots
         .require()
         .map_err(|m| CloudFileError::line(file, header_line.max(1), m))?;
+    let grid_columns = match (row_column, column_column) {
+        (Some(r), Some(c)) => Some((r, c)),
+        (None, None) => None,
+        _ => {
+            return Err(CloudFileError::line(
+                file,
+                header_line.max(1),
+                "a 'row' column without 'column' (or the reverse); allowed: both (an organised cloud) or neither".to_string(),
+            ));
+        }
+    };
     let used: Vec<(usize, usize)> = (0..6).filter_map(|r| slots.0[r].map(|i| (r, i))).collect();
     let mut points = Vec::new();
-    let mut record = ::csv::StringRecord::new();
+    let mut places: Vec<(usize, usize, usize)> = Vec::new();
+    let mut first = headerless;
     loop {
-        match reader.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(e)),
+        if !first {
+            match reader.read_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => return Err(csv_error(e)),
+            }
         }
+        first = false;
         let line = record.position().map_or(0, |p| p.line() as usize);
+        if record.len() != headers.len() {
+            return Err(CloudFileError::line(
+                file,
+                line,
+                format!(
+                    "{} columns but the header row has {}; allowed: one value per column",
+                    record.len(),
+                    headers.len()
+                ),
+            ));
+        }
         let mut v: Values = [0.0; 6];
         for &(r, i) in &used {
             let t = record.get(i).unwrap_or("");
@@ -106,7 +173,52 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PointCloud, CloudFileError> {
                 CloudFileError::line(file, line, format!("column '{}' value '{t}' is not a number; allowed: a decimal number (nan for no return)", &headers[i]))
             })?;
         }
+        if let Some((r, c)) = grid_columns {
+            let index = |i: usize| {
+                let t = record.get(i).unwrap_or("");
+                t.parse::<usize>().map_err(|_| {
+                    CloudFileError::line(
+                        file,
+                        line,
+                        format!(
+                            "column '{}' value '{t}' is not a grid index; allowed: an integer ≥ 0",
+                            &headers[i]
+                        ),
+                    )
+                })
+            };
+            places.push((index(r)?, index(c)?, line));
+        }
         points.push(codec::make_point(&v).map_err(|m| CloudFileError::line(file, line, m))?);
+    }
+    if let Some(&(_, _, first_line)) = places.first() {
+        let width = places.iter().map(|p| p.1).max().unwrap_or(0) + 1;
+        for (k, &(row, column, line)) in places.iter().enumerate() {
+            if (row, column) != (k / width, k % width) {
+                return Err(CloudFileError::line(
+                    file,
+                    line,
+                    format!(
+                        "row {row}, column {column} out of order; allowed: the grid row-major (this point is row {}, column {} of a grid {width} wide)",
+                        k / width,
+                        k % width
+                    ),
+                ));
+            }
+        }
+        if points.len() % width != 0 {
+            return Err(CloudFileError::line(
+                file,
+                first_line,
+                format!(
+                    "{} rows do not fill a grid {width} wide; allowed: width × height rows",
+                    points.len()
+                ),
+            ));
+        }
+        if grid.is_none() {
+            grid = Some((width, points.len() / width, first_line));
+        }
     }
     let (width, height) = match grid {
         Some((w, h, line)) => {
@@ -128,17 +240,12 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<PointCloud, CloudFileError> {
 }
 
 /// The CSV bytes of `cloud` (checked with [`PointCloud::validate`] first): header row
-/// `x,y,z,intensity[,ring][,reflectivity]`, values that read back to the same `f32`, `\n` line
-/// ends, the `# width W height H` comment first for an organised cloud. Deterministic.
+/// `x,y,z,intensity[,ring][,reflectivity]` (and `,row,column` for an organised cloud) as the
+/// first line, values that read back to the same `f32`, `\n` line ends. Deterministic.
 pub fn to_bytes(cloud: &PointCloud) -> Result<Vec<u8>, CloudError> {
     cloud.validate()?;
-    let mut text = String::with_capacity(cloud.points.len() * 40 + 64);
-    if cloud.is_organised() {
-        text.push_str(&format!(
-            "# width {} height {}\n",
-            cloud.width, cloud.height
-        ));
-    }
+    let organised = cloud.is_organised();
+    let mut text = String::with_capacity(cloud.points.len() * 48 + 64);
     text.push_str("x,y,z,intensity");
     if cloud.fields.ring {
         text.push_str(",ring");
@@ -146,8 +253,12 @@ pub fn to_bytes(cloud: &PointCloud) -> Result<Vec<u8>, CloudError> {
     if cloud.fields.reflectivity {
         text.push_str(",reflectivity");
     }
+    if organised {
+        text.push_str(",row,column");
+    }
     text.push('\n');
-    for p in &cloud.points {
+    let width = cloud.width.max(1);
+    for (k, p) in cloud.points.iter().enumerate() {
         for (k, c) in p.position.iter().chain([&p.intensity]).enumerate() {
             if k > 0 {
                 text.push(',');
@@ -159,6 +270,9 @@ pub fn to_bytes(cloud: &PointCloud) -> Result<Vec<u8>, CloudError> {
         }
         if cloud.fields.reflectivity {
             text.push_str(&format!(",{}", p.reflectivity));
+        }
+        if organised {
+            text.push_str(&format!(",{},{}", k / width, k % width));
         }
         text.push('\n');
     }
@@ -188,6 +302,41 @@ mod tests {
         assert_eq!(c.points[0].intensity, 12.0);
         assert_eq!(c.points[1].position, [-3.5, -2.0, -1.0]);
         assert!(!c.is_organised());
+    }
+
+    #[test]
+    fn the_first_line_is_the_header_and_old_commented_and_headerless_files_read() {
+        for cloud in test_clouds() {
+            let text = String::from_utf8(to_bytes(&cloud).unwrap()).unwrap();
+            let first = text.lines().next().unwrap();
+            assert!(first.starts_with("x,y,z,intensity"), "{first}");
+            assert_eq!(first.ends_with(",row,column"), cloud.is_organised());
+            // Headerless: the same rows without the header (and without the grid columns).
+            let body: String = text
+                .lines()
+                .skip(1)
+                .map(|l| {
+                    let keep = if cloud.is_organised() {
+                        l.split(',').count() - 2
+                    } else {
+                        99
+                    };
+                    l.split(',').take(keep).collect::<Vec<_>>().join(",") + "\n"
+                })
+                .collect();
+            let back = parse("h.csv", body.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(back.points.len(), cloud.points.len());
+            for (a, b) in back.points.iter().zip(&cloud.points) {
+                assert_eq!(a.position.map(f32::to_bits), b.position.map(f32::to_bits));
+            }
+        }
+        // The layout of earlier versions: the grid in a comment before the header row.
+        let old = "# width 2 height 1\nx,y,z,intensity\n1,2,3,4\n5,6,7,8\n";
+        let c = parse("old.csv", old.as_bytes()).unwrap();
+        assert_eq!((c.width, c.height), (2, 1));
+        let new = "x,y,z,intensity,row,column\n1,2,3,4,0,0\n5,6,7,8,0,1\n";
+        let c = parse("new.csv", new.as_bytes()).unwrap();
+        assert_eq!((c.width, c.height), (2, 1));
     }
 
     #[test]
@@ -222,6 +371,15 @@ mod tests {
             (
                 "x,y,x,intensity\n",
                 "c.csv: line 1: field 'x' is a second x field",
+            ),
+            ("1,2,3\n", "c.csv: line 1: 3 columns and no header row"),
+            (
+                "x,y,z,intensity,row,column\n1,2,3,4,0,1\n",
+                "c.csv: line 2: row 0, column 1 out of order",
+            ),
+            (
+                "x,y,z,intensity,row\n1,2,3,4,0\n",
+                "c.csv: line 1: a 'row' column without 'column'",
             ),
         ];
         for (text, want) in cases {
