@@ -1,7 +1,7 @@
 //! Writes renders of the default spatial array for the interop suite
 //! (`tests/interop/test_array.py`): `cargo run --release --example array_samples -- OUT`.
 //!
-//! `OUT/array.json`, `OUT/markermap.yml`, `OUT/opencv_board.json` (the default array's pose
+//! `OUT/array.json`, `OUT/markermap.yml` with `OUT/markermap_dictionary.txt`, `OUT/opencv_board.json` (the default array's pose
 //! table), `OUT/camera.yaml` (the visual preset), `OUT/view_NN.png` (6 views at 1-1.5 m, noise
 //! σ = 1) and `OUT/truth.json` (each view's camera position in g, metres).
 
@@ -18,6 +18,9 @@ fn main() {
     let array = MarkerArray::new(&ArraySpec::default()).expect("the default array");
     std::fs::write(out.join("array.json"), files::to_json(&array)).expect("write");
     std::fs::write(out.join("markermap.yml"), files::to_markermap(&array)).expect("write");
+    if let Some(bytes) = files::to_aruco_dictionary(&array) {
+        std::fs::write(out.join(files::ARUCO_DICTIONARY_FILE), bytes).expect("write");
+    }
     std::fs::write(
         out.join("opencv_board.json"),
         files::to_opencv_board(&array),

@@ -62,6 +62,10 @@ pub struct CalibrateArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// The camera_name in the ROS camera_info file (letters, digits, underscores, starting
+    /// with a letter) [default: --out's file stem, other characters made `_`].
+    #[arg(long)]
+    pub camera_name: Option<String>,
 }
 
 /// `artuga calibrate-extrinsic --camera-a A --camera-b B --images-a … --images-b … --board B`.
@@ -259,6 +263,10 @@ fn beside(path: &Path, suffix: &str) -> PathBuf {
 pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
     let board = read_board(&args.board)?;
     let model = Model::parse(&args.model)?;
+    if let Some(name) = &args.camera_name {
+        artuga::formats::camera_file::check_ros_camera_name(name)
+            .map_err(|why| Error::invalid("camera-name", why))?;
+    }
     let outputs = [
         args.out.clone(),
         beside(&args.out, ".ros.yaml"),
@@ -298,11 +306,12 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         .collect();
     let coverage = calibrate::coverage_fraction(&views, width, height);
     let report = CalibrationReport::new(&result, &board, &names, &views, coverage);
-    let stem = args
-        .out
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "camera".into());
+    let stem = args.camera_name.clone().unwrap_or_else(|| {
+        args.out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "camera".into())
+    });
     let report_bytes = format!("{}\n", json_text(&report)).into_bytes();
     let contents: [Vec<u8>; 4] = [
         artuga::formats::camera_file::to_opencv_yaml(c).into_bytes(),

@@ -26,6 +26,10 @@ pub struct PresetArgs {
     /// opencv (OpenCV FileStorage YAML, as calibrate writes) or ros (camera_info YAML).
     #[arg(long, default_value = "opencv")]
     pub format: String,
+    /// ros: the camera_name (letters, digits, underscores, starting with a letter)
+    /// [default: the preset's name].
+    #[arg(long)]
+    pub camera_name: Option<String>,
 }
 
 /// `artuga camera`.
@@ -43,7 +47,12 @@ pub fn run(command: CameraCommand) -> Result<(), Error> {
     };
     let text = match args.format.as_str() {
         "opencv" => artuga::formats::camera_file::to_opencv_yaml(&camera),
-        "ros" => artuga::formats::camera_file::to_ros_yaml(&camera, &args.preset),
+        "ros" => {
+            let name = args.camera_name.as_deref().unwrap_or(&args.preset);
+            artuga::formats::camera_file::check_ros_camera_name(name)
+                .map_err(|why| Error::invalid("camera-name", why))?;
+            artuga::formats::camera_file::to_ros_yaml(&camera, name)
+        }
         other => {
             return Err(Error::invalid(
                 "format",

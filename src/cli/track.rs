@@ -49,7 +49,22 @@ pub fn run(args: TrackArgs) -> Result<(), Error> {
     )?;
     let dict_name = match (&args.dict, &dict_in_file) {
         (Some(d), _) => d.clone(),
-        (None, Some(d)) => artuga::model::dictionary::our_name(d),
+        (None, Some(d)) => {
+            // A name ArUco does not predefine is a dictionary file beside the map (as
+            // `make array` writes markermap_dictionary.txt).
+            let ours = artuga::model::dictionary::our_name(d);
+            let beside = args
+                .array
+                .parent()
+                .map(|dir| dir.join(d))
+                .filter(|p| p.is_file());
+            match beside {
+                Some(path) if artuga::model::dictionary::builtin(&ours).is_none() => {
+                    path.display().to_string()
+                }
+                _ => ours,
+            }
+        }
         (None, None) => {
             return Err(Error::invalid(
                 "dict",

@@ -55,9 +55,47 @@ pub fn to_opencv_yaml(camera: &Camera) -> String {
     )
 }
 
+/// Whether `name` is a valid ROS camera name: letters, digits and underscores, starting with a
+/// letter (ROS's graph-name rule for a base name; `camera_calibration_parsers` and the
+/// `camera_info_manager` check the name a file states against the driver's). `Err` says why.
+pub fn check_ros_camera_name(name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    match chars.next() {
+        None => {
+            Err("empty; allowed: letters, digits and underscores, starting with a letter".into())
+        }
+        Some(c) if !c.is_ascii_alphabetic() => Err(format!(
+            "'{name}' starts with '{c}'; allowed: letters, digits and underscores, starting with a letter"
+        )),
+        _ => match chars.find(|c| !(c.is_ascii_alphanumeric() || *c == '_')) {
+            Some(c) => Err(format!(
+                "'{name}' holds '{c}'; allowed: letters, digits and underscores, starting with a letter"
+            )),
+            None => Ok(()),
+        },
+    }
+}
+
+/// `text` (a file stem, say) made a valid ROS camera name (see [`check_ros_camera_name`]):
+/// every other character becomes `_`, and a name that does not start with a letter is
+/// prefixed with `camera_` (`my-cam.v2` → `my_cam_v2`, `2cam` → `camera_2cam`, `` → `camera`).
+pub fn ros_camera_name(text: &str) -> String {
+    let body: String = text
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    match body.chars().next() {
+        None => "camera".to_string(),
+        Some(c) if c.is_ascii_alphabetic() => body,
+        Some(_) => format!("camera_{body}"),
+    }
+}
+
 /// The camera as ROS `camera_info` YAML (`camera_calibration_parsers` layout, distortion
-/// model `plumb_bob`, identity rectification) under the camera name `name`.
+/// model `plumb_bob`, identity rectification) under the camera name `name`, made a valid ROS
+/// name with [`ros_camera_name`].
 pub fn to_ros_yaml(camera: &Camera, name: &str) -> String {
+    let name = ros_camera_name(name);
     let [k1, k2, p1, p2, k3] = camera.distortion;
     let quoted: String = name
         .chars()
@@ -340,4 +378,29 @@ fn parse_camera(
         .validate()
         .map_err(|e| x.error(k_line, e.to_string()))?;
     Ok(camera)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camera_names_are_made_valid_ros_names() {
+        for (given, want) in [
+            ("my-cam.v2", "my_cam_v2"),
+            ("2cam", "camera_2cam"),
+            ("", "camera"),
+            ("front_left", "front_left"),
+            ("é", "camera__"),
+        ] {
+            let name = ros_camera_name(given);
+            assert_eq!(name, want, "{given:?}");
+            assert!(check_ros_camera_name(&name).is_ok(), "{name}");
+        }
+        for bad in ["", "2cam", "my-cam", "a b"] {
+            assert!(check_ros_camera_name(bad).is_err(), "{bad:?}");
+        }
+        let yaml = to_ros_yaml(&Camera::visual_preset(), "my-cam.v2");
+        assert!(yaml.contains("camera_name: \"my_cam_v2\"\n"), "{yaml}");
+    }
 }

@@ -118,6 +118,9 @@ def track(samples: Path, array: Path, camera: Path):
 
 def test_track_reads_markermaps_and_cameras_that_opencv_wrote(samples, tmp_path):
     reference = track(samples, samples / "array.json", samples / "camera.yaml")
+    # The map names ArUco's dictionary file written beside it (4x4_50 is OpenCV's only).
+    dictionary = samples / "markermap_dictionary.txt"
+    (tmp_path / dictionary.name).write_text(dictionary.read_text())
     aruco = save_markermap_like_aruco(samples / "markermap.yml", tmp_path / "aruco_map.yml")
     text = aruco.read_text()
     # The copy has what made the old reader refuse it: corner lists wrapped over lines.

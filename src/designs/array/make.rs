@@ -118,6 +118,21 @@ pub fn make(spec: &ArraySpec) -> Result<Made, Error> {
         ),
     ]
     .into_iter()
+    .chain(
+        [
+            files::to_aruco_dictionary(&array)
+                .map(|bytes| (files::ARUCO_DICTIONARY_FILE, bytes, Format::Txt)),
+            files::to_apriltag_bundle(&array)
+                .map(|bytes| ("apriltag_bundle.yaml", bytes, Format::Yaml)),
+            Some((
+                "fiducial_map.txt",
+                files::to_fiducial_map(&array),
+                Format::Txt,
+            )),
+        ]
+        .into_iter()
+        .flatten(),
+    )
     .map(|(path, bytes, format)| {
         Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m")
     })

@@ -122,25 +122,37 @@ pub fn to_yaml(array: &MarkerArray) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// The ArUco library's name of a dictionary, where it has one (else OpenCV's `DICT_` name).
-fn aruco_library_name(name: &str) -> String {
-    match name {
-        "aruco_original" => "ARUCO".into(),
-        "aruco_mip_36h12" => "ARUCO_MIP_36h12".into(),
-        "apriltag_16h5" => "TAG16h5".into(),
-        "apriltag_25h9" => "TAG25h9".into(),
-        "apriltag_36h10" => "TAG36h10".into(),
-        "apriltag_36h11" => "TAG36h11".into(),
-        other => format!("DICT_{}", other.to_ascii_uppercase()),
-    }
+/// The ArUco library's (3.x) name of a dictionary that it predefines with the same codes in
+/// the same order, if it has one.
+fn aruco_library_name(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "aruco_original" => "ARUCO",
+        "aruco_mip_36h12" => "ARUCO_MIP_36h12",
+        "apriltag_16h5" => "TAG16h5",
+        "apriltag_25h9" => "TAG25h9",
+        "apriltag_36h10" => "TAG36h10",
+        "apriltag_36h11" => "TAG36h11",
+        _ => return None,
+    })
 }
 
-/// The ArUco library's MarkerMap YAML (`aruco_bc_*` keys, metres).
+/// The file name of the ArUco dictionary written beside the MarkerMap when ArUco has no
+/// predefined dictionary of the array's (OpenCV's 4x4_50 … 7x7_1000, or a user's).
+pub const ARUCO_DICTIONARY_FILE: &str = "markermap_dictionary.txt";
+
+/// The array's dictionary, if it has markers.
+fn dictionary(array: &MarkerArray) -> Option<&crate::model::dictionary::Dictionary> {
+    array.markers.first().map(|m| &**m.marker.dictionary())
+}
+
+/// The ArUco library's MarkerMap YAML (`aruco_bc_*` keys, metres). `aruco_bc_dict` is the
+/// name ArUco predefines for the array's dictionary (`ARUCO`, `ARUCO_MIP_36h12`, `TAG36h11`,
+/// …) or else [`ARUCO_DICTIONARY_FILE`], the dictionary file written beside the map by
+/// [`to_aruco_dictionary`] (ArUco's `MarkerDetector::setDictionary` opens a name it does not
+/// predefine as such a file, relative to the working directory: run it beside the map).
 pub fn to_markermap(array: &MarkerArray) -> Vec<u8> {
-    let dict = array
-        .markers
-        .first()
-        .map(|m| aruco_library_name(m.marker.dictionary().name()))
+    let dict = dictionary(array)
+        .map(|d| aruco_library_name(d.name()).unwrap_or(ARUCO_DICTIONARY_FILE))
         .unwrap_or_default();
     let mut s = format!(
         "%YAML:1.0\n# ArUco MarkerMap of an artuga spatial array; {FRAMES}\naruco_bc_dict: {dict}\naruco_bc_nmarkers: {}\naruco_bc_mInfoType: 1\naruco_bc_markers:\n",
@@ -156,6 +168,99 @@ pub fn to_markermap(array: &MarkerArray) -> Vec<u8> {
             "   - {{ id:{}, corners:[ {} ] }}\n",
             m.marker.id(),
             c.join(", ")
+        ));
+    }
+    s.into_bytes()
+}
+
+/// The array's dictionary in the ArUco library's custom dictionary format
+/// (`Dictionary::loadFromFile`: a line `name NAME`, a line `nbits N` with N the number of
+/// cells, then one code per line, id 0 first, N characters `0`/`1` row-major from the
+/// top-left cell, 1 = white), when ArUco does not predefine it; `None` when it does.
+pub fn to_aruco_dictionary(array: &MarkerArray) -> Option<Vec<u8>> {
+    let d = dictionary(array)?;
+    if aruco_library_name(d.name()).is_some() {
+        return None;
+    }
+    // ArUco reads the name as one blank-free token.
+    let name: String = d
+        .name()
+        .chars()
+        .map(|c| if c.is_ascii_graphic() { c } else { '_' })
+        .collect();
+    let mut s = format!("name {name}\nnbits {}\n", d.bits() * d.bits());
+    for code in d.codes() {
+        s.push_str(&code.to_bit_string(d.bits()));
+        s.push('\n');
+    }
+    Some(s.into_bytes())
+}
+
+/// The AprilTag family (`apriltag_ros`'s `tag_family`) of the array's dictionary, if it is one
+/// that AprilTag 3 detects with OpenCV's ids.
+fn apriltag_family(array: &MarkerArray) -> Option<&'static str> {
+    Some(match dictionary(array)?.name() {
+        "apriltag_16h5" => "tag16h5",
+        "apriltag_25h9" => "tag25h9",
+        "apriltag_36h11" => "tag36h11",
+        _ => return None,
+    })
+}
+
+/// `apriltag_bundle.yaml`: the array as an `apriltag_ros` tag bundle (its `tags.yaml`), when
+/// its dictionary is an AprilTag family: `standalone_tags` empty and one bundle in
+/// `tag_bundles` whose `layout` gives per tag its id, `size` (the black square's side, m) and
+/// its pose in the bundle frame, which is the array frame g: position x, y, z and unit
+/// quaternion qw, qx, qy, qz of M_{g,mi} (marker frame as stated in the file). `None` for
+/// other dictionaries.
+pub fn to_apriltag_bundle(array: &MarkerArray) -> Option<Vec<u8>> {
+    let family = apriltag_family(array)?;
+    let mut s = format!(
+        "# apriltag_ros tags.yaml (tag_family: '{family}'): the artuga spatial array as one bundle; {FRAMES}; each layout entry is M_g_mi as position and unit quaternion\nstandalone_tags:\n  [\n  ]\ntag_bundles:\n  [\n    {{\n      name: 'artuga_array',\n      layout:\n        [\n"
+    );
+    let rows: Vec<String> = array
+        .markers
+        .iter()
+        .map(|m| {
+            let t = m.g_from_marker.translation.vector;
+            let q = m.g_from_marker.rotation;
+            format!(
+                "          {{id: {}, size: {}, x: {}, y: {}, z: {}, qw: {}, qx: {}, qy: {}, qz: {}}}",
+                m.marker.id(),
+                m.side_m(),
+                t.x,
+                t.y,
+                t.z,
+                q.w,
+                q.i,
+                q.j,
+                q.k
+            )
+        })
+        .collect();
+    s.push_str(&rows.join(",\n"));
+    s.push_str("\n        ]\n    }\n  ]\n");
+    Some(s.into_bytes())
+}
+
+/// `fiducial_map.txt`: the array as a `fiducial_slam` map (its `map.txt`): one line per
+/// marker, `id x y z rx ry rz variance observations`, the pose M_{g,mi} with x, y, z in metres
+/// and rx, ry, rz the roll, pitch and yaw in degrees (R = Rz(rz) · Ry(ry) · Rx(rx), as tf2's
+/// getRPY/setRPY), variance 0 (the positions are the design's) and 1 observation.
+pub fn to_fiducial_map(array: &MarkerArray) -> Vec<u8> {
+    let mut s = String::new();
+    for m in &array.markers {
+        let t = m.g_from_marker.translation.vector;
+        let (roll, pitch, yaw) = m.g_from_marker.rotation.euler_angles();
+        s.push_str(&format!(
+            "{} {} {} {} {} {} {} 0 1\n",
+            m.marker.id(),
+            t.x + 0.0,
+            t.y + 0.0,
+            t.z + 0.0,
+            roll.to_degrees() + 0.0,
+            pitch.to_degrees() + 0.0,
+            yaw.to_degrees() + 0.0
         ));
     }
     s.into_bytes()
@@ -385,6 +490,18 @@ fn check_unique(markers: &[MapMarker]) -> Result<(), String> {
 mod tests {
     use super::*;
     use crate::designs::array::ArraySpec;
+
+    #[test]
+    fn the_aruco_dictionary_beside_the_map_reads_back_to_the_arrays_codes() {
+        let a = MarkerArray::new(&ArraySpec::default()).unwrap();
+        let (_, dict) = parse_map("m", &String::from_utf8(to_markermap(&a)).unwrap()).unwrap();
+        assert_eq!(dict.as_deref(), Some(ARUCO_DICTIONARY_FILE));
+        let text = String::from_utf8(to_aruco_dictionary(&a).unwrap()).unwrap();
+        let back = crate::model::dictionary::format::parse_any("d.txt", &text).unwrap();
+        let ours = a.markers[0].marker.dictionary();
+        assert_eq!((back.name(), back.bits()), (ours.name(), ours.bits()));
+        assert_eq!(back.codes(), ours.codes());
+    }
 
     #[test]
     fn json_and_markermap_read_back_as_the_same_frames() {

@@ -61,6 +61,21 @@ pub fn to_yaml(board: &CircleBoard) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// `kalibr_target.yaml`: the board as a Kalibr calibration target (`kalibr_calibrate_cameras
+/// --target kalibr_target.yaml`): `target_type: 'circlegrid'`, `targetCols` circles per row,
+/// `targetRows` rows, `spacingMeters` and `asymmetricGrid: True`. Kalibr's asymmetric grid
+/// puts circle (row r, column c) at ((2c + r mod 2) · spacing, r · spacing), OpenCV's layout
+/// and ours, so the spacing is the same number as `spacing_m` in `board.json`.
+pub fn to_kalibr(board: &CircleBoard) -> Vec<u8> {
+    format!(
+        "# Kalibr calibration target (kalibr_calibrate_cameras --target); {FRAME}\ntarget_type: 'circlegrid'\ntargetCols: {}\ntargetRows: {}\nspacingMeters: {}\nasymmetricGrid: True\n",
+        board.cols(),
+        board.rows(),
+        board.spacing_mm() / 1000.0
+    )
+    .into_bytes()
+}
+
 /// Reads `board.json` or `board.yaml` (by content: JSON starts with `{`). The pattern is
 /// rebuilt from cols, rows, spacing and diameter and checked against the file's object points
 /// when it has them.

@@ -266,6 +266,11 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
     for (path, bytes, format) in [
         ("board.json", board_files::to_json(board), Format::Json),
         ("board.yaml", board_files::to_yaml(board), Format::Yaml),
+        (
+            "kalibr_target.yaml",
+            board_files::to_kalibr(board),
+            Format::Yaml,
+        ),
     ] {
         artifacts.push(
             Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),

@@ -313,8 +313,75 @@ pub fn parse_opencv_yaml(source_name: &str, text: &str) -> Result<Dictionary, Di
         .with_max_correction_bits(max_correction))
 }
 
-/// Parses either format, choosing OpenCV YAML when the text has `markersize`/`nmarkers` keys.
+/// Parses the ArUco library's custom dictionary format (`Dictionary::loadFromFile`: a line
+/// `name NAME`, a line `nbits N` with N = bits² cells, then one code per line, id 0 first, N
+/// characters `0`/`1` row-major from the top-left cell, 1 = white; blank lines are skipped).
+pub fn parse_aruco_text(source_name: &str, text: &str) -> Result<Dictionary, DictionaryError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty());
+    let mut header = |key: &str| -> Result<(usize, String), DictionaryError> {
+        let (number, line) = lines.next().ok_or_else(|| DictionaryError::Invalid {
+            source_name: source_name.to_string(),
+            reason: format!("missing the '{key}' line (ArUco dictionary: name, nbits, codes)"),
+        })?;
+        let mut tokens = line.split_whitespace();
+        match (tokens.next(), tokens.next()) {
+            (Some(k), Some(v)) if k == key => Ok((number, v.to_string())),
+            _ => Err(syntax(
+                source_name,
+                number,
+                1,
+                format!("expected '{key} <value>' (ArUco dictionary: name, nbits, codes)"),
+            )),
+        }
+    };
+    let (_, name) = header("name")?;
+    let (nbits_line, nbits) = header("nbits")?;
+    let cells: usize = nbits
+        .parse()
+        .ok()
+        .filter(|&n: &usize| (1..=super::MAX_BITS * super::MAX_BITS).contains(&n))
+        .ok_or_else(|| {
+            syntax(
+                source_name,
+                nbits_line,
+                7,
+                format!(
+                    "nbits '{nbits}' is out of range; allowed 1..={}",
+                    super::MAX_BITS * super::MAX_BITS
+                ),
+            )
+        })?;
+    let bits = (1..=super::MAX_BITS)
+        .find(|b| b * b == cells)
+        .ok_or_else(|| {
+            syntax(
+                source_name,
+                nbits_line,
+                7,
+                format!("nbits {cells} is not a square number of cells; allowed 1, 4, 9, …, 64"),
+            )
+        })?;
+    let codes = lines
+        .map(|(number, line)| parse_bits(source_name, number, 1, line.trim(), cells))
+        .collect::<Result<Vec<_>, _>>()?;
+    Dictionary::new(&name, bits, codes).map_err(|e| rename(e, source_name))
+}
+
+/// Parses any of the formats: OpenCV YAML when the text has `markersize`/`nmarkers` keys, the
+/// ArUco library's when it starts with a `name` line followed by an `nbits` line, else
+/// artuga's text format.
 pub fn parse_any(source_name: &str, text: &str) -> Result<Dictionary, DictionaryError> {
+    let mut first = text.lines().filter(|l| !l.trim().is_empty());
+    if let (Some(a), Some(b)) = (first.next(), first.next())
+        && a.trim_start().starts_with("name ")
+        && b.trim_start().starts_with("nbits ")
+    {
+        return parse_aruco_text(source_name, text);
+    }
     let looks_like_yaml = text.lines().any(|l| {
         let l = l.trim_start();
         l.starts_with("markersize:") || l.starts_with("nmarkers:") || l.starts_with("%YAML")
