@@ -4,7 +4,11 @@
 loader (`recover`) and its auditor with nothing reported and nothing repaired, and its header
 must state millimetres and limits that hold the drawing: LibreCAD's `dxf2pdf` sizes its page
 from the paper-space limits ($PLIMMIN/$PLIMMAX), which the `dxf` crate leaves at AutoCAD's
-imperial 12 x 9 (a 12 x 9 mm page for a 293 mm plate).
+imperial 12 x 9 (a 12 x 9 mm page for a 293 mm plate), at the scale $PSVPSCALE, which the
+crate leaves at 0 (the drawing shrinks to a dot). Checked once by hand with LibreCAD 2.2's
+`dxf2pdf` (Debian's librecad, QT_QPA_PLATFORM=offscreen; too heavy for CI): the kit's tape.dxf
+printed on a 293.2 x 293.2 mm page (831 pt; LibreCAD rounds to whole points) with the drawing
+292.5 mm across at 254 dpi, i.e. 1:1 within the line width.
 """
 
 from __future__ import annotations
@@ -58,6 +62,8 @@ def test_header_is_metric_and_limits_hold_the_drawing(kit):
         doc = ezdxf.readfile(path)
         h = doc.header
         assert (h["$INSUNITS"], h["$MEASUREMENT"]) == (4, 1), path.name
+        # LibreCAD's print scale: at the dxf crate's 0, dxf2pdf draws the drawing as a dot.
+        assert h["$PSVPSCALE"] == 1.0, path.name
         box = bbox.extents(doc.modelspace())
         assert box.has_data, path.name
         extmin, extmax = h["$EXTMIN"], h["$EXTMAX"]

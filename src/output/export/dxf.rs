@@ -113,6 +113,9 @@ fn build(drawing: &Drawing) -> dxf::Drawing {
     document.header.maximum_drawing_limits = point(&limit_high);
     document.header.paperspace_minimum_drawing_limits = point(&limit_low);
     document.header.paperspace_maximum_drawing_limits = point(&limit_high);
+    // The scale LibreCAD prints at ($PSVPSCALE): the crate's default, 0, makes dxf2pdf draw
+    // the whole drawing as one dot; 1 is 1:1.
+    document.header.viewport_view_scale_factor = 1.0;
     if let Some((low, high)) = extents(drawing) {
         document.header.minimum_drawing_extents = point(&low);
         document.header.maximum_drawing_extents = point(&high);
@@ -503,6 +506,7 @@ mod tests {
         ] {
             assert_eq!((p.x, p.y), want);
         }
+        assert_eq!(h.viewport_view_scale_factor, 1.0, "$PSVPSCALE: 1:1");
         // Something drawn beyond the page grows the limits to hold it.
         let mut wide = sample();
         wide.layers[0].items.push(Item::Circle {
