@@ -3,7 +3,7 @@
 //! ROS `camera_info` YAML (`camera_matrix: {rows, cols, data}`, `distortion_model: plumb_bob`),
 //! read through [`crate::formats::yaml`] and written back exactly.
 
-use crate::formats::yaml::{Entry, Reader, Value, parse_number};
+use crate::formats::yaml::{self, Entry, Value, parse_number};
 use crate::model::camera::{Camera, CameraError, DISTORTION_NAMES};
 
 /// Reads a camera from OpenCV FileStorage YAML or ROS `camera_info` YAML (see the module
@@ -55,9 +55,47 @@ pub fn to_opencv_yaml(camera: &Camera) -> String {
     )
 }
 
+/// Whether `name` is a valid ROS camera name: letters, digits and underscores, starting with a
+/// letter (ROS's graph-name rule for a base name; `camera_calibration_parsers` and the
+/// `camera_info_manager` check the name a file states against the driver's). `Err` says why.
+pub fn check_ros_camera_name(name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    match chars.next() {
+        None => {
+            Err("empty; allowed: letters, digits and underscores, starting with a letter".into())
+        }
+        Some(c) if !c.is_ascii_alphabetic() => Err(format!(
+            "'{name}' starts with '{c}'; allowed: letters, digits and underscores, starting with a letter"
+        )),
+        _ => match chars.find(|c| !(c.is_ascii_alphanumeric() || *c == '_')) {
+            Some(c) => Err(format!(
+                "'{name}' holds '{c}'; allowed: letters, digits and underscores, starting with a letter"
+            )),
+            None => Ok(()),
+        },
+    }
+}
+
+/// `text` (a file stem, say) made a valid ROS camera name (see [`check_ros_camera_name`]):
+/// every other character becomes `_`, and a name that does not start with a letter is
+/// prefixed with `camera_` (`my-cam.v2` → `my_cam_v2`, `2cam` → `camera_2cam`, `` → `camera`).
+pub fn ros_camera_name(text: &str) -> String {
+    let body: String = text
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    match body.chars().next() {
+        None => "camera".to_string(),
+        Some(c) if c.is_ascii_alphabetic() => body,
+        Some(_) => format!("camera_{body}"),
+    }
+}
+
 /// The camera as ROS `camera_info` YAML (`camera_calibration_parsers` layout, distortion
-/// model `plumb_bob`, identity rectification) under the camera name `name`.
+/// model `plumb_bob`, identity rectification) under the camera name `name`, made a valid ROS
+/// name with [`ros_camera_name`].
 pub fn to_ros_yaml(camera: &Camera, name: &str) -> String {
+    let name = ros_camera_name(name);
     let [k1, k2, p1, p2, k3] = camera.distortion;
     let quoted: String = name
         .chars()
@@ -109,7 +147,7 @@ impl Extractor<'_> {
     }
 
     fn find<'e>(entries: &'e [Entry], key: &str) -> Option<&'e Entry> {
-        entries.iter().find(|e| e.key == key)
+        yaml::find(entries, key)
     }
 
     fn missing(&self, key: &str, hint: &str) -> CameraError {
@@ -121,7 +159,7 @@ impl Extractor<'_> {
     }
 
     fn integer(&self, entry: &Entry, what: &str) -> Result<u32, CameraError> {
-        match &entry.value {
+        match &entry.node.value {
             Value::Scalar(s) => s.trim().parse::<u32>().map_err(|_| {
                 self.error(
                     entry.line,
@@ -152,11 +190,11 @@ impl Extractor<'_> {
         let Some(entry) = Self::find(&self.entries, key) else {
             return Ok(None);
         };
-        let items = match &entry.value {
+        let items = match &entry.node.value {
             Value::Map(fields) => {
                 let data = Self::find(fields, "data")
                     .ok_or_else(|| self.error(entry.line, format!("{key}: missing 'data'")))?;
-                let Value::Sequence(items) = &data.value else {
+                let Value::Sequence(items) = &data.node.value else {
                     return Err(self.error(data.line, format!("{key}: data must be [ … ]")));
                 };
                 let dim = |name: &str| -> Result<Option<u32>, CameraError> {
@@ -189,10 +227,11 @@ impl Extractor<'_> {
         };
         let numbers = items
             .iter()
-            .map(|(text, line)| {
-                parse_number(text)
-                    .map(|v| (v, *line))
-                    .ok_or_else(|| self.error(*line, format!("{key}: '{text}' is not a number")))
+            .map(|item| {
+                let text = item.scalar().unwrap_or("[ … ]");
+                parse_number(text).map(|v| (v, item.line)).ok_or_else(|| {
+                    self.error(item.line, format!("{key}: '{text}' is not a number"))
+                })
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Some((numbers, entry.line)))
@@ -204,7 +243,11 @@ fn parse_camera(
     text: &str,
     image: Option<(u32, u32)>,
 ) -> Result<Camera, CameraError> {
-    let entries = Reader::new(source_name, text).document()?;
+    let entries = yaml::parse(text).map_err(|e| CameraError::Syntax {
+        source_name: source_name.to_string(),
+        line: e.line,
+        reason: e.reason,
+    })?;
     let x = Extractor {
         source_name,
         entries,
@@ -276,7 +319,7 @@ fn parse_camera(
         }
     }
     if let Some(model) = Extractor::find(&x.entries, "distortion_model") {
-        let name = match &model.value {
+        let name = match &model.node.value {
             Value::Scalar(s) => s.trim().to_string(),
             _ => String::new(),
         };
@@ -335,4 +378,29 @@ fn parse_camera(
         .validate()
         .map_err(|e| x.error(k_line, e.to_string()))?;
     Ok(camera)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camera_names_are_made_valid_ros_names() {
+        for (given, want) in [
+            ("my-cam.v2", "my_cam_v2"),
+            ("2cam", "camera_2cam"),
+            ("", "camera"),
+            ("front_left", "front_left"),
+            ("é", "camera__"),
+        ] {
+            let name = ros_camera_name(given);
+            assert_eq!(name, want, "{given:?}");
+            assert!(check_ros_camera_name(&name).is_ok(), "{name}");
+        }
+        for bad in ["", "2cam", "my-cam", "a b"] {
+            assert!(check_ros_camera_name(bad).is_err(), "{bad:?}");
+        }
+        let yaml = to_ros_yaml(&Camera::visual_preset(), "my-cam.v2");
+        assert!(yaml.contains("camera_name: \"my_cam_v2\"\n"), "{yaml}");
+    }
 }

@@ -61,6 +61,21 @@ pub fn to_yaml(board: &CircleBoard) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// `kalibr_target.yaml`: the board as a Kalibr calibration target (`kalibr_calibrate_cameras
+/// --target kalibr_target.yaml`): `target_type: 'circlegrid'`, `targetCols` circles per row,
+/// `targetRows` rows, `spacingMeters` and `asymmetricGrid: True`. Kalibr's asymmetric grid
+/// puts circle (row r, column c) at ((2c + r mod 2) · spacing, r · spacing), OpenCV's layout
+/// and ours, so the spacing is the same number as `spacing_m` in `board.json`.
+pub fn to_kalibr(board: &CircleBoard) -> Vec<u8> {
+    format!(
+        "# Kalibr calibration target (kalibr_calibrate_cameras --target); {FRAME}\ntarget_type: 'circlegrid'\ntargetCols: {}\ntargetRows: {}\nspacingMeters: {}\nasymmetricGrid: True\n",
+        board.cols(),
+        board.rows(),
+        board.spacing_mm() / 1000.0
+    )
+    .into_bytes()
+}
+
 /// Reads `board.json` or `board.yaml` (by content: JSON starts with `{`). The pattern is
 /// rebuilt from cols, rows, spacing and diameter and checked against the file's object points
 /// when it has them.
@@ -104,50 +119,54 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             points,
         )
     } else {
-        let mut map = std::collections::HashMap::new();
-        let mut data = None;
-        for raw in text.lines() {
-            let top_level = !raw.starts_with([' ', '\t']);
-            let line = raw.trim();
-            if let Some(rest) = line.strip_prefix("data:") {
-                let inner = rest.trim().trim_start_matches('[').trim_end_matches(']');
-                data = Some(
-                    inner
-                        .split(',')
-                        .filter(|s| !s.trim().is_empty())
-                        .map(|s| s.trim().parse::<f64>())
-                        .collect::<Result<Vec<f64>, _>>()
-                        .map_err(|_| {
-                            bad("object_points: data has a value that is not a number".into())
-                        })?,
-                );
-                continue;
-            }
-            if let Some((key, value)) = line.split_once(':')
-                && top_level
-                && !line.starts_with('#')
-            {
-                map.insert(key.trim().to_string(), value.trim().to_string());
-            }
-        }
-        let number = |key: &str| -> Result<f64, Error> {
-            let v = map
-                .get(key)
-                .ok_or_else(|| bad(format!("missing key '{key}'")))?;
-            v.parse::<f64>()
-                .map_err(|_| bad(format!("{key}: '{v}' is not a number")))
+        // OpenCV FileStorage YAML (as we write it, or as cv2.FileStorage rewrites it).
+        let entries = crate::formats::yaml::parse(text).map_err(|e| {
+            bad(format!(
+                "line {}, column {}: {}",
+                e.line, e.column, e.reason
+            ))
+        })?;
+        let scalar = |key: &str| {
+            crate::formats::yaml::find(&entries, key)
+                .and_then(|e| e.node.scalar())
+                .map(str::trim)
         };
-        if let Some(p) = map.get("pattern")
+        let number = |key: &str| -> Result<f64, Error> {
+            let v = scalar(key).ok_or_else(|| bad(format!("missing key '{key}'")))?;
+            crate::formats::yaml::parse_number(v)
+                .ok_or_else(|| bad(format!("{key}: '{v}' is not a number")))
+        };
+        if let Some(p) = scalar("pattern")
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
                 "pattern '{p}' is not supported; allowed: asymmetric_circles"
             )));
         }
-        let margin = map
-            .get("margin_m")
-            .and_then(|m| m.parse::<f64>().ok())
+        let margin = scalar("margin_m")
+            .and_then(crate::formats::yaml::parse_number)
             .unwrap_or(0.0);
+        let data = match crate::formats::yaml::find(&entries, "object_points") {
+            None => None,
+            Some(points) => {
+                let items = points
+                    .node
+                    .get("data")
+                    .and_then(|d| d.node.items())
+                    .ok_or_else(|| {
+                        bad("object_points: expected an opencv-matrix with data: [ … ]".into())
+                    })?;
+                Some(
+                    items
+                        .iter()
+                        .map(|v| v.scalar().and_then(crate::formats::yaml::parse_number))
+                        .collect::<Option<Vec<f64>>>()
+                        .ok_or_else(|| {
+                            bad("object_points: data has a value that is not a number".into())
+                        })?,
+                )
+            }
+        };
         (
             number("cols")?,
             number("rows")?,
