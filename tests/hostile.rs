@@ -280,6 +280,17 @@ fn run_into(root: &Path, args: &[&str], out: &str) {
     );
 }
 
+/// A folder's files and their bytes.
+type Files = std::collections::BTreeMap<PathBuf, Vec<u8>>;
+
+/// Both kits made cleanly into `earlier` and `later` under `root`, and their files as `read`
+/// gives them: what a killed or racing run must leave.
+fn clean_kits(root: &Path, read: fn(&Path) -> Files) -> (Files, Files) {
+    run_into(root, &EARLIER, "earlier");
+    run_into(root, &LATER, "later");
+    (read(&root.join("earlier")), read(&root.join("later")))
+}
+
 /// After a kill: the reader sees the earlier kit whole, or the later one whole, or no
 /// `manifest.json` (not a kit); then the killed command, rerun without --force, completes and
 /// leaves exactly the clean run's files (no temporaries, no pending listing).
@@ -313,12 +324,7 @@ fn a_make_killed_at_any_rename_leaves_a_whole_kit_or_none_and_a_rerun_completes(
     }
     let root = tempfile::tempdir().unwrap();
     let root = root.path();
-    run_into(root, &EARLIER, "earlier");
-    run_into(root, &LATER, "later");
-    let (earlier, later) = (
-        contents(&root.join("earlier")),
-        contents(&root.join("later")),
-    );
+    let (earlier, later) = clean_kits(root, contents);
     assert_ne!(earlier, later);
     // One rename per file, and one for the pending listing.
     let renames = later.len() + 1;
@@ -358,12 +364,7 @@ fn a_make_killed_at_any_rename_leaves_a_whole_kit_or_none_and_a_rerun_completes(
 fn a_make_killed_at_a_random_time_leaves_a_whole_kit_or_none() {
     let root = tempfile::tempdir().unwrap();
     let root = root.path();
-    run_into(root, &EARLIER, "earlier");
-    run_into(root, &LATER, "later");
-    let (earlier, later) = (
-        contents(&root.join("earlier")),
-        contents(&root.join("later")),
-    );
+    let (earlier, later) = clean_kits(root, contents);
     // Delays spread over a run (about 0.2-0.5 s on this machine; the reader's check holds
     // whatever the moment, so the spread only decides how many phases are hit).
     for (k, ms) in [1u64, 10, 30, 60, 100, 150, 220, 320]
@@ -391,9 +392,7 @@ fn a_make_killed_at_a_random_time_leaves_a_whole_kit_or_none() {
 fn two_forced_makes_into_one_folder_leave_one_whole_kit() {
     let root = tempfile::tempdir().unwrap();
     let root = root.path();
-    run_into(root, &EARLIER, "earlier");
-    run_into(root, &LATER, "later");
-    let (earlier, later) = (visible(&root.join("earlier")), visible(&root.join("later")));
+    let (earlier, later) = clean_kits(root, visible);
     for k in 0..4 {
         let out = format!("both-{k}");
         let spawn = |args: &[&str]| {

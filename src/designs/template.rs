@@ -56,6 +56,17 @@ fn json_table(path: &str, text: &str) -> Result<toml::Table, Error> {
     serde_json::from_str::<toml::Table>(text).map_err(|e| Error::json(path, e))
 }
 
+/// A template's error at the first place `key` appears in its text (line and column).
+fn error_at(path: &str, text: &str, key: &str, message: String) -> Error {
+    let (line, column) = line_column(text, text.find(key).unwrap_or(0));
+    Error::Config {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    }
+}
+
 /// The `design` key of a template (`marker` when absent).
 pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
     let table: toml::Table = if is_json(text) {
@@ -69,35 +80,27 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
         Some(toml::Value::String(s)) if s == "sheet" => Ok(DesignKind::Sheet),
         Some(toml::Value::String(s)) if s == "kit" => match table.keys().find(|k| *k != "design") {
             // The default kit is fixed: a key beside `design` would be silently ignored.
-            Some(key) => {
-                let at = text.find(key.as_str()).unwrap_or(0);
-                let (line, column) = line_column(text, at);
-                Err(Error::Config {
-                    path: path.to_string(),
-                    line,
-                    column,
-                    message: format!(
-                        "{key}: design = \"kit\" (the default kit) takes no other keys; to set parameters, use design = \"artuga\", \"board\", \"array\" or \"marker\""
-                    ),
-                })
-            }
+            Some(key) => Err(error_at(
+                path,
+                text,
+                key,
+                format!(
+                    "{key}: design = \"kit\" (the default kit) takes no other keys; to set parameters, use design = \"artuga\", \"board\", \"array\" or \"marker\""
+                ),
+            )),
             None => Ok(DesignKind::Kit),
         },
         Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
         Some(toml::Value::String(s)) if s == "board" => Ok(DesignKind::Board),
         Some(toml::Value::String(s)) if s == "array" => Ok(DesignKind::Array),
-        Some(other) => {
-            let at = text.find("design").unwrap_or(0);
-            let (line, column) = line_column(text, at);
-            Err(Error::Config {
-                path: path.to_string(),
-                line,
-                column,
-                message: format!(
-                    "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"board\", \"array\", \"kit\""
-                ),
-            })
-        }
+        Some(other) => Err(error_at(
+            path,
+            text,
+            "design",
+            format!(
+                "design = {other} is not a design; allowed: \"marker\", \"sheet\", \"artuga\", \"board\", \"array\", \"kit\""
+            ),
+        )),
     }
 }
 
