@@ -405,6 +405,10 @@ fn lock(dir: &Path) -> Result<FolderLock, OutputError> {
     match handle.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => handle.lock().map_err(io(dir))?,
+        // A file system without locks (some network mounts): written as before, unlocked.
+        Err(std::fs::TryLockError::Error(e))
+            if e.kind() == std::io::ErrorKind::Unsupported
+                || e.raw_os_error() == Some(libc::ENOLCK) => {}
         Err(std::fs::TryLockError::Error(e)) => return Err(io(dir)(e)),
     }
     Ok(FolderLock(handle))
