@@ -186,6 +186,20 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
             vec!["detect", "blank.png", "--dict", "huge.yml"],
             "nmarkers",
         ),
+        // Was an abort asking for 3.2 GB at once.
+        (
+            vec![
+                "dict",
+                "generate",
+                "--bits",
+                "8",
+                "--count",
+                "100000000",
+                "--out",
+                "G.txt",
+            ],
+            "count",
+        ),
         // Was a panic in the polygon clipper (1e300) and 24 GB of tape strips (1e12).
         (
             vec!["make", "artuga", "--size", "1e300mm", "--out", "K1"],
@@ -218,7 +232,7 @@ fn counts_that_would_become_huge_allocations_are_refused_in_one_line() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
         assert!(stderr.contains(field), "{args:?}: {stderr}");
     }
-    for refused_out in ["K1", "K2", "M"] {
+    for refused_out in ["K1", "K2", "M", "G.txt"] {
         assert!(
             !root.path().join(refused_out).exists(),
             "{refused_out} written"

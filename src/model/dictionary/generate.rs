@@ -51,6 +51,11 @@ fn distance_to(bits: usize, candidate: Code, accepted_rotations: &[u64]) -> u32 
         .fold(self_distance, u32::min)
 }
 
+/// The most codes one generation makes: ten times OpenCV's largest predefined dictionaries
+/// (1000 codes), and a bound on what the greedy search (each candidate against every code
+/// kept) and its tables take, where an unbounded count asked for 3.2 GB at once.
+pub const MAX_GENERATED: usize = 10_000;
+
 /// Generates a dictionary; its [`Dictionary::min_distance`] is the distance reached.
 ///
 /// ```
@@ -75,13 +80,13 @@ pub fn generate(config: &GenerateConfig) -> Result<Dictionary, DictionaryError> 
     }
     let n = config.bits * config.bits;
     let cap = if n >= 64 {
-        usize::MAX
+        MAX_GENERATED
     } else {
-        (1usize << n) / 4
+        ((1usize << n) / 4).min(MAX_GENERATED)
     };
     if config.count > cap {
         return Err(invalid(format!(
-            "count {} is more than {bits}x{bits} codes can hold distinct under rotation; allowed 1..={cap}",
+            "count {} is out of range; allowed 1..={cap} (a quarter of the {bits}x{bits} codes, distinct under rotation, and at most {MAX_GENERATED})",
             config.count,
             bits = config.bits
         )));
