@@ -808,7 +808,8 @@ fn within<T: Send + 'static>(
         .unwrap_or_else(|_| panic!("{what} did not finish within {limit:?}"))
 }
 
-/// A file with 200 000 keys (#17): reading it was quadratic (a linear scan for duplicate keys
+/// A file with 200 000 keys, and a dictionary with the most codes allowed, 100 000 (#17):
+/// reading them was quadratic (a linear scan for duplicate keys
 /// per key; 100 000 keys took 34 s, a 100 000-code dictionary 62 s on the 2-core machine, the
 /// dictionary's distance compared every pair). Linear, each takes well under a second there;
 /// the bound of 20 s is generous so that a loaded machine never fails it, while a quadratic
@@ -828,25 +829,38 @@ fn files_with_200k_keys_are_read_in_linear_time() {
     });
     assert_eq!(parsed, Ok(600.0));
 
-    // 200 000 distinct 6x6 codes (a fixed xorshift sequence), OpenCV's dictionary YAML.
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut dictionary =
-        format!("%YAML:1.0\nnmarkers: {KEYS}\nmarkersize: 6\nmaxCorrectionBits: 0\n");
-    for i in 0..KEYS {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        dictionary.push_str(&format!("marker_{i}: \"{:036b}\"\n", state >> 28));
-    }
-    let read = within(limit, "a dictionary of 200k codes", move || {
+    // As many distinct 6x6 codes as a dictionary may hold (a fixed xorshift sequence), in
+    // OpenCV's dictionary YAML; one more is refused.
+    const CODES: usize = artuga::model::dictionary::MAX_CODES;
+    let yaml = |count: usize| {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut text =
+            format!("%YAML:1.0\nnmarkers: {count}\nmarkersize: 6\nmaxCorrectionBits: 0\n");
+        for i in 0..count {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            text.push_str(&format!("marker_{i}: \"{:036b}\"\n", state >> 28));
+        }
+        text
+    };
+    let dictionary = yaml(CODES);
+    let read = within(limit, "a dictionary of 100k codes", move || {
         artuga::model::dictionary::format::parse_any("many.yml", &dictionary)
             .map(|d| (d.len(), d.min_distance()))
     });
     let (len, distance) = read.expect("a valid dictionary");
-    assert_eq!(len, KEYS);
+    assert_eq!(len, CODES);
     assert!(
         distance <= 2,
-        "200k random 36-bit codes lie close: {distance}"
+        "100k random 36-bit codes lie close: {distance}"
+    );
+    let error = artuga::model::dictionary::format::parse_any("more.yml", &yaml(CODES + 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("100001 codes; allowed at most 100000"),
+        "{error}"
     );
 
     // And a duplicate among many keys is still found, naming it.

@@ -89,11 +89,16 @@ pub struct Dictionary {
     max_correction_bits: Option<u32>,
 }
 
+/// The most codes a dictionary holds: twice AprilTag's largest family (tagStandard52h13, 48 714
+/// codes), and a bound on the minimum-distance search, which compares codes pairwise where
+/// their neighbourhoods are too wide to search.
+pub const MAX_CODES: usize = 100_000;
+
 impl Dictionary {
     /// Builds a dictionary from codes; computes its minimum distance (rotations included).
     ///
-    /// Fails when `bits` is 0 or larger than [`MAX_BITS`], when there are no codes, or when a
-    /// code has bits set beyond `bits²`.
+    /// Fails when `bits` is 0 or larger than [`MAX_BITS`], when there are no codes or more than
+    /// [`MAX_CODES`], or when a code has bits set beyond `bits²`.
     pub fn new(name: &str, bits: usize, codes: Vec<Code>) -> Result<Dictionary, DictionaryError> {
         if bits == 0 || bits > MAX_BITS {
             return Err(DictionaryError::Invalid {
@@ -105,6 +110,15 @@ impl Dictionary {
             return Err(DictionaryError::Invalid {
                 source_name: name.to_string(),
                 reason: "the dictionary has no codes".to_string(),
+            });
+        }
+        if codes.len() > MAX_CODES {
+            return Err(DictionaryError::Invalid {
+                source_name: name.to_string(),
+                reason: format!(
+                    "{} codes; allowed at most {MAX_CODES} (AprilTag's largest family holds 48 714)",
+                    codes.len()
+                ),
             });
         }
         let n = bits * bits;
