@@ -128,8 +128,9 @@ impl Dictionary {
                 reason: format!("a code has more than {n} bits"),
             });
         }
-        let min_distance = min_distance(bits, &codes);
+        // The pairs' distance once, for both figures (it is the costly part).
         let id_distance = id_distance(bits, &codes);
+        let min_distance = own_distance(bits, &codes).min(id_distance);
         Ok(Dictionary {
             name: name.to_string(),
             bits,
@@ -369,12 +370,16 @@ pub fn resolve(name_or_path: &str) -> Result<std::sync::Arc<Dictionary>, Resolve
 ///
 /// Computed as `min(`(b)`, `[`id_distance`]`)`, so in the time [`id_distance`] takes.
 pub fn min_distance(bits: usize, codes: &[Code]) -> u32 {
-    let own = codes
+    own_distance(bits, codes).min(id_distance(bits, codes))
+}
+
+/// [`min_distance`]'s part (b): the least distance of a code to its own rotations.
+fn own_distance(bits: usize, codes: &[Code]) -> u32 {
+    codes
         .iter()
         .flat_map(|c| (1..4).map(move |k| c.hamming(c.rotated(bits, k))))
         .min()
-        .unwrap_or(u32::MAX);
-    own.min(id_distance(bits, codes))
+        .unwrap_or(u32::MAX)
 }
 
 /// Minimum Hamming distance between two different codes of a set, any rotation of one against
@@ -385,10 +390,14 @@ pub fn min_distance(bits: usize, codes: &[Code]) -> u32 {
 /// neighbours at distance exactly r (the C(bits², r) codes that differ in r cells) are looked
 /// up; the first r with a neighbour that is another id's rotation is the distance. Many codes
 /// force a small distance (they cannot all be far apart in 2^(bits²) codes), so large
-/// dictionaries stop at a small r. When the next radius would cost more lookups than the n²/2
-/// pair comparisons (small or well-spread dictionaries, such as the predefined ones), the
-/// pairs are compared instead.
+/// dictionaries stop at a small r. When the next radius would cost more than the n²/2 pair
+/// comparisons, a lookup counted as 32 of them (small or well-spread dictionaries, such as the
+/// predefined ones), the pairs are compared instead.
 pub fn id_distance(bits: usize, codes: &[Code]) -> u32 {
+    // A hash-map lookup (hashing, a cache miss) costs about as much as this many pair
+    // comparisons (an XOR and a popcount each): measured on a well-spread 100 000-code 8x8
+    // dictionary, where counting them alike let the search run for 160 s before it gave up.
+    const LOOKUP_COST: f64 = 32.0;
     let n = codes.len();
     if n < 2 {
         return u32::MAX;
@@ -404,7 +413,7 @@ pub fn id_distance(bits: usize, codes: &[Code]) -> u32 {
     let mut ball = 1.0_f64; // C(cells, r)
     for r in 0..=cells {
         let cost = ball * n as f64 + if built { 0.0 } else { 4.0 * n as f64 };
-        if spent + cost > pairs {
+        if (spent + cost) * LOOKUP_COST > pairs {
             return id_distance_pairwise(bits, codes);
         }
         spent += cost;
@@ -463,15 +472,44 @@ fn any_pattern(cells: usize, r: usize, mut hit: impl FnMut(u64) -> bool) -> bool
     }
 }
 
-/// [`id_distance`] by comparing every pair (every rotation of one against the other).
+/// [`id_distance`] by comparing every pair (every rotation of one against the other). On
+/// x86-64 it runs a build with the `popcnt` instruction when the processor has it, as the
+/// decoder's scan does ([`lookup`]): a hostile dictionary of well-spread codes at
+/// [`MAX_CODES`] is 2·10¹⁰ comparisons, and the baseline target counts bits with a dozen
+/// shifts and masks.
 fn id_distance_pairwise(bits: usize, codes: &[Code]) -> u32 {
+    let rotations: Vec<[u64; 4]> = codes
+        .iter()
+        .map(|c| std::array::from_fn(|k| c.rotated(bits, k).0))
+        .collect();
+    let plain: Vec<u64> = codes.iter().map(|c| c.0).collect();
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: the processor supports `popcnt`, checked just above.
+        return unsafe { pairwise_popcnt(&rotations, &plain) };
+    }
+    pairwise_scan(&rotations, &plain)
+}
+
+/// [`id_distance_pairwise`] compiled for processors with `popcnt`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "popcnt")]
+fn pairwise_popcnt(rotations: &[[u64; 4]], codes: &[u64]) -> u32 {
+    pairwise_scan(rotations, codes)
+}
+
+/// [`id_distance_pairwise`]'s loop, inlined into each build; stops at 0 (a repeated code).
+#[inline(always)]
+fn pairwise_scan(rotations: &[[u64; 4]], codes: &[u64]) -> u32 {
     let mut best = u32::MAX;
-    for (i, code) in codes.iter().enumerate() {
-        let rotations: [Code; 4] = std::array::from_fn(|k| code.rotated(bits, k));
-        for other in &codes[i + 1..] {
-            for r in &rotations {
-                best = best.min(r.hamming(*other));
+    for (i, turned) in rotations.iter().enumerate() {
+        for &other in &codes[i + 1..] {
+            for r in turned {
+                best = best.min((r ^ other).count_ones());
             }
+        }
+        if best == 0 {
+            break;
         }
     }
     best
