@@ -16,7 +16,6 @@ use artuga::estimation::calibrate::rigid::{
 use artuga::estimation::calibrate::{self, Model, unbiased_centres};
 use artuga::formats::image::read_gray;
 use clap::Args;
-use nalgebra::Point2;
 use std::path::{Path, PathBuf};
 
 /// `artuga detect-board IMG... --board board.json [--json]`.
@@ -190,64 +189,19 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Per image, the board's centres (empty when it was not found), and the images' size.
-type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
-
-/// Reads images of one size and finds the board in each: (views, size), warnings on stderr.
-fn board_views(board: &CircleBoard, images: &[PathBuf]) -> Result<Views, Error> {
-    let config = BoardDetectorConfig::default();
-    let mut size = None;
-    let mut views = Vec::new();
-    for path in images {
-        let gray = match read_gray(path) {
-            Ok(gray) => gray,
-            Err(e) => {
-                eprintln!("error: {e}");
-                views.push(Vec::new());
-                continue;
-            }
-        };
-        match size {
-            None => size = Some((gray.width, gray.height)),
-            Some((w, h)) if (w, h) != (gray.width, gray.height) => {
-                return Err(Error::invalid(
-                    "images",
-                    format!(
-                        "{} is {}x{} px but the first image is {w}x{h} px; one calibration is for one camera at one resolution",
-                        path.display(),
-                        gray.width,
-                        gray.height
-                    ),
-                ));
-            }
-            _ => {}
-        }
-        match find_board(&gray, board, &config) {
-            Some(f) => views.push(f.centres),
-            None => {
-                eprintln!(
-                    "warning: {}: board {}x{} not found; view skipped",
-                    path.display(),
-                    board.cols(),
-                    board.rows()
-                );
-                views.push(Vec::new());
-            }
-        }
-    }
-    let size = size.ok_or_else(|| Error::invalid("images", "none of the images could be read"))?;
-    if views.iter().all(|v| v.is_empty()) {
-        return Err(Error::invalid(
-            "images",
-            format!(
-                "the {}x{} board was found in none of the {} image(s)",
-                board.cols(),
-                board.rows(),
-                images.len()
-            ),
-        ));
-    }
-    Ok((views, size))
+/// Reads images of one size and finds the board in each ([`calibrate::board_views`]):
+/// (views, size), the unreadable images and the views without the board on stderr.
+fn board_views(board: &CircleBoard, images: &[PathBuf]) -> Result<calibrate::Views, Error> {
+    calibrate::board_views(
+        board,
+        images.iter().map(|path| {
+            (
+                path.display().to_string(),
+                read_gray(path).map_err(|e| e.to_string()),
+            )
+        }),
+        |line| eprintln!("{line}"),
+    )
 }
 
 /// `path` with its extension replaced by `suffix` (e.g. `cam.yaml` → `cam.report.json`).

@@ -2,7 +2,6 @@
 
 use super::inputs::{CLOUDS, each_input, length_m, print_json};
 use artuga::error::Error;
-use artuga::model::lidar::IntensityScale;
 use artuga::model::lidar_sensors;
 use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
 use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector};
@@ -62,39 +61,8 @@ pub struct LidarDetectArgs {
 /// `artuga lidar detect`.
 pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
-    let sensor = match &args.sensor {
-        None => {
-            if let Some(c) = args.columns {
-                return Err(Error::invalid(
-                    "columns",
-                    format!("{c}; allowed: only with an Ouster --sensor (os0-*, os1-*, os2-*)"),
-                ));
-            }
-            None
-        }
-        Some(name) => {
-            let model =
-                lidar_sensors::sensor(name, args.columns.unwrap_or(1024)).ok_or_else(|| {
-                    Error::invalid(
-                        "sensor",
-                        format!("'{name}'; allowed: {}", lidar_sensors::NAMES_LINE),
-                    )
-                })?;
-            if let Some(c) = args.columns
-                && !(model.intensity == IntensityScale::OusterSignal
-                    && model.column_modes.contains(&c))
-            {
-                return Err(Error::invalid(
-                    "columns",
-                    format!(
-                        "{c}; allowed: 512, 1024 or 2048, with an Ouster (--sensor os0-*, os1-*, os2-*); {} has one mode",
-                        model.name
-                    ),
-                ));
-            }
-            Some(model)
-        }
-    };
+    let sensor = lidar_sensors::chosen(args.sensor.as_deref(), args.columns)
+        .map_err(|(field, message)| Error::invalid(field, message))?;
     let config = LidarConfig {
         side_m: length_m(&args.length)?,
         min_intensity: args.min_intensity,

@@ -11,12 +11,11 @@ use artuga::designs::board::make::BoardParams;
 use artuga::designs::marker::MarkerParams;
 use artuga::designs::sheet::SheetParams;
 use artuga::designs::template::{self as config, DesignKind};
-use artuga::designs::{self as make, Made};
+use artuga::designs::{self as make, Design, Made};
 use artuga::error::Error;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, Command, FromArgMatches, Subcommand};
 use serde::Serialize;
-use serde::de::DeserializeOwned;
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
@@ -161,67 +160,6 @@ fn default_text(value: &serde_json::Value) -> Option<String> {
     }
 }
 
-/// A design `make` writes from its parameters.
-trait Design: Args + FromArgMatches + DeserializeOwned + Default {
-    /// The template's `design` key.
-    const KIND: DesignKind;
-    /// Its files.
-    fn make(&self) -> Result<Made, Error>;
-    /// Its default output folder, under `out/`.
-    fn folder(&self, made: &Made) -> String;
-}
-
-impl Design for MarkerParams {
-    const KIND: DesignKind = DesignKind::Marker;
-    fn make(&self) -> Result<Made, Error> {
-        make::marker::make(self)
-    }
-    fn folder(&self, made: &Made) -> String {
-        format!("marker-{}-{}", dict_label(made), self.id)
-    }
-}
-
-impl Design for SheetParams {
-    const KIND: DesignKind = DesignKind::Sheet;
-    fn make(&self) -> Result<Made, Error> {
-        make::sheet::make(self)
-    }
-    fn folder(&self, made: &Made) -> String {
-        format!("sheet-{}", dict_label(made))
-    }
-}
-
-impl Design for ArtugaParams {
-    const KIND: DesignKind = DesignKind::Artuga;
-    fn make(&self) -> Result<Made, Error> {
-        make::artuga::make::make(self)
-    }
-    fn folder(&self, made: &Made) -> String {
-        format!("artuga-{}-{}", dict_label(made), self.id)
-    }
-}
-
-impl Design for BoardParams {
-    const KIND: DesignKind = DesignKind::Board;
-    fn make(&self) -> Result<Made, Error> {
-        make::board::make::make(self)
-    }
-    fn folder(&self, _: &Made) -> String {
-        format!("board-{}x{}", self.cols, self.rows)
-    }
-}
-
-impl Design for ArraySpec {
-    const KIND: DesignKind = DesignKind::Array;
-    fn make(&self) -> Result<Made, Error> {
-        make::array::make::make(self)
-    }
-    fn folder(&self, _: &Made) -> String {
-        // Not "array": that is the default kit's folder for its array (out/array).
-        format!("array-{}", artuga::output::file_name_part(&self.dict))
-    }
-}
-
 /// Reads the template, if any, checking that it describes `expected` (when given).
 fn template(
     args: &MakeArgs,
@@ -247,7 +185,10 @@ fn template(
 
 /// A design's parameters: the template's values (else the serde defaults), then the flags
 /// given; and its files with their default folder.
-fn build<T: Design>(args: &MakeArgs, flags: Option<&Flags<T>>) -> Result<(Made, PathBuf), Error> {
+fn build<T: Design + Args + FromArgMatches>(
+    args: &MakeArgs,
+    flags: Option<&Flags<T>>,
+) -> Result<(Made, PathBuf), Error> {
     let mut params: T = match template(args, Some(T::KIND))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
         None => T::default(),
@@ -289,17 +230,10 @@ pub fn run(args: MakeArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// The dictionary name recorded in a design entry, for default folder names.
-fn dict_label(made: &Made) -> String {
-    made.designs
-        .first()
-        .and_then(|d| d["parameters"]["dictionary"].as_str())
-        .map_or_else(|| "custom".to_string(), artuga::output::file_name_part)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde::de::DeserializeOwned;
 
     fn flags<T: Args + Serialize + Default>(argv: &[&str]) -> Flags<T> {
         let cmd = Flags::<T>::augment_args(Command::new("make"));

@@ -122,6 +122,116 @@ impl Made {
     }
 }
 
+/// A design `make` writes from its parameters (a template's or the flags').
+pub trait Design: serde::de::DeserializeOwned + serde::Serialize + Default {
+    /// The template's `design` key.
+    const KIND: template::DesignKind;
+    /// Its files.
+    fn make(&self) -> Result<Made, Error>;
+    /// Its default output folder, under `out/`.
+    fn folder(&self, made: &Made) -> String;
+}
+
+impl Design for marker::MarkerParams {
+    const KIND: template::DesignKind = template::DesignKind::Marker;
+    fn make(&self) -> Result<Made, Error> {
+        marker::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("marker-{}-{}", dict_label(made), self.id)
+    }
+}
+
+impl Design for sheet::SheetParams {
+    const KIND: template::DesignKind = template::DesignKind::Sheet;
+    fn make(&self) -> Result<Made, Error> {
+        sheet::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("sheet-{}", dict_label(made))
+    }
+}
+
+impl Design for artuga::ArtugaParams {
+    const KIND: template::DesignKind = template::DesignKind::Artuga;
+    fn make(&self) -> Result<Made, Error> {
+        artuga::make::make(self)
+    }
+    fn folder(&self, made: &Made) -> String {
+        format!("artuga-{}-{}", dict_label(made), self.id)
+    }
+}
+
+impl Design for board::make::BoardParams {
+    const KIND: template::DesignKind = template::DesignKind::Board;
+    fn make(&self) -> Result<Made, Error> {
+        board::make::make(self)
+    }
+    fn folder(&self, _: &Made) -> String {
+        format!("board-{}x{}", self.cols, self.rows)
+    }
+}
+
+impl Design for array::ArraySpec {
+    const KIND: template::DesignKind = template::DesignKind::Array;
+    fn make(&self) -> Result<Made, Error> {
+        array::make::make(self)
+    }
+    fn folder(&self, _: &Made) -> String {
+        // Not "array": that is the default kit's folder for its array (out/array).
+        format!("array-{}", crate::output::file_name_part(&self.dict))
+    }
+}
+
+/// The dictionary name recorded in a design entry, for default folder names.
+fn dict_label(made: &Made) -> String {
+    made.designs
+        .first()
+        .and_then(|d| d["parameters"]["dictionary"].as_str())
+        .map_or_else(|| "custom".to_string(), crate::output::file_name_part)
+}
+
+/// What `make` builds from a design's parameters given as a JSON object with a template's
+/// keys (kebab-case; `source` names them in errors): the files and their default folder under
+/// `out/` (`out` itself for the default kit, which takes no parameters).
+pub fn make_from_value(
+    kind: template::DesignKind,
+    source: &str,
+    params: serde_json::Value,
+) -> Result<(Made, String), Error> {
+    use template::DesignKind as K;
+    fn build<T: Design>(source: &str, params: serde_json::Value) -> Result<(Made, String), Error> {
+        let params: T = serde_path_to_error::deserialize(params).map_err(|e| {
+            let path = e.path().to_string();
+            let field = if path == "." {
+                "parameters".to_string()
+            } else {
+                path
+            };
+            Error::invalid(field, format!("{source}: {}", e.into_inner()))
+        })?;
+        let made = params.make()?;
+        let folder = params.folder(&made);
+        Ok((made, folder))
+    }
+    match kind {
+        K::Marker => build::<marker::MarkerParams>(source, params),
+        K::Sheet => build::<sheet::SheetParams>(source, params),
+        K::Artuga => build::<artuga::ArtugaParams>(source, params),
+        K::Board => build::<board::make::BoardParams>(source, params),
+        K::Array => build::<array::ArraySpec>(source, params),
+        K::Kit => {
+            if params.as_object().is_some_and(|o| !o.is_empty()) {
+                return Err(Error::invalid(
+                    "parameters",
+                    format!("{source}: the default kit takes no parameters"),
+                ));
+            }
+            Ok((default_kit::make()?, String::new()))
+        }
+    }
+}
+
 pub(crate) fn default_dict() -> String {
     "4x4_50".to_string()
 }

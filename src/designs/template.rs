@@ -20,6 +20,26 @@ pub enum DesignKind {
     Kit,
 }
 
+impl DesignKind {
+    /// The designs by their template names.
+    pub const NAMES: [(&'static str, DesignKind); 6] = [
+        ("marker", DesignKind::Marker),
+        ("sheet", DesignKind::Sheet),
+        ("artuga", DesignKind::Artuga),
+        ("board", DesignKind::Board),
+        ("array", DesignKind::Array),
+        ("kit", DesignKind::Kit),
+    ];
+
+    /// The design a template's `design` key names.
+    pub fn from_name(name: &str) -> Option<DesignKind> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, k)| *k)
+    }
+}
+
 /// 1-based line and column of a byte offset.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -76,8 +96,6 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
     };
     match table.get("design") {
         None => Ok(DesignKind::Marker),
-        Some(toml::Value::String(s)) if s == "marker" => Ok(DesignKind::Marker),
-        Some(toml::Value::String(s)) if s == "sheet" => Ok(DesignKind::Sheet),
         Some(toml::Value::String(s)) if s == "kit" => match table.keys().find(|k| *k != "design") {
             // The default kit is fixed: a key beside `design` would be silently ignored.
             Some(key) => Err(error_at(
@@ -90,9 +108,9 @@ pub fn design_of(path: &str, text: &str) -> Result<DesignKind, Error> {
             )),
             None => Ok(DesignKind::Kit),
         },
-        Some(toml::Value::String(s)) if s == "artuga" => Ok(DesignKind::Artuga),
-        Some(toml::Value::String(s)) if s == "board" => Ok(DesignKind::Board),
-        Some(toml::Value::String(s)) if s == "array" => Ok(DesignKind::Array),
+        Some(toml::Value::String(s)) if DesignKind::from_name(s).is_some() => {
+            Ok(DesignKind::from_name(s).expect("checked"))
+        }
         Some(other) => Err(error_at(
             path,
             text,

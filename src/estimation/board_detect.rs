@@ -82,18 +82,19 @@ pub struct BoardDetection {
 }
 
 /// Finds the board's grid in `image`, or `None`.
-pub fn detect_board(
-    image: &Gray8,
+pub fn detect_board<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
     board: &CircleBoard,
     config: &BoardDetectorConfig,
 ) -> Option<BoardDetection> {
+    let image = image.into();
     if image.width < 8 || image.height < 8 {
         return None;
     }
     let steady = if crate::sensing::detect::noise_sigma(image) > 3.0 {
         crate::sensing::detect::box3(image)
     } else {
-        image.clone()
+        image.to_gray8()
     };
     let mut polarities = Vec::new();
     if config.dark_discs {
@@ -109,7 +110,7 @@ pub fn detect_board(
             steady.inverted()
         };
         let original = if dark {
-            image.clone()
+            image.to_gray8()
         } else {
             image.inverted()
         };

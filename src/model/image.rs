@@ -29,6 +29,68 @@ impl Gray8 {
         }
     }
 
+    /// The image as a borrowed view (what the detector reads).
+    #[inline]
+    pub fn view(&self) -> GrayRef<'_> {
+        GrayRef {
+            width: self.width,
+            height: self.height,
+            data: &self.data,
+        }
+    }
+
+    /// The sample at (x, y); callers keep x < width and y < height.
+    #[inline]
+    pub fn at(&self, x: u32, y: u32) -> u8 {
+        self.view().at(x, y)
+    }
+
+    /// Bilinear interpolation at (x, y) ([`GrayRef::sample`]).
+    #[inline]
+    pub fn sample(&self, x: f64, y: f64) -> f64 {
+        self.view().sample(x, y)
+    }
+
+    /// The image with every sample inverted (255 − v).
+    pub fn inverted(&self) -> Gray8 {
+        self.view().inverted()
+    }
+
+    /// PNG bytes (8-bit gray).
+    pub fn to_png(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::Eight);
+            // Writing into memory cannot fail for consistent sizes.
+            let mut writer = encoder.write_header().expect("png header");
+            writer.write_image_data(&self.data).expect("png data");
+        }
+        bytes
+    }
+}
+
+/// An 8-bit gray image borrowed from someone else's buffer (a [`Gray8`]'s, or a NumPy
+/// array's), row-major, top row first: the detector's input, so that a caller's pixels are
+/// read in place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GrayRef<'a> {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `width × height` samples.
+    pub data: &'a [u8],
+}
+
+impl<'a> From<&'a Gray8> for GrayRef<'a> {
+    fn from(image: &'a Gray8) -> GrayRef<'a> {
+        image.view()
+    }
+}
+
+impl GrayRef<'_> {
     /// The sample at (x, y); callers keep x < width and y < height.
     #[inline]
     pub fn at(&self, x: u32, y: u32) -> u8 {
@@ -84,18 +146,13 @@ impl Gray8 {
         }
     }
 
-    /// PNG bytes (8-bit gray).
-    pub fn to_png(&self) -> Vec<u8> {
-        let mut bytes = Vec::new();
-        {
-            let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
-            encoder.set_color(png::ColorType::Grayscale);
-            encoder.set_depth(png::BitDepth::Eight);
-            // Writing into memory cannot fail for consistent sizes.
-            let mut writer = encoder.write_header().expect("png header");
-            writer.write_image_data(&self.data).expect("png data");
+    /// An owned copy.
+    pub fn to_gray8(&self) -> Gray8 {
+        Gray8 {
+            width: self.width,
+            height: self.height,
+            data: self.data.to_vec(),
         }
-        bytes
     }
 }
 

@@ -149,6 +149,38 @@ const PERCENT: IntensityScale = IntensityScale::Reflectivity { diffuse_max: 100.
 /// Livox's reflectivity (0–150 diffuse).
 const LIVOX: IntensityScale = IntensityScale::Reflectivity { diffuse_max: 150.0 };
 
+/// The sensor `lidar detect --sensor NAME [--columns N]` names: `None` without a name; the
+/// field (`sensor` or `columns`) and why otherwise, when the name is unknown or the column
+/// count is not one of the named Ouster's modes (the other sensors have one mode).
+pub fn chosen(
+    name: Option<&str>,
+    columns: Option<usize>,
+) -> Result<Option<LidarModel>, (&'static str, String)> {
+    let Some(name) = name else {
+        return match columns {
+            Some(c) => Err((
+                "columns",
+                format!("{c}; allowed: only with an Ouster --sensor (os0-*, os1-*, os2-*)"),
+            )),
+            None => Ok(None),
+        };
+    };
+    let model = sensor(name, columns.unwrap_or(1024))
+        .ok_or_else(|| ("sensor", format!("'{name}'; allowed: {NAMES_LINE}")))?;
+    if let Some(c) = columns
+        && !(model.intensity == IntensityScale::OusterSignal && model.column_modes.contains(&c))
+    {
+        return Err((
+            "columns",
+            format!(
+                "{c}; allowed: 512, 1024 or 2048, with an Ouster (--sensor os0-*, os1-*, os2-*); {} has one mode",
+                model.name
+            ),
+        ));
+    }
+    Ok(Some(model))
+}
+
 /// The model called `name` (one of [`NAMES`], case-insensitive), with `columns` measurements
 /// per rotation for an Ouster (512, 1024 or 2048; the others have one mode at 10 Hz and
 /// ignore it). `None` for an unknown name.

@@ -357,6 +357,71 @@ fn initial_pose(h: &Matrix3<f64>, k: &Matrix3<f64>) -> Option<[f64; 6]> {
     Some([axis.x, axis.y, axis.z, t.x, t.y, t.z])
 }
 
+/// Per image, the board's centres (empty when it was not found), and the images' size.
+pub type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
+
+/// Finds the board in images of one camera at one resolution, for [`calibrate`]: per image
+/// (its name, and its pixels or why it could not be read) the board's centres, empty for an
+/// image that could not be read or shows no board (each told to `warn` as one line, `error: …`
+/// or `warning: …`, and the view skipped); and the images' size. Images of different sizes, no
+/// readable image, or no board in any are errors.
+pub fn board_views(
+    board: &CircleBoard,
+    images: impl IntoIterator<Item = (String, Result<crate::model::image::Gray8, String>)>,
+    mut warn: impl FnMut(String),
+) -> Result<Views, Error> {
+    let config = crate::estimation::board_detect::BoardDetectorConfig::default();
+    let mut size = None;
+    let mut views = Vec::new();
+    for (name, image) in images {
+        let gray = match image {
+            Ok(gray) => gray,
+            Err(e) => {
+                warn(format!("error: {e}"));
+                views.push(Vec::new());
+                continue;
+            }
+        };
+        match size {
+            None => size = Some((gray.width, gray.height)),
+            Some((w, h)) if (w, h) != (gray.width, gray.height) => {
+                return Err(Error::invalid(
+                    "images",
+                    format!(
+                        "{name} is {}x{} px but the first image is {w}x{h} px; one calibration is for one camera at one resolution",
+                        gray.width, gray.height
+                    ),
+                ));
+            }
+            _ => {}
+        }
+        match crate::estimation::board_detect::detect_board(&gray, board, &config) {
+            Some(f) => views.push(f.centres),
+            None => {
+                warn(format!(
+                    "warning: {name}: board {}x{} not found; view skipped",
+                    board.cols(),
+                    board.rows()
+                ));
+                views.push(Vec::new());
+            }
+        }
+    }
+    let size = size.ok_or_else(|| Error::invalid("images", "none of the images could be read"))?;
+    if views.iter().all(|v| v.is_empty()) {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "the {}x{} board was found in none of the {} image(s)",
+                board.cols(),
+                board.rows(),
+                views.len()
+            ),
+        ));
+    }
+    Ok((views, size))
+}
+
 /// Calibrates a camera of `width × height` px from `views` of `board` (each the board's
 /// centres in its order). Errors name what is wrong: too few views, degenerate views,
 /// unusable standard deviations.

@@ -9,7 +9,7 @@
 //! all four rotations with error correction.
 
 use crate::model::dictionary::{Code, Dictionary, Lookup};
-use crate::model::image::Gray8;
+use crate::model::image::GrayRef;
 use nalgebra::{Matrix3, Point2, SMatrix, SVector};
 
 /// A homography (3 × 3, image = H · unit square point).
@@ -150,8 +150,8 @@ impl Default for DecodeSettings {
 /// cells under [`DecodeSettings::min_cell_margin`] (or within three noise σ of the threshold)
 /// are erasures, and the code is accepted only under the errors-and-erasures bound
 /// ([`Lookup::decode_with_erasures`]).
-pub fn decode(
-    image: &Gray8,
+pub fn decode<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
     lookup: &Lookup,
@@ -162,6 +162,7 @@ pub fn decode(
     // two cells): read with the asked border, then with one cell more, where every border cell
     // must then read dark (a marker of the asked border read that way would need a whole ring
     // of its data cells dark, and a weak dictionary's codes can otherwise meet another code).
+    let image = image.into();
     let b = settings.border_cells;
     read_cells(
         image,
@@ -188,7 +189,7 @@ pub fn decode(
 /// [`decode`] with a border of exactly `b` cells, of which at most `max_border_error_rate`
 /// may read light.
 fn read_cells(
-    image: &Gray8,
+    image: GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
     lookup: &Lookup,

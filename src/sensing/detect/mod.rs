@@ -110,7 +110,8 @@ pub struct Trace {
 
 /// The image noise σ in gray levels, by Immerkær's Laplacian-difference estimator ("Fast noise
 /// variance estimation", CVIU 64(2), 1996), on every 2nd pixel of every 8th row.
-pub fn noise_sigma(image: &Gray8) -> f64 {
+pub fn noise_sigma<'a>(image: impl Into<crate::model::image::GrayRef<'a>>) -> f64 {
+    let image = image.into();
     let (w, h) = (image.width as usize, image.height as usize);
     if w < 3 || h < 3 {
         return 0.0;
@@ -143,10 +144,11 @@ pub fn noise_sigma(image: &Gray8) -> f64 {
 }
 
 /// A 3 × 3 box blur (edges replicated), used only to steady the threshold.
-pub fn box3(image: &Gray8) -> Gray8 {
+pub fn box3<'a>(image: impl Into<crate::model::image::GrayRef<'a>>) -> Gray8 {
+    let image = image.into();
     let (w, h) = (image.width as usize, image.height as usize);
     if w < 2 || h < 1 {
-        return image.clone();
+        return image.to_gray8();
     }
     // Row sums of three (edges replicated), then column sums of three row sums: whole-row
     // loops without per-pixel index arithmetic, so they vectorise.
@@ -178,17 +180,22 @@ pub fn box3(image: &Gray8) -> Gray8 {
 }
 
 /// Finds the markers of `dictionary` in `image`.
-pub fn detect(image: &Gray8, dictionary: &Dictionary, config: &DetectorConfig) -> Vec<Detection> {
+pub fn detect<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
+    dictionary: &Dictionary,
+    config: &DetectorConfig,
+) -> Vec<Detection> {
     detect_traced(image, dictionary, config, None)
 }
 
 /// [`detect`], recording stage times into `trace` when given.
-pub fn detect_traced(
-    image: &Gray8,
+pub fn detect_traced<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
     dictionary: &Dictionary,
     config: &DetectorConfig,
     mut trace: Option<&mut Trace>,
 ) -> Vec<Detection> {
+    let image = image.into();
     if image.width < 8
         || image.height < 8
         || image.data.len() != image.width as usize * image.height as usize
@@ -206,7 +213,7 @@ pub fn detect_traced(
         let flipped;
         let view = if inverted {
             flipped = image.inverted();
-            &flipped
+            flipped.view()
         } else {
             image
         };
@@ -221,7 +228,7 @@ pub fn detect_traced(
         let smoothed;
         let input = if sigma > config.pre_blur_noise_sigma {
             smoothed = box3(view);
-            &smoothed
+            smoothed.view()
         } else {
             view
         };

@@ -17,7 +17,6 @@
 //! the profile is dropped. A side left with too few crossings because of clipped profiles is
 //! replaced by the candidate's own side, so the corners away from the glare are still refined.
 
-use crate::model::image::Gray8;
 use nalgebra::{Matrix2, Point2, Vector2};
 
 /// A line through `point` with unit `direction`.
@@ -114,12 +113,13 @@ pub struct Refined {
 
 /// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
 /// dark/light `levels`; returns the input corners where a side cannot be fitted.
-pub fn refine(
-    image: &Gray8,
+pub fn refine<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
     corners: &[Point2<f64>; 4],
     levels: (f64, f64),
     cells_per_side: usize,
 ) -> Refined {
+    let image = image.into();
     let unrefined = Refined {
         corners: *corners,
         edge_residual_px: None,
@@ -254,6 +254,7 @@ pub fn refine(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::image::Gray8;
 
     /// A dark square `[x0, x1] × [y0, y1]` (exact pixel-area coverage) on a light surround, plus
     /// a gaussian glare blob, clipped to 0..=255.

@@ -151,8 +151,8 @@ impl Found {
 /// each one's pose when a camera and the marker side (m) are given ([`estimate_square`]), and
 /// its temperatures when the frame's radiometric counts and scale are given
 /// ([`marker_temperatures`]).
-pub fn measure(
-    image: &Gray8,
+pub fn measure<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
     dictionary: &Dictionary,
     config: &DetectorConfig,
     camera: Option<(&Camera, f64)>,

@@ -7,8 +7,6 @@
 //! (light), so flat dark or bright areas never produce candidates; strong gradients, dark scenes
 //! and glare each get their own local threshold.
 
-use crate::model::image::Gray8;
-
 /// A binary image: 1 = dark (ink), 0 = light or unclassified.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Binary {
@@ -36,7 +34,12 @@ pub struct TileExtrema {
 }
 
 /// Thresholds `image` with tiles of `tile` pixels and a minimum local contrast.
-pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
+pub fn threshold<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
+    tile: usize,
+    min_contrast: u8,
+) -> Binary {
+    let image = image.into();
     let (w, h) = (image.width as usize, image.height as usize);
     let TileExtrema {
         tile,
@@ -76,7 +79,11 @@ pub fn threshold(image: &Gray8, tile: usize, min_contrast: u8) -> Binary {
 }
 
 /// The tile extrema of `image` with tiles of `tile` (at least 2) pixels.
-pub fn tile_extrema(image: &Gray8, tile: usize) -> TileExtrema {
+pub fn tile_extrema<'a>(
+    image: impl Into<crate::model::image::GrayRef<'a>>,
+    tile: usize,
+) -> TileExtrema {
+    let image = image.into();
     let (w, h) = (image.width as usize, image.height as usize);
     let tile = tile.max(2);
     let (tw, th) = (w.div_ceil(tile), h.div_ceil(tile));
@@ -190,6 +197,7 @@ fn reduce_tiles(columns: &[u8], tile: usize, out: &mut [u8], combine: fn(u8, u8)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::image::Gray8;
 
     #[test]
     fn a_dark_square_on_light_is_dark_and_flat_areas_are_not() {
