@@ -34,9 +34,11 @@ fn invalid(field: &str, message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{field}: {message}"))
 }
 
-/// A report as Python dicts and lists.
+/// A report as Python dicts and lists, through the JSON value `--json` prints (so fixed-size
+/// arrays are lists, as in the CLI's JSON, not tuples).
 fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    pythonize::pythonize(py, value).map_err(|e| PyValueError::new_err(e.to_string()))
+    let json = serde_json::to_value(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    pythonize::pythonize(py, &json).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// A Python value (dicts, lists, numbers, strings) as JSON, for the library's serde readers.
