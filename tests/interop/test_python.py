@@ -482,3 +482,30 @@ def test_the_readme_python_blocks_run(tmp_path):
     assert (tmp_path / "marker-7" / "manifest.json").is_file()
     assert re.search(r"^f0\.png \[\(0, ", outputs[1], flags=re.M)
     assert re.search(r"^f1\.png \[\(5, ", outputs[1], flags=re.M)
+
+
+def test_random_arrays_never_crash_the_interpreter():
+    """A seeded sweep of arrays of every shape and dtype class through detect and lidar.detect:
+    each gives a result or a ValueError naming the field, never a crash."""
+    rng = np.random.default_rng(20)
+    detector = artuga.Detector("4x4_50", inverted=True)
+    dtypes = [np.uint8, np.uint16, np.int32, np.float32, np.float64, np.bool_, np.int8]
+    for _ in range(300):
+        ndim = int(rng.integers(0, 5))
+        shape = tuple(int(v) for v in rng.integers(0, 40, ndim))
+        dtype = dtypes[int(rng.integers(len(dtypes)))]
+        data = (rng.random(shape) * 300).astype(dtype)
+        if rng.random() < 0.3 and data.ndim >= 2:
+            data = data[::2, ::-1]
+        try:
+            found = detector.detect(data)
+            assert isinstance(found, list)
+        except ValueError as e:
+            assert str(e).startswith("image: ") and "\n" not in str(e)
+        cloud = rng.normal(size=shape).astype(dtype)
+        if cloud.size and rng.random() < 0.3 and np.issubdtype(cloud.dtype, np.floating):
+            cloud.flat[int(rng.integers(cloud.size))] = np.nan
+        try:
+            artuga.lidar.detect(cloud)
+        except ValueError as e:
+            assert str(e).split(":")[0] in ("points", "fields", "cloud") and "\n" not in str(e), e
