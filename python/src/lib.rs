@@ -255,6 +255,20 @@ fn camera_of(value: &Bound<'_, PyAny>) -> PyResult<Camera> {
     .map_err(|e| raise(Error::camera("camera", e)))
 }
 
+/// Refuses a camera calibrated for another image size.
+fn check_camera_size(camera: Option<&Camera>, (width, height): (u32, u32)) -> PyResult<()> {
+    match camera {
+        Some(c) if (c.width, c.height) != (width, height) => Err(invalid(
+            "camera",
+            format!(
+                "the camera is {}x{} px but the image is {width}x{height} px",
+                c.width, c.height
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A camera as the dict the Python `Camera` is built from.
 fn camera_dict<'py>(py: Python<'py>, c: &Camera) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -326,17 +340,7 @@ impl Detector {
             ));
         }
         let (width, height) = frame.dims();
-        if let Some(c) = &camera
-            && (c.width, c.height) != (width, height)
-        {
-            return Err(invalid(
-                "camera",
-                format!(
-                    "the camera is {}x{} px but the image is {width}x{height} px",
-                    c.width, c.height
-                ),
-            ));
-        }
+        check_camera_size(camera.as_ref(), (width, height))?;
         let reports = frame.with_gray(py, |gray| {
             artuga::sensing::detect::report::measure(
                 gray,
@@ -444,17 +448,7 @@ fn detect_board<'py>(
     let camera = camera.map(camera_of).transpose()?;
     let frame = frame(image, order)?;
     let (width, height) = frame.dims();
-    if let Some(c) = &camera
-        && (c.width, c.height) != (width, height)
-    {
-        return Err(invalid(
-            "camera",
-            format!(
-                "the camera is {}x{} px but the image is {width}x{height} px",
-                c.width, c.height
-            ),
-        ));
-    }
+    check_camera_size(camera.as_ref(), (width, height))?;
     let report = frame.with_gray(py, |gray| {
         let start = std::time::Instant::now();
         let found = detect_board(gray, &board, &BoardDetectorConfig::default());

@@ -265,6 +265,9 @@ def test_bad_input_raises_with_the_message(tmp_path):
     with pytest.raises(ValueError, match="fx: -1 is out of range"):
         detector.detect(np.zeros((20, 20), np.uint8),
                         camera=artuga.Camera(20, 20, -1.0, 10.0, 9.5, 9.5), length=0.2)
+    with pytest.raises(ValueError, match="camera: the camera is 30x20 px but the image is 20x20"):
+        detector.detect(np.zeros((20, 20), np.uint8),
+                        camera=artuga.Camera(30, 20, 10.0, 10.0, 9.5, 9.5), length=0.2)
     with pytest.raises(ValueError, match="order: 'rbg'"):
         detector.detect(np.zeros((20, 20, 3), np.uint8), order="rbg")
     with pytest.raises(OSError, match="missing.png"):
