@@ -145,11 +145,11 @@ class Camera:
     def write(self, path: PathLike, format: str = "opencv", name: Optional[str] = None) -> None:
         """Writes the camera as ``cv2.FileStorage`` YAML (``format="opencv"``) or ROS
         camera_info YAML (``format="ros"``, with ``camera_name`` ``name``, default the file's
-        stem), atomically."""
+        stem made a valid ROS name, as ``artuga calibrate`` names it), atomically."""
         if format not in ("opencv", "ros"):
             raise ValueError(f"format: '{format}'; allowed: opencv, ros")
         path = os.fspath(path)
-        stem = name if name is not None else _ros_name(Path(path).name.split(".")[0])
+        stem = name if name is not None else _artuga.ros_camera_name(Path(path).stem)
         text = _artuga.camera_text(self._native(), format == "ros", stem)
         _artuga.write_file(path, text.encode())
 
@@ -163,11 +163,6 @@ class Camera:
     def _from(cls, d: Dict[str, Any]) -> "Camera":
         return cls(d["width"], d["height"], d["fx"], d["fy"], d["cx"], d["cy"],
                    tuple(d["distortion"]))
-
-
-def _ros_name(stem: str) -> str:
-    name = "".join(c if c.isalnum() or c == "_" else "_" for c in stem)
-    return name if name[:1].isalpha() else f"camera_{name}"
 
 
 def _camera(camera: Optional[Union[Camera, PathLike]], size: Tuple[int, int]) -> Optional[dict]:

@@ -420,6 +420,12 @@ fn camera_text(camera: &Bound<'_, PyAny>, ros: bool, name: &str) -> PyResult<Str
     }
 }
 
+/// A valid ROS camera name made of `text` (as `calibrate` names the camera after `--out`).
+#[pyfunction]
+fn ros_camera_name(text: &str) -> String {
+    artuga::formats::camera_file::ros_camera_name(text)
+}
+
 /// Writes `bytes` to `path` atomically (a temporary beside it, renamed into place).
 #[pyfunction]
 fn write_file(path: std::path::PathBuf, bytes: &[u8]) -> PyResult<()> {
@@ -879,6 +885,7 @@ fn _artuga(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parse_camera, m)?)?;
     m.add_function(wrap_pyfunction!(camera_text, m)?)?;
     m.add_function(wrap_pyfunction!(write_file, m)?)?;
+    m.add_function(wrap_pyfunction!(ros_camera_name, m)?)?;
     m.add_function(wrap_pyfunction!(detect_board, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(lidar_detect, m)?)?;

@@ -312,6 +312,12 @@ def test_camera_files_are_what_cv2_filestorage_reads(tmp_path):
     camera.write(ros, format="ros", name="front_cam")
     assert artuga.Camera.read(ros) == camera
     assert peer_module("yaml").safe_load(ros.read_text())["camera_name"] == "front_cam"
+    unnamed = tmp_path / "my-cam.v2.yaml"
+    camera.write(unnamed, format="ros")
+    assert peer_module("yaml").safe_load(unnamed.read_text())["camera_name"] == "my_cam_v2"
+    with pytest.raises(ValueError, match="camera_name"):
+        camera.write(tmp_path / "bad.yaml", format="ros", name="2 bad")
+    assert not (tmp_path / "bad.yaml").exists()
     assert artuga.Camera.from_opencv(camera.K, camera.dist, 1440, 1080) == camera
 
 
