@@ -75,7 +75,7 @@ fn bench(c: &mut Criterion) {
                     for _ in 0..iters {
                         let mut trace = Trace::default();
                         black_box(detect_traced(
-                            black_box(&image),
+                            black_box(image.view()),
                             &dictionary,
                             &config,
                             Some(&mut trace),

@@ -14,7 +14,8 @@ fn main() {
     }
     for _ in 0..3 {
         let mut trace = artuga::sensing::detect::Trace::default();
-        let found = artuga::sensing::detect::detect_traced(&gray, &dict, &config, Some(&mut trace));
+        let found =
+            artuga::sensing::detect::detect_traced(gray.view(), &dict, &config, Some(&mut trace));
         let stages: Vec<String> = trace
             .stages
             .iter()
@@ -24,7 +25,7 @@ fn main() {
             "{} markers, {} candidates, noise {:.2}: {}",
             found.len(),
             trace.candidates,
-            artuga::sensing::detect::noise_sigma(&gray),
+            artuga::sensing::detect::noise_sigma(gray.view()),
             stages.join(", ")
         );
     }

@@ -87,7 +87,15 @@ pub fn detect_board<'a>(
     board: &CircleBoard,
     config: &BoardDetectorConfig,
 ) -> Option<BoardDetection> {
-    let image = image.into();
+    find(image.into(), board, config)
+}
+
+/// [`detect_board`] on the borrowed image.
+fn find(
+    image: crate::model::image::GrayRef<'_>,
+    board: &CircleBoard,
+    config: &BoardDetectorConfig,
+) -> Option<BoardDetection> {
     if image.width < 8 || image.height < 8 {
         return None;
     }
@@ -283,7 +291,7 @@ fn blobs_of(binary: &Binary, count: usize, config: &BoardDetectorConfig) -> Vec<
 fn propagated_threshold(image: &Gray8, min_contrast: u8) -> Binary {
     let (w, h) = (image.width as usize, image.height as usize);
     let tile = (w.min(h) / 48).clamp(4, 64);
-    let ex = tile_extrema(image, tile);
+    let ex = tile_extrema(image.view(), tile);
     let (tw, th) = (ex.tiles_x, ex.tiles_y);
     let mut limit = vec![-1i16; tw * th];
     let mut queue = VecDeque::new();

@@ -150,8 +150,8 @@ impl Default for DecodeSettings {
 /// cells under [`DecodeSettings::min_cell_margin`] (or within three noise σ of the threshold)
 /// are erasures, and the code is accepted only under the errors-and-erasures bound
 /// ([`Lookup::decode_with_erasures`]).
-pub fn decode<'a>(
-    image: impl Into<crate::model::image::GrayRef<'a>>,
+pub fn decode(
+    image: GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
     lookup: &Lookup,
@@ -162,7 +162,6 @@ pub fn decode<'a>(
     // two cells): read with the asked border, then with one cell more, where every border cell
     // must then read dark (a marker of the asked border read that way would need a whole ring
     // of its data cells dark, and a weak dictionary's codes can otherwise meet another code).
-    let image = image.into();
     let b = settings.border_cells;
     read_cells(
         image,

@@ -110,8 +110,7 @@ pub struct Trace {
 
 /// The image noise σ in gray levels, by Immerkær's Laplacian-difference estimator ("Fast noise
 /// variance estimation", CVIU 64(2), 1996), on every 2nd pixel of every 8th row.
-pub fn noise_sigma<'a>(image: impl Into<crate::model::image::GrayRef<'a>>) -> f64 {
-    let image = image.into();
+pub fn noise_sigma(image: crate::model::image::GrayRef<'_>) -> f64 {
     let (w, h) = (image.width as usize, image.height as usize);
     if w < 3 || h < 3 {
         return 0.0;
@@ -144,8 +143,7 @@ pub fn noise_sigma<'a>(image: impl Into<crate::model::image::GrayRef<'a>>) -> f6
 }
 
 /// A 3 × 3 box blur (edges replicated), used only to steady the threshold.
-pub fn box3<'a>(image: impl Into<crate::model::image::GrayRef<'a>>) -> Gray8 {
-    let image = image.into();
+pub fn box3(image: crate::model::image::GrayRef<'_>) -> Gray8 {
     let (w, h) = (image.width as usize, image.height as usize);
     if w < 2 || h < 1 {
         return image.to_gray8();
@@ -185,17 +183,16 @@ pub fn detect<'a>(
     dictionary: &Dictionary,
     config: &DetectorConfig,
 ) -> Vec<Detection> {
-    detect_traced(image, dictionary, config, None)
+    detect_traced(image.into(), dictionary, config, None)
 }
 
 /// [`detect`], recording stage times into `trace` when given.
-pub fn detect_traced<'a>(
-    image: impl Into<crate::model::image::GrayRef<'a>>,
+pub fn detect_traced(
+    image: crate::model::image::GrayRef<'_>,
     dictionary: &Dictionary,
     config: &DetectorConfig,
     mut trace: Option<&mut Trace>,
 ) -> Vec<Detection> {
-    let image = image.into();
     if image.width < 8
         || image.height < 8
         || image.data.len() != image.width as usize * image.height as usize

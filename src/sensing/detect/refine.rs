@@ -113,13 +113,12 @@ pub struct Refined {
 
 /// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
 /// dark/light `levels`; returns the input corners where a side cannot be fitted.
-pub fn refine<'a>(
-    image: impl Into<crate::model::image::GrayRef<'a>>,
+pub fn refine(
+    image: crate::model::image::GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     levels: (f64, f64),
     cells_per_side: usize,
 ) -> Refined {
-    let image = image.into();
     let unrefined = Refined {
         corners: *corners,
         edge_residual_px: None,
@@ -309,7 +308,7 @@ mod tests {
             ([150.0, 80.0], 20.0, 400.0, &[0, 3][..]),
         ] {
             let image = square_with_glare(square, levels, (centre, sigma, peak));
-            let found = refine(&image, &start, levels, 6).corners;
+            let found = refine(image.view(), &start, levels, 6).corners;
             for &k in checked {
                 let err = (found[k] - truth[k]).norm();
                 assert!(

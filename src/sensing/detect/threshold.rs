@@ -34,12 +34,7 @@ pub struct TileExtrema {
 }
 
 /// Thresholds `image` with tiles of `tile` pixels and a minimum local contrast.
-pub fn threshold<'a>(
-    image: impl Into<crate::model::image::GrayRef<'a>>,
-    tile: usize,
-    min_contrast: u8,
-) -> Binary {
-    let image = image.into();
+pub fn threshold(image: crate::model::image::GrayRef<'_>, tile: usize, min_contrast: u8) -> Binary {
     let (w, h) = (image.width as usize, image.height as usize);
     let TileExtrema {
         tile,
@@ -79,11 +74,7 @@ pub fn threshold<'a>(
 }
 
 /// The tile extrema of `image` with tiles of `tile` (at least 2) pixels.
-pub fn tile_extrema<'a>(
-    image: impl Into<crate::model::image::GrayRef<'a>>,
-    tile: usize,
-) -> TileExtrema {
-    let image = image.into();
+pub fn tile_extrema(image: crate::model::image::GrayRef<'_>, tile: usize) -> TileExtrema {
     let (w, h) = (image.width as usize, image.height as usize);
     let tile = tile.max(2);
     let (tw, th) = (w.div_ceil(tile), h.div_ceil(tile));
@@ -207,7 +198,7 @@ mod tests {
                 img.data[y * 40 + x] = 30;
             }
         }
-        let b = threshold(&img, 4, 20);
+        let b = threshold(img.view(), 4, 20);
         assert_eq!(
             b.data[20 * 40 + 20],
             0,
@@ -215,7 +206,7 @@ mod tests {
         );
         assert_eq!(b.data[10 * 40 + 12], 1, "its edge is dark");
         assert_eq!(b.data[5 * 40 + 5], 0);
-        let flat = threshold(&Gray8::filled(16, 16, 10), 4, 20);
+        let flat = threshold(Gray8::filled(16, 16, 10).view(), 4, 20);
         assert!(flat.data.iter().all(|&v| v == 0));
     }
 }
