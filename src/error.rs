@@ -87,6 +87,21 @@ pub enum Error {
         /// What is wrong and what is allowed.
         message: String,
     },
+    /// A recorded flight (MCAP, ROS 1 bag) could not be read.
+    #[error(transparent)]
+    Log(#[from] crate::formats::log::LogError),
+    /// A message in a recorded flight could not be decoded.
+    #[error("{path}: {topic} at {log_time_ns} ns: {source}")]
+    Message {
+        /// The log.
+        path: String,
+        /// The message's topic.
+        topic: String,
+        /// The message's log time (ns since the epoch).
+        log_time_ns: u64,
+        /// What is wrong in it.
+        source: Box<crate::formats::log::wire::WireError>,
+    },
     /// An input file could not be read.
     #[error("{path}: {source}")]
     Read {

@@ -1,22 +1,32 @@
 //! `artuga detect`: markers in images, with poses and thermal temperatures.
 
 use super::inputs::{CameraFile, IMAGES, each_input, length_m, print_json};
+use super::log::{
+    LogFlags, camera_info_topic, each_message, message_error, print_json_line, wrong_type,
+};
 use artuga::error::Error;
+use artuga::formats::log::messages;
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
-/// `artuga detect IMG... --dict D [--camera C --length L] [--json] [--draw DIR]`.
+/// `artuga detect IMG... --dict D [--camera C --length L] [--json] [--draw DIR]`, or
+/// `artuga detect FLIGHT.mcap --topic T …`.
 #[derive(Debug, Args)]
 pub struct DetectArgs {
-    /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour).
+    /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour); or one recorded flight
+    /// (.mcap, ROS 1 .bag) with --topic.
     #[arg(required = true)]
     pub images: Vec<PathBuf>,
+    /// A recorded flight's topic, window and output.
+    #[command(flatten)]
+    pub log: LogFlags,
     /// Dictionary name or dictionary file (artuga .txt or OpenCV .yml).
     #[arg(long)]
     pub dict: String,
-    /// Camera file (OpenCV YAML or ROS camera_info YAML): with --length, poses are estimated.
+    /// Camera file (OpenCV YAML or ROS camera_info YAML): with --length, poses are estimated
+    /// (with a log: the topic's camera_info beside it when the log has one, else this file).
     #[arg(long)]
     pub camera: Option<PathBuf>,
     /// Marker side (outer edge of the black border): metres (0.22) or with a unit (22cm).
@@ -50,7 +60,8 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
     let side_m = args.length.as_deref().map(length_m).transpose()?;
     let camera_file = args.camera.as_deref().map(CameraFile::read).transpose()?;
-    if camera_file.is_some() != side_m.is_some() {
+    let log_path = args.log.log_input(&args.images)?.map(Path::to_path_buf);
+    if camera_file.is_some() != side_m.is_some() && !(log_path.is_some() && side_m.is_some()) {
         return Err(Error::invalid(
             "length",
             "poses need both --camera and --length (the marker side)",
@@ -62,6 +73,17 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
     };
     config.decode.border_cells = args.border.max(1);
     let thermal = thermal_input(&args)?;
+    if let Some(path) = &log_path {
+        return run_log(
+            &args,
+            path,
+            &dictionary,
+            &config,
+            side_m,
+            camera_file,
+            &thermal,
+        );
+    }
     if let Some(dir) = &args.draw {
         artuga::output::check_folder("draw", dir)?;
     }
@@ -194,4 +216,242 @@ fn read_thermal(
             Ok((gray, Some(counts)))
         }
     }
+}
+
+/// The detector's view of a decoded frame (as [`read_thermal`] gives it of a file).
+fn view_of(
+    image: image::DynamicImage,
+    input: &ThermalInput,
+) -> Result<
+    (
+        artuga::model::image::Gray8,
+        Option<artuga::model::image::Gray16>,
+    ),
+    String,
+> {
+    match input {
+        ThermalInput::Gray => Ok((artuga::formats::image::from_dynamic(image), None)),
+        ThermalInput::Palette(p) => {
+            let rgb = image.to_rgb8();
+            let (width, height) = rgb.dimensions();
+            Ok((
+                artuga::model::image::Gray8 {
+                    width,
+                    height,
+                    data: p.levels(rgb.as_raw()),
+                },
+                None,
+            ))
+        }
+        ThermalInput::Radiometric(scale) => match image {
+            image::DynamicImage::ImageLuma16(img) => {
+                let counts = artuga::model::image::Gray16 {
+                    width: img.width(),
+                    height: img.height(),
+                    data: img.into_raw(),
+                };
+                let gray = artuga::formats::radiometric::detector_view(&counts, scale);
+                Ok((gray, Some(counts)))
+            }
+            other => Err(format!(
+                "a radiometric frame must be 16-bit gray (mono16); this one is {:?}",
+                other.color()
+            )),
+        },
+    }
+}
+
+/// The CSV header of `detect` over a log.
+const CSV_HEADER: [&str; 17] = [
+    "time_s",
+    "stamp_ns",
+    "topic",
+    "id",
+    "hamming",
+    "x0",
+    "y0",
+    "x1",
+    "y1",
+    "x2",
+    "y2",
+    "x3",
+    "y3",
+    "tx_m",
+    "ty_m",
+    "tz_m",
+    "reprojection_error_px",
+];
+
+/// `artuga detect FLIGHT --topic T`: one report per image message.
+fn run_log(
+    args: &DetectArgs,
+    path: &Path,
+    dictionary: &artuga::model::dictionary::Dictionary,
+    config: &DetectorConfig,
+    side_m: Option<f64>,
+    camera_file: Option<CameraFile>,
+    thermal: &ThermalInput,
+) -> Result<(), Error> {
+    if args.draw.is_some() {
+        return Err(Error::invalid(
+            "draw",
+            "not with a recorded flight; allowed: --draw with image files",
+        ));
+    }
+    let topic = args.log.topic.clone().unwrap_or_default();
+    let info_topic = match (&camera_file, side_m) {
+        (None, Some(_)) => {
+            let t = camera_info_topic(path, &topic)?;
+            if t.is_none() {
+                return Err(Error::invalid(
+                    "camera",
+                    format!(
+                        "poses need a camera: the log has no camera_info beside {topic}; give --camera"
+                    ),
+                ));
+            }
+            t
+        }
+        _ => None,
+    };
+    let selection = args
+        .log
+        .selection(&info_topic.iter().cloned().collect::<Vec<_>>());
+    let mut log_camera: Option<artuga::model::camera::Camera> = None;
+    let mut first_stamp: Option<i64> = None;
+    let mut csv = args
+        .log
+        .csv
+        .then(|| csv::Writer::from_writer(std::io::stdout()));
+    let csv_error = |e: csv::Error| Error::invalid("output", e.to_string());
+    if let Some(w) = &mut csv {
+        w.write_record(CSV_HEADER).map_err(csv_error)?;
+    }
+    let name = path.display().to_string();
+    each_message(path, &selection, |record| {
+        let type_name = messages::ros1_name(record.type_name);
+        if Some(record.topic) == info_topic.as_deref() {
+            let info = messages::camera_info(record.wire, record.data, record.type_name)
+                .map_err(|e| message_error(path, &record, e))?;
+            log_camera = Some(info.camera);
+            return Ok(());
+        }
+        let frame = match type_name.as_str() {
+            messages::IMAGE => messages::image(record.wire, record.data, record.type_name),
+            messages::COMPRESSED_IMAGE => {
+                messages::compressed_image(record.wire, record.data, record.type_name)
+            }
+            _ => {
+                return Err(wrong_type(
+                    &record,
+                    "sensor_msgs/Image or sensor_msgs/CompressedImage",
+                ));
+            }
+        }
+        .map_err(|e| message_error(path, &record, e))?;
+        let (gray, counts) = view_of(frame.image, thermal).map_err(|reason| {
+            message_error(
+                path,
+                &record,
+                artuga::formats::log::wire::WireError {
+                    message: record.type_name.to_string(),
+                    field: "encoding".into(),
+                    reason,
+                },
+            )
+        })?;
+        let camera = match (&camera_file, log_camera) {
+            (Some(file), _) => Some(file.for_image(gray.width, gray.height)?),
+            (None, Some(c)) if (c.width, c.height) == (gray.width, gray.height) => Some(c),
+            (None, Some(c)) => {
+                return Err(message_error(
+                    path,
+                    &record,
+                    artuga::formats::log::wire::WireError {
+                        message: record.type_name.to_string(),
+                        field: "width".into(),
+                        reason: format!(
+                            "{}x{} px, but the camera_info is {}x{}; allowed: the camera's size",
+                            gray.width, gray.height, c.width, c.height
+                        ),
+                    },
+                ));
+            }
+            (None, None) if side_m.is_some() => {
+                // No camera_info yet: the image is reported without poses.
+                None
+            }
+            (None, None) => None,
+        };
+        let radiometric = match (&counts, thermal) {
+            (Some(c), ThermalInput::Radiometric(scale)) => Some((c, scale)),
+            _ => None,
+        };
+        let start = std::time::Instant::now();
+        let found = measure(
+            &gray,
+            dictionary,
+            config,
+            camera.as_ref().zip(side_m),
+            radiometric,
+        );
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        let first = *first_stamp.get_or_insert(frame.header.stamp_ns);
+        let time_s = (frame.header.stamp_ns - first) as f64 * 1e-9;
+        let report = artuga::formats::log::Stamped {
+            topic: record.topic.to_string(),
+            log_time_ns: record.log_time_ns,
+            stamp_ns: frame.header.stamp_ns,
+            time_s,
+            report: ImageReport {
+                image: name.clone(),
+                width: gray.width,
+                height: gray.height,
+                time_ms,
+                detections: found.iter().map(Found::report).collect(),
+            },
+        };
+        if let Some(w) = &mut csv {
+            let fixed = [
+                format!("{time_s:.9}"),
+                report.stamp_ns.to_string(),
+                report.topic.clone(),
+            ];
+            if report.report.detections.is_empty() {
+                let mut row: Vec<String> = fixed.to_vec();
+                row.resize(CSV_HEADER.len(), String::new());
+                w.write_record(&row).map_err(csv_error)?;
+            }
+            for d in &report.report.detections {
+                let mut row: Vec<String> = fixed.to_vec();
+                row.push(d.id.to_string());
+                row.push(d.hamming.to_string());
+                for c in &d.corners {
+                    row.push(format!("{:.4}", c[0]));
+                    row.push(format!("{:.4}", c[1]));
+                }
+                match &d.pose {
+                    Some(p) => {
+                        for v in p.best.tvec {
+                            row.push(format!("{v:.6}"));
+                        }
+                        row.push(format!("{:.4}", p.best.reprojection_error_px));
+                    }
+                    None => row.resize(CSV_HEADER.len(), String::new()),
+                }
+                w.write_record(&row).map_err(csv_error)?;
+            }
+            w.flush()
+                .map_err(|e| Error::invalid("output", e.to_string()))?;
+        } else if args.json {
+            print_json_line(&report)?;
+        } else {
+            print_text(
+                Path::new(&format!("{}@{:.3}s", record.topic, time_s)),
+                &found,
+                time_ms,
+            );
+        }
+        Ok(())
+    })
 }

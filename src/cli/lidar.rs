@@ -1,7 +1,9 @@
 //! `artuga lidar detect`: the ArTuga in point clouds.
 
 use super::inputs::{CLOUDS, each_input, length_m, print_json};
+use super::log::{LogFlags, each_message, message_error, print_json_line, wrong_type};
 use artuga::error::Error;
+use artuga::formats::log::messages;
 use artuga::model::lidar::IntensityScale;
 use artuga::model::lidar_sensors;
 use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
@@ -27,8 +29,12 @@ pub struct LidarDetectArgs {
     /// signal, photon counts; Velodyne, Hesai: calibrated reflectivity 0-255, 0-100 diffuse;
     /// Livox: reflectivity 0-150 diffuse, 151-255 retroreflective), or `signal`, or without
     /// either `reflectivity` (Livox CustomMsg); the threshold adapts to the units.
+    /// Or one recorded flight (.mcap, ROS 1 .bag) with --topic (sensor_msgs/PointCloud2).
     #[arg(required = true)]
     pub clouds: Vec<PathBuf>,
+    /// A recorded flight's topic, window and output.
+    #[command(flatten)]
+    pub log: LogFlags,
     /// Dictionary name or dictionary file (artuga .txt or OpenCV .yml).
     #[arg(long, default_value = "4x4_50")]
     pub dict: String,
@@ -103,6 +109,9 @@ pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
         ..LidarConfig::default()
     };
     let detector = LidarDetector::new(&dictionary, config)?;
+    if let Some(path) = args.log.log_input(&args.clouds)? {
+        return run_log(&args, path, &detector);
+    }
     let reports = each_input(
         &CLOUDS,
         &args.clouds,
@@ -177,4 +186,99 @@ fn print_text(path: &Path, found: &[LidarDetection], points: usize, time_ms: f64
             );
         }
     }
+}
+
+/// The CSV header of `lidar detect` over a log.
+const CSV_HEADER: [&str; 11] = [
+    "time_s",
+    "stamp_ns",
+    "topic",
+    "id",
+    "x_m",
+    "y_m",
+    "z_m",
+    "nx",
+    "ny",
+    "nz",
+    "confidence",
+];
+
+/// `artuga lidar detect FLIGHT --topic T`: one report per PointCloud2 message.
+fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Result<(), Error> {
+    let selection = args.log.selection(&[]);
+    let mut first_stamp: Option<i64> = None;
+    let mut csv = args
+        .log
+        .csv
+        .then(|| csv::Writer::from_writer(std::io::stdout()));
+    let csv_error = |e: csv::Error| Error::invalid("output", e.to_string());
+    if let Some(w) = &mut csv {
+        w.write_record(CSV_HEADER).map_err(csv_error)?;
+    }
+    let name = path.display().to_string();
+    each_message(path, &selection, |record| {
+        if messages::ros1_name(record.type_name) != messages::POINT_CLOUD2 {
+            return Err(wrong_type(&record, "sensor_msgs/PointCloud2"));
+        }
+        let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
+            .map_err(|e| message_error(path, &record, e))?;
+        let start = std::time::Instant::now();
+        let found = detector
+            .detect(&scan.cloud)
+            .map_err(|source| Error::LidarCloud {
+                cloud: format!("{name}: {} at {} ns", record.topic, record.log_time_ns),
+                source,
+            })?;
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        let points = scan.cloud.returns().count();
+        let first = *first_stamp.get_or_insert(scan.header.stamp_ns);
+        let time_s = (scan.header.stamp_ns - first) as f64 * 1e-9;
+        let report = artuga::formats::log::Stamped {
+            topic: record.topic.to_string(),
+            log_time_ns: record.log_time_ns,
+            stamp_ns: scan.header.stamp_ns,
+            time_s,
+            report: CloudReport {
+                cloud: name.clone(),
+                points,
+                time_ms,
+                detections: found.iter().map(LidarDetectionReport::from).collect(),
+            },
+        };
+        if let Some(w) = &mut csv {
+            let fixed = [
+                format!("{time_s:.9}"),
+                report.stamp_ns.to_string(),
+                report.topic.clone(),
+            ];
+            if found.is_empty() {
+                let mut row: Vec<String> = fixed.to_vec();
+                row.resize(CSV_HEADER.len(), String::new());
+                w.write_record(&row).map_err(csv_error)?;
+            }
+            for d in &found {
+                let mut row: Vec<String> = fixed.to_vec();
+                row.push(d.id.map_or(String::new(), |i| i.to_string()));
+                for v in [
+                    d.centre.x, d.centre.y, d.centre.z, d.normal.x, d.normal.y, d.normal.z,
+                ] {
+                    row.push(format!("{v:.6}"));
+                }
+                row.push(format!("{:.3}", LidarDetectionReport::from(d).confidence));
+                w.write_record(&row).map_err(csv_error)?;
+            }
+            w.flush()
+                .map_err(|e| Error::invalid("output", e.to_string()))?;
+        } else if args.json {
+            print_json_line(&report)?;
+        } else {
+            print_text(
+                Path::new(&format!("{}@{:.3}s", record.topic, time_s)),
+                &found,
+                points,
+                time_ms,
+            );
+        }
+        Ok(())
+    })
 }

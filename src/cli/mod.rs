@@ -9,6 +9,7 @@ pub mod experiment;
 pub mod fuse;
 pub mod inputs;
 pub mod lidar;
+pub mod log;
 pub mod make;
 pub mod render;
 pub mod track;
@@ -59,6 +60,12 @@ pub enum Command {
         #[command(subcommand)]
         command: lidar::LidarCommand,
     },
+    /// Recorded flights: ROS 2 MCAP and ROS 1 bags (detect, lidar detect and fuse read them too).
+    Log {
+        /// The log command.
+        #[command(subcommand)]
+        command: log::LogCommand,
+    },
     /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
     Calibrate(board::CalibrateArgs),
     /// Extrinsics: two cameras from simultaneous board images, or the visual, thermal and LiDAR
@@ -98,6 +105,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
             command: lidar::LidarCommand::Detect(args),
         } => lidar::run(args)?,
         Command::Fuse(args) => fuse::run(args)?,
+        Command::Log { command } => log::run(command)?,
         Command::Experiment { command } => experiment::run(command)?,
         Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args)?,
         Command::Render(args) => render::run(*args)?,

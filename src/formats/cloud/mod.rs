@@ -20,7 +20,7 @@
 use std::fmt;
 use std::path::Path;
 
-mod codec;
+pub(crate) mod codec;
 pub mod csv;
 pub mod pcd;
 pub mod ply;

@@ -1,0 +1,269 @@
+//! Writing a flight as MCAP with ROS 2 messages (CDR, little-endian), as rosbag2 records it,
+//! so Foxglove, `ros2 bag play` and our own reader take it: `sensor_msgs/msg/Image` (mono8,
+//! mono16, rgb8), `sensor_msgs/msg/CameraInfo` (plumb_bob), `sensor_msgs/msg/PointCloud2`
+//! (x y z intensity as float32, ring and reflectivity as uint16 when the cloud has them),
+//! zstd-compressed chunks with their indexes and statistics.
+
+use crate::formats::cloud::PointCloud;
+use crate::model::camera::Camera;
+use crate::model::image::{Gray8, Gray16, Rgb8};
+use std::collections::BTreeMap;
+
+const HEADER_DEF: &str = "================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
+
+fn image_def() -> String {
+    format!(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\nuint8[] data\n{HEADER_DEF}"
+    )
+}
+
+fn camera_info_def() -> String {
+    format!(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nsensor_msgs/RegionOfInterest roi\n{HEADER_DEF}================================================================================\nMSG: sensor_msgs/RegionOfInterest\nuint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n"
+    )
+}
+
+fn point_cloud2_def() -> String {
+    format!(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nsensor_msgs/PointField[] fields\nbool is_bigendian\nuint32 point_step\nuint32 row_step\nuint8[] data\nbool is_dense\n{HEADER_DEF}================================================================================\nMSG: sensor_msgs/PointField\nuint8 INT8=1\nuint8 UINT8=2\nuint8 INT16=3\nuint8 UINT16=4\nuint8 INT32=5\nuint8 UINT32=6\nuint8 FLOAT32=7\nuint8 FLOAT64=8\nstring name\nuint32 offset\nuint8 datatype\nuint32 count\n"
+    )
+}
+
+/// A little-endian CDR message being written.
+struct Cdr(Vec<u8>);
+
+impl Cdr {
+    fn new() -> Cdr {
+        Cdr(vec![0, 1, 0, 0])
+    }
+    fn align(&mut self, n: usize) {
+        while !(self.0.len() - 4).is_multiple_of(n) {
+            self.0.push(0);
+        }
+    }
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn i32(&mut self, v: i32) {
+        self.align(4);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn string(&mut self, s: &str) {
+        self.u32(s.len() as u32 + 1);
+        self.0.extend_from_slice(s.as_bytes());
+        self.0.push(0);
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.u32(b.len() as u32);
+        self.0.extend_from_slice(b);
+    }
+    fn header(&mut self, stamp_ns: i64, frame_id: &str) {
+        self.i32(stamp_ns.div_euclid(1_000_000_000) as i32);
+        self.u32(stamp_ns.rem_euclid(1_000_000_000) as u32);
+        self.string(frame_id);
+    }
+}
+
+/// A camera frame to write.
+pub enum Pixels<'a> {
+    /// `mono8`.
+    Gray8(&'a Gray8),
+    /// `mono16` (a radiometric thermal frame).
+    Gray16(&'a Gray16),
+    /// `rgb8`.
+    Rgb8(&'a Rgb8),
+}
+
+/// `sensor_msgs/msg/Image` in CDR.
+pub fn image_cdr(stamp_ns: i64, frame_id: &str, pixels: &Pixels<'_>) -> Vec<u8> {
+    let (w, h, encoding, bpp, data): (u32, u32, &str, u32, std::borrow::Cow<'_, [u8]>) =
+        match pixels {
+            Pixels::Gray8(g) => (g.width, g.height, "mono8", 1, (&g.data[..]).into()),
+            Pixels::Gray16(g) => (
+                g.width,
+                g.height,
+                "mono16",
+                2,
+                g.data
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect::<Vec<u8>>()
+                    .into(),
+            ),
+            Pixels::Rgb8(c) => (c.width, c.height, "rgb8", 3, (&c.data[..]).into()),
+        };
+    let mut m = Cdr::new();
+    m.header(stamp_ns, frame_id);
+    m.u32(h);
+    m.u32(w);
+    m.string(encoding);
+    m.u8(0);
+    m.u32(w * bpp);
+    m.bytes(&data);
+    m.0
+}
+
+/// `sensor_msgs/msg/CameraInfo` in CDR (plumb_bob, identity rectification).
+pub fn camera_info_cdr(stamp_ns: i64, frame_id: &str, c: &Camera) -> Vec<u8> {
+    let mut m = Cdr::new();
+    m.header(stamp_ns, frame_id);
+    m.u32(c.height);
+    m.u32(c.width);
+    m.string("plumb_bob");
+    m.u32(5);
+    for v in c.distortion {
+        m.f64(v);
+    }
+    for v in [c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0] {
+        m.f64(v);
+    }
+    for v in [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0] {
+        m.f64(v);
+    }
+    for v in [
+        c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+    ] {
+        m.f64(v);
+    }
+    m.u32(1);
+    m.u32(1);
+    for _ in 0..4 {
+        m.u32(0);
+    }
+    m.u8(0);
+    m.0
+}
+
+/// `sensor_msgs/msg/PointCloud2` in CDR: float32 x y z intensity, then uint16 ring and
+/// reflectivity when the cloud has them; organised clouds keep their grid.
+pub fn point_cloud2_cdr(stamp_ns: i64, frame_id: &str, cloud: &PointCloud) -> Vec<u8> {
+    let mut fields: Vec<(&str, u32, u8)> =
+        vec![("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 12, 7)];
+    let mut step = 16;
+    if cloud.fields.ring {
+        fields.push(("ring", step, 4));
+        step += 2;
+    }
+    if cloud.fields.reflectivity {
+        fields.push(("reflectivity", step, 4));
+        step += 2;
+    }
+    let mut m = Cdr::new();
+    m.header(stamp_ns, frame_id);
+    m.u32(cloud.height as u32);
+    m.u32(cloud.width as u32);
+    m.u32(fields.len() as u32);
+    for (name, offset, datatype) in &fields {
+        m.string(name);
+        m.u32(*offset);
+        m.u8(*datatype);
+        m.u32(1);
+    }
+    m.u8(0);
+    m.u32(step);
+    m.u32(step * cloud.width as u32);
+    let mut data = Vec::with_capacity(cloud.points.len() * step as usize);
+    for p in &cloud.points {
+        for v in p.position {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+        data.extend_from_slice(&p.intensity.to_le_bytes());
+        if cloud.fields.ring {
+            data.extend_from_slice(&p.ring.to_le_bytes());
+        }
+        if cloud.fields.reflectivity {
+            data.extend_from_slice(&p.reflectivity.to_le_bytes());
+        }
+    }
+    m.bytes(&data);
+    m.u8(u8::from(cloud.points.iter().all(|p| p.is_return())));
+    m.0
+}
+
+/// Why a flight could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("mcap: {0}")]
+pub struct WriteError(String);
+
+/// A flight being written into memory (the caller writes the bytes atomically).
+pub struct FlightWriter {
+    writer: mcap::Writer<std::io::Cursor<Vec<u8>>>,
+    channels: BTreeMap<String, u16>,
+    sequence: u32,
+}
+
+impl FlightWriter {
+    /// An empty flight (zstd chunks).
+    pub fn new() -> Result<FlightWriter, WriteError> {
+        let writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("ros2")
+            .library("artuga")
+            .create(std::io::Cursor::new(Vec::new()))
+            .map_err(|e| WriteError(e.to_string()))?;
+        Ok(FlightWriter {
+            writer,
+            channels: BTreeMap::new(),
+            sequence: 0,
+        })
+    }
+
+    /// Writes one CDR message of `type_name` (`sensor_msgs/msg/Image`, …) on `topic`.
+    pub fn write(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        log_time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), WriteError> {
+        let id = match self.channels.get(topic) {
+            Some(id) => *id,
+            None => {
+                let def = match type_name {
+                    "sensor_msgs/msg/Image" => image_def(),
+                    "sensor_msgs/msg/CameraInfo" => camera_info_def(),
+                    "sensor_msgs/msg/PointCloud2" => point_cloud2_def(),
+                    other => return Err(WriteError(format!("no schema for {other}"))),
+                };
+                let schema = self
+                    .writer
+                    .add_schema(type_name, "ros2msg", def.as_bytes())
+                    .map_err(|e| WriteError(e.to_string()))?;
+                let id = self
+                    .writer
+                    .add_channel(schema, topic, "cdr", &BTreeMap::new())
+                    .map_err(|e| WriteError(e.to_string()))?;
+                self.channels.insert(topic.to_string(), id);
+                id
+            }
+        };
+        self.sequence += 1;
+        self.writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: id,
+                    sequence: self.sequence,
+                    log_time: log_time_ns,
+                    publish_time: log_time_ns,
+                },
+                cdr,
+            )
+            .map_err(|e| WriteError(e.to_string()))
+    }
+
+    /// The finished file's bytes.
+    pub fn finish(mut self) -> Result<Vec<u8>, WriteError> {
+        self.writer
+            .finish()
+            .map_err(|e| WriteError(e.to_string()))?;
+        Ok(self.writer.into_inner().into_inner())
+    }
+}

@@ -1,0 +1,677 @@
+//! Recorded flights (#22): the readers on files we write here with the `mcap` crate (ours and
+//! hand-made bad ones), the binary's refusals (one line, exit 2, nothing written) and a
+//! never-panic sweep of damaged files and messages.
+
+use artuga::formats::cloud::{CloudPoint, Fields, PointCloud};
+use artuga::formats::log::write::{
+    FlightWriter, Pixels, camera_info_cdr, image_cdr, point_cloud2_cdr,
+};
+use artuga::formats::log::{self, Selection, messages, wire::Wire};
+use artuga::model::camera::Camera;
+use artuga::model::image::Gray8;
+use std::path::Path;
+use std::process::{Command, Output};
+
+const T0: u64 = 1_700_000_000_000_000_000;
+
+fn artuga(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A gray test card: a gradient with a dark square, so every pixel differs from its neighbours.
+fn card(w: u32, h: u32, seed: u32) -> Gray8 {
+    let data = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            if (10..20).contains(&x) && (5..15).contains(&y) {
+                0
+            } else {
+                ((x * 7 + y * 13 + seed) % 251) as u8
+            }
+        })
+        .collect();
+    Gray8 {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+fn scan() -> PointCloud {
+    let mut points = Vec::new();
+    for ring in 0..4u16 {
+        for col in 0..8 {
+            if col == 3 {
+                points.push(CloudPoint::no_return(ring));
+            } else {
+                let mut p = CloudPoint::new(
+                    1.0 + col as f32 * 0.25,
+                    ring as f32 * 0.1,
+                    -0.5,
+                    100.0 + col as f32,
+                );
+                p.ring = ring;
+                points.push(p);
+            }
+        }
+    }
+    PointCloud {
+        points,
+        width: 8,
+        height: 4,
+        fields: Fields {
+            ring: true,
+            reflectivity: false,
+        },
+    }
+}
+
+/// A flight of 5 camera frames (5 Hz), a camera_info and 3 scans, as our writer writes it.
+fn flight() -> Vec<u8> {
+    let mut w = FlightWriter::new().unwrap();
+    let camera = Camera::new(40, 30, 50.0, 50.0, 19.5, 14.5, [0.01, 0.0, 0.0, 0.0, 0.0]).unwrap();
+    w.write(
+        "/cam/camera_info",
+        "sensor_msgs/msg/CameraInfo",
+        T0,
+        &camera_info_cdr(T0 as i64, "cam", &camera),
+    )
+    .unwrap();
+    for i in 0..5u64 {
+        let t = T0 + i * 200_000_000;
+        let img = card(40, 30, i as u32);
+        w.write(
+            "/cam/image_raw",
+            "sensor_msgs/msg/Image",
+            t,
+            &image_cdr(t as i64, "cam", &Pixels::Gray8(&img)),
+        )
+        .unwrap();
+    }
+    for i in 0..3u64 {
+        let t = T0 + i * 100_000_000 + 50_000_000;
+        w.write(
+            "/lidar/points",
+            "sensor_msgs/msg/PointCloud2",
+            t,
+            &point_cloud2_cdr(t as i64, "lidar", &scan()),
+        )
+        .unwrap();
+    }
+    w.finish().unwrap()
+}
+
+fn write_tmp(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn our_flight_reads_back_frame_for_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_tmp(dir.path(), "f.mcap", &flight());
+    let info = log::info(&path).unwrap();
+    assert!(info.indexed);
+    assert_eq!(info.messages, 9);
+    assert_eq!(info.compression, vec!["zstd".to_string()]);
+    let counts: Vec<(String, u64)> = info
+        .topics
+        .iter()
+        .map(|t| (t.topic.topic.clone(), t.topic.count))
+        .collect();
+    assert_eq!(
+        counts,
+        [
+            ("/cam/camera_info".into(), 1),
+            ("/cam/image_raw".into(), 5),
+            ("/lidar/points".into(), 3)
+        ]
+    );
+    // 5 frames 0.2 s apart over a 0.8 s log: 5 Hz.
+    assert!(
+        (info.topics[1].rate_hz - 5.0).abs() < 1e-9,
+        "{}",
+        info.topics[1].rate_hz
+    );
+    let mut frames = Vec::new();
+    let mut scans = Vec::new();
+    let mut cameras = Vec::new();
+    log::read(&path, &Selection::default(), |r| {
+        match messages::ros1_name(r.type_name).as_str() {
+            messages::IMAGE => frames.push(messages::image(r.wire, r.data, r.type_name).unwrap()),
+            messages::POINT_CLOUD2 => {
+                scans.push(messages::point_cloud2(r.wire, r.data, r.type_name).unwrap())
+            }
+            messages::CAMERA_INFO => {
+                cameras.push(messages::camera_info(r.wire, r.data, r.type_name).unwrap())
+            }
+            other => panic!("{other}"),
+        }
+        Ok::<(), log::LogError>(())
+    })
+    .unwrap();
+    assert_eq!(frames.len(), 5);
+    for (i, f) in frames.iter().enumerate() {
+        assert_eq!(f.header.stamp_ns, (T0 + i as u64 * 200_000_000) as i64);
+        assert_eq!(
+            f.image.as_luma8().unwrap().as_raw(),
+            &card(40, 30, i as u32).data
+        );
+    }
+    assert_eq!(scans.len(), 3);
+    for s in &scans {
+        // Point for point, the no-returns NaN.
+        assert_eq!(s.cloud.width, 8);
+        assert_eq!(s.cloud.height, 4);
+        for (a, b) in s.cloud.points.iter().zip(&scan().points) {
+            assert_eq!(a.position.map(f32::to_bits), b.position.map(f32::to_bits));
+            assert_eq!((a.intensity, a.ring), (b.intensity, b.ring));
+        }
+    }
+    assert_eq!(cameras[0].camera.fx, 50.0);
+    assert_eq!(cameras[0].camera.distortion[0], 0.01);
+}
+
+#[test]
+fn a_window_and_a_topic_read_only_what_they_select() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_tmp(dir.path(), "f.mcap", &flight());
+    let selection = Selection {
+        topics: vec!["/cam/image_raw".into()],
+        start_s: Some(0.3),
+        end_s: Some(0.6),
+    };
+    let mut times = Vec::new();
+    log::read(&path, &selection, |r| {
+        assert_eq!(r.topic, "/cam/image_raw");
+        times.push(r.log_time_ns - T0);
+        Ok::<(), log::LogError>(())
+    })
+    .unwrap();
+    assert_eq!(times, [400_000_000, 600_000_000]);
+}
+
+#[test]
+fn image_encodings_padding_and_byte_order() {
+    // A 3 x 2 image in each encoding, with 2 bytes of row padding, in CDR by hand.
+    fn msg(encoding: &str, bpp: usize, big: bool, pixels: &[u8]) -> Vec<u8> {
+        let mut m = vec![0u8, 1, 0, 0];
+        let pad4 = |m: &mut Vec<u8>| {
+            while !(m.len() - 4).is_multiple_of(4) {
+                m.push(0)
+            }
+        };
+        m.extend_from_slice(&5i32.to_le_bytes());
+        m.extend_from_slice(&7u32.to_le_bytes());
+        m.extend_from_slice(&2u32.to_le_bytes());
+        m.extend_from_slice(b"c\0");
+        pad4(&mut m);
+        m.extend_from_slice(&2u32.to_le_bytes()); // height
+        m.extend_from_slice(&3u32.to_le_bytes()); // width
+        m.extend_from_slice(&(encoding.len() as u32 + 1).to_le_bytes());
+        m.extend_from_slice(encoding.as_bytes());
+        m.push(0);
+        m.push(u8::from(big));
+        pad4(&mut m);
+        let step = 3 * bpp + 2;
+        m.extend_from_slice(&(step as u32).to_le_bytes());
+        let mut data = Vec::new();
+        for row in pixels.chunks(3 * bpp) {
+            data.extend_from_slice(row);
+            data.extend_from_slice(&[0xEE, 0xEE]);
+        }
+        m.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        m.extend_from_slice(&data);
+        m
+    }
+    let t = "sensor_msgs/msg/Image";
+    let f = messages::image(Wire::Cdr, &msg("mono8", 1, false, &[1, 2, 3, 4, 5, 6]), t).unwrap();
+    assert_eq!(f.image.as_luma8().unwrap().as_raw(), &[1, 2, 3, 4, 5, 6]);
+    assert_eq!(f.header.stamp_ns, 5_000_000_007);
+    let px: Vec<u8> = (0..18).collect();
+    let f = messages::image(Wire::Cdr, &msg("bgr8", 3, false, &px), t).unwrap();
+    let rgb = f.image.as_rgb8().unwrap().as_raw().clone();
+    assert_eq!(&rgb[..6], &[2, 1, 0, 5, 4, 3]);
+    let f = messages::image(
+        Wire::Cdr,
+        &msg("mono16", 2, true, &[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]),
+        t,
+    )
+    .unwrap();
+    assert_eq!(f.image.as_luma16().unwrap().as_raw()[0], 0x0102);
+    let f = messages::image(
+        Wire::Cdr,
+        &msg("mono16", 2, false, &[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]),
+        t,
+    )
+    .unwrap();
+    assert_eq!(f.image.as_luma16().unwrap().as_raw()[0], 0x0201);
+    let f = messages::image(
+        Wire::Cdr,
+        &msg("bayer_rggb8", 1, false, &[200, 100, 200, 50, 10, 50]),
+        t,
+    )
+    .unwrap();
+    // The first 2 x 2 cell: red 200, greens 100 and 50, blue 10.
+    assert_eq!(&f.image.as_rgb8().unwrap().as_raw()[..3], &[200, 75, 10]);
+    let e = messages::image(Wire::Cdr, &msg("yuv422", 2, false, &[0; 12]), t).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "sensor_msgs/msg/Image.encoding: 'yuv422' is not read; allowed: {}",
+            messages::IMAGE_ENCODINGS
+        )
+    );
+    // A step that disagrees with the width and encoding.
+    let mut bad = msg("rgb8", 1, false, &[0; 6]);
+    let n = bad.len();
+    bad.truncate(n - 10);
+    assert!(messages::image(Wire::Cdr, &bad, t).is_err());
+    let e = messages::image(Wire::Cdr, &msg("rgb8", 1, false, &[0; 6]), t).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("sensor_msgs/msg/Image.step: 5 bytes per row, but 3 px of rgb8 need 9"),
+        "{e}"
+    );
+}
+
+/// Asserts a bad-input failure of the binary: exit 2, one stderr line with `needle`, nothing
+/// written in the folder beyond the inputs.
+fn refused(dir: &Path, args: &[&str], needle: &str) {
+    let before = std::fs::read_dir(dir).unwrap().count();
+    let out = artuga(dir, args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: '{needle}' not in {stderr}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir).unwrap().count(),
+        before,
+        "{args:?} wrote files"
+    );
+}
+
+#[test]
+fn bad_logs_are_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let bytes = flight();
+    write_tmp(d, "f.mcap", &bytes);
+    write_tmp(
+        d,
+        "wrong.mcap",
+        b"PK\x03\x04 this is a zip file, not a flight",
+    );
+    write_tmp(d, "empty.bag", b"");
+    refused(
+        d,
+        &["log", "info", "wrong.mcap"],
+        "wrong.mcap: not a recorded flight",
+    );
+    refused(
+        d,
+        &["log", "info", "empty.bag"],
+        "allowed: an MCAP file (ROS 2) or a ROS 1 bag",
+    );
+    refused(
+        d,
+        &[
+            "detect",
+            "f.mcap",
+            "--topic",
+            "/cam/image",
+            "--dict",
+            "4x4_50",
+        ],
+        "topic '/cam/image' is not in the log; allowed: /cam/camera_info, /cam/image_raw, /lidar/points",
+    );
+    refused(
+        d,
+        &["detect", "f.mcap", "--dict", "4x4_50"],
+        "f.mcap is a recorded flight: give --topic",
+    );
+    refused(
+        d,
+        &["lidar", "detect", "f.mcap", "--topic", "/cam/image_raw"],
+        "allowed: sensor_msgs/PointCloud2",
+    );
+    refused(
+        d,
+        &[
+            "detect",
+            "f.mcap",
+            "--topic",
+            "/cam/image_raw",
+            "--dict",
+            "4x4_50",
+            "--start",
+            "0.5",
+            "--end",
+            "0.2",
+        ],
+        "end: 0.2 s is before --start 0.5 s",
+    );
+    refused(
+        d,
+        &[
+            "detect",
+            "f.mcap",
+            "--topic",
+            "/cam/image_raw",
+            "--dict",
+            "4x4_50",
+            "--draw",
+            "x",
+        ],
+        "draw: not with a recorded flight",
+    );
+    // Truncated: the prefix read, the damage with its offset.
+    write_tmp(d, "cut.mcap", &bytes[..bytes.len() / 2]);
+    let out = artuga(
+        d,
+        &[
+            "detect",
+            "cut.mcap",
+            "--topic",
+            "/cam/image_raw",
+            "--dict",
+            "4x4_50",
+            "--json",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("cut.mcap: damaged at byte"), "{stderr}");
+}
+
+#[test]
+fn an_unknown_message_encoding_is_refused_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut w = mcap::Writer::new(std::io::Cursor::new(Vec::new())).unwrap();
+    let schema = w
+        .add_schema("foxglove.RawImage", "jsonschema", b"{}")
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/cam/json", "json", &Default::default())
+        .unwrap();
+    w.write_to_known_channel(
+        &mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: 0,
+            log_time: T0,
+            publish_time: T0,
+        },
+        b"{}",
+    )
+    .unwrap();
+    w.finish().unwrap();
+    let bytes = w.into_inner().into_inner();
+    write_tmp(dir.path(), "j.mcap", &bytes);
+    refused(
+        dir.path(),
+        &[
+            "detect",
+            "j.mcap",
+            "--topic",
+            "/cam/json",
+            "--dict",
+            "4x4_50",
+        ],
+        "topic '/cam/json' has message encoding 'json'; allowed: cdr (ROS 2) or ros1",
+    );
+}
+
+#[test]
+fn detect_over_the_flight_prints_one_line_per_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    write_tmp(dir.path(), "f.mcap", &flight());
+    let out = artuga(
+        dir.path(),
+        &[
+            "detect",
+            "f.mcap",
+            "--topic",
+            "/cam/image_raw",
+            "--dict",
+            "4x4_50",
+            "--json",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 5);
+    for (i, l) in lines.iter().enumerate() {
+        assert_eq!(l["topic"], "/cam/image_raw");
+        assert_eq!(
+            l["stamp_ns"].as_i64().unwrap(),
+            (T0 + i as u64 * 200_000_000) as i64
+        );
+        assert!((l["time_s"].as_f64().unwrap() - 0.2 * i as f64).abs() < 1e-9);
+        assert_eq!(l["width"], 40);
+        assert_eq!(l["detections"].as_array().unwrap().len(), 0);
+    }
+}
+
+/// Damaged flights and messages: every prefix of the file, and bytes flipped through it, end
+/// in an error or a result, never a panic (the test fails on any panic).
+#[test]
+fn damaged_flights_and_messages_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = flight();
+    let path = dir.path().join("x.mcap");
+    let decode_all = |path: &Path| {
+        let _ = log::info(path);
+        let _ = log::read(path, &Selection::default(), |r| {
+            let _ = messages::image(r.wire, r.data, r.type_name);
+            let _ = messages::point_cloud2(r.wire, r.data, r.type_name);
+            let _ = messages::camera_info(r.wire, r.data, r.type_name);
+            let _ = messages::compressed_image(r.wire, r.data, r.type_name);
+            let _ = messages::tf_message(r.wire, r.data, r.type_name);
+            Ok::<(), log::LogError>(())
+        });
+    };
+    let step = (bytes.len() / 150).max(1);
+    for cut in (0..bytes.len()).step_by(step) {
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        decode_all(&path);
+    }
+    for at in (0..bytes.len()).step_by(step) {
+        let mut b = bytes.clone();
+        b[at] ^= 0xFF;
+        std::fs::write(&path, &b).unwrap();
+        decode_all(&path);
+    }
+    // The messages themselves, cut at every byte and flipped, in both wire formats.
+    let img = image_cdr(0, "c", &Pixels::Gray8(&card(4, 3, 0)));
+    let cloud = point_cloud2_cdr(0, "l", &scan());
+    let info = camera_info_cdr(
+        0,
+        "c",
+        &Camera::new(4, 3, 5.0, 5.0, 1.5, 1.0, [0.0; 5]).unwrap(),
+    );
+    for m in [img, cloud, info] {
+        for cut in 0..m.len() {
+            for wire in [Wire::Cdr, Wire::Ros1] {
+                let part = &m[..cut];
+                let _ = messages::image(wire, part, "t");
+                let _ = messages::point_cloud2(wire, part, "t");
+                let _ = messages::camera_info(wire, part, "t");
+                let _ = messages::tf_message(wire, part, "t");
+                let mut flipped = m.clone();
+                flipped[cut] ^= 0xA5;
+                let _ = messages::image(wire, &flipped, "t");
+                let _ = messages::point_cloud2(wire, &flipped, "t");
+                let _ = messages::camera_info(wire, &flipped, "t");
+            }
+        }
+    }
+}
+
+/// A ROS 1 bag by hand (the documented 2.0 layout: bag header, an uncompressed chunk with a
+/// connection and two messages, the index), read through its index and without it.
+#[test]
+fn a_ros1_bag_reads_with_and_without_its_index() {
+    fn field(name: &str, value: &[u8]) -> Vec<u8> {
+        let mut f = ((name.len() + 1 + value.len()) as u32)
+            .to_le_bytes()
+            .to_vec();
+        f.extend_from_slice(name.as_bytes());
+        f.push(b'=');
+        f.extend_from_slice(value);
+        f
+    }
+    fn record(fields: &[Vec<u8>], data: &[u8]) -> Vec<u8> {
+        let header: Vec<u8> = fields.concat();
+        let mut r = (header.len() as u32).to_le_bytes().to_vec();
+        r.extend_from_slice(&header);
+        r.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        r.extend_from_slice(data);
+        r
+    }
+    fn time(ns: u64) -> Vec<u8> {
+        let mut t = ((ns / 1_000_000_000) as u32).to_le_bytes().to_vec();
+        t.extend_from_slice(&((ns % 1_000_000_000) as u32).to_le_bytes());
+        t
+    }
+    // A ROS 1 mono8 Image 3 x 2.
+    fn ros1_image(ns: u64) -> Vec<u8> {
+        let mut m = 0u32.to_le_bytes().to_vec();
+        m.extend_from_slice(&time(ns));
+        m.extend_from_slice(&1u32.to_le_bytes());
+        m.push(b'c');
+        m.extend_from_slice(&2u32.to_le_bytes());
+        m.extend_from_slice(&3u32.to_le_bytes());
+        m.extend_from_slice(&5u32.to_le_bytes());
+        m.extend_from_slice(b"mono8");
+        m.push(0);
+        m.extend_from_slice(&3u32.to_le_bytes());
+        m.extend_from_slice(&6u32.to_le_bytes());
+        m.extend_from_slice(&[9, 8, 7, 6, 5, 4]);
+        m
+    }
+    let conn = record(
+        &[
+            field("op", &[7]),
+            field("conn", &0u32.to_le_bytes()),
+            field("topic", b"/cam/image_raw"),
+        ],
+        &[
+            field("topic", b"/cam/image_raw"),
+            field("type", b"sensor_msgs/Image"),
+        ]
+        .concat(),
+    );
+    let msg = |ns: u64| {
+        record(
+            &[
+                field("op", &[2]),
+                field("conn", &0u32.to_le_bytes()),
+                field("time", &time(ns)),
+            ],
+            &ros1_image(ns),
+        )
+    };
+    let inner = [conn.clone(), msg(T0), msg(T0 + 100_000_000)].concat();
+    let chunk = record(
+        &[
+            field("op", &[5]),
+            field("compression", b"none"),
+            field("size", &(inner.len() as u32).to_le_bytes()),
+        ],
+        &inner,
+    );
+    let header_len = |index_pos: u64| {
+        let mut r = record(
+            &[
+                field("op", &[3]),
+                field("index_pos", &index_pos.to_le_bytes()),
+                field("conn_count", &1u32.to_le_bytes()),
+                field("chunk_count", &1u32.to_le_bytes()),
+            ],
+            &[],
+        );
+        // Bag headers are padded to 4096 bytes.
+        let pad = 4096 - r.len();
+        let n = r.len();
+        r.truncate(n - 4);
+        r.extend_from_slice(&(pad as u32).to_le_bytes());
+        r.extend(std::iter::repeat_n(b' ', pad));
+        r
+    };
+    let magic = b"#ROSBAG V2.0\n".to_vec();
+    let chunk_pos = (magic.len() + header_len(0).len()) as u64;
+    let index_pos = chunk_pos + chunk.len() as u64;
+    let mut counts = 0u32.to_le_bytes().to_vec();
+    counts.extend_from_slice(&2u32.to_le_bytes());
+    let chunk_info = record(
+        &[
+            field("op", &[6]),
+            field("ver", &1u32.to_le_bytes()),
+            field("chunk_pos", &chunk_pos.to_le_bytes()),
+            field("start_time", &time(T0)),
+            field("end_time", &time(T0 + 100_000_000)),
+            field("count", &1u32.to_le_bytes()),
+        ],
+        &counts,
+    );
+    let closed = [
+        magic.clone(),
+        header_len(index_pos),
+        chunk.clone(),
+        conn.clone(),
+        chunk_info,
+    ]
+    .concat();
+    let unclosed = [magic, header_len(0), chunk].concat();
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes, indexed) in [
+        ("closed.bag", closed, true),
+        ("unclosed.bag", unclosed, false),
+    ] {
+        let path = write_tmp(dir.path(), name, &bytes);
+        let info = log::info(&path).unwrap();
+        assert_eq!(info.indexed, indexed, "{name}");
+        assert_eq!(info.messages, 2, "{name}");
+        assert_eq!(info.topics[0].topic.type_name, "sensor_msgs/Image");
+        let mut frames = Vec::new();
+        log::read(&path, &Selection::default(), |r| {
+            frames.push(messages::image(r.wire, r.data, r.type_name).unwrap());
+            Ok::<(), log::LogError>(())
+        })
+        .unwrap();
+        assert_eq!(frames.len(), 2);
+        assert_eq!(frames[1].header.stamp_ns, (T0 + 100_000_000) as i64);
+        assert_eq!(
+            frames[0].image.as_luma8().unwrap().as_raw(),
+            &[9, 8, 7, 6, 5, 4]
+        );
+        // Every prefix: an error or a result, never a panic.
+        for cut in 0..bytes.len() {
+            std::fs::write(&path, &bytes[..cut]).unwrap();
+            let _ = log::info(&path);
+            let _ = log::read(
+                &path,
+                &Selection::default(),
+                |_| Ok::<(), log::LogError>(()),
+            );
+        }
+    }
+}
