@@ -675,3 +675,139 @@ fn a_ros1_bag_reads_with_and_without_its_index() {
         }
     }
 }
+
+/// The synthetic approach (8 m → 1 m in 6 s, sun glare over 30–45 % of it, darkness over
+/// 60–75 %) recorded by `experiment flight` and fused by `fuse FLIGHT`: the track has a
+/// position at every LiDAR time (each stretch is seen by at least one sensor: the thermal
+/// camera in the glare, where the LiDAR is still too high; the LiDAR in the dark), the
+/// visual camera drops out in the glare and the dark. Each contribution is checked against
+/// the truth at its own stamp: xOy within 1 cm (measured ≤ 3.3 mm; the marker is near the
+/// axis, so the lateral error is the corners' sub-pixel error times z / f), z within 1.5 % of
+/// the altitude (measured ≤ 0.8 %: a camera ranges by the marker's apparent size, δz/z =
+/// δs/s, and the thermal marker spans ~20 px at 7 m with corners good to ~0.15 px). The
+/// fused position, a weighted mean per axis, must lie within the contributions' spread
+/// around the truth at the track's time (which differs from theirs by up to the 0.1 s
+/// tolerance: at this descent's 1.17 m/s, up to 12 cm in z).
+#[test]
+fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = artuga(
+        d,
+        &[
+            "experiment",
+            "flight",
+            "--from",
+            "8",
+            "--to",
+            "1",
+            "--seconds",
+            "6",
+            "--out",
+            "f.mcap",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = artuga(
+        d,
+        &[
+            "fuse",
+            "f.mcap",
+            "--visual-topic",
+            "/camera/image_raw",
+            "--thermal-topic",
+            "/thermal/image_raw",
+            "--lidar-topic",
+            "/ouster/points",
+            "--plot",
+            "track.svg",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let truth: Vec<serde_json::Value> =
+        serde_json::from_slice(&std::fs::read(d.join("f.truth.json")).unwrap()).unwrap();
+    let truth: std::collections::BTreeMap<i64, &serde_json::Value> = truth
+        .iter()
+        .map(|t| (t["stamp_ns"].as_i64().unwrap(), t))
+        .collect();
+    let track: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    // The LiDAR at 10 Hz is the reference: 60 times (0.05 s … 5.95 s).
+    assert_eq!(track.len(), 60);
+    let mut visual_in = std::collections::BTreeMap::<String, usize>::new();
+    for s in &track {
+        let t = truth[&s["stamp_ns"].as_i64().unwrap()];
+        let lighting = t["lighting"].as_str().unwrap().to_string();
+        let p = s["position"]
+            .as_array()
+            .unwrap_or_else(|| panic!("no position at {}", s["time_s"]));
+        let q = t["marker_in_camera_m"].as_array().unwrap();
+        let v = |a: &[serde_json::Value], i: usize| a[i].as_f64().unwrap();
+        let altitude = t["altitude_m"].as_f64().unwrap();
+        let (mut worst_xy, mut worst_z) = (0.0f64, 0.0f64);
+        for (name, c) in s["sensors"].as_object().unwrap() {
+            let Some(cp) = c["position"].as_array() else {
+                continue;
+            };
+            let own = truth[&c["stamp_ns"].as_i64().unwrap()];
+            let oq = own["marker_in_camera_m"].as_array().unwrap();
+            let oa = own["altitude_m"].as_f64().unwrap();
+            let exy = (v(cp, 0) - v(oq, 0)).hypot(v(cp, 1) - v(oq, 1));
+            let ez = (v(cp, 2) - v(oq, 2)).abs();
+            assert!(exy < 0.01, "{name}: xy error {exy} m at {oa} m");
+            assert!(ez < 0.015 * oa, "{name}: z error {ez} m at {oa} m");
+            for a in 0..2 {
+                worst_xy = worst_xy.max((v(cp, a) - v(q, a)).abs());
+            }
+            worst_z = worst_z.max((v(cp, 2) - v(q, 2)).abs());
+        }
+        let tiny = 1e-9;
+        assert!(
+            (v(p, 0) - v(q, 0)).abs() <= worst_xy + tiny
+                && (v(p, 1) - v(q, 1)).abs() <= worst_xy + tiny
+        );
+        assert!(
+            (v(p, 2) - v(q, 2)).abs() <= worst_z + tiny,
+            "fused z outside its contributions at {altitude} m"
+        );
+        let contributed: Vec<&str> = s["contributed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap())
+            .collect();
+        if contributed.contains(&"visual") {
+            *visual_in.entry(lighting).or_default() += 1;
+        }
+    }
+    // The visual camera contributes by day, hardly in the glare and the dark (a frame
+    // rendered just before a stretch starts may be the nearest to its first time).
+    assert!(visual_in["day"] > 30, "{visual_in:?}");
+    assert!(
+        visual_in.get("sun-glare").copied().unwrap_or(0) <= 1,
+        "{visual_in:?}"
+    );
+    assert!(
+        visual_in.get("dark").copied().unwrap_or(0) <= 1,
+        "{visual_in:?}"
+    );
+    let svg = std::fs::read_to_string(d.join("track.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg")
+            && svg.contains("detection rate")
+            && svg.matches("<circle").count() > 100
+    );
+}

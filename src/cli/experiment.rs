@@ -48,6 +48,26 @@ pub enum ExperimentCommand {
         #[arg(long)]
         force: bool,
     },
+    /// A synthetic flight of the TriOPS rig descending over the ArTuga kit, recorded as MCAP
+    /// (ROS 2: visual and thermal 5 Hz, OS1-64 10 Hz, camera_info, /tf_static) with a stretch
+    /// of sun glare and one of darkness; the truth beside it (FLIGHT.truth.json).
+    Flight {
+        /// Altitude at the start (m).
+        #[arg(long, default_value_t = 10.0)]
+        from: f64,
+        /// Altitude at the end (m).
+        #[arg(long, default_value_t = 1.0)]
+        to: f64,
+        /// Duration (s).
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        /// Noise seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The MCAP file to write (and FLIGHT.truth.json beside it).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The ArTuga paper's Fig. 14: detection (and id) rate versus altitude per sensor and for
     /// TriOPS, plus the dark and sun-glare scenes (section 4.3.2).
     Altitude {
@@ -78,6 +98,43 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
     use artuga::simulation::experiment::{ArrayExperiment, array, boxplot, markdown, triops};
     let svg = |d: &artuga::output::drawing::Drawing| artuga::output::export::svg::to_svg(d);
     let (kind, dir, force, md, json, plot_name, plot) = match command {
+        ExperimentCommand::Flight {
+            from,
+            to,
+            seconds,
+            seed,
+            out,
+        } => {
+            if out.extension().and_then(|e| e.to_str()) != Some("mcap") {
+                return Err(Error::invalid(
+                    "out",
+                    format!("'{}'; allowed: a .mcap path", out.display()),
+                )
+                .into());
+            }
+            let config = artuga::simulation::experiment::flight::FlightConfig {
+                from_m: from,
+                to_m: to,
+                seconds,
+                seed,
+                ..Default::default()
+            };
+            let flight = artuga::simulation::experiment::flight::flight(
+                &config,
+                &mut progress("flight", "frames"),
+            )?;
+            let truth = out.with_extension("truth.json");
+            let json = serde_json::to_vec_pretty(&flight.truth).expect("JSON");
+            artuga::output::write_atomic(&truth, &json).map_err(Error::from)?;
+            artuga::output::write_atomic(&out, &flight.mcap).map_err(Error::from)?;
+            eprintln!(
+                "{}: {} messages over {seconds} s; truth in {}",
+                out.display(),
+                flight.messages,
+                truth.display()
+            );
+            return Ok(());
+        }
         ExperimentCommand::Array {
             images,
             camera,

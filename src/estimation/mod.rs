@@ -1,9 +1,10 @@
 //! What many detections say together: the circle board in an image and the camera's
 //! intrinsics from many views ([`board_detect`], [`calibrate`]), the transforms between
 //! sensors, the camera's pose in the spatial array ([`track`]) and the late fusion of the three
-//! sensors ([`fusion`]).
+//! sensors ([`fusion`]) and over a recorded flight ([`flight`]).
 
 pub mod board_detect;
 pub mod calibrate;
+pub mod flight;
 pub mod fusion;
 pub mod track;

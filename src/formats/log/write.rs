@@ -2,6 +2,7 @@
 //! so Foxglove, `ros2 bag play` and our own reader take it: `sensor_msgs/msg/Image` (mono8,
 //! mono16, rgb8), `sensor_msgs/msg/CameraInfo` (plumb_bob), `sensor_msgs/msg/PointCloud2`
 //! (x y z intensity as float32, ring and reflectivity as uint16 when the cloud has them),
+//! `tf2_msgs/msg/TFMessage` (static transforms),
 //! zstd-compressed chunks with their indexes and statistics.
 
 use crate::formats::cloud::PointCloud;
@@ -188,6 +189,27 @@ pub fn point_cloud2_cdr(stamp_ns: i64, frame_id: &str, cloud: &PointCloud) -> Ve
     m.0
 }
 
+fn tf_message_def() -> String {
+    format!(
+        "geometry_msgs/TransformStamped[] transforms\n================================================================================\nMSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n{HEADER_DEF}================================================================================\nMSG: geometry_msgs/Transform\ngeometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n================================================================================\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n================================================================================\nMSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"
+    )
+}
+
+/// `tf2_msgs/msg/TFMessage` in CDR: each transform `parent_from_child`, the child frame's
+/// pose in its parent (translation m, rotation quaternion x y z w).
+pub fn tf_message_cdr(transforms: &[crate::formats::log::messages::Transform]) -> Vec<u8> {
+    let mut m = Cdr::new();
+    m.u32(transforms.len() as u32);
+    for t in transforms {
+        m.header(t.stamp_ns, &t.parent);
+        m.string(&t.child);
+        for v in t.translation.iter().chain(&t.rotation_xyzw) {
+            m.f64(*v);
+        }
+    }
+    m.0
+}
+
 /// Why a flight could not be written.
 #[derive(Debug, thiserror::Error)]
 #[error("mcap: {0}")]
@@ -231,6 +253,7 @@ impl FlightWriter {
                     "sensor_msgs/msg/Image" => image_def(),
                     "sensor_msgs/msg/CameraInfo" => camera_info_def(),
                     "sensor_msgs/msg/PointCloud2" => point_cloud2_def(),
+                    "tf2_msgs/msg/TFMessage" => tf_message_def(),
                     other => return Err(WriteError(format!("no schema for {other}"))),
                 };
                 let schema = self

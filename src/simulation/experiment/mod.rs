@@ -1,8 +1,10 @@
 //! The papers' experiments in simulation: [`array`](mod@array) (the spatial-array paper's grid, §4, Tab. 1),
 //! [`triops`] (the ArTuga paper's cage characterisation, Table 1, and detection rate versus
-//! altitude, Fig. 14, with the dark and sun-glare scenes of §4.3.2).
+//! altitude, Fig. 14, with the dark and sun-glare scenes of §4.3.2), and a synthetic
+//! [`flight`] of that rig recorded as MCAP.
 
 pub mod array;
+pub mod flight;
 pub mod triops;
 
 pub use array::*;

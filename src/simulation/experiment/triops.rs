@@ -163,6 +163,20 @@ pub struct Observation {
     pub false_positives: usize,
 }
 
+/// What the rig's sensors recorded of one placement ([`Simulator::render`]).
+pub struct Frames {
+    /// The visual frame, when rendered.
+    pub visual: Option<crate::model::image::Gray8>,
+    /// The thermal frame, when rendered.
+    pub thermal: Option<ThermalImage>,
+    /// The LiDAR scan, when rendered.
+    pub cloud: Option<PointCloud>,
+    /// The true marker centre in the rig frame.
+    pub truth_rig: Point3<f64>,
+    /// M_{sensor,marker} truth per sensor.
+    pub truth_sensor_from_marker: [Isometry3<f64>; 3],
+}
+
 /// The prepared sensors of a run: renderers, detectors and the kit.
 pub struct Simulator {
     rig: Rig,
@@ -213,17 +227,97 @@ impl Simulator {
         &self.rig
     }
 
-    /// Renders and detects one placement with every sensor.
-    pub fn observe(&self, p: &Placement, seed: u64) -> Result<Observation, SimulationError> {
+    /// Renders one placement with the sensors asked for (`which`: visual, thermal, LiDAR),
+    /// without detecting: the frames a rig would record, and the truth.
+    pub fn render(
+        &self,
+        p: &Placement,
+        seed: u64,
+        which: [bool; 3],
+    ) -> Result<Frames, SimulationError> {
         let world_from_rig = Rig::world_from_rig(p.altitude_m);
         let world_from_target = Isometry3::from_parts(
             Translation3::new(p.x_m, p.y_m, FACE_HEIGHT_M),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw),
         );
         let rig_from_target = world_from_rig.inverse() * world_from_target;
-        let truth_rig = Point3::from(rig_from_target.translation.vector);
         let sensor_from_target = |k: usize| self.rig.rig_from_sensor(k).inverse() * rig_from_target;
         let bad = SimulationError::render("scene");
+        let visual = if which[0] {
+            let scene = visual_scene(p.lighting, &self.rig.visual, &sensor_from_target(0));
+            let (gray, _) = self
+                .visual
+                .visual(
+                    &self.target,
+                    &CameraFromTarget(sensor_from_target(0)),
+                    &scene,
+                    seed,
+                )
+                .map_err(bad)?;
+            Some(gray)
+        } else {
+            None
+        };
+        let thermal = if which[1] {
+            let scene = ThermalScene::for_kit(&self.target, 20.0);
+            let (image, _) = self
+                .thermal
+                .thermal(
+                    &self.target,
+                    &CameraFromTarget(sensor_from_target(1)),
+                    &scene,
+                    seed ^ 0x7E,
+                )
+                .map_err(bad)?;
+            Some(image)
+        } else {
+            None
+        };
+        let cloud = if which[2] {
+            let bed = (
+                self.kit.stack.bed_mm.0 / 1000.0,
+                self.kit.stack.bed_mm.1 / 1000.0,
+            );
+            let lidar_scene = LidarScene {
+                targets: vec![artuga_on_ground(
+                    &self.target,
+                    bed,
+                    FACE_HEIGHT_M,
+                    p.x_m,
+                    p.y_m,
+                    p.yaw,
+                )],
+                occluders: vec![],
+                ground_albedo: Some(0.3),
+            };
+            let world_from_lidar = world_from_rig * self.rig.rig_from_lidar;
+            let frame = simulate(
+                &self.rig.lidar,
+                &lidar_scene,
+                &world_from_lidar,
+                seed ^ 0x11,
+            )
+            .map_err(bad)?;
+            Some(frame.cloud)
+        } else {
+            None
+        };
+        Ok(Frames {
+            visual,
+            thermal,
+            cloud,
+            truth_rig: Point3::from(rig_from_target.translation.vector),
+            truth_sensor_from_marker: [
+                sensor_from_target(0),
+                sensor_from_target(1),
+                sensor_from_target(2),
+            ],
+        })
+    }
+
+    /// Renders and detects one placement with every sensor.
+    pub fn observe(&self, p: &Placement, seed: u64) -> Result<Observation, SimulationError> {
+        let frames = self.render(p, seed, [true; 3])?;
         let mut false_positives = 0;
         let mut camera_reading = |k: usize, gray: &crate::model::image::Gray8, camera: &Camera| {
             let found = detect(gray, &self.dictionary, &DetectorConfig::default());
@@ -242,69 +336,22 @@ impl Simulator {
                     }
                 })
         };
-        // Visual.
-        let scene = visual_scene(p.lighting, &self.rig.visual, &sensor_from_target(0));
-        let (gray, _) = self
+        let visual = frames
             .visual
-            .visual(
-                &self.target,
-                &CameraFromTarget(sensor_from_target(0)),
-                &scene,
-                seed,
-            )
-            .map_err(bad)?;
-        let visual = camera_reading(0, &gray, &self.rig.visual);
-        // Thermal.
-        let scene = ThermalScene::for_kit(&self.target, 20.0);
-        let (image, _) = self
-            .thermal
-            .thermal(
-                &self.target,
-                &CameraFromTarget(sensor_from_target(1)),
-                &scene,
-                seed ^ 0x7E,
-            )
-            .map_err(bad)?;
-        let thermal = match image {
-            ThermalImage::Display(gray) => camera_reading(1, &gray, &self.rig.thermal),
-            ThermalImage::Radiometric(_) | ThermalImage::Colour(_) => None,
+            .as_ref()
+            .and_then(|gray| camera_reading(0, gray, &self.rig.visual));
+        let thermal = match &frames.thermal {
+            Some(ThermalImage::Display(gray)) => camera_reading(1, gray, &self.rig.thermal),
+            _ => None,
         };
-        // LiDAR.
-        let bed = (
-            self.kit.stack.bed_mm.0 / 1000.0,
-            self.kit.stack.bed_mm.1 / 1000.0,
-        );
-        let lidar_scene = LidarScene {
-            targets: vec![artuga_on_ground(
-                &self.target,
-                bed,
-                FACE_HEIGHT_M,
-                p.x_m,
-                p.y_m,
-                p.yaw,
-            )],
-            occluders: vec![],
-            ground_albedo: Some(0.3),
-        };
-        let world_from_lidar = world_from_rig * self.rig.rig_from_lidar;
-        let frame = simulate(
-            &self.rig.lidar,
-            &lidar_scene,
-            &world_from_lidar,
-            seed ^ 0x11,
-        )
-        .map_err(bad)?;
-        let (lidar, extremes, fp) = self.lidar_reading(&frame.cloud, &sensor_from_target(2));
+        let cloud = frames.cloud.as_ref().expect("rendered");
+        let (lidar, extremes, fp) = self.lidar_reading(cloud, &frames.truth_sensor_from_marker[2]);
         false_positives += fp;
         Ok(Observation {
             readings: [visual, thermal, lidar],
             lidar_extremes_rig: extremes,
-            truth_rig,
-            truth_sensor_from_marker: [
-                sensor_from_target(0),
-                sensor_from_target(1),
-                sensor_from_target(2),
-            ],
+            truth_rig: frames.truth_rig,
+            truth_sensor_from_marker: frames.truth_sensor_from_marker,
             false_positives,
         })
     }
