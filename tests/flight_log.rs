@@ -72,7 +72,12 @@ fn scan() -> PointCloud {
 
 /// A flight of 5 camera frames (5 Hz), a camera_info and 3 scans, as our writer writes it.
 fn flight() -> Vec<u8> {
-    let mut w = FlightWriter::new().unwrap();
+    flight_in_chunks(None)
+}
+
+/// The same flight with chunks closed past `chunk_bytes`.
+fn flight_in_chunks(chunk_bytes: Option<u64>) -> Vec<u8> {
+    let mut w = FlightWriter::with_chunk_size(chunk_bytes).unwrap();
     let camera = Camera::new(40, 30, 50.0, 50.0, 19.5, 14.5, [0.01, 0.0, 0.0, 0.0, 0.0]).unwrap();
     w.write(
         "/cam/camera_info",
@@ -194,6 +199,67 @@ fn a_window_and_a_topic_read_only_what_they_select() {
     })
     .unwrap();
     assert_eq!(times, [400_000_000, 600_000_000]);
+}
+
+/// The index is used: with one message per chunk, damage in the LiDAR's chunks leaves the
+/// camera topic readable (its chunks alone are read), and reading the LiDAR topic reports
+/// the damage at the damaged chunk's offset.
+#[test]
+fn a_topic_is_read_from_its_own_chunks_only() {
+    let bytes = flight_in_chunks(Some(1));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    // One chunk per message (and one more for the first records the writer puts in one).
+    assert!(
+        summary.chunk_indexes.len() >= 9,
+        "{}",
+        summary.chunk_indexes.len()
+    );
+    let lidar = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/lidar/points")
+        .unwrap()
+        .id;
+    let mut damaged = bytes.clone();
+    let mut offsets = Vec::new();
+    for c in &summary.chunk_indexes {
+        if c.message_index_offsets.contains_key(&lidar) {
+            let mid = (c.chunk_start_offset + c.chunk_length / 2) as usize;
+            for b in &mut damaged[mid..mid + 16] {
+                *b ^= 0x5A;
+            }
+            offsets.push(c.chunk_start_offset..c.chunk_start_offset + c.chunk_length);
+        }
+    }
+    assert_eq!(offsets.len(), 3);
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_tmp(dir.path(), "d.mcap", &damaged);
+    let only = |topic: &str| Selection {
+        topics: vec![topic.into()],
+        ..Selection::default()
+    };
+    let mut frames = 0;
+    log::read(&path, &only("/cam/image_raw"), |r| {
+        messages::image(r.wire, r.data, r.type_name).unwrap();
+        frames += 1;
+        Ok::<(), log::LogError>(())
+    })
+    .unwrap();
+    assert_eq!(frames, 5);
+    let e = log::read(&path, &only("/lidar/points"), |_| {
+        Ok::<(), log::LogError>(())
+    })
+    .unwrap_err();
+    match e {
+        // The offset is in a damaged chunk (where its compressed records start).
+        log::LogError::Damaged { offset, .. } => {
+            assert!(
+                offsets.iter().any(|c| c.contains(&offset)),
+                "{offset} not in {offsets:?}"
+            )
+        }
+        other => panic!("{other}"),
+    }
 }
 
 #[test]

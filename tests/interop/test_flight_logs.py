@@ -306,9 +306,8 @@ def test_mcap_from_mcap_ros2_reads_frames_and_clouds_exactly(flight, tmp_path, c
                       "/camera/image_raw/compressed": 4, "/camera/jpeg": 4,
                       "/thermal/image_raw": 1, "/ouster/points": 2}
     assert info["indexed"] == chunked
-    if chunked:
-        assert info["compression"] == [{"none": "none"}.get(compression, compression)] or \
-            (compression == "none" and info["compression"] in (["none"], [""]))
+    # Chunks with no compression are named "" in MCAP; log info says "none".
+    assert info["compression"] == ([compression] if chunked else [])
     assert info["duration_s"] == pytest.approx(0.6, abs=1e-9)
     check_frames(log, expect, tmp_path)
 

@@ -223,9 +223,19 @@ pub struct FlightWriter {
 }
 
 impl FlightWriter {
-    /// An empty flight (zstd chunks).
+    /// An empty flight (zstd chunks of the `mcap` crate's default size).
     pub fn new() -> Result<FlightWriter, WriteError> {
-        let writer = mcap::WriteOptions::new()
+        FlightWriter::with_chunk_size(None)
+    }
+
+    /// An empty flight whose chunks close past `chunk_bytes` (uncompressed; `None`: the
+    /// crate's default).
+    pub fn with_chunk_size(chunk_bytes: Option<u64>) -> Result<FlightWriter, WriteError> {
+        let mut options = mcap::WriteOptions::new();
+        if chunk_bytes.is_some() {
+            options = options.chunk_size(chunk_bytes);
+        }
+        let writer = options
             .compression(Some(mcap::Compression::Zstd))
             .profile("ros2")
             .library("artuga")
