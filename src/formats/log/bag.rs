@@ -170,6 +170,11 @@ fn chunk_records(bytes: &[u8]) -> Result<Vec<RawRecord>, String> {
 fn decompress(chunk: &RawRecord) -> Result<Vec<u8>, String> {
     let compression = chunk.fields.text("compression")?;
     let size = u64::from(chunk.fields.u32("size")?);
+    if size > LIMIT {
+        return Err(format!(
+            "a chunk of {size} bytes uncompressed; allowed: at most {LIMIT}"
+        ));
+    }
     let mut out = Vec::new();
     let read = match compression.as_str() {
         "none" => return Ok(chunk.data.clone()),
