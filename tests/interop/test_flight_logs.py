@@ -472,3 +472,44 @@ def test_truncated_flight_processes_its_prefix_and_exits_2(flight, tmp_path):
     assert all(json.loads(l)["detections"][0]["id"] == 7 for l in lines)
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and "damaged at byte" in err[0], r.stderr
+
+
+TF_DEF = ("geometry_msgs/TransformStamped[] transforms\n" + SEP
+          + "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+          "geometry_msgs/Transform transform\n" + HEADER + SEP
+          + "MSG: geometry_msgs/Transform\ngeometry_msgs/Vector3 translation\n"
+          "geometry_msgs/Quaternion rotation\n" + SEP
+          + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n" + SEP
+          + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n")
+
+
+def test_fuse_over_a_flight_applies_its_tf_static(flight, renders, tmp_path):
+    """`fuse FLIGHT` with the frames linked by /tf_static (camera -> os_sensor, turned 90 deg
+    about z and shifted): each LiDAR contribution is the detection of `lidar detect` on the
+    rendered scan moved by that transform, and each visual one is `detect`'s tvec (the camera
+    frame is the tree's root); to rounding (1e-12 m: a rotation and a sum in f64)."""
+    messages, _ = flight
+    s = 2 ** -0.5
+    tf = {"transforms": [{"header": header(T0, "camera"), "child_frame_id": "os_sensor",
+                          "transform": {"translation": {"x": 0.1, "y": -0.2, "z": 0.3},
+                                        "rotation": {"x": 0.0, "y": 0.0, "z": s, "w": s}}}]}
+    log = tmp_path / "flight.mcap"
+    write_mcap(log, [("/tf_static", "tf2_msgs/msg/TFMessage", TF_DEF, tf, T0)] + messages, "zstd")
+    track = [json.loads(l) for l in artuga_ok(
+        "fuse", log, "--visual-topic", "/camera/image_raw", "--lidar-topic", "/ouster/points",
+        "--length", "0.22").splitlines()]
+    # The visual camera has the most messages: its 4 stamps are the track's times; the scans
+    # (30 and 130 ms) are within the 0.1 s tolerance of the first two.
+    assert [t["stamp_ns"] for t in track] == [T0 + i * PERIOD for i in range(4)]
+    assert [("lidar" in t["sensors"]) for t in track] == [True, True, False, False]
+    centre = np.array(json.loads(artuga_ok("lidar", "detect", renders["cloud"], "--json"))[0]
+                      ["detections"][0]["centre"])
+    rotation = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    want = rotation @ centre + np.array([0.1, -0.2, 0.3])
+    for t in track[:2]:
+        assert np.allclose(t["sensors"]["lidar"]["position"], want, atol=1e-12, rtol=0)
+        assert t["contributed"] == ["visual", "lidar"]
+    poses = json.loads(artuga_ok("detect", *renders["visual"], "--dict", "4x4_50", "--camera",
+                                 renders["camera"], "--length", "0.22", "--json"))
+    for t, p in zip(track, poses):
+        assert t["sensors"]["visual"]["position"] == p["detections"][0]["pose"]["tvec"]
