@@ -1,14 +1,14 @@
 //! `artuga detect-board`, `artuga calibrate`, `artuga calibrate-extrinsic`.
 
 use super::inputs::{
-    IMAGES, each_input, json_text, length_m, print_json, read_board, read_camera, read_text,
+    IMAGES, each_input, json_text, length_m, print_json, read_any_board, read_camera, read_text,
 };
-use artuga::designs::board::CircleBoard;
+use artuga::designs::board::{Board, Checkerboard};
 use artuga::error::Error;
 use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board as find_board};
 use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic as solve_extrinsic;
 use artuga::estimation::calibrate::report::{
-    BoardReport, CalibrationReport, ExtrinsicReport, SensorsReport,
+    BoardReport, CalibrationReport, CheckerReport, ExtrinsicReport, SensorsReport,
 };
 use artuga::estimation::calibrate::rigid::{
     calibrate_sensors as solve_sensors, parse_observations,
@@ -109,7 +109,10 @@ pub struct CalibrateExtrinsicArgs {
 
 /// `artuga detect-board`.
 pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
-    let board = read_board(&args.board)?;
+    let board = match read_any_board(&args.board)? {
+        Board::Circles(b) => b,
+        Board::Checker(b) => return detect_checker(&args, &b),
+    };
     let camera = args
         .camera
         .as_deref()
@@ -189,10 +192,58 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Reads images of one size and finds the board in each ([`calibrate::board_views`]):
+/// `artuga detect-board` for a checkerboard: its inner corners, sub-pixel, OpenCV's order.
+fn detect_checker(args: &DetectBoardArgs, board: &Checkerboard) -> Result<(), Error> {
+    let (iw, ih) = board.inner();
+    let mut found_any = false;
+    let reports = each_input(
+        &IMAGES,
+        &args.images,
+        |path| Ok(read_gray(path)?),
+        |path, gray| {
+            let start = std::time::Instant::now();
+            let found = artuga::estimation::checker_detect::detect_checkerboard(&gray, board);
+            let time_ms = start.elapsed().as_secs_f64() * 1e3;
+            found_any |= found.is_some();
+            if !args.json {
+                let what = if found.is_some() {
+                    "found"
+                } else {
+                    "not found"
+                };
+                println!(
+                    "{}: checkerboard {iw}x{ih} inner corners {what}, {time_ms:.1} ms",
+                    path.display()
+                );
+            }
+            Ok(CheckerReport::new(
+                path.display().to_string(),
+                (gray.width, gray.height),
+                time_ms,
+                board,
+                found.as_ref(),
+            ))
+        },
+    )?;
+    if args.json {
+        print_json(&reports);
+    }
+    if !found_any {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "the checkerboard ({iw}x{ih} inner corners) was found in none of the {} image(s); check --board",
+                args.images.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads images of one size and finds the board in each ([`calibrate::views_of`]):
 /// (views, size), the unreadable images and the views without the board on stderr.
-fn board_views(board: &CircleBoard, images: &[PathBuf]) -> Result<calibrate::Views, Error> {
-    calibrate::board_views(
+fn board_views(board: &Board, images: &[PathBuf]) -> Result<calibrate::Views, Error> {
+    calibrate::views_of(
         board,
         images.iter().map(|path| {
             (
@@ -215,7 +266,7 @@ fn beside(path: &Path, suffix: &str) -> PathBuf {
 
 /// `artuga calibrate`.
 pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
-    let board = read_board(&args.board)?;
+    let board = read_any_board(&args.board)?;
     let model = Model::parse(&args.model)?;
     if let Some(name) = &args.camera_name {
         artuga::formats::camera_file::check_ros_camera_name(name)
@@ -251,7 +302,7 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         ));
     }
     let (views, (width, height)) = board_views(&board, &args.images)?;
-    let result = calibrate::calibrate(&board, &views, width, height, model)?;
+    let result = calibrate::calibrate_board(&board, &views, width, height, model)?;
     let c = &result.camera;
     let names: Vec<String> = args
         .images
@@ -259,7 +310,7 @@ pub fn calibrate(args: CalibrateArgs) -> Result<(), Error> {
         .map(|p| p.display().to_string())
         .collect();
     let coverage = calibrate::coverage_fraction(&views, width, height);
-    let report = CalibrationReport::new(&result, &board, &names, &views, coverage);
+    let report = CalibrationReport::of(&result, &board, &names, &views, coverage);
     let stem = args.camera_name.clone().unwrap_or_else(|| {
         args.out
             .file_stem()
@@ -331,7 +382,15 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
             )
         })
     };
-    let board = read_board(&need("board", &args.board)?)?;
+    let board = match read_any_board(&need("board", &args.board)?)? {
+        Board::Circles(b) => b,
+        Board::Checker(_) => {
+            return Err(Error::invalid(
+                "board",
+                "calibrate-extrinsic reads the circle board only for now (a checkerboard calibrates intrinsics with calibrate)",
+            ));
+        }
+    };
     let a = read_camera("camera-a", &need("camera-a", &args.camera_a)?)?;
     let b = read_camera("camera-b", &need("camera-b", &args.camera_b)?)?;
     if args.images_a.is_empty() {
@@ -347,8 +406,9 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
             ),
         ));
     }
-    let (views_a, size_a) = board_views(&board, &args.images_a)?;
-    let (views_b, size_b) = board_views(&board, &args.images_b)?;
+    let any = Board::Circles(board.clone());
+    let (views_a, size_a) = board_views(&any, &args.images_a)?;
+    let (views_b, size_b) = board_views(&any, &args.images_b)?;
     for (field, camera, size) in [("camera-a", &a, size_a), ("camera-b", &b, size_b)] {
         if (camera.width, camera.height) != size {
             return Err(Error::invalid(

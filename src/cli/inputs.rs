@@ -2,7 +2,6 @@
 //! over input files (one error line per bad file, the exit code, a progress bar on a terminal)
 //! and `--json` output of the library's report types.
 
-use artuga::designs::board::CircleBoard;
 use artuga::error::Error;
 use artuga::model::camera::Camera;
 use serde::{Serialize, Serializer};
@@ -17,9 +16,9 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
     })
 }
 
-/// Reads a board description (`board.json` or `board.yaml` of `artuga make board`).
-pub fn read_board(path: &Path) -> Result<CircleBoard, Error> {
-    artuga::designs::board::description::parse(&path.display().to_string(), &read_text(path)?)
+/// Reads a board file of any pattern (`board.json` / `board.yaml`).
+pub fn read_any_board(path: &Path) -> Result<artuga::designs::board::Board, Error> {
+    artuga::designs::board::description::parse_board(&path.display().to_string(), &read_text(path)?)
 }
 
 /// Reads a camera file (OpenCV or ROS YAML); `field` is the flag that named it.

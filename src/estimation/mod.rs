@@ -1,9 +1,10 @@
-//! What many detections say together: the circle board in an image and the camera's
+//! What many detections say together: the circle board and the checkerboard in an image ([`checker_detect`]) and the camera's
 //! intrinsics from many views ([`board_detect`], [`calibrate`]), the transforms between
 //! sensors, the camera's pose in the spatial array ([`track`]) and the late fusion of the three
 //! sensors ([`fusion`]).
 
 pub mod board_detect;
 pub mod calibrate;
+pub mod checker_detect;
 pub mod fusion;
 pub mod track;

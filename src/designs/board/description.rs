@@ -1,7 +1,7 @@
 //! The board description files: `board.json` and `board.yaml` (OpenCV FileStorage layout), both
 //! written by `artuga make board` and both read by `artuga detect-board` and `artuga calibrate`.
 
-use super::CircleBoard;
+use super::{Board, Checkerboard, CircleBoard};
 use crate::error::Error;
 
 /// The frame and units line every board file states.
@@ -76,6 +76,139 @@ pub fn to_kalibr(board: &CircleBoard) -> Vec<u8> {
     .into_bytes()
 }
 
+/// The checkerboard's frame line.
+pub const CHECKER_FRAME: &str = "board frame: origin at inner corner (row 0, col 0) = top-left inner corner as printed, x along a row, y down the rows, z into the board; metres";
+
+/// The checkerboard's object points as the numbers of a row-major n × 3 matrix.
+fn point_numbers(points: &[nalgebra::Point3<f64>]) -> Vec<String> {
+    points
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .map(|v| format!("{v}"))
+        .collect()
+}
+
+/// A checkerboard's `board.json`: squares, inner corners (OpenCV's pattern size), the square
+/// size, the OpenCV call and the inner corners' object points in OpenCV's order.
+pub fn checker_to_json(board: &Checkerboard) -> Vec<u8> {
+    let points: Vec<[f64; 3]> = board
+        .object_points_m()
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect();
+    let (iw, ih) = board.inner();
+    let value = serde_json::json!({
+        "pattern": "checkerboard",
+        "squares_x": board.cols(),
+        "squares_y": board.rows(),
+        "inner_corners": [iw, ih],
+        "square_m": (board.square_mm() * 1e9).round() / 1e12,
+        "margin_m": (board.margin_mm() * 1e9).round() / 1e12,
+        "opencv": format!("cv2.findChessboardCornersSB(img, ({iw}, {ih}))"),
+        "point_formula": "index i*(squares_x - 1) + j: (j * square, i * square, 0)",
+        "frame": CHECKER_FRAME,
+        "object_points_m": points,
+    });
+    let mut bytes = serde_json::to_vec_pretty(&value).expect("JSON");
+    bytes.push(b'\n');
+    bytes
+}
+
+/// A checkerboard's `board.yaml` (OpenCV FileStorage).
+pub fn checker_to_yaml(board: &Checkerboard) -> Vec<u8> {
+    let (iw, ih) = board.inner();
+    let mut s = String::from("%YAML:1.0\n---\n");
+    s.push_str(&format!("# {CHECKER_FRAME}\n"));
+    s.push_str("pattern: checkerboard\n");
+    s.push_str(&format!(
+        "squares_x: {}\nsquares_y: {}\ninner_corners_x: {iw}\ninner_corners_y: {ih}\n",
+        board.cols(),
+        board.rows()
+    ));
+    s.push_str(&format!(
+        "square_m: {}\nmargin_m: {}\n",
+        (board.square_mm() * 1e9).round() / 1e12,
+        (board.margin_mm() * 1e9).round() / 1e12
+    ));
+    s.push_str(&format!(
+        "object_points: !!opencv-matrix\n   rows: {}\n   cols: 3\n   dt: d\n   data: [",
+        board.count()
+    ));
+    s.push_str(&point_numbers(&board.object_points_m()).join(", "));
+    s.push_str("]\n");
+    s.into_bytes()
+}
+
+/// A checkerboard's `kalibr_target.yaml`: `target_type: 'checkerboard'`, `targetCols` and
+/// `targetRows` the inner corners (Kalibr counts corners, not squares), `rowSpacingMeters` and
+/// `colSpacingMeters` the square size.
+pub fn checker_to_kalibr(board: &Checkerboard) -> Vec<u8> {
+    let (iw, ih) = board.inner();
+    let s = (board.square_mm() * 1e9).round() / 1e12;
+    format!(
+        "# Kalibr calibration target (kalibr_calibrate_cameras --target); {CHECKER_FRAME}\ntarget_type: 'checkerboard'\ntargetCols: {iw}\ntargetRows: {ih}\nrowSpacingMeters: {s}\ncolSpacingMeters: {s}\n"
+    )
+    .into_bytes()
+}
+
+/// Reads a board file of any pattern (`board.json` or `board.yaml`): the `pattern` key picks
+/// the reader (`asymmetric_circles` when it is missing, as older files have none).
+pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
+    let bad = |message: String| Error::invalid("board", format!("{path}: {message}"));
+    let json = text.trim_start().starts_with('{');
+    let pattern = if json {
+        serde_json::from_str::<serde_json::Value>(text)
+            .ok()
+            .and_then(|v| {
+                v.get("pattern")
+                    .and_then(|p| p.as_str())
+                    .map(str::to_string)
+            })
+    } else {
+        crate::formats::yaml::parse(text).ok().and_then(|entries| {
+            crate::formats::yaml::find(&entries, "pattern")
+                .and_then(|e| e.node.scalar())
+                .map(|s| s.trim().to_string())
+        })
+    };
+    if pattern.as_deref() != Some("checkerboard") {
+        return parse(path, text).map(Board::Circles);
+    }
+    let number = |key: &str| -> Result<f64, Error> {
+        if json {
+            let v: serde_json::Value = serde_json::from_str(text).expect("parsed above");
+            v.get(key)
+                .and_then(serde_json::Value::as_f64)
+                .ok_or_else(|| bad(format!("missing number '{key}'")))
+        } else {
+            let entries = crate::formats::yaml::parse(text).expect("parsed above");
+            let v = crate::formats::yaml::find(&entries, key)
+                .and_then(|e| e.node.scalar())
+                .map(str::trim)
+                .ok_or_else(|| bad(format!("missing key '{key}'")))?;
+            crate::formats::yaml::parse_number(v)
+                .ok_or_else(|| bad(format!("{key}: '{v}' is not a number")))
+        }
+    };
+    let count = |key: &str| -> Result<usize, Error> {
+        let v = number(key)?;
+        if v.fract() == 0.0 && (0.0..=1e6).contains(&v) {
+            Ok(v as usize)
+        } else {
+            Err(bad(format!("{key}: {v} is not a whole number")))
+        }
+    };
+    let margin = number("margin_m").unwrap_or(0.0);
+    Checkerboard::new(
+        count("squares_x")?,
+        count("squares_y")?,
+        number("square_m")? * 1000.0,
+        margin * 1000.0,
+    )
+    .map(Board::Checker)
+    .map_err(|e| bad(e.to_string()))
+}
+
 /// Reads `board.json` or `board.yaml` (by content: JSON starts with `{`). The pattern is
 /// rebuilt from cols, rows, spacing and diameter and checked against the file's object points
 /// when it has them.
@@ -98,7 +231,7 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
-                "pattern '{p}' is not supported; allowed: asymmetric_circles"
+                "pattern '{p}' is not supported; allowed: asymmetric_circles, checkerboard"
             )));
         }
         let points = v
@@ -140,7 +273,7 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
-                "pattern '{p}' is not supported; allowed: asymmetric_circles"
+                "pattern '{p}' is not supported; allowed: asymmetric_circles, checkerboard"
             )));
         }
         let margin = scalar("margin_m")
@@ -223,6 +356,21 @@ mod tests {
             let text = String::from_utf8(bytes).unwrap();
             assert_eq!(parse("b", &text).unwrap(), board);
         }
+    }
+
+    #[test]
+    fn checkerboard_files_read_back() {
+        let board = Checkerboard::new(10, 7, 23.1, 20.0).unwrap();
+        for bytes in [checker_to_json(&board), checker_to_yaml(&board)] {
+            let text = String::from_utf8(bytes).unwrap();
+            assert_eq!(
+                parse_board("b", &text).unwrap(),
+                Board::Checker(board.clone())
+            );
+        }
+        let circles = CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false).unwrap();
+        let text = String::from_utf8(to_json(&circles)).unwrap();
+        assert_eq!(parse_board("b", &text).unwrap(), Board::Circles(circles));
     }
 
     #[test]

@@ -6,7 +6,7 @@ use crate::designs::artuga::{
     DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, kerf_mm, thickness_mm,
 };
 use crate::designs::board::heated::BoardKit;
-use crate::designs::board::{CircleBoard, description as board_files};
+use crate::designs::board::{Checkerboard, CircleBoard, description as board_files};
 use crate::designs::{Made, check_dpi};
 use crate::error::Error;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
@@ -26,6 +26,19 @@ pub struct BoardParams {
     #[serde(default, skip_serializing)]
     #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
+    /// Pattern: acircles (the asymmetric circle grid, with its heated kit) or checkerboard.
+    #[serde(default = "default_pattern")]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub pattern: String,
+    /// Checkerboard: squares COLSxROWS (OpenCV's pattern size is the inner corners,
+    /// (cols - 1) x (rows - 1)); one side even, one odd [default: 10x7].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub squares: Option<String>,
+    /// Checkerboard: the side of a square [default: 23.1mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub square: Option<String>,
     /// Circles per row (OpenCV's pattern width).
     #[serde(default = "default_cols")]
     #[cfg_attr(feature = "cli", arg(long))]
@@ -108,6 +121,9 @@ pub struct BoardParams {
     pub strict: bool,
 }
 
+fn default_pattern() -> String {
+    "acircles".into()
+}
 fn default_cols() -> usize {
     4
 }
@@ -216,9 +232,57 @@ impl BoardParams {
     }
 }
 
+/// The patterns `--pattern` takes.
+pub const PATTERNS: [&str; 2] = ["acircles", "checkerboard"];
+
+impl BoardParams {
+    /// The checkerboard of `--squares`, `--square` and `--margin`.
+    pub fn checkerboard(&self) -> Result<Checkerboard, Error> {
+        let squares = self.squares.as_deref().unwrap_or("10x7");
+        let (cols, rows) = squares
+            .split_once(['x', 'X'])
+            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
+            .ok_or_else(|| {
+                Error::invalid(
+                    "squares",
+                    format!(
+                        "'{squares}' is not COLSxROWS; allowed e.g. 10x7 (squares per row x rows)"
+                    ),
+                )
+            })?;
+        Checkerboard::new(
+            cols,
+            rows,
+            parse_length_mm("square", self.square.as_deref().unwrap_or("23.1mm"))?,
+            parse_clearance_mm("margin", &self.margin)?,
+        )
+    }
+}
+
 /// Builds the board's artifacts, or fails on bad input or on design-rule errors (and, with
 /// `strict`, warnings): then nothing is produced.
 pub fn make(params: &BoardParams) -> Result<Made, Error> {
+    match params.pattern.as_str() {
+        "acircles" => {}
+        "checkerboard" => return make_checker(params),
+        other => {
+            return Err(Error::invalid(
+                "pattern",
+                format!(
+                    "'{other}' is not a pattern; allowed: {}",
+                    PATTERNS.join(", ")
+                ),
+            ));
+        }
+    }
+    for (flag, given) in [("squares", &params.squares), ("square", &params.square)] {
+        if given.is_some() {
+            return Err(Error::invalid(
+                flag,
+                "is a checkerboard's; give --pattern checkerboard, or --cols/--rows/--spacing for the circle board",
+            ));
+        }
+    }
     let formats = params.format.resolve(&BOARD_FORMATS)?;
     let page = PageSpec::parse(&params.page)?;
     let dpi = check_dpi(params.dpi)?;
@@ -355,6 +419,98 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
             "formats": formats,
         },
         "findings": findings,
+    });
+    Ok(Made {
+        artifacts,
+        designs: vec![entry],
+    })
+}
+
+/// The checkerboard's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
+/// `kalibr_target.yaml` and the manifest entry. (Its heated kit is not made yet: dxf and stl
+/// are refused.)
+fn make_checker(params: &BoardParams) -> Result<Made, Error> {
+    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
+    let page = PageSpec::parse(&params.page)?;
+    let dpi = check_dpi(params.dpi)?;
+    let board = params.checkerboard()?;
+    let kit = |f: &String| f == "dxf" || f == "stl";
+    if params.format != default_formats()
+        && let Some(f) = formats.iter().find(|f| kit(f))
+    {
+        return Err(Error::invalid(
+            "format",
+            format!("{f}: the checkerboard's heated kit is not made yet; allowed svg, pdf, png"),
+        ));
+    }
+    formats.retain(|f| !kit(f));
+    let has = |f: &str| formats.iter().any(|x| x == f);
+    let stem = format!("checkerboard-{}x{}", board.cols(), board.rows());
+    let design = board.drawing();
+    let mut artifacts = Vec::new();
+    if has("svg") || has("pdf") {
+        let sheet = print_page(&design, &board.caption(), &page)?;
+        if has("svg") {
+            artifacts.push(Artifact::new(
+                format!("{stem}.svg"),
+                Content::Svg(sheet.clone()),
+                FileRole::Print,
+            ));
+        }
+        if has("pdf") {
+            artifacts.push(Artifact::new(
+                format!("{stem}.pdf"),
+                Content::Pdf {
+                    title: design.title.clone(),
+                    pages: vec![sheet],
+                },
+                FileRole::Print,
+            ));
+        }
+    }
+    if has("png") {
+        artifacts.push(Artifact::new(
+            format!("{stem}.png"),
+            Content::Png(Raster::new(design, dpi)?),
+            FileRole::Print,
+        ));
+    }
+    for (path, bytes, format) in [
+        (
+            "board.json",
+            board_files::checker_to_json(&board),
+            Format::Json,
+        ),
+        (
+            "board.yaml",
+            board_files::checker_to_yaml(&board),
+            Format::Yaml,
+        ),
+        (
+            "kalibr_target.yaml",
+            board_files::checker_to_kalibr(&board),
+            Format::Yaml,
+        ),
+    ] {
+        artifacts.push(
+            Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),
+        );
+    }
+    let (w, h) = board.extent_mm();
+    let entry = serde_json::json!({
+        "kind": "board",
+        "folder": ".",
+        "parameters": {
+            "pattern": "checkerboard",
+            "squares": [board.cols(), board.rows()],
+            "inner_corners": [board.inner().0, board.inner().1],
+            "square_mm": board.square_mm(),
+            "margin_mm": board.margin_mm(),
+            "extent_mm": [w, h],
+            "frame": board_files::CHECKER_FRAME,
+            "formats": formats,
+        },
+        "findings": [],
     });
     Ok(Made {
         artifacts,

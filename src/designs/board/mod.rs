@@ -23,6 +23,7 @@
 //! (OpenCV returns such boards in either order); [`CircleBoard::new`] refuses them unless
 //! asked.
 
+pub mod checker;
 pub mod description;
 pub mod heated;
 pub mod make;
@@ -33,6 +34,49 @@ use crate::model::target::{Surface, Target};
 use crate::model::units::{display_mm, format_mm};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
+
+pub use checker::Checkerboard;
+
+/// A calibration board of any pattern: what `board.json` describes, and what `detect-board`
+/// and `calibrate` take.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Board {
+    /// The asymmetric circle grid.
+    Circles(CircleBoard),
+    /// The checkerboard.
+    Checker(Checkerboard),
+}
+
+impl Board {
+    /// The object points in the pattern's order (board frame, metres).
+    pub fn object_points_m(&self) -> Vec<Point3<f64>> {
+        match self {
+            Board::Circles(b) => b.object_points_m(),
+            Board::Checker(b) => b.object_points_m(),
+        }
+    }
+    /// The pattern's name in `board.json` (`asymmetric_circles`, `checkerboard`).
+    pub fn pattern(&self) -> &'static str {
+        match self {
+            Board::Circles(_) => "asymmetric_circles",
+            Board::Checker(_) => "checkerboard",
+        }
+    }
+    /// The pattern size a tool asks for: circles per row × rows, or inner corners.
+    pub fn pattern_size(&self) -> (usize, usize) {
+        match self {
+            Board::Circles(b) => (b.cols(), b.rows()),
+            Board::Checker(b) => b.inner(),
+        }
+    }
+    /// The points' spacing (mm): the circle spacing or the square side.
+    pub fn spacing_mm(&self) -> f64 {
+        match self {
+            Board::Circles(b) => b.spacing_mm(),
+            Board::Checker(b) => b.square_mm(),
+        }
+    }
+}
 
 /// Smallest gap between two circles' edges, as a fraction of the diameter, for the blobs to
 /// stay apart in a blurred image.

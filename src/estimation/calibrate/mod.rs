@@ -28,7 +28,7 @@ pub mod homography;
 pub mod report;
 pub mod rigid;
 
-use crate::designs::board::CircleBoard;
+use crate::designs::board::{Board, CircleBoard};
 use crate::error::Error;
 use crate::estimation::board_detect::perspective_bias;
 use crate::model::camera::{Camera, CameraFromTarget};
@@ -368,8 +368,19 @@ pub type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
 pub fn board_views(
     board: &CircleBoard,
     images: impl IntoIterator<Item = (String, Result<crate::model::image::Gray8, String>)>,
+    warn: impl FnMut(String),
+) -> Result<Views, Error> {
+    views_of(&Board::Circles(board.clone()), images, warn)
+}
+
+/// [`board_views`] for a board of any pattern: per image the board's points in its order
+/// (circle centres, or a checkerboard's inner corners), empty where it was not found.
+pub fn views_of(
+    board: &Board,
+    images: impl IntoIterator<Item = (String, Result<crate::model::image::Gray8, String>)>,
     mut warn: impl FnMut(String),
 ) -> Result<Views, Error> {
+    let (cols, rows) = board.pattern_size();
     let config = crate::estimation::board_detect::BoardDetectorConfig::default();
     let mut size = None;
     let mut views = Vec::new();
@@ -395,13 +406,19 @@ pub fn board_views(
             }
             _ => {}
         }
-        match crate::estimation::board_detect::detect_board(&gray, board, &config) {
-            Some(f) => views.push(f.centres),
+        let found = match board {
+            Board::Circles(b) => {
+                crate::estimation::board_detect::detect_board(&gray, b, &config).map(|f| f.centres)
+            }
+            Board::Checker(b) => {
+                crate::estimation::checker_detect::detect_checkerboard(&gray, b).map(|f| f.corners)
+            }
+        };
+        match found {
+            Some(points) => views.push(points),
             None => {
                 warn(format!(
-                    "warning: {name}: board {}x{} not found; view skipped",
-                    board.cols(),
-                    board.rows()
+                    "warning: {name}: board {cols}x{rows} not found; view skipped"
                 ));
                 views.push(Vec::new());
             }
@@ -412,9 +429,7 @@ pub fn board_views(
         return Err(Error::invalid(
             "images",
             format!(
-                "the {}x{} board was found in none of the {} image(s)",
-                board.cols(),
-                board.rows(),
+                "the {cols}x{rows} board was found in none of the {} image(s)",
                 views.len()
             ),
         ));
@@ -432,7 +447,23 @@ pub fn calibrate(
     height: u32,
     model: Model,
 ) -> Result<Calibration, Error> {
+    calibrate_board(&Board::Circles(board.clone()), views, width, height, model)
+}
+
+/// [`calibrate`] for a board of any pattern: its object points; the circles' perspective bias
+/// is removed for the circle board (a checkerboard's corners have none).
+pub fn calibrate_board(
+    board: &Board,
+    views: &[Vec<Point2<f64>>],
+    width: u32,
+    height: u32,
+    model: Model,
+) -> Result<Calibration, Error> {
     let object = board.object_points_m();
+    let board = match board {
+        Board::Circles(b) => Some(b),
+        Board::Checker(_) => None,
+    };
     let indices: Vec<usize> = (0..views.len())
         .filter(|&i| views[i].len() == object.len())
         .collect();
@@ -485,7 +516,7 @@ pub fn calibrate(
 
 #[allow(clippy::too_many_arguments)]
 fn solve(
-    board: &CircleBoard,
+    board: Option<&CircleBoard>,
     object: &[Point3<f64>],
     views: &[Vec<Point2<f64>>],
     indices: &[usize],
@@ -555,8 +586,9 @@ fn solve(
     };
     let lm = LevenbergMarquardt::new().with_patience(200);
     // Pass 0 on the raw centres, then two passes with the perspective bias removed.
-    for pass in 0..3 {
-        if pass > 0 {
+    let passes = if board.is_some() { 3 } else { 1 };
+    for pass in 0..passes {
+        if let Some(board) = board.filter(|_| pass > 0) {
             let camera = camera_from(&problem.intrinsics, width, height);
             for (v, raw_view) in raw.iter().enumerate() {
                 let pose = pose_from(&problem.poses[6 * v..6 * v + 6]);

@@ -4,7 +4,7 @@
 use super::extrinsic::Extrinsic;
 use super::rigid::SensorsCalibration;
 use super::{Calibration, INTRINSIC_NAMES, Model};
-use crate::designs::board::CircleBoard;
+use crate::designs::board::{Board, CircleBoard};
 use crate::estimation::board_detect::BoardDetection;
 use crate::model::transform::matrix_rows;
 use nalgebra::Point2;
@@ -78,6 +78,54 @@ impl BoardReport {
     }
 }
 
+/// One image's entry in `artuga detect-board --json` for a checkerboard.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckerReport {
+    /// The image's path as given.
+    pub image: String,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// Detection time (ms).
+    pub time_ms: f64,
+    /// `checkerboard`.
+    pub pattern: &'static str,
+    /// Inner corners per row (OpenCV's pattern width).
+    pub cols: usize,
+    /// Inner corners per column (OpenCV's pattern height).
+    pub rows: usize,
+    /// Whether every inner corner was found.
+    pub found: bool,
+    /// The inner corners (px), OpenCV's order, when found.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corners: Option<Vec<[f64; 2]>>,
+}
+
+impl CheckerReport {
+    /// The report of one image.
+    pub fn new(
+        image: String,
+        (width, height): (u32, u32),
+        time_ms: f64,
+        board: &crate::designs::board::Checkerboard,
+        found: Option<&crate::estimation::checker_detect::CheckerDetection>,
+    ) -> CheckerReport {
+        let (cols, rows) = board.inner();
+        CheckerReport {
+            image,
+            width,
+            height,
+            time_ms,
+            pattern: "checkerboard",
+            cols,
+            rows,
+            found: found.is_some(),
+            corners: found.map(|f| points(&f.corners)),
+        }
+    }
+}
+
 /// The calibrated camera in a report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CameraReport {
@@ -126,12 +174,30 @@ pub struct RejectedView {
 /// The board a calibration used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BoardSummary {
-    /// Circles per row.
+    /// The pattern when it is not the circle board (`checkerboard`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pattern: Option<&'static str>,
+    /// Circles per row, or a checkerboard's inner corners per row.
     pub cols: usize,
-    /// Rows.
+    /// Rows, or a checkerboard's inner corners per column.
     pub rows: usize,
-    /// Centre spacing (m).
+    /// Centre spacing, or the checkerboard's square (m).
     pub spacing_m: f64,
+}
+
+impl From<&Board> for BoardSummary {
+    fn from(board: &Board) -> BoardSummary {
+        let (cols, rows) = board.pattern_size();
+        BoardSummary {
+            pattern: match board {
+                Board::Circles(_) => None,
+                Board::Checker(_) => Some("checkerboard"),
+            },
+            cols,
+            rows,
+            spacing_m: board.spacing_mm() / 1000.0,
+        }
+    }
 }
 
 /// `artuga calibrate`'s report (`--json` and `<out>.report.json`).
@@ -162,6 +228,18 @@ impl CalibrationReport {
     pub fn new(
         result: &Calibration,
         board: &CircleBoard,
+        images: &[String],
+        views: &[Vec<Point2<f64>>],
+        coverage_fraction: f64,
+    ) -> CalibrationReport {
+        let board = Board::Circles(board.clone());
+        CalibrationReport::of(result, &board, images, views, coverage_fraction)
+    }
+
+    /// [`CalibrationReport::new`] for a board of any pattern.
+    pub fn of(
+        result: &Calibration,
+        board: &Board,
         images: &[String],
         views: &[Vec<Point2<f64>>],
         coverage_fraction: f64,
@@ -214,11 +292,7 @@ impl CalibrationReport {
                 .map(|(_, name)| name.clone())
                 .collect(),
             coverage_fraction,
-            board: BoardSummary {
-                cols: board.cols(),
-                rows: board.rows(),
-                spacing_m: board.spacing_mm() / 1000.0,
-            },
+            board: BoardSummary::from(board),
         }
     }
 }

@@ -1,0 +1,424 @@
+//! Finding a checkerboard in an image: saddle points → lattice → sub-pixel inner corners in
+//! OpenCV's order.
+//!
+//! 1. **Saddles.** The image is smoothed (Gaussian, σ = 1.5 px, then 3 px if the board is not
+//!    found) and its Hessian computed; an inner corner, where two black and two white squares
+//!    meet, is a saddle: det H < 0. Local maxima of −det H (7 × 7 neighbourhood, above 2 % of
+//!    the image's strongest) are candidates, kept when a ring around them reads as an
+//!    X-junction: exactly four light/dark changes and opposite sides alike.
+//! 2. **Lattice.** From a seed whose four nearest candidates form two opposite pairs, the
+//!    square lattice grows breadth-first, each corner predicting its neighbours from its own
+//!    lattice vectors (local, so perspective and distortion are followed) and taking the
+//!    nearest candidate within 30 % of a step. The labelled set must be exactly the board's
+//!    inner corners, (cols − 1) × (rows − 1), filled.
+//! 3. **Order** ([`crate::designs::board::checker`]): of the lattice's labelings, the one seen
+//!    from the front (+x turned to +y clockwise on the image) whose squares have the printed
+//!    colours (square (col j + 1, row i + 1), between corners (i, j) and (i + 1, j + 1), black
+//!    when i + j is odd): `findChessboardCornersSB`'s order.
+//! 4. **Sub-pixel** (as OpenCV's `cornerSubPix`, Förstner's operator): each corner q is moved
+//!    to the least-squares point where every gradient g(x) in a Gaussian-weighted window is
+//!    orthogonal to x − q, solved iteratively until it moves less than 0.001 px.
+
+use crate::designs::board::Checkerboard;
+use crate::model::image::GrayRef;
+use nalgebra::{Matrix2, Point2, Vector2};
+use std::collections::{HashMap, VecDeque};
+
+/// The checkerboard found in an image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckerDetection {
+    /// The inner corners (px, OpenCV's convention) in OpenCV's order, index
+    /// i·(cols − 1) + j.
+    pub corners: Vec<Point2<f64>>,
+}
+
+/// A float image.
+struct Plane {
+    width: usize,
+    height: usize,
+    data: Vec<f32>,
+}
+
+impl Plane {
+    fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+    /// Bilinear sample, clamped to the image.
+    fn sample(&self, x: f64, y: f64) -> f64 {
+        let x = x.clamp(0.0, (self.width - 1) as f64);
+        let y = y.clamp(0.0, (self.height - 1) as f64);
+        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+        let a = f64::from(self.at(x0, y0)) * (1.0 - fx) + f64::from(self.at(x1, y0)) * fx;
+        let b = f64::from(self.at(x0, y1)) * (1.0 - fx) + f64::from(self.at(x1, y1)) * fx;
+        a * (1.0 - fy) + b * fy
+    }
+}
+
+/// Separable Gaussian blur of standard deviation `sigma` (px), edges clamped.
+fn gaussian(image: &Plane, sigma: f64) -> Plane {
+    let radius = (3.0 * sigma).ceil() as isize;
+    let kernel: Vec<f32> = (-radius..=radius)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32)
+        .collect();
+    let total: f32 = kernel.iter().sum();
+    let kernel: Vec<f32> = kernel.iter().map(|k| k / total).collect();
+    let (w, h) = (image.width, image.height);
+    let pass = |src: &[f32], horizontal: bool| -> Vec<f32> {
+        let mut out = vec![0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = 0f32;
+                for (k, &wk) in kernel.iter().enumerate() {
+                    let d = k as isize - radius;
+                    let (sx, sy) = if horizontal {
+                        ((x as isize + d).clamp(0, w as isize - 1) as usize, y)
+                    } else {
+                        (x, (y as isize + d).clamp(0, h as isize - 1) as usize)
+                    };
+                    acc += wk * src[sy * w + sx];
+                }
+                out[y * w + x] = acc;
+            }
+        }
+        out
+    };
+    let horizontal = pass(&image.data, true);
+    Plane {
+        width: w,
+        height: h,
+        data: pass(&horizontal, false),
+    }
+}
+
+/// A candidate inner corner.
+#[derive(Debug, Clone, Copy)]
+struct Saddle {
+    at: Point2<f64>,
+    strength: f32,
+}
+
+/// Saddle candidates of the smoothed image.
+fn saddles(smooth: &Plane, sigma: f64) -> Vec<Saddle> {
+    let (w, h) = (smooth.width, smooth.height);
+    let mut response = vec![0f32; w * h];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let c = smooth.at(x, y);
+            let xx = smooth.at(x + 1, y) - 2.0 * c + smooth.at(x - 1, y);
+            let yy = smooth.at(x, y + 1) - 2.0 * c + smooth.at(x, y - 1);
+            let xy = (smooth.at(x + 1, y + 1) - smooth.at(x - 1, y + 1) - smooth.at(x + 1, y - 1)
+                + smooth.at(x - 1, y - 1))
+                / 4.0;
+            response[y * w + x] = (xy * xy - xx * yy).max(0.0);
+        }
+    }
+    let strongest = response.iter().copied().fold(0f32, f32::max);
+    if strongest <= 0.0 {
+        return Vec::new();
+    }
+    let floor = 0.02 * strongest;
+    let ring = 2.5 * sigma + 2.0;
+    let margin = (ring.ceil() as usize + 1).max(3);
+    let mut out = Vec::new();
+    for y in margin..h.saturating_sub(margin) {
+        for x in margin..w.saturating_sub(margin) {
+            let r = response[y * w + x];
+            if r < floor {
+                continue;
+            }
+            let mut is_max = true;
+            'n: for dy in -3isize..=3 {
+                for dx in -3isize..=3 {
+                    let (nx, ny) = ((x as isize + dx) as usize, (y as isize + dy) as usize);
+                    if nx >= w || ny >= h || (dx, dy) == (0, 0) {
+                        continue;
+                    }
+                    let q = response[ny * w + nx];
+                    // Ties go to the first in raster order.
+                    if q > r || (q == r && (dy, dx) < (0, 0)) {
+                        is_max = false;
+                        break 'n;
+                    }
+                }
+            }
+            if is_max && is_x_junction(smooth, x as f64, y as f64, ring) {
+                out.push(Saddle {
+                    at: Point2::new(x as f64, y as f64),
+                    strength: r,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Whether a ring of radius `r` around (x, y) reads as two dark and two light sectors, the
+/// opposite sides alike.
+fn is_x_junction(smooth: &Plane, x: f64, y: f64, r: f64) -> bool {
+    const N: usize = 32;
+    let values: Vec<f64> = (0..N)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / N as f64;
+            smooth.sample(x + r * a.cos(), y + r * a.sin())
+        })
+        .collect();
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if hi - lo < 10.0 {
+        return false;
+    }
+    let mid = (lo + hi) / 2.0;
+    let dark: Vec<bool> = values.iter().map(|&v| v < mid).collect();
+    let changes = (0..N).filter(|&k| dark[k] != dark[(k + 1) % N]).count();
+    let alike = (0..N / 2).filter(|&k| dark[k] == dark[k + N / 2]).count();
+    changes == 4 && alike * 10 >= N / 2 * 8
+}
+
+/// Labelled lattice: (a, b) lattice coordinates → candidate index.
+type Lattice = HashMap<(i32, i32), usize>;
+
+/// Grows the lattice from `seed`; `None` when the seed's neighbourhood is not a lattice.
+fn grow(points: &[Point2<f64>], seed: usize) -> Option<Lattice> {
+    let p = points[seed];
+    let mut near: Vec<(f64, usize)> = points
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != seed)
+        .map(|(i, q)| ((q - p).norm(), i))
+        .collect();
+    if near.len() < 4 {
+        return None;
+    }
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let four: Vec<Vector2<f64>> = near[..4].iter().map(|&(_, i)| points[i] - p).collect();
+    if near[3].0 > 1.6 * near[0].0 {
+        return None;
+    }
+    // Two opposite pairs.
+    let u = four[0];
+    let opposite = (1..4).min_by(|&a, &b| (four[a] + u).norm().total_cmp(&(four[b] + u).norm()))?;
+    if (four[opposite] + u).norm() > 0.3 * u.norm() {
+        return None;
+    }
+    let rest: Vec<usize> = (1..4).filter(|&k| k != opposite).collect();
+    let v = four[rest[0]];
+    if (four[rest[1]] + v).norm() > 0.3 * v.norm() {
+        return None;
+    }
+    let sin = (u.x * v.y - u.y * v.x).abs() / (u.norm() * v.norm());
+    if sin < 0.5 {
+        return None;
+    }
+    let mut lattice: Lattice = HashMap::new();
+    let mut taken: HashMap<usize, (i32, i32)> = HashMap::new();
+    let mut vectors: HashMap<(i32, i32), (Vector2<f64>, Vector2<f64>)> = HashMap::new();
+    lattice.insert((0, 0), seed);
+    taken.insert(seed, (0, 0));
+    vectors.insert((0, 0), (u, v));
+    let mut queue = VecDeque::from([(0, 0)]);
+    while let Some((a, b)) = queue.pop_front() {
+        let here = points[lattice[&(a, b)]];
+        let (u, v) = vectors[&(a, b)];
+        for (da, db, step) in [(1, 0, u), (-1, 0, -u), (0, 1, v), (0, -1, -v)] {
+            let key = (a + da, b + db);
+            if lattice.contains_key(&key) {
+                continue;
+            }
+            let predicted = here + step;
+            let reach = 0.3 * step.norm();
+            let best = points
+                .iter()
+                .enumerate()
+                .map(|(i, q)| ((q - predicted).norm(), i))
+                .filter(|&(d, _)| d < reach)
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            let Some((_, i)) = best else { continue };
+            if taken.contains_key(&i) {
+                continue;
+            }
+            let q = points[i];
+            let found = q - here;
+            let (nu, nv) = if da != 0 {
+                (found * f64::from(da), v)
+            } else {
+                (u, found * f64::from(db))
+            };
+            lattice.insert(key, i);
+            taken.insert(i, key);
+            vectors.insert(key, (nu, nv));
+            queue.push_back(key);
+        }
+    }
+    Some(lattice)
+}
+
+/// The lattice, if it is exactly the board's inner corners, in OpenCV's order (indices into
+/// `points`), by the orientation rule of the module doc.
+fn order(
+    lattice: &Lattice,
+    points: &[Point2<f64>],
+    board: &Checkerboard,
+    image: &Plane,
+) -> Option<Vec<usize>> {
+    let (iw, ih) = board.inner();
+    if lattice.len() != iw * ih {
+        return None;
+    }
+    let (amin, amax) = lattice.keys().fold((i32::MAX, i32::MIN), |(lo, hi), k| {
+        (lo.min(k.0), hi.max(k.0))
+    });
+    let (bmin, bmax) = lattice.keys().fold((i32::MAX, i32::MIN), |(lo, hi), k| {
+        (lo.min(k.1), hi.max(k.1))
+    });
+    let (na, nb) = ((amax - amin + 1) as usize, (bmax - bmin + 1) as usize);
+    let mut best: Option<(f64, Vec<usize>)> = None;
+    // A labeling maps (row i, column j) to lattice (a, b): columns along a or along b, each
+    // axis either way.
+    for columns_along_a in [true, false] {
+        let (ncol, nrow) = if columns_along_a { (na, nb) } else { (nb, na) };
+        if (ncol, nrow) != (iw, ih) {
+            continue;
+        }
+        for flip_col in [false, true] {
+            for flip_row in [false, true] {
+                let at = |i: usize, j: usize| -> Option<usize> {
+                    let j = if flip_col { iw - 1 - j } else { j } as i32;
+                    let i = if flip_row { ih - 1 - i } else { i } as i32;
+                    let key = if columns_along_a {
+                        (amin + j, bmin + i)
+                    } else {
+                        (amin + i, bmin + j)
+                    };
+                    lattice.get(&key).copied()
+                };
+                let mut idx = Vec::with_capacity(iw * ih);
+                for i in 0..ih {
+                    for j in 0..iw {
+                        idx.push(at(i, j)?);
+                    }
+                }
+                let p = |i: usize, j: usize| points[idx[i * iw + j]];
+                // Seen from the front: +x turned to +y clockwise on the image (y down).
+                let dx = p(0, iw - 1) - p(0, 0);
+                let dy = p(ih - 1, 0) - p(0, 0);
+                if dx.x * dy.y - dx.y * dy.x <= 0.0 {
+                    continue;
+                }
+                // The printed colours: the squares predicted black darker than the white ones.
+                let (mut black, mut white) = (0.0, 0.0);
+                for i in 0..ih - 1 {
+                    for j in 0..iw - 1 {
+                        let c = (p(i, j).coords
+                            + p(i, j + 1).coords
+                            + p(i + 1, j).coords
+                            + p(i + 1, j + 1).coords)
+                            / 4.0;
+                        let v = image.sample(c.x, c.y);
+                        if !(i + j).is_multiple_of(2) {
+                            black += v;
+                        } else {
+                            white += v;
+                        }
+                    }
+                }
+                let score = white - black;
+                if best.as_ref().is_none_or(|(s, _)| score > *s) {
+                    best = Some((score, idx));
+                }
+            }
+        }
+    }
+    best.filter(|(s, _)| *s > 0.0).map(|(_, idx)| idx)
+}
+
+/// Förstner / `cornerSubPix` refinement of one corner with a Gaussian window of half-size
+/// `half` px.
+fn refine(image: &Plane, start: Point2<f64>, half: f64) -> Point2<f64> {
+    let (w, h) = (image.width as isize, image.height as isize);
+    let mut q = start;
+    let sigma = half / 2.0;
+    let r = half.ceil() as isize;
+    for _ in 0..30 {
+        let (cx, cy) = (q.x.round() as isize, q.y.round() as isize);
+        let mut a = Matrix2::zeros();
+        let mut b = Vector2::zeros();
+        for y in (cy - r).max(1)..=(cy + r).min(h - 2) {
+            for x in (cx - r).max(1)..=(cx + r).min(w - 2) {
+                let (xu, yu) = (x as usize, y as usize);
+                let gx = f64::from(image.at(xu + 1, yu) - image.at(xu - 1, yu)) / 2.0;
+                let gy = f64::from(image.at(xu, yu + 1) - image.at(xu, yu - 1)) / 2.0;
+                let d2 = (x as f64 - q.x).powi(2) + (y as f64 - q.y).powi(2);
+                if d2 > half * half {
+                    continue;
+                }
+                let wgt = (-d2 / (2.0 * sigma * sigma)).exp();
+                let g = Vector2::new(gx, gy);
+                let gg = g * g.transpose() * wgt;
+                a += gg;
+                b += gg * Vector2::new(x as f64, y as f64);
+            }
+        }
+        let Some(inv) = a.try_inverse() else { break };
+        let next = inv * b;
+        let moved = (next - q.coords).norm();
+        if !next.x.is_finite() || (next - start.coords).norm() > half {
+            return start;
+        }
+        q = Point2::from(next);
+        if moved < 1e-3 {
+            break;
+        }
+    }
+    q
+}
+
+/// Finds the checkerboard's inner corners in `image`, or `None` unless every one is seen.
+pub fn detect_checkerboard<'a>(
+    image: impl Into<GrayRef<'a>>,
+    board: &Checkerboard,
+) -> Option<CheckerDetection> {
+    let image = image.into();
+    if image.width < 16 || image.height < 16 {
+        return None;
+    }
+    let plane = Plane {
+        width: image.width as usize,
+        height: image.height as usize,
+        data: image.data.iter().map(|&v| f32::from(v)).collect(),
+    };
+    for sigma in [1.5, 3.0] {
+        let smooth = gaussian(&plane, sigma);
+        let mut candidates = saddles(&smooth, sigma);
+        candidates.sort_by(|a, b| b.strength.total_cmp(&a.strength));
+        let points: Vec<Point2<f64>> = candidates.iter().map(|s| s.at).collect();
+        for seed in 0..points.len().min(40) {
+            let Some(lattice) = grow(&points, seed) else {
+                continue;
+            };
+            let Some(idx) = order(&lattice, &points, board, &smooth) else {
+                continue;
+            };
+            let (iw, _) = board.inner();
+            let fine = gaussian(&plane, 0.7);
+            let corners = idx
+                .iter()
+                .enumerate()
+                .map(|(k, &n)| {
+                    // Half the distance to the nearest neighbour in the board, at most 15 px.
+                    let p = points[n];
+                    let neighbour = [k.wrapping_sub(1), k + 1, k.wrapping_sub(iw), k + iw]
+                        .into_iter()
+                        .filter(|&m| m < idx.len())
+                        .map(|m| (points[idx[m]] - p).norm())
+                        .fold(f64::MAX, f64::min);
+                    refine(&fine, p, (0.45 * neighbour).clamp(2.0, 15.0))
+                })
+                .collect();
+            return Some(CheckerDetection { corners });
+        }
+    }
+    None
+}
