@@ -26,8 +26,11 @@ fn camera() -> Camera {
     }
 }
 
-/// Per pose: the detected corners (empty when not found) and the true ones.
-fn views(noise: f64) -> Vec<(Vec<Point2<f64>>, Vec<Option<Point2<f64>>>)> {
+/// One view: the detected corners (empty when not found) and the true ones.
+type View = (Vec<Point2<f64>>, Vec<Option<Point2<f64>>>);
+
+/// Per pose, its view.
+fn views(noise: f64) -> Vec<View> {
     let truth = camera();
     let renderer = Renderer::new(truth).unwrap();
     let b = board();

@@ -168,6 +168,15 @@ impl Design for board::make::BoardParams {
         board::make::make(self)
     }
     fn folder(&self, _: &Made) -> String {
+        if self.pattern == "checkerboard" {
+            return format!(
+                "checkerboard-{}",
+                self.squares
+                    .as_deref()
+                    .unwrap_or("10x7")
+                    .to_ascii_lowercase()
+            );
+        }
         format!("board-{}x{}", self.cols, self.rows)
     }
 }
