@@ -225,3 +225,70 @@ fn the_printed_png_is_read_back_in_order() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn calibrate_reads_checkerboard_views_from_files() {
+    let dir = std::env::temp_dir().join(format!("artuga-checker-cal-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.to_str().unwrap();
+    let (code, stderr) = run(&[
+        "make",
+        "board",
+        "--pattern",
+        "checkerboard",
+        "--squares",
+        "10x7",
+        "--square",
+        "30mm",
+        "--format",
+        "svg",
+        "--out",
+        &format!("{d}/board"),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let truth = camera();
+    let renderer = Renderer::new(truth).unwrap();
+    let target = CheckerTarget { board: board() };
+    let scene = VisualScene {
+        noise_sigma: 1.0,
+        ..VisualScene::default()
+    };
+    let mut args: Vec<String> = vec!["calibrate".into()];
+    for (k, pose) in calibration_poses(18, 1.0).iter().enumerate() {
+        let (image, _) = renderer.visual(&target, pose, &scene, k as u64).unwrap();
+        let path = dir.join(format!("view{k:02}.png"));
+        std::fs::write(&path, image.to_png()).unwrap();
+        args.push(path.display().to_string());
+    }
+    args.extend([
+        "--board".into(),
+        format!("{d}/board/board.json"),
+        "--out".into(),
+        format!("{d}/cam.yaml"),
+        "--json".into(),
+    ]);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let fx = report["camera"]["fx"].as_f64().unwrap();
+    let cx = report["camera"]["cx"].as_f64().unwrap();
+    assert_eq!(report["board"]["pattern"], "checkerboard");
+    assert_eq!(report["board"]["cols"], 9);
+    assert_eq!(report["views"].as_array().unwrap().len(), 18);
+    assert!(
+        (fx / truth.fx - 1.0).abs() < 0.002,
+        "fx {fx} vs {}",
+        truth.fx
+    );
+    assert!((cx - truth.cx).abs() < 1.0, "cx {cx} vs {}", truth.cx);
+    assert!(dir.join("cam.ros.yaml").exists() && dir.join("cam.coverage.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
