@@ -27,10 +27,10 @@
 //! corner of the black outer square: its list is ours reversed (index n − 1 − k).
 
 use crate::error::Error;
-use crate::model::geometry::{Point, Region};
+use crate::model::geometry::Region;
 use crate::model::target::{Surface, Target};
 use crate::model::units::{display_mm, format_mm};
-use crate::output::drawing::{Drawing, Item, Role, Tone};
+use crate::output::drawing::{Drawing, Item, Tone};
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// A checkerboard of `cols × rows` squares.
@@ -179,13 +179,7 @@ impl Checkerboard {
     pub fn drawing(&self) -> Drawing {
         let (w, h) = self.extent_mm();
         let s = self.square_mm;
-        let mut d = Drawing::new(w, h, &self.title());
-        d.description = self.caption().join(" ");
-        d.layer("board", Role::Print).items.push(Item::Region {
-            region: Region::rectangle(0.0, 0.0, w, h),
-            fill: Tone::White,
-        });
-        let squares = &mut d.layer("squares", Role::Print).items;
+        let mut squares = Vec::new();
         for r in 0..self.rows {
             for c in 0..self.cols {
                 if self.is_black(c, r) {
@@ -199,18 +193,7 @@ impl Checkerboard {
                 }
             }
         }
-        d.layer("trim", Role::Label).items.push(Item::Line {
-            points: vec![
-                Point::new(0.0, 0.0),
-                Point::new(w, 0.0),
-                Point::new(w, h),
-                Point::new(0.0, h),
-            ],
-            closed: true,
-            width_mm: 0.0,
-            dash_mm: None,
-        });
-        d
+        super::plate_drawing(w, h, &self.title(), &self.caption(), "squares", squares)
     }
 
     /// The title of the board's files.

@@ -298,48 +298,19 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
     let board = &kit.board;
     let has = |f: &str| formats.iter().any(|x| x == f);
     let stem = format!("board-{}x{}", board.cols(), board.rows());
-    let design = board.drawing();
-    let mut artifacts = Vec::new();
-    if has("svg") || has("pdf") {
-        let sheet = print_page(&design, &board.caption(), &page)?;
-        if has("svg") {
-            artifacts.push(Artifact::new(
-                format!("{stem}.svg"),
-                Content::Svg(sheet.clone()),
-                FileRole::Print,
-            ));
-        }
-        if has("pdf") {
-            artifacts.push(Artifact::new(
-                format!("{stem}.pdf"),
-                Content::Pdf {
-                    title: design.title.clone(),
-                    pages: vec![sheet],
-                },
-                FileRole::Print,
-            ));
-        }
-    }
-    if has("png") {
-        artifacts.push(Artifact::new(
-            format!("{stem}.png"),
-            Content::Png(Raster::new(design, dpi)?),
-            FileRole::Print,
-        ));
-    }
-    for (path, bytes, format) in [
-        ("board.json", board_files::to_json(board), Format::Json),
-        ("board.yaml", board_files::to_yaml(board), Format::Yaml),
-        (
-            "kalibr_target.yaml",
+    let mut artifacts = print_and_tables(
+        board.drawing(),
+        &board.caption(),
+        &stem,
+        &formats,
+        &page,
+        dpi,
+        [
+            board_files::to_json(board),
+            board_files::to_yaml(board),
             board_files::to_kalibr(board),
-            Format::Yaml,
-        ),
-    ] {
-        artifacts.push(
-            Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),
-        );
-    }
+        ],
+    )?;
     let cork = kit.cork_drawing();
     let sheets = kit.disc_sheets();
     if has("dxf") {
@@ -426,30 +397,22 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
     })
 }
 
-/// The checkerboard's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
-/// `kalibr_target.yaml` and the manifest entry. (Its heated kit is not made yet: dxf and stl
-/// are refused.)
-fn make_checker(params: &BoardParams) -> Result<Made, Error> {
-    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
-    let page = PageSpec::parse(&params.page)?;
-    let dpi = check_dpi(params.dpi)?;
-    let board = params.checkerboard()?;
-    let kit = |f: &String| f == "dxf" || f == "stl";
-    if params.format != default_formats()
-        && let Some(f) = formats.iter().find(|f| kit(f))
-    {
-        return Err(Error::invalid(
-            "format",
-            format!("{f}: the checkerboard's heated kit is not made yet; allowed svg, pdf, png"),
-        ));
-    }
-    formats.retain(|f| !kit(f));
+/// A board's print files (`<stem>.svg`, `.pdf` on one 1:1 page with `caption`, `.png` at
+/// `dpi`, as `formats` asks) and its three description files, in this order: `board.json`,
+/// `board.yaml`, `kalibr_target.yaml`.
+fn print_and_tables(
+    design: crate::output::drawing::Drawing,
+    caption: &[String],
+    stem: &str,
+    formats: &[String],
+    page: &PageSpec,
+    dpi: f64,
+    [json, yaml, kalibr]: [Vec<u8>; 3],
+) -> Result<Vec<Artifact>, Error> {
     let has = |f: &str| formats.iter().any(|x| x == f);
-    let stem = format!("checkerboard-{}x{}", board.cols(), board.rows());
-    let design = board.drawing();
     let mut artifacts = Vec::new();
     if has("svg") || has("pdf") {
-        let sheet = print_page(&design, &board.caption(), &page)?;
+        let sheet = print_page(&design, caption, page)?;
         if has("svg") {
             artifacts.push(Artifact::new(
                 format!("{stem}.svg"),
@@ -476,26 +439,49 @@ fn make_checker(params: &BoardParams) -> Result<Made, Error> {
         ));
     }
     for (path, bytes, format) in [
-        (
-            "board.json",
-            board_files::checker_to_json(&board),
-            Format::Json,
-        ),
-        (
-            "board.yaml",
-            board_files::checker_to_yaml(&board),
-            Format::Yaml,
-        ),
-        (
-            "kalibr_target.yaml",
-            board_files::checker_to_kalibr(&board),
-            Format::Yaml,
-        ),
+        ("board.json", json, Format::Json),
+        ("board.yaml", yaml, Format::Yaml),
+        ("kalibr_target.yaml", kalibr, Format::Yaml),
     ] {
         artifacts.push(
             Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),
         );
     }
+    Ok(artifacts)
+}
+
+/// The checkerboard's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
+/// `kalibr_target.yaml` and the manifest entry. (Its heated kit is not made yet: dxf and stl
+/// are refused.)
+fn make_checker(params: &BoardParams) -> Result<Made, Error> {
+    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
+    let page = PageSpec::parse(&params.page)?;
+    let dpi = check_dpi(params.dpi)?;
+    let board = params.checkerboard()?;
+    let kit = |f: &String| f == "dxf" || f == "stl";
+    if params.format != default_formats()
+        && let Some(f) = formats.iter().find(|f| kit(f))
+    {
+        return Err(Error::invalid(
+            "format",
+            format!("{f}: the checkerboard's heated kit is not made yet; allowed svg, pdf, png"),
+        ));
+    }
+    formats.retain(|f| !kit(f));
+    let stem = format!("checkerboard-{}x{}", board.cols(), board.rows());
+    let artifacts = print_and_tables(
+        board.drawing(),
+        &board.caption(),
+        &stem,
+        &formats,
+        &page,
+        dpi,
+        [
+            board_files::checker_to_json(&board),
+            board_files::checker_to_yaml(&board),
+            board_files::checker_to_kalibr(&board),
+        ],
+    )?;
     let (w, h) = board.extent_mm();
     let entry = serde_json::json!({
         "kind": "board",

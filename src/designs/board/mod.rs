@@ -260,32 +260,16 @@ impl CircleBoard {
     /// The printed board: white plate outline (a hairline, to trim to) and black circles.
     pub fn drawing(&self) -> Drawing {
         let (w, h) = self.extent_mm();
-        let mut d = Drawing::new(w, h, &self.title());
-        d.description = self.caption().join(" ");
-        d.layer("board", Role::Print).items.push(Item::Region {
-            region: Region::rectangle(0.0, 0.0, w, h),
-            fill: Tone::White,
-        });
-        let circles = &mut d.layer("circles", Role::Print).items;
-        for c in self.centres_drawing_mm() {
-            circles.push(Item::Circle {
+        let circles = self
+            .centres_drawing_mm()
+            .into_iter()
+            .map(|c| Item::Circle {
                 centre: c,
                 radius_mm: self.diameter_mm / 2.0,
                 fill: Tone::Black,
-            });
-        }
-        d.layer("trim", Role::Label).items.push(Item::Line {
-            points: vec![
-                Point::new(0.0, 0.0),
-                Point::new(w, 0.0),
-                Point::new(w, h),
-                Point::new(0.0, h),
-            ],
-            closed: true,
-            width_mm: 0.0,
-            dash_mm: None,
-        });
-        d
+            })
+            .collect();
+        plate_drawing(w, h, &self.title(), &self.caption(), "circles", circles)
     }
 
     /// The title of the board's files.
@@ -351,6 +335,37 @@ impl CircleBoard {
             -y_m * 1000.0 + h / 2.0 - first,
         )
     }
+}
+
+/// A printed board of `w × h` mm: the white plate, the pattern's black `items` in the layer
+/// `layer`, and the plate's outline as a hairline to trim to.
+pub(crate) fn plate_drawing(
+    w: f64,
+    h: f64,
+    title: &str,
+    caption: &[String],
+    layer: &str,
+    items: Vec<Item>,
+) -> Drawing {
+    let mut d = Drawing::new(w, h, title);
+    d.description = caption.join(" ");
+    d.layer("board", Role::Print).items.push(Item::Region {
+        region: Region::rectangle(0.0, 0.0, w, h),
+        fill: Tone::White,
+    });
+    d.layer(layer, Role::Print).items = items;
+    d.layer("trim", Role::Label).items.push(Item::Line {
+        points: vec![
+            Point::new(0.0, 0.0),
+            Point::new(w, 0.0),
+            Point::new(w, h),
+            Point::new(0.0, h),
+        ],
+        closed: true,
+        width_mm: 0.0,
+        dash_mm: None,
+    });
+    d
 }
 
 /// How a board looks to the renderer: printed (black ink on paper) or as built (aluminium discs
