@@ -292,3 +292,39 @@ fn calibrate_reads_checkerboard_views_from_files() {
     assert!(dir.join("cam.ros.yaml").exists() && dir.join("cam.coverage.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn noise_and_flat_images_give_no_board_quickly() {
+    let b = board();
+    let mut state = 12345u64;
+    let data: Vec<u8> = (0..640 * 480)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 56) as u8
+        })
+        .collect();
+    let noise = artuga::model::image::Gray8 {
+        width: 640,
+        height: 480,
+        data,
+    };
+    let start = std::time::Instant::now();
+    assert!(detect_checkerboard(&noise, &b).is_none());
+    let flat = artuga::model::image::Gray8 {
+        width: 64,
+        height: 48,
+        data: vec![128; 64 * 48],
+    };
+    assert!(detect_checkerboard(&flat, &b).is_none());
+    let tiny = artuga::model::image::Gray8 {
+        width: 3,
+        height: 2,
+        data: vec![0; 6],
+    };
+    assert!(detect_checkerboard(&tiny, &b).is_none());
+    println!("noise, flat and tiny images: {:?}", start.elapsed());
+    // Uniform noise has saddles everywhere: the candidate bound keeps it short.
+    assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
+}

@@ -14,6 +14,9 @@ const VALID_TEXT: &str =
 const VALID_YAML: &str =
     "%YAML:1.0\nnmarkers: 2\nmarkersize: 3\nmarker_0: \"101010101\"\nmarker_1: \"111000111\"\n";
 const VALID_BOARD_YAML: &str = "%YAML:1.0\npattern: asymmetric_circles\ncols: 3\nrows: 5\nspacing_m: 0.02\ndiameter_m: 0.008\nmargin_m: 0.01\n";
+const VALID_CHECKER_YAML: &str = "%YAML:1.0\npattern: checkerboard\nsquares_x: 10\nsquares_y: 7\nsquare_m: 0.0231\nmargin_m: 0.02\n";
+const VALID_CHECKER_JSON: &str =
+    "{\"pattern\": \"checkerboard\", \"squares_x\": 10, \"squares_y\": 7, \"square_m\": 0.0231}";
 const VALID_BOARD_JSON: &str = "{\"pattern\": \"asymmetric_circles\", \"cols\": 3, \"rows\": 5, \"spacing_m\": 0.02, \"diameter_m\": 0.008}";
 const VALID_TOML: &str =
     "design = \"marker\"\ndict = \"4x4_50\"\nid = 3\nsize = \"50mm\"\nquiet-zone = 1\n";
@@ -57,6 +60,9 @@ proptest! {
         let _ = artuga::designs::board::description::parse("b.yaml", &mutate(VALID_BOARD_YAML, at, len, &insert));
         let _ = artuga::designs::board::description::parse("b.json", &mutate(VALID_BOARD_JSON, at, len, &insert));
         let _ = artuga::designs::board::description::parse("b", &text);
+        let _ = artuga::designs::board::description::parse_board("b.yaml", &mutate(VALID_CHECKER_YAML, at, len, &insert));
+        let _ = artuga::designs::board::description::parse_board("b.json", &mutate(VALID_CHECKER_JSON, at, len, &insert));
+        let _ = artuga::designs::board::description::parse_board("b", &text);
     }
 
     #[test]

@@ -10,7 +10,9 @@
 //!    square lattice grows breadth-first, each corner predicting its neighbours from its own
 //!    lattice vectors (local, so perspective and distortion are followed) and taking the
 //!    nearest candidate within 30 % of a step. The labelled set must be exactly the board's
-//!    inner corners, (cols − 1) × (rows − 1), filled.
+//!    inner corners, (cols − 1) × (rows − 1), filled (the board needs a plain margin: a
+//!    lattice that grows beyond it is refused). At most the 4·n + 200 strongest candidates
+//!    (n inner corners) and 40 seeds are tried, so the search stays short on clutter.
 //! 3. **Order** ([`crate::designs::board::checker`]): of the lattice's labelings, the one seen
 //!    from the front (+x turned to +y clockwise on the image) whose squares have the printed
 //!    colours (square (col j + 1, row i + 1), between corners (i, j) and (i + 1, j + 1), black
@@ -180,8 +182,9 @@ fn is_x_junction(smooth: &Plane, x: f64, y: f64, r: f64) -> bool {
 /// Labelled lattice: (a, b) lattice coordinates → candidate index.
 type Lattice = HashMap<(i32, i32), usize>;
 
-/// Grows the lattice from `seed`; `None` when the seed's neighbourhood is not a lattice.
-fn grow(points: &[Point2<f64>], seed: usize) -> Option<Lattice> {
+/// Grows the lattice from `seed`; `None` when the seed's neighbourhood is not a lattice or
+/// the lattice grows beyond `limit` corners.
+fn grow(points: &[Point2<f64>], seed: usize, limit: usize) -> Option<Lattice> {
     let p = points[seed];
     let mut near: Vec<(f64, usize)> = points
         .iter()
@@ -247,6 +250,9 @@ fn grow(points: &[Point2<f64>], seed: usize) -> Option<Lattice> {
                 (u, found * f64::from(db))
             };
             lattice.insert(key, i);
+            if lattice.len() > limit {
+                return None;
+            }
             taken.insert(i, key);
             vectors.insert(key, (nu, nv));
             queue.push_back(key);
@@ -393,9 +399,12 @@ pub fn detect_checkerboard<'a>(
         let smooth = gaussian(&plane, sigma);
         let mut candidates = saddles(&smooth, sigma);
         candidates.sort_by(|a, b| b.strength.total_cmp(&a.strength));
+        // The board's corners are among the strongest saddles; a bound keeps the lattice
+        // search (quadratic in the candidates) short on cluttered or noisy images.
+        candidates.truncate(4 * board.count() + 200);
         let points: Vec<Point2<f64>> = candidates.iter().map(|s| s.at).collect();
         for seed in 0..points.len().min(40) {
-            let Some(lattice) = grow(&points, seed) else {
+            let Some(lattice) = grow(&points, seed, board.count()) else {
                 continue;
             };
             let Some(idx) = order(&lattice, &points, board, &smooth) else {

@@ -198,12 +198,14 @@ pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
             Err(bad(format!("{key}: {v} is not a whole number")))
         }
     };
+    // Metres to mm, rounded to 1e-9 mm so that 0.0231 m reads back as 23.1 mm exactly.
+    let mm = |m: f64| (m * 1e12).round() / 1e9;
     let margin = number("margin_m").unwrap_or(0.0);
     Checkerboard::new(
         count("squares_x")?,
         count("squares_y")?,
-        number("square_m")? * 1000.0,
-        margin * 1000.0,
+        mm(number("square_m")?),
+        mm(margin),
     )
     .map(Board::Checker)
     .map_err(|e| bad(e.to_string()))
@@ -231,7 +233,7 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
-                "pattern '{p}' is not supported; allowed: asymmetric_circles, checkerboard"
+                "pattern '{p}' is not a circle board; allowed here: asymmetric_circles"
             )));
         }
         let points = v
@@ -273,7 +275,7 @@ pub fn parse(path: &str, text: &str) -> Result<CircleBoard, Error> {
             && p != "asymmetric_circles"
         {
             return Err(bad(format!(
-                "pattern '{p}' is not supported; allowed: asymmetric_circles, checkerboard"
+                "pattern '{p}' is not a circle board; allowed here: asymmetric_circles"
             )));
         }
         let margin = scalar("margin_m")
