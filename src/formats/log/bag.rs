@@ -537,16 +537,5 @@ pub fn read<E: From<LogError>>(
         }
         deliver(&connections, first.unwrap_or(0), messages, offset)?;
     }
-    for t in &selection.topics {
-        if !seen.contains(t) {
-            seen.sort();
-            return Err(LogError::Topic {
-                path: path.display().to_string(),
-                topic: t.clone(),
-                topics: seen,
-            }
-            .into());
-        }
-    }
-    Ok(())
+    Ok(selection.check_topics(path, seen)?)
 }

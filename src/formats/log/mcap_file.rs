@@ -385,16 +385,5 @@ fn linear<E: From<LogError>>(
             }
         }
     }
-    for t in &selection.topics {
-        if !seen.contains(t) {
-            seen.sort();
-            return Err(LogError::Topic {
-                path: path.display().to_string(),
-                topic: t.clone(),
-                topics: seen,
-            }
-            .into());
-        }
-    }
-    Ok(())
+    Ok(selection.check_topics(path, seen)?)
 }

@@ -106,6 +106,24 @@ pub struct Selection {
 }
 
 impl Selection {
+    /// After a read: refuses a selected topic that is not among the log's topics `seen` (the
+    /// error lists those, sorted).
+    fn check_topics(&self, path: &Path, mut seen: Vec<String>) -> Result<(), LogError> {
+        match self.topics.iter().find(|t| !seen.contains(t)) {
+            None => Ok(()),
+            Some(t) => {
+                seen.sort();
+                Err(LogError::Topic {
+                    path: path.display().to_string(),
+                    topic: t.clone(),
+                    topics: seen,
+                })
+            }
+        }
+    }
+}
+
+impl Selection {
     /// The window in log time (ns), given the log's first message time.
     pub fn window_ns(&self, first_ns: u64) -> (Option<u64>, Option<u64>) {
         let at = |s: f64| first_ns.saturating_add((s.max(0.0) * 1e9).round() as u64);
