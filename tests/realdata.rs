@@ -322,6 +322,149 @@ fn the_nine_real_boards_are_found_in_opencvs_order() {
     println!("worst RMS {worst:.3} px");
 }
 
+/// The real LWIR frames of a heated checkerboard (`vimslab_thermal_checkerboard/5003`: 10 × 7
+/// squares of 23.1 mm, 16-bit, hot squares white, hot centre): found with no preprocessing on
+/// every frame where OpenCV's reference (`peer_ref_opencv_chessboard.json`, OpenCV after a
+/// manual high-pass and inversion) found it, in the same order, each board a plane's image,
+/// and a thermal camera calibrated from them. The sub-pixel comparison with OpenCV's own
+/// pipeline is `tests/interop/test_checkerboard.py`'s.
+#[test]
+fn the_real_thermal_checkerboards_are_found_without_preprocessing() {
+    use artuga::designs::board::{Board, Checkerboard};
+    use artuga::estimation::calibrate::homography::fit_homography;
+    use nalgebra::Point2;
+    let Some(data) = realdata() else {
+        return;
+    };
+    let dir = data.join("vimslab_thermal_checkerboard");
+    let peer: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("peer_ref_opencv_chessboard.json")).unwrap(),
+    )
+    .unwrap();
+    let board = Checkerboard::new(10, 7, 23.1, 20.0).unwrap();
+    let plane: Vec<Point2<f64>> = board
+        .corners_target_m()
+        .iter()
+        .map(|p| Point2::new(p.x, p.y))
+        .collect();
+    let (mut found, mut views, mut size) = (0, Vec::new(), (0, 0));
+    let names = peer.as_object().unwrap();
+    for (name, reference) in names {
+        let image = read_gray(&dir.join(name)).unwrap();
+        size = (image.width, image.height);
+        let detection = artuga::estimation::checker_detect::detect_checkerboard(&image, &board);
+        let reference: Option<Vec<Point2<f64>>> = reference.get("corners").map(|c| {
+            c.as_array()
+                .unwrap()
+                .iter()
+                .map(|p| Point2::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+                .collect()
+        });
+        let Some(detection) = detection else {
+            println!(
+                "{name}: not found (OpenCV's reference: {})",
+                reference.is_some()
+            );
+            assert!(
+                reference.is_none(),
+                "{name}: OpenCV found the board, we did not"
+            );
+            continue;
+        };
+        found += 1;
+        let corners = detection.corners;
+        // Black-hot (the same frame inverted): the same corners, in the order that puts the
+        // printed colours on the inverted squares, OpenCV's order reversed for this board.
+        let mut inverted = image.clone();
+        inverted.data.iter_mut().for_each(|v| *v = 255 - *v);
+        let black_hot = artuga::estimation::checker_detect::detect_checkerboard(&inverted, &board)
+            .unwrap_or_else(|| panic!("{name}: found white-hot, not black-hot"));
+        let apart = black_hot
+            .corners
+            .iter()
+            .rev()
+            .zip(&corners)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            apart < 0.01,
+            "{name}: black-hot corners {apart:.3} px from white-hot's"
+        );
+        assert_eq!(corners.len(), board.count());
+        // The board is flat and the lens close to a pinhole over it: the corners fit the
+        // board's homography to a fraction of a pixel (our 7 frames: 0.30 to 0.39 px RMS;
+        // OpenCV's reference corners fit theirs at 0.9 to 1.4 px), where a corner taken from
+        // the clutter beside the board or a lattice off by a row is several px off.
+        let h = fit_homography(&plane, &corners).unwrap();
+        let residuals: Vec<f64> = plane
+            .iter()
+            .zip(&corners)
+            .map(|(p, c)| {
+                let q = h * p.to_homogeneous();
+                (Point2::new(q.x / q.z, q.y / q.z) - c).norm()
+            })
+            .collect();
+        let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
+        let worst = residuals.iter().copied().fold(0.0, f64::max);
+        // OpenCV's order: every corner within 9 px, about a third of a square (25 px here), of
+        // the reference's corner of the same index; a board read in another order is at least
+        // a square off. (The worst reference corners are 5-6 px from ours, and as far off
+        // their own board's homography.)
+        let order = reference.as_ref().map(|r| {
+            r.iter()
+                .zip(&corners)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max)
+        });
+        println!(
+            "{name}: 54 corners, homography RMS {rms:.3} px (worst {worst:.3}); largest distance to OpenCV's same-index corner {}",
+            order.map_or("(OpenCV: not found)".to_string(), |d| format!("{d:.2} px"))
+        );
+        assert!(
+            rms < 0.5 && worst < 1.5,
+            "{name}: RMS {rms:.3}, worst {worst:.3} px off the board's homography"
+        );
+        if let Some(d) = order {
+            assert!(
+                d < 9.0,
+                "{name}: {d:.2} px from OpenCV's corner of the same index"
+            );
+        }
+        views.push(corners);
+    }
+    println!(
+        "found on {found} of {} real thermal frames (OpenCV's reference after a manual high-pass: 6)",
+        names.len()
+    );
+    assert!(found >= 6);
+    let calibration = artuga::estimation::calibrate::calibrate_board(
+        &Board::Checker(board),
+        &views,
+        size.0,
+        size.1,
+        artuga::estimation::calibrate::Model::PinholeK5,
+    )
+    .unwrap();
+    let c = &calibration.camera;
+    let sd = &calibration.std_dev;
+    println!(
+        "thermal calibration from {} real views: RMS {:.3} px; fx {:.1} ± {:.1}, fy {:.1} ± {:.1}, cx {:.1} ± {:.1}, cy {:.1} ± {:.1} px, distortion {:?}",
+        calibration.views.len(),
+        calibration.rms_px,
+        c.fx,
+        sd[0],
+        c.fy,
+        sd[1],
+        c.cx,
+        sd[2],
+        c.cy,
+        sd[3],
+        c.distortion
+    );
+    // Corners that fit their homographies to 0.3-0.4 px give a reprojection RMS no larger.
+    assert!(calibration.rms_px < 0.5, "RMS {}", calibration.rms_px);
+}
+
 /// OpenCV's ArUco tutorial camera files: one without an image size (it takes the image's), one
 /// with it (a different image size is refused).
 #[test]

@@ -9,20 +9,33 @@
 //! 2. **Lattice.** From a seed whose four nearest candidates form two opposite pairs, the
 //!    square lattice grows breadth-first, each corner predicting its neighbours from its own
 //!    lattice vectors (local, so perspective and distortion are followed) and taking the
-//!    nearest candidate within 30 % of a step. The labelled set must be exactly the board's
-//!    inner corners, (cols − 1) × (rows − 1), filled (the board needs a plain margin: a
-//!    lattice that grows beyond it is refused). At most the 4·n + 200 strongest candidates
-//!    (n inner corners) and 40 seeds are tried, so the search stays short on clutter.
-//! 3. **Order** ([`crate::designs::board::checker`]): of the lattice's labelings, the one seen
+//!    nearest candidate within 30 % of a step. Clutter beside the board (a tape line, the
+//!    ridges of a heated bed) can carry the lattice past the board's edge, and a weak corner
+//!    can be missing from it: of the lattice's windows of the board's size, (cols − 1) ×
+//!    (rows − 1) inner corners, the one with the fewest missing corners (at most a tenth),
+//!    then the strongest mean saddle, is taken, and each missing corner is predicted from its
+//!    lattice neighbours, refined as in step 4 and kept only if it reads as an X-junction
+//!    there. At most the 4·n + 200 strongest candidates (n inner corners), 40 seeds and
+//!    lattices of 3·n corners are tried, so the search stays short on clutter.
+//! 3. **Order** ([`crate::designs::board::checker`]): of the window's labelings, the one seen
 //!    from the front (+x turned to +y clockwise on the image) whose squares have the printed
 //!    colours (square (col j + 1, row i + 1), between corners (i, j) and (i + 1, j + 1), black
 //!    when i + j is odd): `findChessboardCornersSB`'s order.
 //! 4. **Sub-pixel** (as OpenCV's `cornerSubPix`, Förstner's operator): each corner q is moved
 //!    to the least-squares point where every gradient g(x) in a Gaussian-weighted window is
 //!    orthogonal to x − q, solved iteratively until it moves less than 0.001 px.
+//!
+//! **Thermal frames.** A heated board seen by an LWIR camera has a hot centre and soft,
+//! low-contrast squares (a few hundredths of the frame's 16-bit range; see the real frames of
+//! `realdata/vimslab_thermal_checkerboard`, which OpenCV reads only after a manual high-pass).
+//! When the image as given yields no board, the same steps run again on its local contrast,
+//! (I − G₁₅ ∗ I) / √(G₁₅ ∗ (I − G₁₅ ∗ I)²), G₁₅ a Gaussian of σ = 15 px, about half a square
+//! of those frames: the uneven heating is taken out and every region stretched to its own
+//! range, so no manual preprocessing is needed, and the polarity (white- or black-hot) is the
+//! order rule's to settle.
 
 use crate::designs::board::Checkerboard;
-use crate::model::image::GrayRef;
+use crate::model::image::{GrayRef, gaussian_blur};
 use nalgebra::{Matrix2, Point2, Vector2};
 use std::collections::{HashMap, VecDeque};
 
@@ -58,39 +71,32 @@ impl Plane {
     }
 }
 
-/// Separable Gaussian blur of standard deviation `sigma` (px), edges clamped.
+/// Gaussian blur of standard deviation `sigma` (px), kernel radius ⌈3σ⌉, edges replicated.
 fn gaussian(image: &Plane, sigma: f64) -> Plane {
-    let radius = (3.0 * sigma).ceil() as isize;
-    let kernel: Vec<f32> = (-radius..=radius)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32)
-        .collect();
-    let total: f32 = kernel.iter().sum();
-    let kernel: Vec<f32> = kernel.iter().map(|k| k / total).collect();
-    let (w, h) = (image.width, image.height);
-    let pass = |src: &[f32], horizontal: bool| -> Vec<f32> {
-        let mut out = vec![0f32; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                let mut acc = 0f32;
-                for (k, &wk) in kernel.iter().enumerate() {
-                    let d = k as isize - radius;
-                    let (sx, sy) = if horizontal {
-                        ((x as isize + d).clamp(0, w as isize - 1) as usize, y)
-                    } else {
-                        (x, (y as isize + d).clamp(0, h as isize - 1) as usize)
-                    };
-                    acc += wk * src[sy * w + sx];
-                }
-                out[y * w + x] = acc;
-            }
+    let mut data = image.data.clone();
+    gaussian_blur(&mut data, image.width, image.height, sigma, 3.0);
+    Plane {
+        width: image.width,
+        height: image.height,
+        data,
+    }
+}
+
+/// The mean of each `f` × `f` block (the last ones partial), a plane ⌈w / f⌉ × ⌈h / f⌉.
+fn shrink(image: &Plane, f: usize) -> Plane {
+    let (w, h) = (image.width.div_ceil(f), image.height.div_ceil(f));
+    let mut sum = vec![0f32; w * h];
+    let mut count = vec![0f32; w * h];
+    for y in 0..image.height {
+        for x in 0..image.width {
+            sum[(y / f) * w + x / f] += image.at(x, y);
+            count[(y / f) * w + x / f] += 1.0;
         }
-        out
-    };
-    let horizontal = pass(&image.data, true);
+    }
     Plane {
         width: w,
         height: h,
-        data: pass(&horizontal, false),
+        data: sum.iter().zip(&count).map(|(s, c)| s / c).collect(),
     }
 }
 
@@ -121,7 +127,7 @@ fn saddles(smooth: &Plane, sigma: f64) -> Vec<Saddle> {
         return Vec::new();
     }
     let floor = 0.02 * strongest;
-    let ring = 2.5 * sigma + 2.0;
+    let ring = ring(sigma);
     let margin = (ring.ceil() as usize + 1).max(3);
     let mut out = Vec::new();
     for y in margin..h.saturating_sub(margin) {
@@ -381,7 +387,163 @@ fn refine(image: &Plane, start: Point2<f64>, half: f64) -> Point2<f64> {
     q
 }
 
-/// Finds the checkerboard's inner corners in `image`, or `None` unless every one is seen.
+/// The ring radius (px) of the X-junction test at smoothing `sigma`.
+fn ring(sigma: f64) -> f64 {
+    2.5 * sigma + 2.0
+}
+
+/// The window of the board's size, (cols − 1) × (rows − 1) either way round, in `lattice`
+/// with the fewest missing corners (at most a tenth of them), then the strongest mean saddle:
+/// its corners keyed from (0, 0), and the keys it misses.
+fn window(
+    lattice: &Lattice,
+    strength: &[f32],
+    board: &Checkerboard,
+) -> Option<(Lattice, Vec<(i32, i32)>)> {
+    let (iw, ih) = board.inner();
+    let n = iw * ih;
+    let (amin, amax) = lattice.keys().fold((i32::MAX, i32::MIN), |(lo, hi), k| {
+        (lo.min(k.0), hi.max(k.0))
+    });
+    let (bmin, bmax) = lattice.keys().fold((i32::MAX, i32::MIN), |(lo, hi), k| {
+        (lo.min(k.1), hi.max(k.1))
+    });
+    let mut best: Option<(usize, f64, i32, i32, i32, i32)> = None;
+    for (wa, wb) in [(iw as i32, ih as i32), (ih as i32, iw as i32)] {
+        for a0 in amin..=amax - wa + 1 {
+            for b0 in bmin..=bmax - wb + 1 {
+                let present: Vec<usize> = (a0..a0 + wa)
+                    .flat_map(|a| (b0..b0 + wb).map(move |b| (a, b)))
+                    .filter_map(|k| lattice.get(&k).copied())
+                    .collect();
+                let missing = n - present.len();
+                if missing * 10 > n {
+                    continue;
+                }
+                let mean = present.iter().map(|&i| f64::from(strength[i])).sum::<f64>()
+                    / present.len() as f64;
+                if best
+                    .as_ref()
+                    .is_none_or(|b| missing < b.0 || (missing == b.0 && mean > b.1))
+                {
+                    best = Some((missing, mean, a0, b0, wa, wb));
+                }
+            }
+        }
+    }
+    let (_, _, a0, b0, wa, wb) = best?;
+    let mut sub = Lattice::new();
+    let mut missing = Vec::new();
+    for a in 0..wa {
+        for b in 0..wb {
+            match lattice.get(&(a0 + a, b0 + b)) {
+                Some(&i) => {
+                    sub.insert((a, b), i);
+                }
+                None => missing.push((a, b)),
+            }
+        }
+    }
+    Some((sub, missing))
+}
+
+/// Fills the window's missing corners: each predicted from its lattice neighbours (a line
+/// of two continued, or a parallelogram completed), refined, and kept only if it stays
+/// within 30 % of a step of the prediction and reads as an X-junction there. `None` when one
+/// cannot be filled. New corners are appended to `points`.
+fn fill(
+    sub: &mut Lattice,
+    mut missing: Vec<(i32, i32)>,
+    points: &mut Vec<Point2<f64>>,
+    fine: &Plane,
+    smooth: &Plane,
+    sigma: f64,
+) -> Option<()> {
+    while !missing.is_empty() {
+        let before = missing.len();
+        let mut still = Vec::new();
+        for (a, b) in missing {
+            let at = |da: i32, db: i32| sub.get(&(a + da, b + db)).map(|&i| points[i]);
+            let mut predictions = Vec::new();
+            let mut steps = Vec::new();
+            for (da, db) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                if let (Some(p1), Some(p2)) = (at(da, db), at(2 * da, 2 * db)) {
+                    predictions.push(p1 + (p1 - p2));
+                    steps.push((p1 - p2).norm());
+                }
+            }
+            for (da, db) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                if let (Some(pa), Some(pb), Some(pd)) = (at(da, 0), at(0, db), at(da, db)) {
+                    predictions.push(pa + (pb - pd));
+                    steps.push((pa - pd).norm().min((pb - pd).norm()));
+                }
+            }
+            if predictions.is_empty() {
+                still.push((a, b));
+                continue;
+            }
+            let k = predictions.len() as f64;
+            let predicted = Point2::from(
+                predictions
+                    .iter()
+                    .fold(Vector2::zeros(), |acc, p| acc + p.coords)
+                    / k,
+            );
+            let step = steps.iter().sum::<f64>() / k;
+            let refined = refine(fine, predicted, (0.45 * step).clamp(2.0, 15.0));
+            if (refined - predicted).norm() > 0.3 * step
+                || !is_x_junction(smooth, refined.x, refined.y, ring(sigma))
+            {
+                return None;
+            }
+            sub.insert((a, b), points.len());
+            points.push(refined);
+        }
+        if still.len() == before {
+            return None;
+        }
+        missing = still;
+    }
+    Some(())
+}
+
+/// The local contrast of `plane`: (I − G ∗ I) / √(G ∗ (I − G ∗ I)²), G a Gaussian of
+/// standard deviation `sigma` px, scaled to 60 grey levels per local standard deviation
+/// around 128 (the detector's contrast floors are in 8-bit levels). The two smooth fields
+/// G ∗ I and G ∗ (I − G ∗ I)² are computed on 4 × 4 block means with σ / 4 and read back
+/// bilinearly: the blocks add (4² − 1) / 12 px² of variance to σ² = 225 px², and the
+/// blur costs a sixty-fourth.
+fn local_contrast(plane: &Plane, sigma: f64) -> Plane {
+    const F: usize = 4;
+    let up = |small: &Plane, x: usize, y: usize| {
+        let s = |v: usize| (v as f64 + 0.5) / F as f64 - 0.5;
+        small.sample(s(x), s(y)) as f32
+    };
+    let mean = gaussian(&shrink(plane, F), sigma / F as f64);
+    let (w, h) = (plane.width, plane.height);
+    let detail: Vec<f32> = (0..w * h)
+        .map(|i| plane.data[i] - up(&mean, i % w, i / w))
+        .collect();
+    let squares = Plane {
+        width: w,
+        height: h,
+        data: detail.iter().map(|d| d * d).collect(),
+    };
+    let energy = gaussian(&shrink(&squares, F), sigma / F as f64);
+    Plane {
+        width: w,
+        height: h,
+        // 0.2 grey levels keep a flat region (no detail at all) at 128 instead of 0 / 0.
+        data: detail
+            .iter()
+            .enumerate()
+            .map(|(i, d)| 128.0 + 60.0 * d / (up(&energy, i % w, i / w).max(0.0).sqrt() + 0.2))
+            .collect(),
+    }
+}
+
+/// Finds the checkerboard's inner corners in `image`, or `None` unless every one is seen:
+/// in the image as given, then (thermal frames, see the module doc) in its local contrast.
 pub fn detect_checkerboard<'a>(
     image: impl Into<GrayRef<'a>>,
     board: &Checkerboard,
@@ -395,23 +557,36 @@ pub fn detect_checkerboard<'a>(
         height: image.height as usize,
         data: image.data.iter().map(|&v| f32::from(v)).collect(),
     };
+    find(&plane, board).or_else(|| find(&local_contrast(&plane, 15.0), board))
+}
+
+/// Steps 1–4 of the module doc on one plane.
+fn find(plane: &Plane, board: &Checkerboard) -> Option<CheckerDetection> {
+    let fine = gaussian(plane, 0.7);
     for sigma in [1.5, 3.0] {
-        let smooth = gaussian(&plane, sigma);
+        let smooth = gaussian(plane, sigma);
         let mut candidates = saddles(&smooth, sigma);
         candidates.sort_by(|a, b| b.strength.total_cmp(&a.strength));
         // The board's corners are among the strongest saddles; a bound keeps the lattice
         // search (quadratic in the candidates) short on cluttered or noisy images.
         candidates.truncate(4 * board.count() + 200);
         let points: Vec<Point2<f64>> = candidates.iter().map(|s| s.at).collect();
+        let strength: Vec<f32> = candidates.iter().map(|s| s.strength).collect();
         for seed in 0..points.len().min(40) {
-            let Some(lattice) = grow(&points, seed, board.count()) else {
+            let Some(lattice) = grow(&points, seed, 3 * board.count()) else {
                 continue;
             };
-            let Some(idx) = order(&lattice, &points, board, &smooth) else {
+            let Some((mut sub, missing)) = window(&lattice, &strength, board) else {
+                continue;
+            };
+            let mut points = points.clone();
+            if fill(&mut sub, missing, &mut points, &fine, &smooth, sigma).is_none() {
+                continue;
+            }
+            let Some(idx) = order(&sub, &points, board, &smooth) else {
                 continue;
             };
             let (iw, _) = board.inner();
-            let fine = gaussian(&plane, 0.7);
             let corners = idx
                 .iter()
                 .enumerate()

@@ -210,3 +210,67 @@ impl Gray16 {
         out
     }
 }
+
+/// A sample type [`gaussian_blur`] works on (`f32` for the detectors, `f64` for the
+/// renderers).
+pub(crate) trait BlurSample:
+    Copy + Default + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self>
+{
+    /// The kernel weight as this type.
+    fn weight(w: f64) -> Self;
+}
+
+impl BlurSample for f32 {
+    fn weight(w: f64) -> f32 {
+        w as f32
+    }
+}
+
+impl BlurSample for f64 {
+    fn weight(w: f64) -> f64 {
+        w
+    }
+}
+
+/// Separable Gaussian blur of a row-major `width` × `height` image in place: standard
+/// deviation `sigma` px, kernel radius ⌈`reach`·σ⌉, borders replicated; σ ≤ 0 (or NaN)
+/// leaves it unchanged. Rows, then columns; each output sums its taps in kernel order.
+pub(crate) fn gaussian_blur<T: BlurSample>(
+    values: &mut [T],
+    width: usize,
+    height: usize,
+    sigma: f64,
+    reach: f64,
+) {
+    if sigma.is_nan() || sigma <= 0.0 || width == 0 || height == 0 {
+        return;
+    }
+    let radius = (reach * sigma).ceil() as usize;
+    let weights: Vec<f64> = (0..=2 * radius)
+        .map(|k| {
+            let d = k as f64 - radius as f64;
+            (-(d * d) / (2.0 * sigma * sigma)).exp()
+        })
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let kernel: Vec<T> = weights.iter().map(|w| T::weight(w / total)).collect();
+    // One line at a time, padded with its end samples so the taps need no bounds.
+    let mut padded: Vec<T> = Vec::new();
+    let mut pass = |count: usize, len: usize, at: &dyn Fn(usize, usize) -> usize| {
+        for n in 0..count {
+            padded.clear();
+            padded.extend(std::iter::repeat_n(values[at(n, 0)], radius));
+            padded.extend((0..len).map(|i| values[at(n, i)]));
+            padded.extend(std::iter::repeat_n(values[at(n, len - 1)], radius));
+            for (i, taps) in padded.windows(2 * radius + 1).enumerate() {
+                let mut s = T::default();
+                for (&k, &v) in kernel.iter().zip(taps) {
+                    s = s + k * v;
+                }
+                values[at(n, i)] = s;
+            }
+        }
+    };
+    pass(height, width, &|row, i| row * width + i);
+    pass(width, height, &|col, i| i * width + col);
+}

@@ -593,33 +593,7 @@ impl Renderer {
 /// Separable gaussian blur of a row-major image in place (kernel radius ⌈4σ⌉, borders
 /// replicated); σ ≤ 0 leaves it unchanged.
 pub(crate) fn gaussian_blur(values: &mut [f64], width: usize, height: usize, sigma: f64) {
-    if sigma.is_nan() || sigma <= 0.0 || width == 0 || height == 0 {
-        return;
-    }
-    let radius = (4.0 * sigma).ceil() as i64;
-    let kernel: Vec<f64> = (-radius..=radius)
-        .map(|d| (-(d * d) as f64 / (2.0 * sigma * sigma)).exp())
-        .collect();
-    let total: f64 = kernel.iter().sum();
-    let kernel: Vec<f64> = kernel.iter().map(|v| v / total).collect();
-    let mut line = Vec::new();
-    let mut pass =
-        |values: &mut [f64], count: usize, len: usize, at: &dyn Fn(usize, usize) -> usize| {
-            for n in 0..count {
-                line.clear();
-                line.extend((0..len).map(|i| values[at(n, i)]));
-                for i in 0..len {
-                    let mut s = 0.0;
-                    for (kk, &kv) in kernel.iter().enumerate() {
-                        let src = (i as i64 + kk as i64 - radius).clamp(0, len as i64 - 1) as usize;
-                        s += kv * line[src];
-                    }
-                    values[at(n, i)] = s;
-                }
-            }
-        };
-    pass(values, height, width, &|row, i| row * width + i);
-    pass(values, width, height, &|col, i| i * width + col);
+    crate::model::image::gaussian_blur(values, width, height, sigma, 4.0);
 }
 
 /// Standard normal samples from a seeded stream (Box–Muller on 53-bit uniforms).
