@@ -289,8 +289,8 @@ def _size_of(image: Any) -> Tuple[int, int]:
 
 @dataclass(frozen=True)
 class Board:
-    """A circle board's description (board.json or board.yaml, as ``artuga make board``
-    writes it)."""
+    """A board's description (board.json or board.yaml, as ``artuga make board`` writes it):
+    the asymmetric circle grid or the checkerboard."""
 
     name: str
     text: str
@@ -309,32 +309,49 @@ def _board(board: Union[Board, PathLike]) -> Board:
 
 @dataclass(frozen=True, eq=False)
 class BoardDetection:
-    """The circle board in one image, as ``artuga detect-board --json`` reports it."""
+    """The board in one image, as ``artuga detect-board --json`` reports it."""
 
     found: bool
     """Whether the whole board was found."""
-    centres: Optional[np.ndarray]
-    """(N, 2) float64 circle centres in OpenCV's order (``findCirclesGrid``'s), perspective
-    corrected through the camera when one was given (``raw=False``)."""
+    pattern: str
+    """``acircles`` or ``checkerboard``."""
+    points: Optional[np.ndarray]
+    """(N, 2) float64: the board's points in OpenCV's order, the circle centres
+    (``findCirclesGrid``'s, perspective corrected through the camera when one was given and
+    not ``raw``) or the checkerboard's inner corners (``findChessboardCornersSB``'s)."""
     report: Dict[str, Any] = field(repr=False)
     """The whole report (``detect-board --json``'s entry without ``image``)."""
+
+    @property
+    def centres(self) -> Optional[np.ndarray]:
+        """The circle centres (``points`` of a circle board; None for a checkerboard)."""
+        return self.points if self.pattern == "acircles" else None
+
+    @property
+    def corners(self) -> Optional[np.ndarray]:
+        """The inner corners (``points`` of a checkerboard; None for a circle board)."""
+        return self.points if self.pattern == "checkerboard" else None
 
 
 def detect_board(image: np.ndarray, board: Union[Board, PathLike],
                  camera: Optional[Union[Camera, PathLike]] = None, raw: bool = False,
                  order: str = "rgb") -> BoardDetection:
-    """Finds the asymmetric circle board in ``image`` (any array :meth:`Detector.detect`
-    takes). With ``camera``, centres are corrected for the perspective bias through the lens
-    unless ``raw``. Like ``cv2.findCirclesGrid(image, (cols, rows),
-    flags=cv2.CALIB_CB_ASYMMETRIC_GRID)``."""
+    """Finds the board in ``image`` (any array :meth:`Detector.detect` takes): the asymmetric
+    circle grid, like ``cv2.findCirclesGrid(image, (cols, rows),
+    flags=cv2.CALIB_CB_ASYMMETRIC_GRID)`` (with ``camera``, centres are corrected for the
+    perspective bias through the lens unless ``raw``), or the checkerboard, like
+    ``cv2.findChessboardCornersSB(image, (cols - 1, rows - 1))``, 8- or 16-bit, white- or
+    black-hot thermal frames included."""
     b = _board(board)
     report = _artuga.detect_board(image, b.name, b.text, _camera(camera, _size_of(image)), raw,
                                   order)
     report.pop("image", None)
-    centres = report.get("centres")
+    pattern = report.get("pattern", "acircles")
+    points = report.get("corners" if pattern == "checkerboard" else "centres")
     return BoardDetection(
         bool(report.get("found")),
-        None if centres is None else np.array(centres, dtype=np.float64).reshape(-1, 2),
+        pattern,
+        None if points is None else np.array(points, dtype=np.float64).reshape(-1, 2),
         report,
     )
 
@@ -352,8 +369,8 @@ class Calibration:
 
 def calibrate(images: Sequence[Union[np.ndarray, PathLike]], board: Union[Board, PathLike],
               model: str = "pinhole-k5", order: str = "rgb") -> Calibration:
-    """Calibrates a camera (Zhang + Levenberg–Marquardt) from images of the circle board:
-    arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
+    """Calibrates a camera (Zhang + Levenberg–Marquardt) from images of a board (the circle
+    grid or the checkerboard): arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
     p1 p2 k3, OpenCV's default) or ``pinhole-k3``. Views without the board are skipped (a
     warning each). Like ``cv2.calibrateCamera``; ``result.camera.K`` and ``.dist`` are its
     ``cameraMatrix`` and ``distCoeffs``."""

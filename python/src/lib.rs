@@ -432,12 +432,13 @@ fn write_file(path: std::path::PathBuf, bytes: &[u8]) -> PyResult<()> {
     artuga::output::write_atomic(&path, bytes).map_err(|e| raise(e.into()))
 }
 
-/// A board description (board.json or board.yaml text; `name` for messages).
-fn board_of(name: &str, text: &str) -> PyResult<artuga::designs::board::CircleBoard> {
-    artuga::designs::board::description::parse(name, text).map_err(raise)
+/// A board description (board.json or board.yaml text, any pattern; `name` for messages).
+fn board_of(name: &str, text: &str) -> PyResult<artuga::designs::board::Board> {
+    artuga::designs::board::description::parse_board(name, text).map_err(raise)
 }
 
-/// The circle board in `image`, as `artuga detect-board --json` reports it (`image` "").
+/// The board in `image`, as `artuga detect-board --json` reports it (`image` ""): the circle
+/// board's centres or the checkerboard's inner corners.
 #[pyfunction]
 #[pyo3(signature = (image, board_name, board_text, camera, raw, order))]
 fn detect_board<'py>(
@@ -449,35 +450,58 @@ fn detect_board<'py>(
     raw: bool,
     order: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    use artuga::designs::board::Board;
     use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
+    use artuga::estimation::calibrate::report::{BoardReport, CheckerReport};
     let board = board_of(board_name, board_text)?;
     let camera = camera.map(camera_of).transpose()?;
     let frame = frame(image, order)?;
     let (width, height) = frame.dims();
     check_camera_size(camera.as_ref(), (width, height))?;
-    let report = frame.with_gray(py, |gray| {
-        let start = std::time::Instant::now();
-        let found = detect_board(gray, &board, &BoardDetectorConfig::default());
-        let time_ms = start.elapsed().as_secs_f64() * 1e3;
-        let corrected = match &found {
-            Some(f) if !raw => {
-                artuga::estimation::calibrate::unbiased_centres(&board, &f.centres, camera.as_ref())
-            }
-            _ => None,
-        };
-        artuga::estimation::calibrate::report::BoardReport::new(
-            String::new(),
-            (width, height),
-            time_ms,
-            &board,
-            found.as_ref().map(|f| (f, corrected.as_deref())),
-        )
-    });
-    to_python(py, &report)
+    match board {
+        Board::Circles(board) => {
+            let report = frame.with_gray(py, |gray| {
+                let start = std::time::Instant::now();
+                let found = detect_board(gray, &board, &BoardDetectorConfig::default());
+                let time_ms = start.elapsed().as_secs_f64() * 1e3;
+                let corrected = match &found {
+                    Some(f) if !raw => artuga::estimation::calibrate::unbiased_centres(
+                        &board,
+                        &f.centres,
+                        camera.as_ref(),
+                    ),
+                    _ => None,
+                };
+                BoardReport::new(
+                    String::new(),
+                    (width, height),
+                    time_ms,
+                    &board,
+                    found.as_ref().map(|f| (f, corrected.as_deref())),
+                )
+            });
+            to_python(py, &report)
+        }
+        Board::Checker(board) => {
+            let report = frame.with_gray(py, |gray| {
+                let start = std::time::Instant::now();
+                let found = artuga::estimation::checker_detect::detect_checkerboard(gray, &board);
+                let time_ms = start.elapsed().as_secs_f64() * 1e3;
+                CheckerReport::new(
+                    String::new(),
+                    (width, height),
+                    time_ms,
+                    &board,
+                    found.as_ref(),
+                )
+            });
+            to_python(py, &report)
+        }
+    }
 }
 
-/// Calibrates a camera from images of the circle board: `artuga calibrate`'s report (the
-/// images named `names`), with the camera, and the warnings (one line per skipped view).
+/// Calibrates a camera from images of a board (any pattern): `artuga calibrate`'s report
+/// (the images named `names`), with the camera, and the warnings (one line per skipped view).
 #[pyfunction]
 #[pyo3(signature = (images, names, board_name, board_text, model, order))]
 fn calibrate<'py>(
@@ -503,15 +527,15 @@ fn calibrate<'py>(
         .collect();
     let mut warnings = Vec::new();
     let result = py.detach(|| {
-        let (views, (width, height)) = calibrate::board_views(
+        let (views, (width, height)) = calibrate::views_of(
             &board,
             names.iter().cloned().zip(grays.into_iter().map(Ok)),
             |line| warnings.push(line),
         )?;
-        let result = calibrate::calibrate(&board, &views, width, height, model)?;
+        let result = calibrate::calibrate_board(&board, &views, width, height, model)?;
         let coverage = calibrate::coverage_fraction(&views, width, height);
         let report =
-            calibrate::report::CalibrationReport::new(&result, &board, &names, &views, coverage);
+            calibrate::report::CalibrationReport::of(&result, &board, &names, &views, coverage);
         Ok::<_, Error>((report, result.camera))
     });
     let (report, camera) = result.map_err(raise)?;

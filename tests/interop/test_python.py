@@ -355,6 +355,57 @@ def test_board_detection_and_calibration_equal_the_cli(tmp_path):
     assert artuga.calibrate(views, artuga.Board.read(board)).camera == result.camera
 
 
+def test_checkerboard_detection_and_calibration_equal_the_cli(tmp_path):
+    """The checkerboard through the bindings: the printed PNG warped by OpenCV into six views
+    (a pinhole camera's),
+    read as the CLI reads the files; a 16-bit black-hot copy gives the same corners (the
+    order rule puts the printed colours on the inverted squares: this board's order
+    reversed); calibrate from the views equals the CLI's."""
+    board_dir = tmp_path / "board"
+    run_artuga("make", "board", "--pattern", "checkerboard", "--squares", "10x7",
+               "--square", "23.1mm", "--out", board_dir)
+    board = board_dir / "board.json"
+    flat = cv2.imread(str(board_dir / "checkerboard-10x7.png"), cv2.IMREAD_GRAYSCALE)
+    h, w = flat.shape
+    # The print seen by a pinhole camera (1280 x 960, f 1000 px) tilted 25-35 degrees about
+    # different axes, 0.6 m away: the print's corners projected, the print warped onto them.
+    k = np.array([[1000.0, 0, 640], [0, 1000.0, 480], [0, 0, 1]])
+    metres = 0.3 / w
+    src = np.float32([[0, 0], [w, 0], [w, h], [0, h]])
+    plane = np.array([[(u - w / 2) * metres, (v - h / 2) * metres, 0.0] for u, v in src])
+    views = []
+    for i, rvec in enumerate([(0.5, 0.0, 0.0), (0.0, 0.55, 0.0), (-0.45, 0.2, 0.1),
+                              (0.2, -0.5, -0.1), (0.35, 0.35, 0.0), (-0.3, -0.35, 0.2)]):
+        dst, _ = cv2.projectPoints(plane, np.array(rvec), np.array([0.0, 0.0, 0.6]), k, None)
+        transform = cv2.getPerspectiveTransform(src, dst.reshape(4, 2).astype(np.float32))
+        view = cv2.warpPerspective(flat, transform, (1280, 960), flags=cv2.INTER_AREA,
+                                   borderValue=200)
+        path = tmp_path / f"view{i}.png"
+        cv2.imwrite(str(path), view)
+        views.append(path)
+    cli = artuga_json("detect-board", "--json", "--board", board, *views)
+    for path, report in zip(views, cli):
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        found = artuga.detect_board(image, board)
+        assert found.found == report["found"] is True and found.pattern == "checkerboard"
+        assert found.centres is None and found.corners.shape == (54, 2)
+        assert np.abs(found.corners - np.array(report["corners"])).max() <= CORNER_TOLERANCE_PX
+        black_hot = (65535 - image.astype(np.uint16) * 257).astype(np.uint16)
+        inverted = artuga.detect_board(black_hot, board)
+        assert inverted.found
+        assert np.abs(inverted.corners[::-1] - found.corners).max() < 0.01
+    out = tmp_path / "cam.yaml"
+    cli_report = artuga_json("calibrate", "--json", "--board", board, "--out", out, *views)
+    result = artuga.calibrate(views, board)
+    assert result.rms_px == cli_report["rms_px"]
+    assert result.camera == artuga.Camera.read(out)
+    print(f"checkerboard views through the bindings: fx {result.camera.K[0, 0]:.2f} "
+          f"fy {result.camera.K[1, 1]:.2f} (true 1000), RMS {result.rms_px:.3f} px")
+    # Six exact pinhole views: the focal length within 1 % (five distortion terms are fitted
+    # too, from six views).
+    assert abs(result.camera.K[0, 0] / 1000 - 1) < 0.01
+
+
 def test_lidar_detection_equals_the_cli(tmp_path):
     cloud = tmp_path / "scan.pcd"
     run_artuga("render", "lidar", "--kit", "--distance", "2.5", "--out", cloud,
