@@ -3,12 +3,12 @@
 use super::inputs::{
     IMAGES, each_input, json_text, length_m, print_json, read_any_board, read_camera, read_text,
 };
-use artuga::designs::board::{Board, Checkerboard};
+use artuga::designs::board::{AprilGrid, Board, Checkerboard};
 use artuga::error::Error;
 use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board as find_board};
 use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic as solve_extrinsic;
 use artuga::estimation::calibrate::report::{
-    BoardReport, CalibrationReport, CheckerReport, ExtrinsicReport, SensorsReport,
+    AprilGridReport, BoardReport, CalibrationReport, CheckerReport, ExtrinsicReport, SensorsReport,
 };
 use artuga::estimation::calibrate::rigid::{
     calibrate_sensors as solve_sensors, parse_observations,
@@ -112,6 +112,7 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
     let board = match read_any_board(&args.board)? {
         Board::Circles(b) => b,
         Board::Checker(b) => return detect_checker(&args, &b),
+        Board::AprilGrid(b) => return detect_aprilgrid(&args, &b),
     };
     let camera = args
         .camera
@@ -195,6 +196,71 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
 /// `artuga detect-board` for a checkerboard: its inner corners, sub-pixel, OpenCV's order.
 fn detect_checker(args: &DetectBoardArgs, board: &Checkerboard) -> Result<(), Error> {
     let (iw, ih) = board.inner();
+    detect_each(
+        args,
+        &format!("the checkerboard ({iw}x{ih} inner corners)"),
+        |path, gray, time_ms, found: &Option<_>| {
+            let what = if found.is_some() {
+                "found"
+            } else {
+                "not found"
+            };
+            let line = format!(
+                "{}: checkerboard {iw}x{ih} inner corners {what}, {time_ms:.1} ms",
+                path.display()
+            );
+            let report = CheckerReport::new(
+                path.display().to_string(),
+                (gray.width, gray.height),
+                time_ms,
+                board,
+                found.as_ref(),
+            );
+            (found.is_some(), line, report)
+        },
+        |gray| artuga::estimation::checker_detect::detect_checkerboard(gray, board),
+    )
+}
+
+/// `artuga detect-board` for an AprilGrid: its tags, each with its four grid points.
+fn detect_aprilgrid(args: &DetectBoardArgs, board: &AprilGrid) -> Result<(), Error> {
+    let (tc, tr, least) = (board.cols(), board.rows(), board.min_tags_per_view());
+    detect_each(
+        args,
+        &format!("the {tc}x{tr} AprilGrid (at least {least} tags)"),
+        |path, gray, time_ms, tags: &Vec<_>| {
+            let report = AprilGridReport::new(
+                path.display().to_string(),
+                (gray.width, gray.height),
+                time_ms,
+                board,
+                tags,
+            );
+            let line = format!(
+                "{}: AprilGrid {tc}x{tr}: {} of {} tags{}, {time_ms:.1} ms",
+                path.display(),
+                tags.len(),
+                board.count(),
+                if report.found {
+                    ""
+                } else {
+                    " (too few for a view)"
+                }
+            );
+            (report.found, line, report)
+        },
+        |gray| artuga::estimation::aprilgrid_detect::grid_tags(gray, board),
+    )
+}
+
+/// The loop of `detect-board` for a pattern: per image, `find` timed, `report` turns its
+/// result into (counts as found, text line, JSON entry); an error unless found in one image.
+fn detect_each<F, R: serde::Serialize>(
+    args: &DetectBoardArgs,
+    what: &str,
+    mut report: impl FnMut(&Path, &artuga::model::image::Gray8, f64, &F) -> (bool, String, R),
+    mut find: impl FnMut(&artuga::model::image::Gray8) -> F,
+) -> Result<(), Error> {
     let mut found_any = false;
     let reports = each_input(
         &IMAGES,
@@ -202,27 +268,14 @@ fn detect_checker(args: &DetectBoardArgs, board: &Checkerboard) -> Result<(), Er
         |path| Ok(read_gray(path)?),
         |path, gray| {
             let start = std::time::Instant::now();
-            let found = artuga::estimation::checker_detect::detect_checkerboard(&gray, board);
+            let found = find(&gray);
             let time_ms = start.elapsed().as_secs_f64() * 1e3;
-            found_any |= found.is_some();
+            let (ok, line, entry) = report(path, &gray, time_ms, &found);
+            found_any |= ok;
             if !args.json {
-                let what = if found.is_some() {
-                    "found"
-                } else {
-                    "not found"
-                };
-                println!(
-                    "{}: checkerboard {iw}x{ih} inner corners {what}, {time_ms:.1} ms",
-                    path.display()
-                );
+                println!("{line}");
             }
-            Ok(CheckerReport::new(
-                path.display().to_string(),
-                (gray.width, gray.height),
-                time_ms,
-                board,
-                found.as_ref(),
-            ))
+            Ok(entry)
         },
     )?;
     if args.json {
@@ -232,7 +285,7 @@ fn detect_checker(args: &DetectBoardArgs, board: &Checkerboard) -> Result<(), Er
         return Err(Error::invalid(
             "images",
             format!(
-                "the checkerboard ({iw}x{ih} inner corners) was found in none of the {} image(s); check --board",
+                "{what} was found in none of the {} image(s); check --board",
                 args.images.len()
             ),
         ));
@@ -384,10 +437,10 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
     };
     let board = match read_any_board(&need("board", &args.board)?)? {
         Board::Circles(b) => b,
-        Board::Checker(_) => {
+        Board::Checker(_) | Board::AprilGrid(_) => {
             return Err(Error::invalid(
                 "board",
-                "calibrate-extrinsic reads the circle board only for now (a checkerboard calibrates intrinsics with calibrate)",
+                "calibrate-extrinsic reads the circle board only for now (a checkerboard or an AprilGrid calibrates intrinsics with calibrate)",
             ));
         }
     };

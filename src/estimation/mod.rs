@@ -3,6 +3,7 @@
 //! sensors, the camera's pose in the spatial array ([`track`]) and the late fusion of the three
 //! sensors ([`fusion`]) and over a recorded flight ([`flight`]).
 
+pub mod aprilgrid_detect;
 pub mod board_detect;
 pub mod calibrate;
 pub mod checker_detect;

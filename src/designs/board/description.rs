@@ -1,7 +1,7 @@
 //! The board description files: `board.json` and `board.yaml` (OpenCV FileStorage layout), both
 //! written by `artuga make board` and both read by `artuga detect-board` and `artuga calibrate`.
 
-use super::{Board, Checkerboard, CircleBoard};
+use super::{AprilGrid, Board, Checkerboard, CircleBoard};
 use crate::error::Error;
 
 /// The frame and units line every board file states.
@@ -151,6 +151,86 @@ pub fn checker_to_kalibr(board: &Checkerboard) -> Vec<u8> {
     .into_bytes()
 }
 
+/// The AprilGrid's frame line (Kalibr's frame).
+pub const APRILGRID_FRAME: &str = "board frame (Kalibr's): origin at tag 0's bottom-left corner = bottom-left of the printed grid, x along a row of tags, y up the rows as printed, z out of the face; metres";
+
+/// Millimetres as metres, rounded to 1e-12 m (so that files show 0.088, not 0.08800000000000001).
+fn metres(mm: f64) -> f64 {
+    (mm * 1e9).round() / 1e12
+}
+
+/// An AprilGrid's `board.json`: Kalibr's parameters, the dictionary, the point and corner
+/// numbering, and the grid points' object points in Kalibr's order.
+pub fn aprilgrid_to_json(board: &AprilGrid) -> Vec<u8> {
+    let points: Vec<[f64; 3]> = board
+        .object_points_m()
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect();
+    let tags: Vec<[usize; 4]> = (0..board.count())
+        .map(|id| board.tag_point_ids(id).expect("id in range"))
+        .collect();
+    let value = serde_json::json!({
+        "pattern": "aprilgrid",
+        "tag_cols": board.cols(),
+        "tag_rows": board.rows(),
+        "tag_size_m": metres(board.tag_mm()),
+        "tag_spacing": board.spacing(),
+        "margin_m": metres(board.margin_mm()),
+        "dictionary": super::aprilgrid::DICTIONARY,
+        "border_cells": super::aprilgrid::BORDER_CELLS,
+        "kalibr": format!(
+            "target_type: aprilgrid, tagCols: {}, tagRows: {}, tagSize: {}, tagSpacing: {}",
+            board.cols(), board.rows(), metres(board.tag_mm()), board.spacing()
+        ),
+        "point_formula": "index r*(2*tag_cols) + c: (floor(c/2)*(1 + tag_spacing)*tag_size + (c mod 2)*tag_size, the same with r, 0)",
+        "tag_corners": "tag id: points base, base+1, base+2*tag_cols+1, base+2*tag_cols (its bottom-left, bottom-right, top-right, top-left as printed), base = floor(id/tag_cols)*4*tag_cols + (id mod tag_cols)*2",
+        "frame": APRILGRID_FRAME,
+        "tag_point_ids": tags,
+        "object_points_m": points,
+    });
+    let mut bytes = serde_json::to_vec_pretty(&value).expect("JSON");
+    bytes.push(b'\n');
+    bytes
+}
+
+/// An AprilGrid's `board.yaml` (OpenCV FileStorage).
+pub fn aprilgrid_to_yaml(board: &AprilGrid) -> Vec<u8> {
+    let mut s = String::from("%YAML:1.0\n---\n");
+    s.push_str(&format!("# {APRILGRID_FRAME}\n"));
+    s.push_str("pattern: aprilgrid\n");
+    s.push_str(&format!(
+        "tag_cols: {}\ntag_rows: {}\ntag_size_m: {}\ntag_spacing: {}\nmargin_m: {}\ndictionary: {}\nborder_cells: {}\n",
+        board.cols(),
+        board.rows(),
+        metres(board.tag_mm()),
+        board.spacing(),
+        metres(board.margin_mm()),
+        super::aprilgrid::DICTIONARY,
+        super::aprilgrid::BORDER_CELLS
+    ));
+    s.push_str(&format!(
+        "object_points: !!opencv-matrix\n   rows: {}\n   cols: 3\n   dt: d\n   data: [",
+        board.point_count()
+    ));
+    s.push_str(&point_numbers(&board.object_points_m()).join(", "));
+    s.push_str("]\n");
+    s.into_bytes()
+}
+
+/// An AprilGrid's `kalibr_target.yaml`: `target_type: 'aprilgrid'`, `tagCols`, `tagRows`,
+/// `tagSize` (m) and `tagSpacing` (the ratio), as Kalibr's target files name them.
+pub fn aprilgrid_to_kalibr(board: &AprilGrid) -> Vec<u8> {
+    format!(
+        "# Kalibr calibration target (kalibr_calibrate_cameras --target); {APRILGRID_FRAME}\ntarget_type: 'aprilgrid'\ntagCols: {}\ntagRows: {}\ntagSize: {}\ntagSpacing: {}\n",
+        board.cols(),
+        board.rows(),
+        metres(board.tag_mm()),
+        board.spacing()
+    )
+    .into_bytes()
+}
+
 /// Reads a board file of any pattern (`board.json` or `board.yaml`): the `pattern` key picks
 /// the reader (`asymmetric_circles` when it is missing, as older files have none).
 pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
@@ -171,7 +251,7 @@ pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
                 .map(|s| s.trim().to_string())
         })
     };
-    if pattern.as_deref() != Some("checkerboard") {
+    if !matches!(pattern.as_deref(), Some("checkerboard" | "aprilgrid")) {
         return parse(path, text).map(Board::Circles);
     }
     let number = |key: &str| -> Result<f64, Error> {
@@ -201,6 +281,17 @@ pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
     // Metres to mm, rounded to 1e-9 mm so that 0.0231 m reads back as 23.1 mm exactly.
     let mm = |m: f64| (m * 1e12).round() / 1e9;
     let margin = number("margin_m").unwrap_or(0.0);
+    if pattern.as_deref() == Some("aprilgrid") {
+        let board = AprilGrid::new(
+            count("tag_cols")?,
+            count("tag_rows")?,
+            mm(number("tag_size_m")?),
+            number("tag_spacing")?,
+            mm(margin),
+        )
+        .map_err(|e| bad(e.to_string()))?;
+        return Ok(Board::AprilGrid(board));
+    }
     Checkerboard::new(
         count("squares_x")?,
         count("squares_y")?,
@@ -368,6 +459,14 @@ mod tests {
             assert_eq!(
                 parse_board("b", &text).unwrap(),
                 Board::Checker(board.clone())
+            );
+        }
+        let grid = AprilGrid::new(6, 5, 88.0, 0.3, 20.0).unwrap();
+        for bytes in [aprilgrid_to_json(&grid), aprilgrid_to_yaml(&grid)] {
+            let text = String::from_utf8(bytes).unwrap();
+            assert_eq!(
+                parse_board("b", &text).unwrap(),
+                Board::AprilGrid(grid.clone())
             );
         }
         let circles = CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false).unwrap();

@@ -6,7 +6,7 @@ use crate::designs::artuga::{
     DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, kerf_mm, thickness_mm,
 };
 use crate::designs::board::heated::BoardKit;
-use crate::designs::board::{Checkerboard, CircleBoard, description as board_files};
+use crate::designs::board::{AprilGrid, Checkerboard, CircleBoard, description as board_files};
 use crate::designs::{Made, check_dpi};
 use crate::error::Error;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
@@ -26,7 +26,8 @@ pub struct BoardParams {
     #[serde(default, skip_serializing)]
     #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Pattern: acircles (the asymmetric circle grid, with its heated kit) or checkerboard.
+    /// Pattern: acircles (the asymmetric circle grid, with its heated kit), checkerboard or
+    /// aprilgrid (Kalibr's).
     #[serde(default = "default_pattern")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub pattern: String,
@@ -39,6 +40,16 @@ pub struct BoardParams {
     #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub square: Option<String>,
+    /// AprilGrid: tags COLSxROWS (Kalibr's tagCols x tagRows), at most 587 (tag36h11's ids)
+    /// [default: 6x6].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub tags: Option<String>,
+    /// AprilGrid: the side of a tag's black square, edge to edge (Kalibr's tagSize)
+    /// [default: 88mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub tag: Option<String>,
     /// Circles per row (OpenCV's pattern width).
     #[serde(default = "default_cols")]
     #[cfg_attr(feature = "cli", arg(long))]
@@ -47,10 +58,12 @@ pub struct BoardParams {
     #[serde(default = "default_rows")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub rows: usize,
-    /// Centre spacing, OpenCV's square size (half the distance between neighbours in a row).
-    #[serde(default = "default_spacing")]
+    /// Circle board: centre spacing, OpenCV's square size (half the distance between
+    /// neighbours in a row) [default: 30mm]. AprilGrid: Kalibr's tagSpacing, the gap between
+    /// tags over the tag size, 0 < spacing < 1 [default: 0.3].
+    #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
-    pub spacing: String,
+    pub spacing: Option<String>,
     /// Circle diameter (the default is OpenCV's gen_pattern radius, spacing/5).
     #[serde(default = "default_diameter")]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
@@ -130,9 +143,6 @@ fn default_cols() -> usize {
 fn default_rows() -> usize {
     11
 }
-fn default_spacing() -> String {
-    "30mm".into()
-}
 fn default_diameter() -> String {
     "12mm".into()
 }
@@ -182,7 +192,7 @@ impl BoardParams {
         CircleBoard::new(
             self.cols,
             self.rows,
-            parse_length_mm("spacing", &self.spacing)?,
+            parse_length_mm("spacing", self.spacing.as_deref().unwrap_or("30mm"))?,
             parse_length_mm("diameter", &self.diameter)?,
             parse_clearance_mm("margin", &self.margin)?,
             self.allow_even_rows,
@@ -233,29 +243,81 @@ impl BoardParams {
 }
 
 /// The patterns `--pattern` takes.
-pub const PATTERNS: [&str; 2] = ["acircles", "checkerboard"];
+pub const PATTERNS: [&str; 3] = ["acircles", "checkerboard", "aprilgrid"];
+
+/// `COLSxROWS` of the flag `flag` (e.g. `10x7`).
+fn parse_grid(flag: &str, text: &str, what: &str) -> Result<(usize, usize), Error> {
+    text.split_once(['x', 'X'])
+        .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
+        .ok_or_else(|| {
+            Error::invalid(
+                flag,
+                format!("'{text}' is not COLSxROWS; allowed e.g. {what}"),
+            )
+        })
+}
 
 impl BoardParams {
     /// The checkerboard of `--squares`, `--square` and `--margin`.
     pub fn checkerboard(&self) -> Result<Checkerboard, Error> {
-        let squares = self.squares.as_deref().unwrap_or("10x7");
-        let (cols, rows) = squares
-            .split_once(['x', 'X'])
-            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
-            .ok_or_else(|| {
-                Error::invalid(
-                    "squares",
-                    format!(
-                        "'{squares}' is not COLSxROWS; allowed e.g. 10x7 (squares per row x rows)"
-                    ),
-                )
-            })?;
+        let (cols, rows) = parse_grid(
+            "squares",
+            self.squares.as_deref().unwrap_or("10x7"),
+            "10x7 (squares per row x rows)",
+        )?;
         Checkerboard::new(
             cols,
             rows,
             parse_length_mm("square", self.square.as_deref().unwrap_or("23.1mm"))?,
             parse_clearance_mm("margin", &self.margin)?,
         )
+    }
+
+    /// The AprilGrid of `--tags`, `--tag`, `--spacing` (a ratio here) and `--margin`.
+    pub fn aprilgrid(&self) -> Result<AprilGrid, Error> {
+        let (cols, rows) = parse_grid(
+            "tags",
+            self.tags.as_deref().unwrap_or("6x6"),
+            "6x6 (Kalibr's tagCols x tagRows)",
+        )?;
+        let spacing = self.spacing.as_deref().unwrap_or("0.3");
+        let ratio = spacing.trim().parse::<f64>().map_err(|_| {
+            Error::invalid(
+                "spacing",
+                format!(
+                    "'{spacing}' is not a number; an AprilGrid's spacing is Kalibr's tagSpacing, the gap between tags over the tag size: allowed 0 < spacing < 1, e.g. 0.3"
+                ),
+            )
+        })?;
+        AprilGrid::new(
+            cols,
+            rows,
+            parse_length_mm("tag", self.tag.as_deref().unwrap_or("88mm"))?,
+            ratio,
+            parse_clearance_mm("margin", &self.margin)?,
+        )
+    }
+
+    /// Refuses the flags of the other patterns than `pattern` (each named with its own).
+    fn refuse_others(&self, pattern: &str) -> Result<(), Error> {
+        let flags: [(&str, bool, &str); 5] = [
+            ("squares", self.squares.is_some(), "checkerboard"),
+            ("square", self.square.is_some(), "checkerboard"),
+            ("tags", self.tags.is_some(), "aprilgrid"),
+            ("tag", self.tag.is_some(), "aprilgrid"),
+            ("spacing", self.spacing.is_some(), "acircles or aprilgrid"),
+        ];
+        for (flag, given, owner) in flags {
+            if given && !owner.split(" or ").any(|o| o == pattern) {
+                return Err(Error::invalid(
+                    flag,
+                    format!(
+                        "is a flag of --pattern {owner}, not of {pattern}; give --pattern {owner}, or leave it out"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -265,6 +327,7 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
     match params.pattern.as_str() {
         "acircles" => {}
         "checkerboard" => return make_checker(params),
+        "aprilgrid" => return make_aprilgrid(params),
         other => {
             return Err(Error::invalid(
                 "pattern",
@@ -275,14 +338,7 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
             ));
         }
     }
-    for (flag, given) in [("squares", &params.squares), ("square", &params.square)] {
-        if given.is_some() {
-            return Err(Error::invalid(
-                flag,
-                "is a checkerboard's; give --pattern checkerboard, or --cols/--rows/--spacing for the circle board",
-            ));
-        }
-    }
+    params.refuse_others("acircles")?;
     let formats = params.format.resolve(&BOARD_FORMATS)?;
     let page = PageSpec::parse(&params.page)?;
     let dpi = check_dpi(params.dpi)?;
@@ -454,39 +510,20 @@ fn print_and_tables(
 /// `kalibr_target.yaml` and the manifest entry. (Its heated kit is not made yet: dxf and stl
 /// are refused.)
 fn make_checker(params: &BoardParams) -> Result<Made, Error> {
-    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
-    let page = PageSpec::parse(&params.page)?;
-    let dpi = check_dpi(params.dpi)?;
+    params.refuse_others("checkerboard")?;
     let board = params.checkerboard()?;
-    let kit = |f: &String| f == "dxf" || f == "stl";
-    if params.format != default_formats()
-        && let Some(f) = formats.iter().find(|f| kit(f))
-    {
-        return Err(Error::invalid(
-            "format",
-            format!("{f}: the checkerboard's heated kit is not made yet; allowed svg, pdf, png"),
-        ));
-    }
-    formats.retain(|f| !kit(f));
-    let stem = format!("checkerboard-{}x{}", board.cols(), board.rows());
-    let artifacts = print_and_tables(
-        board.drawing(),
-        &board.caption(),
-        &stem,
-        &formats,
-        &page,
-        dpi,
+    let (w, h) = board.extent_mm();
+    print_only(
+        params,
+        "the checkerboard's",
+        (board.drawing(), board.caption()),
+        &format!("checkerboard-{}x{}", board.cols(), board.rows()),
         [
             board_files::checker_to_json(&board),
             board_files::checker_to_yaml(&board),
             board_files::checker_to_kalibr(&board),
         ],
-    )?;
-    let (w, h) = board.extent_mm();
-    let entry = serde_json::json!({
-        "kind": "board",
-        "folder": ".",
-        "parameters": {
+        serde_json::json!({
             "pattern": "checkerboard",
             "squares": [board.cols(), board.rows()],
             "inner_corners": [board.inner().0, board.inner().1],
@@ -494,8 +531,69 @@ fn make_checker(params: &BoardParams) -> Result<Made, Error> {
             "margin_mm": board.margin_mm(),
             "extent_mm": [w, h],
             "frame": board_files::CHECKER_FRAME,
-            "formats": formats,
-        },
+        }),
+    )
+}
+
+/// The AprilGrid's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
+/// `kalibr_target.yaml` and the manifest entry (no heated kit yet: dxf and stl are refused).
+fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
+    params.refuse_others("aprilgrid")?;
+    let board = params.aprilgrid()?;
+    let (w, h) = board.extent_mm();
+    print_only(
+        params,
+        "the AprilGrid's",
+        (board.drawing(), board.caption()),
+        &format!("aprilgrid-{}x{}", board.cols(), board.rows()),
+        [
+            board_files::aprilgrid_to_json(&board),
+            board_files::aprilgrid_to_yaml(&board),
+            board_files::aprilgrid_to_kalibr(&board),
+        ],
+        serde_json::json!({
+            "pattern": "aprilgrid",
+            "tags": [board.cols(), board.rows()],
+            "tag_mm": board.tag_mm(),
+            "tag_spacing": board.spacing(),
+            "dictionary": crate::designs::board::aprilgrid::DICTIONARY,
+            "margin_mm": board.margin_mm(),
+            "extent_mm": [w, h],
+            "frame": board_files::APRILGRID_FRAME,
+        }),
+    )
+}
+
+/// A board made of its print and description files only ([`print_and_tables`]): the formats
+/// resolved (the heated kit's dxf and stl refused when asked for by name, dropped from the
+/// default list), and the manifest entry of `parameters` with the formats added.
+fn print_only(
+    params: &BoardParams,
+    whose: &str,
+    (drawing, caption): (crate::output::drawing::Drawing, Vec<String>),
+    stem: &str,
+    tables: [Vec<u8>; 3],
+    mut parameters: serde_json::Value,
+) -> Result<Made, Error> {
+    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
+    let page = PageSpec::parse(&params.page)?;
+    let dpi = check_dpi(params.dpi)?;
+    let kit = |f: &String| f == "dxf" || f == "stl";
+    if params.format != default_formats()
+        && let Some(f) = formats.iter().find(|f| kit(f))
+    {
+        return Err(Error::invalid(
+            "format",
+            format!("{f}: {whose} heated kit is not made yet; allowed svg, pdf, png"),
+        ));
+    }
+    formats.retain(|f| !kit(f));
+    let artifacts = print_and_tables(drawing, &caption, stem, &formats, &page, dpi, tables)?;
+    parameters["formats"] = serde_json::json!(formats);
+    let entry = serde_json::json!({
+        "kind": "board",
+        "folder": ".",
+        "parameters": parameters,
         "findings": [],
     });
     Ok(Made {

@@ -23,6 +23,7 @@
 //! (OpenCV returns such boards in either order); [`CircleBoard::new`] refuses them unless
 //! asked.
 
+pub mod aprilgrid;
 pub mod checker;
 pub mod description;
 pub mod heated;
@@ -35,6 +36,7 @@ use crate::model::units::{display_mm, format_mm};
 use crate::output::drawing::{Drawing, Item, Role, Tone};
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 
+pub use aprilgrid::AprilGrid;
 pub use checker::Checkerboard;
 
 /// A calibration board of any pattern: what `board.json` describes, and what `detect-board`
@@ -45,6 +47,8 @@ pub enum Board {
     Circles(CircleBoard),
     /// The checkerboard.
     Checker(Checkerboard),
+    /// Kalibr's AprilGrid.
+    AprilGrid(AprilGrid),
 }
 
 impl Board {
@@ -53,27 +57,32 @@ impl Board {
         match self {
             Board::Circles(b) => b.object_points_m(),
             Board::Checker(b) => b.object_points_m(),
+            Board::AprilGrid(b) => b.object_points_m(),
         }
     }
-    /// The pattern's name in `board.json` (`asymmetric_circles`, `checkerboard`).
+    /// The pattern's name in `board.json` (`asymmetric_circles`, `checkerboard`, `aprilgrid`).
     pub fn pattern(&self) -> &'static str {
         match self {
             Board::Circles(_) => "asymmetric_circles",
             Board::Checker(_) => "checkerboard",
+            Board::AprilGrid(_) => "aprilgrid",
         }
     }
-    /// The pattern size a tool asks for: circles per row × rows, or inner corners.
+    /// The pattern size a tool asks for: circles per row × rows, inner corners, or an
+    /// AprilGrid's grid of tag corners (2·tagCols × 2·tagRows).
     pub fn pattern_size(&self) -> (usize, usize) {
         match self {
             Board::Circles(b) => (b.cols(), b.rows()),
             Board::Checker(b) => b.inner(),
+            Board::AprilGrid(b) => b.point_grid(),
         }
     }
-    /// The points' spacing (mm): the circle spacing or the square side.
+    /// The points' spacing (mm): the circle spacing, the square side, or the tag size.
     pub fn spacing_mm(&self) -> f64 {
         match self {
             Board::Circles(b) => b.spacing_mm(),
             Board::Checker(b) => b.square_mm(),
+            Board::AprilGrid(b) => b.tag_mm(),
         }
     }
 }

@@ -150,6 +150,12 @@ impl Problem<'_> {
     fn view_residuals(&self, camera: &Camera, view: usize, pose: &[f64], out: &mut [f64]) {
         let m = pose_from(pose);
         for (k, (x, o)) in self.object.iter().zip(&self.observed[view]).enumerate() {
+            if !(o.x.is_finite() && o.y.is_finite()) {
+                // Not seen (a partial view): no residual.
+                out[2 * k] = 0.0;
+                out[2 * k + 1] = 0.0;
+                continue;
+            }
             match camera.project(&m.transform_point(x)) {
                 Some(p) => {
                     out[2 * k] = p.x - o.x;
@@ -357,7 +363,8 @@ fn initial_pose(h: &Matrix3<f64>, k: &Matrix3<f64>) -> Option<[f64; 6]> {
     Some([axis.x, axis.y, axis.z, t.x, t.y, t.z])
 }
 
-/// Per image, the board's centres (empty when it was not found), and the images' size.
+/// Per image, the board's points in its order (empty when it was not found; an AprilGrid's
+/// view has every grid point, NaN where the point was not seen), and the images' size.
 pub type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
 
 /// Finds the board in images of one camera at one resolution, for [`calibrate`]: per image
@@ -413,6 +420,9 @@ pub fn views_of(
             Board::Checker(b) => {
                 crate::estimation::checker_detect::detect_checkerboard(&gray, b).map(|f| f.corners)
             }
+            Board::AprilGrid(b) => {
+                crate::estimation::aprilgrid_detect::detect_aprilgrid(&gray, b).map(|f| f.points(b))
+            }
         };
         match found {
             Some(points) => views.push(points),
@@ -451,7 +461,9 @@ pub fn calibrate(
 }
 
 /// [`calibrate`] for a board of any pattern: its object points; the circles' perspective bias
-/// is removed for the circle board (a checkerboard's corners have none).
+/// is removed for the circle board (corners have none). A view is used when it has every
+/// point, or (an AprilGrid's partial view) a point per object point with NaN for those not
+/// seen and at least [`MIN_POINTS_PER_VIEW`] seen.
 pub fn calibrate_board(
     board: &Board,
     views: &[Vec<Point2<f64>>],
@@ -462,10 +474,13 @@ pub fn calibrate_board(
     let object = board.object_points_m();
     let board = match board {
         Board::Circles(b) => Some(b),
-        Board::Checker(_) => None,
+        Board::Checker(_) | Board::AprilGrid(_) => None,
     };
     let indices: Vec<usize> = (0..views.len())
-        .filter(|&i| views[i].len() == object.len())
+        .filter(|&i| {
+            let n = seen(&views[i]).count();
+            views[i].len() == object.len() && (n == object.len() || n >= MIN_POINTS_PER_VIEW)
+        })
         .collect();
     if indices.len() < 3 {
         return Err(Error::invalid(
@@ -514,6 +529,15 @@ pub fn calibrate_board(
     Ok(result)
 }
 
+/// The fewest points a partial view needs to take part in a calibration: a homography's four,
+/// and twice that so that the view's pose is over-determined.
+pub const MIN_POINTS_PER_VIEW: usize = 8;
+
+/// The indices of the points of a view that were seen (not NaN).
+fn seen(view: &[Point2<f64>]) -> impl Iterator<Item = usize> + '_ {
+    (0..view.len()).filter(|&k| view[k].x.is_finite() && view[k].y.is_finite())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn solve(
     board: Option<&CircleBoard>,
@@ -546,7 +570,9 @@ fn solve(
             let homographies: Vec<Matrix3<f64>> = indices
                 .iter()
                 .map(|&i| {
-                    homography::fit_homography(&plane, &views[i]).ok_or_else(|| {
+                    let (from, to): (Vec<Point2<f64>>, Vec<Point2<f64>>) =
+                        seen(&views[i]).map(|k| (plane[k], views[i][k])).unzip();
+                    homography::fit_homography(&from, &to).ok_or_else(|| {
                         Error::invalid(
                             "images",
                             format!("view {i}: the board's centres are degenerate (collinear)"),
@@ -622,7 +648,8 @@ fn solve(
         .enumerate()
         .map(|(v, &index)| {
             let s = &r.as_slice()[v * per..(v + 1) * per];
-            let rms = (s.iter().map(|e| e * e).sum::<f64>() / object.len() as f64).sqrt();
+            let n = seen(&views[index]).count().max(1);
+            let rms = (s.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt();
             ViewResult {
                 index,
                 camera_from_board: CameraFromTarget(pose_from(&problem.poses[6 * v..6 * v + 6])),
@@ -630,12 +657,12 @@ fn solve(
             }
         })
         .collect();
-    let points = (object.len() * indices.len()) as f64;
-    let rms = (r.norm_squared() / points).sqrt();
+    let points: usize = indices.iter().map(|&i| seen(&views[i]).count()).sum();
+    let rms = (r.norm_squared() / points as f64).sqrt();
     // Standard deviations from σ²(JᵀJ)⁻¹.
     let mut std_dev = [0.0; 9];
     if let Some(j) = problem.jacobian() {
-        let dof = (r.len() as f64 - problem.n_params() as f64).max(1.0);
+        let dof = (2.0 * points as f64 - problem.n_params() as f64).max(1.0);
         let sigma2 = r.norm_squared() / dof;
         let jtj = j.transpose() * &j;
         match jtj.try_inverse() {

@@ -126,6 +126,74 @@ impl CheckerReport {
     }
 }
 
+/// One tag of an AprilGrid in `artuga detect-board --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GridTagReport {
+    /// The tag's id.
+    pub id: usize,
+    /// Its grid points (indices into the board's object points), Kalibr's order:
+    /// bottom-left, bottom-right, top-right, top-left as printed.
+    pub point_ids: [usize; 4],
+    /// Its corners (px), in the order of `point_ids`.
+    pub corners: [[f64; 2]; 4],
+}
+
+/// One image's entry in `artuga detect-board --json` for an AprilGrid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AprilGridReport {
+    /// The image's path as given.
+    pub image: String,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// Detection time (ms).
+    pub time_ms: f64,
+    /// `aprilgrid`.
+    pub pattern: &'static str,
+    /// Tags along x (Kalibr's tagCols).
+    pub tag_cols: usize,
+    /// Tags along y (Kalibr's tagRows).
+    pub tag_rows: usize,
+    /// The fewest tags for a view (Kalibr's `max(tagRows, tagCols) + 1`).
+    pub min_tags: usize,
+    /// Whether the view counts (at least `min_tags` tags seen).
+    pub found: bool,
+    /// The tags seen, by increasing id (also when too few for a view).
+    pub tags: Vec<GridTagReport>,
+}
+
+impl AprilGridReport {
+    /// The report of one image.
+    pub fn new(
+        image: String,
+        (width, height): (u32, u32),
+        time_ms: f64,
+        board: &crate::designs::board::AprilGrid,
+        tags: &[crate::estimation::aprilgrid_detect::GridTag],
+    ) -> AprilGridReport {
+        AprilGridReport {
+            image,
+            width,
+            height,
+            time_ms,
+            pattern: "aprilgrid",
+            tag_cols: board.cols(),
+            tag_rows: board.rows(),
+            min_tags: board.min_tags_per_view(),
+            found: tags.len() >= board.min_tags_per_view(),
+            tags: tags
+                .iter()
+                .map(|t| GridTagReport {
+                    id: t.id,
+                    point_ids: t.point_ids,
+                    corners: t.corners.map(|p| [p.x, p.y]),
+                })
+                .collect(),
+        }
+    }
+}
+
 /// The calibrated camera in a report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CameraReport {
@@ -174,14 +242,16 @@ pub struct RejectedView {
 /// The board a calibration used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BoardSummary {
-    /// The pattern when it is not the circle board (`checkerboard`).
+    /// The pattern when it is not the circle board (`checkerboard`, `aprilgrid`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pattern: Option<&'static str>,
-    /// Circles per row, or a checkerboard's inner corners per row.
+    /// Circles per row, a checkerboard's inner corners per row, or an AprilGrid's grid points
+    /// per row (2·tagCols).
     pub cols: usize,
-    /// Rows, or a checkerboard's inner corners per column.
+    /// Rows, a checkerboard's inner corners per column, or an AprilGrid's rows of grid points
+    /// (2·tagRows).
     pub rows: usize,
-    /// Centre spacing, or the checkerboard's square (m).
+    /// Centre spacing, the checkerboard's square, or the AprilGrid's tag size (m).
     pub spacing_m: f64,
 }
 
@@ -192,6 +262,7 @@ impl From<&Board> for BoardSummary {
             pattern: match board {
                 Board::Circles(_) => None,
                 Board::Checker(_) => Some("checkerboard"),
+                Board::AprilGrid(_) => Some("aprilgrid"),
             },
             cols,
             rows,

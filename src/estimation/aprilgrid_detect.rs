@@ -1,0 +1,104 @@
+//! Finding an AprilGrid in an image: the marker detector's tag36h11 tags (two-cell border)
+//! → each tag's corners as grid points in Kalibr's numbering → a view when enough tags are
+//! seen.
+//!
+//! Kalibr's `GridCalibrationTargetAprilgrid::computeObservation` does the same with its own
+//! AprilTag detector; the rules kept from it: a tag with a corner within
+//! [`MIN_BORDER_DISTANCE_PX`] of the image's edge is dropped (its corners may be
+//! extrapolated), ids beyond the grid are dropped, and a view counts with at least
+//! [`AprilGrid::min_tags_per_view`] tags (Kalibr's `max(tagRows, tagCols) + 1`, so the tags
+//! seen are never one row or column alone). Where Kalibr aborts on a duplicated id (a stray
+//! tag in the scene), both detections of that id are dropped here instead.
+//!
+//! The tag corners are those of the detector's sub-pixel edge fit ([`crate::sensing::detect`]:
+//! the outer edge of the black border), mapped from its order (top-left, top-right,
+//! bottom-right, bottom-left as printed) to Kalibr's (bottom-left, bottom-right, top-right,
+//! top-left: [`AprilGrid::tag_point_ids`]).
+
+use crate::designs::board::AprilGrid;
+use crate::designs::board::aprilgrid::{BORDER_CELLS, DICTIONARY};
+use crate::model::dictionary::builtin;
+use crate::model::image::GrayRef;
+use crate::sensing::detect::{DetectorConfig, detect};
+use nalgebra::Point2;
+
+/// Kalibr's `minBorderDistance`: tags with a corner closer to the image's edge (px) are
+/// dropped.
+pub const MIN_BORDER_DISTANCE_PX: f64 = 4.0;
+
+/// One tag of the grid seen in an image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridTag {
+    /// Its id (0..tagCols·tagRows).
+    pub id: usize,
+    /// Its grid points, Kalibr's order: bottom-left, bottom-right, top-right, top-left.
+    pub point_ids: [usize; 4],
+    /// Its corners (px, OpenCV's convention), in the order of `point_ids`.
+    pub corners: [Point2<f64>; 4],
+}
+
+/// The AprilGrid in an image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AprilGridDetection {
+    /// The tags seen, by increasing id.
+    pub tags: Vec<GridTag>,
+}
+
+impl AprilGridDetection {
+    /// The view for calibration: all the grid's points in Kalibr's order, NaN where a point
+    /// was not seen (see [`crate::estimation::calibrate::Views`]).
+    pub fn points(&self, board: &AprilGrid) -> Vec<Point2<f64>> {
+        let mut out = vec![Point2::new(f64::NAN, f64::NAN); board.point_count()];
+        for t in &self.tags {
+            for (&i, &p) in t.point_ids.iter().zip(&t.corners) {
+                out[i] = p;
+            }
+        }
+        out
+    }
+}
+
+/// The grid's tags in `image` (8-bit; read 16-bit images through
+/// [`crate::formats::image::read_gray`]), every one kept whatever their number; see
+/// [`detect_aprilgrid`] for a view.
+pub fn grid_tags<'a>(image: impl Into<GrayRef<'a>>, board: &AprilGrid) -> Vec<GridTag> {
+    let image = image.into();
+    let dict = builtin(DICTIONARY).expect("tag36h11 is built in");
+    let mut config = DetectorConfig::default();
+    config.decode.border_cells = BORDER_CELLS;
+    let found = detect(image, &dict, &config);
+    let (w, h) = (f64::from(image.width), f64::from(image.height));
+    let d = MIN_BORDER_DISTANCE_PX;
+    let inside = |p: &Point2<f64>| p.x >= d && p.y >= d && p.x <= w - d && p.y <= h - d;
+    let mut tags: Vec<GridTag> = found
+        .iter()
+        .filter(|t| t.corners.iter().all(inside))
+        .filter_map(|t| {
+            let point_ids = board.tag_point_ids(t.id)?;
+            let [tl, tr, br, bl] = t.corners;
+            Some(GridTag {
+                id: t.id,
+                point_ids,
+                corners: [bl, br, tr, tl],
+            })
+        })
+        .collect();
+    tags.sort_by_key(|t| t.id);
+    let duplicated: Vec<usize> = tags
+        .windows(2)
+        .filter(|w| w[0].id == w[1].id)
+        .map(|w| w[0].id)
+        .collect();
+    tags.retain(|t| !duplicated.contains(&t.id));
+    tags
+}
+
+/// The AprilGrid in `image`: its tags when at least [`AprilGrid::min_tags_per_view`] are
+/// seen, else `None`.
+pub fn detect_aprilgrid<'a>(
+    image: impl Into<GrayRef<'a>>,
+    board: &AprilGrid,
+) -> Option<AprilGridDetection> {
+    let tags = grid_tags(image, board);
+    (tags.len() >= board.min_tags_per_view()).then_some(AprilGridDetection { tags })
+}
