@@ -482,6 +482,135 @@ fn every_tag_of_the_real_aprilgrids_is_found() {
     assert_ids(&id_sets(&root.join("aprilgrid_rs"), "truth.json", 1));
 }
 
+/// The same real AprilGrid frames read as Kalibr grids (`detect_aprilgrid`): every tag the
+/// source counts, ids 0..N−1, and each tag's corners on Kalibr's grid points — checked
+/// locally, so that it holds through the fisheye lenses and without the grids' printed sizes:
+/// the gap from a tag to its right-hand neighbour (id + 1) runs along the tag's own bottom
+/// edge (bottom-left → bottom-right) and the gap to the tag above (id + tagCols) along its
+/// left edge (bottom-left → top-left), each about a tagSpacing (0.3) of the tag's side. A
+/// rotated tag, a mirrored or transposed id order, or corners in another order fail it. The
+/// grids: 6 × 6 for EuRoC and TUM-VI (36 tags; their published targets are 6 × 6 tags of
+/// 88 mm, spacing 0.3), 11 columns × 6 rows on the iPhone photo (66, counted on the photo).
+/// The EuRoC frame is also fitted through EuRoC's published cam0 calibration (MAV dataset
+/// `cam0/sensor.yaml`: fu 458.654, fv 457.296, cu 367.215, cv 248.375, radial-tangential
+/// −0.28340811, 0.07395907, 0.00019359, 1.76187114e-05), its RMS printed. (A calibration of
+/// our own needs three views of one camera; these are four frames of three cameras.)
+#[test]
+fn the_real_aprilgrids_read_as_kalibr_grids() {
+    use artuga::designs::board::AprilGrid;
+    use artuga::estimation::aprilgrid_detect::detect_aprilgrid;
+    let Some(root) = realdata() else { return };
+    let folder = root.join("aprilgrid_rs");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("truth.json")).unwrap()).unwrap();
+    let mut failures = Vec::new();
+    for (image, cols, rows) in [
+        ("EuRoC.png", 6, 6),
+        ("TUM_VI.png", 6, 6),
+        ("r45.png", 6, 6),
+        ("iphone.png", 11, 6),
+    ] {
+        let entry = truth
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["image"] == image)
+            .unwrap();
+        let expected = entry["count"].as_u64().unwrap() as usize;
+        let board = AprilGrid::new(cols, rows, 88.0, 0.3, 0.0).unwrap();
+        assert_eq!(
+            board.count(),
+            expected,
+            "{image}: the grid holds the source's count"
+        );
+        let gray = read_gray(&folder.join(image)).unwrap();
+        let Some(found) = detect_aprilgrid(&gray, &board) else {
+            failures.push(format!("{image}: no view"));
+            continue;
+        };
+        let ids: Vec<usize> = found.tags.iter().map(|t| t.id).collect();
+        let (mut worst_cos, mut ratios) = (1.0f64, Vec::new());
+        let corners = |id: usize| found.tags.iter().find(|t| t.id == id).map(|t| t.corners);
+        for t in &found.tags {
+            let [bl, br, _, tl] = t.corners;
+            let right = (t.id % cols + 1 < cols)
+                .then(|| corners(t.id + 1))
+                .flatten();
+            let up = (t.id + cols < board.count())
+                .then(|| corners(t.id + cols))
+                .flatten();
+            // (edge of this tag, gap to the neighbour's matching corner)
+            let mut pairs = Vec::new();
+            if let Some(n) = right {
+                pairs.push((br - bl, n[0] - br));
+            }
+            if let Some(n) = up {
+                pairs.push((tl - bl, n[0] - tl));
+            }
+            for (edge, gap) in pairs {
+                worst_cos = worst_cos.min(edge.dot(&gap) / (edge.norm() * gap.norm()));
+                ratios.push(gap.norm() / edge.norm());
+            }
+        }
+        let (lo, hi) = ratios
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &r| (a.min(r), b.max(r)));
+        println!(
+            "{image}: {}/{expected} tags as a {cols}x{rows} grid, neighbour gaps along the tag edges (worst cos {worst_cos:.3}), gap/side {lo:.3} … {hi:.3}",
+            ids.len()
+        );
+        if ids != (0..expected).collect::<Vec<_>>() {
+            failures.push(format!("{image}: ids {ids:?}"));
+        }
+        // Along the edge within 11° (fisheye curvature over one gap is a few degrees; a wrong
+        // numbering or corner order turns the gap by 90° or 180°), and a gap of 0.3 ± 0.06 of
+        // the side (perspective and the lens stretch a tag against its neighbour's gap by a
+        // few per cent; a wrong order gives 1 + 2 · 0.3 or more). Measured: cos ≥ 0.999,
+        // 0.283 … 0.339.
+        if worst_cos < 0.98 || lo < 0.24 || hi > 0.36 {
+            failures.push(format!(
+                "{image}: neighbours off the grid (cos {worst_cos:.3}, gap/side {lo:.3} … {hi:.3})"
+            ));
+        }
+        if image == "EuRoC.png" {
+            let camera = artuga::model::camera::Camera {
+                width: 752,
+                height: 480,
+                fx: 458.654,
+                fy: 457.296,
+                cx: 367.215,
+                cy: 248.375,
+                distortion: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0],
+            };
+            let object = board.object_points_m();
+            let (o, p): (Vec<_>, Vec<_>) = found
+                .tags
+                .iter()
+                .flat_map(|t| t.point_ids.iter().zip(t.corners))
+                .map(|(&i, c)| (object[i], c))
+                .unzip();
+            let (pose, rms) =
+                artuga::estimation::calibrate::extrinsic::planar_pose(&camera, &o, &p).unwrap();
+            let t = pose.0.translation.vector;
+            println!(
+                "EuRoC.png through EuRoC's cam0 calibration: {} corners, RMS {rms:.3} px, board origin at ({:.3}, {:.3}, {:.3}) m",
+                o.len(),
+                t.x,
+                t.y,
+                t.z
+            );
+            // A published calibration and Kalibr's layout: a wrong corner order is tens of
+            // pixels off (52 px before the half turn was found); the detector's corners on a
+            // 752 x 480 frame through another program's calibration, within a pixel
+            // (measured 0.42 px).
+            if rms > 1.0 {
+                failures.push(format!("EuRoC.png: RMS {rms} px through cam0"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
 /// Webcam photos of 4x4_1000 markers on a desk, some on grid paper (a false-positive trap:
 /// OpenCV with that project's parameters reports ids that are not there), and one hand-held
 /// far / mid / near: every listed id, no other.

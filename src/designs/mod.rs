@@ -177,6 +177,12 @@ impl Design for board::make::BoardParams {
                     .to_ascii_lowercase()
             );
         }
+        if self.pattern == "aprilgrid" {
+            return format!(
+                "aprilgrid-{}",
+                self.tags.as_deref().unwrap_or("6x6").to_ascii_lowercase()
+            );
+        }
         format!("board-{}x{}", self.cols, self.rows)
     }
 }

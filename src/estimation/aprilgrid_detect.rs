@@ -11,9 +11,11 @@
 //! tag in the scene), both detections of that id are dropped here instead.
 //!
 //! The tag corners are those of the detector's sub-pixel edge fit ([`crate::sensing::detect`]:
-//! the outer edge of the black border), mapped from its order (top-left, top-right,
-//! bottom-right, bottom-left as printed) to Kalibr's (bottom-left, bottom-right, top-right,
-//! top-left: [`AprilGrid::tag_point_ids`]).
+//! the outer edge of the black border), mapped from its order (the code's top-left,
+//! top-right, bottom-right, bottom-left, which on an AprilGrid — its tags printed turned by a
+//! half turn, [`crate::designs::board::aprilgrid`] — are the printed tag's bottom-right,
+//! bottom-left, top-left, top-right) to Kalibr's (bottom-left, bottom-right, top-right,
+//! top-left as printed: [`AprilGrid::tag_point_ids`]).
 
 use crate::designs::board::AprilGrid;
 use crate::designs::board::aprilgrid::{BORDER_CELLS, DICTIONARY};
@@ -75,7 +77,8 @@ pub fn grid_tags<'a>(image: impl Into<GrayRef<'a>>, board: &AprilGrid) -> Vec<Gr
         .filter(|t| t.corners.iter().all(inside))
         .filter_map(|t| {
             let point_ids = board.tag_point_ids(t.id)?;
-            let [tl, tr, br, bl] = t.corners;
+            // The code's corners: printed bottom-right, bottom-left, top-left, top-right.
+            let [br, bl, tl, tr] = t.corners;
             Some(GridTag {
                 id: t.id,
                 point_ids,

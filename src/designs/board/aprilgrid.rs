@@ -15,9 +15,15 @@
 //! **Tags.** Tag36h11's 6 × 6 data bits inside a black border **two cells** wide (Kalibr's
 //! `borderBits=2`, matching its detector's `blackTagBorder` 2), so the black square is
 //! 10 × 10 cells of `tagSize / 10` with no white frame of its own: the white around a tag is
-//! the gap. The tag is printed upright (the code's rows from the top, as
-//! `cv2.aruco.generateImageMarker` draws `DICT_APRILTAG_36h11` and as Kalibr's generator draws
-//! it after its 180° turn of the LSB-first bit matrix).
+//! the gap. Each tag is printed **turned by a half turn** from the way
+//! `cv2.aruco.generateImageMarker` draws the same `DICT_APRILTAG_36h11` id (our
+//! [`Marker`]'s orientation): Kalibr's generator draws the code's LSB-first bit matrix after a
+//! `np.rot90(…, 2)`, and on the real Kalibr boards of `../shared/realdata/aprilgrid_rs/`
+//! OpenCV's (and our detector's) corner 0 of every tag — the code's top-left — lies at the
+//! tag's bottom-right as printed, with tag 0 at the bottom-left of the board (checked by
+//! `tests/realdata.rs` and `tests/interop/test_aprilgrid.py`). A detector's corners
+//! (top-left, top-right, bottom-right, bottom-left of the code) are thus the printed tag's
+//! bottom-right, bottom-left, top-left and top-right.
 //!
 //! **Ids and origin.** Tag 0 is at the bottom-left of the printed board; ids increase along a
 //! row to the right, then row by row upwards: tag (column `tc`, row `tr`, both from the
@@ -236,7 +242,8 @@ impl AprilGrid {
         Some([base, base + 1, base + row + 1, base + row])
     }
 
-    /// Tag `id` as a marker: tag36h11, side `tag_mm`, two-cell border, no quiet zone.
+    /// Tag `id` as a marker: tag36h11, side `tag_mm`, two-cell border, no quiet zone (in the
+    /// code's own orientation; the board prints it turned by a half turn, see the module doc).
     pub fn tag(&self, id: usize) -> Marker {
         Marker::new(dictionary(), id, self.tag_mm, BORDER_CELLS, 0)
             .expect("ids below the dictionary's size, side checked in new")
@@ -285,7 +292,7 @@ impl AprilGrid {
             let (cx, cy) = (ox + tc * p + half, oy + tr * p + half);
             for region in self.tag(id).black_regions() {
                 items.push(Item::Region {
-                    region: region.translated(cx, cy),
+                    region: half_turn(&region).translated(cx, cy),
                     fill: Tone::Black,
                 });
             }
@@ -385,6 +392,19 @@ impl AprilGrid {
     }
 }
 
+/// `region` turned by a half turn about the origin (a rotation: rings keep their orientation).
+fn half_turn(region: &Region) -> Region {
+    let turn = |ring: &Vec<crate::model::geometry::Point>| {
+        ring.iter()
+            .map(|p| crate::model::geometry::Point::new(-p.x, -p.y))
+            .collect()
+    };
+    Region {
+        outer: turn(&region.outer),
+        holes: region.holes.iter().map(turn).collect(),
+    }
+}
+
 /// Where a coordinate falls along one axis of the grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Slot {
@@ -423,8 +443,9 @@ impl AprilGridTarget {
             (Slot::Cell(tc, kx), Slot::Cell(tr, ky)) => {
                 let m = &self.tags[tr * self.board.cols + tc];
                 let n = m.cells_per_side();
-                // Cell rows count from the top of the printed tag; ky from its bottom.
-                if m.is_white(n - 1 - ky, kx) {
+                // Printed turned by a half turn: the printed cell kx from the left, ky from
+                // the bottom is the code's row ky from its top, column n - 1 - kx.
+                if m.is_white(ky, n - 1 - kx) {
                     Surface::PaperWhite
                 } else {
                     Surface::InkBlack
@@ -499,7 +520,9 @@ impl Target for AprilGridTarget {
             .map(|id| {
                 let [bl, br, tr, tl] = self.board.tag_point_ids(id).expect("id in range");
                 let q = |i: usize| Point2::new(p[i].x, p[i].y);
-                [q(tl), q(tr), q(br), q(bl)]
+                // The code's top-left, top-right, bottom-right, bottom-left (the tag is
+                // printed turned by a half turn).
+                [q(br), q(bl), q(tl), q(tr)]
             })
             .collect()
     }
@@ -548,7 +571,8 @@ mod tests {
                 for col in 0..10 {
                     let x = p[tl].x + (col as f64 + 0.5) * cell;
                     let y = p[tl].y - (row as f64 + 0.5) * cell;
-                    let want = if m.is_white(row, col) {
+                    // Printed turned by a half turn.
+                    let want = if m.is_white(9 - row, 9 - col) {
                         Surface::PaperWhite
                     } else {
                         Surface::InkBlack

@@ -18,6 +18,30 @@ use nalgebra::{
     UnitQuaternion, Vector3,
 };
 
+/// The pose of a planar target (object points with z = 0, metres) in a calibrated camera from
+/// its points' pixels: a homography on the undistorted points, then Levenberg–Marquardt on the
+/// reprojection error ([`super::refine_pose`]); with the RMS (px). `None` when the points are
+/// fewer than 4, degenerate, or the solution diverges.
+pub fn planar_pose(
+    camera: &Camera,
+    object: &[Point3<f64>],
+    image: &[Point2<f64>],
+) -> Option<(CameraFromTarget, f64)> {
+    if image.len() != object.len() || object.len() < 4 {
+        return None;
+    }
+    let plane: Vec<Point2<f64>> = object.iter().map(|p| Point2::new(p.x, p.y)).collect();
+    let normalised: Vec<Point2<f64>> = image
+        .iter()
+        .map(|c| camera.pixel_to_normalized(*c))
+        .collect();
+    let h = super::homography::fit_homography(&plane, &normalised)?;
+    let start = pose_from(&super::initial_pose(&h, &nalgebra::Matrix3::identity())?);
+    let fit = super::refine_pose(camera, object, image, &start)?;
+    let rms = (fit.residuals.norm_squared() / object.len() as f64).sqrt();
+    Some((CameraFromTarget(fit.pose), rms))
+}
+
 /// The pose of the board in a calibrated camera from its centres, and the RMS (px); `None`
 /// when the centres are degenerate or the solution diverges.
 pub fn board_pose(
@@ -26,23 +50,13 @@ pub fn board_pose(
     centres: &[Point2<f64>],
 ) -> Option<(CameraFromTarget, f64)> {
     let object = board.object_points_m();
-    if centres.len() != object.len() {
-        return None;
-    }
-    let plane: Vec<Point2<f64>> = object.iter().map(|p| Point2::new(p.x, p.y)).collect();
-    let normalised: Vec<Point2<f64>> = centres
-        .iter()
-        .map(|c| camera.pixel_to_normalized(*c))
-        .collect();
-    let h = super::homography::fit_homography(&plane, &normalised)?;
-    let start = pose_from(&super::initial_pose(&h, &nalgebra::Matrix3::identity())?);
-    let first = super::refine_pose(camera, &object, centres, &start)?;
+    let (CameraFromTarget(first), _) = planar_pose(camera, &object, centres)?;
     // Second pass on the centres with the circles' perspective bias removed.
     let bias = perspective_bias(board, &|p| {
-        camera.project(&first.pose.transform_point(&Point3::new(p.x, p.y, 0.0)))
+        camera.project(&first.transform_point(&Point3::new(p.x, p.y, 0.0)))
     });
     let corrected: Vec<Point2<f64>> = centres.iter().zip(&bias).map(|(o, b)| o - b).collect();
-    let fit = super::refine_pose(camera, &object, &corrected, &first.pose)?;
+    let fit = super::refine_pose(camera, &object, &corrected, &first)?;
     let rms = (fit.residuals.norm_squared() / object.len() as f64).sqrt();
     Some((CameraFromTarget(fit.pose), rms))
 }
