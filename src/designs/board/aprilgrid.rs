@@ -608,7 +608,8 @@ mod tests {
         let e = |r: Result<AprilGrid, Error>| r.unwrap_err().to_string();
         assert!(e(AprilGrid::new(0, 3, 88.0, 0.3, 10.0)).starts_with("tags:"));
         assert!(e(AprilGrid::new(25, 24, 88.0, 0.3, 10.0)).starts_with("tags:"));
-        assert!(AprilGrid::new(29, 20, 88.0, 0.3, 10.0).is_err());
+        assert!(e(AprilGrid::new(30, 20, 88.0, 0.3, 10.0)).contains("587"));
+        assert!(AprilGrid::new(29, 20, 88.0, 0.3, 10.0).is_ok());
         assert!(AprilGrid::new(1, 587, 88.0, 0.3, 10.0).is_err());
         assert!(AprilGrid::new(64, 9, 8.0, 0.3, 10.0).is_ok());
         for s in [0.0, 1.0, -0.2, 1.5, f64::NAN] {
