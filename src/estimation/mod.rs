@@ -1,4 +1,5 @@
-//! What many detections say together: the circle board and the checkerboard in an image ([`checker_detect`]) and the camera's
+//! What many detections say together: the circle board, the checkerboard ([`checker_detect`])
+//! and the AprilGrid ([`aprilgrid_detect`]) in an image, and the camera's
 //! intrinsics from many views ([`board_detect`], [`calibrate`]), the transforms between
 //! sensors, the camera's pose in the spatial array ([`track`]) and the late fusion of the three
 //! sensors ([`fusion`]) and over a recorded flight ([`flight`]).

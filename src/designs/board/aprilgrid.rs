@@ -567,12 +567,12 @@ mod tests {
             let m = b.tag(id);
             let [_, _, _, tl] = b.tag_point_ids(id).unwrap();
             let cell = m.cell_mm() / 1000.0;
-            for row in 0..10 {
-                for col in 0..10 {
+            for row in 0..CELLS {
+                for col in 0..CELLS {
                     let x = p[tl].x + (col as f64 + 0.5) * cell;
                     let y = p[tl].y - (row as f64 + 0.5) * cell;
                     // Printed turned by a half turn.
-                    let want = if m.is_white(9 - row, 9 - col) {
+                    let want = if m.is_white(CELLS - 1 - row, CELLS - 1 - col) {
                         Surface::PaperWhite
                     } else {
                         Surface::InkBlack

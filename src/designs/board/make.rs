@@ -1,5 +1,6 @@
-//! `artuga make board`: the asymmetric circle calibration board — print files, the board
-//! description (`board.json`, `board.yaml`) and its heated-bed fabrication kit.
+//! `artuga make board`: the calibration boards — the asymmetric circle board (print files, the
+//! board description `board.json` / `board.yaml`, `kalibr_target.yaml` and its heated-bed
+//! fabrication kit), the checkerboard and Kalibr's AprilGrid (print and description files).
 
 use crate::designs::artuga::drc;
 use crate::designs::artuga::{
