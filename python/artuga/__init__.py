@@ -312,25 +312,41 @@ class BoardDetection:
     """The board in one image, as ``artuga detect-board --json`` reports it."""
 
     found: bool
-    """Whether the whole board was found."""
+    """Whether the whole board was found (an AprilGrid: whether enough tags for a view,
+    Kalibr's ``max(tagRows, tagCols) + 1``, were seen)."""
     pattern: str
-    """``acircles`` or ``checkerboard``."""
+    """``acircles``, ``checkerboard`` or ``aprilgrid``."""
     points: Optional[np.ndarray]
     """(N, 2) float64: the board's points in OpenCV's order, the circle centres
     (``findCirclesGrid``'s, perspective corrected through the camera when one was given and
-    not ``raw``) or the checkerboard's inner corners (``findChessboardCornersSB``'s)."""
+    not ``raw``) or the checkerboard's inner corners (``findChessboardCornersSB``'s); for an
+    AprilGrid Kalibr's grid points, NaN where the tag was not seen."""
     report: Dict[str, Any] = field(repr=False)
     """The whole report (``detect-board --json``'s entry without ``image``)."""
 
     @property
     def centres(self) -> Optional[np.ndarray]:
-        """The circle centres (``points`` of a circle board; None for a checkerboard)."""
+        """The circle centres (``points`` of a circle board; None for the other patterns)."""
         return self.points if self.pattern == "acircles" else None
 
     @property
     def corners(self) -> Optional[np.ndarray]:
-        """The inner corners (``points`` of a checkerboard; None for a circle board)."""
+        """The inner corners (``points`` of a checkerboard; None for the other patterns)."""
         return self.points if self.pattern == "checkerboard" else None
+
+    @property
+    def tags(self) -> List[Dict[str, Any]]:
+        """An AprilGrid's tags seen: ``id``, ``point_ids`` and ``corners`` (Kalibr's order:
+        bottom-left, bottom-right, top-right, top-left as printed); empty for the others."""
+        return list(self.report.get("tags", []))
+
+
+def _aprilgrid_points(report: Dict[str, Any]) -> np.ndarray:
+    """Kalibr's grid points of an AprilGrid report: (2 tagRows * 2 tagCols, 2), NaN unseen."""
+    points = np.full((4 * report["tag_cols"] * report["tag_rows"], 2), np.nan)
+    for tag in report["tags"]:
+        points[tag["point_ids"]] = tag["corners"]
+    return points
 
 
 def detect_board(image: np.ndarray, board: Union[Board, PathLike],
@@ -339,15 +355,19 @@ def detect_board(image: np.ndarray, board: Union[Board, PathLike],
     """Finds the board in ``image`` (any array :meth:`Detector.detect` takes): the asymmetric
     circle grid, like ``cv2.findCirclesGrid(image, (cols, rows),
     flags=cv2.CALIB_CB_ASYMMETRIC_GRID)`` (with ``camera``, centres are corrected for the
-    perspective bias through the lens unless ``raw``), or the checkerboard, like
+    perspective bias through the lens unless ``raw``); the checkerboard, like
     ``cv2.findChessboardCornersSB(image, (cols - 1, rows - 1))``, 8- or 16-bit, white- or
-    black-hot thermal frames included."""
+    black-hot thermal frames included; or Kalibr's AprilGrid, its tags and grid points as
+    Kalibr's ``GridCalibrationTargetAprilgrid`` numbers them."""
     b = _board(board)
     report = _artuga.detect_board(image, b.name, b.text, _camera(camera, _size_of(image)), raw,
                                   order)
     report.pop("image", None)
     pattern = report.get("pattern", "acircles")
-    points = report.get("corners" if pattern == "checkerboard" else "centres")
+    if pattern == "aprilgrid":
+        points = _aprilgrid_points(report)
+    else:
+        points = report.get("corners" if pattern == "checkerboard" else "centres")
     return BoardDetection(
         bool(report.get("found")),
         pattern,
@@ -370,7 +390,7 @@ class Calibration:
 def calibrate(images: Sequence[Union[np.ndarray, PathLike]], board: Union[Board, PathLike],
               model: str = "pinhole-k5", order: str = "rgb") -> Calibration:
     """Calibrates a camera (Zhang + Levenberg–Marquardt) from images of a board (the circle
-    grid or the checkerboard): arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
+    grid, the checkerboard or an AprilGrid, whose partial views count): arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
     p1 p2 k3, OpenCV's default) or ``pinhole-k3``. Views without the board are skipped (a
     warning each). Like ``cv2.calibrateCamera``; ``result.camera.K`` and ``.dist`` are its
     ``cameraMatrix`` and ``distCoeffs``."""

@@ -438,7 +438,7 @@ fn board_of(name: &str, text: &str) -> PyResult<artuga::designs::board::Board> {
 }
 
 /// The board in `image`, as `artuga detect-board --json` reports it (`image` ""): the circle
-/// board's centres or the checkerboard's inner corners.
+/// board's centres, the checkerboard's inner corners or the AprilGrid's tags.
 #[pyfunction]
 #[pyo3(signature = (image, board_name, board_text, camera, raw, order))]
 fn detect_board<'py>(
@@ -452,7 +452,7 @@ fn detect_board<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     use artuga::designs::board::Board;
     use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
-    use artuga::estimation::calibrate::report::{BoardReport, CheckerReport};
+    use artuga::estimation::calibrate::report::{AprilGridReport, BoardReport, CheckerReport};
     let board = board_of(board_name, board_text)?;
     let camera = camera.map(camera_of).transpose()?;
     let frame = frame(image, order)?;
@@ -494,6 +494,15 @@ fn detect_board<'py>(
                     &board,
                     found.as_ref(),
                 )
+            });
+            to_python(py, &report)
+        }
+        Board::AprilGrid(board) => {
+            let report = frame.with_gray(py, |gray| {
+                let start = std::time::Instant::now();
+                let tags = artuga::estimation::aprilgrid_detect::grid_tags(gray, &board);
+                let time_ms = start.elapsed().as_secs_f64() * 1e3;
+                AprilGridReport::new(String::new(), (width, height), time_ms, &board, &tags)
             });
             to_python(py, &report)
         }

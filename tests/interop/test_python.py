@@ -355,20 +355,11 @@ def test_board_detection_and_calibration_equal_the_cli(tmp_path):
     assert artuga.calibrate(views, artuga.Board.read(board)).camera == result.camera
 
 
-def test_checkerboard_detection_and_calibration_equal_the_cli(tmp_path):
-    """The checkerboard through the bindings: the printed PNG warped by OpenCV into six views
-    (a pinhole camera's),
-    read as the CLI reads the files; a 16-bit black-hot copy gives the same corners (the
-    order rule puts the printed colours on the inverted squares: this board's order
-    reversed); calibrate from the views equals the CLI's."""
-    board_dir = tmp_path / "board"
-    run_artuga("make", "board", "--pattern", "checkerboard", "--squares", "10x7",
-               "--square", "23.1mm", "--out", board_dir)
-    board = board_dir / "board.json"
-    flat = cv2.imread(str(board_dir / "checkerboard-10x7.png"), cv2.IMREAD_GRAYSCALE)
+def pinhole_views(flat, tmp_path):
+    """A printed board (its PNG) seen by a pinhole camera (1280 x 960, f 1000 px) tilted
+    25-35 degrees about different axes, 0.6 m away: the print's corners projected, the print
+    warped onto them. The six views' paths."""
     h, w = flat.shape
-    # The print seen by a pinhole camera (1280 x 960, f 1000 px) tilted 25-35 degrees about
-    # different axes, 0.6 m away: the print's corners projected, the print warped onto them.
     k = np.array([[1000.0, 0, 640], [0, 1000.0, 480], [0, 0, 1]])
     metres = 0.3 / w
     src = np.float32([[0, 0], [w, 0], [w, h], [0, h]])
@@ -383,6 +374,35 @@ def test_checkerboard_detection_and_calibration_equal_the_cli(tmp_path):
         path = tmp_path / f"view{i}.png"
         cv2.imwrite(str(path), view)
         views.append(path)
+    return views
+
+
+def calibration_equals_the_cli(views, board, tmp_path):
+    """calibrate through the bindings equals the CLI's on the same files, and finds the
+    views' focal length."""
+    out = tmp_path / "cam.yaml"
+    cli_report = artuga_json("calibrate", "--json", "--board", board, "--out", out, *views)
+    result = artuga.calibrate(views, board)
+    assert result.rms_px == cli_report["rms_px"]
+    assert result.camera == artuga.Camera.read(out)
+    print(f"{board.parent.name} views through the bindings: fx {result.camera.K[0, 0]:.2f} "
+          f"fy {result.camera.K[1, 1]:.2f} (true 1000), RMS {result.rms_px:.3f} px")
+    # Six exact pinhole views: the focal length within 1 % (five distortion terms are fitted
+    # too, from six views).
+    assert abs(result.camera.K[0, 0] / 1000 - 1) < 0.01
+
+
+def test_checkerboard_detection_and_calibration_equal_the_cli(tmp_path):
+    """The checkerboard through the bindings, on six pinhole views of its print: read as the
+    CLI reads the files; a 16-bit black-hot copy gives the same corners (the order rule puts
+    the printed colours on the inverted squares: this board's order reversed); calibrate
+    equals the CLI's."""
+    board_dir = tmp_path / "board"
+    run_artuga("make", "board", "--pattern", "checkerboard", "--squares", "10x7",
+               "--square", "23.1mm", "--out", board_dir)
+    board = board_dir / "board.json"
+    flat = cv2.imread(str(board_dir / "checkerboard-10x7.png"), cv2.IMREAD_GRAYSCALE)
+    views = pinhole_views(flat, tmp_path)
     cli = artuga_json("detect-board", "--json", "--board", board, *views)
     for path, report in zip(views, cli):
         image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
@@ -394,16 +414,29 @@ def test_checkerboard_detection_and_calibration_equal_the_cli(tmp_path):
         inverted = artuga.detect_board(black_hot, board)
         assert inverted.found
         assert np.abs(inverted.corners[::-1] - found.corners).max() < 0.01
-    out = tmp_path / "cam.yaml"
-    cli_report = artuga_json("calibrate", "--json", "--board", board, "--out", out, *views)
-    result = artuga.calibrate(views, board)
-    assert result.rms_px == cli_report["rms_px"]
-    assert result.camera == artuga.Camera.read(out)
-    print(f"checkerboard views through the bindings: fx {result.camera.K[0, 0]:.2f} "
-          f"fy {result.camera.K[1, 1]:.2f} (true 1000), RMS {result.rms_px:.3f} px")
-    # Six exact pinhole views: the focal length within 1 % (five distortion terms are fitted
-    # too, from six views).
-    assert abs(result.camera.K[0, 0] / 1000 - 1) < 0.01
+    calibration_equals_the_cli(views, board, tmp_path)
+
+
+def test_aprilgrid_detection_and_calibration_equal_the_cli(tmp_path):
+    """Kalibr's AprilGrid through the bindings, on six pinhole views of its print: the same
+    tags and grid points as the CLI's report, every tag seen; calibrate equals the CLI's."""
+    board_dir = tmp_path / "board"
+    run_artuga("make", "board", "--pattern", "aprilgrid", "--tags", "6x4", "--tag", "30mm",
+               "--spacing", "0.3", "--out", board_dir)
+    board = board_dir / "board.json"
+    [png] = board_dir.glob("aprilgrid-*.png")
+    views = pinhole_views(cv2.imread(str(png), cv2.IMREAD_GRAYSCALE), tmp_path)
+    cli = artuga_json("detect-board", "--json", "--board", board, *views)
+    for path, report in zip(views, cli):
+        found = artuga.detect_board(cv2.imread(str(path), cv2.IMREAD_UNCHANGED), board)
+        assert found.found == report["found"] is True and found.pattern == "aprilgrid"
+        assert [t["id"] for t in found.tags] == [t["id"] for t in report["tags"]] == \
+            list(range(24))
+        assert found.points.shape == (96, 2) and not np.isnan(found.points).any()
+        for tag in report["tags"]:
+            got = found.points[tag["point_ids"]]
+            assert np.abs(got - np.array(tag["corners"])).max() <= CORNER_TOLERANCE_PX
+    calibration_equals_the_cli(views, board, tmp_path)
 
 
 def test_lidar_detection_equals_the_cli(tmp_path):
