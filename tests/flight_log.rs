@@ -877,3 +877,156 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
             && svg.matches("<circle").count() > 100
     );
 }
+
+/// The value of every `"time_ms"` key in JSON lines replaced by 0 (the one thing in the
+/// output that is measured, not computed).
+fn without_times(jsonl: &[u8]) -> String {
+    String::from_utf8(jsonl.to_vec())
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert!(v["time_ms"].as_f64().unwrap() >= 0.0);
+            v["time_ms"] = 0.into();
+            v.to_string() + "\n"
+        })
+        .collect()
+}
+
+/// The detector threads over a log change nothing in the output: `detect`, `lidar detect`
+/// (CSV byte for byte, JSON lines but for their measured `time_ms`) and `fuse` (byte for
+/// byte) print the same with 1, 2 and 3 threads, in message order, on a short low flight
+/// where all three sensors see the marker (so the output has detections to reorder).
+#[test]
+fn threads_print_the_same_as_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = artuga(
+        d,
+        &[
+            "experiment",
+            "flight",
+            "--from",
+            "3",
+            "--to",
+            "1",
+            "--seconds",
+            "2",
+            "--out",
+            "f.mcap",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let runs: [(&str, Vec<&str>); 5] = [
+        (
+            "detect csv",
+            vec![
+                "detect",
+                "f.mcap",
+                "--topic",
+                "/camera/image_raw",
+                "--dict",
+                "4x4_50",
+                "--length",
+                "0.22",
+                "--csv",
+            ],
+        ),
+        (
+            "detect json",
+            vec![
+                "detect",
+                "f.mcap",
+                "--topic",
+                "/thermal/image_raw",
+                "--dict",
+                "4x4_50",
+                "--length",
+                "0.22",
+                "--json",
+            ],
+        ),
+        (
+            "lidar csv",
+            vec![
+                "lidar",
+                "detect",
+                "f.mcap",
+                "--topic",
+                "/ouster/points",
+                "--csv",
+            ],
+        ),
+        (
+            "lidar json",
+            vec![
+                "lidar",
+                "detect",
+                "f.mcap",
+                "--topic",
+                "/ouster/points",
+                "--json",
+            ],
+        ),
+        (
+            "fuse",
+            vec![
+                "fuse",
+                "f.mcap",
+                "--visual-topic",
+                "/camera/image_raw",
+                "--thermal-topic",
+                "/thermal/image_raw",
+                "--lidar-topic",
+                "/ouster/points",
+            ],
+        ),
+    ];
+    for (what, args) in runs {
+        let outputs: Vec<String> = ["1", "2", "3"]
+            .iter()
+            .map(|n| {
+                let mut a = args.clone();
+                a.extend(["--threads", n]);
+                let out = artuga(d, &a);
+                assert_eq!(
+                    out.status.code(),
+                    Some(0),
+                    "{what}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                if what.ends_with("json") {
+                    without_times(&out.stdout)
+                } else {
+                    String::from_utf8(out.stdout).unwrap()
+                }
+            })
+            .collect();
+        // Every message is there (5 Hz over 2 s: 11 visual frames, 10 thermal ones 20 ms
+        // later; 20 scans at 10 Hz), the
+        // marker in more than half (the visual camera is blind in the flight's glare and dark
+        // stretches, 30 % of it).
+        let lines = outputs[0].lines().count() - usize::from(what.ends_with("csv"));
+        assert!(lines >= 10, "{what}: {lines} lines");
+        let with_marker = match what {
+            "detect csv" | "lidar csv" => outputs[0]
+                .lines()
+                .skip(1)
+                .filter(|l| !l.split(',').nth(3).unwrap().is_empty())
+                .count(),
+            "fuse" => outputs[0].matches("\"contributed\":[\"").count(),
+            _ => outputs[0].matches("\"detections\":[{").count(),
+        };
+        assert!(
+            with_marker * 2 > lines,
+            "{what}: {with_marker} of {lines} with the marker"
+        );
+        assert_eq!(outputs[0], outputs[1], "{what}: 2 threads differ from 1");
+        assert_eq!(outputs[0], outputs[2], "{what}: 3 threads differ from 1");
+    }
+}

@@ -2,10 +2,11 @@
 
 use super::inputs::{CameraFile, IMAGES, each_input, length_m, print_json};
 use super::log::{
-    LogFlags, camera_info_topic, each_message, message_error, print_json_line, wrong_type,
+    LogFlags, camera_info_topic, csv_out, csv_rows, each_message_in_threads, message_error,
+    print_json_line, wrong_type,
 };
 use artuga::error::Error;
-use artuga::formats::log::messages;
+use artuga::formats::log::{OwnedRecord, Record, messages};
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
 use clap::Args;
@@ -319,34 +320,33 @@ fn run_log(
         .selection(&info_topic.iter().cloned().collect::<Vec<_>>());
     let mut log_camera: Option<artuga::model::camera::Camera> = None;
     let mut first_stamp: Option<i64> = None;
-    let mut csv = args
-        .log
-        .csv
-        .then(|| csv::Writer::from_writer(std::io::stdout()));
-    let csv_error = |e: csv::Error| Error::invalid("output", e.to_string());
-    if let Some(w) = &mut csv {
-        w.write_record(CSV_HEADER).map_err(csv_error)?;
-    }
+    let mut csv = csv_out(args.log.csv, &CSV_HEADER)?;
     let name = path.display().to_string();
-    each_message(path, &selection, |record| {
-        let type_name = messages::ros1_name(record.type_name);
+    // On the reading thread: the camera_info, and each frame with the camera known then.
+    let prepare = |record: Record<'_>| {
         if Some(record.topic) == info_topic.as_deref() {
             let info = messages::camera_info(record.wire, record.data, record.type_name)
                 .map_err(|e| message_error(path, &record, e))?;
             log_camera = Some(info.camera);
-            return Ok(());
+            return Ok(None);
         }
-        let frame = match type_name.as_str() {
-            messages::IMAGE => messages::image(record.wire, record.data, record.type_name),
-            messages::COMPRESSED_IMAGE => {
-                messages::compressed_image(record.wire, record.data, record.type_name)
+        match messages::ros1_name(record.type_name).as_str() {
+            messages::IMAGE | messages::COMPRESSED_IMAGE => {
+                Ok(Some((record.to_owned_record(), log_camera)))
             }
-            _ => {
-                return Err(wrong_type(
-                    &record,
-                    "sensor_msgs/Image or sensor_msgs/CompressedImage",
-                ));
-            }
+            _ => Err(wrong_type(
+                &record,
+                "sensor_msgs/Image or sensor_msgs/CompressedImage",
+            )),
+        }
+    };
+    // On a detector thread: decoding and detection.
+    let work = |(owned, log_camera): (OwnedRecord, Option<artuga::model::camera::Camera>)| {
+        let record = owned.record();
+        let frame = if messages::ros1_name(record.type_name) == messages::IMAGE {
+            messages::image(record.wire, record.data, record.type_name)
+        } else {
+            messages::compressed_image(record.wire, record.data, record.type_name)
         }
         .map_err(|e| message_error(path, &record, e))?;
         let (gray, counts) = view_of(frame.image, thermal).map_err(|reason| {
@@ -377,10 +377,7 @@ fn run_log(
                     },
                 ));
             }
-            (None, None) if side_m.is_some() => {
-                // No camera_info yet: the image is reported without poses.
-                None
-            }
+            // No camera_info yet: the image is reported without poses.
             (None, None) => None,
         };
         let radiometric = match (&counts, thermal) {
@@ -396,34 +393,50 @@ fn run_log(
             radiometric,
         );
         let time_ms = start.elapsed().as_secs_f64() * 1e3;
-        let first = *first_stamp.get_or_insert(frame.header.stamp_ns);
-        let time_s = (frame.header.stamp_ns - first) as f64 * 1e-9;
+        Ok((
+            owned,
+            frame.header.stamp_ns,
+            (gray.width, gray.height),
+            found,
+            time_ms,
+        ))
+    };
+    // Back on the reading thread, in message order: the output.
+    let emit = |(owned, stamp_ns, (width, height), found, time_ms): (
+        OwnedRecord,
+        i64,
+        (u32, u32),
+        Vec<Found>,
+        f64,
+    )| {
+        let first = *first_stamp.get_or_insert(stamp_ns);
+        let time_s = (stamp_ns - first) as f64 * 1e-9;
         let report = artuga::formats::log::Stamped {
-            topic: record.topic.to_string(),
-            log_time_ns: record.log_time_ns,
-            stamp_ns: frame.header.stamp_ns,
+            topic: owned.topic.clone(),
+            log_time_ns: owned.log_time_ns,
+            stamp_ns,
             time_s,
             report: ImageReport {
                 image: name.clone(),
-                width: gray.width,
-                height: gray.height,
+                width,
+                height,
                 time_ms,
                 detections: found.iter().map(Found::report).collect(),
             },
         };
         if let Some(w) = &mut csv {
-            let fixed = [
+            let fixed = vec![
                 format!("{time_s:.9}"),
                 report.stamp_ns.to_string(),
                 report.topic.clone(),
             ];
-            if report.report.detections.is_empty() {
-                let mut row: Vec<String> = fixed.to_vec();
+            let blank = report.report.detections.is_empty().then(|| {
+                let mut row = fixed.clone();
                 row.resize(CSV_HEADER.len(), String::new());
-                w.write_record(&row).map_err(csv_error)?;
-            }
-            for d in &report.report.detections {
-                let mut row: Vec<String> = fixed.to_vec();
+                row
+            });
+            let rows = report.report.detections.iter().map(|d| {
+                let mut row = fixed.clone();
                 row.push(d.id.to_string());
                 row.push(d.hamming.to_string());
                 for c in &d.corners {
@@ -439,19 +452,26 @@ fn run_log(
                     }
                     None => row.resize(CSV_HEADER.len(), String::new()),
                 }
-                w.write_record(&row).map_err(csv_error)?;
-            }
-            w.flush()
-                .map_err(|e| Error::invalid("output", e.to_string()))?;
+                row
+            });
+            csv_rows(w, blank.into_iter().chain(rows))
         } else if args.json {
-            print_json_line(&report)?;
+            print_json_line(&report)
         } else {
             print_text(
-                Path::new(&format!("{}@{:.3}s", record.topic, time_s)),
+                Path::new(&format!("{}@{:.3}s", owned.topic, time_s)),
                 &found,
                 time_ms,
             );
+            Ok(())
         }
-        Ok(())
-    })
+    };
+    each_message_in_threads(
+        path,
+        &selection,
+        args.log.window.threads(),
+        prepare,
+        work,
+        emit,
+    )
 }

@@ -131,12 +131,9 @@ pub struct FlightArgs {
     /// lidar) [default: the topic with the most messages].
     #[arg(long)]
     pub reference: Option<String>,
-    /// With a recorded flight: start of the window, seconds after its first message.
-    #[arg(long, value_name = "SECONDS")]
-    pub start: Option<f64>,
-    /// With a recorded flight: end of the window, seconds after its first message.
-    #[arg(long, value_name = "SECONDS")]
-    pub end: Option<f64>,
+    /// The window and the threads.
+    #[command(flatten)]
+    pub window: super::log::LogWindow,
     /// With a recorded flight: print CSV (time, fused x y z, contributing sensors, each
     /// sensor's x y z) instead of JSON lines.
     #[arg(long)]
@@ -161,8 +158,9 @@ impl FlightArgs {
             || self.extrinsics.is_some()
             || self.tolerance.is_some()
             || self.reference.is_some()
-            || self.start.is_some()
-            || self.end.is_some()
+            || self.window.start.is_some()
+            || self.window.end.is_some()
+            || self.window.threads.is_some()
             || self.csv
             || self.plot.is_some()
     }
@@ -233,9 +231,11 @@ fn tf_tree(
 
 /// `artuga fuse FLIGHT`: detect in every message of the three topics, align, fuse.
 fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), Error> {
-    use super::log::{LogFlags, camera_info_topic, each_message, message_error, print_json_line};
+    use super::log::{
+        LogFlags, camera_info_topic, each_message_in_threads, message_error, print_json_line,
+    };
     use artuga::estimation::flight::{Observation, fuse_flight, plot_svg};
-    use artuga::formats::log::messages;
+    use artuga::formats::log::{OwnedRecord, Record, messages};
     use artuga::sensing::detect::DetectorConfig;
     use artuga::sensing::detect::report::measure;
     use artuga::sensing::lidar::{LidarConfig, LidarDetector};
@@ -252,8 +252,7 @@ fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), E
     }
     let flags = LogFlags {
         topic: topics.iter().flatten().next().cloned(),
-        start: args.start,
-        end: args.end,
+        window: args.window.clone(),
         csv: args.csv,
     };
     flags.log_input(std::slice::from_ref(&path.to_path_buf()))?;
@@ -344,46 +343,56 @@ fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), E
     let mut transforms = Vec::new();
     let mut series: [Vec<Observation>; 3] = Default::default();
     let pick_id = args.id;
-    each_message(path, &selection, |record| {
+    type Camera = Option<artuga::model::camera::Camera>;
+    // On the reading thread: transforms and camera_info, and each sensor message (its sensor,
+    // and for a camera the camera known then).
+    let prepare = |record: Record<'_>| {
         if record.topic == "/tf_static" {
             transforms.extend(
                 messages::tf_message(record.wire, record.data, record.type_name)
                     .map_err(|e| message_error(path, &record, e))?,
             );
-            return Ok(());
+            return Ok(None);
         }
         for k in 0..2 {
             if info_topics[k].as_deref() == Some(record.topic) {
                 let info = messages::camera_info(record.wire, record.data, record.type_name)
                     .map_err(|e| message_error(path, &record, e))?;
                 cameras[k] = Some(info.camera);
-                return Ok(());
+                return Ok(None);
             }
         }
         let Some(k) = topics
             .iter()
             .position(|t| t.as_deref() == Some(record.topic))
         else {
-            return Ok(());
+            return Ok(None);
         };
         let type_name = messages::ros1_name(record.type_name);
+        if k < 2 && type_name != messages::IMAGE && type_name != messages::COMPRESSED_IMAGE {
+            return Err(super::log::wrong_type(
+                &record,
+                "sensor_msgs/Image or sensor_msgs/CompressedImage",
+            ));
+        }
+        if k == 2 && type_name != messages::POINT_CLOUD2 {
+            return Err(super::log::wrong_type(&record, "sensor_msgs/PointCloud2"));
+        }
+        let camera: Camera = if k < 2 { cameras[k] } else { None };
+        Ok(Some((k, record.to_owned_record(), camera)))
+    };
+    // On a detector thread: decoding and detection, the observation of the followed marker.
+    let work = |(k, owned, log_camera): (usize, OwnedRecord, Camera)| {
+        let record = owned.record();
         if k < 2 {
-            let frame = match type_name.as_str() {
-                messages::IMAGE => messages::image(record.wire, record.data, record.type_name),
-                messages::COMPRESSED_IMAGE => {
-                    messages::compressed_image(record.wire, record.data, record.type_name)
-                }
-                _ => {
-                    return Err(super::log::wrong_type(
-                        &record,
-                        "sensor_msgs/Image or sensor_msgs/CompressedImage",
-                    ));
-                }
+            let frame = if messages::ros1_name(record.type_name) == messages::IMAGE {
+                messages::image(record.wire, record.data, record.type_name)
+            } else {
+                messages::compressed_image(record.wire, record.data, record.type_name)
             }
             .map_err(|e| message_error(path, &record, e))?;
-            frames[k].get_or_insert_with(|| frame.header.frame_id.clone());
             let gray = artuga::formats::image::from_dynamic(frame.image);
-            let camera = match (&camera_files[k], cameras[k]) {
+            let camera = match (&camera_files[k], log_camera) {
                 (Some(f), _) => Some(f.for_image(gray.width, gray.height)?),
                 (None, c) => c.filter(|c| (c.width, c.height) == (gray.width, gray.height)),
             };
@@ -398,47 +407,50 @@ fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), E
                 .iter()
                 .filter(|f| pick_id.is_none_or(|id| f.detection.id == id))
                 .find_map(|f| f.pose.as_ref().map(|p| (p, f.detection.confidence)));
-            series[k].push(Observation {
+            let observation = Observation {
                 stamp_ns: frame.header.stamp_ns,
                 position: hit.map(|(p, _)| {
                     let t = p.best.camera_from_marker.tvec();
                     [t.x, t.y, t.z]
                 }),
                 confidence: hit.map_or(1.0, |(_, c)| c.clamp(0.0, 1.0)),
-            });
-        } else {
-            if type_name != messages::POINT_CLOUD2 {
-                return Err(super::log::wrong_type(&record, "sensor_msgs/PointCloud2"));
-            }
-            let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
-                .map_err(|e| message_error(path, &record, e))?;
-            frames[2].get_or_insert_with(|| scan.header.frame_id.clone());
-            let found = detector
-                .detect(&scan.cloud)
-                .map_err(|source| Error::LidarCloud {
-                    cloud: format!(
-                        "{}: {} at {} ns",
-                        path.display(),
-                        record.topic,
-                        record.log_time_ns
-                    ),
-                    source,
-                })?;
-            let hit = found
-                .iter()
-                .find(|d| pick_id.is_none_or(|id| d.id == Some(id)))
-                .map(|d| {
-                    let r = artuga::sensing::lidar::report::LidarDetectionReport::from(d);
-                    ([d.centre.x, d.centre.y, d.centre.z], r.confidence)
-                });
-            series[2].push(Observation {
-                stamp_ns: scan.header.stamp_ns,
-                position: hit.map(|(p, _)| p),
-                confidence: hit.map_or(1.0, |(_, c)| c),
-            });
+            };
+            return Ok((k, frame.header.frame_id, observation));
         }
+        let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
+            .map_err(|e| message_error(path, &record, e))?;
+        let found = detector
+            .detect(&scan.cloud)
+            .map_err(|source| Error::LidarCloud {
+                cloud: format!(
+                    "{}: {} at {} ns",
+                    path.display(),
+                    record.topic,
+                    record.log_time_ns
+                ),
+                source,
+            })?;
+        let hit = found
+            .iter()
+            .find(|d| pick_id.is_none_or(|id| d.id == Some(id)))
+            .map(|d| {
+                let r = artuga::sensing::lidar::report::LidarDetectionReport::from(d);
+                ([d.centre.x, d.centre.y, d.centre.z], r.confidence)
+            });
+        let observation = Observation {
+            stamp_ns: scan.header.stamp_ns,
+            position: hit.map(|(p, _)| p),
+            confidence: hit.map_or(1.0, |(_, c)| c),
+        };
+        Ok((2, scan.header.frame_id, observation))
+    };
+    // Back on the reading thread, in message order: each sensor's series.
+    let emit = |(k, frame_id, observation): (usize, String, Observation)| {
+        frames[k].get_or_insert(frame_id);
+        series[k].push(observation);
         Ok(())
-    })?;
+    };
+    each_message_in_threads(path, &selection, args.window.threads(), prepare, work, emit)?;
     // The extrinsics: the rig file, else the log's transform tree (each sensor's frame in the
     // root of the first sensor's frame), else the identity.
     let ref_from_sensor = match &args.extrinsics {

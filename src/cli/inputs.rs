@@ -29,10 +29,11 @@ pub fn read_camera(field: &str, path: &Path) -> Result<Camera, Error> {
 
 /// A camera file read once and parsed for the images' size (files without a size, such as
 /// OpenCV's ArUco tutorial cameras, take the image's); parsed again only when the size changes.
+/// Shared by the detector threads over a log (the last camera behind a mutex).
 pub struct CameraFile {
     name: String,
     text: String,
-    last: std::cell::Cell<Option<(u32, u32, Camera)>>,
+    last: std::sync::Mutex<Option<(u32, u32, Camera)>>,
 }
 
 impl CameraFile {
@@ -41,13 +42,16 @@ impl CameraFile {
         Ok(CameraFile {
             name: path.display().to_string(),
             text: read_text(path)?,
-            last: std::cell::Cell::new(None),
+            last: std::sync::Mutex::new(None),
         })
     }
 
     /// The camera for `width × height` images (`--camera`'s error when it does not fit).
     pub fn for_image(&self, width: u32, height: u32) -> Result<Camera, Error> {
-        if let Some((w, h, camera)) = self.last.get()
+        // A thread that panicked holding the lock left a camera or none: either is valid.
+        let last = || self.last.lock().unwrap_or_else(|p| p.into_inner());
+        let known = *last();
+        if let Some((w, h, camera)) = known
             && (w, h) == (width, height)
         {
             return Ok(camera);
@@ -55,7 +59,7 @@ impl CameraFile {
         let camera =
             artuga::formats::camera_file::parse_for_image(&self.name, &self.text, width, height)
                 .map_err(|source| Error::camera("camera", source))?;
-        self.last.set(Some((width, height, camera)));
+        *last() = Some((width, height, camera));
         Ok(camera)
     }
 }

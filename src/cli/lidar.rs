@@ -1,9 +1,12 @@
 //! `artuga lidar detect`: the ArTuga in point clouds.
 
 use super::inputs::{CLOUDS, each_input, length_m, print_json};
-use super::log::{LogFlags, each_message, message_error, print_json_line, wrong_type};
+use super::log::{
+    LogFlags, csv_out, csv_rows, each_message_in_threads, message_error, print_json_line,
+    wrong_type,
+};
 use artuga::error::Error;
-use artuga::formats::log::messages;
+use artuga::formats::log::{OwnedRecord, Record, messages};
 use artuga::model::lidar_sensors;
 use artuga::sensing::lidar::report::{CloudReport, LidarDetectionReport};
 use artuga::sensing::lidar::{LidarConfig, LidarDetection, LidarDetector};
@@ -175,19 +178,17 @@ const CSV_HEADER: [&str; 11] = [
 fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Result<(), Error> {
     let selection = args.log.selection(&[]);
     let mut first_stamp: Option<i64> = None;
-    let mut csv = args
-        .log
-        .csv
-        .then(|| csv::Writer::from_writer(std::io::stdout()));
-    let csv_error = |e: csv::Error| Error::invalid("output", e.to_string());
-    if let Some(w) = &mut csv {
-        w.write_record(CSV_HEADER).map_err(csv_error)?;
-    }
+    let mut csv = csv_out(args.log.csv, &CSV_HEADER)?;
     let name = path.display().to_string();
-    each_message(path, &selection, |record| {
+    let prepare = |record: Record<'_>| {
         if messages::ros1_name(record.type_name) != messages::POINT_CLOUD2 {
             return Err(wrong_type(&record, "sensor_msgs/PointCloud2"));
         }
+        Ok(Some(record.to_owned_record()))
+    };
+    // On a detector thread: decoding and detection.
+    let work = |owned: OwnedRecord| {
+        let record = owned.record();
         let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
             .map_err(|e| message_error(path, &record, e))?;
         let start = std::time::Instant::now();
@@ -199,33 +200,31 @@ fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Res
             })?;
         let time_ms = start.elapsed().as_secs_f64() * 1e3;
         let points = scan.cloud.returns().count();
-        let first = *first_stamp.get_or_insert(scan.header.stamp_ns);
-        let time_s = (scan.header.stamp_ns - first) as f64 * 1e-9;
-        let report = artuga::formats::log::Stamped {
-            topic: record.topic.to_string(),
-            log_time_ns: record.log_time_ns,
-            stamp_ns: scan.header.stamp_ns,
-            time_s,
-            report: CloudReport {
-                cloud: name.clone(),
-                points,
-                time_ms,
-                detections: found.iter().map(LidarDetectionReport::from).collect(),
-            },
-        };
+        Ok((owned, scan.header.stamp_ns, points, found, time_ms))
+    };
+    // Back on the reading thread, in message order: the output.
+    let emit = |(owned, stamp_ns, points, found, time_ms): (
+        OwnedRecord,
+        i64,
+        usize,
+        Vec<LidarDetection>,
+        f64,
+    )| {
+        let first = *first_stamp.get_or_insert(stamp_ns);
+        let time_s = (stamp_ns - first) as f64 * 1e-9;
         if let Some(w) = &mut csv {
-            let fixed = [
+            let fixed = vec![
                 format!("{time_s:.9}"),
-                report.stamp_ns.to_string(),
-                report.topic.clone(),
+                stamp_ns.to_string(),
+                owned.topic.clone(),
             ];
-            if found.is_empty() {
-                let mut row: Vec<String> = fixed.to_vec();
+            let blank = found.is_empty().then(|| {
+                let mut row = fixed.clone();
                 row.resize(CSV_HEADER.len(), String::new());
-                w.write_record(&row).map_err(csv_error)?;
-            }
-            for d in &found {
-                let mut row: Vec<String> = fixed.to_vec();
+                row
+            });
+            let rows = found.iter().map(|d| {
+                let mut row = fixed.clone();
                 row.push(d.id.map_or(String::new(), |i| i.to_string()));
                 for v in [
                     d.centre.x, d.centre.y, d.centre.z, d.normal.x, d.normal.y, d.normal.z,
@@ -233,20 +232,38 @@ fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Res
                     row.push(format!("{v:.6}"));
                 }
                 row.push(format!("{:.3}", LidarDetectionReport::from(d).confidence));
-                w.write_record(&row).map_err(csv_error)?;
-            }
-            w.flush()
-                .map_err(|e| Error::invalid("output", e.to_string()))?;
+                row
+            });
+            csv_rows(w, blank.into_iter().chain(rows))
         } else if args.json {
-            print_json_line(&report)?;
+            print_json_line(&artuga::formats::log::Stamped {
+                topic: owned.topic.clone(),
+                log_time_ns: owned.log_time_ns,
+                stamp_ns,
+                time_s,
+                report: CloudReport {
+                    cloud: name.clone(),
+                    points,
+                    time_ms,
+                    detections: found.iter().map(LidarDetectionReport::from).collect(),
+                },
+            })
         } else {
             print_text(
-                Path::new(&format!("{}@{:.3}s", record.topic, time_s)),
+                Path::new(&format!("{}@{:.3}s", owned.topic, time_s)),
                 &found,
                 points,
                 time_ms,
             );
+            Ok(())
         }
-        Ok(())
-    })
+    };
+    each_message_in_threads(
+        path,
+        &selection,
+        args.log.window.threads(),
+        prepare,
+        work,
+        emit,
+    )
 }

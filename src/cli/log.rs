@@ -95,6 +95,70 @@ pub fn run(command: LogCommand) -> Result<(), Error> {
     }
 }
 
+/// The window and the threads of a log's reading, shared by `detect`, `lidar detect` and
+/// `fuse`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct LogWindow {
+    /// With a recorded flight: start of the window, seconds after its first message [default:
+    /// its start].
+    #[arg(long, value_name = "SECONDS")]
+    pub start: Option<f64>,
+    /// With a recorded flight: end of the window, seconds after its first message [default:
+    /// its end].
+    #[arg(long, value_name = "SECONDS")]
+    pub end: Option<f64>,
+    /// With a recorded flight: detector threads (one more thread reads the log; the output is
+    /// the same, in message order, whatever the number) [default: the available cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+impl LogWindow {
+    /// Refuses a window that is not seconds ≥ 0 in order, and 0 threads.
+    pub fn check(&self) -> Result<(), Error> {
+        for (flag, v) in [("start", self.start), ("end", self.end)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(Error::invalid(
+                    flag,
+                    format!("{v}; allowed: seconds ≥ 0 after the log's first message"),
+                ));
+            }
+        }
+        if let (Some(a), Some(b)) = (self.start, self.end)
+            && b < a
+        {
+            return Err(Error::invalid(
+                "end",
+                format!("{b} s is before --start {a} s; allowed: end ≥ start"),
+            ));
+        }
+        if self.threads == Some(0) {
+            return Err(Error::invalid("threads", "0; allowed: 1 or more"));
+        }
+        Ok(())
+    }
+
+    /// The flags given that only a log takes.
+    fn given(&self) -> Option<&'static str> {
+        [
+            ("start", self.start.is_some()),
+            ("end", self.end.is_some()),
+            ("threads", self.threads.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(flag, given)| given.then_some(flag))
+    }
+
+    /// The detector threads: `--threads`, else the available cores.
+    pub fn threads(&self) -> usize {
+        self.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        })
+    }
+}
+
 /// The flags of a log input, shared by `detect` and `lidar detect`.
 #[derive(Debug, Args, Clone, Default)]
 pub struct LogFlags {
@@ -102,12 +166,9 @@ pub struct LogFlags {
     /// type says how: sensor_msgs/Image, CompressedImage, PointCloud2).
     #[arg(long)]
     pub topic: Option<String>,
-    /// With a log: start of the window, seconds after its first message [default: its start].
-    #[arg(long, value_name = "SECONDS")]
-    pub start: Option<f64>,
-    /// With a log: end of the window, seconds after its first message [default: its end].
-    #[arg(long, value_name = "SECONDS")]
-    pub end: Option<f64>,
+    /// The window and the threads.
+    #[command(flatten)]
+    pub window: LogWindow,
     /// With a log: print CSV (one row per detection, a row with an empty id for a message
     /// without any) instead of text; --json prints one JSON object per line, per message.
     #[arg(long)]
@@ -120,17 +181,11 @@ impl LogFlags {
     pub fn log_input<'a>(&self, inputs: &'a [PathBuf]) -> Result<Option<&'a Path>, Error> {
         let is_log = inputs.iter().any(|p| log::is_log_path(p));
         if self.topic.is_none() && !is_log {
-            for (flag, given) in [
-                ("start", self.start.is_some()),
-                ("end", self.end.is_some()),
-                ("csv", self.csv),
-            ] {
-                if given {
-                    return Err(Error::invalid(
-                        flag,
-                        format!("--{flag} is for a recorded flight (.mcap, .bag) with --topic"),
-                    ));
-                }
+            if let Some(flag) = self.window.given().or(self.csv.then_some("csv")) {
+                return Err(Error::invalid(
+                    flag,
+                    format!("--{flag} is for a recorded flight (.mcap, .bag) with --topic"),
+                ));
             }
             return Ok(None);
         }
@@ -152,24 +207,7 @@ impl LogFlags {
                 ),
             ));
         }
-        for (flag, v) in [("start", self.start), ("end", self.end)] {
-            if let Some(v) = v
-                && !(v.is_finite() && v >= 0.0)
-            {
-                return Err(Error::invalid(
-                    flag,
-                    format!("{v}; allowed: seconds ≥ 0 after the log's first message"),
-                ));
-            }
-        }
-        if let (Some(a), Some(b)) = (self.start, self.end)
-            && b < a
-        {
-            return Err(Error::invalid(
-                "end",
-                format!("{b} s is before --start {a} s; allowed: end ≥ start"),
-            ));
-        }
+        self.window.check()?;
         Ok(Some(&inputs[0]))
     }
 
@@ -179,8 +217,8 @@ impl LogFlags {
         topics.extend(extra.iter().cloned());
         Selection {
             topics,
-            start_s: self.start,
-            end_s: self.end,
+            start_s: self.window.start,
+            end_s: self.window.end,
         }
     }
 }
@@ -208,67 +246,268 @@ pub fn camera_info_topic(path: &Path, image_topic: &str) -> Result<Option<String
     Ok(None)
 }
 
-/// Runs `process` on every selected message: a message that does not decode
-/// ([`Error::Message`]) is one error line and the reading goes on; any other error stops it.
-/// A progress bar with the rate shows on a terminal. The reading fails when every message
-/// failed, and when the log is damaged (after the messages before the damage).
+/// The progress and the failures of a loop over a log's messages: a message that does not
+/// decode ([`Error::Message`]) is one error line and the reading goes on; any other error
+/// stops it; the loop fails when every message of the main topic failed.
+struct Tally {
+    bar: indicatif::ProgressBar,
+    main: String,
+    done: u64,
+    failed: u64,
+}
+
+impl Tally {
+    /// A progress bar with the rate, shown on a terminal, over the main (first) topic.
+    fn new(path: &Path, selection: &Selection) -> Tally {
+        let bar =
+            indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::hidden());
+        if std::io::stderr().is_terminal()
+            && let Ok(info) = log::info(path)
+        {
+            let n: u64 = info
+                .topics
+                .iter()
+                .filter(|t| selection.topics.first() == Some(&t.topic.topic))
+                .map(|t| t.topic.count)
+                .sum();
+            bar.set_length(n);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} [{bar:40}] {pos}/{len} messages, {per_sec}, {eta} left",
+                )
+                .expect("a valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_message(path.display().to_string());
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        Tally {
+            bar,
+            main: selection.topics.first().cloned().unwrap_or_default(),
+            done: 0,
+            failed: 0,
+        }
+    }
+
+    /// Counts one message's outcome (`counted`: it is on the main topic); the error that
+    /// stops the loop is returned.
+    fn settle(&mut self, counted: bool, outcome: Result<(), Error>) -> Result<(), Error> {
+        match outcome {
+            Ok(()) => {
+                if counted {
+                    self.done += 1;
+                }
+            }
+            Err(e @ Error::Message { .. }) => {
+                self.bar.suspend(|| eprintln!("error: {e}"));
+                self.failed += 1;
+            }
+            Err(e) => return Err(e),
+        }
+        if counted {
+            self.bar.inc(1);
+        }
+        Ok(())
+    }
+
+    /// After the reading (`outcome`): its error, else a refusal when every message failed.
+    fn finish(self, outcome: Result<(), Error>) -> Result<(), Error> {
+        self.bar.finish_and_clear();
+        outcome?;
+        if self.failed > 0 && self.done == 0 {
+            return Err(Error::invalid(
+                "topic",
+                format!(
+                    "none of the {} message(s) on {} could be decoded",
+                    self.failed, self.main
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Runs `process` on every selected message, in one thread, with a progress bar (see
+/// [`Tally`] for what an error does). The reading fails when the log is damaged, after the
+/// messages before the damage.
 pub fn each_message(
     path: &Path,
     selection: &Selection,
     mut process: impl FnMut(Record<'_>) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    let bar =
-        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::hidden());
-    if std::io::stderr().is_terminal()
-        && let Ok(info) = log::info(path)
-    {
-        let n: u64 = info
-            .topics
-            .iter()
-            .filter(|t| selection.topics.first() == Some(&t.topic.topic))
-            .map(|t| t.topic.count)
-            .sum();
-        bar.set_length(n);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{msg} [{bar:40}] {pos}/{len} messages, {per_sec}, {eta} left",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        bar.set_message(path.display().to_string());
-        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    }
-    let (mut done, mut failed) = (0u64, 0u64);
-    let main = selection.topics.first().cloned().unwrap_or_default();
+    let mut tally = Tally::new(path, selection);
     let outcome = log::read(path, selection, |record| {
-        let counted = record.topic == main;
-        match process(record) {
-            Ok(()) => {
-                if counted {
-                    done += 1;
+        let counted = record.topic == tally.main;
+        tally.settle(counted, process(record))
+    });
+    tally.finish(outcome)
+}
+
+/// The messages between their reading and their output, in message order: message
+/// `first + i` is `slots[i]`, on the main topic or not, with its outcome once there.
+struct Order<D> {
+    slots: std::collections::VecDeque<(bool, Option<Result<D, Error>>)>,
+    first: u64,
+}
+
+impl<D> Order<D> {
+    /// A new message (`counted`: on the main topic), its outcome already known or not; its
+    /// number.
+    fn push(&mut self, counted: bool, outcome: Option<Result<D, Error>>) -> u64 {
+        self.slots.push_back((counted, outcome));
+        self.first + self.slots.len() as u64 - 1
+    }
+
+    /// The outcome of message `seq`.
+    fn place(&mut self, seq: u64, outcome: Result<D, Error>) {
+        self.slots[(seq - self.first) as usize].1 = Some(outcome);
+    }
+
+    /// The first message, when its outcome is there.
+    fn pop_ready(&mut self) -> Option<(bool, Result<D, Error>)> {
+        if self.slots.front().is_some_and(|s| s.1.is_some()) {
+            let (counted, outcome) = self.slots.pop_front()?;
+            self.first += 1;
+            return Some((counted, outcome?));
+        }
+        None
+    }
+}
+
+/// Runs a pipeline of three steps over the selected messages: `prepare` on the reading
+/// thread, in message order (the job of a message, its bytes copied with whatever state the
+/// messages before it set; `None` for a message taken there, such as a camera_info), `work`
+/// on one of `threads` detector threads (decoding and detection), and `emit` back on the
+/// reading thread in message order whatever the threads (the output), so what is printed is
+/// the same for any number of threads. At most 4 messages per thread are between their
+/// reading and their output: the memory stays a few messages whatever the log's length.
+/// With one thread everything runs on this one, a message at a time. Errors as
+/// [`each_message`], each met in message order.
+///
+/// The job queue is a `crossbeam-channel` bounded channel: the detector threads take from
+/// one queue (std's `mpsc` receiver has a single consumer) and the reader blocks when it is
+/// full.
+pub fn each_message_in_threads<J: Send, D: Send>(
+    path: &Path,
+    selection: &Selection,
+    threads: usize,
+    mut prepare: impl FnMut(Record<'_>) -> Result<Option<J>, Error>,
+    work: impl Fn(J) -> Result<D, Error> + Sync,
+    mut emit: impl FnMut(D) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let mut tally = Tally::new(path, selection);
+    if threads <= 1 {
+        let outcome = log::read(path, selection, |record| {
+            let counted = record.topic == tally.main;
+            let outcome = match prepare(record) {
+                Ok(None) => return Ok(()),
+                Ok(Some(job)) => work(job).and_then(&mut emit),
+                Err(e) => Err(e),
+            };
+            tally.settle(counted, outcome)
+        });
+        return tally.finish(outcome);
+    }
+    let limit = 4 * threads;
+    let (job_tx, job_rx) = crossbeam_channel::bounded::<(u64, J)>(limit);
+    let (done_tx, done_rx) = crossbeam_channel::unbounded::<(u64, Result<D, Error>)>();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let (jobs, done, work) = (job_rx.clone(), done_tx.clone(), &work);
+            scope.spawn(move || {
+                for (seq, job) in jobs {
+                    if done.send((seq, work(job))).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop((job_rx, done_tx));
+        let mut order = Order {
+            slots: std::collections::VecDeque::new(),
+            first: 0,
+        };
+        // Emits every message at the front whose outcome is there.
+        let mut flush = |order: &mut Order<D>, tally: &mut Tally| -> Result<(), Error> {
+            while let Some((counted, outcome)) = order.pop_ready() {
+                tally.settle(counted, outcome.and_then(&mut emit))?;
+            }
+            Ok(())
+        };
+        let mut stopped = false;
+        let outcome = log::read(path, selection, |record| {
+            let counted = record.topic == tally.main;
+            match prepare(record) {
+                Ok(None) => return Ok(()),
+                Ok(Some(job)) => {
+                    let seq = order.push(counted, None);
+                    // The threads take jobs until the queue is dropped below: it stays open.
+                    let _ = job_tx.send((seq, job));
+                }
+                Err(e) => {
+                    order.push(counted, Some(Err(e)));
                 }
             }
-            Err(e @ Error::Message { .. }) => {
-                bar.suspend(|| eprintln!("error: {e}"));
-                failed += 1;
+            let step = (|| {
+                while let Ok((seq, outcome)) = done_rx.try_recv() {
+                    order.place(seq, outcome);
+                }
+                flush(&mut order, &mut tally)?;
+                while order.slots.len() >= limit {
+                    let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
+                    order.place(seq, outcome);
+                    flush(&mut order, &mut tally)?;
+                }
+                Ok(())
+            })();
+            stopped = step.is_err();
+            step
+        });
+        drop(job_tx);
+        if stopped {
+            // A processing error stopped the reading: nothing after it is emitted (the
+            // threads finish their jobs, whose outcomes are dropped).
+            return tally.finish(outcome);
+        }
+        // The messages read before the end (or the damage) are emitted before its error.
+        let drained = (|| {
+            flush(&mut order, &mut tally)?;
+            while !order.slots.is_empty() {
+                let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
+                order.place(seq, outcome);
+                flush(&mut order, &mut tally)?;
             }
-            Err(e) => return Err(e),
-        }
-        if counted {
-            bar.inc(1);
-        }
-        Ok(())
-    });
-    bar.finish_and_clear();
-    outcome?;
-    if failed > 0 && done == 0 {
-        return Err(Error::invalid(
-            "topic",
-            format!("none of the {failed} message(s) on {main} could be decoded"),
-        ));
+            Ok(())
+        })();
+        tally.finish(drained.and(outcome))
+    })
+}
+
+/// A CSV writer on standard output with its header written, when `csv` is set.
+pub fn csv_out(csv: bool, header: &[&str]) -> Result<Option<csv::Writer<std::io::Stdout>>, Error> {
+    if !csv {
+        return Ok(None);
     }
-    Ok(())
+    let mut w = csv::Writer::from_writer(std::io::stdout());
+    w.write_record(header).map_err(csv_error)?;
+    Ok(Some(w))
+}
+
+/// Writes CSV rows and flushes them (so a long log's rows come as they are made).
+pub fn csv_rows(
+    w: &mut csv::Writer<std::io::Stdout>,
+    rows: impl IntoIterator<Item = Vec<String>>,
+) -> Result<(), Error> {
+    for row in rows {
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.flush()
+        .map_err(|e| Error::invalid("output", e.to_string()))
+}
+
+/// A CSV error as an output error.
+fn csv_error(e: csv::Error) -> Error {
+    Error::invalid("output", e.to_string())
 }
 
 /// A decoding error of one message ([`Error::Message`]).
@@ -308,8 +547,11 @@ fn extract(args: ExtractArgs) -> Result<(), Error> {
     use artuga::formats::log::messages;
     let flags = LogFlags {
         topic: Some(args.topic.clone()),
-        start: args.start,
-        end: args.end,
+        window: LogWindow {
+            start: args.start,
+            end: args.end,
+            threads: None,
+        },
         csv: false,
     };
     flags.log_input(std::slice::from_ref(&args.log))?;

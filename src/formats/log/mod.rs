@@ -94,6 +94,51 @@ pub struct Record<'a> {
     pub data: &'a [u8],
 }
 
+impl Record<'_> {
+    /// The record with its strings and bytes copied, to be sent to another thread.
+    pub fn to_owned_record(&self) -> OwnedRecord {
+        OwnedRecord {
+            topic: self.topic.to_string(),
+            type_name: self.type_name.to_string(),
+            encoding: self.encoding.to_string(),
+            wire: self.wire,
+            log_time_ns: self.log_time_ns,
+            data: self.data.to_vec(),
+        }
+    }
+}
+
+/// A [`Record`] that owns its strings and bytes (what a reader thread hands a worker).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OwnedRecord {
+    /// Its topic.
+    pub topic: String,
+    /// Its type as the log names it.
+    pub type_name: String,
+    /// The log's message encoding.
+    pub encoding: String,
+    /// The wire format of `data`.
+    pub wire: Wire,
+    /// When it was recorded (ns since the epoch).
+    pub log_time_ns: u64,
+    /// The serialised message.
+    pub data: Vec<u8>,
+}
+
+impl OwnedRecord {
+    /// The record borrowing from this one.
+    pub fn record(&self) -> Record<'_> {
+        Record {
+            topic: &self.topic,
+            type_name: &self.type_name,
+            encoding: &self.encoding,
+            wire: self.wire,
+            log_time_ns: self.log_time_ns,
+            data: &self.data,
+        }
+    }
+}
+
 /// Which messages to read.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Selection {
@@ -121,9 +166,7 @@ impl Selection {
             }
         }
     }
-}
 
-impl Selection {
     /// The window in log time (ns), given the log's first message time.
     pub fn window_ns(&self, first_ns: u64) -> (Option<u64>, Option<u64>) {
         let at = |s: f64| first_ns.saturating_add((s.max(0.0) * 1e9).round() as u64);
