@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release --example fuzz_log -- SECONDS [SEED] [CRASH_DIR]`. The corpus: a small
 //! flight written by `formats::log::write` (an image, a camera_info, two point clouds, a
-//! transform message; zstd chunks), and each message alone. Each iteration mutates one corpus
+//! transform message; zstd chunks), the same messages in a rosbag2 sqlite3 database (.db3,
+//! the tables rosbag2 writes), and each message alone. Each iteration mutates one corpus
 //! entry (bit flips, byte sets, 4-byte lengths set small or huge, truncations, inserts,
 //! deletes) and reads it under `catch_unwind`: a file through `log::info` and `log::read` with
 //! every decoder on every message, a message through every decoder in CDR and ROS 1. Prints
@@ -74,6 +75,44 @@ fn corpus() -> (Vec<u8>, Vec<Vec<u8>>) {
     (w.finish().expect("finish"), messages)
 }
 
+/// The corpus messages in a rosbag2 sqlite3 database (rosbag2's schema, version 9 tables).
+fn db3(messages: &[Vec<u8>]) -> Vec<u8> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("corpus.db3");
+    let db = rusqlite::Connection::open(&path).expect("sqlite");
+    db.execute_batch(
+        "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+         INSERT INTO schema VALUES (4, 'humble');
+         CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+             serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
+             type_description_hash TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+             timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
+    )
+    .expect("tables");
+    let types = [
+        "sensor_msgs/msg/Image",
+        "sensor_msgs/msg/CameraInfo",
+        "sensor_msgs/msg/PointCloud2",
+        "tf2_msgs/msg/TFMessage",
+    ];
+    for (i, m) in messages.iter().enumerate() {
+        db.execute(
+            "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '', '')",
+            rusqlite::params![i as i64 + 1, format!("/t{i}"), types[i]],
+        )
+        .expect("topic");
+        db.execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+            rusqlite::params![i as i64 + 1, 1 + i as i64, m],
+        )
+        .expect("message");
+    }
+    drop(db);
+    std::fs::read(&path).expect("read back")
+}
+
 fn mutate(rng: &mut ChaCha8Rng, mut b: Vec<u8>) -> Vec<u8> {
     for _ in 0..1 + rng.next_u32() % 4 {
         let len = b.len().max(1);
@@ -119,23 +158,23 @@ fn main() {
     let seed: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     let crash_dir = PathBuf::from(args.get(3).map_or("fuzz-crashes", String::as_str));
     let (file, messages) = corpus();
+    let files = [(file, "f.mcap"), (db3(&messages), "f.db3")];
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let dir = tempfile::tempdir().expect("temp dir");
-    let path = dir.path().join("f.mcap");
     std::panic::set_hook(Box::new(|_| {}));
     let end = Instant::now() + Duration::from_secs(seconds);
     let (mut iterations, mut panics) = (0u64, 0u64);
     while Instant::now() < end {
-        let k = rng.next_u32() as usize % (messages.len() + 1);
+        let k = rng.next_u32() as usize % (messages.len() + files.len());
         let input = mutate(
             &mut rng,
-            if k == 0 {
-                file.clone()
-            } else {
-                messages[k - 1].clone()
+            match files.get(k) {
+                Some((file, _)) => file.clone(),
+                None => messages[k - files.len()].clone(),
             },
         );
-        let outcome = if k == 0 {
+        let outcome = if let Some((_, name)) = files.get(k) {
+            let path = dir.path().join(name);
             std::fs::write(&path, &input).expect("write");
             catch_unwind(AssertUnwindSafe(|| read_file(&path)))
         } else {

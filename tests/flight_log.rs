@@ -385,7 +385,7 @@ fn bad_logs_are_one_line_and_exit_2() {
     refused(
         d,
         &["log", "info", "empty.bag"],
-        "allowed: an MCAP file (ROS 2) or a ROS 1 bag",
+        "allowed: an MCAP file (ROS 2), a rosbag2 sqlite3 database",
     );
     refused(
         d,
@@ -742,18 +742,19 @@ fn a_ros1_bag_reads_with_and_without_its_index() {
     }
 }
 
-/// The synthetic approach (8 m → 1 m in 6 s, sun glare over 30–45 % of it, darkness over
-/// 60–75 %) recorded by `experiment flight` and fused by `fuse FLIGHT`: the track has a
-/// position at every LiDAR time (each stretch is seen by at least one sensor: the thermal
-/// camera in the glare, where the LiDAR is still too high; the LiDAR in the dark), the
-/// visual camera drops out in the glare and the dark. Each contribution is checked against
-/// the truth at its own stamp: xOy within 1 cm (measured ≤ 3.3 mm; the marker is near the
-/// axis, so the lateral error is the corners' sub-pixel error times z / f), z within 1.5 % of
-/// the altitude (measured ≤ 0.8 %: a camera ranges by the marker's apparent size, δz/z =
-/// δs/s, and the thermal marker spans ~20 px at 7 m with corners good to ~0.15 px). The
-/// fused position, a weighted mean per axis, must lie within the contributions' spread
-/// around the truth at the track's time (which differs from theirs by up to the 0.1 s
-/// tolerance: at this descent's 1.17 m/s, up to 12 cm in z).
+/// The synthetic approach of the issue (10 m → 1 m in 6 s, sun glare over 30–45 % of it,
+/// darkness over 60–75 %) recorded by `experiment flight` and fused by `fuse FLIGHT`: the
+/// track has a position at every LiDAR time (each stretch is seen by at least one sensor: the
+/// thermal camera in the glare, where the LiDAR is still too high; the LiDAR in the dark),
+/// the visual camera drops out in the glare and the dark. Each contribution is checked
+/// against the truth at its own stamp: xOy within 1 cm (measured ≤ 3.7 mm; the marker is near
+/// the axis, so the lateral error is the corners' sub-pixel error times z / f), z within 2 %
+/// of the altitude (measured ≤ 1.32 %, the thermal camera at 9.4 m: a camera ranges by the
+/// marker's apparent size, δz/z = δs/s, and the thermal marker spans ~16 px there with corners
+/// good to ~0.15 px, so ~1.3 %; ≤ 0.85 % elsewhere). The fused position, a weighted mean per
+/// axis, must lie within the contributions' spread around the truth at the track's time
+/// (which differs from theirs by up to the 0.1 s tolerance: at this descent's 1.5 m/s, up to
+/// 15 cm in z). The errors against the truth are printed (`--nocapture`).
 #[test]
 fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
     let dir = tempfile::tempdir().unwrap();
@@ -764,7 +765,7 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
             "experiment",
             "flight",
             "--from",
-            "8",
+            "10",
             "--to",
             "1",
             "--seconds",
@@ -814,6 +815,13 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
     // The LiDAR at 10 Hz is the reference: 60 times (0.05 s … 5.95 s).
     assert_eq!(track.len(), 60);
     let mut visual_in = std::collections::BTreeMap::<String, usize>::new();
+    // Per sensor and fused: (count, sum of squared 3-D errors, worst 3-D error) against the
+    // truth, each at its own stamp (the fused at the track's).
+    let mut errors = std::collections::BTreeMap::<String, (usize, f64, f64)>::new();
+    let mut note = |name: &str, e: f64| {
+        let entry = errors.entry(name.to_string()).or_default();
+        *entry = (entry.0 + 1, entry.1 + e * e, entry.2.max(e));
+    };
     for s in &track {
         let t = truth[&s["stamp_ns"].as_i64().unwrap()];
         let lighting = t["lighting"].as_str().unwrap().to_string();
@@ -834,13 +842,21 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
             let exy = (v(cp, 0) - v(oq, 0)).hypot(v(cp, 1) - v(oq, 1));
             let ez = (v(cp, 2) - v(oq, 2)).abs();
             assert!(exy < 0.01, "{name}: xy error {exy} m at {oa} m");
-            assert!(ez < 0.015 * oa, "{name}: z error {ez} m at {oa} m");
+            assert!(ez < 0.02 * oa, "{name}: z error {ez} m at {oa} m");
+            note(name, exy.hypot(ez));
             for a in 0..2 {
                 worst_xy = worst_xy.max((v(cp, a) - v(q, a)).abs());
             }
             worst_z = worst_z.max((v(cp, 2) - v(q, 2)).abs());
         }
         let tiny = 1e-9;
+        note(
+            "fused",
+            (0..3)
+                .map(|a| (v(p, a) - v(q, a)).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
         assert!(
             (v(p, 0) - v(q, 0)).abs() <= worst_xy + tiny
                 && (v(p, 1) - v(q, 1)).abs() <= worst_xy + tiny
@@ -859,6 +875,14 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
             *visual_in.entry(lighting).or_default() += 1;
         }
     }
+    for (name, (n, sum, worst)) in &errors {
+        eprintln!(
+            "approach 10 m -> 1 m, {name}: {n} positions, error against the truth rms {:.1} mm, worst {:.1} mm",
+            (sum / *n as f64).sqrt() * 1e3,
+            worst * 1e3
+        );
+    }
+    assert_eq!(errors["fused"].0, 60);
     // The visual camera contributes by day, hardly in the glare and the dark (a frame
     // rendered just before a stretch starts may be the nearest to its first time).
     assert!(visual_in["day"] > 30, "{visual_in:?}");
@@ -1029,4 +1053,113 @@ fn threads_print_the_same_as_one_thread() {
         assert_eq!(outputs[0], outputs[1], "{what}: 2 threads differ from 1");
         assert_eq!(outputs[0], outputs[2], "{what}: 3 threads differ from 1");
     }
+}
+
+/// A rosbag2 sqlite3 database as rosbag2 lays it out (tables `topics` and `messages`; the
+/// Python `rosbags` writer's interop test is in tests/interop): read through the bag folder
+/// and the .db3 alike, in timestamp order, a window and a topic selecting; every prefix of
+/// the file and a flipped byte through it end in an error or a result, never a panic; a file
+/// that is only SQLite's header is one line, exit 2.
+#[test]
+fn a_rosbag2_sqlite3_database_reads_by_folder_and_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("bag");
+    std::fs::create_dir(&bag).unwrap();
+    let db_path = bag.join("bag_0.db3");
+    let db = rusqlite::Connection::open(&db_path).unwrap();
+    db.execute_batch(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+             serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+             timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+         INSERT INTO topics VALUES (1, '/cam/image_raw', 'sensor_msgs/msg/Image', 'cdr', '');
+         INSERT INTO topics VALUES (2, '/lidar/points', 'sensor_msgs/msg/PointCloud2', 'cdr', '');",
+    )
+    .unwrap();
+    // Inserted out of time order: the reader gives them by timestamp.
+    let frames: Vec<Gray8> = (0..4).map(|k| card(16, 12, k)).collect();
+    for (k, f) in frames.iter().enumerate().rev() {
+        let t = T0 as i64 + k as i64 * 200_000_000;
+        db.execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, ?1, ?2)",
+            rusqlite::params![t, image_cdr(t, "cam", &Pixels::Gray8(f))],
+        )
+        .unwrap();
+    }
+    db.execute(
+        "INSERT INTO messages (topic_id, timestamp, data) VALUES (2, ?1, ?2)",
+        rusqlite::params![T0 as i64 + 50_000_000, point_cloud2_cdr(0, "l", &scan())],
+    )
+    .unwrap();
+    drop(db);
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - bag_0.db3\n  duration:\n    nanoseconds: 600000000\n",
+    )
+    .unwrap();
+    for given in [bag.clone(), bag.join("metadata.yaml"), db_path.clone()] {
+        assert!(log::is_log_path(&given), "{}", given.display());
+        let info = log::info(&given).unwrap();
+        assert_eq!(info.format, "rosbag2 sqlite3");
+        assert_eq!(info.messages, 5);
+        assert_eq!((info.start_ns, info.end_ns), (T0, T0 + 600_000_000));
+        let mut got = Vec::new();
+        log::read(
+            &given,
+            &Selection {
+                topics: vec!["/cam/image_raw".into()],
+                start_s: Some(0.1),
+                end_s: None,
+            },
+            |r| {
+                let frame = messages::image(r.wire, r.data, r.type_name).unwrap();
+                got.push((r.log_time_ns, frame.image.to_luma8().into_raw()));
+                Ok::<(), log::LogError>(())
+            },
+        )
+        .unwrap();
+        let want: Vec<(u64, Vec<u8>)> = (1..4)
+            .map(|k| (T0 + k as u64 * 200_000_000, frames[k].data.clone()))
+            .collect();
+        assert_eq!(got, want, "{}", given.display());
+    }
+    let missing = log::read(
+        &bag,
+        &Selection {
+            topics: vec!["/nope".into()],
+            ..Selection::default()
+        },
+        |_| Ok::<(), log::LogError>(()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        missing
+            .ends_with("topic '/nope' is not in the log; allowed: /cam/image_raw, /lidar/points"),
+        "{missing}"
+    );
+    let bytes = std::fs::read(&db_path).unwrap();
+    let path = dir.path().join("x.db3");
+    let step = (bytes.len() / 60).max(1);
+    for at in (0..bytes.len()).step_by(step) {
+        std::fs::write(&path, &bytes[..at]).unwrap();
+        let _ = log::info(&path);
+        let _ = log::read(&path, &Selection::default(), |r| {
+            let _ = messages::image(r.wire, r.data, r.type_name);
+            let _ = messages::point_cloud2(r.wire, r.data, r.type_name);
+            Ok::<(), log::LogError>(())
+        });
+        let mut b = bytes.clone();
+        b[at] ^= 0xFF;
+        std::fs::write(&path, &b).unwrap();
+        let _ = log::info(&path);
+        let _ = log::read(
+            &path,
+            &Selection::default(),
+            |_| Ok::<(), log::LogError>(()),
+        );
+    }
+    write_tmp(dir.path(), "head.db3", &bytes[..16]);
+    refused(dir.path(), &["log", "info", "head.db3"], "head.db3");
 }

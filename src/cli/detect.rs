@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct DetectArgs {
     /// Images: PNG, JPEG, TIFF, PGM (8- or 16-bit gray or colour); or one recorded flight
-    /// (.mcap, ROS 1 .bag) with --topic.
+    /// (.mcap, ROS 1 .bag, rosbag2 .db3 or bag folder) with --topic.
     #[arg(required = true)]
     pub images: Vec<PathBuf>,
     /// A recorded flight's topic, window and output.

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 pub struct FuseArgs {
     /// JSON: one object (or an array of them) with "visual", "thermal", "lidar" entries, each
     /// {"position": [x, y, z] or null, "ref_from_sensor": 4x4 (optional, identity)}; or a
-    /// recorded flight (.mcap, ROS 1 .bag) with at least one of the --*-topic flags.
+    /// recorded flight (.mcap, ROS 1 .bag, rosbag2 .db3 or bag folder) with at least one of the
+    /// --*-topic flags.
     pub input: PathBuf,
     /// The flight's fusion: its topics, detectors, alignment and outputs.
     #[command(flatten)]

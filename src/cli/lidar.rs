@@ -31,7 +31,8 @@ pub struct LidarDetectArgs {
     /// signal, photon counts; Velodyne, Hesai: calibrated reflectivity 0-255, 0-100 diffuse;
     /// Livox: reflectivity 0-150 diffuse, 151-255 retroreflective), or `signal`, or without
     /// either `reflectivity` (Livox CustomMsg); the threshold adapts to the units.
-    /// Or one recorded flight (.mcap, ROS 1 .bag) with --topic (sensor_msgs/PointCloud2).
+    /// Or one recorded flight (.mcap, ROS 1 .bag, rosbag2 .db3 or bag folder) with --topic
+    /// (sensor_msgs/PointCloud2).
     #[arg(required = true)]
     pub clouds: Vec<PathBuf>,
     /// A recorded flight's topic, window and output.

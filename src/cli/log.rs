@@ -24,7 +24,7 @@ pub enum LogCommand {
 /// `artuga log extract FLIGHT --topic T --out DIR [--start S --end S]`.
 #[derive(Debug, Args)]
 pub struct ExtractArgs {
-    /// The log: MCAP (ROS 2) or ROS 1 bag.
+    /// The log: MCAP (ROS 2), rosbag2 sqlite3 (.db3, or its bag folder) or ROS 1 bag.
     pub log: PathBuf,
     /// The topic (sensor_msgs/Image, CompressedImage or PointCloud2).
     #[arg(long)]
@@ -43,7 +43,8 @@ pub struct ExtractArgs {
 /// `artuga log info FLIGHT [--json]`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// The log: MCAP (ROS 2, rosbag2's default storage) or ROS 1 bag (format 2.0).
+    /// The log: MCAP (ROS 2, rosbag2's default storage), rosbag2 sqlite3 (.db3, or its bag
+    /// folder with metadata.yaml) or ROS 1 bag (format 2.0).
     pub log: PathBuf,
     /// Print the summary as JSON.
     #[arg(long)]
@@ -162,7 +163,7 @@ impl LogWindow {
 /// The flags of a log input, shared by `detect` and `lidar detect`.
 #[derive(Debug, Args, Clone, Default)]
 pub struct LogFlags {
-    /// With a recorded flight (.mcap or .bag) as the input: the topic to read (its messages'
+    /// With a recorded flight (.mcap, .bag, a rosbag2 .db3 or bag folder) as the input: the topic to read (its messages'
     /// type says how: sensor_msgs/Image, CompressedImage, PointCloud2).
     #[arg(long)]
     pub topic: Option<String>,
@@ -184,7 +185,9 @@ impl LogFlags {
             if let Some(flag) = self.window.given().or(self.csv.then_some("csv")) {
                 return Err(Error::invalid(
                     flag,
-                    format!("--{flag} is for a recorded flight (.mcap, .bag) with --topic"),
+                    format!(
+                        "--{flag} is for a recorded flight (.mcap, .bag, .db3, a rosbag2 folder) with --topic"
+                    ),
                 ));
             }
             return Ok(None);
@@ -193,7 +196,7 @@ impl LogFlags {
             return Err(Error::invalid(
                 "topic",
                 format!(
-                    "{} inputs; allowed: one recorded flight (.mcap or .bag) with --topic",
+                    "{} inputs; allowed: one recorded flight (.mcap, .bag, .db3 or a rosbag2 folder) with --topic",
                     inputs.len()
                 ),
             ));

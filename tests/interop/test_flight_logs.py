@@ -2,7 +2,7 @@
 
 The writers are Foxglove's Python `mcap` with `mcap-ros2-support` (ROS 2 messages in CDR,
 chunked with zstd, lz4 or no compression, and an unchunked file) and `rosbags` (ROS 1 bags
-with bz2, lz4 or no chunk compression; rosbag2 in its MCAP storage). The flights carry our
+with bz2, lz4 or no chunk compression; rosbag2 in its MCAP and its sqlite3 storage). The flights carry our
 own renders: visual frames (sensor_msgs/Image mono8, rgb8, bgr8 with padded rows, and
 CompressedImage png and jpeg), a thermal frame as mono16, a LiDAR scan (PointCloud2, organised
 64 x 1024 with NaN no-returns, padded points, either byte order) and the visual camera's
@@ -430,14 +430,12 @@ def test_ros1_bag_from_rosbags_reads_frames_and_clouds_exactly(flight, renders, 
                                 "--json")) == [want, want]
 
 
-def test_rosbag2_mcap_from_rosbags_reads_frames_exactly(flight, tmp_path):
-    messages, expect = flight
+def write_rosbag2(messages, bag, **storage):
+    """The flight as a rosbag2 folder written by `rosbags` (its storage plugin as given)."""
     typestore = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_HUMBLE)
     T = typestore.types
     _, msgs = ros1_messages(messages)
-    bag = tmp_path / "rosbag2"
-    with rosbags_rosbag2.Writer(bag, version=9,
-                                storage_plugin=rosbags_rosbag2.StoragePlugin.MCAP) as writer:
+    with rosbags_rosbag2.Writer(bag, version=9, **storage) as writer:
         conns = {}
         for topic, type_name, obj, ns in msgs:
             # ROS 2's header has no seq: rebuild it.
@@ -451,9 +449,46 @@ def test_rosbag2_mcap_from_rosbags_reads_frames_exactly(flight, tmp_path):
             if topic not in conns:
                 conns[topic] = writer.add_connection(topic, type_name, typestore=typestore)
             writer.write(conns[topic], ns, typestore.serialize_cdr(obj2, type_name))
+
+
+def test_rosbag2_mcap_from_rosbags_reads_frames_exactly(flight, tmp_path):
+    messages, expect = flight
+    bag = tmp_path / "rosbag2"
+    write_rosbag2(messages, bag, storage_plugin=rosbags_rosbag2.StoragePlugin.MCAP)
     logs = sorted(bag.glob("*.mcap"))
     assert len(logs) == 1
     check_frames(logs[0], expect, tmp_path)
+
+
+def test_rosbag2_sqlite3_from_rosbags_reads_frames_and_detections_exactly(flight, renders,
+                                                                        tmp_path):
+    """rosbag2 in the storage `rosbags` writes by default (sqlite3, .db3), given as the bag
+    folder, its metadata.yaml or the .db3 file: the same topics, frames and clouds, and the
+    same detections as on the files."""
+    messages, expect = flight
+    bag = tmp_path / "rosbag2"
+    write_rosbag2(messages, bag)
+    dbs = sorted(bag.glob("*.db3"))
+    assert len(dbs) == 1 and (bag / "metadata.yaml").is_file()
+    for given in [bag, bag / "metadata.yaml", dbs[0]]:
+        info = json.loads(artuga_ok("log", "info", given, "--json"))
+        assert info["format"] == "rosbag2 sqlite3"
+        counts = {t["topic"]: t["count"] for t in info["topics"]}
+        assert counts["/camera/image_raw"] == 4 and counts["/ouster/points"] == 2
+        types = {t["topic"]: t["type"] for t in info["topics"]}
+        assert types["/ouster/points"] == "sensor_msgs/msg/PointCloud2"
+        assert {t["encoding"] for t in info["topics"]} == {"cdr"}
+    check_frames(bag, expect, tmp_path / "folder")
+    check_frames(dbs[0], expect, tmp_path / "db3")
+    want = json.loads(artuga_ok("lidar", "detect", renders["cloud"], "--json"))[0]["detections"]
+    assert detections(artuga_ok("lidar", "detect", bag, "--topic", "/ouster/points",
+                                "--json")) == [want, want]
+    # A topic that is not there: one line listing those that are, exit 2.
+    out = subprocess.run([artuga_bin(), "detect", str(bag), "--topic", "/nope", "--dict",
+                          "4x4_50"], capture_output=True, text=True)
+    assert out.returncode == 2 and out.stdout == ""
+    assert len(out.stderr.strip().splitlines()) == 1
+    assert "'/nope' is not in the log" in out.stderr and "/camera/image_raw" in out.stderr
 
 
 def test_truncated_flight_processes_its_prefix_and_exits_2(flight, tmp_path):

@@ -1,9 +1,11 @@
-//! Recorded flights: ROS 2 bags in MCAP (rosbag2's default storage) and ROS 1 bags.
+//! Recorded flights: ROS 2 bags in MCAP (rosbag2's default storage) or sqlite3 ([`db3`]),
+//! and ROS 1 bags.
 //!
 //! [`read`] delivers the messages of the selected topics inside a time window, one
 //! [`Record`] at a time (its bytes borrowed, so a long flight never sits in memory); the
 //! container is told by its first bytes ([`mcap_file`] for `\x89MCAP0\r\n`, [`bag`] for
-//! `#ROSBAG V2.0`), and an indexed file is read through its index, decompressing only the
+//! `#ROSBAG V2.0`, [`db3`] for `SQLite format 3`; a rosbag2 folder is its storage file), and
+//! an indexed file is read through its index, decompressing only the
 //! chunks that hold what was asked. [`info`] summarises a log as `ros2 bag info` does.
 //! [`messages`] decodes the sensor messages (images, point clouds, camera info, transforms)
 //! from either wire format ([`wire`]) into our types; [`write`] writes a flight as MCAP.
@@ -12,6 +14,7 @@
 //! recorded, a message's `header.stamp` when its sensor took it.
 
 pub mod bag;
+pub mod db3;
 pub mod mcap_file;
 pub mod messages;
 pub mod wire;
@@ -37,7 +40,7 @@ pub enum LogError {
     },
     /// The file is neither MCAP nor a ROS 1 bag.
     #[error(
-        "{path}: not a recorded flight (its first bytes are neither MCAP's \\x89MCAP0\\r\\n nor '#ROSBAG V2.0'); allowed: an MCAP file (ROS 2) or a ROS 1 bag (format 2.0)"
+        "{path}: not a recorded flight (its first bytes are neither MCAP's \\x89MCAP0\\r\\n, '#ROSBAG V2.0' nor 'SQLite format 3'); allowed: an MCAP file (ROS 2), a rosbag2 sqlite3 database (.db3, or its bag folder) or a ROS 1 bag (format 2.0)"
     )]
     Magic {
         /// The file.
@@ -270,12 +273,14 @@ pub enum Container {
     Mcap,
     /// A ROS 1 bag.
     Bag,
+    /// A rosbag2 sqlite3 database (.db3).
+    Db3,
 }
 
 /// Tells the container by the first bytes.
 pub fn container(path: &Path) -> Result<Container, LogError> {
     use std::io::Read;
-    let mut head = [0u8; 13];
+    let mut head = [0u8; 16];
     let mut file = std::fs::File::open(path).map_err(|e| LogError::Open {
         path: path.display().to_string(),
         reason: e.to_string(),
@@ -297,6 +302,8 @@ pub fn container(path: &Path) -> Result<Container, LogError> {
         Ok(Container::Mcap)
     } else if head[..n].starts_with(bag::MAGIC) {
         Ok(Container::Bag)
+    } else if head[..n].starts_with(db3::MAGIC) {
+        Ok(Container::Db3)
     } else {
         Err(LogError::Magic {
             path: path.display().to_string(),
@@ -304,18 +311,30 @@ pub fn container(path: &Path) -> Result<Container, LogError> {
     }
 }
 
-/// Whether a path names a log by its extension (`.mcap`, `.bag`).
+/// Whether a path names a log: by its extension (`.mcap`, `.bag`, `.db3`), or a rosbag2
+/// folder (a folder with a `metadata.yaml`, or that file).
 pub fn is_log_path(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("bag"))
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        ["mcap", "bag", "db3"]
+            .iter()
+            .any(|x| e.eq_ignore_ascii_case(x))
+    }) || path.file_name().is_some_and(|n| n == "metadata.yaml")
+        || path.join("metadata.yaml").is_file()
+}
+
+/// The file of a log: a rosbag2 folder's (or its `metadata.yaml`'s) storage file, else
+/// `path`.
+pub fn storage(path: &Path) -> Result<std::path::PathBuf, LogError> {
+    db3::database(path)
 }
 
 /// Summarises a log: topics, types, counts, rates, duration.
 pub fn info(path: &Path) -> Result<LogInfo, LogError> {
+    let path = &storage(path)?;
     match container(path)? {
         Container::Mcap => mcap_file::info(path),
         Container::Bag => bag::info(path),
+        Container::Db3 => db3::info(path),
     }
 }
 
@@ -328,9 +347,11 @@ pub fn read<E: From<LogError>>(
     selection: &Selection,
     mut f: impl FnMut(Record<'_>) -> Result<(), E>,
 ) -> Result<(), E> {
+    let path = &storage(path)?;
     match container(path)? {
         Container::Mcap => mcap_file::read(path, selection, &mut f),
         Container::Bag => bag::read(path, selection, &mut f),
+        Container::Db3 => db3::read(path, selection, &mut f),
     }
 }
 
