@@ -6,6 +6,7 @@ use super::log::{
     print_json_line, wrong_type,
 };
 use artuga::error::Error;
+use artuga::formats::log::write::{FlightWriter, IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
 use artuga::formats::log::{OwnedRecord, Record, messages};
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
@@ -45,6 +46,11 @@ pub struct DetectArgs {
     /// Write each image with its detections drawn into this folder.
     #[arg(long, value_name = "DIR")]
     pub draw: Option<PathBuf>,
+    /// With a recorded flight: also write the detections into this MCAP file, as JSON
+    /// foxglove.ImageAnnotations (outline and id per marker) on TOPIC/detections at each
+    /// image's log time, to play back over the flight in Foxglove (written when all is read).
+    #[arg(long, value_name = "MCAP")]
+    pub out_mcap: Option<PathBuf>,
     /// 16-bit radiometric thermal images (PNG, TIFF) with this temperature scale: artuga,
     /// flir-tlinear-0.01, flir-tlinear-0.1, flir-tlinear-0.04, flir-tlinear-0.4, or
     /// linear:K_PER_COUNT:OFFSET_K; --json then gives each marker's hot and cold cells in °C.
@@ -84,6 +90,12 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
             camera_file,
             &thermal,
         );
+    }
+    if args.out_mcap.is_some() {
+        return Err(Error::invalid(
+            "out-mcap",
+            "--out-mcap is for a recorded flight (.mcap, .bag, .db3, a rosbag2 folder) with --topic",
+        ));
     }
     if let Some(dir) = &args.draw {
         artuga::output::check_folder("draw", dir)?;
@@ -299,6 +311,18 @@ fn run_log(
             "not with a recorded flight; allowed: --draw with image files",
         ));
     }
+    let mut annotations = match &args.out_mcap {
+        Some(out) if out.extension().and_then(|e| e.to_str()) != Some("mcap") => {
+            return Err(Error::invalid(
+                "out-mcap",
+                format!("'{}'; allowed: a .mcap path", out.display()),
+            ));
+        }
+        Some(_) => {
+            Some(FlightWriter::new().map_err(|e| Error::invalid("out-mcap", e.to_string()))?)
+        }
+        None => None,
+    };
     let topic = args.log.topic.clone().unwrap_or_default();
     let info_topic = match (&camera_file, side_m) {
         (None, Some(_)) => {
@@ -411,6 +435,20 @@ fn run_log(
     )| {
         let first = *first_stamp.get_or_insert(stamp_ns);
         let time_s = (stamp_ns - first) as f64 * 1e-9;
+        if let Some(w) = &mut annotations {
+            let markers: Vec<(usize, [[f64; 2]; 4])> = found
+                .iter()
+                .map(|f| (f.detection.id, f.detection.corners.map(|p| [p.x, p.y])))
+                .collect();
+            w.write_json(
+                &format!("{}/detections", owned.topic),
+                "foxglove.ImageAnnotations",
+                IMAGE_ANNOTATIONS_SCHEMA,
+                owned.log_time_ns,
+                &image_annotations_json(stamp_ns, &markers),
+            )
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
+        }
         let report = artuga::formats::log::Stamped {
             topic: owned.topic.clone(),
             log_time_ns: owned.log_time_ns,
@@ -473,5 +511,12 @@ fn run_log(
         prepare,
         work,
         emit,
-    )
+    )?;
+    if let (Some(w), Some(out)) = (annotations, &args.out_mcap) {
+        let bytes = w
+            .finish()
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
+        artuga::output::write_atomic(out, &bytes)?;
+    }
+    Ok(())
 }

@@ -354,6 +354,43 @@ def test_detections_from_the_log_equal_those_from_the_files(flight, renders, tmp
     assert got == [want, want]
 
 
+def test_detections_written_as_image_annotations_read_back_by_mcap(flight, tmp_path):
+    """`detect FLIGHT --out-mcap`: Foxglove's Python reader finds one JSON
+    foxglove.ImageAnnotations per frame on TOPIC/detections at the frame's log time, each
+    marker's outline the detection's corners (exactly: the same doubles through JSON) and its
+    label the id."""
+    mcap_reader = peer_module("mcap.reader")
+    messages, _ = flight
+    log = tmp_path / "flight.mcap"
+    write_mcap(log, messages, "zstd")
+    out = tmp_path / "detections.mcap"
+    lines = [json.loads(l) for l in artuga_ok("detect", log, "--topic", "/camera/image_raw",
+                                               "--dict", "4x4_50", "--json", "--out-mcap",
+                                               out).splitlines()]
+    assert len(lines) == 4 and all(len(l["detections"]) == 1 for l in lines)
+    with open(out, "rb") as f:
+        got = [(schema.name, schema.encoding, channel.topic, channel.message_encoding,
+                message.log_time, json.loads(message.data))
+               for schema, channel, message in mcap_reader.make_reader(f).iter_messages()]
+    assert len(got) == len(lines)
+    for (schema, schema_encoding, topic, encoding, log_time, msg), line in zip(got, lines):
+        assert (schema, schema_encoding) == ("foxglove.ImageAnnotations", "jsonschema")
+        assert (topic, encoding) == ("/camera/image_raw/detections", "json")
+        assert log_time == line["log_time_ns"]
+        stamp = msg["points"][0]["timestamp"]
+        assert stamp["sec"] * 10**9 + stamp["nsec"] == line["stamp_ns"]
+        assert [[[p["x"], p["y"]] for p in a["points"]] for a in msg["points"]] == \
+            [d["corners"] for d in line["detections"]]
+        assert all(a["type"] == 2 for a in msg["points"])  # LINE_LOOP
+        assert [t["text"] for t in msg["texts"]] == [f"id {d['id']}" for d in line["detections"]]
+    # Refused without a log, and for a path that is not .mcap: exit 2, nothing written.
+    bad = subprocess.run([str(artuga_bin()), "detect", str(log), "--topic", "/camera/image_raw",
+                          "--dict", "4x4_50", "--out-mcap", str(tmp_path / "d.json")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "out-mcap" in bad.stderr
+    assert not (tmp_path / "d.json").exists()
+
+
 def test_window_reads_only_the_messages_inside_it(flight, tmp_path):
     messages, _ = flight
     log = tmp_path / "flight.mcap"

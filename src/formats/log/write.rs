@@ -3,7 +3,8 @@
 //! mono16, rgb8), `sensor_msgs/msg/CameraInfo` (plumb_bob), `sensor_msgs/msg/PointCloud2`
 //! (x y z intensity as float32, ring and reflectivity as uint16 when the cloud has them),
 //! `tf2_msgs/msg/TFMessage` (static transforms),
-//! zstd-compressed chunks with their indexes and statistics.
+//! zstd-compressed chunks with their indexes and statistics; and detections as JSON
+//! `foxglove.ImageAnnotations` ([`image_annotations_json`]) to play back over the images.
 
 use crate::formats::cloud::PointCloud;
 use crate::model::camera::Camera;
@@ -210,6 +211,14 @@ pub fn tf_message_cdr(transforms: &[crate::formats::log::messages::Transform]) -
     m.0
 }
 
+/// A channel's schema and message encoding.
+struct Schema<'a> {
+    name: &'a str,
+    encoding: &'a str,
+    data: &'a [u8],
+    message_encoding: &'a str,
+}
+
 /// Why a flight could not be written.
 #[derive(Debug, thiserror::Error)]
 #[error("mcap: {0}")]
@@ -256,23 +265,40 @@ impl FlightWriter {
         log_time_ns: u64,
         cdr: &[u8],
     ) -> Result<(), WriteError> {
+        let def = match type_name {
+            "sensor_msgs/msg/Image" => image_def(),
+            "sensor_msgs/msg/CameraInfo" => camera_info_def(),
+            "sensor_msgs/msg/PointCloud2" => point_cloud2_def(),
+            "tf2_msgs/msg/TFMessage" => tf_message_def(),
+            other => return Err(WriteError(format!("no schema for {other}"))),
+        };
+        let schema = Schema {
+            name: type_name,
+            encoding: "ros2msg",
+            data: def.as_bytes(),
+            message_encoding: "cdr",
+        };
+        self.write_message(topic, &schema, log_time_ns, cdr)
+    }
+
+    /// Writes one message on `topic`, its channel (with `schema`) added at its first message.
+    fn write_message(
+        &mut self,
+        topic: &str,
+        schema: &Schema<'_>,
+        log_time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), WriteError> {
         let id = match self.channels.get(topic) {
             Some(id) => *id,
             None => {
-                let def = match type_name {
-                    "sensor_msgs/msg/Image" => image_def(),
-                    "sensor_msgs/msg/CameraInfo" => camera_info_def(),
-                    "sensor_msgs/msg/PointCloud2" => point_cloud2_def(),
-                    "tf2_msgs/msg/TFMessage" => tf_message_def(),
-                    other => return Err(WriteError(format!("no schema for {other}"))),
-                };
-                let schema = self
+                let added = self
                     .writer
-                    .add_schema(type_name, "ros2msg", def.as_bytes())
+                    .add_schema(schema.name, schema.encoding, schema.data)
                     .map_err(|e| WriteError(e.to_string()))?;
                 let id = self
                     .writer
-                    .add_channel(schema, topic, "cdr", &BTreeMap::new())
+                    .add_channel(added, topic, schema.message_encoding, &BTreeMap::new())
                     .map_err(|e| WriteError(e.to_string()))?;
                 self.channels.insert(topic.to_string(), id);
                 id
@@ -287,7 +313,7 @@ impl FlightWriter {
                     log_time: log_time_ns,
                     publish_time: log_time_ns,
                 },
-                cdr,
+                data,
             )
             .map_err(|e| WriteError(e.to_string()))
     }
@@ -298,5 +324,71 @@ impl FlightWriter {
             .finish()
             .map_err(|e| WriteError(e.to_string()))?;
         Ok(self.writer.into_inner().into_inner())
+    }
+}
+
+/// The JSON schema of `foxglove.ImageAnnotations` as written here (the fields used: `points`
+/// as LINE_LOOP outlines, `texts` as labels; Foxglove knows the message by its name).
+pub const IMAGE_ANNOTATIONS_SCHEMA: &str = r#"{"title":"foxglove.ImageAnnotations","type":"object","properties":{"circles":{"type":"array"},"points":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"type":{"type":"integer","description":"2: LINE_LOOP"},"points":{"type":"array","items":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"}}}},"outline_color":{"type":"object"},"outline_colors":{"type":"array"},"fill_color":{"type":"object"},"thickness":{"type":"number"}}}},"texts":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"position":{"type":"object"},"text":{"type":"string"},"font_size":{"type":"number"},"text_color":{"type":"object"},"background_color":{"type":"object"}}}}}}"#;
+
+/// One image's markers as a JSON `foxglove.ImageAnnotations` message: per marker its outline
+/// (the four corners in pixels, OpenCV's order, a closed green loop) and its id as a label at
+/// its first corner, stamped with the image's header stamp.
+pub fn image_annotations_json(stamp_ns: i64, markers: &[(usize, [[f64; 2]; 4])]) -> Vec<u8> {
+    let time = serde_json::json!({
+        "sec": stamp_ns.div_euclid(1_000_000_000),
+        "nsec": stamp_ns.rem_euclid(1_000_000_000),
+    });
+    let green = serde_json::json!({"r": 0.1, "g": 0.9, "b": 0.2, "a": 1.0});
+    let clear = serde_json::json!({"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0});
+    let points: Vec<serde_json::Value> = markers
+        .iter()
+        .map(|(_, c)| {
+            serde_json::json!({
+                "timestamp": time,
+                "type": 2,
+                "points": c.iter().map(|p| serde_json::json!({"x": p[0], "y": p[1]})).collect::<Vec<_>>(),
+                "outline_color": green,
+                "outline_colors": [],
+                "fill_color": clear,
+                "thickness": 2.0,
+            })
+        })
+        .collect();
+    let texts: Vec<serde_json::Value> = markers
+        .iter()
+        .map(|(id, c)| {
+            serde_json::json!({
+                "timestamp": time,
+                "position": {"x": c[0][0], "y": c[0][1]},
+                "text": format!("id {id}"),
+                "font_size": 14.0,
+                "text_color": green,
+                "background_color": {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6},
+            })
+        })
+        .collect();
+    serde_json::json!({"circles": [], "points": points, "texts": texts})
+        .to_string()
+        .into_bytes()
+}
+
+impl FlightWriter {
+    /// Writes one JSON message of schema `schema_name` (its JSON schema `schema`) on `topic`.
+    pub fn write_json(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+        log_time_ns: u64,
+        json: &[u8],
+    ) -> Result<(), WriteError> {
+        let schema = Schema {
+            name: schema_name,
+            encoding: "jsonschema",
+            data: schema.as_bytes(),
+            message_encoding: "json",
+        };
+        self.write_message(topic, &schema, log_time_ns, json)
     }
 }
