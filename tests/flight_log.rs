@@ -1163,3 +1163,83 @@ fn a_rosbag2_sqlite3_database_reads_by_folder_and_file() {
     write_tmp(dir.path(), "head.db3", &bytes[..16]);
     refused(dir.path(), &["log", "info", "head.db3"], "head.db3");
 }
+
+/// A message that does not decode is one error line and the others are processed, in
+/// message order whatever the threads: a flight of 6 frames whose 2nd and 5th are cut short
+/// prints 4 reports and 2 error lines (naming each bad frame's log time, in order), the same
+/// bytes on stdout and stderr with 1 and with 2 threads, exit 0; a flight of only bad frames
+/// is refused (exit 2) with either.
+#[test]
+fn bad_messages_are_reported_in_order_with_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bad: &[u64]| {
+        let mut w = FlightWriter::new().unwrap();
+        for i in 0..6u64 {
+            let t = T0 + i * 200_000_000;
+            let mut m = image_cdr(t as i64, "cam", &Pixels::Gray8(&card(40, 30, i as u32)));
+            if bad.contains(&i) {
+                m.truncate(m.len() - 100);
+            }
+            w.write("/cam/image_raw", "sensor_msgs/msg/Image", t, &m)
+                .unwrap();
+        }
+        write_tmp(dir.path(), name, &w.finish().unwrap());
+    };
+    write("some.mcap", &[1, 4]);
+    write("all.mcap", &[0, 1, 2, 3, 4, 5]);
+    let run = |name: &str, threads: &str| {
+        artuga(
+            dir.path(),
+            &[
+                "detect",
+                name,
+                "--topic",
+                "/cam/image_raw",
+                "--dict",
+                "4x4_50",
+                "--csv",
+                "--threads",
+                threads,
+            ],
+        )
+    };
+    let one = run("some.mcap", "1");
+    let two = run("some.mcap", "2");
+    for out in [&one, &two] {
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let stdout = String::from_utf8(one.stdout.clone()).unwrap();
+    let stamps: Vec<&str> = stdout
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    let want: Vec<String> = [0u64, 2, 3, 5]
+        .iter()
+        .map(|i| (T0 + i * 200_000_000).to_string())
+        .collect();
+    assert_eq!(stamps, want);
+    let stderr = String::from_utf8(one.stderr.clone()).unwrap();
+    let errors: Vec<&str> = stderr.lines().collect();
+    assert_eq!(errors.len(), 2, "{stderr}");
+    for (line, i) in errors.iter().zip([1u64, 4]) {
+        assert!(line.starts_with("error: "), "{line}");
+        assert!(line.contains(&(T0 + i * 200_000_000).to_string()), "{line}");
+    }
+    assert_eq!(one.stdout, two.stdout);
+    assert_eq!(one.stderr, two.stderr);
+    for threads in ["1", "2"] {
+        let out = run("all.mcap", threads);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("none of the 6 message(s) on /cam/image_raw could be decoded"),
+            "{stderr}"
+        );
+    }
+}
