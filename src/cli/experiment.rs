@@ -119,14 +119,18 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 seed,
                 ..Default::default()
             };
-            let flight = artuga::simulation::experiment::flight::flight(
-                &config,
-                &mut progress("flight", "frames"),
-            )?;
+            // The MCAP streams into a temporary beside `out` (a 10-minute flight is 4.5 GB),
+            // renamed into place once it is whole; the truth follows it.
+            let flight = artuga::output::write_atomic_with(&out, |file| {
+                artuga::simulation::experiment::flight::flight(
+                    &config,
+                    std::io::BufWriter::new(file),
+                    &mut progress("flight", "frames"),
+                )
+            })?;
             let truth = out.with_extension("truth.json");
             let json = serde_json::to_vec_pretty(&flight.truth).expect("JSON");
             artuga::output::write_atomic(&truth, &json).map_err(Error::from)?;
-            artuga::output::write_atomic(&out, &flight.mcap).map_err(Error::from)?;
             eprintln!(
                 "{}: {} messages over {seconds} s; truth in {}",
                 out.display(),

@@ -239,6 +239,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     result
 }
 
+/// [`write_atomic`] for a file too large to hold in memory: `write` streams it into a
+/// temporary beside `path`, which is renamed into place only when `write` succeeds (on an
+/// error it is removed, and the folders made for it too: nothing half-written remains).
+pub fn write_atomic_with<T, E: From<OutputError>>(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> Result<T, E>,
+) -> Result<T, E> {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let made = missing_folders([path.to_path_buf()]);
+    let result = (|| {
+        std::fs::create_dir_all(parent).map_err(io(parent))?;
+        let _lock = lock(parent)?;
+        let mut temp = empty_temporary(path)?;
+        let value = write(temp.as_file_mut())?;
+        temp.persist(path).map_err(|e| io(path)(e.error))?;
+        Ok(value)
+    })();
+    if result.is_err() {
+        remove_made(&made);
+    }
+    result
+}
+
 /// The end of every temporary's name (`.NAME.RANDOM.artuga-partial`): what a run that was
 /// killed leaves behind, removed by the next run into the same folder.
 pub const TEMPORARY_SUFFIX: &str = ".artuga-partial";
@@ -247,6 +273,15 @@ pub const TEMPORARY_SUFFIX: &str = ".artuga-partial";
 /// exclusively, so nothing planted at a predictable name is followed, removed when dropped.
 fn temporary(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile, OutputError> {
     use std::io::Write;
+    let mut temp = empty_temporary(path)?;
+    // Through the plain file, so that an error names the target (`out/a.stl: No space left on
+    // device`), not the temporary's random name.
+    temp.as_file_mut().write_all(bytes).map_err(io(path))?;
+    Ok(temp)
+}
+
+/// A new empty temporary file beside `path`, as [`temporary`] makes it.
+fn empty_temporary(path: &Path) -> Result<tempfile::NamedTempFile, OutputError> {
     let parent = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -263,13 +298,9 @@ fn temporary(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile, Outpu
     // 0600: the outputs are for the user's other programs and colleagues to read.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut temp = builder
+    builder
         .tempfile_in(parent)
-        .map_err(|e| io(path)(without_path(e)))?;
-    // Through the plain file, so that an error names the target (`out/a.stl: No space left on
-    // device`), not the temporary's random name.
-    temp.as_file_mut().write_all(bytes).map_err(io(path))?;
-    Ok(temp)
+        .map_err(|e| io(path)(without_path(e)))
 }
 
 /// `text` as a file-name part: ASCII letters, digits, `_`, `-` and `.` kept, anything else

@@ -224,22 +224,42 @@ struct Schema<'a> {
 #[error("mcap: {0}")]
 pub struct WriteError(String);
 
-/// A flight being written into memory (the caller writes the bytes atomically).
-pub struct FlightWriter {
-    writer: mcap::Writer<std::io::Cursor<Vec<u8>>>,
+impl From<std::io::Error> for WriteError {
+    fn from(e: std::io::Error) -> WriteError {
+        WriteError(e.to_string())
+    }
+}
+
+/// A flight being written: into memory (the caller writes the bytes atomically), or into
+/// any seekable writer ([`FlightWriter::streaming`], for a flight too long for memory).
+pub struct FlightWriter<W: std::io::Write + std::io::Seek = std::io::Cursor<Vec<u8>>> {
+    writer: mcap::Writer<W>,
     channels: BTreeMap<String, u16>,
     sequence: u32,
 }
 
 impl FlightWriter {
-    /// An empty flight (zstd chunks of the `mcap` crate's default size).
+    /// An empty flight in memory (zstd chunks of the `mcap` crate's default size).
     pub fn new() -> Result<FlightWriter, WriteError> {
         FlightWriter::with_chunk_size(None)
     }
 
-    /// An empty flight whose chunks close past `chunk_bytes` (uncompressed; `None`: the
-    /// crate's default).
+    /// An empty flight in memory whose chunks close past `chunk_bytes` (uncompressed;
+    /// `None`: the crate's default).
     pub fn with_chunk_size(chunk_bytes: Option<u64>) -> Result<FlightWriter, WriteError> {
+        FlightWriter::streaming(std::io::Cursor::new(Vec::new()), chunk_bytes)
+    }
+
+    /// The finished file's bytes.
+    pub fn finish(self) -> Result<Vec<u8>, WriteError> {
+        Ok(self.finish_into()?.into_inner())
+    }
+}
+
+impl<W: std::io::Write + std::io::Seek> FlightWriter<W> {
+    /// An empty flight written into `out` as it goes (zstd chunks closed past `chunk_bytes`
+    /// uncompressed; `None`: the crate's default).
+    pub fn streaming(out: W, chunk_bytes: Option<u64>) -> Result<FlightWriter<W>, WriteError> {
         let mut options = mcap::WriteOptions::new();
         if chunk_bytes.is_some() {
             options = options.chunk_size(chunk_bytes);
@@ -248,13 +268,21 @@ impl FlightWriter {
             .compression(Some(mcap::Compression::Zstd))
             .profile("ros2")
             .library("artuga")
-            .create(std::io::Cursor::new(Vec::new()))
+            .create(out)
             .map_err(|e| WriteError(e.to_string()))?;
         Ok(FlightWriter {
             writer,
             channels: BTreeMap::new(),
             sequence: 0,
         })
+    }
+
+    /// Finishes the file (summary, footer) and gives back the writer.
+    pub fn finish_into(mut self) -> Result<W, WriteError> {
+        self.writer
+            .finish()
+            .map_err(|e| WriteError(e.to_string()))?;
+        Ok(self.writer.into_inner())
     }
 
     /// Writes one CDR message of `type_name` (`sensor_msgs/msg/Image`, …) on `topic`.
@@ -317,14 +345,6 @@ impl FlightWriter {
             )
             .map_err(|e| WriteError(e.to_string()))
     }
-
-    /// The finished file's bytes.
-    pub fn finish(mut self) -> Result<Vec<u8>, WriteError> {
-        self.writer
-            .finish()
-            .map_err(|e| WriteError(e.to_string()))?;
-        Ok(self.writer.into_inner().into_inner())
-    }
 }
 
 /// The JSON schema of `foxglove.ImageAnnotations` as written here (the fields used: `points`
@@ -373,7 +393,7 @@ pub fn image_annotations_json(stamp_ns: i64, markers: &[(usize, [[f64; 2]; 4])])
         .into_bytes()
 }
 
-impl FlightWriter {
+impl<W: std::io::Write + std::io::Seek> FlightWriter<W> {
     /// Writes one JSON message of schema `schema_name` (its JSON schema `schema`) on `topic`.
     pub fn write_json(
         &mut self,

@@ -74,10 +74,9 @@ pub struct TruthSample {
     pub marker_in_camera_m: [f64; 3],
 }
 
-/// A recorded synthetic flight: the MCAP file's bytes and the truth every 10 ms.
+/// A recorded synthetic flight (its MCAP file written into the writer given to [`flight`]):
+/// the truth.
 pub struct Flight {
-    /// The MCAP file.
-    pub mcap: Vec<u8>,
     /// The truth, one sample per recorded sensor message.
     pub truth: Vec<TruthSample>,
     /// Messages written (images and scans).
@@ -89,9 +88,11 @@ pub const TOPICS: [&str; 3] = ["/camera/image_raw", "/thermal/image_raw", "/oust
 /// Frames of the synthetic flight's sensors.
 pub const FRAMES: [&str; 3] = ["camera", "thermal", "os_sensor"];
 
-/// Renders and records the flight; `progress(done, total)` after each frame.
-pub fn flight(
+/// Renders and records the flight into `out` as it goes (a message at a time: a long flight
+/// never sits in memory); `progress(done, total)` after each frame.
+pub fn flight<W: std::io::Write + std::io::Seek>(
     config: &FlightConfig,
+    out: W,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Flight, SimulationError> {
     let ok = |v: f64| v.is_finite() && (0.5..=50.0).contains(&v);
@@ -103,7 +104,8 @@ pub fn flight(
     }
     let sim = Simulator::new(Rig::triops())?;
     let rig = sim.rig().clone();
-    let mut w = FlightWriter::new().map_err(|e| Error::invalid("out", e.to_string()))?;
+    let mut w =
+        FlightWriter::streaming(out, None).map_err(|e| Error::invalid("out", e.to_string()))?;
     let write_error = |e: crate::formats::log::write::WriteError| -> SimulationError {
         Error::invalid("out", e.to_string()).into()
     };
@@ -214,8 +216,10 @@ pub fn flight(
         });
         progress(done + 1, total);
     }
+    let mut out = w.finish_into().map_err(write_error)?;
+    out.flush()
+        .map_err(|e| write_error(crate::formats::log::write::WriteError::from(e)))?;
     Ok(Flight {
-        mcap: w.finish().map_err(write_error)?,
         messages: truth.len(),
         truth,
     })
