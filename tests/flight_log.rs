@@ -748,8 +748,8 @@ fn a_ros1_bag_reads_with_and_without_its_index() {
 /// thermal camera in the glare, where the LiDAR is still too high; the LiDAR in the dark),
 /// the visual camera drops out in the glare and the dark. Each contribution is checked
 /// against the truth at its own stamp: xOy within 1 cm (measured ≤ 3.7 mm; the marker is near
-/// the axis, so the lateral error is the corners' sub-pixel error times z / f), z within 2 %
-/// of the altitude (measured ≤ 1.32 %, the thermal camera at 9.4 m: a camera ranges by the
+/// the axis, so the lateral error is the corners' sub-pixel error times z / f), z within 1.5 %
+/// of the altitude, the tolerance of the 8 m approach this test ran before (measured ≤ 1.32 %, the thermal camera at 9.4 m: a camera ranges by the
 /// marker's apparent size, δz/z = δs/s, and the thermal marker spans ~16 px there with corners
 /// good to ~0.15 px, so ~1.3 %; ≤ 0.85 % elsewhere). The fused position, a weighted mean per
 /// axis, must lie within the contributions' spread around the truth at the track's time
@@ -842,7 +842,7 @@ fn a_synthetic_approach_fuses_into_a_continuous_track_near_the_truth() {
             let exy = (v(cp, 0) - v(oq, 0)).hypot(v(cp, 1) - v(oq, 1));
             let ez = (v(cp, 2) - v(oq, 2)).abs();
             assert!(exy < 0.01, "{name}: xy error {exy} m at {oa} m");
-            assert!(ez < 0.02 * oa, "{name}: z error {ez} m at {oa} m");
+            assert!(ez < 0.015 * oa, "{name}: z error {ez} m at {oa} m");
             note(name, exy.hypot(ez));
             for a in 0..2 {
                 worst_xy = worst_xy.max((v(cp, a) - v(q, a)).abs());
