@@ -562,7 +562,8 @@ pub fn detect_checkerboard<'a>(
 
 /// Steps 1–4 of the module doc on one plane.
 fn find(plane: &Plane, board: &Checkerboard) -> Option<CheckerDetection> {
-    let fine = gaussian(plane, 0.7);
+    // The refinement's plane, made once a lattice needs it.
+    let mut fine: Option<Plane> = None;
     for sigma in [1.5, 3.0] {
         let smooth = gaussian(plane, sigma);
         let mut candidates = saddles(&smooth, sigma);
@@ -579,8 +580,9 @@ fn find(plane: &Plane, board: &Checkerboard) -> Option<CheckerDetection> {
             let Some((mut sub, missing)) = window(&lattice, &strength, board) else {
                 continue;
             };
+            let fine = fine.get_or_insert_with(|| gaussian(plane, 0.7));
             let mut points = points.clone();
-            if fill(&mut sub, missing, &mut points, &fine, &smooth, sigma).is_none() {
+            if fill(&mut sub, missing, &mut points, fine, &smooth, sigma).is_none() {
                 continue;
             }
             let Some(idx) = order(&sub, &points, board, &smooth) else {
@@ -598,7 +600,7 @@ fn find(plane: &Plane, board: &Checkerboard) -> Option<CheckerDetection> {
                         .filter(|&m| m < idx.len())
                         .map(|m| (points[idx[m]] - p).norm())
                         .fold(f64::MAX, f64::min);
-                    refine(&fine, p, (0.45 * neighbour).clamp(2.0, 15.0))
+                    refine(fine, p, (0.45 * neighbour).clamp(2.0, 15.0))
                 })
                 .collect();
             return Some(CheckerDetection { corners });

@@ -100,6 +100,30 @@ pub trait Target {
     fn corners_m(&self) -> Vec<[Point2<f64>; 4]>;
 }
 
+/// Test support: over a `width_mm` × `height_mm` target centred on the origin, every
+/// `step_m` box that [`Target::uniform`] calls uniform has that surface at its corners and
+/// centre (a wrong `Some` would hide an edge from the renderer).
+#[cfg(test)]
+pub(crate) fn assert_uniform_agrees(
+    t: &impl Target,
+    (width_mm, height_mm): (f64, f64),
+    step_m: f64,
+) {
+    let mut y = -height_mm / 2000.0;
+    while y < height_mm / 2000.0 {
+        let mut x = -width_mm / 2000.0;
+        while x < width_mm / 2000.0 {
+            if let Some(Some(s)) = t.uniform(x, y, x + step_m, y + step_m) {
+                for (u, v) in [(0.0, 0.0), (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)] {
+                    assert_eq!(t.surface(x + u * step_m, y + v * step_m), Some(s));
+                }
+            }
+            x += step_m;
+        }
+        y += step_m;
+    }
+}
+
 /// A printed marker: the quiet zone (paper white) and white cells are [`Surface::PaperWhite`],
 /// the border and black cells [`Surface::InkBlack`]; its extent includes the quiet zone. Side
 /// lengths are converted from millimetres to metres.

@@ -586,21 +586,7 @@ mod tests {
     #[test]
     fn uniform_never_hides_an_edge() {
         let t = AprilGridTarget::new(AprilGrid::new(3, 2, 40.0, 0.3, 10.0).unwrap());
-        let (w, h) = t.board.extent_mm();
-        let step = 0.0017;
-        let mut y = -h / 2000.0;
-        while y < h / 2000.0 {
-            let mut x = -w / 2000.0;
-            while x < w / 2000.0 {
-                if let Some(Some(s)) = t.uniform(x, y, x + step, y + step) {
-                    for (u, v) in [(0.0, 0.0), (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)] {
-                        assert_eq!(t.surface(x + u * step, y + v * step), Some(s));
-                    }
-                }
-                x += step;
-            }
-            y += step;
-        }
+        crate::model::target::assert_uniform_agrees(&t, t.board.extent_mm(), 0.0017);
     }
 
     #[test]

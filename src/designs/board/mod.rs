@@ -513,21 +513,7 @@ mod tests {
             board: board(),
             as_built: true,
         };
-        let (w, h) = t.board.extent_mm();
-        let step = 0.0023;
-        let mut y = -h / 2000.0;
-        while y < h / 2000.0 {
-            let mut x = -w / 2000.0;
-            while x < w / 2000.0 {
-                if let Some(Some(s)) = t.uniform(x, y, x + step, y + step) {
-                    for (u, v) in [(0.0, 0.0), (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)] {
-                        assert_eq!(t.surface(x + u * step, y + v * step), Some(s));
-                    }
-                }
-                x += step;
-            }
-            y += step;
-        }
+        crate::model::target::assert_uniform_agrees(&t, t.board.extent_mm(), 0.0023);
     }
 
     #[test]
