@@ -174,7 +174,7 @@ fn samples(dir: &Path) -> Result<(), String> {
         };
         let kit = Kit::new(&params).map_err(|e| e.to_string())?;
         let target = KitTarget::new(&kit);
-        let extent = kit.stack.plate_mm() / 1000.0;
+        let extent = kit.plate.size_mm.0 / 1000.0;
         for distance in DISTANCES_M {
             for tilt in TILTS_DEG {
                 let (pose, distance) = pose(&camera, extent, distance, tilt, index);

@@ -207,7 +207,6 @@ fn bad_aprilgrids_are_refused_naming_the_flag_and_nothing_is_written() {
         (&["--tag", "0mm"][..], "tag:", "positive"),
         (&["--tag", "0.5mm"][..], "tag:", "1 mm to 10 m"),
         (&["--squares", "10x7"][..], "squares:", "checkerboard"),
-        (&["--format", "svg,stl"][..], "format:", "svg, pdf, png"),
     ] {
         let mut args = vec!["make", "board", "--pattern", "aprilgrid", "--out", out];
         args.extend_from_slice(flags);

@@ -152,7 +152,17 @@ fn bad_checkerboards_are_refused_naming_the_flag_and_nothing_is_written() {
         (&["--squares", "ten"][..], "squares:"),
         (&["--square", "0mm"][..], "square:"),
         (&["--square", "-3mm"][..], "square:"),
-        (&["--format", "svg,dxf"][..], "format:"),
+        // The heated kit's flags and rules.
+        (&["--tape-inset", "1mm"][..], "tape-inset:"),
+        (&["--tape", "--tape-inset", "20mm"][..], "tape-inset:"),
+        (&["--bed", "200x150mm"][..], "bed:"),
+        (&["--sheet", "100x100mm"][..], "sheet:"),
+        (
+            &["--square", "0.5mm", "--min-feature", "1mm"][..],
+            "square:",
+        ),
+        (&["--fit", "10mm"][..], "fit:"),
+        (&["--camera-netd", "5"][..], "camera-netd:"),
     ] {
         let mut args = vec!["make", "board", "--pattern", "checkerboard", "--out", out];
         args.extend_from_slice(flags);

@@ -99,7 +99,7 @@ fn pieces_tile_the_plate_exactly_without_vertex_only_contacts_for_every_id() {
         let d = artuga::model::dictionary::builtin(dict).unwrap();
         for id in 0..d.len() {
             let kit = Kit::new(&params(dict, id, "220mm")).unwrap();
-            let e = kit.stack.plate_mm();
+            let e = kit.plate.size_mm.0;
             let pieces = plate_pieces(&kit);
             let regions: Vec<Region> = pieces.iter().map(|p| p.region.clone()).collect();
             let sum: f64 = regions.iter().map(Region::area).sum();

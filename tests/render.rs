@@ -537,7 +537,7 @@ fn kit_in_the_visual_camera_shows_tape_cork_and_bare_aluminium() {
             "level {level}: {counts:?}"
         );
     }
-    assert_eq!(truth.ids, vec![kit.stack.marker.id()]);
+    assert_eq!(truth.ids, vec![kit.marker.as_ref().unwrap().id()]);
 }
 
 #[test]

@@ -421,7 +421,7 @@ fn the_edge_blur_is_about_one_cork_thickness_and_the_contrast_follows_the_kit() 
         let (g, scene) = radiometric(&kit, 0.0, &CameraFromTarget::frontal(0.0, 0.0, z));
         // Along the image's middle row, the left quiet zone (hot tape) meets the black border
         // (cold cork): find the falling edge by reading it right to left.
-        let cell_px = kit.stack.marker.cell_mm() / 1000.0 * camera.fx / z;
+        let cell_px = kit.plate.cell_mm / 1000.0 * camera.fx / z;
         let border_x = camera.cx - 3.0 * cell_px;
         let row = camera.cy.round() as usize;
         let mirrored = Gray16 {

@@ -46,7 +46,8 @@ pub enum MakeDesign {
     Sheet(Flags<SheetParams>),
     /// The ArTuga fabrication kit: aluminium, cork and tape cut files, models, DRC, BOM.
     Artuga(Flags<ArtugaParams>),
-    /// The asymmetric circle calibration board: print files, board.json/yaml, heated-bed kit.
+    /// The calibration boards (asymmetric circles, checkerboard, AprilGrid): print files,
+    /// board.json/yaml, Kalibr target, heated multimodal kit.
     Board(Flags<BoardParams>),
     /// The spatial marker array: pose table, body and plate models, film cut files, visibility.
     Array(Flags<ArraySpec>),

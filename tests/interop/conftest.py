@@ -222,6 +222,30 @@ def corner_order_ok(corners) -> bool:
     return [int(np.argmin(x + y)), int(np.argmax(x - y)), int(np.argmax(x + y)), int(np.argmax(y - x))] == [0, 1, 2, 3]
 
 
+def dxf_net_area(path: Path) -> float:
+    """Signed area of every closed LWPOLYLINE on CUT (outer rings counter-clockwise, holes
+    clockwise, so the sum is the net area) plus every CIRCLE; checks the entities on the way."""
+    doc = peer_module("ezdxf").readfile(path)
+    assert doc.dxfversion == "AC1015", f"{path.name}: {doc.dxfversion}"
+    assert doc.header["$INSUNITS"] == 4, f"{path.name}: $INSUNITS"
+    assert doc.header["$MEASUREMENT"] == 1, f"{path.name}: $MEASUREMENT"
+    total = 0.0
+    for entity in doc.modelspace():
+        kind, layer = entity.dxftype(), entity.dxf.layer
+        if layer == "CUT":
+            assert kind in ("LWPOLYLINE", "CIRCLE"), f"{path.name}: {kind} on CUT"
+            if kind == "LWPOLYLINE":
+                assert entity.closed, f"{path.name}: open polyline on CUT"
+                pts = [(p[0], p[1]) for p in entity.get_points("xy")]
+                total += 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(pts, pts[1:] + pts[:1]))
+            else:
+                total += 3.141592653589793 * entity.dxf.radius ** 2
+        else:
+            assert layer == "ENGRAVE", f"{path.name}: unexpected layer {layer}"
+            assert kind == "TEXT", f"{path.name}: {kind} on ENGRAVE"
+    return total
+
+
 def read_gray(path: Path):
     """Reads an image file as 8-bit gray (fails the test if it cannot be decoded)."""
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)

@@ -18,6 +18,7 @@ import pytest
 from conftest import (
     artuga_bin,
     detect,
+    dxf_net_area,
     opencv_dict,
     pdf_page_sizes_pt,
     peer_module,
@@ -27,7 +28,6 @@ from conftest import (
 )
 
 cv2 = peer_module("cv2")
-ezdxf = peer_module("ezdxf")
 trimesh = peer_module("trimesh")
 
 MATERIALS = ("aluminium", "cork", "tape")
@@ -48,30 +48,6 @@ def bom(kit) -> dict:
 
 def material(bom: dict, name: str) -> dict:
     return next(m for m in bom["materials"] if m["material"] == name)
-
-
-def dxf_net_area(path: Path) -> float:
-    """Signed area of every closed LWPOLYLINE on CUT (outer rings counter-clockwise, holes
-    clockwise, so the sum is the net area) plus every CIRCLE; checks the entities on the way."""
-    doc = ezdxf.readfile(path)
-    assert doc.dxfversion == "AC1015", f"{path.name}: {doc.dxfversion}"
-    assert doc.header["$INSUNITS"] == 4, f"{path.name}: $INSUNITS"
-    assert doc.header["$MEASUREMENT"] == 1, f"{path.name}: $MEASUREMENT"
-    total = 0.0
-    for entity in doc.modelspace():
-        kind, layer = entity.dxftype(), entity.dxf.layer
-        if layer == "CUT":
-            assert kind in ("LWPOLYLINE", "CIRCLE"), f"{path.name}: {kind} on CUT"
-            if kind == "LWPOLYLINE":
-                assert entity.closed, f"{path.name}: open polyline on CUT"
-                pts = [(p[0], p[1]) for p in entity.get_points("xy")]
-                total += 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(pts, pts[1:] + pts[:1]))
-            else:
-                total += 3.141592653589793 * entity.dxf.radius ** 2
-        else:
-            assert layer == "ENGRAVE", f"{path.name}: unexpected layer {layer}"
-            assert kind == "TEXT", f"{path.name}: {kind} on ENGRAVE"
-    return total
 
 
 def test_dxf_files_open_in_ezdxf_with_mm_units_and_areas_that_add_up(kit, bom):

@@ -20,7 +20,7 @@ pub const MATERIALS: [Material; 3] = [Material::Aluminium, Material::Cork, Mater
 
 /// Label text height on a piece: a fifth of a cell, between 1.5 and 6 mm.
 fn label_size(kit: &Kit) -> f64 {
-    (kit.stack.marker.cell_mm() * 0.2).clamp(1.5, 6.0)
+    (kit.plate.cell_mm * 0.2).clamp(1.5, 6.0)
 }
 
 fn label(at: Point, size_mm: f64, text: String) -> Item {
@@ -32,15 +32,17 @@ fn label(at: Point, size_mm: f64, text: String) -> Item {
 }
 
 /// A plate-sized drawing; `shift` maps the plate frame (centred) to the drawing (lower-left).
-fn plate_canvas(kit: &Kit, title: &str) -> (Drawing, f64) {
-    let e = kit.stack.plate_mm();
-    let mut d = Drawing::new(e, e, title);
+fn plate_canvas(kit: &Kit, title: &str) -> (Drawing, (f64, f64)) {
+    let (w, h) = kit.plate.size_mm;
+    let mut d = Drawing::new(w, h, title);
     d.description = format!(
-        "ArTuga kit for {}; plate {p} x {p} mm; mm, origin at the plate's lower-left corner",
-        kit.stack.marker.title(),
-        p = format_mm(e)
+        "{} kit for {}; plate {} x {} mm; mm, origin at the plate's lower-left corner",
+        kit.plate.product,
+        kit.plate.title,
+        format_mm(w),
+        format_mm(h)
     );
-    (d, e / 2.0)
+    (d, (w / 2.0, h / 2.0))
 }
 
 /// One material's cut file at assembly positions: cut outlines and engraved labels.
@@ -48,7 +50,7 @@ pub fn material_drawing(kit: &Kit, material: Material) -> Drawing {
     let layer = kit.layer(material);
     let (mut d, shift) = plate_canvas(
         kit,
-        &format!("{} cut file, {}", material.name(), kit.stack.marker.title()),
+        &format!("{} cut file, {}", material.name(), kit.plate.title),
     );
     let size = label_size(kit);
     d.layers.push(DrawingLayer {
@@ -59,7 +61,7 @@ pub fn material_drawing(kit: &Kit, material: Material) -> Drawing {
             .iter()
             .flatten()
             .map(|r| Item::Region {
-                region: r.translated(shift, shift),
+                region: r.translated(shift.0, shift.1),
                 fill: Tone::Black,
             })
             .collect(),
@@ -72,7 +74,7 @@ pub fn material_drawing(kit: &Kit, material: Material) -> Drawing {
             .iter()
             .map(|p| {
                 label(
-                    Point::new(p.label_at.x + shift, p.label_at.y + shift),
+                    Point::new(p.label_at.x + shift.0, p.label_at.y + shift.1),
                     size,
                     p.code(),
                 )
@@ -84,14 +86,13 @@ pub fn material_drawing(kit: &Kit, material: Material) -> Drawing {
 
 /// Every piece outlined with its label and the cells it covers, for the person assembling.
 pub fn labels_drawing(kit: &Kit) -> Drawing {
-    let (mut d, shift) = plate_canvas(kit, &format!("piece labels, {}", kit.stack.marker.title()));
+    let (mut d, shift) = plate_canvas(kit, &format!("piece labels, {}", kit.plate.title));
     let size = label_size(kit);
-    let n = kit.stack.marker.cells_per_side() as i64;
     let mut outlines = Vec::new();
     let mut texts = Vec::new();
-    for material in MATERIALS {
+    for material in kit.materials() {
         for p in &kit.layer(material).pieces {
-            let region = p.region.translated(shift, shift);
+            let region = p.region.translated(shift.0, shift.1);
             // Drawn lines (not hairlines): this sheet is read by a person, printed or on screen.
             let (width_mm, dash_mm) = if material == Material::Tape {
                 (0.15, Some(1.0))
@@ -107,12 +108,12 @@ pub fn labels_drawing(kit: &Kit) -> Drawing {
                 });
             }
             if material != Material::Tape {
-                let at = Point::new(p.label_at.x + shift, p.label_at.y + shift);
+                let at = Point::new(p.label_at.x + shift.0, p.label_at.y + shift.1);
                 texts.push(label(at, size, p.code()));
                 texts.push(Item::Text {
                     at: Point::new(at.x - 0.9 * size, at.y - 1.2 * size),
                     size_mm: size * 0.45,
-                    text: p.cells_text(n),
+                    text: p.cells_text(&kit.plate),
                 });
             }
         }
@@ -132,10 +133,9 @@ pub fn labels_drawing(kit: &Kit) -> Drawing {
 
 /// The stock sheets of one material, each with its placed cut outlines and labels.
 pub fn sheet_drawings(kit: &Kit, material: Material) -> Vec<Drawing> {
-    let index = MATERIALS
-        .iter()
-        .position(|m| *m == material)
-        .expect("material");
+    let Some(index) = kit.layers.iter().position(|l| l.material == material) else {
+        return Vec::new();
+    };
     let layer = &kit.layers[index];
     let placements = &kit.placements[index];
     let (w, h) = kit.stack.sheet_mm;
@@ -219,26 +219,33 @@ impl Modality {
 
 /// The as-built stack seen in one modality, with one cell of ground around the plate.
 pub fn preview_drawing(kit: &Kit, modality: Modality) -> Drawing {
-    let margin = kit.stack.marker.cell_mm();
-    let e = kit.stack.plate_mm() + 2.0 * margin;
-    let shift = e / 2.0;
+    let margin = kit.plate.cell_mm;
+    let (w, h) = kit.plate.size_mm;
+    let (ew, eh) = (w + 2.0 * margin, h + 2.0 * margin);
     let (ground, bare, cork, tape) = modality.levels();
+    // Without tape the aluminium's top is painted matte white: white to the camera, as hot as
+    // tape to the thermal camera (the same emissivity), diffuse and dimmer to the LiDAR.
+    let aluminium = match (kit.stack.tape, modality) {
+        (true, _) => bare,
+        (false, Modality::Lidar) => 120,
+        (false, _) => tape,
+    };
     let mut d = Drawing::new(
-        e,
-        e,
-        &format!("{} preview, {}", modality.name(), kit.stack.marker.title()),
+        ew,
+        eh,
+        &format!("{} preview, {}", modality.name(), kit.plate.title),
     );
     let mut items = vec![Item::Region {
-        region: Region::rectangle(0.0, 0.0, e, e),
+        region: Region::rectangle(0.0, 0.0, ew, eh),
         fill: Tone::Grey(ground),
     }];
     for (material, level) in [
-        (Material::Aluminium, bare),
+        (Material::Aluminium, aluminium),
         (Material::Cork, cork),
         (Material::Tape, tape),
     ] {
         items.extend(kit.layer(material).pieces.iter().map(|p| Item::Region {
-            region: p.region.translated(shift, shift),
+            region: p.region.translated(ew / 2.0, eh / 2.0),
             fill: Tone::Grey(level),
         }));
     }
@@ -258,12 +265,12 @@ pub fn bom(kit: &Kit) -> serde_json::Value {
         let (y0, y1) = y_range(r);
         [x1 - x0, y1 - y0]
     };
-    let n = s.marker.cells_per_side() as i64;
     let (sw, sh) = s.sheet_mm;
-    let materials: Vec<serde_json::Value> = MATERIALS
-        .iter()
+    let materials: Vec<serde_json::Value> = kit
+        .materials()
+        .into_iter()
         .enumerate()
-        .map(|(index, &m)| {
+        .map(|(index, m)| {
             let layer = kit.layer(m);
             let sheets = kit.sheet_count(m);
             let use_per_sheet: Vec<f64> = (0..sheets)
@@ -298,7 +305,7 @@ pub fn bom(kit: &Kit) -> serde_json::Value {
                 "sheet_use": use_per_sheet,
                 "piece_list": layer.pieces.iter().map(|p| serde_json::json!({
                     "code": p.code(),
-                    "cells": p.cells_text(n),
+                    "cells": p.cells_text(&kit.plate),
                     "size_mm": size(&p.region),
                     "area_mm2": p.region.area(),
                 })).collect::<Vec<_>>(),
@@ -313,16 +320,36 @@ pub fn bom(kit: &Kit) -> serde_json::Value {
         .iter()
         .map(|p| p.region.area())
         .sum();
-    serde_json::json!({
-        "marker": s.marker.title(),
-        "plate_mm": [s.plate_mm(), s.plate_mm()],
+    let (w, h) = kit.plate.size_mm;
+    let mut bom = serde_json::json!({
+        kit.plate.noun.clone(): kit.plate.title,
+        "plate_mm": [w, h],
         "bed_mm": [s.bed_mm.0, s.bed_mm.1],
         "bed_temperature_c": s.bed_temperature_c,
         "materials": materials,
-        "tape": {"roll_width_mm": s.roll_width_mm, "strips": tape.pieces.len(), "length_mm": tape_length},
-        "paint": {"what": "cork top faces, matte black", "area_mm2": cork_area},
-        "frame": "plate frame: mm, origin at the marker centre, x right, y up; z up from the bed top",
-    })
+    });
+    if s.tape {
+        bom["tape"] = serde_json::json!({"roll_width_mm": s.roll_width_mm, "strips": tape.pieces.len(), "length_mm": tape_length});
+        bom["paint"] =
+            serde_json::json!({"what": "cork top faces, matte black", "area_mm2": cork_area});
+    } else {
+        let aluminium_area: f64 = kit
+            .layer(Material::Aluminium)
+            .pieces
+            .iter()
+            .map(|p| p.region.area())
+            .sum();
+        bom["paint"] = serde_json::json!({
+            "what": "cork top faces, matte black; aluminium top faces, matte white (LWIR emissivity > 0.9)",
+            "area_mm2": cork_area,
+            "aluminium_area_mm2": aluminium_area,
+        });
+    }
+    bom["frame"] = serde_json::json!(format!(
+        "plate frame: mm, origin at the {} centre, x right, y up; z up from the bed top",
+        kit.plate.noun
+    ));
+    bom
 }
 
 /// The bill of materials as text lines (the PDF's last page).
@@ -330,9 +357,11 @@ fn bom_lines(kit: &Kit, bom: &serde_json::Value) -> Vec<String> {
     let s = &kit.stack;
     let mut lines = vec![
         format!(
-            "Bill of materials: ArTuga {}, plate {p} x {p} mm",
-            s.marker.title(),
-            p = format_mm(s.plate_mm())
+            "Bill of materials: {} {}, plate {} x {} mm",
+            kit.plate.product,
+            kit.plate.title,
+            format_mm(kit.plate.size_mm.0),
+            format_mm(kit.plate.size_mm.1)
         ),
         format!(
             "Heated bed {} x {} mm at {} C (cork is rated to ~105 C)",
@@ -367,16 +396,24 @@ fn bom_lines(kit: &Kit, bom: &serde_json::Value) -> Vec<String> {
         }
     }
     lines.push(String::new());
-    lines.push(format!(
-        "Tape: {} strips, {} mm of {} mm wide retroreflective tape",
-        bom["tape"]["strips"],
-        format_mm(bom["tape"]["length_mm"].as_f64().unwrap_or(0.0)),
-        format_mm(s.roll_width_mm)
-    ));
+    if s.tape {
+        lines.push(format!(
+            "Tape: {} strips, {} mm of {} mm wide retroreflective tape",
+            bom["tape"]["strips"],
+            format_mm(bom["tape"]["length_mm"].as_f64().unwrap_or(0.0)),
+            format_mm(s.roll_width_mm)
+        ));
+    }
     lines.push(format!(
         "Paint: {} mm2 of cork top faces, matte black",
         format_mm(bom["paint"]["area_mm2"].as_f64().unwrap_or(0.0))
     ));
+    if let Some(area) = bom["paint"]["aluminium_area_mm2"].as_f64() {
+        lines.push(format!(
+            "Paint: {} mm2 of aluminium top faces, matte white (LWIR emissivity > 0.9; bare aluminium, 0.03-0.09, reads cold)",
+            format_mm(area)
+        ));
+    }
     lines
 }
 
@@ -461,7 +498,7 @@ pub fn kit_artifacts(
         Artifact::new(path, content, FileRole::Cut).material(material.name())
     };
     let mut artifacts = Vec::new();
-    for material in MATERIALS {
+    for material in kit.materials() {
         let drawing = material_drawing(kit, material);
         let sheets = sheet_drawings(kit, material);
         let name = material.name();
@@ -501,14 +538,20 @@ pub fn kit_artifacts(
     if has("pdf") {
         let legend = vec![
             format!(
-                "ArTuga assembly, {}: AL = aluminium (covered by tape TP), CK = cork (paint matte black).",
-                kit.stack.marker.title()
+                "{} assembly, {}: AL = aluminium ({}), CK = cork (paint matte black).",
+                kit.plate.product,
+                kit.plate.title,
+                if kit.stack.tape {
+                    "covered by tape TP"
+                } else {
+                    "paint matte white"
+                }
             ),
             "Lay every piece flush on the heated bed as drawn. 1:1 - print at 100 % / actual size."
                 .to_string(),
         ];
         let mut pages = vec![print_page(&labels_drawing(kit), &legend, page)?];
-        for material in MATERIALS {
+        for material in kit.materials() {
             let caption = vec![format!(
                 "{} template 1:1: red = cut outline (offset {} mm from nominal), black = labels. Print at 100 %.",
                 material.name(),
@@ -522,9 +565,9 @@ pub fn kit_artifacts(
         }
         pages.extend(text_pages("bill of materials", &bom_lines(kit, &bom)));
         artifacts.push(Artifact::new(
-            "artuga-kit.pdf",
+            format!("{}-kit.pdf", kit.plate.stem),
             Content::Pdf {
-                title: format!("ArTuga kit {}", kit.stack.marker.title()),
+                title: format!("{} kit {}", kit.plate.product, kit.plate.title),
                 pages,
             },
             FileRole::Print,
@@ -536,7 +579,7 @@ pub fn kit_artifacts(
             name: name.to_string(),
         };
         let mut assembly = bed_mesh(kit);
-        for material in MATERIALS {
+        for material in kit.materials() {
             let mesh = material_mesh(kit, material);
             assembly.append(&mesh);
             artifacts.push(

@@ -65,17 +65,19 @@ fn finding(
 /// Runs every rule.
 pub fn check(kit: &Kit) -> Vec<Finding> {
     let s = &kit.stack;
-    let cell = s.marker.cell_mm();
+    let plate = &kit.plate;
+    let cell = plate.cell_mm;
     let mut out = Vec::new();
     if cell < s.min_feature_mm {
         out.push(finding(
             "min-feature",
             Severity::Error,
-            "size",
+            plate.size_field,
             format!(
-                "cell {} mm is below the shop's minimum feature {} mm; make the marker larger",
+                "cell {} mm is below the shop's minimum feature {} mm; make the {} larger",
                 format_mm(cell),
-                format_mm(s.min_feature_mm)
+                format_mm(s.min_feature_mm),
+                plate.noun
             ),
         ));
     }
@@ -84,7 +86,7 @@ pub fn check(kit: &Kit) -> Vec<Finding> {
         out.push(finding(
             "kerf-feature",
             Severity::Error,
-            "size",
+            plate.size_field,
             format!(
                 "cell {} mm is below twice the kerf ({} mm); the beam would burn whole cells",
                 format_mm(cell),
@@ -92,24 +94,28 @@ pub fn check(kit: &Kit) -> Vec<Finding> {
             ),
         ));
     }
-    let plate = s.plate_mm();
+    let (pw, ph) = plate.size_mm;
     let (bw, bh) = s.bed_mm;
-    if plate > bw.min(bh) + 1e-9 {
+    let fits = |a: f64, b: f64| a <= bw + 1e-9 && b <= bh + 1e-9;
+    if !(fits(pw, ph) || fits(ph, pw)) {
         out.push(finding(
             "bed-size",
             Severity::Error,
             "bed",
             format!(
-                "plate {p} x {p} mm is larger than the heated bed {} x {} mm; choose a larger bed or a smaller marker",
+                "plate {} x {} mm is larger than the heated bed {} x {} mm; choose a larger bed or a smaller {}",
+                format_mm(pw),
+                format_mm(ph),
                 format_mm(bw),
                 format_mm(bh),
-                p = format_mm(plate)
+                plate.noun
             ),
         ));
     }
     let tape = kit.layer(Material::Tape);
     let aluminium = kit.layer(Material::Aluminium);
-    for piece in &aluminium.pieces {
+    // The tape rules (a kit without tape has its aluminium painted instead).
+    for piece in aluminium.pieces.iter().filter(|_| s.tape) {
         let strips: Vec<_> = tape
             .pieces
             .iter()

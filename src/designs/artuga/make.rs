@@ -33,11 +33,12 @@ pub fn make(params: &ArtugaParams) -> Result<Made, Error> {
     }
     let artifacts = files::kit_artifacts(&kit, &formats, &page, dpi)?;
     let s = &kit.stack;
+    let marker = kit.marker.as_ref().expect("an ArTuga kit has its marker");
     let mut entry = crate::designs::marker::design_entry(
-        &s.marker,
+        marker,
         "artuga",
         serde_json::json!({
-            "plate_mm": s.plate_mm(),
+            "plate_mm": kit.plate.size_mm.0,
             "kerf_cork_mm": s.kerf_cork_mm.0,
             "kerf_cork_compensated": s.kerf_cork_mm.1,
             "kerf_aluminium_mm": s.kerf_aluminium_mm.0,

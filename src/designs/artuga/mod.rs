@@ -171,11 +171,14 @@ pub const DEFAULT_KERF_CORK_MM: f64 = 0.3;
 /// Kerf assumed for aluminium when none is given (fibre laser, ~0.08 mm).
 pub const DEFAULT_KERF_ALUMINIUM_MM: f64 = 0.1;
 
-/// The validated numbers of a kit.
+/// The validated numbers of a kit's stack: cutters, materials, bed, stock (the design itself is
+/// the kit's [`pieces::Plate`]).
 #[derive(Debug, Clone)]
 pub struct Stack {
-    /// The marker.
-    pub marker: Marker,
+    /// Whether the aluminium is covered by retroreflective tape (bright to a LiDAR); without,
+    /// its top is painted matte white (the same LWIR emissivity, 0.95) and the kit has no tape
+    /// layer.
+    pub tape: bool,
     /// Cork kerf (mm) and whether the cut files compensate it.
     pub kerf_cork_mm: (f64, bool),
     /// Aluminium kerf (mm) and whether the cut files compensate it.
@@ -207,6 +210,38 @@ pub struct Stack {
     /// Half-side of the aluminium bridge square at checkerboard vertices (mm): the larger kerf (at least
     /// 0.05 mm, at most a quarter cell).
     pub corner_gap_mm: f64,
+}
+
+/// The stack's keys as given (a kit's parameters: [`ArtugaParams`], or a board's), before
+/// [`Stack::build`] checks them; each error names its key.
+#[derive(Debug, Clone, Copy)]
+pub struct StackInput<'a> {
+    /// `kerf-cork`.
+    pub kerf_cork: &'a Option<String>,
+    /// `kerf-aluminium`.
+    pub kerf_aluminium: &'a Option<String>,
+    /// `fit`.
+    pub fit: &'a str,
+    /// With tape: `tape-inset`, `tape-thickness`, `tape-roll-width`; `None`: painted aluminium.
+    pub tape: Option<(&'a str, &'a str, &'a str)>,
+    /// `cork-thickness`.
+    pub cork_thickness: &'a str,
+    /// `aluminium-thickness`.
+    pub aluminium_thickness: &'a str,
+    /// `bed`.
+    pub bed: &'a str,
+    /// `bed-temperature` (°C).
+    pub bed_temperature: f64,
+    /// `ambient-temperature` (°C).
+    pub ambient_temperature: f64,
+    /// `camera-netd` (K).
+    pub camera_netd: f64,
+    /// `sheet`.
+    pub sheet: &'a str,
+    /// `min-feature`.
+    pub min_feature: &'a str,
+    /// The flag that makes the cells larger, for the advice in range errors (`--size`).
+    pub enlarge: &'a str,
 }
 
 fn range_error(field: &str, value: f64, allowed: &str) -> Error {
@@ -268,45 +303,74 @@ impl ArtugaParams {
 }
 
 impl Stack {
-    /// Validates parameters into numbers; every error names its field.
+    /// Validates an ArTuga kit's parameters into numbers; every error names its field.
     pub fn new(p: &ArtugaParams) -> Result<Stack, Error> {
-        let marker = p.marker()?;
-        let cell = marker.cell_mm();
-        let kerf_cork_mm = kerf_mm("kerf-cork", &p.kerf_cork, DEFAULT_KERF_CORK_MM)?;
+        Stack::build(
+            &StackInput {
+                kerf_cork: &p.kerf_cork,
+                kerf_aluminium: &p.kerf_aluminium,
+                fit: &p.fit,
+                tape: Some((&p.tape_inset, &p.tape_thickness, &p.tape_roll_width)),
+                cork_thickness: &p.cork_thickness,
+                aluminium_thickness: &p.aluminium_thickness,
+                bed: &p.bed,
+                bed_temperature: p.bed_temperature,
+                ambient_temperature: p.ambient_temperature,
+                camera_netd: p.camera_netd,
+                sheet: &p.sheet,
+                min_feature: &p.min_feature,
+                enlarge: "--size",
+            },
+            p.marker()?.cell_mm(),
+        )
+    }
+
+    /// Validates a stack's keys for a design whose characteristic cell is `cell` mm (the fit,
+    /// the tape inset and the corner bridges are bounded by it); every error names its key.
+    pub fn build(p: &StackInput, cell: f64) -> Result<Stack, Error> {
+        let kerf_cork_mm = kerf_mm("kerf-cork", p.kerf_cork, DEFAULT_KERF_CORK_MM)?;
         let kerf_aluminium_mm = kerf_mm(
             "kerf-aluminium",
-            &p.kerf_aluminium,
+            p.kerf_aluminium,
             DEFAULT_KERF_ALUMINIUM_MM,
         )?;
-        let fit_mm = parse_clearance_mm("fit", &p.fit)?;
+        let fit_mm = parse_clearance_mm("fit", p.fit)?;
         if fit_mm >= cell / 4.0 {
             return Err(range_error(
                 "fit",
                 fit_mm,
                 &format!(
-                    "0 ≤ fit < a quarter cell ({} mm; or a larger --size)",
-                    display_mm(cell / 4.0)
+                    "0 ≤ fit < a quarter cell ({} mm; or a larger {})",
+                    display_mm(cell / 4.0),
+                    p.enlarge
                 ),
             ));
         }
-        let tape_inset_mm = parse_clearance_mm("tape-inset", &p.tape_inset)?;
+        let (tape_inset, tape_thickness, tape_roll_width) = p.tape.unwrap_or(("0mm", "0mm", "0mm"));
+        let tape_inset_mm = parse_clearance_mm("tape-inset", tape_inset)?;
         if tape_inset_mm >= cell / 2.0 {
             return Err(range_error(
                 "tape-inset",
                 tape_inset_mm,
                 &format!(
-                    "0 ≤ inset < half a cell ({} mm; or a larger --size)",
-                    display_mm(cell / 2.0)
+                    "0 ≤ inset < half a cell ({} mm; or a larger {})",
+                    display_mm(cell / 2.0),
+                    p.enlarge
                 ),
             ));
         }
-        let cork_thickness_mm = thickness_mm("cork-thickness", &p.cork_thickness)?;
-        let aluminium_thickness_mm = thickness_mm("aluminium-thickness", &p.aluminium_thickness)?;
-        let tape_thickness_mm = thickness_mm("tape-thickness", &p.tape_thickness)?;
-        let roll_width_mm = parse_length_mm("tape-roll-width", &p.tape_roll_width)?;
-        let bed_mm = parse_size_mm("bed", &p.bed)?;
-        let sheet_mm = parse_size_mm("sheet", &p.sheet)?;
-        let min_feature_mm = parse_length_mm("min-feature", &p.min_feature)?;
+        let cork_thickness_mm = thickness_mm("cork-thickness", p.cork_thickness)?;
+        let aluminium_thickness_mm = thickness_mm("aluminium-thickness", p.aluminium_thickness)?;
+        let (tape_thickness_mm, roll_width_mm) = match p.tape {
+            Some(_) => (
+                thickness_mm("tape-thickness", tape_thickness)?,
+                parse_length_mm("tape-roll-width", tape_roll_width)?,
+            ),
+            None => (0.0, f64::INFINITY),
+        };
+        let bed_mm = parse_size_mm("bed", p.bed)?;
+        let sheet_mm = parse_size_mm("sheet", p.sheet)?;
+        let min_feature_mm = parse_length_mm("min-feature", p.min_feature)?;
         // A roll narrower than the smallest feature cannot be laid, and each millimetre less
         // is more strips (the strip count is the plate over the roll width).
         let narrowest_roll_mm = min_feature_mm.max(MIN_ROLL_WIDTH_MM);
@@ -355,7 +419,7 @@ impl Stack {
             .max(0.05)
             .min(cell / 4.0);
         Ok(Stack {
-            marker,
+            tape: p.tape.is_some(),
             kerf_cork_mm,
             kerf_aluminium_mm,
             fit_mm,
@@ -405,11 +469,6 @@ impl Stack {
             Material::Tape => 0.0,
         }
     }
-
-    /// Plate side including the quiet zone (mm).
-    pub fn plate_mm(&self) -> f64 {
-        self.marker.extent_mm()
-    }
 }
 
 /// One material's pieces with their cut outlines.
@@ -423,12 +482,16 @@ pub struct Layer {
     pub cut: Vec<Vec<crate::model::geometry::Region>>,
 }
 
-/// The whole kit: stack, the three layers, nesting and rule findings.
+/// The whole kit: stack, plate, the layers, nesting and rule findings.
 #[derive(Debug, Clone)]
 pub struct Kit {
     /// Validated numbers.
     pub stack: Stack,
-    /// Aluminium, cork, tape (in that order).
+    /// The design as two tones on a grid.
+    pub plate: pieces::Plate,
+    /// The marker of an ArTuga kit; `None` for a board's kit.
+    pub marker: Option<Marker>,
+    /// Aluminium, cork, and tape when the stack has it (in that order).
     pub layers: Vec<Layer>,
     /// Per layer, per piece, its sheet placement.
     pub placements: Vec<Vec<nesting::Placement>>,
@@ -437,30 +500,38 @@ pub struct Kit {
 }
 
 impl Kit {
-    /// Builds the kit (geometry, nesting, DRC). Errors are bad input; DRC errors are findings.
+    /// Builds the ArTuga kit (geometry, nesting, DRC). Errors are bad input; DRC errors are
+    /// findings.
     pub fn new(params: &ArtugaParams) -> Result<Kit, Error> {
-        let stack = Stack::new(params)?;
-        let (aluminium, cork) = pieces::plate_pieces(&stack.marker, stack.corner_gap_mm);
-        let tape = pieces::tape_pieces(&aluminium, stack.tape_inset_mm, stack.roll_width_mm);
-        let layers: Vec<Layer> = [
-            (Material::Aluminium, aluminium),
-            (Material::Cork, cork),
-            (Material::Tape, tape),
-        ]
-        .into_iter()
-        .map(|(material, pieces)| {
-            let offset = stack.cut_offset_mm(material);
-            let cut = pieces
-                .iter()
-                .map(|p| polygon::offset(std::slice::from_ref(&p.region), offset))
-                .collect();
-            Layer {
-                material,
-                pieces,
-                cut,
-            }
-        })
-        .collect();
+        let marker = params.marker()?;
+        let mut kit = Kit::of_plate(Stack::new(params)?, pieces::Plate::of_marker(&marker))?;
+        kit.marker = Some(marker);
+        Ok(kit)
+    }
+
+    /// Builds the kit of any plate on a stack (geometry, nesting, DRC): a board's kit.
+    pub fn of_plate(stack: Stack, plate: pieces::Plate) -> Result<Kit, Error> {
+        let (aluminium, cork) = pieces::plate_pieces(&plate, stack.corner_gap_mm);
+        let tape = stack
+            .tape
+            .then(|| pieces::tape_pieces(&aluminium, stack.tape_inset_mm, stack.roll_width_mm));
+        let mut materials = vec![(Material::Aluminium, aluminium), (Material::Cork, cork)];
+        materials.extend(tape.map(|t| (Material::Tape, t)));
+        let layers: Vec<Layer> = materials
+            .into_iter()
+            .map(|(material, pieces)| {
+                let offset = stack.cut_offset_mm(material);
+                let cut = pieces
+                    .iter()
+                    .map(|p| polygon::offset(std::slice::from_ref(&p.region), offset))
+                    .collect();
+                Layer {
+                    material,
+                    pieces,
+                    cut,
+                }
+            })
+            .collect();
         let mut placements = Vec::new();
         for layer in &layers {
             let gap = (2.0 * stack.kerf_mm(layer.material)).max(2.0);
@@ -485,6 +556,8 @@ impl Kit {
         }
         let mut kit = Kit {
             stack,
+            plate,
+            marker: None,
             layers,
             placements,
             findings: Vec::new(),
@@ -493,21 +566,29 @@ impl Kit {
         Ok(kit)
     }
 
-    /// The layer of a material.
+    /// The layer of a material (an empty one for tape when the stack has none).
     pub fn layer(&self, material: Material) -> &Layer {
+        static NO_TAPE: Layer = Layer {
+            material: Material::Tape,
+            pieces: Vec::new(),
+            cut: Vec::new(),
+        };
         self.layers
             .iter()
             .find(|l| l.material == material)
-            .expect("all three layers exist")
+            .unwrap_or(&NO_TAPE)
+    }
+
+    /// The materials the kit has, in the order files list them.
+    pub fn materials(&self) -> Vec<Material> {
+        self.layers.iter().map(|l| l.material).collect()
     }
 
     /// Number of stock sheets a material needs.
     pub fn sheet_count(&self, material: Material) -> usize {
-        let i = self
-            .layers
-            .iter()
-            .position(|l| l.material == material)
-            .expect("layer");
+        let Some(i) = self.layers.iter().position(|l| l.material == material) else {
+            return 0;
+        };
         self.placements[i]
             .iter()
             .map(|p| p.sheet + 1)

@@ -1,11 +1,14 @@
 //! `artuga make board`: the calibration boards — the asymmetric circle board (print files, the
 //! board description `board.json` / `board.yaml`, `kalibr_target.yaml` and its heated-bed
-//! fabrication kit), the checkerboard and Kalibr's AprilGrid (print and description files).
+//! fabrication kit), the checkerboard and Kalibr's AprilGrid (print and description files, and
+//! their heated multimodal kit: aluminium where the board is white, cork where it is black, as
+//! the ArTuga kit is built).
 
-use crate::designs::artuga::drc;
+use crate::designs::artuga::pieces::Plate;
 use crate::designs::artuga::{
-    DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, kerf_mm, thickness_mm,
+    DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, Kit, Stack, StackInput, kerf_mm, thickness_mm,
 };
+use crate::designs::artuga::{artifacts as kit_files, drc};
 use crate::designs::board::heated::BoardKit;
 use crate::designs::board::{AprilGrid, Checkerboard, CircleBoard, description as board_files};
 use crate::designs::{Made, check_dpi};
@@ -100,7 +103,8 @@ pub struct BoardParams {
     #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub kerf_aluminium: Option<String>,
-    /// Radial clearance taken off every disc for a slip fit.
+    /// Circle board: radial clearance taken off every disc for a slip fit. Grid patterns: inward
+    /// move of every aluminium edge for a slip fit into its cork neighbours.
     #[serde(default = "zero")]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub fit: String,
@@ -112,19 +116,50 @@ pub struct BoardParams {
     #[serde(default = "six")]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub aluminium_thickness: String,
-    /// Heated bed size WxH (the default fits a silicone heater pad under the default board,
-    /// 262 x 352 mm).
-    #[serde(default = "default_bed")]
+    /// Heated bed size WxH [default: 400x400mm for acircles (it fits a silicone heater pad under
+    /// the default board, 262 x 352 mm); for the grid patterns, the plate rounded up to 10 mm].
+    #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long))]
-    pub bed: String,
+    pub bed: Option<String>,
     /// Bed set-point in degrees Celsius.
     #[serde(default = "default_bed_temperature")]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub bed_temperature: f64,
-    /// Aluminium stock sheet WxH.
-    #[serde(default = "default_sheet")]
+    /// Stock sheet WxH for nesting [default: 300x200mm for acircles' discs; for the grid
+    /// patterns, the plate plus 10 mm a side, rounded up to 10 mm: their white area is one
+    /// aluminium piece].
+    #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long))]
-    pub sheet: String,
+    pub sheet: Option<String>,
+    /// Grid patterns' kit: cover the aluminium with retroreflective tape (bright to a LiDAR);
+    /// without, its top is painted matte white.
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub tape: bool,
+    /// Grid patterns' kit with tape: how far the tape stays inside its aluminium piece
+    /// [default: 0.5mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub tape_inset: Option<String>,
+    /// Grid patterns' kit with tape: tape thickness, for the models [default: 0.2mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub tape_thickness: Option<String>,
+    /// Grid patterns' kit with tape: roll width; wider areas are cut into strips
+    /// [default: 100mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub tape_roll_width: Option<String>,
+    /// Grid patterns' kit: still air and surroundings in degrees Celsius, for the
+    /// thermal-contrast rule [default: 20].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub ambient_temperature: Option<f64>,
+    /// Grid patterns' kit: the thermal camera's NETD in kelvin, for the thermal-contrast rule
+    /// [default: 0.04, the paper's FLIR Boson 640].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub camera_netd: Option<f64>,
     /// The shop's minimum feature.
     #[serde(default = "default_min_feature")]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
@@ -165,14 +200,8 @@ fn zero() -> String {
 fn six() -> String {
     "6mm".into()
 }
-fn default_bed() -> String {
-    "400x400mm".into()
-}
 fn default_bed_temperature() -> f64 {
     90.0
-}
-fn default_sheet() -> String {
-    "300x200mm".into()
 }
 fn default_min_feature() -> String {
     "1mm".into()
@@ -183,6 +212,11 @@ impl Default for BoardParams {
         toml::from_str("").expect("every field has a default")
     }
 }
+
+/// The circle board's heated bed when none is given.
+const CIRCLE_BED: &str = "400x400mm";
+/// The circle board's aluminium sheet for the discs when none is given.
+const CIRCLE_SHEET: &str = "300x200mm";
 
 /// The formats a board can be written in.
 pub const BOARD_FORMATS: [&str; 5] = ["svg", "pdf", "png", "dxf", "stl"];
@@ -233,9 +267,9 @@ impl BoardParams {
             fit_mm,
             cork_thickness_mm: thickness_mm("cork-thickness", &self.cork_thickness)?,
             aluminium_thickness_mm: thickness_mm("aluminium-thickness", &self.aluminium_thickness)?,
-            bed_mm: parse_size_mm("bed", &self.bed)?,
+            bed_mm: parse_size_mm("bed", self.bed.as_deref().unwrap_or(CIRCLE_BED))?,
             bed_temperature_c: self.bed_temperature,
-            sheet_mm: parse_size_mm("sheet", &self.sheet)?,
+            sheet_mm: parse_size_mm("sheet", self.sheet.as_deref().unwrap_or(CIRCLE_SHEET))?,
             min_feature_mm: parse_length_mm("min-feature", &self.min_feature)?,
             allow_even_rows: self.allow_even_rows,
             board,
@@ -299,16 +333,28 @@ impl BoardParams {
         )
     }
 
-    /// Refuses the flags of the other patterns than `pattern` (each named with its own).
+    /// Refuses the flags of the other patterns than `pattern` (each named with its own), and the
+    /// tape's flags without `--tape`.
     fn refuse_others(&self, pattern: &str) -> Result<(), Error> {
-        let flags: [(&str, bool, &str); 5] = [
+        const GRIDS: &str = "checkerboard or aprilgrid";
+        let flags: [(&str, bool, &str); 10] = [
             ("squares", self.squares.is_some(), "checkerboard"),
             ("square", self.square.is_some(), "checkerboard"),
             ("tags", self.tags.is_some(), "aprilgrid"),
             ("tag", self.tag.is_some(), "aprilgrid"),
             ("spacing", self.spacing.is_some(), "acircles or aprilgrid"),
+            ("tape", self.tape, GRIDS),
+            ("tape-inset", self.tape_inset.is_some(), GRIDS),
+            ("tape-thickness", self.tape_thickness.is_some(), GRIDS),
+            ("tape-roll-width", self.tape_roll_width.is_some(), GRIDS),
+            (
+                "ambient-temperature",
+                self.ambient_temperature.is_some(),
+                GRIDS,
+            ),
         ];
-        for (flag, given, owner) in flags {
+        let netd = ("camera-netd", self.camera_netd.is_some(), GRIDS);
+        for (flag, given, owner) in flags.into_iter().chain([netd]) {
             if given && !owner.split(" or ").any(|o| o == pattern) {
                 return Err(Error::invalid(
                     flag,
@@ -318,7 +364,54 @@ impl BoardParams {
                 ));
             }
         }
+        if !self.tape {
+            for (flag, given) in [
+                ("tape-inset", self.tape_inset.is_some()),
+                ("tape-thickness", self.tape_thickness.is_some()),
+                ("tape-roll-width", self.tape_roll_width.is_some()),
+            ] {
+                if given {
+                    return Err(Error::invalid(
+                        flag,
+                        "is a flag of the kit with tape; add --tape, or leave it out",
+                    ));
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The stack of a grid pattern's kit for `plate` (whose features the flag `enlarge` makes
+    /// larger): the bed and the sheet default to the plate's size (see their flags).
+    fn grid_stack(&self, plate: &Plate, enlarge: &str) -> Result<Stack, Error> {
+        let up = |v: f64| (v / 10.0).ceil() * 10.0;
+        let (w, h) = plate.size_mm;
+        let bed = format!("{}x{}mm", up(w), up(h));
+        let sheet = format!("{}x{}mm", up(w + 20.0), up(h + 20.0));
+        Stack::build(
+            &StackInput {
+                kerf_cork: &self.kerf_cork,
+                kerf_aluminium: &self.kerf_aluminium,
+                fit: &self.fit,
+                tape: self.tape.then(|| {
+                    (
+                        self.tape_inset.as_deref().unwrap_or("0.5mm"),
+                        self.tape_thickness.as_deref().unwrap_or("0.2mm"),
+                        self.tape_roll_width.as_deref().unwrap_or("100mm"),
+                    )
+                }),
+                cork_thickness: &self.cork_thickness,
+                aluminium_thickness: &self.aluminium_thickness,
+                bed: self.bed.as_deref().unwrap_or(&bed),
+                bed_temperature: self.bed_temperature,
+                ambient_temperature: self.ambient_temperature.unwrap_or(20.0),
+                camera_netd: self.camera_netd.unwrap_or(0.04),
+                sheet: self.sheet.as_deref().unwrap_or(&sheet),
+                min_feature: &self.min_feature,
+                enlarge,
+            },
+            plate.cell_mm,
+        )
     }
 }
 
@@ -508,15 +601,13 @@ fn print_and_tables(
 }
 
 /// The checkerboard's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
-/// `kalibr_target.yaml` and the manifest entry. (Its heated kit is not made yet: dxf and stl
-/// are refused.)
+/// `kalibr_target.yaml`, its heated kit ([`grid_board`]) and the manifest entry.
 fn make_checker(params: &BoardParams) -> Result<Made, Error> {
     params.refuse_others("checkerboard")?;
     let board = params.checkerboard()?;
     let (w, h) = board.extent_mm();
-    print_only(
+    grid_board(
         params,
-        "the checkerboard's",
         (board.drawing(), board.caption()),
         &format!("checkerboard-{}x{}", board.cols(), board.rows()),
         [
@@ -533,18 +624,21 @@ fn make_checker(params: &BoardParams) -> Result<Made, Error> {
             "extent_mm": [w, h],
             "frame": board_files::CHECKER_FRAME,
         }),
+        KitNames {
+            product: "Checkerboard",
+            enlarge: "--square",
+        },
     )
 }
 
 /// The AprilGrid's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
-/// `kalibr_target.yaml` and the manifest entry (no heated kit yet: dxf and stl are refused).
+/// `kalibr_target.yaml`, its heated kit ([`grid_board`]) and the manifest entry.
 fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
     params.refuse_others("aprilgrid")?;
     let board = params.aprilgrid()?;
     let (w, h) = board.extent_mm();
-    print_only(
+    grid_board(
         params,
-        "the AprilGrid's",
         (board.drawing(), board.caption()),
         &format!("aprilgrid-{}x{}", board.cols(), board.rows()),
         [
@@ -562,40 +656,88 @@ fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
             "extent_mm": [w, h],
             "frame": board_files::APRILGRID_FRAME,
         }),
+        KitNames {
+            product: "AprilGrid",
+            enlarge: "--tag",
+        },
     )
 }
 
-/// A board made of its print and description files only ([`print_and_tables`]): the formats
-/// resolved (the heated kit's dxf and stl refused when asked for by name, dropped from the
-/// default list), and the manifest entry of `parameters` with the formats added.
-fn print_only(
+/// What a grid pattern's kit is called: its product name in the kit's texts and the flag that
+/// makes its features larger.
+struct KitNames {
+    product: &'static str,
+    enlarge: &'static str,
+}
+
+/// A grid pattern's board ([`print_and_tables`]) and, when dxf or stl is asked (the default),
+/// its heated multimodal kit: the board's plate (its white as aluminium, its black as cork,
+/// [`Plate::from_drawing`]) built as the ArTuga kit is ([`Kit::of_plate`]: bridges where
+/// squares meet at a corner, kerf, fit, nesting, design rules, bill of materials, cut files,
+/// models and previews). The manifest entry holds `parameters` with the formats and the stack.
+fn grid_board(
     params: &BoardParams,
-    whose: &str,
     (drawing, caption): (crate::output::drawing::Drawing, Vec<String>),
     stem: &str,
     tables: [Vec<u8>; 3],
     mut parameters: serde_json::Value,
+    names: KitNames,
 ) -> Result<Made, Error> {
-    let mut formats = params.format.resolve(&BOARD_FORMATS)?;
+    let formats = params.format.resolve(&BOARD_FORMATS)?;
     let page = PageSpec::parse(&params.page)?;
     let dpi = check_dpi(params.dpi)?;
-    let kit = |f: &String| f == "dxf" || f == "stl";
-    if params.format != default_formats()
-        && let Some(f) = formats.iter().find(|f| kit(f))
-    {
-        return Err(Error::invalid(
-            "format",
-            format!("{f}: {whose} heated kit is not made yet; allowed svg, pdf, png"),
-        ));
-    }
-    formats.retain(|f| !kit(f));
-    let artifacts = print_and_tables(drawing, &caption, stem, &formats, &page, dpi, tables)?;
+    let has = |f: &str| formats.iter().any(|x| x == f);
+    let kit = if has("dxf") || has("stl") {
+        let field = names.enlarge.trim_start_matches('-');
+        let plate =
+            Plate::from_drawing(&drawing, names.product, "board", field).ok_or_else(|| {
+                Error::invalid(
+                    "pattern",
+                    "this board is not a rectilinear two-tone design; it has no kit",
+                )
+            })?;
+        let kit = Kit::of_plate(params.grid_stack(&plate, names.enlarge)?, plate)?;
+        if let Some(first) = drc::blocking(&kit.findings, params.strict).first() {
+            return Err(Error::invalid(
+                first.field,
+                format!("design rule {}: {}", first.rule, first.message),
+            ));
+        }
+        Some(kit)
+    } else {
+        None
+    };
+    let mut artifacts = print_and_tables(drawing, &caption, stem, &formats, &page, dpi, tables)?;
     parameters["formats"] = serde_json::json!(formats);
+    let mut findings = serde_json::json!([]);
+    if let Some(kit) = &kit {
+        artifacts.extend(kit_files::kit_artifacts(kit, &formats, &page, dpi)?);
+        let s = &kit.stack;
+        parameters["kit"] = serde_json::json!({
+            "plate_mm": [kit.plate.size_mm.0, kit.plate.size_mm.1],
+            "materials": kit.materials(),
+            "tape": s.tape,
+            "kerf_cork_mm": s.kerf_cork_mm.0,
+            "kerf_cork_compensated": s.kerf_cork_mm.1,
+            "kerf_aluminium_mm": s.kerf_aluminium_mm.0,
+            "kerf_aluminium_compensated": s.kerf_aluminium_mm.1,
+            "fit_mm": s.fit_mm,
+            "cork_thickness_mm": s.cork_thickness_mm,
+            "aluminium_thickness_mm": s.aluminium_thickness_mm,
+            "bed_mm": [s.bed_mm.0, s.bed_mm.1],
+            "bed_temperature_c": s.bed_temperature_c,
+            "ambient_temperature_c": s.ambient_c,
+            "sheet_mm": [s.sheet_mm.0, s.sheet_mm.1],
+            "min_feature_mm": s.min_feature_mm,
+            "corner_gap_mm": s.corner_gap_mm,
+        });
+        findings = serde_json::to_value(&kit.findings).expect("findings are JSON");
+    }
     let entry = serde_json::json!({
         "kind": "board",
         "folder": ".",
         "parameters": parameters,
-        "findings": [],
+        "findings": findings,
     });
     Ok(Made {
         artifacts,

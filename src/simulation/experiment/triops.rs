@@ -195,11 +195,12 @@ impl Simulator {
     pub fn new(rig: Rig) -> Result<Simulator, SimulationError> {
         let params = ArtugaParams::default();
         let kit = Kit::new(&params)?;
+        let marker = params.marker()?;
         let target = KitTarget::new(&kit);
         let dictionary = crate::model::dictionary::builtin(&params.dict).ok_or_else(|| {
             Error::invalid("dict", format!("unknown dictionary '{}'", params.dict))
         })?;
-        let side_m = kit.stack.marker.side_mm() / 1000.0;
+        let side_m = marker.side_mm() / 1000.0;
         let lidar = LidarDetector::new(
             &dictionary,
             LidarConfig {
@@ -212,7 +213,7 @@ impl Simulator {
         Ok(Simulator {
             visual: Renderer::new(rig.visual).map_err(bad_camera)?,
             thermal: Renderer::new(rig.thermal).map_err(bad_camera)?,
-            id: kit.stack.marker.id(),
+            id: marker.id(),
             rig,
             kit,
             target,

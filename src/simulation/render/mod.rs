@@ -136,16 +136,16 @@ pub(crate) fn check_supersampling(k: u32) -> Result<(), RenderError> {
     }
 }
 
-/// The ArTuga marker as built, from its fabrication kit: the nominal aluminium and cork pieces
-/// (which tile the plate) with the tape pieces on top, in metres. Off the plate (the bed
-/// margin, the ground) is `None`: the scene's background.
+/// A plate as built, from its fabrication kit (the ArTuga marker's, or a board's): the nominal
+/// aluminium and cork pieces (which tile the plate) with the tape pieces on top, in metres. Off
+/// the plate (the bed margin, the ground) is `None`: the scene's background. An ArTuga kit's
+/// marker gives the target's id and corners; a board's kit has none.
 #[derive(Debug, Clone)]
 pub struct KitTarget {
-    id: usize,
-    corners_m: [Point2<f64>; 4],
+    marker: Option<(usize, [Point2<f64>; 4])>,
     /// Regions in painting order (aluminium, cork, tape): later ones are on top.
     regions: Vec<(Region, Surface, [f64; 4])>,
-    half_m: f64,
+    half_m: (f64, f64),
     edges: EdgeIndex,
     /// Cork thickness (m), for the thermal model.
     pub cork_thickness_m: f64,
@@ -179,7 +179,7 @@ impl KitTarget {
                 regions.push((region, surface, b));
             }
         }
-        let half_m = kit.stack.plate_mm() / 2000.0;
+        let half_m = (kit.plate.size_mm.0 / 2000.0, kit.plate.size_mm.1 / 2000.0);
         let segments: Vec<[f64; 4]> = regions
             .iter()
             .flat_map(|(r, _, _)| std::iter::once(&r.outer).chain(r.holes.iter()))
@@ -190,15 +190,18 @@ impl KitTarget {
                 })
             })
             .collect();
-        let marker = &kit.stack.marker;
         KitTarget {
-            id: marker.id(),
-            corners_m: marker
-                .corners_mm()
-                .map(|p| Point2::new(p.x / 1000.0, p.y / 1000.0)),
+            marker: kit.marker.as_ref().map(|marker| {
+                (
+                    marker.id(),
+                    marker
+                        .corners_mm()
+                        .map(|p| Point2::new(p.x / 1000.0, p.y / 1000.0)),
+                )
+            }),
             regions,
             half_m,
-            edges: EdgeIndex::new(segments, half_m),
+            edges: EdgeIndex::new(segments, half_m.0.max(half_m.1)),
             cork_thickness_m: kit.stack.cork_thickness_mm / 1000.0,
             bed_temperature_c: kit.stack.bed_temperature_c,
         }
@@ -207,8 +210,8 @@ impl KitTarget {
 
 impl Target for KitTarget {
     fn surface(&self, x_m: f64, y_m: f64) -> Option<Surface> {
-        let h = self.half_m;
-        if !(x_m.abs() <= h && y_m.abs() <= h) {
+        let (hx, hy) = self.half_m;
+        if !(x_m.abs() <= hx && y_m.abs() <= hy) {
             return None;
         }
         let p = Point::new(x_m, y_m);
@@ -223,11 +226,11 @@ impl Target for KitTarget {
     }
 
     fn uniform(&self, x0_m: f64, y0_m: f64, x1_m: f64, y1_m: f64) -> Option<Option<Surface>> {
-        let h = self.half_m;
-        if x1_m < -h || x0_m > h || y1_m < -h || y0_m > h {
+        let (hx, hy) = self.half_m;
+        if x1_m < -hx || x0_m > hx || y1_m < -hy || y0_m > hy {
             return Some(None);
         }
-        if x0_m < -h || x1_m > h || y0_m < -h || y1_m > h {
+        if x0_m < -hx || x1_m > hx || y0_m < -hy || y1_m > hy {
             return None;
         }
         if self.edges.crosses(x0_m, y0_m, x1_m, y1_m) {
@@ -237,11 +240,11 @@ impl Target for KitTarget {
     }
 
     fn ids(&self) -> Vec<usize> {
-        vec![self.id]
+        self.marker.iter().map(|m| m.0).collect()
     }
 
     fn corners_m(&self) -> Vec<[Point2<f64>; 4]> {
-        vec![self.corners_m]
+        self.marker.iter().map(|m| m.1).collect()
     }
 }
 
