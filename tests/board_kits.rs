@@ -113,3 +113,87 @@ fn an_aprilgrids_kit_has_its_tags_cells_and_corner_squares() {
         .sum();
     assert!((area - w * h).abs() < 1e-6 * w * h, "{area} vs {}", w * h);
 }
+
+/// Runs the binary; (exit code, stdout, stderr).
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_checkerboard_kit_rendered_from_its_manifest_is_read_back_in_both_cameras() {
+    let dir = std::env::temp_dir().join(format!("artuga-board-kit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let kit = dir.join("kit");
+    let kit_s = kit.to_str().unwrap();
+    let (code, _, err) = run(&[
+        "make",
+        "board",
+        "--pattern",
+        "checkerboard",
+        "--squares",
+        "9x6",
+        "--square",
+        "30mm",
+        "--format",
+        "dxf",
+        "--out",
+        kit_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let manifest = kit.join("manifest.json");
+    let board = kit.join("board.json");
+    for modality in ["visual", "thermal"] {
+        let png = dir.join(format!("{modality}.png"));
+        let (code, _, err) = run(&[
+            "render",
+            modality,
+            "--design",
+            manifest.to_str().unwrap(),
+            "--distance",
+            "0.6",
+            "--tilt",
+            "20",
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{modality}: {err}");
+        let (code, out, err) = run(&[
+            "detect-board",
+            png.to_str().unwrap(),
+            "--board",
+            board.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{modality}: {err}");
+        let found: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let truth: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(png.with_extension("truth.json")).unwrap(),
+        )
+        .unwrap();
+        let corners = found[0]["corners"].as_array().unwrap();
+        let expected = truth["points_px"].as_array().unwrap();
+        assert_eq!(corners.len(), 40, "{modality}");
+        let worst = corners
+            .iter()
+            .zip(expected)
+            .map(|(a, b)| {
+                let (a, b) = (a.as_array().unwrap(), b.as_array().unwrap());
+                (a[0].as_f64().unwrap() - b[0].as_f64().unwrap())
+                    .hypot(a[1].as_f64().unwrap() - b[1].as_f64().unwrap())
+            })
+            .fold(0.0, f64::max);
+        // The default scenes (visual: the print; thermal: the kit as built, white-hot, on its
+        // bed): the corners land within 0.2 px of the projected object points (measured 0.05 px
+        // visual, 0.03 px thermal).
+        assert!(worst < 0.2, "{modality}: worst corner {worst} px");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

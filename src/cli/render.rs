@@ -190,6 +190,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         ManifestDesign::Marker(p) => (false, p),
         ManifestDesign::Artuga(p) => (true, p),
         ManifestDesign::Board(board) => return render_board(&args, board, thermal),
+        ManifestDesign::GridBoard(params) => return render_grid_board(&args, &params, thermal),
         ManifestDesign::Array(_) if thermal => {
             return Err(Error::invalid(
                 "modality",
@@ -331,7 +332,9 @@ fn render_lidar(
     // The design's frame origin above the ground (m).
     let origin_height_m = match design {
         ManifestDesign::Marker(_) => PRINTED_FACE_HEIGHT_M,
-        ManifestDesign::Artuga(_) | ManifestDesign::Board(_) => KIT_FACE_HEIGHT_M,
+        ManifestDesign::Artuga(_) | ManifestDesign::Board(_) | ManifestDesign::GridBoard(_) => {
+            KIT_FACE_HEIGHT_M
+        }
         ManifestDesign::Array(_) => 0.0,
     };
     // A camera mounted with the sensor, looking where it looks: camera z = the sensor's forward
@@ -396,6 +399,19 @@ fn render_lidar(
             (
                 slab(&kit, world_from_design, bed, KIT_FACE_HEIGHT_M),
                 "the ArTuga kit on its heated bed",
+            )
+        }
+        ManifestDesign::GridBoard(params) => {
+            let built = params.grid_kit()?;
+            let bed = [built.stack.bed_mm.0 / 2000.0, built.stack.bed_mm.1 / 2000.0];
+            kit = KitTarget::new(&built);
+            (
+                slab(&kit, world_from_design, bed, KIT_FACE_HEIGHT_M),
+                if built.stack.tape {
+                    "the grid board's kit on its heated bed (taped aluminium, black cork)"
+                } else {
+                    "the grid board's kit on its heated bed (white-painted aluminium, black cork; no retroreflective tape)"
+                },
             )
         }
         ManifestDesign::Marker(params) => {
@@ -677,6 +693,65 @@ fn render_board(
         .collect();
     let mut truth = truth.to_json();
     truth["centres_px"] = serde_json::json!(centres);
+    write_render(args, &png, &truth)
+}
+
+/// A grid board (checkerboard, AprilGrid), printed (visual) or as built (thermal: its heated
+/// kit, white-hot, with the kit's stack and ambient); the truth adds the board's points in
+/// pixels, in `board.json`'s order.
+fn render_grid_board(
+    args: &RenderArgs,
+    params: &artuga::designs::board::make::BoardParams,
+    thermal: bool,
+) -> Result<(), Failure> {
+    use artuga::designs::board::{aprilgrid::AprilGridTarget, checker::CheckerTarget};
+    use artuga::model::target::Target;
+    use artuga::simulation::render::KitTarget;
+    use artuga::simulation::render::{Renderer, thermal::ThermalScene};
+    let camera = camera_of(args, thermal)?;
+    let pose = pose_of(args)?;
+    let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
+    let (printed, points): (Box<dyn Target>, Vec<nalgebra::Point3<f64>>) =
+        if params.pattern == "checkerboard" {
+            let board = params.checkerboard()?;
+            let points = board.corners_target_m();
+            (Box::new(CheckerTarget { board }), points)
+        } else {
+            let board = params.aprilgrid()?;
+            let points = board.points_target_m();
+            (Box::new(AprilGridTarget::new(board)), points)
+        };
+    let (png, truth) = if thermal {
+        let kit = params.grid_kit()?;
+        let mut scene = match &args.scene {
+            Some(path) => {
+                let path = path.display().to_string();
+                config::parse::<ThermalScene>(&path, &config::read(&path)?)?
+            }
+            None => ThermalScene::for_stack(&kit.stack, kit.stack.ambient_c),
+        };
+        if let Some(b) = args.blur {
+            scene.blur_sigma_px = b;
+        }
+        if let Some(n) = args.noise {
+            scene.netd_k = n;
+        }
+        let (image, truth) = renderer
+            .thermal(&KitTarget::new(&kit), &pose, &scene, args.seed)
+            .map_err(Failure::render("scene"))?;
+        (image.to_png(), truth)
+    } else {
+        let (image, truth) = renderer
+            .visual(printed.as_ref(), &pose, &visual_scene(args)?, args.seed)
+            .map_err(Failure::render("scene"))?;
+        (image.to_png(), truth)
+    };
+    let points_px: Vec<Option<[f64; 2]>> = points
+        .iter()
+        .map(|c| camera.project(&pose.transform_point(c)).map(|p| [p.x, p.y]))
+        .collect();
+    let mut truth = truth.to_json();
+    truth["points_px"] = serde_json::json!(points_px);
     write_render(args, &png, &truth)
 }
 

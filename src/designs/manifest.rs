@@ -5,6 +5,7 @@
 use super::array::{ArraySpec, MarkerSpec};
 use super::artuga::ArtugaParams;
 use super::board::CircleBoard;
+use super::board::make::BoardParams;
 use crate::error::Error;
 use serde::Deserialize;
 
@@ -20,6 +21,9 @@ pub enum ManifestDesign {
     Artuga(ArtugaParams),
     /// The circle calibration board.
     Board(CircleBoard),
+    /// A grid calibration board (checkerboard, AprilGrid), with its kit's parameters when the
+    /// manifest has them.
+    GridBoard(Box<BoardParams>),
     /// The spatial marker array.
     Array(ArraySpec),
 }
@@ -43,6 +47,91 @@ struct BoardEntry {
     spacing_mm: f64,
     diameter_mm: f64,
     margin_mm: f64,
+}
+
+/// A grid board's entry: the pattern's numbers and, when its kit was made, the kit's.
+#[derive(Debug, Deserialize)]
+struct GridBoardEntry {
+    pattern: String,
+    #[serde(default)]
+    squares: Option<[usize; 2]>,
+    #[serde(default)]
+    square_mm: Option<f64>,
+    #[serde(default)]
+    tags: Option<[usize; 2]>,
+    #[serde(default)]
+    tag_mm: Option<f64>,
+    #[serde(default)]
+    tag_spacing: Option<f64>,
+    margin_mm: f64,
+    #[serde(default)]
+    kit: Option<GridKitEntry>,
+}
+
+/// A grid board's kit in its manifest entry.
+#[derive(Debug, Deserialize)]
+struct GridKitEntry {
+    tape: bool,
+    #[serde(default)]
+    tape_inset_mm: Option<f64>,
+    #[serde(default)]
+    tape_thickness_mm: Option<f64>,
+    #[serde(default)]
+    tape_roll_width_mm: Option<f64>,
+    kerf_cork_mm: f64,
+    kerf_cork_compensated: bool,
+    kerf_aluminium_mm: f64,
+    kerf_aluminium_compensated: bool,
+    fit_mm: f64,
+    cork_thickness_mm: f64,
+    aluminium_thickness_mm: f64,
+    bed_mm: [f64; 2],
+    bed_temperature_c: f64,
+    ambient_temperature_c: f64,
+    #[serde(default)]
+    camera_netd_k: Option<f64>,
+    sheet_mm: [f64; 2],
+    min_feature_mm: f64,
+}
+
+impl GridBoardEntry {
+    /// The `make board` parameters that make this board (and its kit) again.
+    fn params(self) -> BoardParams {
+        let mm = |v: f64| format!("{v}mm");
+        let grid = |g: [usize; 2]| format!("{}x{}", g[0], g[1]);
+        let mut p = BoardParams {
+            pattern: self.pattern,
+            squares: self.squares.map(grid),
+            square: self.square_mm.map(mm),
+            tags: self.tags.map(grid),
+            tag: self.tag_mm.map(mm),
+            spacing: self.tag_spacing.map(|s| s.to_string()),
+            margin: mm(self.margin_mm),
+            ..BoardParams::default()
+        };
+        if let Some(k) = self.kit {
+            p.tape = k.tape;
+            if k.tape {
+                p.tape_inset = k.tape_inset_mm.map(mm);
+                p.tape_thickness = k.tape_thickness_mm.map(mm);
+                p.tape_roll_width = k.tape_roll_width_mm.map(mm);
+            }
+            p.kerf_cork = k.kerf_cork_compensated.then(|| mm(k.kerf_cork_mm));
+            p.kerf_aluminium = k
+                .kerf_aluminium_compensated
+                .then(|| mm(k.kerf_aluminium_mm));
+            p.fit = mm(k.fit_mm);
+            p.cork_thickness = mm(k.cork_thickness_mm);
+            p.aluminium_thickness = mm(k.aluminium_thickness_mm);
+            p.bed = Some(format!("{}x{}mm", k.bed_mm[0], k.bed_mm[1]));
+            p.bed_temperature = k.bed_temperature_c;
+            p.ambient_temperature = Some(k.ambient_temperature_c);
+            p.camera_netd = k.camera_netd_k;
+            p.sheet = Some(format!("{}x{}mm", k.sheet_mm[0], k.sheet_mm[1]));
+            p.min_feature = mm(k.min_feature_mm);
+        }
+        p
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -113,6 +202,23 @@ pub fn read(name: &str, text: &str, kind: Option<&str>) -> Result<ManifestDesign
             } else {
                 ManifestDesign::Marker(params)
             })
+        }
+        "board"
+            if matches!(
+                entry.parameters.get("pattern").and_then(|p| p.as_str()),
+                Some("checkerboard" | "aprilgrid")
+            ) =>
+        {
+            let b: GridBoardEntry =
+                serde_path_to_error::deserialize(&entry.parameters).map_err(bad)?;
+            let params = b.params();
+            // Checks the numbers as `make board` did.
+            if params.pattern == "checkerboard" {
+                params.checkerboard()?;
+            } else {
+                params.aprilgrid()?;
+            }
+            Ok(ManifestDesign::GridBoard(Box::new(params)))
         }
         "board" => {
             let b: BoardEntry = serde_path_to_error::deserialize(&entry.parameters).map_err(bad)?;

@@ -27,6 +27,9 @@ pub enum Surface {
     /// Cork painted white (the circle board's plate): light to a visual camera, cold to a
     /// thermal one.
     WhiteCork,
+    /// Aluminium painted white (a grid board's kit without tape): light to a visual camera, hot
+    /// (high emissivity, on the bed) to a thermal one, diffuse to a LiDAR.
+    WhiteAluminium,
     /// A grey between the scene's black (0) and white (1), in every modality.
     Grey(f64),
 }
@@ -60,7 +63,9 @@ impl Surface {
 
     fn value_by_paint(self, dark: f64, light: f64, aluminium: f64) -> f64 {
         match self {
-            Surface::PaperWhite | Surface::Tape | Surface::WhiteCork => light,
+            Surface::PaperWhite | Surface::Tape | Surface::WhiteCork | Surface::WhiteAluminium => {
+                light
+            }
             Surface::InkBlack | Surface::Cork | Surface::BlackAluminium => dark,
             Surface::Aluminium => aluminium,
             Surface::Grey(level) => {

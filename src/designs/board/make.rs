@@ -381,6 +381,36 @@ impl BoardParams {
         Ok(())
     }
 
+    /// The heated kit of a grid pattern (checkerboard, AprilGrid): its plate, stack, pieces and
+    /// design-rule findings.
+    pub fn grid_kit(&self) -> Result<Kit, Error> {
+        match self.pattern.as_str() {
+            "checkerboard" => self.kit_of(&self.checkerboard()?.drawing(), &CHECKER_KIT),
+            "aprilgrid" => self.kit_of(&self.aprilgrid()?.drawing(), &APRILGRID_KIT),
+            other => Err(Error::invalid(
+                "pattern",
+                format!("'{other}' has no grid kit; allowed: checkerboard, aprilgrid"),
+            )),
+        }
+    }
+
+    /// The kit of a grid pattern's printed `drawing`.
+    fn kit_of(
+        &self,
+        drawing: &crate::output::drawing::Drawing,
+        names: &KitNames,
+    ) -> Result<Kit, Error> {
+        let field = names.enlarge.trim_start_matches('-');
+        let plate =
+            Plate::from_drawing(drawing, names.product, "board", field).ok_or_else(|| {
+                Error::invalid(
+                    "pattern",
+                    "this board is not a rectilinear two-tone design; it has no kit",
+                )
+            })?;
+        Kit::of_plate(self.grid_stack(&plate, names.enlarge)?, plate)
+    }
+
     /// The stack of a grid pattern's kit for `plate` (whose features the flag `enlarge` makes
     /// larger): the bed and the sheet default to the plate's size (see their flags).
     fn grid_stack(&self, plate: &Plate, enlarge: &str) -> Result<Stack, Error> {
@@ -624,10 +654,7 @@ fn make_checker(params: &BoardParams) -> Result<Made, Error> {
             "extent_mm": [w, h],
             "frame": board_files::CHECKER_FRAME,
         }),
-        KitNames {
-            product: "Checkerboard",
-            enlarge: "--square",
-        },
+        &CHECKER_KIT,
     )
 }
 
@@ -656,10 +683,7 @@ fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
             "extent_mm": [w, h],
             "frame": board_files::APRILGRID_FRAME,
         }),
-        KitNames {
-            product: "AprilGrid",
-            enlarge: "--tag",
-        },
+        &APRILGRID_KIT,
     )
 }
 
@@ -669,6 +693,18 @@ struct KitNames {
     product: &'static str,
     enlarge: &'static str,
 }
+
+/// The checkerboard's kit names.
+const CHECKER_KIT: KitNames = KitNames {
+    product: "Checkerboard",
+    enlarge: "--square",
+};
+
+/// The AprilGrid's kit names.
+const APRILGRID_KIT: KitNames = KitNames {
+    product: "AprilGrid",
+    enlarge: "--tag",
+};
 
 /// A grid pattern's board ([`print_and_tables`]) and, when dxf or stl is asked (the default),
 /// its heated multimodal kit: the board's plate (its white as aluminium, its black as cork,
@@ -681,7 +717,7 @@ fn grid_board(
     stem: &str,
     tables: [Vec<u8>; 3],
     mut parameters: serde_json::Value,
-    names: KitNames,
+    names: &KitNames,
 ) -> Result<Made, Error> {
     let formats = params.format.resolve(&BOARD_FORMATS)?;
     let page = PageSpec::parse(&params.page)?;
@@ -717,6 +753,7 @@ fn grid_board(
             "plate_mm": [kit.plate.size_mm.0, kit.plate.size_mm.1],
             "materials": kit.materials(),
             "tape": s.tape,
+            "camera_netd_k": s.camera_netd_k,
             "kerf_cork_mm": s.kerf_cork_mm.0,
             "kerf_cork_compensated": s.kerf_cork_mm.1,
             "kerf_aluminium_mm": s.kerf_aluminium_mm.0,
@@ -731,6 +768,11 @@ fn grid_board(
             "min_feature_mm": s.min_feature_mm,
             "corner_gap_mm": s.corner_gap_mm,
         });
+        if s.tape {
+            parameters["kit"]["tape_inset_mm"] = serde_json::json!(s.tape_inset_mm);
+            parameters["kit"]["tape_thickness_mm"] = serde_json::json!(s.tape_thickness_mm);
+            parameters["kit"]["tape_roll_width_mm"] = serde_json::json!(s.roll_width_mm);
+        }
         findings = serde_json::to_value(&kit.findings).expect("findings are JSON");
     }
     let entry = serde_json::json!({

@@ -567,7 +567,8 @@ fn response(surface: Surface, white_is_retro: bool) -> Response {
         Surface::Cork => Response::Diffuse(0.05),
         Surface::Aluminium => Response::Diffuse(0.15),
         Surface::BlackAluminium => Response::Diffuse(0.05),
-        Surface::WhiteCork => Response::Diffuse(0.6),
+        // The same white paint, on cork or on aluminium.
+        Surface::WhiteCork | Surface::WhiteAluminium => Response::Diffuse(0.6),
         Surface::Grey(l) => {
             let l = if l.is_finite() {
                 l.clamp(0.0, 1.0)

@@ -168,8 +168,14 @@ impl KitTarget {
             }
         };
         let mut regions = Vec::new();
+        // Without tape a kit's aluminium is painted white (a grid board's kit).
+        let aluminium = if kit.stack.tape {
+            Surface::Aluminium
+        } else {
+            Surface::WhiteAluminium
+        };
         for (material, surface) in [
-            (Material::Aluminium, Surface::Aluminium),
+            (Material::Aluminium, aluminium),
             (Material::Cork, Surface::Cork),
             (Material::Tape, Surface::Tape),
         ] {
