@@ -197,3 +197,98 @@ fn a_checkerboard_kit_rendered_from_its_manifest_is_read_back_in_both_cameras() 
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// M_{thermal,visual} recovered from simultaneous views of a grid board's heated kit: the
+/// visual camera sees the kit as built (white aluminium, black cork), the thermal camera the
+/// same plate white-hot.
+fn extrinsic_recovered(params: &artuga::designs::board::make::BoardParams, scale: f64) {
+    use artuga::designs::board::make::BoardParams;
+    use artuga::estimation::calibrate::{
+        calibration_poses, extrinsic::calibrate_extrinsic, views_of,
+    };
+    use artuga::model::camera::{Camera, CameraFromTarget};
+    use artuga::simulation::render::{
+        KitTarget, Renderer, ThermalImage, ThermalScene, VisualScene,
+    };
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+    let board = match params.pattern.as_str() {
+        "checkerboard" => artuga::designs::board::Board::Checker(params.checkerboard().unwrap()),
+        _ => artuga::designs::board::Board::AprilGrid(params.aprilgrid().unwrap()),
+    };
+    let kit = BoardParams::grid_kit(params).unwrap();
+    let target = KitTarget::new(&kit);
+    let (a, b) = (Camera::visual_preset(), Camera::thermal_preset());
+    // The thermal camera 6 cm to the right of the visual one, turned 1.5° and 0.8°.
+    let b_from_a = Isometry3::from_parts(
+        Translation3::new(-0.06, 0.004, 0.002),
+        UnitQuaternion::from_euler_angles(
+            0.8f64.to_radians(),
+            -1.5f64.to_radians(),
+            0.3f64.to_radians(),
+        ),
+    );
+    let (ra, rb) = (Renderer::new(a).unwrap(), Renderer::new(b).unwrap());
+    let scene_a = VisualScene {
+        noise_sigma: 1.0,
+        ..VisualScene::default()
+    };
+    let scene_b = ThermalScene {
+        netd_k: 0.05,
+        ..ThermalScene::for_stack(&kit.stack, kit.stack.ambient_c)
+    };
+    let (mut ia, mut ib) = (Vec::new(), Vec::new());
+    for (k, pose) in calibration_poses(8, scale).iter().enumerate() {
+        let name = format!("view{k}");
+        ia.push((
+            name.clone(),
+            Ok(ra.visual(&target, pose, &scene_a, k as u64).unwrap().0),
+        ));
+        let pb = CameraFromTarget(b_from_a * pose.0);
+        let ThermalImage::Display(image) = rb.thermal(&target, &pb, &scene_b, k as u64).unwrap().0
+        else {
+            panic!("8-bit expected")
+        };
+        ib.push((name, Ok(image)));
+    }
+    let (va, _) = views_of(&board, ia, |_| {}).unwrap();
+    let (vb, _) = views_of(&board, ib, |_| {}).unwrap();
+    let e = calibrate_extrinsic(&board, &a, &va, &b, &vb).unwrap();
+    let dt = (e.b_from_a.translation.vector - b_from_a.translation.vector).norm();
+    let da = (e.b_from_a.rotation.inverse() * b_from_a.rotation)
+        .angle()
+        .to_degrees();
+    println!(
+        "{}: {} pairs, translation error {:.3} mm, rotation error {:.4}°, RMS {:.3} px",
+        params.pattern,
+        e.pairs.len(),
+        dt * 1000.0,
+        da,
+        e.rms_px
+    );
+    assert!(e.pairs.len() >= 5, "pairs used: {:?}", e.pairs);
+    // The circle board's tolerances (tests/calibrate.rs): 1 mm and 0.1°.
+    assert!(dt < 0.001, "translation off by {:.3} mm", dt * 1000.0);
+    assert!(da < 0.1, "rotation off by {da:.4}°");
+}
+
+#[test]
+fn a_checkerboard_kit_calibrates_the_visual_to_thermal_extrinsic() {
+    let params = artuga::designs::board::make::BoardParams {
+        pattern: "checkerboard".into(),
+        squares: Some("9x6".into()),
+        square: Some("30mm".into()),
+        ..Default::default()
+    };
+    extrinsic_recovered(&params, 1.0);
+}
+
+#[test]
+fn an_aprilgrid_kit_calibrates_the_visual_to_thermal_extrinsic() {
+    let params = artuga::designs::board::make::BoardParams {
+        pattern: "aprilgrid".into(),
+        tags: Some("4x3".into()),
+        tag: Some("80mm".into()),
+        ..Default::default()
+    };
+    extrinsic_recovered(&params, 1.0);
+}

@@ -1,7 +1,7 @@
 //! Calibration round trips: the circle board rendered through known cameras (with distortion)
 //! at known poses, detected, and calibrated back.
 
-use artuga::designs::board::{BoardTarget, CircleBoard};
+use artuga::designs::board::{Board, BoardTarget, CircleBoard};
 use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
 use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic;
 use artuga::estimation::calibrate::{Model, calibrate};
@@ -178,7 +178,7 @@ fn the_transform_between_two_cameras_is_recovered() {
                 .unwrap_or_default(),
         );
     }
-    let e = calibrate_extrinsic(&b, &a, &va, &b_cam, &vb).unwrap();
+    let e = calibrate_extrinsic(&Board::Circles(b.clone()), &a, &va, &b_cam, &vb).unwrap();
     let dt = (e.b_from_a.translation.vector - b_from_a.translation.vector).norm();
     let da = (e.b_from_a.rotation.inverse() * b_from_a.rotation)
         .angle()

@@ -435,15 +435,7 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
             )
         })
     };
-    let board = match read_any_board(&need("board", &args.board)?)? {
-        Board::Circles(b) => b,
-        Board::Checker(_) | Board::AprilGrid(_) => {
-            return Err(Error::invalid(
-                "board",
-                "calibrate-extrinsic reads the circle board only for now (a checkerboard or an AprilGrid calibrates intrinsics with calibrate)",
-            ));
-        }
-    };
+    let board = read_any_board(&need("board", &args.board)?)?;
     let a = read_camera("camera-a", &need("camera-a", &args.camera_a)?)?;
     let b = read_camera("camera-b", &need("camera-b", &args.camera_b)?)?;
     if args.images_a.is_empty() {
@@ -459,9 +451,8 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
             ),
         ));
     }
-    let any = Board::Circles(board.clone());
-    let (views_a, size_a) = board_views(&any, &args.images_a)?;
-    let (views_b, size_b) = board_views(&any, &args.images_b)?;
+    let (views_a, size_a) = board_views(&board, &args.images_a)?;
+    let (views_b, size_b) = board_views(&board, &args.images_b)?;
     for (field, camera, size) in [("camera-a", &a, size_a), ("camera-b", &b, size_b)] {
         if (camera.width, camera.height) != size {
             return Err(Error::invalid(

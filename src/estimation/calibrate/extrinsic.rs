@@ -1,14 +1,16 @@
 //! Extrinsic calibration of two calibrated cameras (e.g. the visual and the thermal one) from
-//! simultaneous views of the circle board: stereo calibration with the intrinsics fixed.
+//! simultaneous views of a calibration board of any pattern (circles, checkerboard, AprilGrid):
+//! stereo calibration with the intrinsics fixed.
 //!
-//! Each pair's board pose is found in each camera ([`board_pose`]); their compositions
+//! Each pair's board pose is found in each camera ([`view_pose`]); their compositions
 //! M_{b,a} = M_{b,board} · M_{a,board}⁻¹ are averaged (quaternion mean, mean translation) as
 //! the start; Levenberg–Marquardt then refines M_{b,a} and every pair's board pose in camera a
-//! on the reprojection errors in both images, after removing each circle's perspective bias
-//! through the current solution.
+//! on the reprojection errors in both images (the points each camera saw: an AprilGrid's
+//! partial views count), after removing each circle's perspective bias through the current
+//! solution (corners have none).
 
 use super::pose_from;
-use crate::designs::board::CircleBoard;
+use crate::designs::board::{Board, CircleBoard};
 use crate::error::Error;
 use crate::estimation::board_detect::perspective_bias;
 use crate::model::camera::{Camera, CameraFromTarget};
@@ -61,6 +63,37 @@ pub fn board_pose(
     Some((CameraFromTarget(fit.pose), rms))
 }
 
+/// The pose of `board` in a calibrated camera from one view of its points (in the board's
+/// order; NaN where a point was not seen), and the RMS (px): [`board_pose`] for a whole circle
+/// board, [`planar_pose`] on the points seen otherwise. `None` with fewer than
+/// [`super::MIN_POINTS_PER_VIEW`] points seen (or all of them, for a board that small), or a
+/// degenerate view.
+pub fn view_pose(
+    camera: &Camera,
+    board: &Board,
+    view: &[Point2<f64>],
+) -> Option<(CameraFromTarget, f64)> {
+    let object = board.object_points_m();
+    if view.len() != object.len() {
+        return None;
+    }
+    let seen: Vec<usize> = (0..view.len())
+        .filter(|&i| view[i].x.is_finite() && view[i].y.is_finite())
+        .collect();
+    if seen.len() < super::MIN_POINTS_PER_VIEW.min(object.len()) {
+        return None;
+    }
+    match board {
+        Board::Circles(b) if seen.len() == object.len() => board_pose(camera, b, view),
+        Board::Circles(_) => None,
+        _ => {
+            let object: Vec<Point3<f64>> = seen.iter().map(|&i| object[i]).collect();
+            let image: Vec<Point2<f64>> = seen.iter().map(|&i| view[i]).collect();
+            planar_pose(camera, &object, &image)
+        }
+    }
+}
+
 /// The result of an extrinsic calibration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Extrinsic {
@@ -72,7 +105,8 @@ pub struct Extrinsic {
     pub rms_a_px: f64,
     /// RMS in camera b's images (px).
     pub rms_b_px: f64,
-    /// Indices of the pairs used (both cameras saw the whole board).
+    /// Indices of the pairs used (both cameras saw the board: the whole circle board, or at
+    /// least [`super::MIN_POINTS_PER_VIEW`] points of a grid board).
     pub pairs: Vec<usize>,
 }
 
@@ -99,14 +133,16 @@ impl Stereo<'_> {
                 let pa = self.a.project(&board_in_a.transform_point(x));
                 let pb = self.b.project(&board_in_b.transform_point(x));
                 let (oa, ob) = (self.obs_a[v][k], self.obs_b[v][k]);
-                let (ra, rb) = match (pa, pb) {
-                    (Some(pa), Some(pb)) => (pa - oa, pb - ob),
-                    // A point behind a camera: a large residual steers the solver away.
-                    _ => (
-                        nalgebra::Vector2::new(1e3, 1e3),
-                        nalgebra::Vector2::new(1e3, 1e3),
-                    ),
+                // A point a camera did not see has no residual; a point behind a camera a large
+                // one, which steers the solver away.
+                let residual = |p: Option<Point2<f64>>, o: Point2<f64>| {
+                    if !(o.x.is_finite() && o.y.is_finite()) {
+                        nalgebra::Vector2::zeros()
+                    } else {
+                        p.map_or(nalgebra::Vector2::new(1e3, 1e3), |p| p - o)
+                    }
                 };
+                let (ra, rb) = (residual(pa, oa), residual(pb, ob));
                 r[base] = ra.x;
                 r[base + 1] = ra.y;
                 r[base + 2] = rb.x;
@@ -157,10 +193,11 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Stereo<'_> {
     }
 }
 
-/// M_{b,a} from paired views (`views_a[i]` and `views_b[i]` taken at the same time; an empty
-/// or partial view skips the pair). Needs at least 2 complete pairs.
+/// M_{b,a} from paired views of `board` (`views_a[i]` and `views_b[i]` taken at the same time,
+/// each the board's points in its order with NaN where a point was not seen; a view
+/// [`view_pose`] cannot place skips the pair). Needs at least 2 pairs.
 pub fn calibrate_extrinsic(
-    board: &CircleBoard,
+    board: &Board,
     a: &Camera,
     views_a: &[Vec<Point2<f64>>],
     b: &Camera,
@@ -182,8 +219,8 @@ pub fn calibrate_extrinsic(
     let mut poses_a = Vec::new();
     for i in 0..views_a.len() {
         let (Some((pa, _)), Some((pb, _))) = (
-            board_pose(a, board, &views_a[i]),
-            board_pose(b, board, &views_b[i]),
+            view_pose(a, board, &views_a[i]),
+            view_pose(b, board, &views_b[i]),
         ) else {
             continue;
         };
@@ -195,7 +232,7 @@ pub fn calibrate_extrinsic(
         return Err(Error::invalid(
             "images",
             format!(
-                "{} pair(s) with the whole board seen by both cameras; extrinsic calibration needs at least 2 (5-10 recommended)",
+                "{} pair(s) with the board seen by both cameras; extrinsic calibration needs at least 2 (5-10 recommended)",
                 pairs.len()
             ),
         ));
@@ -232,8 +269,13 @@ pub fn calibrate_extrinsic(
         obs_b: raw_b.clone(),
         params,
     };
+    // The circles' perspective bias (corners have none).
+    let circles = match board {
+        Board::Circles(b) => Some(b),
+        _ => None,
+    };
     for pass in 0..2 {
-        if pass == 1 {
+        if let (1, Some(board)) = (pass, circles) {
             let b_from_a = pose_from(&problem.params[0..6]);
             for v in 0..pairs.len() {
                 let in_a = pose_from(&problem.params[6 + 6 * v..12 + 6 * v]);
@@ -255,7 +297,15 @@ pub fn calibrate_extrinsic(
     let r = problem
         .residuals()
         .ok_or_else(|| Error::invalid("images", "the extrinsic calibration diverged"))?;
-    let n = object.len() * pairs.len();
+    let seen = |views: &[Vec<Point2<f64>>]| {
+        views
+            .iter()
+            .flatten()
+            .filter(|p| p.x.is_finite() && p.y.is_finite())
+            .count()
+            .max(1)
+    };
+    let (na, nb) = (seen(&raw_a), seen(&raw_b));
     let (mut sa, mut sb) = (0.0, 0.0);
     for chunk in r.as_slice().chunks(4) {
         sa += chunk[0] * chunk[0] + chunk[1] * chunk[1];
@@ -263,9 +313,9 @@ pub fn calibrate_extrinsic(
     }
     Ok(Extrinsic {
         b_from_a: pose_from(&problem.params[0..6]),
-        rms_px: ((sa + sb) / (2 * n) as f64).sqrt(),
-        rms_a_px: (sa / n as f64).sqrt(),
-        rms_b_px: (sb / n as f64).sqrt(),
+        rms_px: ((sa + sb) / (na + nb) as f64).sqrt(),
+        rms_a_px: (sa / na as f64).sqrt(),
+        rms_b_px: (sb / nb as f64).sqrt(),
         pairs,
     })
 }
