@@ -190,6 +190,7 @@ fn a_window_and_a_topic_read_only_what_they_select() {
         topics: vec!["/cam/image_raw".into()],
         start_s: Some(0.3),
         end_s: Some(0.6),
+        ..Selection::default()
     };
     let mut times = Vec::new();
     log::read(&path, &selection, |r| {
@@ -1111,6 +1112,7 @@ fn a_rosbag2_sqlite3_database_reads_by_folder_and_file() {
                 topics: vec!["/cam/image_raw".into()],
                 start_s: Some(0.1),
                 end_s: None,
+                ..Selection::default()
             },
             |r| {
                 let frame = messages::image(r.wire, r.data, r.type_name).unwrap();

@@ -222,6 +222,7 @@ impl LogFlags {
             topics,
             start_s: self.window.start,
             end_s: self.window.end,
+            origin_ns: None,
         }
     }
 }
@@ -387,19 +388,22 @@ impl<D> Order<D> {
 /// With one thread everything runs on this one, a message at a time. Errors as
 /// [`each_message`], each met in message order.
 ///
-/// The job queue is a `crossbeam-channel` bounded channel: the detector threads take from
-/// one queue (std's `mpsc` receiver has a single consumer) and the reader blocks when it is
-/// full.
+/// The chunks of an indexed MCAP file are decompressed on the detector threads too (up to
+/// 2 per thread read ahead; [`log::read_chunked`]): the reading thread only reads their
+/// bytes, walks the messages in log-time order and copies each one's bytes. The job queue is
+/// a `crossbeam-channel` bounded channel: the detector threads take from one queue (std's
+/// `mpsc` receiver has a single consumer) and the reader blocks when it is full.
 pub fn each_message_in_threads<J: Send, D: Send>(
     path: &Path,
     selection: &Selection,
     threads: usize,
     mut prepare: impl FnMut(Record<'_>) -> Result<Option<J>, Error>,
     work: impl Fn(J) -> Result<D, Error> + Sync,
-    mut emit: impl FnMut(D) -> Result<(), Error>,
+    emit: impl FnMut(D) -> Result<(), Error>,
 ) -> Result<(), Error> {
     let mut tally = Tally::new(path, selection);
     if threads <= 1 {
+        let mut emit = emit;
         let outcome = log::read(path, selection, |record| {
             let counted = record.topic == tally.main;
             let outcome = match prepare(record) {
@@ -412,78 +416,180 @@ pub fn each_message_in_threads<J: Send, D: Send>(
         return tally.finish(outcome);
     }
     let limit = 4 * threads;
-    let (job_tx, job_rx) = crossbeam_channel::bounded::<(u64, J)>(limit);
-    let (done_tx, done_rx) = crossbeam_channel::unbounded::<(u64, Result<D, Error>)>();
+    let ahead = 2 * threads;
+    let (job_tx, job_rx) = crossbeam_channel::bounded::<Job<J>>(limit + ahead);
+    let (done_tx, done_rx) = crossbeam_channel::unbounded::<Done<D>>();
     std::thread::scope(|scope| {
         for _ in 0..threads {
             let (jobs, done, work) = (job_rx.clone(), done_tx.clone(), &work);
             scope.spawn(move || {
-                for (seq, job) in jobs {
-                    if done.send((seq, work(job))).is_err() {
+                for job in jobs {
+                    let outcome = match job {
+                        Job::Chunk(packed) => Done::Chunk(packed.pos, packed.unpack()),
+                        Job::Message(seq, job) => Done::Message(seq, work(job)),
+                    };
+                    if done.send(outcome).is_err() {
                         break;
                     }
                 }
             });
         }
         drop((job_rx, done_tx));
-        let mut order = Order {
-            slots: std::collections::VecDeque::new(),
-            first: 0,
+        let mut pipe = Pipeline {
+            tally,
+            prepare,
+            emit,
+            jobs: Some(job_tx),
+            done: done_rx,
+            order: Order {
+                slots: std::collections::VecDeque::new(),
+                first: 0,
+            },
+            unpacked: std::collections::HashMap::new(),
+            limit,
+            stopped: false,
         };
-        // Emits every message at the front whose outcome is there.
-        let mut flush = |order: &mut Order<D>, tally: &mut Tally| -> Result<(), Error> {
-            while let Some((counted, outcome)) = order.pop_ready() {
-                tally.settle(counted, outcome.and_then(&mut emit))?;
-            }
-            Ok(())
-        };
-        let mut stopped = false;
-        let outcome = log::read(path, selection, |record| {
-            let counted = record.topic == tally.main;
-            match prepare(record) {
-                Ok(None) => return Ok(()),
-                Ok(Some(job)) => {
-                    let seq = order.push(counted, None);
-                    // The threads take jobs until the queue is dropped below: it stays open.
-                    let _ = job_tx.send((seq, job));
-                }
-                Err(e) => {
-                    order.push(counted, Some(Err(e)));
-                }
-            }
-            let step = (|| {
-                while let Ok((seq, outcome)) = done_rx.try_recv() {
-                    order.place(seq, outcome);
-                }
-                flush(&mut order, &mut tally)?;
-                while order.slots.len() >= limit {
-                    let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
-                    order.place(seq, outcome);
-                    flush(&mut order, &mut tally)?;
-                }
-                Ok(())
-            })();
-            stopped = step.is_err();
-            step
-        });
-        drop(job_tx);
-        if stopped {
+        let outcome = log::read_chunked(path, selection, ahead, &mut pipe);
+        // The threads take jobs until the queue is dropped: they end after the last.
+        pipe.jobs = None;
+        if pipe.stopped {
             // A processing error stopped the reading: nothing after it is emitted (the
             // threads finish their jobs, whose outcomes are dropped).
-            return tally.finish(outcome);
+            return pipe.tally.finish(outcome);
         }
         // The messages read before the end (or the damage) are emitted before its error.
         let drained = (|| {
-            flush(&mut order, &mut tally)?;
-            while !order.slots.is_empty() {
-                let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
-                order.place(seq, outcome);
-                flush(&mut order, &mut tally)?;
+            pipe.flush()?;
+            while !pipe.order.slots.is_empty() {
+                pipe.receive()?;
             }
             Ok(())
         })();
-        tally.finish(drained.and(outcome))
+        pipe.tally.finish(drained.and(outcome))
     })
+}
+
+/// A detector thread's job: a chunk to decompress, or message `seq`'s work.
+enum Job<J> {
+    Chunk(log::mcap_file::Packed),
+    Message(u64, J),
+}
+
+/// What a detector thread gives back: chunk `pos` decompressed, or message `seq`'s outcome.
+enum Done<D> {
+    Chunk(usize, Result<log::mcap_file::Unpacked, LogError>),
+    Message(u64, Result<D, Error>),
+}
+
+/// The reading thread's side of [`each_message_in_threads`]: it hands chunks and jobs to the
+/// threads and emits the outcomes in message order.
+struct Pipeline<J, D, P, M> {
+    tally: Tally,
+    prepare: P,
+    emit: M,
+    jobs: Option<crossbeam_channel::Sender<Job<J>>>,
+    done: crossbeam_channel::Receiver<Done<D>>,
+    order: Order<D>,
+    /// Chunks back from the threads before the reading needs them.
+    unpacked: std::collections::HashMap<usize, Result<log::mcap_file::Unpacked, LogError>>,
+    limit: usize,
+    /// Whether a processing error (not the log's) stopped the reading.
+    stopped: bool,
+}
+
+impl<J, D, P, M> Pipeline<J, D, P, M>
+where
+    P: FnMut(Record<'_>) -> Result<Option<J>, Error>,
+    M: FnMut(D) -> Result<(), Error>,
+{
+    /// Sends a job to the threads (they take jobs until the queue is dropped: it stays open).
+    fn send(&self, job: Job<J>) {
+        if let Some(jobs) = &self.jobs {
+            let _ = jobs.send(job);
+        }
+    }
+
+    /// Files one outcome from the threads (`wait`: waiting for it), then emits what is ready;
+    /// false when none was there.
+    fn take(&mut self, wait: bool) -> Result<bool, Error> {
+        let next = if wait {
+            Some(self.done.recv().expect("detector threads hold the jobs"))
+        } else {
+            self.done.try_recv().ok()
+        };
+        match next {
+            None => return Ok(false),
+            Some(Done::Chunk(pos, chunk)) => {
+                self.unpacked.insert(pos, chunk);
+            }
+            Some(Done::Message(seq, outcome)) => self.order.place(seq, outcome),
+        }
+        self.flush()?;
+        Ok(true)
+    }
+
+    /// Waits for one outcome, then emits what is ready.
+    fn receive(&mut self) -> Result<(), Error> {
+        self.take(true).map(|_| ())
+    }
+
+    /// Emits every message at the front whose outcome is there.
+    fn flush(&mut self) -> Result<(), Error> {
+        while let Some((counted, outcome)) = self.order.pop_ready() {
+            self.tally
+                .settle(counted, outcome.and_then(&mut self.emit))?;
+        }
+        Ok(())
+    }
+
+    /// `step`, noting when its error stops the reading.
+    fn noting(&mut self, step: impl FnOnce(&mut Self) -> Result<(), Error>) -> Result<(), Error> {
+        let outcome = step(self);
+        self.stopped |= outcome.is_err();
+        outcome
+    }
+}
+
+impl<J, D, P, M> log::mcap_file::ChunkSink<Error> for Pipeline<J, D, P, M>
+where
+    P: FnMut(Record<'_>) -> Result<Option<J>, Error>,
+    M: FnMut(D) -> Result<(), Error>,
+{
+    fn unpack(&mut self, packed: log::mcap_file::Packed) -> Result<(), Error> {
+        self.send(Job::Chunk(packed));
+        Ok(())
+    }
+
+    fn unpacked(&mut self, pos: usize) -> Result<log::mcap_file::Unpacked, Error> {
+        loop {
+            if let Some(chunk) = self.unpacked.remove(&pos) {
+                return Ok(chunk?);
+            }
+            self.noting(Self::receive)?;
+        }
+    }
+
+    fn message(&mut self, record: Record<'_>) -> Result<(), Error> {
+        let counted = record.topic == self.tally.main;
+        match (self.prepare)(record) {
+            Ok(None) => return Ok(()),
+            Ok(Some(job)) => {
+                let seq = self.order.push(counted, None);
+                self.send(Job::Message(seq, job));
+            }
+            Err(e) => {
+                self.order.push(counted, Some(Err(e)));
+            }
+        }
+        self.noting(|pipe| {
+            while pipe.take(false)? {}
+            pipe.flush()?;
+            while pipe.order.slots.len() >= pipe.limit {
+                pipe.receive()?;
+            }
+            Ok(())
+        })
+    }
 }
 
 /// A CSV writer on standard output with its header written, when `csv` is set.

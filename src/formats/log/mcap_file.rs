@@ -9,7 +9,6 @@
 
 use super::wire::Wire;
 use super::{LogError, LogInfo, Record, Selection, TopicInfo};
-use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 use std::collections::{BTreeMap, HashMap};
@@ -196,16 +195,218 @@ fn count_chunks(file: &mut std::fs::File) -> usize {
     n
 }
 
+/// Where a reader's chunks are decompressed: [`read_chunked`] hands each chunk it will need
+/// to [`unpack`](ChunkSink::unpack) (its compressed bytes, read from the file), up to a few
+/// ahead, then asks for it back decompressed with [`unpacked`](ChunkSink::unpacked), in the
+/// same order; the messages, in log-time order, go to [`message`](ChunkSink::message). A sink
+/// that unpacks on other threads (the detector threads of `cli::log`) keeps the reading
+/// thread to the file's index and offsets; [`read`] unpacks on the calling thread.
+pub trait ChunkSink<E> {
+    /// A chunk to decompress ([`Packed::unpack`]), in plan order.
+    fn unpack(&mut self, packed: Packed) -> Result<(), E>;
+    /// The chunk `pos` of the plan, decompressed (every chunk before it was asked for first).
+    fn unpacked(&mut self, pos: usize) -> Result<Unpacked, E>;
+    /// The next message.
+    fn message(&mut self, record: Record<'_>) -> Result<(), E>;
+}
+
+/// Which messages of a chunk are wanted: the selected channels, the window (inclusive).
+#[derive(Debug)]
+struct Filter {
+    path: String,
+    channels: std::collections::HashSet<u16>,
+    lo: Option<u64>,
+    hi: Option<u64>,
+}
+
+/// One chunk's compressed bytes, to be decompressed anywhere ([`Packed::unpack`]).
+#[derive(Debug)]
+pub struct Packed {
+    /// Its place in the reading's plan.
+    pub pos: usize,
+    offset: u64,
+    compression: String,
+    uncompressed_size: usize,
+    bytes: Vec<u8>,
+    filter: std::sync::Arc<Filter>,
+}
+
+/// One wanted message of an unpacked chunk.
+#[derive(Debug, Clone, Copy)]
+struct Indexed {
+    log_time: u64,
+    channel: u16,
+    /// The message record's offset in the chunk.
+    offset: usize,
+    /// Its data.
+    start: usize,
+    end: usize,
+}
+
+/// A decompressed chunk and its wanted messages in log-time order.
+#[derive(Debug)]
+pub struct Unpacked {
+    /// Its place in the reading's plan.
+    pub pos: usize,
+    data: Vec<u8>,
+    messages: Vec<Indexed>,
+}
+
+impl Packed {
+    /// Decompresses the chunk (zstd, lz4 or none) and indexes its wanted messages, sorted by
+    /// log time then position (as the `mcap` crate's indexed reader yields them).
+    pub fn unpack(self) -> Result<Unpacked, LogError> {
+        let bad = |e: String| LogError::Damaged {
+            path: self.filter.path.clone(),
+            offset: self.offset,
+            reason: e,
+        };
+        let n = self.uncompressed_size;
+        let data = match self.compression.as_str() {
+            "" => self.bytes,
+            "zstd" | "lz4" => {
+                let mut out = vec![0u8; n];
+                let outcome = if self.compression == "zstd" {
+                    zstd::stream::read::Decoder::with_buffer(&self.bytes[..])
+                        .and_then(|mut d| d.read_exact(&mut out))
+                } else {
+                    lz4::Decoder::new(&self.bytes[..]).and_then(|mut d| d.read_exact(&mut out))
+                };
+                outcome.map_err(|e| {
+                    bad(format!(
+                        "the {} chunk does not decompress to its {n} bytes: {e}",
+                        self.compression
+                    ))
+                })?;
+                out
+            }
+            other => {
+                return Err(bad(format!(
+                    "chunk compression '{other}'; allowed: zstd, lz4 or none"
+                )));
+            }
+        };
+        if data.len() != n {
+            return Err(bad(format!(
+                "the chunk holds {} bytes, its index says {n}",
+                data.len()
+            )));
+        }
+        let mut messages = Vec::new();
+        let mut at = 0usize;
+        let mut sorted = true;
+        while at < data.len() {
+            let truncated = || {
+                bad(format!(
+                    "a record at byte {at} of the chunk runs past its end"
+                ))
+            };
+            let head = data.get(at..at + 9).ok_or_else(truncated)?;
+            let len = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
+            let end = usize::try_from(len)
+                .ok()
+                .and_then(|l| (at + 9).checked_add(l))
+                .filter(|&e| e <= data.len())
+                .ok_or_else(truncated)?;
+            if head[0] == mcap::records::op::MESSAGE {
+                // channel id u16, sequence u32, log time u64, publish time u64, then the data.
+                let body = &data[at + 9..end];
+                if body.len() < 22 {
+                    return Err(bad(format!(
+                        "a message record at byte {at} of the chunk is {} bytes; allowed: ≥ 22",
+                        body.len()
+                    )));
+                }
+                let channel = u16::from_le_bytes([body[0], body[1]]);
+                let log_time = u64::from_le_bytes(body[6..14].try_into().expect("8 bytes"));
+                let f = &self.filter;
+                if f.channels.contains(&channel)
+                    && f.lo.is_none_or(|lo| log_time >= lo)
+                    && f.hi.is_none_or(|hi| log_time <= hi)
+                {
+                    if messages
+                        .last()
+                        .is_some_and(|m: &Indexed| m.log_time > log_time)
+                    {
+                        sorted = false;
+                    }
+                    messages.push(Indexed {
+                        log_time,
+                        channel,
+                        offset: at,
+                        start: at + 9 + 22,
+                        end,
+                    });
+                }
+            }
+            at = end;
+        }
+        if !sorted {
+            // Stable: equal times keep their order in the chunk.
+            messages.sort_by_key(|m| m.log_time);
+        }
+        Ok(Unpacked {
+            pos: self.pos,
+            data,
+            messages,
+        })
+    }
+}
+
+/// Unpacks on the calling thread, a chunk at a time.
+struct Inline<'f, E> {
+    parked: std::collections::VecDeque<Packed>,
+    f: &'f mut dyn FnMut(Record<'_>) -> Result<(), E>,
+}
+
+impl<E: From<LogError>> ChunkSink<E> for Inline<'_, E> {
+    fn unpack(&mut self, packed: Packed) -> Result<(), E> {
+        self.parked.push_back(packed);
+        Ok(())
+    }
+    fn unpacked(&mut self, _pos: usize) -> Result<Unpacked, E> {
+        let packed = self
+            .parked
+            .pop_front()
+            .expect("a chunk is unpacked after it was packed");
+        Ok(packed.unpack()?)
+    }
+    fn message(&mut self, record: Record<'_>) -> Result<(), E> {
+        (self.f)(record)
+    }
+}
+
 /// Delivers the selected messages of an MCAP file to `f`, in log-time order for an indexed
-/// file and in file order otherwise.
+/// file and in file order otherwise, decompressing on this thread.
 pub fn read<E: From<LogError>>(
     path: &Path,
     selection: &Selection,
     f: &mut dyn FnMut(Record<'_>) -> Result<(), E>,
 ) -> Result<(), E> {
+    let mut sink = Inline {
+        parked: std::collections::VecDeque::new(),
+        f,
+    };
+    read_chunked(path, selection, 1, &mut sink)
+}
+
+/// Delivers the selected messages of an MCAP file to `sink`, in log-time order for an indexed
+/// file (only the chunks that hold a selected topic inside the window are read; up to `ahead`
+/// of them are handed to the sink before they are needed) and in file order otherwise (then
+/// every message goes to [`ChunkSink::message`], the file read on this thread).
+///
+/// The order is the `mcap` crate's indexed reader's: chunks visited by start time then
+/// position, a chunk loaded before any message later than its start, and the loaded messages
+/// yielded by log time, then chunk position, then position in the chunk.
+pub fn read_chunked<E: From<LogError>>(
+    path: &Path,
+    selection: &Selection,
+    ahead: usize,
+    sink: &mut dyn ChunkSink<E>,
+) -> Result<(), E> {
     let mut file = std::fs::File::open(path).map_err(|e| io(path, e))?;
     let Some(summary) = summary(path, &mut file)? else {
-        return linear(path, selection, f);
+        return linear(path, selection, &mut |r| sink.message(r));
     };
     let channels: HashMap<u16, Channel> = summary
         .channels
@@ -242,55 +443,113 @@ pub fn read<E: From<LogError>>(
                 .min()
         })
         .unwrap_or(0);
-    let mut options = IndexedReaderOptions::new().with_record_length_limit(RECORD_LIMIT);
-    if !selection.topics.is_empty() {
-        options = options.include_topics(selection.topics.iter().cloned());
-    }
     let (lo, hi) = selection.window_ns(first);
-    if let Some(lo) = lo {
-        options = options.starting_at(lo);
-    }
-    if let Some(hi) = hi {
-        options = options.ending_at(hi);
-    }
-    let mut reader = IndexedReader::new_with_options(&summary, options)
-        .map_err(|e| damaged(path, 0, format!("index: {e}")))?;
-    let mut buffer = Vec::new();
-    let mut at = 0u64;
-    while let Some(event) = reader.next_event() {
-        match event.map_err(|e| damaged(path, at, e))? {
-            IndexedReadEvent::ReadChunkRequest { offset, length } => {
-                at = offset;
-                file.seek(SeekFrom::Start(offset))
-                    .map_err(|e| damaged(path, offset, e))?;
-                buffer.resize(length, 0);
-                file.read_exact(&mut buffer).map_err(|_| {
-                    damaged(
-                        path,
-                        offset,
-                        format!("the chunk index names {length} bytes here, beyond the end of the file (truncated)"),
-                    )
-                })?;
-                reader
-                    .insert_chunk_record_data(offset, &buffer)
-                    .map_err(|e| damaged(path, offset, e))?;
+    let filter = std::sync::Arc::new(Filter {
+        path: path.display().to_string(),
+        channels: wires.keys().copied().collect(),
+        lo,
+        hi,
+    });
+    // The chunks to read, in the order they are visited.
+    let mut plan: Vec<&mcap::records::ChunkIndex> = summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| {
+            lo.is_none_or(|lo| c.message_end_time >= lo)
+                && hi.is_none_or(|hi| c.message_start_time <= hi)
+                && (c.message_index_offsets.is_empty()
+                    || c.message_index_offsets
+                        .keys()
+                        .any(|id| filter.channels.contains(id)))
+        })
+        .collect();
+    plan.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
+    let fetch = |pos: usize, file: &mut std::fs::File| -> Result<Packed, LogError> {
+        let c = plan[pos];
+        let offset = c
+            .compressed_data_offset()
+            .map_err(|e| damaged(path, c.chunk_start_offset, format!("index: {e}")))?;
+        let too_large = |what: &str, n: u64| {
+            damaged(
+                path,
+                c.chunk_start_offset,
+                format!(
+                    "the chunk index gives a {what} size of {n} bytes; allowed: ≤ {RECORD_LIMIT}"
+                ),
+            )
+        };
+        let length = usize::try_from(c.compressed_size)
+            .ok()
+            .filter(|&n| n <= RECORD_LIMIT)
+            .ok_or_else(|| too_large("compressed", c.compressed_size))?;
+        let uncompressed_size = usize::try_from(c.uncompressed_size)
+            .ok()
+            .filter(|&n| n <= RECORD_LIMIT)
+            .ok_or_else(|| too_large("decompressed", c.uncompressed_size))?;
+        file.seek(SeekFrom::Start(offset))
+            .map_err(|e| damaged(path, offset, e))?;
+        let mut bytes = vec![0u8; length];
+        file.read_exact(&mut bytes).map_err(|_| {
+            damaged(
+                path,
+                offset,
+                format!("the chunk index names {length} bytes here, beyond the end of the file (truncated)"),
+            )
+        })?;
+        Ok(Packed {
+            pos,
+            offset,
+            compression: c.compression.clone(),
+            uncompressed_size,
+            bytes,
+            filter: filter.clone(),
+        })
+    };
+    let ahead = ahead.max(1);
+    let (mut fetched, mut loaded) = (0usize, 0usize);
+    // The loaded chunks with messages left: (chunk, the next message's index).
+    let mut open: Vec<(Unpacked, usize)> = Vec::new();
+    loop {
+        while fetched < plan.len() && fetched < loaded + ahead {
+            sink.unpack(fetch(fetched, &mut file)?)?;
+            fetched += 1;
+        }
+        let head = open
+            .iter()
+            .enumerate()
+            .map(|(k, (u, i))| {
+                let m = &u.messages[*i];
+                ((m.log_time, plan[u.pos].chunk_start_offset, m.offset), k)
+            })
+            .min();
+        if loaded < plan.len()
+            && head.is_none_or(|((t, _, _), _)| plan[loaded].message_start_time < t)
+        {
+            let u = sink.unpacked(loaded)?;
+            loaded += 1;
+            if !u.messages.is_empty() {
+                open.push((u, 0));
             }
-            IndexedReadEvent::Message { header, data } => {
-                let (Some(c), Some(&wire)) = (
-                    channels.get(&header.channel_id),
-                    wires.get(&header.channel_id),
-                ) else {
-                    continue;
-                };
-                f(Record {
-                    topic: &c.topic,
-                    type_name: &c.type_name,
-                    encoding: &c.encoding,
-                    wire,
-                    log_time_ns: header.log_time,
-                    data,
-                })?;
-            }
+            continue;
+        }
+        let Some((_, k)) = head else {
+            break;
+        };
+        let (u, i) = &mut open[k];
+        let m = u.messages[*i];
+        *i += 1;
+        if let (Some(c), Some(&wire)) = (channels.get(&m.channel), wires.get(&m.channel)) {
+            sink.message(Record {
+                topic: &c.topic,
+                type_name: &c.type_name,
+                encoding: &c.encoding,
+                wire,
+                log_time_ns: m.log_time,
+                data: &u.data[m.start..m.end],
+            })?;
+        }
+        if *i == u.messages.len() {
+            open.swap_remove(k);
         }
     }
     Ok(())

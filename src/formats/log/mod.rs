@@ -151,6 +151,9 @@ pub struct Selection {
     pub start_s: Option<f64>,
     /// End of the window, seconds after the log's first message (inclusive).
     pub end_s: Option<f64>,
+    /// The log's first message time (ns) the window counts from, when the file read is one
+    /// part of a log (a split rosbag2 folder); `None`: the file's own first message.
+    pub origin_ns: Option<u64>,
 }
 
 impl Selection {
@@ -170,8 +173,10 @@ impl Selection {
         }
     }
 
-    /// The window in log time (ns), given the log's first message time.
+    /// The window in log time (ns), given the file's first message time (the
+    /// [`origin_ns`](Self::origin_ns) when set).
     pub fn window_ns(&self, first_ns: u64) -> (Option<u64>, Option<u64>) {
+        let first_ns = self.origin_ns.unwrap_or(first_ns);
         let at = |s: f64| first_ns.saturating_add((s.max(0.0) * 1e9).round() as u64);
         (self.start_s.map(at), self.end_s.map(at))
     }
@@ -352,6 +357,23 @@ pub fn read<E: From<LogError>>(
         Container::Mcap => mcap_file::read(path, selection, &mut f),
         Container::Bag => bag::read(path, selection, &mut f),
         Container::Db3 => db3::read(path, selection, &mut f),
+    }
+}
+
+/// As [`read`], the messages going to `sink`; an indexed MCAP file hands its chunks to the
+/// sink to decompress (up to `ahead` before they are needed: see
+/// [`mcap_file::read_chunked`]), the other containers are read on this thread.
+pub fn read_chunked<E: From<LogError>>(
+    path: &Path,
+    selection: &Selection,
+    ahead: usize,
+    sink: &mut dyn mcap_file::ChunkSink<E>,
+) -> Result<(), E> {
+    let path = &storage(path)?;
+    match container(path)? {
+        Container::Mcap => mcap_file::read_chunked(path, selection, ahead, sink),
+        Container::Bag => bag::read(path, selection, &mut |r| sink.message(r)),
+        Container::Db3 => db3::read(path, selection, &mut |r| sink.message(r)),
     }
 }
 
