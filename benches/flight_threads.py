@@ -44,15 +44,51 @@ def command(artuga: str, flight: Path, what: str, threads: int) -> list[str]:
             "--length", "0.22", "--csv", "--threads", str(threads)]
 
 
-def timed(cmd: list[str]) -> tuple[float, float, str]:
-    """Wall seconds, CPU seconds (user + system of the child) and the SHA-256 of stdout."""
+def thread_cpu(pid: int, seen: dict[int, float]) -> None:
+    """Records in `seen` the CPU seconds so far of each thread of `pid` (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return
+    for tid in tasks:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        # utime and stime: fields 14 and 15 of stat, 12 and 13 after the command name.
+        seen[int(tid)] = (int(fields[11]) + int(fields[12])) / tick
+
+
+def timed(cmd: list[str]) -> tuple[float, float, float, str]:
+    """Wall seconds, CPU seconds (user + system of the child), the CPU seconds of its main
+    thread (the reading thread; sampled every 0.1 s, so up to 0.1 s short) and the SHA-256 of
+    stdout."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    out = subprocess.run(cmd, capture_output=True, check=True)
+    threads: dict[int, float] = {}
+    with subprocess.Popen(cmd, stdout=subprocess.PIPE) as child:
+        digest = hashlib.sha256()
+        os.set_blocking(child.stdout.fileno(), False)
+        while True:
+            chunk = child.stdout.read()
+            if chunk:
+                digest.update(chunk)
+            if child.poll() is not None:
+                rest = child.stdout.read()
+                if rest:
+                    digest.update(rest)
+                break
+            thread_cpu(child.pid, threads)
+            time.sleep(0.1)
+        if child.returncode != 0:
+            raise subprocess.CalledProcessError(child.returncode, cmd)
+        reader = threads.get(child.pid, 0.0)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu, hashlib.sha256(out.stdout).hexdigest()
+    return wall, cpu, reader, digest.hexdigest()
 
 
 def main() -> int:
@@ -75,14 +111,15 @@ def main() -> int:
     duration = info["duration_s"]
     threads = [int(t) for t in a.threads.split(",")]
     load_before = os.getloadavg()
-    runs: dict[int, list[tuple[float, float]]] = {t: [] for t in threads}
+    runs: dict[int, list[tuple[float, float, float]]] = {t: [] for t in threads}
     digests = set()
     for _ in range(a.repeat):
         for t in threads:
-            wall, cpu, digest = timed(command(a.artuga, a.flight, a.command, t))
-            runs[t].append((wall, cpu))
+            wall, cpu, reader, digest = timed(command(a.artuga, a.flight, a.command, t))
+            runs[t].append((wall, cpu, reader))
             digests.add(digest)
-            print(f"  threads {t}: {wall:.1f} s wall, {cpu:.1f} s CPU", file=sys.stderr)
+            print(f"  threads {t}: {wall:.1f} s wall, {cpu:.1f} s CPU, reading thread "
+                  f"{reader:.1f} s", file=sys.stderr)
     load_after = os.getloadavg()
     size_gb = a.flight.stat().st_size / 1e9
     print(f"flight: {a.flight} ({size_gb:.2f} GB), {duration:.1f} s, {messages} messages "
@@ -92,14 +129,22 @@ def main() -> int:
           f"{' '.join(f'{v:.2f}' for v in load_after)}")
     print(f"outputs identical across thread counts and runs: {len(digests) == 1}")
     print()
-    print("| threads | wall s (median) | CPU s (median) | messages/s | x real time | speed-up |")
-    print("|---|---|---|---|---|---|")
-    base = statistics.median(w for w, _ in runs[threads[0]])
+    # On t idle cores the wall time is at least the reading thread's CPU time and the CPU
+    # time over min(t, cores): the bound says what the threads allow whatever the load.
+    print("| threads | wall s (runs) | wall s (median) | CPU s (median) | reading thread CPU s "
+          "| messages/s | x real time | speed-up | idle-core bound s (speed-up) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    base = statistics.median(w for w, _, _ in runs[threads[0]])
+    base_cpu = statistics.median(c for _, c, _ in runs[threads[0]])
+    cores = os.cpu_count() or 1
     for t in threads:
-        wall = statistics.median(w for w, _ in runs[t])
-        cpu = statistics.median(c for _, c in runs[t])
-        print(f"| {t} | {wall:.1f} | {cpu:.1f} | {messages / wall:.0f} | "
-              f"{duration / wall:.1f} | {base / wall:.2f} |")
+        wall = statistics.median(w for w, _, _ in runs[t])
+        cpu = statistics.median(c for _, c, _ in runs[t])
+        reader = statistics.median(r for _, _, r in runs[t])
+        bound = cpu if t == 1 else max(reader, cpu / min(t, cores))
+        print(f"| {t} | {', '.join(f'{w:.1f}' for w, _, _ in runs[t])} | {wall:.1f} | "
+              f"{cpu:.1f} | {reader:.1f} | {messages / wall:.0f} | {duration / wall:.1f} | "
+              f"{base / wall:.2f} | {bound:.1f} ({base_cpu / bound:.2f}) |")
     return 0 if len(digests) == 1 else 1
 
 

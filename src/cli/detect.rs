@@ -2,11 +2,11 @@
 
 use super::inputs::{CameraFile, IMAGES, each_input, length_m, print_json};
 use super::log::{
-    LogFlags, camera_info_topic, csv_out, csv_rows, each_message_in_threads, message_error,
-    print_json_line, wrong_type,
+    LogFlags, OutMcap, camera_info_topic, csv_out, csv_rows, each_message_in_threads,
+    message_error, print_json_line, wrong_type,
 };
 use artuga::error::Error;
-use artuga::formats::log::write::{FlightWriter, IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
+use artuga::formats::log::write::{IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
 use artuga::formats::log::{OwnedRecord, Record, messages};
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
@@ -91,12 +91,7 @@ pub fn run(args: DetectArgs) -> Result<(), Error> {
             &thermal,
         );
     }
-    if args.out_mcap.is_some() {
-        return Err(Error::invalid(
-            "out-mcap",
-            "--out-mcap is for a recorded flight (.mcap, .bag, .db3, a rosbag2 folder) with --topic",
-        ));
-    }
+    OutMcap::new(args.out_mcap.as_deref(), false)?;
     if let Some(dir) = &args.draw {
         artuga::output::check_folder("draw", dir)?;
     }
@@ -311,18 +306,7 @@ fn run_log(
             "not with a recorded flight; allowed: --draw with image files",
         ));
     }
-    let mut annotations = match &args.out_mcap {
-        Some(out) if out.extension().and_then(|e| e.to_str()) != Some("mcap") => {
-            return Err(Error::invalid(
-                "out-mcap",
-                format!("'{}'; allowed: a .mcap path", out.display()),
-            ));
-        }
-        Some(_) => {
-            Some(FlightWriter::new().map_err(|e| Error::invalid("out-mcap", e.to_string()))?)
-        }
-        None => None,
-    };
+    let mut annotations = OutMcap::new(args.out_mcap.as_deref(), true)?;
     let topic = args.log.topic.clone().unwrap_or_default();
     let info_topic = match (&camera_file, side_m) {
         (None, Some(_)) => {
@@ -446,8 +430,7 @@ fn run_log(
                 IMAGE_ANNOTATIONS_SCHEMA,
                 owned.log_time_ns,
                 &image_annotations_json(stamp_ns, &markers),
-            )
-            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
+            )?;
         }
         let report = artuga::formats::log::Stamped {
             topic: owned.topic.clone(),
@@ -512,11 +495,8 @@ fn run_log(
         work,
         emit,
     )?;
-    if let (Some(w), Some(out)) = (annotations, &args.out_mcap) {
-        let bytes = w
-            .finish()
-            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
-        artuga::output::write_atomic(out, &bytes)?;
+    if let Some(w) = annotations {
+        w.finish()?;
     }
     Ok(())
 }

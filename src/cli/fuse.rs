@@ -143,6 +143,13 @@ pub struct FlightArgs {
     /// fused; detection rate per second).
     #[arg(long, value_name = "SVG")]
     pub plot: Option<PathBuf>,
+    /// With a recorded flight: also write the fused track into this MCAP file, as JSON
+    /// foxglove.SceneUpdate on /artuga/fused at each time of the track (a ball of the marker's
+    /// side at the fused position, in the reference sensor's frame, labelled with the
+    /// contributing sensors; none where no sensor saw the marker), to play back over the
+    /// flight in Foxglove.
+    #[arg(long, value_name = "MCAP")]
+    pub out_mcap: Option<PathBuf>,
 }
 
 impl FlightArgs {
@@ -164,6 +171,7 @@ impl FlightArgs {
             || self.window.threads.is_some()
             || self.csv
             || self.plot.is_some()
+            || self.out_mcap.is_some()
     }
 }
 
@@ -257,6 +265,7 @@ fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), E
         csv: args.csv,
     };
     flags.log_input(std::slice::from_ref(&path.to_path_buf()))?;
+    let mut scenes = super::log::OutMcap::new(args.out_mcap.as_deref(), true)?;
     let tolerance_s = args.tolerance.unwrap_or(0.1);
     if !(tolerance_s.is_finite() && tolerance_s > 0.0) {
         return Err(Error::invalid(
@@ -484,6 +493,32 @@ fn run_flight(path: &Path, args: &FlightArgs, weights: &Weights) -> Result<(), E
     )?;
     if let Some(plot) = &args.plot {
         artuga::output::write_atomic(plot, plot_svg(&track).as_bytes())?;
+    }
+    if let Some(mut w) = scenes.take() {
+        let frame_id = frames[reference].clone().unwrap_or_default();
+        for s in &track {
+            let entities: Vec<_> = s
+                .fused
+                .position
+                .map(|p| artuga::formats::log::write::SceneEntity {
+                    id: "fused".into(),
+                    shape: artuga::formats::log::write::Shape::Sphere,
+                    position: p,
+                    orientation: [0.0, 0.0, 0.0, 1.0],
+                    size: [side_m; 3],
+                    label: format!("fused ({})", s.fused.contributed.join(" ")),
+                })
+                .into_iter()
+                .collect();
+            w.scene_update(
+                "/artuga/fused",
+                u64::try_from(s.stamp_ns).unwrap_or(0),
+                s.stamp_ns,
+                &frame_id,
+                &entities,
+            )?;
+        }
+        w.finish()?;
     }
     if args.csv {
         let mut w = csv::Writer::from_writer(std::io::stdout());

@@ -2,7 +2,7 @@
 
 use super::inputs::{CLOUDS, each_input, length_m, print_json};
 use super::log::{
-    LogFlags, csv_out, csv_rows, each_message_in_threads, message_error, print_json_line,
+    LogFlags, OutMcap, csv_out, csv_rows, each_message_in_threads, message_error, print_json_line,
     wrong_type,
 };
 use artuga::error::Error;
@@ -66,6 +66,12 @@ pub struct LidarDetectArgs {
     /// Print one JSON array, one object per cloud.
     #[arg(long)]
     pub json: bool,
+    /// With a recorded flight: also write the detections into this MCAP file, as JSON
+    /// foxglove.SceneUpdate on TOPIC/detections at each scan's log time (a box of the marker's
+    /// side at its pose, in the cloud's frame, labelled with its id), to play back over the
+    /// flight in Foxglove (written when all is read).
+    #[arg(long, value_name = "MCAP")]
+    pub out_mcap: Option<PathBuf>,
 }
 
 /// `artuga lidar detect`.
@@ -84,6 +90,7 @@ pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
     if let Some(path) = args.log.log_input(&args.clouds)? {
         return run_log(&args, path, &detector);
     }
+    OutMcap::new(args.out_mcap.as_deref(), false)?;
     let reports = each_input(
         &CLOUDS,
         &args.clouds,
@@ -178,6 +185,8 @@ const CSV_HEADER: [&str; 11] = [
 /// `artuga lidar detect FLIGHT --topic T`: one report per PointCloud2 message.
 fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Result<(), Error> {
     let selection = args.log.selection(&[]);
+    let mut scenes = OutMcap::new(args.out_mcap.as_deref(), true)?;
+    let side_m = length_m(&args.length)?;
     let mut first_stamp: Option<i64> = None;
     let mut csv = csv_out(args.log.csv, &CSV_HEADER)?;
     let name = path.display().to_string();
@@ -201,18 +210,33 @@ fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Res
             })?;
         let time_ms = start.elapsed().as_secs_f64() * 1e3;
         let points = scan.cloud.returns().count();
-        Ok((owned, scan.header.stamp_ns, points, found, time_ms))
+        let stamp = (scan.header.stamp_ns, scan.header.frame_id);
+        Ok((owned, stamp, points, found, time_ms))
     };
     // Back on the reading thread, in message order: the output.
-    let emit = |(owned, stamp_ns, points, found, time_ms): (
+    let emit = |(owned, (stamp_ns, frame_id), points, found, time_ms): (
         OwnedRecord,
-        i64,
+        (i64, String),
         usize,
         Vec<LidarDetection>,
         f64,
     )| {
         let first = *first_stamp.get_or_insert(stamp_ns);
         let time_s = (stamp_ns - first) as f64 * 1e-9;
+        if let Some(w) = &mut scenes {
+            let entities: Vec<_> = found
+                .iter()
+                .enumerate()
+                .map(|(k, d)| marker_entity(k, d, side_m))
+                .collect();
+            w.scene_update(
+                &format!("{}/detections", owned.topic),
+                owned.log_time_ns,
+                stamp_ns,
+                &frame_id,
+                &entities,
+            )?;
+        }
         if let Some(w) = &mut csv {
             let fixed = vec![
                 format!("{time_s:.9}"),
@@ -266,5 +290,36 @@ fn run_log(args: &LidarDetectArgs, path: &Path, detector: &LidarDetector) -> Res
         prepare,
         work,
         emit,
-    )
+    )?;
+    if let Some(w) = scenes {
+        w.finish()?;
+    }
+    Ok(())
+}
+
+/// A LiDAR detection as a scene entity: a box of the marker's side, 5 mm thick, at its pose
+/// (the square fit's; without one, its face turned to the normal), labelled with its id (`?`
+/// when unread); `k`: its place among the scan's detections.
+pub fn marker_entity(
+    k: usize,
+    d: &LidarDetection,
+    side_m: f64,
+) -> artuga::formats::log::write::SceneEntity {
+    use nalgebra::{UnitQuaternion, Vector3};
+    let rotation = match &d.sensor_from_marker {
+        Some(pose) => pose.rotation,
+        None => UnitQuaternion::rotation_between(&Vector3::z(), &d.normal).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        }),
+    };
+    let centre = d.centre;
+    let q = rotation.coords;
+    artuga::formats::log::write::SceneEntity {
+        id: format!("marker {k}"),
+        shape: artuga::formats::log::write::Shape::Cube,
+        position: [centre.x, centre.y, centre.z],
+        orientation: [q[0], q[1], q[2], q[3]],
+        size: [side_m, side_m, 0.005],
+        label: d.id.map_or("id ?".to_string(), |id| format!("id {id}")),
+    }
 }

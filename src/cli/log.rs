@@ -38,6 +38,10 @@ pub struct ExtractArgs {
     /// The folder to write into (made when missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Threads that decode and encode the messages (one more reads the log; the files are the
+    /// same whatever the number) [default: the available cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 /// `artuga log info FLIGHT [--json]`.
@@ -61,7 +65,7 @@ pub fn run(command: LogCommand) -> Result<(), Error> {
                 print_json(&info);
                 return Ok(());
             }
-            println!("Files:             {}", info.path);
+            println!("Files:             {}", info.files.join(", "));
             println!(
                 "Format:            {}{}",
                 info.format,
@@ -331,22 +335,6 @@ impl Tally {
     }
 }
 
-/// Runs `process` on every selected message, in one thread, with a progress bar (see
-/// [`Tally`] for what an error does). The reading fails when the log is damaged, after the
-/// messages before the damage.
-pub fn each_message(
-    path: &Path,
-    selection: &Selection,
-    mut process: impl FnMut(Record<'_>) -> Result<(), Error>,
-) -> Result<(), Error> {
-    let mut tally = Tally::new(path, selection);
-    let outcome = log::read(path, selection, |record| {
-        let counted = record.topic == tally.main;
-        tally.settle(counted, process(record))
-    });
-    tally.finish(outcome)
-}
-
 /// The messages between their reading and their output, in message order: message
 /// `first + i` is `slots[i]`, on the main topic or not, with its outcome once there.
 struct Order<D> {
@@ -385,8 +373,9 @@ impl<D> Order<D> {
 /// reading thread in message order whatever the threads (the output), so what is printed is
 /// the same for any number of threads. At most 4 messages per thread are between their
 /// reading and their output: the memory stays a few messages whatever the log's length.
-/// With one thread everything runs on this one, a message at a time. Errors as
-/// [`each_message`], each met in message order.
+/// With one thread everything runs on this one, a message at a time. Errors as [`Tally`]
+/// says, each met in message order; the reading fails when the log is damaged, after the
+/// messages before the damage.
 ///
 /// The chunks of an indexed MCAP file are decompressed on the detector threads too (up to
 /// 2 per thread read ahead; [`log::read_chunked`]): the reading thread only reads their
@@ -659,7 +648,7 @@ fn extract(args: ExtractArgs) -> Result<(), Error> {
         window: LogWindow {
             start: args.start,
             end: args.end,
-            threads: None,
+            threads: args.threads,
         },
         csv: false,
     };
@@ -671,45 +660,139 @@ fn extract(args: ExtractArgs) -> Result<(), Error> {
     artuga::output::check_folder("out", &args.out)?;
     let mut index = 0usize;
     let path = args.log.as_path();
-    each_message(path, &flags.selection(&[]), |record| {
-        let type_name = messages::ros1_name(record.type_name);
-        let (stamp, bytes, ext) = match type_name.as_str() {
-            messages::IMAGE | messages::COMPRESSED_IMAGE => {
-                let frame = if type_name == messages::IMAGE {
-                    messages::image(record.wire, record.data, record.type_name)
-                } else {
-                    messages::compressed_image(record.wire, record.data, record.type_name)
-                }
-                .map_err(|e| message_error(path, &record, e))?;
-                let mut png = Vec::new();
-                frame
-                    .image
-                    .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-                    .map_err(|e| Error::invalid("out", e.to_string()))?;
-                (frame.header.stamp_ns, png, "png")
-            }
-            messages::POINT_CLOUD2 => {
-                let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
-                    .map_err(|e| message_error(path, &record, e))?;
-                let pcd = artuga::formats::cloud::to_bytes(
-                    &scan.cloud,
-                    artuga::formats::cloud::CloudFormat::Pcd,
-                    artuga::formats::cloud::Encoding::Binary,
-                )?;
-                (scan.header.stamp_ns, pcd, "pcd")
-            }
+    // On the reading thread: the type checked, the bytes copied.
+    let prepare = |record: Record<'_>| {
+        match messages::ros1_name(record.type_name).as_str() {
+            messages::IMAGE | messages::COMPRESSED_IMAGE | messages::POINT_CLOUD2 => {}
             _ => {
                 return Err(wrong_type(
                     &record,
                     "sensor_msgs/Image, CompressedImage or PointCloud2",
                 ));
             }
-        };
+        }
+        Ok(Some(record.to_owned_record()))
+    };
+    // On a thread: decoding and encoding.
+    let work = |owned: log::OwnedRecord| {
+        let record = owned.record();
+        let type_name = messages::ros1_name(record.type_name);
+        if type_name == messages::POINT_CLOUD2 {
+            let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
+                .map_err(|e| message_error(path, &record, e))?;
+            let pcd = artuga::formats::cloud::to_bytes(
+                &scan.cloud,
+                artuga::formats::cloud::CloudFormat::Pcd,
+                artuga::formats::cloud::Encoding::Binary,
+            )?;
+            return Ok((scan.header.stamp_ns, pcd, "pcd"));
+        }
+        let frame = if type_name == messages::IMAGE {
+            messages::image(record.wire, record.data, record.type_name)
+        } else {
+            messages::compressed_image(record.wire, record.data, record.type_name)
+        }
+        .map_err(|e| message_error(path, &record, e))?;
+        let mut png = Vec::new();
+        frame
+            .image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| Error::invalid("out", e.to_string()))?;
+        Ok((frame.header.stamp_ns, png, "png"))
+    };
+    // Back on the reading thread, in message order: the file.
+    let emit = |(stamp, bytes, ext): (i64, Vec<u8>, &str)| {
         let file = args.out.join(format!("{index:06}-{stamp}.{ext}"));
         artuga::output::write_atomic(&file, &bytes)?;
         index += 1;
         Ok(())
-    })?;
+    };
+    each_message_in_threads(
+        path,
+        &flags.selection(&[]),
+        flags.window.threads(),
+        prepare,
+        work,
+        emit,
+    )?;
     eprintln!("{index} file(s) written into {}", args.out.display());
     Ok(())
+}
+
+/// The `--out-mcap` of `detect`, `lidar detect` and `fuse` over a log: the results as
+/// messages in an MCAP file, written when all is read (into a temporary file renamed into
+/// place: nothing half-written).
+pub struct OutMcap {
+    path: PathBuf,
+    writer: artuga::formats::log::write::FlightWriter,
+}
+
+impl OutMcap {
+    /// The writer when `--out-mcap` is given (`log`: the input is a recorded flight); refuses a
+    /// path that is not .mcap, and the flag without a log.
+    pub fn new(out: Option<&Path>, log: bool) -> Result<Option<OutMcap>, Error> {
+        let Some(out) = out else {
+            return Ok(None);
+        };
+        if !log {
+            return Err(Error::invalid(
+                "out-mcap",
+                "--out-mcap is for a recorded flight (.mcap, .bag, .db3, a rosbag2 folder) with --topic",
+            ));
+        }
+        if out.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(Error::invalid(
+                "out-mcap",
+                format!("'{}'; allowed: a .mcap path", out.display()),
+            ));
+        }
+        Ok(Some(OutMcap {
+            path: out.to_path_buf(),
+            writer: artuga::formats::log::write::FlightWriter::new()
+                .map_err(|e| Error::invalid("out-mcap", e.to_string()))?,
+        }))
+    }
+
+    /// Writes one JSON message (`schema_name` with its JSON schema) on `topic`.
+    pub fn write_json(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+        log_time_ns: u64,
+        json: &[u8],
+    ) -> Result<(), Error> {
+        self.writer
+            .write_json(topic, schema_name, schema, log_time_ns, json)
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))
+    }
+
+    /// Writes one `foxglove.SceneUpdate` on `topic`.
+    pub fn scene_update(
+        &mut self,
+        topic: &str,
+        log_time_ns: u64,
+        stamp_ns: i64,
+        frame_id: &str,
+        entities: &[artuga::formats::log::write::SceneEntity],
+    ) -> Result<(), Error> {
+        use artuga::formats::log::write::{SCENE_UPDATE_SCHEMA, scene_update_json};
+        self.write_json(
+            topic,
+            "foxglove.SceneUpdate",
+            SCENE_UPDATE_SCHEMA,
+            log_time_ns,
+            &scene_update_json(stamp_ns, frame_id, entities),
+        )
+    }
+
+    /// Finishes the file and renames it into place.
+    pub fn finish(self) -> Result<(), Error> {
+        let bytes = self
+            .writer
+            .finish()
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
+        artuga::output::write_atomic(&self.path, &bytes)?;
+        Ok(())
+    }
 }

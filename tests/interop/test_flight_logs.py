@@ -391,6 +391,85 @@ def test_detections_written_as_image_annotations_read_back_by_mcap(flight, tmp_p
     assert not (tmp_path / "d.json").exists()
 
 
+def read_scene_updates(path):
+    """(topic, log time, message) of every foxglove.SceneUpdate in an MCAP file, by Foxglove's
+    Python reader, checking the schema and encodings on the way."""
+    mcap_reader = peer_module("mcap.reader")
+    out = []
+    with open(path, "rb") as f:
+        for schema, channel, message in mcap_reader.make_reader(f).iter_messages():
+            assert (schema.name, schema.encoding) == ("foxglove.SceneUpdate", "jsonschema")
+            assert channel.message_encoding == "json"
+            out.append((channel.topic, message.log_time, json.loads(message.data)))
+    return out
+
+
+def stamp_of(entity_or_deletion):
+    t = entity_or_deletion["timestamp"]
+    return t["sec"] * 10**9 + t["nsec"]
+
+
+def test_lidar_and_fuse_write_scene_updates_read_back_by_mcap(flight, tmp_path):
+    """`lidar detect FLIGHT --out-mcap`: one foxglove.SceneUpdate per scan on
+    TOPIC/detections at the scan's log time, in the cloud's frame, one box per detection at
+    its centre (the same doubles through JSON), the marker's side across, labelled with its
+    id; `fuse FLIGHT --out-mcap`: one per time of the track on /artuga/fused, a ball at the
+    fused position in the reference sensor's frame, none where nothing was fused. Both delete
+    the earlier entities first; both refuse a path that is not .mcap (exit 2, nothing
+    written)."""
+    messages, _ = flight
+    log = tmp_path / "flight.mcap"
+    write_mcap(log, messages, "zstd")
+    frame_of = {topic: m["header"]["frame_id"] for topic, _, _, m, _ in messages
+                if isinstance(m, dict) and "header" in m}
+    out = tmp_path / "lidar.mcap"
+    lines = [json.loads(l) for l in artuga_ok("lidar", "detect", log, "--topic", "/ouster/points",
+                                               "--json", "--out-mcap", out, "--threads", "2"
+                                               ).splitlines()]
+    assert lines and any(l["detections"] for l in lines)
+    got = read_scene_updates(out)
+    assert len(got) == len(lines)
+    for (topic, log_time, msg), line in zip(got, lines):
+        assert topic == "/ouster/points/detections"
+        assert log_time == line["log_time_ns"]
+        assert [d["type"] for d in msg["deletions"]] == [1]  # ALL
+        assert len(msg["entities"]) == len(line["detections"])
+        for e, d in zip(msg["entities"], line["detections"]):
+            assert stamp_of(e) == line["stamp_ns"]
+            assert e["frame_id"] == frame_of["/ouster/points"]
+            (cube,) = e["cubes"]
+            p = cube["pose"]["position"]
+            assert [p["x"], p["y"], p["z"]] == d["centre"]
+            assert (cube["size"]["x"], cube["size"]["y"]) == (0.22, 0.22)
+            q = cube["pose"]["orientation"]
+            assert abs(q["x"] ** 2 + q["y"] ** 2 + q["z"] ** 2 + q["w"] ** 2 - 1) < 1e-12
+            assert [t["text"] for t in e["texts"]] == [f"id {d['id']}"]
+    out = tmp_path / "fused.mcap"
+    track = [json.loads(l) for l in artuga_ok(
+        "fuse", log, "--visual-topic", "/camera/image_raw", "--lidar-topic", "/ouster/points",
+        "--length", "0.22", "--out-mcap", out).splitlines()]
+    got = read_scene_updates(out)
+    assert len(got) == len(track) and any(t["position"] for t in track)
+    for (topic, log_time, msg), t in zip(got, track):
+        assert (topic, log_time) == ("/artuga/fused", t["stamp_ns"])
+        if t["position"] is None:
+            assert msg["entities"] == []
+            continue
+        (e,) = msg["entities"]
+        assert stamp_of(e) == t["stamp_ns"]
+        assert e["frame_id"] == frame_of["/camera/image_raw"]  # the reference: most messages
+        (ball,) = e["spheres"]
+        p = ball["pose"]["position"]
+        assert [p["x"], p["y"], p["z"]] == t["position"]
+        assert e["texts"][0]["text"] == f"fused ({' '.join(t['contributed'])})"
+    for cmd in (["lidar", "detect", str(log), "--topic", "/ouster/points"],
+                ["fuse", str(log), "--lidar-topic", "/ouster/points"]):
+        bad = subprocess.run([str(artuga_bin()), *cmd, "--out-mcap", str(tmp_path / "d.json")],
+                             capture_output=True, text=True)
+        assert bad.returncode == 2 and "out-mcap" in bad.stderr
+        assert not (tmp_path / "d.json").exists()
+
+
 def test_window_reads_only_the_messages_inside_it(flight, tmp_path):
     messages, _ = flight
     log = tmp_path / "flight.mcap"
@@ -495,6 +574,57 @@ def test_rosbag2_mcap_from_rosbags_reads_frames_exactly(flight, tmp_path):
     logs = sorted(bag.glob("*.mcap"))
     assert len(logs) == 1
     check_frames(logs[0], expect, tmp_path)
+
+
+@pytest.mark.parametrize("plugin", ["SQLITE3", "MCAP"])
+def test_a_split_rosbag2_is_read_as_one_log(flight, renders, tmp_path, plugin):
+    """A rosbag2 folder whose metadata.yaml lists two storage files (as `ros2 bag record
+    --max-bag-size` splits a bag; `rosbags` writes each half, the folder joins them) is one
+    log: `log info` sums the counts over the whole duration, the frames and clouds come out
+    in time order as from one bag, a window counts from the first file's first message (a
+    topic in only one file is read from it), and the detections are the same."""
+    messages, expect = flight
+    middle = T0 + 2 * PERIOD
+    storage = {"storage_plugin": getattr(rosbags_rosbag2.StoragePlugin, plugin)}
+    whole = tmp_path / "whole"
+    write_rosbag2(messages, whole, **storage)
+    split = tmp_path / "split"
+    split.mkdir()
+    names = []
+    for k, part in enumerate([[m for m in messages if m[4] < middle],
+                              [m for m in messages if m[4] >= middle]]):
+        folder = tmp_path / f"part{k}"
+        write_rosbag2(part, folder, **storage)
+        (file,) = [f for f in folder.iterdir() if f.suffix in (".db3", ".mcap")]
+        names.append(f"split_{k}{file.suffix}")
+        file.rename(split / names[-1])
+    yaml = (tmp_path / "part0" / "metadata.yaml").read_text().splitlines()
+    at = next(i for i, l in enumerate(yaml) if l.strip() == "relative_file_paths:")
+    indent = yaml[at + 1][: len(yaml[at + 1]) - len(yaml[at + 1].lstrip())]
+    yaml[at + 1:at + 2] = [f"{indent}- {n}" for n in reversed(names)]  # listed out of order
+    (split / "metadata.yaml").write_text("\n".join(yaml) + "\n")
+    one = json.loads(artuga_ok("log", "info", whole, "--json"))
+    info = json.loads(artuga_ok("log", "info", split, "--json"))
+    for key in ["start_ns", "end_ns", "duration_s", "messages"]:
+        assert info[key] == one[key], key
+    assert [(t["topic"], t["type"], t["count"]) for t in info["topics"]] == \
+        [(t["topic"], t["type"], t["count"]) for t in one["topics"]]
+    check_frames(split, expect, tmp_path / "frames")
+    for args in [[], ["--start", "0.15"], ["--start", "0.1", "--end", "0.25"]]:
+        lines = [json.loads(l) for l in artuga_ok(
+            "detect", split, "--topic", "/camera/image_raw", "--dict", "4x4_50", "--json",
+            *args).splitlines()]
+        want = [json.loads(l) for l in artuga_ok(
+            "detect", whole, "--topic", "/camera/image_raw", "--dict", "4x4_50", "--json",
+            *args).splitlines()]
+        assert [(l["log_time_ns"], l["detections"]) for l in lines] == \
+            [(l["log_time_ns"], l["detections"]) for l in want], args
+    assert detections(artuga_ok("lidar", "detect", split, "--topic", "/ouster/points",
+                                "--json", "--threads", "2")) == \
+        detections(artuga_ok("lidar", "detect", whole, "--topic", "/ouster/points", "--json"))
+    missing = subprocess.run([str(artuga_bin()), "detect", str(split), "--topic", "/nope",
+                              "--dict", "4x4_50"], capture_output=True, text=True)
+    assert missing.returncode == 2 and "/camera/image_raw" in missing.stderr
 
 
 def test_rosbag2_sqlite3_from_rosbags_reads_frames_and_detections_exactly(flight, renders,

@@ -34,15 +34,16 @@ fn damaged(path: &Path, e: rusqlite::Error) -> LogError {
     )
 }
 
-/// The `.db3` file of a bag folder (the one its `metadata.yaml` lists, else the one in it),
-/// or `path` itself when it is a file.
-pub fn database(path: &Path) -> Result<PathBuf, LogError> {
+/// The storage files of a bag folder (those its `metadata.yaml` lists under
+/// `relative_file_paths`, as `ros2 bag record --max-bag-size` splits a bag; else the `.db3`
+/// and `.mcap` files in it, by name), or `path` itself when it is a file.
+pub fn database(path: &Path) -> Result<Vec<PathBuf>, LogError> {
     let folder = if path.is_dir() {
         path.to_path_buf()
     } else if path.file_name().is_some_and(|n| n == "metadata.yaml") {
         path.parent().unwrap_or(Path::new(".")).to_path_buf()
     } else {
-        return Ok(path.to_path_buf());
+        return Ok(vec![path.to_path_buf()]);
     };
     let listed: Vec<PathBuf> = match std::fs::read_to_string(folder.join("metadata.yaml")) {
         // The storage files as `relative_file_paths:` lists them ("- name.db3" lines).
@@ -70,20 +71,13 @@ pub fn database(path: &Path) -> Result<PathBuf, LogError> {
     } else {
         listed
     };
-    match files.as_slice() {
-        [one] => Ok(one.clone()),
-        [] => Err(open_error(
+    if files.is_empty() {
+        return Err(open_error(
             &folder,
-            "a bag folder without a storage file; allowed: a folder with metadata.yaml and one .db3 or .mcap file",
-        )),
-        many => Err(open_error(
-            &folder,
-            format!(
-                "a bag split into {} files; allowed: one storage file (give each .db3 or .mcap file alone)",
-                many.len()
-            ),
-        )),
+            "a bag folder without a storage file; allowed: a folder with metadata.yaml and its .db3 or .mcap files",
+        ));
     }
+    Ok(files)
 }
 
 /// A topic of the database.

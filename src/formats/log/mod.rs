@@ -4,9 +4,11 @@
 //! [`read`] delivers the messages of the selected topics inside a time window, one
 //! [`Record`] at a time (its bytes borrowed, so a long flight never sits in memory); the
 //! container is told by its first bytes ([`mcap_file`] for `\x89MCAP0\r\n`, [`bag`] for
-//! `#ROSBAG V2.0`, [`db3`] for `SQLite format 3`; a rosbag2 folder is its storage file), and
-//! an indexed file is read through its index, decompressing only the
-//! chunks that hold what was asked. [`info`] summarises a log as `ros2 bag info` does.
+//! `#ROSBAG V2.0`, [`db3`] for `SQLite format 3`; a rosbag2 folder is its storage files, one
+//! after the other when `ros2 bag record --max-bag-size` split it), and an indexed file is
+//! read through its index, decompressing only the chunks that hold what was asked
+//! ([`read_chunked`] lets the caller decompress them on other threads). [`info`] summarises
+//! a log as `ros2 bag info` does.
 //! [`messages`] decodes the sensor messages (images, point clouds, camera info, transforms)
 //! from either wire format ([`wire`]) into our types; [`write`] writes a flight as MCAP.
 //!
@@ -199,8 +201,10 @@ pub struct TopicInfo {
 /// What `artuga log info` reports of a log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LogInfo {
-    /// The file.
+    /// The file (a split bag: its folder).
     pub path: String,
+    /// Its storage files (several for a split rosbag2 bag, in time order).
+    pub files: Vec<String>,
     /// `mcap` or `ros1 bag`.
     pub format: String,
     /// Whether it was read from its index (summary / chunk infos) rather than scanned.
@@ -247,6 +251,7 @@ impl LogInfo {
         let messages = topics.iter().map(|t| t.count).sum();
         LogInfo {
             path: path.display().to_string(),
+            files: vec![path.display().to_string()],
             format: format.to_string(),
             indexed,
             start_ns,
@@ -327,15 +332,14 @@ pub fn is_log_path(path: &Path) -> bool {
         || path.join("metadata.yaml").is_file()
 }
 
-/// The file of a log: a rosbag2 folder's (or its `metadata.yaml`'s) storage file, else
+/// The files of a log: a rosbag2 folder's (or its `metadata.yaml`'s) storage files, else
 /// `path`.
-pub fn storage(path: &Path) -> Result<std::path::PathBuf, LogError> {
+pub fn storage(path: &Path) -> Result<Vec<std::path::PathBuf>, LogError> {
     db3::database(path)
 }
 
-/// Summarises a log: topics, types, counts, rates, duration.
-pub fn info(path: &Path) -> Result<LogInfo, LogError> {
-    let path = &storage(path)?;
+/// `log info` of one storage file.
+fn info_of_file(path: &Path) -> Result<LogInfo, LogError> {
     match container(path)? {
         Container::Mcap => mcap_file::info(path),
         Container::Bag => bag::info(path),
@@ -343,21 +347,117 @@ pub fn info(path: &Path) -> Result<LogInfo, LogError> {
     }
 }
 
+/// Summarises a log: topics, types, counts, rates, duration. A bag split into several files
+/// is summarised as one: its folder, the counts summed, from the first file's start to the
+/// last one's end.
+pub fn info(path: &Path) -> Result<LogInfo, LogError> {
+    let files = storage(path)?;
+    if let [one] = files.as_slice() {
+        return info_of_file(one);
+    }
+    let parts = files
+        .iter()
+        .map(|f| info_of_file(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut topics: std::collections::BTreeMap<String, TopicInfo> = Default::default();
+    let mut compression: Vec<String> = Vec::new();
+    for t in parts.iter().flat_map(|p| &p.topics) {
+        topics
+            .entry(t.topic.topic.clone())
+            .or_insert_with(|| TopicInfo {
+                count: 0,
+                ..t.topic.clone()
+            })
+            .count += t.topic.count;
+    }
+    for p in &parts {
+        compression.extend(p.compression.iter().cloned());
+    }
+    compression.sort();
+    compression.dedup();
+    let with_messages = || parts.iter().filter(|p| p.messages > 0);
+    let mut format = parts[0].format.clone();
+    if parts.iter().any(|p| p.format != format) {
+        format = parts
+            .iter()
+            .map(|p| p.format.as_str())
+            .collect::<Vec<_>>()
+            .join(" + ");
+    }
+    let mut info = LogInfo::new(
+        path,
+        &format,
+        parts.iter().all(|p| p.indexed),
+        with_messages().map(|p| p.start_ns).min().unwrap_or(0),
+        with_messages().map(|p| p.end_ns).max().unwrap_or(0),
+        parts.iter().map(|p| p.chunks).sum(),
+        compression,
+        topics.into_values().collect(),
+    );
+    let mut files: Vec<(u64, String)> =
+        parts.iter().map(|p| (p.start_ns, p.path.clone())).collect();
+    files.sort();
+    info.files = files.into_iter().map(|(_, f)| f).collect();
+    Ok(info)
+}
+
+/// The parts of a log to read, in time order, each with its own selection: one file as it
+/// is; a split bag's files by their first message (split files follow one another in time),
+/// each with the selected topics it holds (a file with none is skipped) and the window
+/// counted from the log's first message. A selected topic in none of them is refused, the
+/// error listing the log's topics.
+fn parts(
+    path: &Path,
+    selection: &Selection,
+) -> Result<Vec<(std::path::PathBuf, Selection)>, LogError> {
+    let files = storage(path)?;
+    if files.len() == 1 {
+        return Ok(files.into_iter().map(|f| (f, selection.clone())).collect());
+    }
+    let all = info(path)?;
+    let known: Vec<String> = all.topics.iter().map(|t| t.topic.topic.clone()).collect();
+    selection.check_topics(path, known)?;
+    let mut parts = Vec::new();
+    for file in files {
+        let part = info_of_file(&file)?;
+        let here: Vec<String> = selection
+            .topics
+            .iter()
+            .filter(|t| part.topics.iter().any(|p| &p.topic.topic == *t))
+            .cloned()
+            .collect();
+        if part.messages == 0 || (!selection.topics.is_empty() && here.is_empty()) {
+            continue;
+        }
+        let chosen = Selection {
+            topics: here,
+            origin_ns: Some(selection.origin_ns.unwrap_or(all.start_ns)),
+            ..selection.clone()
+        };
+        parts.push((part.start_ns, file, chosen));
+    }
+    parts.sort_by_key(|(start, _, _)| *start);
+    Ok(parts.into_iter().map(|(_, f, s)| (f, s)).collect())
+}
+
 /// Delivers the selected messages to `f`, in log-time order (an indexed MCAP file) or file
-/// order. A selected topic that is not in the log is an error naming the topics there are;
-/// damage is an error with its offset, after the messages before it were delivered; an error
-/// from `f` stops the reading and is returned.
+/// order (a split bag: its files one after the other). A selected topic that is not in the
+/// log is an error naming the topics there are; damage is an error with its offset, after
+/// the messages before it were delivered; an error from `f` stops the reading and is
+/// returned.
 pub fn read<E: From<LogError>>(
     path: &Path,
     selection: &Selection,
     mut f: impl FnMut(Record<'_>) -> Result<(), E>,
 ) -> Result<(), E> {
-    let path = &storage(path)?;
-    match container(path)? {
-        Container::Mcap => mcap_file::read(path, selection, &mut f),
-        Container::Bag => bag::read(path, selection, &mut f),
-        Container::Db3 => db3::read(path, selection, &mut f),
+    for (path, selection) in &parts(path, selection)? {
+        match container(path)? {
+            Container::Mcap => mcap_file::read(path, selection, &mut f),
+            Container::Bag => bag::read(path, selection, &mut f),
+            Container::Db3 => db3::read(path, selection, &mut f),
+        }?;
     }
+    Ok(())
 }
 
 /// As [`read`], the messages going to `sink`; an indexed MCAP file hands its chunks to the
@@ -369,12 +469,14 @@ pub fn read_chunked<E: From<LogError>>(
     ahead: usize,
     sink: &mut dyn mcap_file::ChunkSink<E>,
 ) -> Result<(), E> {
-    let path = &storage(path)?;
-    match container(path)? {
-        Container::Mcap => mcap_file::read_chunked(path, selection, ahead, sink),
-        Container::Bag => bag::read(path, selection, &mut |r| sink.message(r)),
-        Container::Db3 => db3::read(path, selection, &mut |r| sink.message(r)),
+    for (path, selection) in &parts(path, selection)? {
+        match container(path)? {
+            Container::Mcap => mcap_file::read_chunked(path, selection, ahead, sink),
+            Container::Bag => bag::read(path, selection, &mut |r| sink.message(r)),
+            Container::Db3 => db3::read(path, selection, &mut |r| sink.message(r)),
+        }?;
     }
+    Ok(())
 }
 
 /// One message's report in a command's output over a log: where and when, then the report the

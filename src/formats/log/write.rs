@@ -393,6 +393,97 @@ pub fn image_annotations_json(stamp_ns: i64, markers: &[(usize, [[f64; 2]; 4])])
         .into_bytes()
 }
 
+/// The JSON schema of `foxglove.SceneUpdate` as written here (the fields used: `deletions`,
+/// and per entity its `cubes`, `spheres` and `texts`; Foxglove knows the message by its name).
+pub const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"type":{"type":"integer","description":"0: MATCHING_ID, 1: ALL"},"id":{"type":"string"}}}},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array","items":{"type":"object","properties":{"pose":{"type":"object","properties":{"position":{"type":"object"},"orientation":{"type":"object"}}},"size":{"type":"object"},"color":{"type":"object"}}}},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
+
+/// What a [`scene_update_json`] entity draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A box (a marker's face: its side × side × a few mm).
+    Cube,
+    /// A ball (a fused position).
+    Sphere,
+}
+
+/// One entity of a `foxglove.SceneUpdate`: a shape at a pose, with a label beside it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneEntity {
+    /// The entity's id (a later update with the same id replaces it).
+    pub id: String,
+    /// What is drawn.
+    pub shape: Shape,
+    /// Its centre in the frame (m).
+    pub position: [f64; 3],
+    /// Its orientation as a quaternion x, y, z, w.
+    pub orientation: [f64; 4],
+    /// Its extent along its own axes (m).
+    pub size: [f64; 3],
+    /// The label drawn at it.
+    pub label: String,
+}
+
+/// One message's scene as a JSON `foxglove.SceneUpdate`: every earlier entity deleted (type
+/// ALL, so a marker no longer seen disappears), then `entities` in `frame_id`, each stamped
+/// with `stamp_ns` (its sensor's header stamp) and kept until the next update.
+pub fn scene_update_json(stamp_ns: i64, frame_id: &str, entities: &[SceneEntity]) -> Vec<u8> {
+    let time = serde_json::json!({
+        "sec": stamp_ns.div_euclid(1_000_000_000),
+        "nsec": stamp_ns.rem_euclid(1_000_000_000),
+    });
+    let green = serde_json::json!({"r": 0.1, "g": 0.9, "b": 0.2, "a": 0.8});
+    let white = serde_json::json!({"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0});
+    let entities: Vec<serde_json::Value> = entities
+        .iter()
+        .map(|e| {
+            let [x, y, z] = e.position;
+            let [qx, qy, qz, qw] = e.orientation;
+            let pose = serde_json::json!({
+                "position": {"x": x, "y": y, "z": z},
+                "orientation": {"x": qx, "y": qy, "z": qz, "w": qw},
+            });
+            let primitive = serde_json::json!({
+                "pose": pose,
+                "size": {"x": e.size[0], "y": e.size[1], "z": e.size[2]},
+                "color": green,
+            });
+            let (cubes, spheres) = match e.shape {
+                Shape::Cube => (vec![primitive], vec![]),
+                Shape::Sphere => (vec![], vec![primitive]),
+            };
+            serde_json::json!({
+                "timestamp": time,
+                "frame_id": frame_id,
+                "id": e.id,
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": false,
+                "metadata": [],
+                "arrows": [],
+                "cubes": cubes,
+                "spheres": spheres,
+                "cylinders": [],
+                "lines": [],
+                "triangles": [],
+                "texts": [{
+                    "pose": pose,
+                    "billboard": true,
+                    "font_size": 14.0,
+                    "scale_invariant": true,
+                    "color": white,
+                    "text": e.label,
+                }],
+                "models": [],
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "deletions": [{"timestamp": time, "type": 1, "id": ""}],
+        "entities": entities,
+    })
+    .to_string()
+    .into_bytes()
+}
+
 impl<W: std::io::Write + std::io::Seek> FlightWriter<W> {
     /// Writes one JSON message of schema `schema_name` (its JSON schema `schema`) on `topic`.
     pub fn write_json(
