@@ -1245,3 +1245,66 @@ fn bad_messages_are_reported_in_order_with_threads() {
         );
     }
 }
+
+/// A chunk that does not decompress (its zstd frame's magic overwritten) in an indexed file:
+/// the messages before it are printed, then one line names the chunk's offset, exit 2; the
+/// same with the chunks decompressed on 2 detector threads as on the reading one.
+#[test]
+fn a_chunk_that_does_not_decompress_is_damage_at_its_offset_with_any_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = artuga(
+        d,
+        &["experiment", "flight", "--seconds", "2", "--out", "f.mcap"],
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let mut bytes = std::fs::read(d.join("f.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let lidar = summary
+        .channels
+        .iter()
+        .find(|(_, c)| c.topic == "/ouster/points")
+        .map(|(id, _)| *id)
+        .unwrap();
+    let mut chunks: Vec<_> = summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| c.compression == "zstd" && c.message_index_offsets.contains_key(&lidar))
+        .collect();
+    chunks.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
+    let bad = chunks[chunks.len() / 2];
+    let at = bad.compressed_data_offset().unwrap();
+    assert_eq!(
+        &bytes[at as usize..at as usize + 4],
+        &[0x28, 0xB5, 0x2F, 0xFD]
+    );
+    bytes[at as usize..at as usize + 4].copy_from_slice(b"JUNK");
+    std::fs::write(d.join("f.mcap"), &bytes).unwrap();
+    let mut printed = Vec::new();
+    for threads in ["1", "2"] {
+        let out = artuga(
+            d,
+            &[
+                "lidar",
+                "detect",
+                "f.mcap",
+                "--topic",
+                "/ouster/points",
+                "--csv",
+                "--threads",
+                threads,
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains(&format!("damaged at byte {at}")),
+            "{stderr}"
+        );
+        printed.push(out.stdout);
+    }
+    let rows = String::from_utf8_lossy(&printed[0]).lines().count();
+    assert!(rows > 2, "the scans before the chunk are printed");
+    assert_eq!(printed[0], printed[1]);
+}

@@ -6,7 +6,6 @@ use super::log::{
     message_error, print_json_line, wrong_type,
 };
 use artuga::error::Error;
-use artuga::formats::log::write::{IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
 use artuga::formats::log::{OwnedRecord, Record, messages};
 use artuga::sensing::detect::DetectorConfig;
 use artuga::sensing::detect::report::{Found, ImageReport, draw, measure};
@@ -424,12 +423,11 @@ fn run_log(
                 .iter()
                 .map(|f| (f.detection.id, f.detection.corners.map(|p| [p.x, p.y])))
                 .collect();
-            w.write_json(
+            w.image_annotations(
                 &format!("{}/detections", owned.topic),
-                "foxglove.ImageAnnotations",
-                IMAGE_ANNOTATIONS_SCHEMA,
                 owned.log_time_ns,
-                &image_annotations_json(stamp_ns, &markers),
+                stamp_ns,
+                &markers,
             )?;
         }
         let report = artuga::formats::log::Stamped {

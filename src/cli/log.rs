@@ -753,17 +753,23 @@ impl OutMcap {
         }))
     }
 
-    /// Writes one JSON message (`schema_name` with its JSON schema) on `topic`.
-    pub fn write_json(
+    /// Writes one image's markers (id, corners) as a `foxglove.ImageAnnotations` on `topic`.
+    pub fn image_annotations(
         &mut self,
         topic: &str,
-        schema_name: &str,
-        schema: &str,
         log_time_ns: u64,
-        json: &[u8],
+        stamp_ns: i64,
+        markers: &[(usize, [[f64; 2]; 4])],
     ) -> Result<(), Error> {
+        use artuga::formats::log::write::{IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
         self.writer
-            .write_json(topic, schema_name, schema, log_time_ns, json)
+            .write_json(
+                topic,
+                "foxglove.ImageAnnotations",
+                IMAGE_ANNOTATIONS_SCHEMA,
+                log_time_ns,
+                &image_annotations_json(stamp_ns, markers),
+            )
             .map_err(|e| Error::invalid("out-mcap", e.to_string()))
     }
 
@@ -777,13 +783,15 @@ impl OutMcap {
         entities: &[artuga::formats::log::write::SceneEntity],
     ) -> Result<(), Error> {
         use artuga::formats::log::write::{SCENE_UPDATE_SCHEMA, scene_update_json};
-        self.write_json(
-            topic,
-            "foxglove.SceneUpdate",
-            SCENE_UPDATE_SCHEMA,
-            log_time_ns,
-            &scene_update_json(stamp_ns, frame_id, entities),
-        )
+        self.writer
+            .write_json(
+                topic,
+                "foxglove.SceneUpdate",
+                SCENE_UPDATE_SCHEMA,
+                log_time_ns,
+                &scene_update_json(stamp_ns, frame_id, entities),
+            )
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))
     }
 
     /// Finishes the file and renames it into place.

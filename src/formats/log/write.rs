@@ -351,14 +351,19 @@ impl<W: std::io::Write + std::io::Seek> FlightWriter<W> {
 /// as LINE_LOOP outlines, `texts` as labels; Foxglove knows the message by its name).
 pub const IMAGE_ANNOTATIONS_SCHEMA: &str = r#"{"title":"foxglove.ImageAnnotations","type":"object","properties":{"circles":{"type":"array"},"points":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"type":{"type":"integer","description":"2: LINE_LOOP"},"points":{"type":"array","items":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"}}}},"outline_color":{"type":"object"},"outline_colors":{"type":"array"},"fill_color":{"type":"object"},"thickness":{"type":"number"}}}},"texts":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"position":{"type":"object"},"text":{"type":"string"},"font_size":{"type":"number"},"text_color":{"type":"object"},"background_color":{"type":"object"}}}}}}"#;
 
+/// A time (ns since the epoch) as Foxglove's JSON `{sec, nsec}`.
+fn time_json(stamp_ns: i64) -> serde_json::Value {
+    serde_json::json!({
+        "sec": stamp_ns.div_euclid(1_000_000_000),
+        "nsec": stamp_ns.rem_euclid(1_000_000_000),
+    })
+}
+
 /// One image's markers as a JSON `foxglove.ImageAnnotations` message: per marker its outline
 /// (the four corners in pixels, OpenCV's order, a closed green loop) and its id as a label at
 /// its first corner, stamped with the image's header stamp.
 pub fn image_annotations_json(stamp_ns: i64, markers: &[(usize, [[f64; 2]; 4])]) -> Vec<u8> {
-    let time = serde_json::json!({
-        "sec": stamp_ns.div_euclid(1_000_000_000),
-        "nsec": stamp_ns.rem_euclid(1_000_000_000),
-    });
+    let time = time_json(stamp_ns);
     let green = serde_json::json!({"r": 0.1, "g": 0.9, "b": 0.2, "a": 1.0});
     let clear = serde_json::json!({"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0});
     let points: Vec<serde_json::Value> = markers
@@ -427,10 +432,7 @@ pub struct SceneEntity {
 /// ALL, so a marker no longer seen disappears), then `entities` in `frame_id`, each stamped
 /// with `stamp_ns` (its sensor's header stamp) and kept until the next update.
 pub fn scene_update_json(stamp_ns: i64, frame_id: &str, entities: &[SceneEntity]) -> Vec<u8> {
-    let time = serde_json::json!({
-        "sec": stamp_ns.div_euclid(1_000_000_000),
-        "nsec": stamp_ns.rem_euclid(1_000_000_000),
-    });
+    let time = time_json(stamp_ns);
     let green = serde_json::json!({"r": 0.1, "g": 0.9, "b": 0.2, "a": 0.8});
     let white = serde_json::json!({"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0});
     let entities: Vec<serde_json::Value> = entities
