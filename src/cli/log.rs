@@ -38,6 +38,10 @@ pub struct ExtractArgs {
     /// The folder to write into (made when missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Threads that decode and encode the messages (one more reads the log; the files are the
+    /// same whatever the number) [default: the available cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 /// `artuga log info FLIGHT [--json]`.
@@ -61,7 +65,7 @@ pub fn run(command: LogCommand) -> Result<(), Error> {
                 print_json(&info);
                 return Ok(());
             }
-            println!("Files:             {}", info.path);
+            println!("Files:             {}", info.files.join(", "));
             println!(
                 "Format:            {}{}",
                 info.format,
@@ -222,6 +226,7 @@ impl LogFlags {
             topics,
             start_s: self.window.start,
             end_s: self.window.end,
+            origin_ns: None,
         }
     }
 }
@@ -330,22 +335,6 @@ impl Tally {
     }
 }
 
-/// Runs `process` on every selected message, in one thread, with a progress bar (see
-/// [`Tally`] for what an error does). The reading fails when the log is damaged, after the
-/// messages before the damage.
-pub fn each_message(
-    path: &Path,
-    selection: &Selection,
-    mut process: impl FnMut(Record<'_>) -> Result<(), Error>,
-) -> Result<(), Error> {
-    let mut tally = Tally::new(path, selection);
-    let outcome = log::read(path, selection, |record| {
-        let counted = record.topic == tally.main;
-        tally.settle(counted, process(record))
-    });
-    tally.finish(outcome)
-}
-
 /// The messages between their reading and their output, in message order: message
 /// `first + i` is `slots[i]`, on the main topic or not, with its outcome once there.
 struct Order<D> {
@@ -384,22 +373,26 @@ impl<D> Order<D> {
 /// reading thread in message order whatever the threads (the output), so what is printed is
 /// the same for any number of threads. At most 4 messages per thread are between their
 /// reading and their output: the memory stays a few messages whatever the log's length.
-/// With one thread everything runs on this one, a message at a time. Errors as
-/// [`each_message`], each met in message order.
+/// With one thread everything runs on this one, a message at a time. Errors as [`Tally`]
+/// says, each met in message order; the reading fails when the log is damaged, after the
+/// messages before the damage.
 ///
-/// The job queue is a `crossbeam-channel` bounded channel: the detector threads take from
-/// one queue (std's `mpsc` receiver has a single consumer) and the reader blocks when it is
-/// full.
+/// The chunks of an indexed MCAP file are decompressed on the detector threads too (up to
+/// 2 per thread read ahead; [`log::read_chunked`]): the reading thread only reads their
+/// bytes, walks the messages in log-time order and copies each one's bytes. The job queue is
+/// a `crossbeam-channel` bounded channel: the detector threads take from one queue (std's
+/// `mpsc` receiver has a single consumer) and the reader blocks when it is full.
 pub fn each_message_in_threads<J: Send, D: Send>(
     path: &Path,
     selection: &Selection,
     threads: usize,
     mut prepare: impl FnMut(Record<'_>) -> Result<Option<J>, Error>,
     work: impl Fn(J) -> Result<D, Error> + Sync,
-    mut emit: impl FnMut(D) -> Result<(), Error>,
+    emit: impl FnMut(D) -> Result<(), Error>,
 ) -> Result<(), Error> {
     let mut tally = Tally::new(path, selection);
     if threads <= 1 {
+        let mut emit = emit;
         let outcome = log::read(path, selection, |record| {
             let counted = record.topic == tally.main;
             let outcome = match prepare(record) {
@@ -412,78 +405,180 @@ pub fn each_message_in_threads<J: Send, D: Send>(
         return tally.finish(outcome);
     }
     let limit = 4 * threads;
-    let (job_tx, job_rx) = crossbeam_channel::bounded::<(u64, J)>(limit);
-    let (done_tx, done_rx) = crossbeam_channel::unbounded::<(u64, Result<D, Error>)>();
+    let ahead = 2 * threads;
+    let (job_tx, job_rx) = crossbeam_channel::bounded::<Job<J>>(limit + ahead);
+    let (done_tx, done_rx) = crossbeam_channel::unbounded::<Done<D>>();
     std::thread::scope(|scope| {
         for _ in 0..threads {
             let (jobs, done, work) = (job_rx.clone(), done_tx.clone(), &work);
             scope.spawn(move || {
-                for (seq, job) in jobs {
-                    if done.send((seq, work(job))).is_err() {
+                for job in jobs {
+                    let outcome = match job {
+                        Job::Chunk(packed) => Done::Chunk(packed.pos, packed.unpack()),
+                        Job::Message(seq, job) => Done::Message(seq, work(job)),
+                    };
+                    if done.send(outcome).is_err() {
                         break;
                     }
                 }
             });
         }
         drop((job_rx, done_tx));
-        let mut order = Order {
-            slots: std::collections::VecDeque::new(),
-            first: 0,
+        let mut pipe = Pipeline {
+            tally,
+            prepare,
+            emit,
+            jobs: Some(job_tx),
+            done: done_rx,
+            order: Order {
+                slots: std::collections::VecDeque::new(),
+                first: 0,
+            },
+            unpacked: std::collections::HashMap::new(),
+            limit,
+            stopped: false,
         };
-        // Emits every message at the front whose outcome is there.
-        let mut flush = |order: &mut Order<D>, tally: &mut Tally| -> Result<(), Error> {
-            while let Some((counted, outcome)) = order.pop_ready() {
-                tally.settle(counted, outcome.and_then(&mut emit))?;
-            }
-            Ok(())
-        };
-        let mut stopped = false;
-        let outcome = log::read(path, selection, |record| {
-            let counted = record.topic == tally.main;
-            match prepare(record) {
-                Ok(None) => return Ok(()),
-                Ok(Some(job)) => {
-                    let seq = order.push(counted, None);
-                    // The threads take jobs until the queue is dropped below: it stays open.
-                    let _ = job_tx.send((seq, job));
-                }
-                Err(e) => {
-                    order.push(counted, Some(Err(e)));
-                }
-            }
-            let step = (|| {
-                while let Ok((seq, outcome)) = done_rx.try_recv() {
-                    order.place(seq, outcome);
-                }
-                flush(&mut order, &mut tally)?;
-                while order.slots.len() >= limit {
-                    let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
-                    order.place(seq, outcome);
-                    flush(&mut order, &mut tally)?;
-                }
-                Ok(())
-            })();
-            stopped = step.is_err();
-            step
-        });
-        drop(job_tx);
-        if stopped {
+        let outcome = log::read_chunked(path, selection, ahead, &mut pipe);
+        // The threads take jobs until the queue is dropped: they end after the last.
+        pipe.jobs = None;
+        if pipe.stopped {
             // A processing error stopped the reading: nothing after it is emitted (the
             // threads finish their jobs, whose outcomes are dropped).
-            return tally.finish(outcome);
+            return pipe.tally.finish(outcome);
         }
         // The messages read before the end (or the damage) are emitted before its error.
         let drained = (|| {
-            flush(&mut order, &mut tally)?;
-            while !order.slots.is_empty() {
-                let (seq, outcome) = done_rx.recv().expect("detector threads hold the jobs");
-                order.place(seq, outcome);
-                flush(&mut order, &mut tally)?;
+            pipe.flush()?;
+            while !pipe.order.slots.is_empty() {
+                pipe.receive()?;
             }
             Ok(())
         })();
-        tally.finish(drained.and(outcome))
+        pipe.tally.finish(drained.and(outcome))
     })
+}
+
+/// A detector thread's job: a chunk to decompress, or message `seq`'s work.
+enum Job<J> {
+    Chunk(log::mcap_file::Packed),
+    Message(u64, J),
+}
+
+/// What a detector thread gives back: chunk `pos` decompressed, or message `seq`'s outcome.
+enum Done<D> {
+    Chunk(usize, Result<log::mcap_file::Unpacked, LogError>),
+    Message(u64, Result<D, Error>),
+}
+
+/// The reading thread's side of [`each_message_in_threads`]: it hands chunks and jobs to the
+/// threads and emits the outcomes in message order.
+struct Pipeline<J, D, P, M> {
+    tally: Tally,
+    prepare: P,
+    emit: M,
+    jobs: Option<crossbeam_channel::Sender<Job<J>>>,
+    done: crossbeam_channel::Receiver<Done<D>>,
+    order: Order<D>,
+    /// Chunks back from the threads before the reading needs them.
+    unpacked: std::collections::HashMap<usize, Result<log::mcap_file::Unpacked, LogError>>,
+    limit: usize,
+    /// Whether a processing error (not the log's) stopped the reading.
+    stopped: bool,
+}
+
+impl<J, D, P, M> Pipeline<J, D, P, M>
+where
+    P: FnMut(Record<'_>) -> Result<Option<J>, Error>,
+    M: FnMut(D) -> Result<(), Error>,
+{
+    /// Sends a job to the threads (they take jobs until the queue is dropped: it stays open).
+    fn send(&self, job: Job<J>) {
+        if let Some(jobs) = &self.jobs {
+            let _ = jobs.send(job);
+        }
+    }
+
+    /// Files one outcome from the threads (`wait`: waiting for it), then emits what is ready;
+    /// false when none was there.
+    fn take(&mut self, wait: bool) -> Result<bool, Error> {
+        let next = if wait {
+            Some(self.done.recv().expect("detector threads hold the jobs"))
+        } else {
+            self.done.try_recv().ok()
+        };
+        match next {
+            None => return Ok(false),
+            Some(Done::Chunk(pos, chunk)) => {
+                self.unpacked.insert(pos, chunk);
+            }
+            Some(Done::Message(seq, outcome)) => self.order.place(seq, outcome),
+        }
+        self.flush()?;
+        Ok(true)
+    }
+
+    /// Waits for one outcome, then emits what is ready.
+    fn receive(&mut self) -> Result<(), Error> {
+        self.take(true).map(|_| ())
+    }
+
+    /// Emits every message at the front whose outcome is there.
+    fn flush(&mut self) -> Result<(), Error> {
+        while let Some((counted, outcome)) = self.order.pop_ready() {
+            self.tally
+                .settle(counted, outcome.and_then(&mut self.emit))?;
+        }
+        Ok(())
+    }
+
+    /// `step`, noting when its error stops the reading.
+    fn noting(&mut self, step: impl FnOnce(&mut Self) -> Result<(), Error>) -> Result<(), Error> {
+        let outcome = step(self);
+        self.stopped |= outcome.is_err();
+        outcome
+    }
+}
+
+impl<J, D, P, M> log::mcap_file::ChunkSink<Error> for Pipeline<J, D, P, M>
+where
+    P: FnMut(Record<'_>) -> Result<Option<J>, Error>,
+    M: FnMut(D) -> Result<(), Error>,
+{
+    fn unpack(&mut self, packed: log::mcap_file::Packed) -> Result<(), Error> {
+        self.send(Job::Chunk(packed));
+        Ok(())
+    }
+
+    fn unpacked(&mut self, pos: usize) -> Result<log::mcap_file::Unpacked, Error> {
+        loop {
+            if let Some(chunk) = self.unpacked.remove(&pos) {
+                return Ok(chunk?);
+            }
+            self.noting(Self::receive)?;
+        }
+    }
+
+    fn message(&mut self, record: Record<'_>) -> Result<(), Error> {
+        let counted = record.topic == self.tally.main;
+        match (self.prepare)(record) {
+            Ok(None) => return Ok(()),
+            Ok(Some(job)) => {
+                let seq = self.order.push(counted, None);
+                self.send(Job::Message(seq, job));
+            }
+            Err(e) => {
+                self.order.push(counted, Some(Err(e)));
+            }
+        }
+        self.noting(|pipe| {
+            while pipe.take(false)? {}
+            pipe.flush()?;
+            while pipe.order.slots.len() >= pipe.limit {
+                pipe.receive()?;
+            }
+            Ok(())
+        })
+    }
 }
 
 /// A CSV writer on standard output with its header written, when `csv` is set.
@@ -553,7 +648,7 @@ fn extract(args: ExtractArgs) -> Result<(), Error> {
         window: LogWindow {
             start: args.start,
             end: args.end,
-            threads: None,
+            threads: args.threads,
         },
         csv: false,
     };
@@ -565,45 +660,147 @@ fn extract(args: ExtractArgs) -> Result<(), Error> {
     artuga::output::check_folder("out", &args.out)?;
     let mut index = 0usize;
     let path = args.log.as_path();
-    each_message(path, &flags.selection(&[]), |record| {
-        let type_name = messages::ros1_name(record.type_name);
-        let (stamp, bytes, ext) = match type_name.as_str() {
-            messages::IMAGE | messages::COMPRESSED_IMAGE => {
-                let frame = if type_name == messages::IMAGE {
-                    messages::image(record.wire, record.data, record.type_name)
-                } else {
-                    messages::compressed_image(record.wire, record.data, record.type_name)
-                }
-                .map_err(|e| message_error(path, &record, e))?;
-                let mut png = Vec::new();
-                frame
-                    .image
-                    .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-                    .map_err(|e| Error::invalid("out", e.to_string()))?;
-                (frame.header.stamp_ns, png, "png")
-            }
-            messages::POINT_CLOUD2 => {
-                let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
-                    .map_err(|e| message_error(path, &record, e))?;
-                let pcd = artuga::formats::cloud::to_bytes(
-                    &scan.cloud,
-                    artuga::formats::cloud::CloudFormat::Pcd,
-                    artuga::formats::cloud::Encoding::Binary,
-                )?;
-                (scan.header.stamp_ns, pcd, "pcd")
-            }
+    // On the reading thread: the type checked, the bytes copied.
+    let prepare = |record: Record<'_>| {
+        match messages::ros1_name(record.type_name).as_str() {
+            messages::IMAGE | messages::COMPRESSED_IMAGE | messages::POINT_CLOUD2 => {}
             _ => {
                 return Err(wrong_type(
                     &record,
                     "sensor_msgs/Image, CompressedImage or PointCloud2",
                 ));
             }
-        };
+        }
+        Ok(Some(record.to_owned_record()))
+    };
+    // On a thread: decoding and encoding.
+    let work = |owned: log::OwnedRecord| {
+        let record = owned.record();
+        let type_name = messages::ros1_name(record.type_name);
+        if type_name == messages::POINT_CLOUD2 {
+            let scan = messages::point_cloud2(record.wire, record.data, record.type_name)
+                .map_err(|e| message_error(path, &record, e))?;
+            let pcd = artuga::formats::cloud::to_bytes(
+                &scan.cloud,
+                artuga::formats::cloud::CloudFormat::Pcd,
+                artuga::formats::cloud::Encoding::Binary,
+            )?;
+            return Ok((scan.header.stamp_ns, pcd, "pcd"));
+        }
+        let frame = if type_name == messages::IMAGE {
+            messages::image(record.wire, record.data, record.type_name)
+        } else {
+            messages::compressed_image(record.wire, record.data, record.type_name)
+        }
+        .map_err(|e| message_error(path, &record, e))?;
+        let mut png = Vec::new();
+        frame
+            .image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| Error::invalid("out", e.to_string()))?;
+        Ok((frame.header.stamp_ns, png, "png"))
+    };
+    // Back on the reading thread, in message order: the file.
+    let emit = |(stamp, bytes, ext): (i64, Vec<u8>, &str)| {
         let file = args.out.join(format!("{index:06}-{stamp}.{ext}"));
         artuga::output::write_atomic(&file, &bytes)?;
         index += 1;
         Ok(())
-    })?;
+    };
+    each_message_in_threads(
+        path,
+        &flags.selection(&[]),
+        flags.window.threads(),
+        prepare,
+        work,
+        emit,
+    )?;
     eprintln!("{index} file(s) written into {}", args.out.display());
     Ok(())
+}
+
+/// The `--out-mcap` of `detect`, `lidar detect` and `fuse` over a log: the results as
+/// messages in an MCAP file, written when all is read (into a temporary file renamed into
+/// place: nothing half-written).
+pub struct OutMcap {
+    path: PathBuf,
+    writer: artuga::formats::log::write::FlightWriter,
+}
+
+impl OutMcap {
+    /// The writer when `--out-mcap` is given (`log`: the input is a recorded flight); refuses a
+    /// path that is not .mcap, and the flag without a log.
+    pub fn new(out: Option<&Path>, log: bool) -> Result<Option<OutMcap>, Error> {
+        let Some(out) = out else {
+            return Ok(None);
+        };
+        if !log {
+            return Err(Error::invalid(
+                "out-mcap",
+                "--out-mcap is for a recorded flight (.mcap, .bag, .db3, a rosbag2 folder) with --topic",
+            ));
+        }
+        if out.extension().and_then(|e| e.to_str()) != Some("mcap") {
+            return Err(Error::invalid(
+                "out-mcap",
+                format!("'{}'; allowed: a .mcap path", out.display()),
+            ));
+        }
+        Ok(Some(OutMcap {
+            path: out.to_path_buf(),
+            writer: artuga::formats::log::write::FlightWriter::new()
+                .map_err(|e| Error::invalid("out-mcap", e.to_string()))?,
+        }))
+    }
+
+    /// Writes one image's markers (id, corners) as a `foxglove.ImageAnnotations` on `topic`.
+    pub fn image_annotations(
+        &mut self,
+        topic: &str,
+        log_time_ns: u64,
+        stamp_ns: i64,
+        markers: &[(usize, [[f64; 2]; 4])],
+    ) -> Result<(), Error> {
+        use artuga::formats::log::write::{IMAGE_ANNOTATIONS_SCHEMA, image_annotations_json};
+        self.writer
+            .write_json(
+                topic,
+                "foxglove.ImageAnnotations",
+                IMAGE_ANNOTATIONS_SCHEMA,
+                log_time_ns,
+                &image_annotations_json(stamp_ns, markers),
+            )
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))
+    }
+
+    /// Writes one `foxglove.SceneUpdate` on `topic`.
+    pub fn scene_update(
+        &mut self,
+        topic: &str,
+        log_time_ns: u64,
+        stamp_ns: i64,
+        frame_id: &str,
+        entities: &[artuga::formats::log::write::SceneEntity],
+    ) -> Result<(), Error> {
+        use artuga::formats::log::write::{SCENE_UPDATE_SCHEMA, scene_update_json};
+        self.writer
+            .write_json(
+                topic,
+                "foxglove.SceneUpdate",
+                SCENE_UPDATE_SCHEMA,
+                log_time_ns,
+                &scene_update_json(stamp_ns, frame_id, entities),
+            )
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))
+    }
+
+    /// Finishes the file and renames it into place.
+    pub fn finish(self) -> Result<(), Error> {
+        let bytes = self
+            .writer
+            .finish()
+            .map_err(|e| Error::invalid("out-mcap", e.to_string()))?;
+        artuga::output::write_atomic(&self.path, &bytes)?;
+        Ok(())
+    }
 }
