@@ -313,14 +313,16 @@ class BoardDetection:
 
     found: bool
     """Whether the whole board was found (an AprilGrid: whether enough tags for a view,
-    Kalibr's ``max(tagRows, tagCols) + 1``, were seen)."""
+    Kalibr's ``max(tagRows, tagCols) + 1``, were seen; a ChArUco board: whether its corners
+    span two rows and two columns)."""
     pattern: str
-    """``acircles``, ``checkerboard`` or ``aprilgrid``."""
+    """``acircles``, ``checkerboard``, ``aprilgrid`` or ``charuco``."""
     points: Optional[np.ndarray]
     """(N, 2) float64: the board's points in OpenCV's order, the circle centres
     (``findCirclesGrid``'s, perspective corrected through the camera when one was given and
     not ``raw``) or the checkerboard's inner corners (``findChessboardCornersSB``'s); for an
-    AprilGrid Kalibr's grid points, NaN where the tag was not seen."""
+    AprilGrid Kalibr's grid points, NaN where the tag was not seen; for a ChArUco board every
+    ChArUco corner by id (OpenCV's ``getChessboardCorners()`` order), NaN where not found."""
     report: Dict[str, Any] = field(repr=False)
     """The whole report (``detect-board --json``'s entry without ``image``)."""
 
@@ -340,6 +342,28 @@ class BoardDetection:
         bottom-left, bottom-right, top-right, top-left as printed); empty for the others."""
         return list(self.report.get("tags", []))
 
+    @property
+    def charuco_ids(self) -> Optional[np.ndarray]:
+        """A ChArUco board's corner ids found, increasing (OpenCV's ``charucoIds``, flat int);
+        None for the other patterns."""
+        if self.pattern != "charuco":
+            return None
+        return np.array(self.report["charuco_ids"], dtype=np.int64)
+
+    @property
+    def charuco_corners(self) -> Optional[np.ndarray]:
+        """A ChArUco board's corners found, (N, 2) float64 in the order of ``charuco_ids``
+        (OpenCV's ``charucoCorners``); None for the other patterns."""
+        if self.pattern != "charuco":
+            return None
+        return np.array(self.report["charuco_corners"], dtype=np.float64).reshape(-1, 2)
+
+    @property
+    def markers(self) -> List[Dict[str, Any]]:
+        """A ChArUco board's markers seen: ``id`` and ``corners`` (OpenCV's order); empty for
+        the others."""
+        return list(self.report.get("markers", []))
+
 
 def _aprilgrid_points(report: Dict[str, Any]) -> np.ndarray:
     """Kalibr's grid points of an AprilGrid report: (2 tagRows * 2 tagCols, 2), NaN unseen."""
@@ -357,8 +381,10 @@ def detect_board(image: np.ndarray, board: Union[Board, PathLike],
     flags=cv2.CALIB_CB_ASYMMETRIC_GRID)`` (with ``camera``, centres are corrected for the
     perspective bias through the lens unless ``raw``); the checkerboard, like
     ``cv2.findChessboardCornersSB(image, (cols - 1, rows - 1))``, 8- or 16-bit, white- or
-    black-hot thermal frames included; or Kalibr's AprilGrid, its tags and grid points as
-    Kalibr's ``GridCalibrationTargetAprilgrid`` numbers them."""
+    black-hot thermal frames included; Kalibr's AprilGrid, its tags and grid points as
+    Kalibr's ``GridCalibrationTargetAprilgrid`` numbers them; or OpenCV's ChArUco board, like
+    ``cv2.aruco.CharucoDetector(board).detectBoard(image)`` (``charuco_ids``,
+    ``charuco_corners``, ``markers``; partial views too)."""
     b = _board(board)
     report = _artuga.detect_board(image, b.name, b.text, _camera(camera, _size_of(image)), raw,
                                   order)
@@ -366,6 +392,10 @@ def detect_board(image: np.ndarray, board: Union[Board, PathLike],
     pattern = report.get("pattern", "acircles")
     if pattern == "aprilgrid":
         points = _aprilgrid_points(report)
+    elif pattern == "charuco":
+        points = np.full(((report["squares_x"] - 1) * (report["squares_y"] - 1), 2), np.nan)
+        if report["charuco_ids"]:
+            points[report["charuco_ids"]] = report["charuco_corners"]
     else:
         points = report.get("corners" if pattern == "checkerboard" else "centres")
     return BoardDetection(
@@ -390,7 +420,7 @@ class Calibration:
 def calibrate(images: Sequence[Union[np.ndarray, PathLike]], board: Union[Board, PathLike],
               model: str = "pinhole-k5", order: str = "rgb") -> Calibration:
     """Calibrates a camera (Zhang + Levenberg–Marquardt) from images of a board (the circle
-    grid, the checkerboard or an AprilGrid, whose partial views count): arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
+    grid, the checkerboard, an AprilGrid or a ChArUco board, whose partial views count): arrays (as :meth:`Detector.detect` takes) or image files. ``model``: ``pinhole-k5`` (k1 k2
     p1 p2 k3, OpenCV's default) or ``pinhole-k3``. Views without the board are skipped (a
     warning each). Like ``cv2.calibrateCamera``; ``result.camera.K`` and ``.dist`` are its
     ``cameraMatrix`` and ``distCoeffs``."""

@@ -438,7 +438,8 @@ fn board_of(name: &str, text: &str) -> PyResult<artuga::designs::board::Board> {
 }
 
 /// The board in `image`, as `artuga detect-board --json` reports it (`image` ""): the circle
-/// board's centres, the checkerboard's inner corners or the AprilGrid's tags.
+/// board's centres, the checkerboard's inner corners, the AprilGrid's tags or the ChArUco
+/// board's corners and markers.
 #[pyfunction]
 #[pyo3(signature = (image, board_name, board_text, camera, raw, order))]
 fn detect_board<'py>(
@@ -452,7 +453,9 @@ fn detect_board<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     use artuga::designs::board::Board;
     use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board};
-    use artuga::estimation::calibrate::report::{AprilGridReport, BoardReport, CheckerReport};
+    use artuga::estimation::calibrate::report::{
+        AprilGridReport, BoardReport, CharucoReport, CheckerReport,
+    };
     let board = board_of(board_name, board_text)?;
     let camera = camera.map(camera_of).transpose()?;
     let frame = frame(image, order)?;
@@ -503,6 +506,15 @@ fn detect_board<'py>(
                 let tags = artuga::estimation::aprilgrid_detect::grid_tags(gray, &board);
                 let time_ms = start.elapsed().as_secs_f64() * 1e3;
                 AprilGridReport::new(String::new(), (width, height), time_ms, &board, &tags)
+            });
+            to_python(py, &report)
+        }
+        Board::Charuco(board) => {
+            let report = frame.with_gray(py, |gray| {
+                let start = std::time::Instant::now();
+                let found = artuga::estimation::charuco_detect::detect_charuco(gray, &board);
+                let time_ms = start.elapsed().as_secs_f64() * 1e3;
+                CharucoReport::new(String::new(), (width, height), time_ms, &board, &found)
             });
             to_python(py, &report)
         }

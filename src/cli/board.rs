@@ -3,12 +3,13 @@
 use super::inputs::{
     IMAGES, each_input, json_text, length_m, print_json, read_any_board, read_camera, read_text,
 };
-use artuga::designs::board::{AprilGrid, Board, Checkerboard};
+use artuga::designs::board::{AprilGrid, Board, Charuco, Checkerboard};
 use artuga::error::Error;
 use artuga::estimation::board_detect::{BoardDetectorConfig, detect_board as find_board};
 use artuga::estimation::calibrate::extrinsic::calibrate_extrinsic as solve_extrinsic;
 use artuga::estimation::calibrate::report::{
-    AprilGridReport, BoardReport, CalibrationReport, CheckerReport, ExtrinsicReport, SensorsReport,
+    AprilGridReport, BoardReport, CalibrationReport, CharucoReport, CheckerReport, ExtrinsicReport,
+    SensorsReport,
 };
 use artuga::estimation::calibrate::rigid::{
     calibrate_sensors as solve_sensors, parse_observations,
@@ -113,6 +114,7 @@ pub fn detect_board(args: DetectBoardArgs) -> Result<(), Error> {
         Board::Circles(b) => b,
         Board::Checker(b) => return detect_checker(&args, &b),
         Board::AprilGrid(b) => return detect_aprilgrid(&args, &b),
+        Board::Charuco(b) => return detect_charuco(&args, &b),
     };
     let camera = args
         .camera
@@ -250,6 +252,40 @@ fn detect_aprilgrid(args: &DetectBoardArgs, board: &AprilGrid) -> Result<(), Err
             (report.found, line, report)
         },
         |gray| artuga::estimation::aprilgrid_detect::grid_tags(gray, board),
+    )
+}
+
+/// `artuga detect-board` for a ChArUco board: its markers and its ChArUco corners with their
+/// ids (partial views too).
+fn detect_charuco(args: &DetectBoardArgs, board: &Charuco) -> Result<(), Error> {
+    let (sx, sy) = (board.cols(), board.rows());
+    detect_each(
+        args,
+        &format!("the {sx}x{sy} ChArUco board (two rows and columns of corners)"),
+        |path, gray, time_ms, found: &artuga::estimation::charuco_detect::CharucoDetection| {
+            let report = CharucoReport::new(
+                path.display().to_string(),
+                (gray.width, gray.height),
+                time_ms,
+                board,
+                found,
+            );
+            let line = format!(
+                "{}: ChArUco {sx}x{sy}: {} of {} corners, {} of {} markers{}, {time_ms:.1} ms",
+                path.display(),
+                found.corner_ids.len(),
+                board.corner_count(),
+                found.markers.len(),
+                board.marker_count(),
+                if report.found {
+                    ""
+                } else {
+                    " (too few for a view)"
+                }
+            );
+            (report.found, line, report)
+        },
+        |gray| artuga::estimation::charuco_detect::detect_charuco(gray, board),
     )
 }
 
@@ -437,7 +473,7 @@ pub fn calibrate_extrinsic(args: CalibrateExtrinsicArgs) -> Result<(), Error> {
     };
     let board = match read_any_board(&need("board", &args.board)?)? {
         Board::Circles(b) => b,
-        Board::Checker(_) | Board::AprilGrid(_) => {
+        Board::Checker(_) | Board::AprilGrid(_) | Board::Charuco(_) => {
             return Err(Error::invalid(
                 "board",
                 "calibrate-extrinsic reads the circle board only for now (a checkerboard or an AprilGrid calibrates intrinsics with calibrate)",

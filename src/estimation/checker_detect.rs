@@ -542,6 +542,30 @@ fn local_contrast(plane: &Plane, sigma: f64) -> Plane {
     }
 }
 
+/// Sub-pixel saddle points (step 4 of the module doc, on the image blurred by σ = 0.7 px as
+/// the checkerboard's corners are): each `(start, half)` refined by the `cornerSubPix`-style
+/// iteration in a Gaussian window of half-size `half` px (returned unmoved when the
+/// iteration leaves the window). The ChArUco detector refines its corners with it.
+pub fn refine_saddles<'a>(
+    image: impl Into<GrayRef<'a>>,
+    starts: &[(Point2<f64>, f64)],
+) -> Vec<Point2<f64>> {
+    let image = image.into();
+    if starts.is_empty() || image.width < 3 || image.height < 3 {
+        return starts.iter().map(|(p, _)| *p).collect();
+    }
+    let plane = Plane {
+        width: image.width as usize,
+        height: image.height as usize,
+        data: image.data.iter().map(|&v| f32::from(v)).collect(),
+    };
+    let fine = gaussian(&plane, 0.7);
+    starts
+        .iter()
+        .map(|&(p, half)| refine(&fine, p, half))
+        .collect()
+}
+
 /// Finds the checkerboard's inner corners in `image`, or `None` unless every one is seen:
 /// in the image as given, then (thermal frames, see the module doc) in its local contrast.
 pub fn detect_checkerboard<'a>(

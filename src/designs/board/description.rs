@@ -1,7 +1,7 @@
 //! The board description files: `board.json` and `board.yaml` (OpenCV FileStorage layout), both
 //! written by `artuga make board` and both read by `artuga detect-board` and `artuga calibrate`.
 
-use super::{AprilGrid, Board, Checkerboard, CircleBoard};
+use super::{AprilGrid, Board, Charuco, Checkerboard, CircleBoard};
 use crate::error::Error;
 
 /// The frame and units line every board file states.
@@ -231,6 +231,101 @@ pub fn aprilgrid_to_kalibr(board: &AprilGrid) -> Vec<u8> {
     .into_bytes()
 }
 
+/// The ChArUco board's frame line (OpenCV's object frame).
+pub const CHARUCO_FRAME: &str = "board frame (OpenCV's CharucoBoard): origin at the outer top-left corner of the chessboard as printed, x along a row, y down the rows, z into the board; metres";
+
+/// What a ChArUco board's files say about Kalibr.
+pub const CHARUCO_KALIBR: &str = "Kalibr has no ChArUco target type (mainline: aprilgrid, checkerboard, circlegrid): no kalibr_target.yaml";
+
+/// Each marker's four object corners (board frame, metres): top-left, top-right, bottom-right,
+/// bottom-left as printed, OpenCV's `getObjPoints()`.
+fn charuco_marker_points(board: &Charuco) -> Vec<[[f64; 3]; 4]> {
+    (0..board.marker_count())
+        .map(|id| {
+            board
+                .marker_corners_mm(id)
+                .map(|p| [metres(p.x), metres(p.y), 0.0])
+        })
+        .collect()
+}
+
+/// A ChArUco board's `board.json`: OpenCV's CharucoBoard parameters and call, the numbering,
+/// the markers' object corners and the ChArUco corners' object points in OpenCV's order.
+pub fn charuco_to_json(board: &Charuco) -> Vec<u8> {
+    let points: Vec<[f64; 3]> = board
+        .object_points_m()
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect();
+    let (iw, ih) = board.inner();
+    let value = serde_json::json!({
+        "pattern": "charuco",
+        "squares_x": board.cols(),
+        "squares_y": board.rows(),
+        "square_m": metres(board.square_mm()),
+        "marker_m": metres(board.marker_mm()),
+        "dictionary": board.dictionary().name(),
+        "legacy": board.legacy(),
+        "margin_m": metres(board.margin_mm()),
+        "inner_corners": [iw, ih],
+        "opencv": board.opencv_call(),
+        "point_formula": "ChArUco corner id i*(squares_x - 1) + j: ((j + 1) * square, (i + 1) * square, 0)",
+        "marker_order": "marker ids 0.. in the white squares, row by row from the top, left to right",
+        "kalibr": CHARUCO_KALIBR,
+        "frame": CHARUCO_FRAME,
+        "marker_corners_m": charuco_marker_points(board),
+        "object_points_m": points,
+    });
+    let mut bytes = serde_json::to_vec_pretty(&value).expect("JSON");
+    bytes.push(b'\n');
+    bytes
+}
+
+/// A ChArUco board's `board.yaml` (OpenCV FileStorage).
+pub fn charuco_to_yaml(board: &Charuco) -> Vec<u8> {
+    let mut s = String::from("%YAML:1.0\n---\n");
+    s.push_str(&format!("# {CHARUCO_FRAME}\n# {CHARUCO_KALIBR}\n"));
+    s.push_str("pattern: charuco\n");
+    s.push_str(&format!(
+        "squares_x: {}\nsquares_y: {}\nsquare_m: {}\nmarker_m: {}\ndictionary: {}\nlegacy: {}\nmargin_m: {}\n",
+        board.cols(),
+        board.rows(),
+        metres(board.square_mm()),
+        metres(board.marker_mm()),
+        board.dictionary().name(),
+        u8::from(board.legacy()),
+        metres(board.margin_mm())
+    ));
+    s.push_str(&format!(
+        "object_points: !!opencv-matrix\n   rows: {}\n   cols: 3\n   dt: d\n   data: [",
+        board.corner_count()
+    ));
+    s.push_str(&point_numbers(&board.object_points_m()).join(", "));
+    s.push_str("]\n");
+    s.into_bytes()
+}
+
+/// A ChArUco board's `opencv_board.json`: OpenCV's CharucoBoard parameters (`size`,
+/// `squareLength`, `markerLength`, `dictionary` as its `DICT_` constant, `legacyPattern`),
+/// and the same markers as a generic `cv2.aruco.Board` (`objPoints`, `ids`), as the
+/// spatial array's `opencv_board.json` gives them.
+pub fn charuco_to_opencv(board: &Charuco) -> Vec<u8> {
+    let value = serde_json::json!({
+        "usage": format!("{} (objPoints and ids: cv2.aruco.Board(np.array(objPoints, np.float32), dictionary, np.array(ids)))", board.opencv_call()),
+        "size": [board.cols(), board.rows()],
+        "squareLength": metres(board.square_mm()),
+        "markerLength": metres(board.marker_mm()),
+        "dictionary": format!("DICT_{}", board.dictionary().name().to_ascii_uppercase()),
+        "legacyPattern": board.legacy(),
+        "ids": (0..board.marker_count()).collect::<Vec<_>>(),
+        "objPoints": charuco_marker_points(board),
+        "chessboardCorners": board.object_points_m().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+    });
+    let mut bytes = serde_json::to_vec_pretty(&value).expect("JSON");
+    bytes.push(b'\n');
+    bytes
+}
+
 /// Reads a board file of any pattern (`board.json` or `board.yaml`): the `pattern` key picks
 /// the reader (`asymmetric_circles` when it is missing, as older files have none).
 pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
@@ -251,7 +346,10 @@ pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
                 .map(|s| s.trim().to_string())
         })
     };
-    if !matches!(pattern.as_deref(), Some("checkerboard" | "aprilgrid")) {
+    if !matches!(
+        pattern.as_deref(),
+        Some("checkerboard" | "aprilgrid" | "charuco")
+    ) {
         return parse(path, text).map(Board::Circles);
     }
     let number = |key: &str| -> Result<f64, Error> {
@@ -281,6 +379,37 @@ pub fn parse_board(path: &str, text: &str) -> Result<Board, Error> {
     // Metres to mm, rounded to 1e-9 mm so that 0.0231 m reads back as 23.1 mm exactly.
     let mm = |m: f64| (m * 1e12).round() / 1e9;
     let margin = number("margin_m").unwrap_or(0.0);
+    if pattern.as_deref() == Some("charuco") {
+        let dictionary = if json {
+            let v: serde_json::Value = serde_json::from_str(text).expect("parsed above");
+            v.get("dictionary")
+                .and_then(|d| d.as_str())
+                .map(str::to_string)
+        } else {
+            let entries = crate::formats::yaml::parse(text).expect("parsed above");
+            crate::formats::yaml::find(&entries, "dictionary")
+                .and_then(|e| e.node.scalar())
+                .map(|s| s.trim().to_string())
+        }
+        .ok_or_else(|| bad("missing text 'dictionary'".into()))?;
+        let legacy = if json {
+            let v: serde_json::Value = serde_json::from_str(text).expect("parsed above");
+            v.get("legacy").and_then(|l| l.as_bool()).unwrap_or(false)
+        } else {
+            number("legacy").unwrap_or(0.0) != 0.0
+        };
+        let board = Charuco::new(
+            count("squares_x")?,
+            count("squares_y")?,
+            mm(number("square_m")?),
+            mm(number("marker_m")?),
+            &dictionary,
+            legacy,
+            mm(margin),
+        )
+        .map_err(|e| bad(e.to_string()))?;
+        return Ok(Board::Charuco(board));
+    }
     if pattern.as_deref() == Some("aprilgrid") {
         let board = AprilGrid::new(
             count("tag_cols")?,
@@ -468,6 +597,16 @@ mod tests {
                 parse_board("b", &text).unwrap(),
                 Board::AprilGrid(grid.clone())
             );
+        }
+        for legacy in [false, true] {
+            let charuco = Charuco::new(5, 6, 40.0, 20.0, "6x6_250", legacy, 10.0).unwrap();
+            for bytes in [charuco_to_json(&charuco), charuco_to_yaml(&charuco)] {
+                let text = String::from_utf8(bytes).unwrap();
+                assert_eq!(
+                    parse_board("b", &text).unwrap(),
+                    Board::Charuco(charuco.clone())
+                );
+            }
         }
         let circles = CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false).unwrap();
         let text = String::from_utf8(to_json(&circles)).unwrap();

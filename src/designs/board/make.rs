@@ -1,13 +1,16 @@
 //! `artuga make board`: the calibration boards — the asymmetric circle board (print files, the
 //! board description `board.json` / `board.yaml`, `kalibr_target.yaml` and its heated-bed
-//! fabrication kit), the checkerboard and Kalibr's AprilGrid (print and description files).
+//! fabrication kit), the checkerboard, Kalibr's AprilGrid and OpenCV's ChArUco board (print
+//! and description files).
 
 use crate::designs::artuga::drc;
 use crate::designs::artuga::{
     DEFAULT_KERF_ALUMINIUM_MM, DEFAULT_KERF_CORK_MM, kerf_mm, thickness_mm,
 };
 use crate::designs::board::heated::BoardKit;
-use crate::designs::board::{AprilGrid, Checkerboard, CircleBoard, description as board_files};
+use crate::designs::board::{
+    AprilGrid, Charuco, Checkerboard, CircleBoard, description as board_files,
+};
 use crate::designs::{Made, check_dpi};
 use crate::error::Error;
 use crate::model::units::{format_mm, parse_clearance_mm, parse_length_mm, parse_size_mm};
@@ -27,20 +30,37 @@ pub struct BoardParams {
     #[serde(default, skip_serializing)]
     #[cfg_attr(feature = "cli", arg(skip))]
     pub design: Option<String>,
-    /// Pattern: acircles (the asymmetric circle grid, with its heated kit), checkerboard or
-    /// aprilgrid (Kalibr's).
+    /// Pattern: acircles (the asymmetric circle grid, with its heated kit), checkerboard,
+    /// aprilgrid (Kalibr's) or charuco (OpenCV's CharucoBoard).
     #[serde(default = "default_pattern")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub pattern: String,
     /// Checkerboard: squares COLSxROWS (OpenCV's pattern size is the inner corners,
-    /// (cols - 1) x (rows - 1)); one side even, one odd [default: 10x7].
+    /// (cols - 1) x (rows - 1)); one side even, one odd [default: 10x7]. ChArUco: OpenCV's
+    /// size, squaresX x squaresY [default: 5x7].
     #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long))]
     pub squares: Option<String>,
-    /// Checkerboard: the side of a square [default: 23.1mm].
+    /// Checkerboard: the side of a square [default: 23.1mm]. ChArUco: squareLength
+    /// [default: 40mm].
     #[serde(default)]
     #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
     pub square: Option<String>,
+    /// ChArUco: the side of a marker's black square, smaller than the square (OpenCV's
+    /// markerLength) [default: 20mm].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true))]
+    pub marker: Option<String>,
+    /// ChArUco: the markers' predefined dictionary (OpenCV's name, lower case, without DICT_),
+    /// with at least a code per white square [default: 6x6_250].
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub dict: Option<String>,
+    /// ChArUco: OpenCV's legacy layout (setLegacyPattern(true), before OpenCV 4.6; differs for
+    /// an even row count).
+    #[serde(default)]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub legacy: bool,
     /// AprilGrid: tags COLSxROWS (Kalibr's tagCols x tagRows), at most 587 (tag36h11's ids)
     /// [default: 6x6].
     #[serde(default)]
@@ -244,7 +264,7 @@ impl BoardParams {
 }
 
 /// The patterns `--pattern` takes.
-pub const PATTERNS: [&str; 3] = ["acircles", "checkerboard", "aprilgrid"];
+pub const PATTERNS: [&str; 4] = ["acircles", "checkerboard", "aprilgrid", "charuco"];
 
 /// `COLSxROWS` of the flag `flag` (e.g. `10x7`).
 fn parse_grid(flag: &str, text: &str, what: &str) -> Result<(usize, usize), Error> {
@@ -299,11 +319,33 @@ impl BoardParams {
         )
     }
 
+    /// The ChArUco board of `--squares`, `--square`, `--marker`, `--dict`, `--legacy` and
+    /// `--margin`.
+    pub fn charuco(&self) -> Result<Charuco, Error> {
+        let (cols, rows) = parse_grid(
+            "squares",
+            self.squares.as_deref().unwrap_or("5x7"),
+            "5x7 (OpenCV's squaresX x squaresY)",
+        )?;
+        Charuco::new(
+            cols,
+            rows,
+            parse_length_mm("square", self.square.as_deref().unwrap_or("40mm"))?,
+            parse_length_mm("marker", self.marker.as_deref().unwrap_or("20mm"))?,
+            self.dict.as_deref().unwrap_or("6x6_250"),
+            self.legacy,
+            parse_clearance_mm("margin", &self.margin)?,
+        )
+    }
+
     /// Refuses the flags of the other patterns than `pattern` (each named with its own).
     fn refuse_others(&self, pattern: &str) -> Result<(), Error> {
-        let flags: [(&str, bool, &str); 5] = [
-            ("squares", self.squares.is_some(), "checkerboard"),
-            ("square", self.square.is_some(), "checkerboard"),
+        let flags: [(&str, bool, &str); 8] = [
+            ("squares", self.squares.is_some(), "checkerboard or charuco"),
+            ("square", self.square.is_some(), "checkerboard or charuco"),
+            ("marker", self.marker.is_some(), "charuco"),
+            ("dict", self.dict.is_some(), "charuco"),
+            ("legacy", self.legacy, "charuco"),
             ("tags", self.tags.is_some(), "aprilgrid"),
             ("tag", self.tag.is_some(), "aprilgrid"),
             ("spacing", self.spacing.is_some(), "acircles or aprilgrid"),
@@ -329,6 +371,7 @@ pub fn make(params: &BoardParams) -> Result<Made, Error> {
         "acircles" => {}
         "checkerboard" => return make_checker(params),
         "aprilgrid" => return make_aprilgrid(params),
+        "charuco" => return make_charuco(params),
         other => {
             return Err(Error::invalid(
                 "pattern",
@@ -466,6 +509,32 @@ fn print_and_tables(
     dpi: f64,
     [json, yaml, kalibr]: [Vec<u8>; 3],
 ) -> Result<Vec<Artifact>, Error> {
+    print_and_named_tables(
+        design,
+        caption,
+        stem,
+        formats,
+        page,
+        dpi,
+        vec![
+            ("board.json", json),
+            ("board.yaml", yaml),
+            ("kalibr_target.yaml", kalibr),
+        ],
+    )
+}
+
+/// [`print_and_tables`] with the description files named: (path, bytes), JSON when the path
+/// ends in `.json`, else YAML.
+fn print_and_named_tables(
+    design: crate::output::drawing::Drawing,
+    caption: &[String],
+    stem: &str,
+    formats: &[String],
+    page: &PageSpec,
+    dpi: f64,
+    tables: Vec<(&str, Vec<u8>)>,
+) -> Result<Vec<Artifact>, Error> {
     let has = |f: &str| formats.iter().any(|x| x == f);
     let mut artifacts = Vec::new();
     if has("svg") || has("pdf") {
@@ -495,11 +564,12 @@ fn print_and_tables(
             FileRole::Print,
         ));
     }
-    for (path, bytes, format) in [
-        ("board.json", json, Format::Json),
-        ("board.yaml", yaml, Format::Yaml),
-        ("kalibr_target.yaml", kalibr, Format::Yaml),
-    ] {
+    for (path, bytes) in tables {
+        let format = if path.ends_with(".json") {
+            Format::Json
+        } else {
+            Format::Yaml
+        };
         artifacts.push(
             Artifact::new(path, Content::Bytes { bytes, format }, FileRole::Table).units("m"),
         );
@@ -519,10 +589,10 @@ fn make_checker(params: &BoardParams) -> Result<Made, Error> {
         "the checkerboard's",
         (board.drawing(), board.caption()),
         &format!("checkerboard-{}x{}", board.cols(), board.rows()),
-        [
-            board_files::checker_to_json(&board),
-            board_files::checker_to_yaml(&board),
-            board_files::checker_to_kalibr(&board),
+        vec![
+            ("board.json", board_files::checker_to_json(&board)),
+            ("board.yaml", board_files::checker_to_yaml(&board)),
+            ("kalibr_target.yaml", board_files::checker_to_kalibr(&board)),
         ],
         serde_json::json!({
             "pattern": "checkerboard",
@@ -547,10 +617,13 @@ fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
         "the AprilGrid's",
         (board.drawing(), board.caption()),
         &format!("aprilgrid-{}x{}", board.cols(), board.rows()),
-        [
-            board_files::aprilgrid_to_json(&board),
-            board_files::aprilgrid_to_yaml(&board),
-            board_files::aprilgrid_to_kalibr(&board),
+        vec![
+            ("board.json", board_files::aprilgrid_to_json(&board)),
+            ("board.yaml", board_files::aprilgrid_to_yaml(&board)),
+            (
+                "kalibr_target.yaml",
+                board_files::aprilgrid_to_kalibr(&board),
+            ),
         ],
         serde_json::json!({
             "pattern": "aprilgrid",
@@ -565,7 +638,40 @@ fn make_aprilgrid(params: &BoardParams) -> Result<Made, Error> {
     )
 }
 
-/// A board made of its print and description files only ([`print_and_tables`]): the formats
+/// The ChArUco board's files: print (SVG, PDF, PNG at 1:1), `board.json`, `board.yaml`,
+/// `opencv_board.json` (OpenCV's CharucoBoard parameters; no `kalibr_target.yaml`: Kalibr has
+/// no ChArUco target) and the manifest entry (no heated kit yet: dxf and stl are refused).
+fn make_charuco(params: &BoardParams) -> Result<Made, Error> {
+    params.refuse_others("charuco")?;
+    let board = params.charuco()?;
+    let (w, h) = board.extent_mm();
+    print_only(
+        params,
+        "the ChArUco board's",
+        (board.drawing(), board.caption()),
+        &format!("charuco-{}x{}", board.cols(), board.rows()),
+        vec![
+            ("board.json", board_files::charuco_to_json(&board)),
+            ("board.yaml", board_files::charuco_to_yaml(&board)),
+            ("opencv_board.json", board_files::charuco_to_opencv(&board)),
+        ],
+        serde_json::json!({
+            "pattern": "charuco",
+            "squares": [board.cols(), board.rows()],
+            "inner_corners": [board.inner().0, board.inner().1],
+            "square_mm": board.square_mm(),
+            "marker_mm": board.marker_mm(),
+            "dictionary": board.dictionary().name(),
+            "legacy": board.legacy(),
+            "markers": board.marker_count(),
+            "margin_mm": board.margin_mm(),
+            "extent_mm": [w, h],
+            "frame": board_files::CHARUCO_FRAME,
+        }),
+    )
+}
+
+/// A board made of its print and description files only ([`print_and_named_tables`]): the formats
 /// resolved (the heated kit's dxf and stl refused when asked for by name, dropped from the
 /// default list), and the manifest entry of `parameters` with the formats added.
 fn print_only(
@@ -573,7 +679,7 @@ fn print_only(
     whose: &str,
     (drawing, caption): (crate::output::drawing::Drawing, Vec<String>),
     stem: &str,
-    tables: [Vec<u8>; 3],
+    tables: Vec<(&str, Vec<u8>)>,
     mut parameters: serde_json::Value,
 ) -> Result<Made, Error> {
     let mut formats = params.format.resolve(&BOARD_FORMATS)?;
@@ -589,7 +695,7 @@ fn print_only(
         ));
     }
     formats.retain(|f| !kit(f));
-    let artifacts = print_and_tables(drawing, &caption, stem, &formats, &page, dpi, tables)?;
+    let artifacts = print_and_named_tables(drawing, &caption, stem, &formats, &page, dpi, tables)?;
     parameters["formats"] = serde_json::json!(formats);
     let entry = serde_json::json!({
         "kind": "board",

@@ -24,6 +24,7 @@
 //! asked.
 
 pub mod aprilgrid;
+pub mod charuco;
 pub mod checker;
 pub mod description;
 pub mod heated;
@@ -37,6 +38,7 @@ use crate::output::drawing::{Drawing, Item, Role, Tone};
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 
 pub use aprilgrid::AprilGrid;
+pub use charuco::Charuco;
 pub use checker::Checkerboard;
 
 /// A calibration board of any pattern: what `board.json` describes, and what `detect-board`
@@ -49,6 +51,8 @@ pub enum Board {
     Checker(Checkerboard),
     /// Kalibr's AprilGrid.
     AprilGrid(AprilGrid),
+    /// OpenCV's ChArUco board.
+    Charuco(Charuco),
 }
 
 impl Board {
@@ -58,31 +62,38 @@ impl Board {
             Board::Circles(b) => b.object_points_m(),
             Board::Checker(b) => b.object_points_m(),
             Board::AprilGrid(b) => b.object_points_m(),
+            Board::Charuco(b) => b.object_points_m(),
         }
     }
-    /// The pattern's name in `board.json` (`asymmetric_circles`, `checkerboard`, `aprilgrid`).
+    /// The pattern's name in `board.json` (`asymmetric_circles`, `checkerboard`, `aprilgrid`,
+    /// `charuco`).
     pub fn pattern(&self) -> &'static str {
         match self {
             Board::Circles(_) => "asymmetric_circles",
             Board::Checker(_) => "checkerboard",
             Board::AprilGrid(_) => "aprilgrid",
+            Board::Charuco(_) => "charuco",
         }
     }
     /// The pattern size a tool asks for: circles per row × rows, inner corners, or an
-    /// AprilGrid's grid of tag corners (2·tagCols × 2·tagRows).
+    /// AprilGrid's grid of tag corners (2·tagCols × 2·tagRows), or a ChArUco board's inner
+    /// corners.
     pub fn pattern_size(&self) -> (usize, usize) {
         match self {
             Board::Circles(b) => (b.cols(), b.rows()),
             Board::Checker(b) => b.inner(),
             Board::AprilGrid(b) => b.point_grid(),
+            Board::Charuco(b) => b.inner(),
         }
     }
-    /// The points' spacing (mm): the circle spacing, the square side, or the tag size.
+    /// The points' spacing (mm): the circle spacing, the square side (checkerboard, ChArUco),
+    /// or the tag size.
     pub fn spacing_mm(&self) -> f64 {
         match self {
             Board::Circles(b) => b.spacing_mm(),
             Board::Checker(b) => b.square_mm(),
             Board::AprilGrid(b) => b.tag_mm(),
+            Board::Charuco(b) => b.square_mm(),
         }
     }
 }

@@ -363,8 +363,9 @@ fn initial_pose(h: &Matrix3<f64>, k: &Matrix3<f64>) -> Option<[f64; 6]> {
     Some([axis.x, axis.y, axis.z, t.x, t.y, t.z])
 }
 
-/// Per image, the board's points in its order (empty when it was not found; an AprilGrid's
-/// view has every grid point, NaN where the point was not seen), and the images' size.
+/// Per image, the board's points in its order (empty when it was not found; an AprilGrid's or
+/// a ChArUco board's view has every point, NaN where the point was not seen), and the images'
+/// size.
 pub type Views = (Vec<Vec<Point2<f64>>>, (u32, u32));
 
 /// Finds the board in images of one camera at one resolution, for [`calibrate`]: per image
@@ -423,6 +424,10 @@ pub fn views_of(
             Board::AprilGrid(b) => {
                 crate::estimation::aprilgrid_detect::detect_aprilgrid(&gray, b).map(|f| f.points(b))
             }
+            Board::Charuco(b) => {
+                let f = crate::estimation::charuco_detect::detect_charuco(&gray, b);
+                f.is_view(b).then(|| f.points(b))
+            }
         };
         match found {
             Some(points) => views.push(points),
@@ -462,7 +467,7 @@ pub fn calibrate(
 
 /// [`calibrate`] for a board of any pattern: its object points; the circles' perspective bias
 /// is removed for the circle board (corners have none). A view is used when it has every
-/// point, or (an AprilGrid's partial view) a point per object point with NaN for those not
+/// point, or (an AprilGrid's or a ChArUco board's partial view) a point per object point with NaN for those not
 /// seen and at least [`MIN_POINTS_PER_VIEW`] seen.
 pub fn calibrate_board(
     board: &Board,
@@ -474,7 +479,7 @@ pub fn calibrate_board(
     let object = board.object_points_m();
     let board = match board {
         Board::Circles(b) => Some(b),
-        Board::Checker(_) | Board::AprilGrid(_) => None,
+        Board::Checker(_) | Board::AprilGrid(_) | Board::Charuco(_) => None,
     };
     let indices: Vec<usize> = (0..views.len())
         .filter(|&i| {

@@ -194,6 +194,76 @@ impl AprilGridReport {
     }
 }
 
+/// One marker of a ChArUco board in `artuga detect-board --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CharucoMarkerReport {
+    /// The marker's id.
+    pub id: usize,
+    /// Its corners (px): top-left, top-right, bottom-right, bottom-left as printed (OpenCV's).
+    pub corners: [[f64; 2]; 4],
+}
+
+/// One image's entry in `artuga detect-board --json` for a ChArUco board (OpenCV's
+/// `CharucoDetector::detectBoard`: `charucoCorners`, `charucoIds`, `markerCorners`,
+/// `markerIds`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CharucoReport {
+    /// The image's path as given.
+    pub image: String,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// Detection time (ms).
+    pub time_ms: f64,
+    /// `charuco`.
+    pub pattern: &'static str,
+    /// Squares per row (OpenCV's squaresX).
+    pub squares_x: usize,
+    /// Rows of squares (OpenCV's squaresY).
+    pub squares_y: usize,
+    /// Whether the corners found make a view (two rows and two columns of corners at least).
+    pub found: bool,
+    /// The ChArUco corners' ids, increasing (OpenCV's `charucoIds`).
+    pub charuco_ids: Vec<usize>,
+    /// Their positions (px), in the order of `charuco_ids`.
+    pub charuco_corners: Vec<[f64; 2]>,
+    /// The board's markers seen, by increasing id.
+    pub markers: Vec<CharucoMarkerReport>,
+}
+
+impl CharucoReport {
+    /// The report of one image.
+    pub fn new(
+        image: String,
+        (width, height): (u32, u32),
+        time_ms: f64,
+        board: &crate::designs::board::Charuco,
+        found: &crate::estimation::charuco_detect::CharucoDetection,
+    ) -> CharucoReport {
+        CharucoReport {
+            image,
+            width,
+            height,
+            time_ms,
+            pattern: "charuco",
+            squares_x: board.cols(),
+            squares_y: board.rows(),
+            found: found.is_view(board),
+            charuco_ids: found.corner_ids.clone(),
+            charuco_corners: points(&found.corners),
+            markers: found
+                .markers
+                .iter()
+                .map(|m| CharucoMarkerReport {
+                    id: m.id,
+                    corners: m.corners.map(|p| [p.x, p.y]),
+                })
+                .collect(),
+        }
+    }
+}
+
 /// The calibrated camera in a report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CameraReport {
@@ -242,16 +312,17 @@ pub struct RejectedView {
 /// The board a calibration used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BoardSummary {
-    /// The pattern when it is not the circle board (`checkerboard`, `aprilgrid`).
+    /// The pattern when it is not the circle board (`checkerboard`, `aprilgrid`, `charuco`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pattern: Option<&'static str>,
-    /// Circles per row, a checkerboard's inner corners per row, or an AprilGrid's grid points
-    /// per row (2·tagCols).
+    /// Circles per row, a checkerboard's or ChArUco board's inner corners per row, or an
+    /// AprilGrid's grid points per row (2·tagCols).
     pub cols: usize,
-    /// Rows, a checkerboard's inner corners per column, or an AprilGrid's rows of grid points
-    /// (2·tagRows).
+    /// Rows, a checkerboard's or ChArUco board's inner corners per column, or an AprilGrid's
+    /// rows of grid points (2·tagRows).
     pub rows: usize,
-    /// Centre spacing, the checkerboard's square, or the AprilGrid's tag size (m).
+    /// Centre spacing, the checkerboard's or ChArUco board's square, or the AprilGrid's tag
+    /// size (m).
     pub spacing_m: f64,
 }
 
@@ -263,6 +334,7 @@ impl From<&Board> for BoardSummary {
                 Board::Circles(_) => None,
                 Board::Checker(_) => Some("checkerboard"),
                 Board::AprilGrid(_) => Some("aprilgrid"),
+                Board::Charuco(_) => Some("charuco"),
             },
             cols,
             rows,

@@ -1,0 +1,166 @@
+//! Finding a ChArUco board in an image: the marker detector's markers → each ChArUco corner
+//! predicted from the homographies of the markers beside it → sub-pixel on the saddle → the
+//! corners with their ids, partial views allowed.
+//!
+//! OpenCV's `CharucoDetector::detectBoard` without a camera does the same
+//! (`interpolateCornersCharucoLocalHom`): one homography per detected marker, from its four
+//! object corners to its image corners; each ChArUco corner is the mean of its projections
+//! through the homographies of its detected adjacent markers (the two markers in the white
+//! squares on its diagonal, [`Charuco::corner_markers`]), then refined by `cornerSubPix` in a
+//! window kept inside the squares; a corner is returned only when at least `minMarkers` of its
+//! two markers are detected (`CharucoParameters::minMarkers`, default 2 — measured with
+//! OpenCV 5.1: hiding marker 0 of a 5 × 7 board drops corners 0 and 1, which it touches).
+//!
+//! Here: markers by [`crate::sensing::detect`] (ids beyond the board's dropped, a duplicated
+//! id dropped with its twin), the same local prediction, the refinement the checkerboard
+//! detector uses ([`crate::estimation::checker_detect::refine_saddles`]) in a disc of radius
+//! half the image distance from the prediction to the nearest corner of its markers (the
+//! marker's border is that far: a larger window would see its edges), at most 15 px, and
+//! [`CharucoConfig::min_markers`] as OpenCV's. A corner whose prediction falls outside the
+//! image is not reported.
+
+use crate::designs::board::Charuco;
+use crate::estimation::checker_detect::refine_saddles;
+use crate::model::image::GrayRef;
+use crate::sensing::detect::decode::{apply, square_to_quad};
+use crate::sensing::detect::{DetectorConfig, detect};
+use nalgebra::Point2;
+
+/// How ChArUco corners are kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CharucoConfig {
+    /// A corner is kept when at least this many of its two adjacent markers are detected
+    /// (OpenCV's `CharucoParameters::minMarkers`; 1 or 2, default 2 as OpenCV's).
+    pub min_markers: usize,
+}
+
+impl Default for CharucoConfig {
+    fn default() -> CharucoConfig {
+        CharucoConfig { min_markers: 2 }
+    }
+}
+
+/// A marker of the board seen in an image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CharucoMarker {
+    /// Its id (0..the board's marker count).
+    pub id: usize,
+    /// Its corners (px, OpenCV's convention): top-left, top-right, bottom-right, bottom-left as
+    /// printed (OpenCV's order).
+    pub corners: [Point2<f64>; 4],
+}
+
+/// The ChArUco board in an image.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CharucoDetection {
+    /// The markers seen, by increasing id.
+    pub markers: Vec<CharucoMarker>,
+    /// The ChArUco corners found, by increasing id (OpenCV's `charucoIds`).
+    pub corner_ids: Vec<usize>,
+    /// Their positions (px, OpenCV's convention), in the order of `corner_ids`
+    /// (`charucoCorners`).
+    pub corners: Vec<Point2<f64>>,
+}
+
+impl CharucoDetection {
+    /// The view for calibration: every ChArUco corner in OpenCV's order, NaN where it was not
+    /// found (see [`crate::estimation::calibrate::Views`]).
+    pub fn points(&self, board: &Charuco) -> Vec<Point2<f64>> {
+        let mut out = vec![Point2::new(f64::NAN, f64::NAN); board.corner_count()];
+        for (&id, &p) in self.corner_ids.iter().zip(&self.corners) {
+            out[id] = p;
+        }
+        out
+    }
+
+    /// Whether the corners found span at least two rows and two columns of the board (so that
+    /// they are not on one line and give a pose).
+    pub fn is_view(&self, board: &Charuco) -> bool {
+        let w = board.cols() - 1;
+        let spans = |f: &dyn Fn(usize) -> usize| {
+            self.corner_ids
+                .first()
+                .is_some_and(|&a| self.corner_ids.iter().any(|&b| f(b) != f(a)))
+        };
+        spans(&|id| id / w) && spans(&|id| id % w)
+    }
+}
+
+/// The board's markers and ChArUco corners in `image` (8-bit; read 16-bit images through
+/// [`crate::formats::image::read_gray`]), with OpenCV's rule for keeping a corner.
+pub fn detect_charuco<'a>(image: impl Into<GrayRef<'a>>, board: &Charuco) -> CharucoDetection {
+    detect_charuco_with(image, board, &CharucoConfig::default())
+}
+
+/// [`detect_charuco`] with `config`.
+pub fn detect_charuco_with<'a>(
+    image: impl Into<GrayRef<'a>>,
+    board: &Charuco,
+    config: &CharucoConfig,
+) -> CharucoDetection {
+    let image = image.into();
+    let found = detect(image, board.dictionary(), &DetectorConfig::default());
+    let mut markers: Vec<CharucoMarker> = found
+        .iter()
+        .filter(|m| m.id < board.marker_count())
+        .map(|m| CharucoMarker {
+            id: m.id,
+            corners: m.corners,
+        })
+        .collect();
+    markers.sort_by_key(|m| m.id);
+    let duplicated: Vec<usize> = markers
+        .windows(2)
+        .filter(|w| w[0].id == w[1].id)
+        .map(|w| w[0].id)
+        .collect();
+    markers.retain(|m| !duplicated.contains(&m.id));
+    // Per marker id, the homography from its unit square (board frame, y down, origin at
+    // its top-left corner, side 1 = markerLength) to the image.
+    let mut homographies = vec![None; board.marker_count()];
+    for m in &markers {
+        homographies[m.id] = square_to_quad(&m.corners).map(|h| (h, m.corners));
+    }
+    let object = board.object_points_m();
+    let (w, h) = (f64::from(image.width), f64::from(image.height));
+    let mut ids = Vec::new();
+    let mut starts = Vec::new();
+    for (id, p) in object.iter().enumerate() {
+        let near = board.corner_markers(id);
+        let seen = near.iter().filter(|&&k| homographies[k].is_some()).count();
+        if seen == 0 || seen < config.min_markers {
+            continue;
+        }
+        let (px, py) = (p.x * 1000.0, p.y * 1000.0);
+        let mut sum = nalgebra::Vector2::zeros();
+        let mut nearest = f64::MAX;
+        for &k in &near {
+            let Some((hom, corners)) = homographies[k] else {
+                continue;
+            };
+            let tl = board.marker_corners_mm(k)[0];
+            let m = board.marker_mm();
+            let q = apply(&hom, (px - tl.x) / m, (py - tl.y) / m);
+            sum += q.coords;
+            for c in corners {
+                nearest = nearest.min((c - q).norm());
+            }
+        }
+        let predicted = Point2::from(sum / seen as f64);
+        if !(predicted.x >= 0.0
+            && predicted.y >= 0.0
+            && predicted.x <= w - 1.0
+            && predicted.y <= h - 1.0)
+        {
+            continue;
+        }
+        ids.push(id);
+        starts.push((predicted, (0.5 * nearest).clamp(2.0, 15.0)));
+    }
+    let corners = refine_saddles(image, &starts);
+    CharucoDetection {
+        markers,
+        corner_ids: ids,
+        corners,
+    }
+}
