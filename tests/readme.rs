@@ -21,7 +21,7 @@ const REPO: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The README's pictures (in `docs/`) and the file the set-up's make or a README command
 /// writes that each must equal.
-const PICTURES: [(&str, &str); 9] = [
+const PICTURES: [(&str, &str); 10] = [
     ("docs/marker-4x4_50-0.png", "out/marker/marker-4x4_50-0.png"),
     (
         "docs/kit-preview-visual.png",
@@ -37,6 +37,7 @@ const PICTURES: [(&str, &str); 9] = [
         "docs/aprilgrid-6x6.png",
         "out/aprilgrid-6x6/aprilgrid-6x6.png",
     ),
+    ("docs/charuco-5x7.png", "out/charuco-5x7/charuco-5x7.png"),
     ("docs/array-view.png", "out/array-view.png"),
     ("docs/cage-plot.svg", "out/cage/plot.svg"),
     ("docs/flight-plot.svg", "out/flight-plot.svg"),

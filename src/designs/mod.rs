@@ -183,6 +183,15 @@ impl Design for board::make::BoardParams {
                 self.tags.as_deref().unwrap_or("6x6").to_ascii_lowercase()
             );
         }
+        if self.pattern == "charuco" {
+            return format!(
+                "charuco-{}",
+                self.squares
+                    .as_deref()
+                    .unwrap_or("5x7")
+                    .to_ascii_lowercase()
+            );
+        }
         format!("board-{}x{}", self.cols, self.rows)
     }
 }

@@ -14,15 +14,19 @@
 //! Here: markers by [`crate::sensing::detect`] (ids beyond the board's dropped, a duplicated
 //! id dropped with its twin), the same local prediction, the refinement the checkerboard
 //! detector uses ([`crate::estimation::checker_detect::refine_saddles`]) in a disc of radius
-//! half the image distance from the prediction to the nearest corner of its markers (the
+//! 0.7 × the image distance from the prediction to the nearest corner of its markers (the
 //! marker's border is that far: a larger window would see its edges), at most 15 px, and
 //! [`CharucoConfig::min_markers`] as OpenCV's. A corner whose prediction falls outside the
-//! image is not reported.
+//! image is not reported. Last, OpenCV's `checkMarkers` test (on by default): each corner's
+//! markers must have the corner the board puts nearest it nearer than their other parts and
+//! than any other marker's centre, else the markers are not where this board puts them (a
+//! board of the other layout, another board of the same dictionary) and no corner is returned
+//! (`board_checks`).
 
 use crate::designs::board::Charuco;
 use crate::estimation::checker_detect::refine_saddles;
 use crate::model::image::GrayRef;
-use crate::sensing::detect::decode::{apply, square_to_quad};
+use crate::sensing::detect::decode::{Homography, apply, square_to_quad};
 use crate::sensing::detect::{DetectorConfig, detect};
 use nalgebra::Point2;
 
@@ -132,7 +136,7 @@ pub fn detect_charuco_with<'a>(
             continue;
         }
         let (px, py) = (p.x * 1000.0, p.y * 1000.0);
-        let mut sum = nalgebra::Vector2::zeros();
+        let mut predictions = Vec::with_capacity(2);
         let mut nearest = f64::MAX;
         for &k in &near {
             let Some((hom, corners)) = homographies[k] else {
@@ -141,12 +145,17 @@ pub fn detect_charuco_with<'a>(
             let tl = board.marker_corners_mm(k)[0];
             let m = board.marker_mm();
             let q = apply(&hom, (px - tl.x) / m, (py - tl.y) / m);
-            sum += q.coords;
+            predictions.push(q);
             for c in corners {
                 nearest = nearest.min((c - q).norm());
             }
         }
-        let predicted = Point2::from(sum / seen as f64);
+        let predicted = Point2::from(
+            predictions
+                .iter()
+                .fold(nalgebra::Vector2::zeros(), |acc, q| acc + q.coords)
+                / seen as f64,
+        );
         if !(predicted.x >= 0.0
             && predicted.y >= 0.0
             && predicted.x <= w - 1.0
@@ -155,12 +164,69 @@ pub fn detect_charuco_with<'a>(
             continue;
         }
         ids.push(id);
-        starts.push((predicted, (0.5 * nearest).clamp(2.0, 15.0)));
+        starts.push((predicted, (0.7 * nearest).clamp(2.0, 15.0)));
     }
-    let corners = refine_saddles(image, &starts);
+    let mut corners = refine_saddles(image, &starts);
+    if !board_checks(board, &markers, &homographies, &ids, &corners) {
+        ids.clear();
+        corners.clear();
+    }
     CharucoDetection {
         markers,
         corner_ids: ids,
         corners,
     }
+}
+
+/// OpenCV's `checkMarkers` test (`CharucoParameters::checkMarkers`, on by default) on the
+/// refined corners: for each corner, the corner of each of its markers that the board puts
+/// nearest it must be nearer than the midpoints of that marker's two edges from there, and
+/// no other marker's centre may be nearer than those corners; otherwise the markers are not
+/// where the board puts them (a board of the other layout, markers of another board of the
+/// same dictionary) and no corner is returned.
+fn board_checks(
+    board: &Charuco,
+    markers: &[CharucoMarker],
+    homographies: &[Option<(Homography, [Point2<f64>; 4])>],
+    ids: &[usize],
+    corners: &[Point2<f64>],
+) -> bool {
+    let object = board.object_points_m();
+    ids.iter().zip(corners).all(|(&id, &c)| {
+        let near = board.corner_markers(id);
+        let p = Point2::new(object[id].x * 1000.0, object[id].y * 1000.0);
+        let mut reach = 0.0f64;
+        for &k in &near {
+            let Some((_, mc)) = homographies[k] else {
+                continue;
+            };
+            let obj = board.marker_corners_mm(k);
+            let n = (0..4)
+                .min_by(|&a, &b| (obj[a] - p).norm().total_cmp(&(obj[b] - p).norm()))
+                .expect("four corners");
+            let d = (mc[n] - c).norm();
+            let mid = |m: usize| Point2::from((mc[m].coords + mc[n].coords) / 2.0);
+            if (mid((n + 1) % 4) - c)
+                .norm()
+                .min((mid((n + 3) % 4) - c).norm())
+                < d
+            {
+                return false;
+            }
+            reach = reach.max(d);
+        }
+        let other = markers
+            .iter()
+            .filter(|m| !near.contains(&m.id))
+            .map(|m| {
+                let centre = m
+                    .corners
+                    .iter()
+                    .fold(nalgebra::Vector2::zeros(), |a, q| a + q.coords)
+                    / 4.0;
+                (Point2::from(centre) - c).norm()
+            })
+            .fold(f64::MAX, f64::min);
+        reach <= other
+    })
 }
