@@ -178,6 +178,9 @@ pub fn detect_charuco_with<'a>(
     }
 }
 
+/// A detected marker's homography (its unit square to the image) and image corners.
+type Seen = (Homography, [Point2<f64>; 4]);
+
 /// OpenCV's `checkMarkers` test (`CharucoParameters::checkMarkers`, on by default) on the
 /// refined corners: for each corner, the corner of each of its markers that the board puts
 /// nearest it must be nearer than the midpoints of that marker's two edges from there, and
@@ -187,7 +190,7 @@ pub fn detect_charuco_with<'a>(
 fn board_checks(
     board: &Charuco,
     markers: &[CharucoMarker],
-    homographies: &[Option<(Homography, [Point2<f64>; 4])>],
+    homographies: &[Option<Seen>],
     ids: &[usize],
     corners: &[Point2<f64>],
 ) -> bool {

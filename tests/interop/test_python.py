@@ -439,6 +439,27 @@ def test_aprilgrid_detection_and_calibration_equal_the_cli(tmp_path):
     calibration_equals_the_cli(views, board, tmp_path)
 
 
+def test_charuco_detection_and_calibration_equal_the_cli(tmp_path):
+    """OpenCV's ChArUco board through the bindings, on six pinhole views of its print: the same
+    corner ids, corners and markers as the CLI's report; calibrate equals the CLI's."""
+    board_dir = tmp_path / "board"
+    run_artuga("make", "board", "--pattern", "charuco", "--squares", "5x7", "--square", "40mm",
+               "--marker", "20mm", "--dict", "6x6_250", "--out", board_dir)
+    board = board_dir / "board.json"
+    [png] = board_dir.glob("charuco-*.png")
+    views = pinhole_views(cv2.imread(str(png), cv2.IMREAD_GRAYSCALE), tmp_path)
+    cli = artuga_json("detect-board", "--json", "--board", board, *views)
+    for path, report in zip(views, cli):
+        found = artuga.detect_board(cv2.imread(str(path), cv2.IMREAD_UNCHANGED), board)
+        assert found.found == report["found"] is True and found.pattern == "charuco"
+        assert found.charuco_ids.tolist() == report["charuco_ids"] == list(range(24))
+        assert [m["id"] for m in found.markers] == list(range(17))
+        assert np.abs(found.charuco_corners - np.array(report["charuco_corners"])).max() <= \
+            CORNER_TOLERANCE_PX
+        assert found.points.shape == (24, 2) and not np.isnan(found.points).any()
+    calibration_equals_the_cli(views, board, tmp_path)
+
+
 def test_lidar_detection_equals_the_cli(tmp_path):
     cloud = tmp_path / "scan.pcd"
     run_artuga("render", "lidar", "--kit", "--distance", "2.5", "--out", cloud,

@@ -585,10 +585,10 @@ mod tests {
         let b = board(false, 7);
         let t = CharucoTarget::new(b.clone());
         let corners = t.corners_m();
-        for id in 0..b.marker_count() {
+        for (id, marker_corners) in corners.iter().enumerate() {
             let m = b.marker(id);
             let n = m.cells_per_side();
-            let tl = corners[id][0];
+            let tl = marker_corners[0];
             let cell = m.cell_mm() / 1000.0;
             for row in 0..n {
                 for col in 0..n {
