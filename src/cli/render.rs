@@ -696,7 +696,7 @@ fn render_board(
     write_render(args, &png, &truth)
 }
 
-/// A grid board (checkerboard, AprilGrid), printed (visual) or as built (thermal: its heated
+/// A grid board (checkerboard, AprilGrid, ChArUco), printed (visual) or as built (thermal: its heated
 /// kit, white-hot, with the kit's stack and ambient); the truth adds the board's points in
 /// pixels, in `board.json`'s order.
 fn render_grid_board(
@@ -704,7 +704,9 @@ fn render_grid_board(
     params: &artuga::designs::board::make::BoardParams,
     thermal: bool,
 ) -> Result<(), Failure> {
-    use artuga::designs::board::{aprilgrid::AprilGridTarget, checker::CheckerTarget};
+    use artuga::designs::board::{
+        aprilgrid::AprilGridTarget, charuco::CharucoTarget, checker::CheckerTarget,
+    };
     use artuga::model::target::Target;
     use artuga::simulation::render::KitTarget;
     use artuga::simulation::render::{Renderer, thermal::ThermalScene};
@@ -712,14 +714,22 @@ fn render_grid_board(
     let pose = pose_of(args)?;
     let renderer = Renderer::new(camera).map_err(Failure::render("camera"))?;
     let (printed, points): (Box<dyn Target>, Vec<nalgebra::Point3<f64>>) =
-        if params.pattern == "checkerboard" {
-            let board = params.checkerboard()?;
-            let points = board.corners_target_m();
-            (Box::new(CheckerTarget { board }), points)
-        } else {
-            let board = params.aprilgrid()?;
-            let points = board.points_target_m();
-            (Box::new(AprilGridTarget::new(board)), points)
+        match params.pattern.as_str() {
+            "checkerboard" => {
+                let board = params.checkerboard()?;
+                let points = board.corners_target_m();
+                (Box::new(CheckerTarget { board }), points)
+            }
+            "charuco" => {
+                let board = params.charuco()?;
+                let points = board.corners_target_m();
+                (Box::new(CharucoTarget::new(board)), points)
+            }
+            _ => {
+                let board = params.aprilgrid()?;
+                let points = board.points_target_m();
+                (Box::new(AprilGridTarget::new(board)), points)
+            }
         };
     let (png, truth) = if thermal {
         let kit = params.grid_kit()?;

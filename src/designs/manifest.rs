@@ -21,8 +21,8 @@ pub enum ManifestDesign {
     Artuga(ArtugaParams),
     /// The circle calibration board.
     Board(CircleBoard),
-    /// A grid calibration board (checkerboard, AprilGrid), with its kit's parameters when the
-    /// manifest has them.
+    /// A grid calibration board (checkerboard, AprilGrid, ChArUco), with its kit's parameters
+    /// when the manifest has them.
     GridBoard(Box<BoardParams>),
     /// The spatial marker array.
     Array(ArraySpec),
@@ -63,6 +63,12 @@ struct GridBoardEntry {
     tag_mm: Option<f64>,
     #[serde(default)]
     tag_spacing: Option<f64>,
+    #[serde(default)]
+    marker_mm: Option<f64>,
+    #[serde(default)]
+    dictionary: Option<String>,
+    #[serde(default)]
+    legacy: bool,
     margin_mm: f64,
     #[serde(default)]
     kit: Option<GridKitEntry>,
@@ -99,7 +105,11 @@ impl GridBoardEntry {
     fn params(self) -> BoardParams {
         let mm = |v: f64| format!("{v}mm");
         let grid = |g: [usize; 2]| format!("{}x{}", g[0], g[1]);
+        let charuco = self.pattern == "charuco";
         let mut p = BoardParams {
+            marker: self.marker_mm.map(mm),
+            dict: self.dictionary.filter(|_| charuco),
+            legacy: self.legacy,
             pattern: self.pattern,
             squares: self.squares.map(grid),
             square: self.square_mm.map(mm),
@@ -206,17 +216,23 @@ pub fn read(name: &str, text: &str, kind: Option<&str>) -> Result<ManifestDesign
         "board"
             if matches!(
                 entry.parameters.get("pattern").and_then(|p| p.as_str()),
-                Some("checkerboard" | "aprilgrid")
+                Some("checkerboard" | "aprilgrid" | "charuco")
             ) =>
         {
             let b: GridBoardEntry =
                 serde_path_to_error::deserialize(&entry.parameters).map_err(bad)?;
             let params = b.params();
             // Checks the numbers as `make board` did.
-            if params.pattern == "checkerboard" {
-                params.checkerboard()?;
-            } else {
-                params.aprilgrid()?;
+            match params.pattern.as_str() {
+                "checkerboard" => {
+                    params.checkerboard()?;
+                }
+                "charuco" => {
+                    params.charuco()?;
+                }
+                _ => {
+                    params.aprilgrid()?;
+                }
             }
             Ok(ManifestDesign::GridBoard(Box::new(params)))
         }

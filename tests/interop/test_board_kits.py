@@ -1,4 +1,4 @@
-"""The heated multimodal kits of the grid boards (checkerboard, AprilGrid) read back by the tools
+"""The heated multimodal kits of the grid boards (checkerboard, AprilGrid, ChArUco) read back by the tools
 a fabricator and a calibrating engineer would use.
 
 ezdxf reads the cut files; their pieces, filled even-odd, must be the printed board: cork where
@@ -26,6 +26,7 @@ BOARDS = {
     "checkerboard": ["--pattern", "checkerboard", "--squares", "9x6", "--square", "30mm"],
     "aprilgrid": ["--pattern", "aprilgrid", "--tags", "4x3", "--tag", "40mm", "--spacing", "0.3"],
     "aprilgrid-tape": ["--pattern", "aprilgrid", "--tags", "3x2", "--tag", "80mm", "--tape"],
+    "charuco": ["--pattern", "charuco", "--squares", "5x7", "--square", "40mm", "--marker", "20mm"],
 }
 
 
@@ -113,7 +114,7 @@ def test_opencv_and_artuga_find_the_board_in_the_visual_and_thermal_previews(kit
         # scales, on the print as on the kit (issue #14): for it the previews are shrunk to 16 px
         # per tag cell, where it reads every tag of these kits and of their prints (15 and 17 px
         # too: this is not a knife edge), and a checkerboard to 40 %.
-        if name == "checkerboard":
+        if name in ("checkerboard", "charuco"):
             scale = 0.4
         else:
             scale = 16 / (board["tag_size_m"] * 1000 / 8 * DPI / 25.4)
@@ -125,6 +126,12 @@ def test_opencv_and_artuga_find_the_board_in_the_visual_and_thermal_previews(kit
         if name == "checkerboard":
             found, corners = cv2.findChessboardCornersSB(gray, (8, 5))
             assert found and len(corners) == 40, modality
+        elif name == "charuco":
+            dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250)
+            charuco = cv2.aruco.CharucoBoard((5, 7), 0.04, 0.02, dictionary)
+            _, ids, _, _ = cv2.aruco.CharucoDetector(charuco).detectBoard(gray)
+            got = sorted(int(i) for i in (ids.ravel() if ids is not None else []))
+            assert got == list(range(points)), (modality, got)
         else:
             dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
             detector = cv2.aruco.ArucoDetector(dictionary)
@@ -146,6 +153,8 @@ def test_opencv_and_artuga_find_the_board_in_the_visual_and_thermal_previews(kit
         assert found["found"], modality
         if "tags" in found:
             seen = [c for tag in found["tags"] for c in tag["corners"]]
+        elif "charuco_corners" in found:
+            seen = found["charuco_corners"]
         else:
             seen = found["corners"]
         print(f"{name} {modality}: artuga finds {len(seen)} of {points} points")
