@@ -406,8 +406,14 @@ pub fn plate_pieces(plate: &Plate, corner_gap_mm: f64) -> (Vec<Piece>, Vec<Piece
         let r = plate_rows - 1 - cell_of(&plate.ys, cy);
         plate.is_white(r, cell_of(&plate.xs, cx))
     };
-    let aluminium = grid_regions_on(&xs, &ys, aluminium_at);
-    let cork = grid_regions_on(&xs, &ys, |r, c| !aluminium_at(r, c));
+    // Each cell's material once: the tracer asks about every cell and its four neighbours, for
+    // both materials.
+    let cols = xs.len() - 1;
+    let mask: Vec<bool> = (0..rows * cols)
+        .map(|k| aluminium_at(k / cols, k % cols))
+        .collect();
+    let aluminium = grid_regions_on(&xs, &ys, |r, c| mask[r * cols + c]);
+    let cork = grid_regions_on(&xs, &ys, |r, c| !mask[r * cols + c]);
     (
         number(plate, Material::Aluminium, aluminium),
         number(plate, Material::Cork, cork),
