@@ -93,7 +93,27 @@ pub fn grid_tags<'a>(image: impl Into<GrayRef<'a>>, board: &AprilGrid) -> Vec<Gr
         .map(|w| w[0].id)
         .collect();
     tags.retain(|t| !duplicated.contains(&t.id));
+    refine_corners(image, board, &mut tags);
     tags
+}
+
+/// Every tag corner refined as the X-junction it is (the tag's black border meets a black
+/// corner square across the white gaps), as Kalibr refines its tag corners with `cornerSubPix`:
+/// the checkerboard's saddle refinement in a window of 0.4 × the smaller of the border's width
+/// (two cells, a fifth of the tag) and the corner square's side (spacing × the tag), so that
+/// it never reaches the tag's data cells.
+fn refine_corners(image: GrayRef<'_>, board: &AprilGrid, tags: &mut [GridTag]) {
+    let mut starts = Vec::new();
+    for t in tags.iter() {
+        let c = &t.corners;
+        let side = (0..4).map(|k| (c[(k + 1) % 4] - c[k]).norm()).sum::<f64>() / 4.0;
+        let half = (0.4 * side * board.spacing().min(0.2)).clamp(1.5, 15.0);
+        starts.extend(c.iter().map(|&p| (p, half)));
+    }
+    let refined = crate::estimation::checker_detect::refine_saddles(image, &starts);
+    for (t, chunk) in tags.iter_mut().zip(refined.chunks(4)) {
+        t.corners.copy_from_slice(chunk);
+    }
 }
 
 /// The AprilGrid in `image`: its tags when at least [`AprilGrid::min_tags_per_view`] are

@@ -40,7 +40,8 @@ BOARDS = {
 # 80 mm at 0.7 m (9.8 px per cell) to fx 680.8 for 686.2 (-0.8 %) and k1 -0.23, where OpenCV on
 # its own detections of the same views does worse (RMS 1.5 px, fx 674.9, cx 8 px off). The
 # checkerboard's thermal kit calibrates within the tolerances, below.
-CASES = [("checkerboard", "visual"), ("checkerboard", "thermal"), ("aprilgrid", "visual")]
+CASES = [("checkerboard", "visual"), ("checkerboard", "thermal"), ("aprilgrid", "visual"),
+         ("aprilgrid", "thermal")]
 # (tilt, yaw, roll degrees, x, y as a fraction of the distance, distance factor)
 POSES = [(-30, 0, 0, 0.0, 0.0, 1.0), (30, 0, 10, 0.05, 0.0, 1.1), (0, -30, -10, 0.0, 0.05, 0.9),
          (0, 30, 20, -0.05, 0.0, 1.2), (20, 20, 45, 0.1, 0.05, 1.0), (-20, -25, -30, -0.1, -0.05, 1.1),
@@ -61,12 +62,15 @@ def camera_file(path: Path, c: dict) -> Path:
 @pytest.mark.parametrize("pattern,modality", CASES)
 def test_a_grid_board_calibrates_back_beside_opencv(tmp_path, pattern, modality):
     kit = tmp_path / "kit"
-    run_artuga("make", "board", *BOARDS[pattern], "--format", "dxf", "--out", kit)
+    flags, distance = BOARDS[pattern], CAMERAS[modality]["distance"]
+    if (pattern, modality) == ("aprilgrid", "thermal"):
+        flags, distance = ["--pattern", "aprilgrid", "--tags", "3x2", "--tag", "80mm"], 0.7
+    run_artuga("make", "board", *flags, "--format", "dxf", "--out", kit)
     truth = CAMERAS[modality]
     cam = camera_file(tmp_path / "truth.yaml", truth)
     views = []
     for k, (tilt, yaw, roll, x, y, f) in enumerate(POSES):
-        d = CAMERAS[modality]["distance"] * f
+        d = distance * f
         png = tmp_path / f"view{k:02}.png"
         run_artuga("render", modality, "--design", kit / "manifest.json", "--camera", cam,
                    "--distance", f"{d}", "--x", f"{x * d}", "--y", f"{y * d}", "--tilt", f"{tilt}",
