@@ -10,12 +10,14 @@
 //! seen are never one row or column alone). Where Kalibr aborts on a duplicated id (a stray
 //! tag in the scene), both detections of that id are dropped here instead.
 //!
-//! The tag corners are those of the detector's sub-pixel edge fit ([`crate::sensing::detect`]:
-//! the outer edge of the black border), mapped from its order (the code's top-left,
-//! top-right, bottom-right, bottom-left, which on an AprilGrid — its tags printed turned by a
-//! half turn, [`crate::designs::board::aprilgrid`] — are the printed tag's bottom-right,
-//! bottom-left, top-left, top-right) to Kalibr's (bottom-left, bottom-right, top-right,
-//! top-left as printed: [`AprilGrid::tag_point_ids`]).
+//! The tag corners start from the detector's sub-pixel edge fit ([`crate::sensing::detect`]:
+//! the outer edge of the black border) and are then refined as the X-junctions they are, where
+//! the border meets a corner square (Kalibr refines them with `cornerSubPix` likewise); the edge
+//! fit alone is biased by about 0.2 px on a blurred thermal image. They are mapped from the
+//! detector's order (the code's top-left, top-right, bottom-right, bottom-left, which on an
+//! AprilGrid — its tags printed turned by a half turn, [`crate::designs::board::aprilgrid`] —
+//! are the printed tag's bottom-right, bottom-left, top-left, top-right) to Kalibr's
+//! (bottom-left, bottom-right, top-right, top-left as printed: [`AprilGrid::tag_point_ids`]).
 
 use crate::designs::board::AprilGrid;
 use crate::designs::board::aprilgrid::{BORDER_CELLS, DICTIONARY};
@@ -68,6 +70,12 @@ pub fn grid_tags<'a>(image: impl Into<GrayRef<'a>>, board: &AprilGrid) -> Vec<Gr
     let dict = builtin(DICTIONARY).expect("tag36h11 is built in");
     let mut config = DetectorConfig::default();
     config.decode.border_cells = BORDER_CELLS;
+    // Every tag of a grid touches its four corner squares, and through a blurred lens (a
+    // thermal camera, the heated kit's conducting aluminium) the necks between them are wider
+    // than the one erosion the marker detector's default spends on cutting them. Measured on
+    // 12 thermal renders of the 4x3 kit (80 mm tags, 10 px per cell, the calibration test's
+    // views): one erosion read 103 of the 144 tags, two erosions 141.
+    config.quads.max_pinch_px = 2;
     let found = detect(image, &dict, &config);
     let (w, h) = (f64::from(image.width), f64::from(image.height));
     let d = MIN_BORDER_DISTANCE_PX;

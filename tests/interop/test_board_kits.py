@@ -158,9 +158,4 @@ def test_opencv_and_artuga_find_the_board_in_the_visual_and_thermal_previews(kit
         else:
             seen = found["corners"]
         print(f"{name} {modality}: artuga finds {len(seen)} of {points} points")
-        if name.endswith("-tape") and modality == "thermal":
-            # Known miss, left to issue #14: the tape's 0.5 mm inset leaves bare (cold) aluminium
-            # rims that split the hot cells in the crisp preview; our detector reads 4 of the 6
-            # tags there (OpenCV 6). The board is still found, which is what calibration needs.
-            continue
         assert len(seen) == points, (modality, len(seen), points)

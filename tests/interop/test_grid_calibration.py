@@ -1,11 +1,12 @@
 """The grid boards calibrated back through distorted cameras, beside OpenCV on the same views.
 
-Each pattern (checkerboard, AprilGrid) is rendered by `artuga render --design <manifest>`
-through a distorted copy of each paper preset (visual 1440x1080: printed; thermal 640x512: the
-board's heated kit as built, white-hot), from 12 poses. `artuga calibrate` and OpenCV's
-`calibrateCamera` (on OpenCV's own detections: `findChessboardCornersSB`, or the
-`DICT_APRILTAG_36h11` tags with their corners placed by board.json, and the same distortion
-model as ours: k3 fixed) run on the same views. Ours must land within the issue's tolerances of
+Each pattern (checkerboard, AprilGrid, ChArUco) is rendered by `artuga render --design
+<manifest>` through a distorted copy of each paper preset (visual 1440x1080: printed; thermal
+640x512: the board's heated kit as built, white-hot), from 12 poses. `artuga calibrate` and
+OpenCV's `calibrateCamera` (on OpenCV's own detections: `findChessboardCornersSB`, the
+`DICT_APRILTAG_36h11` tags with their corners placed by board.json, or `CharucoDetector`'s
+corners matched to the board by `CharucoBoard.matchImagePoints`, OpenCV 5's replacement for
+`calibrateCameraCharuco`; the same distortion model as ours: k3 fixed) run on the same views. Ours must land within the issue's tolerances of
 the truth (fx, fy within 0.2 %, cx, cy within 1 px, k1 within 0.01); OpenCV's result is printed
 beside it (it is the peer's figure, not a requirement: measured, its cx on the thermal
 checkerboard is 1.1 px off).
@@ -27,26 +28,50 @@ np = peer_module("numpy")
 CAMERAS = {
     # The presets (45 and 50 degree horizontal fields) with barrel distortion.
     "visual": dict(width=1440, height=1080, fx=1738.2, fy=1738.2, cx=719.5, cy=539.5,
-                   dist=[-0.1, 0.05, 0.0, 0.0, 0.0], distance=0.75),
+                   dist=[-0.1, 0.05, 0.0, 0.0, 0.0]),
     "thermal": dict(width=640, height=512, fx=686.2, fy=686.2, cx=319.5, cy=255.5,
-                    dist=[-0.2, 0.1, 0.0, 0.0, 0.0], distance=0.45),
+                    dist=[-0.2, 0.1, 0.0, 0.0, 0.0]),
 }
-BOARDS = {
-    "checkerboard": ["--pattern", "checkerboard", "--squares", "9x6", "--square", "30mm"],
-    "aprilgrid": ["--pattern", "aprilgrid", "--tags", "4x3", "--tag", "50mm"],
+# (pattern, modality): the board's flags and the distance (m) at the poses' factor 1.
+CASES = {
+    ("checkerboard", "visual"): (["--pattern", "checkerboard", "--squares", "9x6",
+                                  "--square", "30mm"], 0.75),
+    ("checkerboard", "thermal"): (["--pattern", "checkerboard", "--squares", "9x6",
+                                   "--square", "30mm"], 0.45),
+    ("aprilgrid", "visual"): (["--pattern", "aprilgrid", "--tags", "4x3", "--tag", "50mm"], 0.75),
+    # 80 mm tags at 0.7 m (10 px per cell). With the visual case's 50 mm tags at 0.45 m (7.6 px
+    # per cell) the thermal render's blur leaves the tag corners 0.6-1.1 px off: measured, ours
+    # calibrate to k1 -0.28 and cx 8 px off there while OpenCV reads none of the 12 views. That
+    # is the thermal camera's resolution, not the board's.
+    ("aprilgrid", "thermal"): (["--pattern", "aprilgrid", "--tags", "4x3", "--tag", "80mm"], 0.7),
+    # 0.6 m: the 200 x 280 mm board then spans most of the image's height. At 0.75 m the views
+    # leave the edges uncovered: measured, ours cy 1.16 px off and OpenCV's cx 1.46 px.
+    ("charuco", "visual"): (["--pattern", "charuco", "--squares", "5x7", "--square", "40mm",
+                             "--marker", "20mm", "--dict", "6x6_250"], 0.6),
+    # Markers of 4x4 cells, 7.5 mm each, at 0.7 m (7.4 px per cell) for the same reason.
+    ("charuco", "thermal"): (["--pattern", "charuco", "--squares", "6x5", "--square", "60mm",
+                              "--marker", "45mm", "--dict", "4x4_50"], 0.7),
 }
-# Not run: the AprilGrid kit through the thermal camera. Measured (left to issue #14): 4x3 tags of
-# 50 mm at 0.45 m (7.6 px per cell) calibrate to k1 -0.33 for -0.2 and cx 3 px off; 3x2 tags of
-# 80 mm at 0.7 m (9.8 px per cell) to fx 680.8 for 686.2 (-0.8 %) and k1 -0.23, where OpenCV on
-# its own detections of the same views does worse (RMS 1.5 px, fx 674.9, cx 8 px off). The
-# checkerboard's thermal kit calibrates within the tolerances, below.
-CASES = [("checkerboard", "visual"), ("checkerboard", "thermal"), ("aprilgrid", "visual"),
-         ("aprilgrid", "thermal")]
 # (tilt, yaw, roll degrees, x, y as a fraction of the distance, distance factor)
 POSES = [(-30, 0, 0, 0.0, 0.0, 1.0), (30, 0, 10, 0.05, 0.0, 1.1), (0, -30, -10, 0.0, 0.05, 0.9),
          (0, 30, 20, -0.05, 0.0, 1.2), (20, 20, 45, 0.1, 0.05, 1.0), (-20, -25, -30, -0.1, -0.05, 1.1),
          (25, -20, 90, 0.0, 0.1, 1.0), (-25, 25, 0, 0.1, -0.08, 1.3), (10, 35, 5, -0.12, 0.06, 1.2),
          (-35, 10, -15, 0.08, 0.1, 1.0), (15, -35, 30, -0.1, -0.1, 1.1), (0, 0, 0, 0.0, 0.0, 1.4)]
+
+
+def opencv_charuco(gray, board_json: Path):
+    """OpenCV 5's ChArUco calibration input for one view: `CharucoDetector`'s corners with the
+    object points `matchImagePoints` gives them (what `calibrateCameraCharuco` did in OpenCV 4)."""
+    p = json.loads(board_json.read_text())
+    dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, p["dictionary"]))
+    board = cv2.aruco.CharucoBoard(tuple(p["size"]), p["squareLength"], p["markerLength"],
+                                   dictionary)
+    board.setLegacyPattern(p["legacyPattern"])
+    corners, ids, _, _ = cv2.aruco.CharucoDetector(board).detectBoard(gray)
+    if ids is None:
+        return None, None
+    obj, img = board.matchImagePoints(corners, ids)
+    return obj.reshape(-1, 3).astype(np.float32), img.reshape(-1, 2).astype(np.float32)
 
 
 def camera_file(path: Path, c: dict) -> Path:
@@ -59,12 +84,10 @@ def camera_file(path: Path, c: dict) -> Path:
     return path
 
 
-@pytest.mark.parametrize("pattern,modality", CASES)
+@pytest.mark.parametrize("pattern,modality", list(CASES))
 def test_a_grid_board_calibrates_back_beside_opencv(tmp_path, pattern, modality):
     kit = tmp_path / "kit"
-    flags, distance = BOARDS[pattern], CAMERAS[modality]["distance"]
-    if (pattern, modality) == ("aprilgrid", "thermal"):
-        flags, distance = ["--pattern", "aprilgrid", "--tags", "3x2", "--tag", "80mm"], 0.7
+    flags, distance = CASES[(pattern, modality)]
     run_artuga("make", "board", *flags, "--format", "dxf", "--out", kit)
     truth = CAMERAS[modality]
     cam = camera_file(tmp_path / "truth.yaml", truth)
@@ -89,6 +112,11 @@ def test_a_grid_board_calibrates_back_beside_opencv(tmp_path, pattern, modality)
             if found:
                 obj.append(objp)
                 img.append(corners.reshape(-1, 2).astype(np.float32))
+        elif pattern == "charuco":
+            o, i = opencv_charuco(gray, kit / "opencv_board.json")
+            if o is not None and len(o) >= 6:
+                obj.append(o)
+                img.append(i)
         else:
             tags = opencv_tags(gray)
             o = [objp[p] for t, c in tags.items() for p in board["tag_point_ids"][t]]
