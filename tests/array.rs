@@ -249,8 +249,8 @@ fn cover(image: &mut artuga::model::image::Gray8, poly: &[nalgebra::Point2<f64>]
 /// its middle. The covered marker is either not reported or reported with every corner within
 /// 3 px of the truth (a wrong reading otherwise), and the tracker (the default, joint, method)
 /// stays within 1 mm of the truth (the bound). The paper's average of single-marker
-/// poses is printed, not bounded: uncovered, it is already 2 mm off on view 7, where single
-/// poses of small tilted markers disagree.
+/// poses is printed, not bounded (measured: 0.45 mm worst; 2.04 mm before the detector
+/// refused quads with a corner under 25°, whose single poses disagreed on views 6 and 7).
 #[test]
 fn a_half_covered_marker_does_not_move_the_pose() {
     let a = array();

@@ -193,8 +193,9 @@ REAL_PX = 0.5
 def test_our_detect_board_agrees_with_opencv_on_the_real_photos(tmp_path):
     """OpenCV's tutorial photos of a 5 x 7 ChArUco board: every corner we report is one OpenCV
     reports, with its id, within REAL_PX; where our marker detector misses a marker that
-    OpenCV's finds, the corners it touches are missing too (OpenCV's minMarkers 2) — counted
-    and bounded here, not hidden: img_00.jpg loses marker 5 (corners 4, 5, 8, 9)."""
+    OpenCV's finds, the corners it touches would be missing too (OpenCV's minMarkers 2), which
+    the test checks. Measured: every marker and corner OpenCV finds (img_00.jpg's marker 5, of
+    2.9 px cells, was missed until the candidates' corners came from their sides' fitted lines)."""
     need_realdata(REALDATA / "opencv_contrib_aruco" / REAL[0])
     make(tmp_path / "b", 5, 7, 40.0, 20.0, "6x6_250", False, formats="svg")
     cv_board = opencv_board(5, 7, 40.0, 20.0, "6x6_250", False)
@@ -219,8 +220,8 @@ def test_our_detect_board_agrees_with_opencv_on_the_real_photos(tmp_path):
         total_cv += len(found)
         total_ours += len(mine)
     print(f"real photos: {total_ours} of OpenCV's {total_cv} corners")
-    # Measured: 108 of 112 (img_00.jpg's marker 5 missed by our marker detector, issue #14).
-    assert total_ours >= 108
+    # Measured: 112 of 112.
+    assert total_ours == total_cv == 112
 
 
 def corner_markers(cv_board, corner):

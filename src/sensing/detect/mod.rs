@@ -310,12 +310,20 @@ pub fn detect_traced(
                 // can be a pixel off, a third of a cell on a small marker. A reading that
                 // changes (another id or turn) is not certain; the second reading's margins
                 // are the ones reported.
-                match read_at(&refined.corners) {
+                let again = match read_at(&refined.corners) {
                     Some(again) if again.id == d.id && again.corners[0] == refined.corners[0] => {
-                        (refined, again)
+                        again
                     }
                     _ => continue,
+                };
+                // A corner washed out (glare clipping the light around it) has no edges to
+                // place it by: its refined place can be pixels off.
+                if refine::corner_contrast(view, &again.corners, again.levels, cells)
+                    < refine::MIN_CORNER_CONTRAST
+                {
+                    continue;
                 }
+                (refined, again)
             } else {
                 let unrefined = refine::Refined {
                     corners: d.corners,

@@ -35,6 +35,10 @@ pub struct QuadLimits {
     pub max_side_deviation: f64,
     /// Smallest ratio of the shortest to the longest side.
     pub min_side_ratio: f64,
+    /// Smallest interior angle (degrees). At a corner of angle θ an edge's error δ moves the
+    /// corner by δ / sin θ along the other side: a square seen almost edge-on (a needle) has
+    /// corners no fit can place. AprilTag 3 refuses quads under 10° (`critical_rad`).
+    pub min_corner_angle_deg: f64,
     /// Corners closer than this to the image edge are refused (px).
     pub min_border_distance_px: f64,
     /// Components that hold no marker are cut at their necks by eroding them k times with a
@@ -49,6 +53,7 @@ impl Default for QuadLimits {
             max_perimeter_rate: 4.0,
             max_side_deviation: 0.06,
             min_side_ratio: 0.15,
+            min_corner_angle_deg: 25.0,
             min_border_distance_px: 1.0,
             max_pinch_px: 1,
         }
@@ -717,10 +722,13 @@ fn quad_at(
     let signs: Vec<f64> = (0..4)
         .map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]))
         .collect();
-    let corners = if signs.iter().all(|&s| s > 0.0) {
-        corners
+    // The tests below judge the boundary's own points; the quad reported has the fitted corners.
+    let fitted = fitted_corners(idx, pts, corners);
+    let clockwise = |c: [Point2<f64>; 4]| [c[0], c[3], c[2], c[1]];
+    let (corners, fitted) = if signs.iter().all(|&s| s > 0.0) {
+        (corners, fitted)
     } else if signs.iter().all(|&s| s < 0.0) {
-        [corners[0], corners[3], corners[2], corners[1]]
+        (clockwise(corners), clockwise(fitted))
     } else {
         return None;
     };
@@ -733,6 +741,17 @@ fn quad_at(
     if lo / hi < limits.min_side_ratio {
         return None;
     }
+    // cos θ of each interior angle, θ between the sides leaving the corner.
+    let min_cos = limits.min_corner_angle_deg.to_radians().cos();
+    if (0..4).any(|k| {
+        let (prev, next) = (
+            corners[(k + 3) % 4] - corners[k],
+            corners[(k + 1) % 4] - corners[k],
+        );
+        prev.dot(&next) > min_cos * prev.norm() * next.norm()
+    }) {
+        return None;
+    }
     let m = limits.min_border_distance_px;
     if corners
         .iter()
@@ -740,7 +759,45 @@ fn quad_at(
     {
         return None;
     }
-    Some(Quad { corners, perimeter })
+    Some(Quad {
+        corners: fitted,
+        perimeter,
+    })
+}
+
+/// The quad's corners where the lines fitted to its sides meet, in place of the boundary points
+/// at `idx` (`vertices`): the boundary rounds a blurred or pixelated corner off, pulling its
+/// vertex up to a pixel inside, a third of a cell on a marker of 3 px per cell. Each side's line
+/// is the total least-squares fit to the middle 70 % of its stretch of boundary (the ends bend
+/// into the rounded corners). A side of fewer than 3 such points, or a corner that would move
+/// more than 3 px (lines nearly parallel), keeps its vertex.
+fn fitted_corners(
+    idx: [usize; 4],
+    pts: &[Point2<f64>],
+    vertices: [Point2<f64>; 4],
+) -> [Point2<f64>; 4] {
+    const KEEP: f64 = 0.15;
+    const MAX_MOVE_PX: f64 = 3.0;
+    let n = pts.len();
+    let mut side = Vec::new();
+    let lines = std::array::from_fn::<_, 4, _>(|k| {
+        let (a, b) = (idx[k], idx[(k + 1) % 4]);
+        let len = if b >= a { b - a } else { b + n - a };
+        let skip = (len as f64 * KEEP).ceil() as usize;
+        side.clear();
+        side.extend((skip..len.saturating_sub(skip)).map(|t| pts[(a + t) % n]));
+        super::refine::fit_line(&side)
+    });
+    let mut out = vertices;
+    for k in 0..4 {
+        if let (Some(before), Some(after)) = (&lines[(k + 3) % 4], &lines[k])
+            && let Some(c) = super::refine::intersect(before, after)
+            && (c - vertices[k]).norm() <= MAX_MOVE_PX
+        {
+            out[k] = c;
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -771,9 +828,43 @@ mod tests {
         let q = fit_quad(&boundary, &QuadLimits::default(), (60, 50)).unwrap();
         let mut xs: Vec<f64> = q.corners.iter().map(|c| c.x).collect();
         xs.sort_by(f64::total_cmp);
-        assert_eq!((xs[0], xs[3]), (10.0, 29.0));
+        // The sides' fitted lines meet at the corner pixels (rounding error only).
+        assert!(
+            (xs[0] - 10.0).abs() < 1e-9 && (xs[3] - 29.0).abs() < 1e-9,
+            "{xs:?}"
+        );
         let cross = (q.corners[1] - q.corners[0]).perp(&(q.corners[2] - q.corners[1]));
         assert!(cross > 0.0, "clockwise on screen");
+    }
+
+    #[test]
+    fn rounded_corners_are_put_back_where_the_sides_meet() {
+        // The 20 × 20 square with its corners cut by a triangle of 3 pixels each, as a blurred
+        // threshold rounds them: the boundary's vertices sit inside, the sides' lines do not.
+        let mut b = square_binary(60, 50, 10, 12, 20);
+        for (cx, cy, sx, sy) in [
+            (10i64, 12i64, 1, 1),
+            (29, 12, -1, 1),
+            (29, 31, -1, -1),
+            (10, 31, 1, -1),
+        ] {
+            for dy in 0..2i64 {
+                for dx in 0..2 - dy {
+                    b.data[((cy + sy * dy) * 60 + cx + sx * dx) as usize] = 0;
+                }
+            }
+        }
+        let comps = components(&b, 10);
+        let boundary = trace(&b, comps[0], 10_000).unwrap();
+        let q = fit_quad(&boundary, &QuadLimits::default(), (60, 50)).unwrap();
+        for truth in [(10.0, 12.0), (29.0, 12.0), (29.0, 31.0), (10.0, 31.0)] {
+            let nearest = q
+                .corners
+                .iter()
+                .map(|c| (c.x - truth.0).hypot(c.y - truth.1))
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-9, "corner {truth:?}: {:?}", q.corners);
+        }
     }
 
     #[test]

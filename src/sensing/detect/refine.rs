@@ -21,12 +21,13 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 /// A line through `point` with unit `direction`.
 #[derive(Debug, Clone, Copy)]
-struct Line {
+pub(crate) struct Line {
     point: Point2<f64>,
     direction: Vector2<f64>,
 }
 
-fn fit_line(points: &[Point2<f64>]) -> Option<Line> {
+/// The total least-squares line through `points` (at least 3).
+pub(crate) fn fit_line(points: &[Point2<f64>]) -> Option<Line> {
     if points.len() < 3 {
         return None;
     }
@@ -50,7 +51,8 @@ fn fit_line(points: &[Point2<f64>]) -> Option<Line> {
     })
 }
 
-fn intersect(a: &Line, b: &Line) -> Option<Point2<f64>> {
+/// Where two lines meet (`None` when parallel).
+pub(crate) fn intersect(a: &Line, b: &Line) -> Option<Point2<f64>> {
     let m = Matrix2::from_columns(&[a.direction, -b.direction]);
     let t = m.try_inverse()? * (b.point - a.point);
     Some(a.point + a.direction * t[0])
@@ -248,6 +250,53 @@ pub fn refine(
         corners: out,
         edge_residual_px: (crossings > 0).then(|| (squared / crossings as f64).sqrt()),
     }
+}
+
+/// A detection whose weakest corner has less local contrast than this fraction of the marker's
+/// ([`corner_contrast`]) is not reported. Measured with the bench's scenes (1 599 detections
+/// of the rendered and the real sets): every detection on a real photo is at 0.65 or more;
+/// below 0.45 lie 8 rendered detections under glare or heavy blur, three of them with a
+/// corner 3.9–5.4 px from the truth and three more 1.4–1.7 px off.
+pub const MIN_CORNER_CONTRAST: f64 = 0.45;
+
+/// The weakest corner's local contrast, as a fraction of the marker's (`levels`: dark, light):
+/// at each corner, the light just outside each of its two sides (half a cell out, beside the
+/// corner's border cell) less the dark of that border cell's centre, the smaller of the two.
+/// Glare adds light evenly and leaves this near 1; where it clips the light to full scale or
+/// washes a corner out, the corner's edges are gone and its refined place is a guess.
+///
+/// `corners` in the decoder's order (the printed top-left first, clockwise); `cells` the
+/// marker's cells per side, border included. The sides' outside is sampled, not the diagonal,
+/// so markers touching at their corners (AprilGrids, ArUco chessboards) keep their contrast.
+pub fn corner_contrast(
+    image: crate::model::image::GrayRef<'_>,
+    corners: &[Point2<f64>; 4],
+    levels: (f64, f64),
+    cells: usize,
+) -> f64 {
+    let Some(h) = super::decode::square_to_quad(corners) else {
+        return 0.0;
+    };
+    let contrast = levels.1 - levels.0;
+    if contrast <= 0.0 {
+        return 0.0;
+    }
+    let half = 0.5 / cells.max(1) as f64;
+    let at = |u: f64, v: f64| {
+        let p = super::decode::apply(&h, u, v);
+        image.sample(p.x, p.y)
+    };
+    [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+        .iter()
+        .map(|&(cu, cv): &(f64, f64)| {
+            // Inwards from the corner along u and v.
+            let (su, sv) = (1.0 - 2.0 * cu, 1.0 - 2.0 * cv);
+            let inside = at(cu + su * half, cv + sv * half);
+            let beside_u = at(cu + su * half, cv - sv * half);
+            let beside_v = at(cu - su * half, cv + sv * half);
+            (beside_u.min(beside_v) - inside) / contrast
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
