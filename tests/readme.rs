@@ -21,7 +21,12 @@ const REPO: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The README's pictures (in `docs/`) and the file the set-up's make or a README command
 /// writes that each must equal.
-const PICTURES: [(&str, &str); 10] = [
+const PICTURES: [(&str, &str); 12] = [
+    (
+        "docs/checkerboard-10x7.png",
+        "out/checkerboard-10x7/checkerboard-10x7.png",
+    ),
+    ("docs/checker-kit-thermal.png", "out/checker-th.png"),
     ("docs/marker-4x4_50-0.png", "out/marker/marker-4x4_50-0.png"),
     (
         "docs/kit-preview-visual.png",
