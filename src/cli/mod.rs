@@ -42,7 +42,8 @@ pub enum Command {
     /// Find markers in images (ids, sub-pixel corners, and poses with a calibrated camera).
     #[command(after_help = FRAMES_DETECT)]
     Detect(detect::DetectArgs),
-    /// Find the asymmetric circle board in images (centres in OpenCV's order).
+    /// Find a calibration board in images (board.json's pattern: circle grid, checkerboard,
+    /// AprilGrid or ChArUco; its points in OpenCV's or Kalibr's order).
     DetectBoard(board::DetectBoardArgs),
     /// Weighted-average late fusion of the visual, thermal and LiDAR positions (eq. 1-3).
     Fuse(fuse::FuseArgs),
@@ -66,7 +67,8 @@ pub enum Command {
         #[command(subcommand)]
         command: log::LogCommand,
     },
-    /// Calibrate a camera (intrinsics and distortion) from images of the circle board.
+    /// Calibrate a camera (intrinsics and distortion) from images of a calibration board (any
+    /// pattern `make board` writes; partial AprilGrid and ChArUco views count).
     Calibrate(board::CalibrateArgs),
     /// Extrinsics: two cameras from simultaneous board images, or the visual, thermal and LiDAR
     /// from their reports of one marker.
