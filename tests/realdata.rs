@@ -745,7 +745,7 @@ fn the_real_aprilgrids_read_as_kalibr_grids() {
             // A published calibration and Kalibr's layout: a wrong corner order is tens of
             // pixels off (52 px before the half turn was found); the detector's corners on a
             // 752 x 480 frame through another program's calibration, within a pixel
-            // (measured 0.42 px).
+            // (measured 0.27 px; 0.42 px before the tag corners were refined as X-junctions).
             if rms > 1.0 {
                 failures.push(format!("EuRoC.png: RMS {rms} px through cam0"));
             }
