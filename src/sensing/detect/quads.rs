@@ -838,6 +838,42 @@ mod tests {
     }
 
     #[test]
+    fn a_square_seen_almost_edge_on_is_refused() {
+        // Rhombi 60 px long: a square tilted about its diagonal, foreshortened until its end
+        // corners measure `angle`.
+        let quad = |angle: f64, limits: &QuadLimits| {
+            let (w, h) = (100usize, 60usize);
+            let half = 30.0 * (angle.to_radians() / 2.0).tan();
+            let mut data = vec![0u8; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    let (dx, dy) = ((x as f64 - 50.0).abs(), (y as f64 - 30.0).abs());
+                    if dx / 30.0 + dy / half <= 1.0 {
+                        data[y * w + x] = 1;
+                    }
+                }
+            }
+            let b = Binary {
+                width: w,
+                height: h,
+                data,
+            };
+            let start = components(&b, 10)[0];
+            fit_quad(&trace(&b, start, 10_000).unwrap(), limits, (w, h))
+        };
+        let any_angle = QuadLimits {
+            min_corner_angle_deg: 0.0,
+            ..QuadLimits::default()
+        };
+        assert!(
+            quad(20.0, &any_angle).is_some(),
+            "a quad without the angle limit"
+        );
+        assert!(quad(20.0, &QuadLimits::default()).is_none(), "20° corners");
+        assert!(quad(40.0, &QuadLimits::default()).is_some(), "40° corners");
+    }
+
+    #[test]
     fn rounded_corners_are_put_back_where_the_sides_meet() {
         // The 20 × 20 square with its corners cut by a triangle of 3 pixels each, as a blurred
         // threshold rounds them: the boundary's vertices sit inside, the sides' lines do not.

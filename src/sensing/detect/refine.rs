@@ -331,6 +331,32 @@ mod tests {
     }
 
     #[test]
+    fn a_corner_washed_out_by_glare_has_no_contrast_left() {
+        let square = (50.3, 150.6, 49.8, 150.2);
+        let corners = [
+            Point2::new(50.3, 49.8),
+            Point2::new(150.6, 49.8),
+            Point2::new(150.6, 150.2),
+            Point2::new(50.3, 150.2),
+        ];
+        let levels = (30.0, 150.0);
+        let contrast = |glare| {
+            let image = square_with_glare(square, levels, glare);
+            corner_contrast(image.view(), &corners, levels, 6)
+        };
+        // No glare, and broad glare that lifts both sides of every edge alike (by up to 60).
+        let clean = contrast(([0.0, 0.0], 1.0, 0.0));
+        let lifted = contrast(([100.0, 100.0], 300.0, 60.0));
+        // Glare on the top-left corner that clips both sides of it at full scale.
+        let washed = contrast(([50.3, 49.8], 15.0, 400.0));
+        assert!(
+            clean > 0.95 && lifted > 0.95,
+            "clean {clean}, lifted {lifted}"
+        );
+        assert!(washed < MIN_CORNER_CONTRAST, "washed out {washed}");
+    }
+
+    #[test]
     fn glare_over_a_side_neither_shifts_nor_tilts_its_line() {
         let square = (50.3, 150.6, 49.8, 150.2);
         let truth = [
