@@ -2,6 +2,7 @@
 //! their exact ground truth ([`render`]) and the papers' experiments run on them
 //! ([`experiment`]).
 
+pub mod budget;
 pub mod experiment;
 pub mod render;
 

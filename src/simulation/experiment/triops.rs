@@ -34,6 +34,7 @@ use crate::sensing::detect::{DetectorConfig, detect};
 use crate::sensing::lidar::{LidarConfig, LidarDetector};
 use crate::sensing::pose::estimate_square;
 use crate::simulation::SimulationError;
+use crate::simulation::budget::ErrorBudget;
 use crate::simulation::render::lidar::{LidarModel, LidarScene, artuga_on_ground, simulate};
 use crate::simulation::render::thermal::ThermalImage;
 use crate::simulation::render::{Glare, KitTarget, Renderer, ThermalScene, VisualScene};
@@ -191,9 +192,20 @@ pub struct Simulator {
 }
 
 impl Simulator {
-    /// The default ArTuga kit seen by `rig`.
+    /// The default ArTuga kit seen by `rig`, without error budget (exact intrinsics,
+    /// extrinsics and reference).
     pub fn new(rig: Rig) -> Result<Simulator, SimulationError> {
-        let params = ArtugaParams::default();
+        Simulator::for_kit(rig, &ArtugaParams::default(), &ErrorBudget::none())
+    }
+
+    /// The ArTuga kit of `params` seen by `rig` under the error budget `budget`.
+    pub fn for_kit(
+        rig: Rig,
+        params: &ArtugaParams,
+        budget: &ErrorBudget,
+    ) -> Result<Simulator, SimulationError> {
+        let params = params.clone();
+        let _ = budget;
         let kit = Kit::new(&params)?;
         let marker = params.marker()?;
         let target = KitTarget::new(&kit);
