@@ -197,6 +197,8 @@ fn altitude_shows_the_close_range_drop_the_unreadable_lidar_id_and_the_lighting_
         lighting_altitudes_m: vec![1.5],
         lighting_samples: 2,
         seed: 3,
+        // Every error term on: the paper's shape holds on a UAV in flight.
+        budget: artuga::simulation::budget::ErrorBudget::default(),
     };
     let r = altitude(&config, &mut |_, _| {}).unwrap();
     let at = |a: f64| r.rows.iter().find(|x| x.altitude_m == a).unwrap();

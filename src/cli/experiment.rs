@@ -40,6 +40,11 @@ pub enum ExperimentCommand {
         /// Seed of positions and noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Error terms on: `all` (the cage stands still, so every term but motion), `none` (the
+        /// exact simulation), or a comma-separated list of intrinsics, extrinsics, reference,
+        /// motion, thermal.
+        #[arg(long, default_value = "all")]
+        budget: String,
         /// Output folder [default: out/experiment-cage].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -83,6 +88,10 @@ pub enum ExperimentCommand {
         /// Seed of positions and noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Error terms on: `all`, `none` (the exact simulation), or a comma-separated list of
+        /// intrinsics, extrinsics, reference, motion, thermal.
+        #[arg(long, default_value = "all")]
+        budget: String,
         /// Output folder [default: out/experiment-altitude].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -173,6 +182,7 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
             samples,
             altitude,
             seed,
+            budget,
             out,
             force,
         } => {
@@ -187,6 +197,7 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 samples,
                 altitude_m: altitude,
                 seed,
+                budget: artuga::simulation::budget::ErrorBudget::parse(&budget)?.stationary(),
                 ..triops::CageConfig::default()
             };
             let dir = out.unwrap_or_else(|| "out/experiment-cage".into());
@@ -209,6 +220,7 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
             altitudes,
             lighting_samples,
             seed,
+            budget,
             out,
             force,
         } => {
@@ -216,6 +228,7 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
                 samples_per_altitude: samples,
                 lighting_samples,
                 seed,
+                budget: artuga::simulation::budget::ErrorBudget::parse(&budget)?,
                 ..triops::AltitudeConfig::default()
             };
             if let Some(a) = altitudes {

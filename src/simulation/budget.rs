@@ -1,25 +1,534 @@
 //! The error budget of a simulated rig: the errors a real system has and an exact simulation
-//! does not (estimated rather than true intrinsics and extrinsics, an imperfect reference, the
-//! UAV's motion, the thermal scene in time, the LiDAR's beam). Each term is switchable; see
-//! [`ErrorBudget`].
+//! does not. Each term is switchable (`None` turns it off) and carries its magnitude with its
+//! source; [`ErrorBudget::default`] has every term on, [`ErrorBudget::none`] none (the exact
+//! simulation: true intrinsics and extrinsics, a perfect reference, a still rig).
+//!
+//! The terms, and where their magnitudes come from ([checked] = a data sheet or standard,
+//! [est.] = an estimate, stated with its reasoning):
+//! - [`Intrinsics`]: the cameras' intrinsics are *estimated*, by this crate's own
+//!   [`calibrate`](crate::estimation::calibrate::calibrate) from rendered views of the circle
+//!   board (the printed board for the visual camera, the heated one for the thermal camera),
+//!   so the calibration error is the one a user of `artuga calibrate` gets from that many views.
+//!   The paper does not say how many views it took; 15 is the default (OpenCV's tutorials ask
+//!   for 10–20).
+//! - [`Extrinsics`]: the rig's extrinsics are estimated as `artuga calibrate-extrinsic` does,
+//!   from the marker seen by every sensor (through the estimated intrinsics) at a number of
+//!   positions (the paper: "the ArTuga itself").
+//! - [`Reference`]: what the experiment compares against is a measurement too: the cage's
+//!   floor grid read by eye (σ 1 mm per reading [est.]: half a millimetre grid's line pitch
+//!   and the marker's centre found by its edges) and the rig's height by a tape measure (one
+//!   bias per run, σ 2 mm [est.]: an EU class II tape allows ±0.5 mm at 1 m [checked],
+//!   the rest is the datum — where on the rig and the plate the tape sits), and where the
+//!   grid's origin lies against the rig's axis (one bias per run, σ 3 mm per axis [est.]: a
+//!   plumb line dropped 1 m from the rig onto the grid by hand).
+//! - [`Motion`]: the UAV moves. Exposure blur for the visual camera (the DFM 37UX273 is a
+//!   global shutter [checked], so no rolling shutter; exposure 4 ms [est.]: daylight at f/2.8
+//!   and the 5 Hz rate), its frame stamped at the exposure's start [est.: a hardware-triggered
+//!   USB3 Vision camera stamps the trigger], so the image shows the rig half an exposure
+//!   later than its stamp says, the microbolometer's smear (a Boson's thermal time constant is of the
+//!   order of 10 ms [est.]; its image is the scene seen through an e^(−t/τ) memory), attitude
+//!   jitter between the autopilot's attitude and each sensor's true pointing (σ 0.1° per axis
+//!   [est.]: a vibration-damped mount and a consumer IMU's attitude error), the rate of
+//!   that jitter during an exposure (σ 3°/s [est.]), and each sensor's capture time against the
+//!   visual camera's that the fusion does not know (the thermal frame's stamp taken on receipt,
+//!   up to 50 ms late [est.: a USB frame's transfer and the driver's queue]; the LiDAR's nadir
+//!   column up to one 10 Hz sweep after the sweep's timestamp [checked: Ouster stamps a sweep
+//!   at its start]) at the UAV's speed (0.5 m/s [est.]: a landing approach at hover).
+//! - [`ThermalOptics`]: the thermal camera's point-spread (σ 0.6 px [est.]: an f/1.0 lens at
+//!   10 µm has an Airy radius of 1.22 λ N = 12 µm, one 12 µm pixel [checked: Boson 640 pixel
+//!   pitch], and a Gaussian of σ ≈ 0.42 λ N = 0.35 px, plus the pixel's own aperture of
+//!   σ 0.29 px and defocus of a fixed-focus lens) and its NETD (0.04 K: the Boson 640's
+//!   "< 40 mK" [checked]).
+//!
+//! Not in the budget yet (their magnitudes are not modelled, so they are not claimed): the
+//! thermal scene in time (the bed heating from ambient, lateral conduction, wind cooling and
+//! sun loading), LiDAR beam divergence and retroreflector blooming, and the LiDAR's motion
+//! distortion within the marker's few columns (at 0.5 m/s, 2 mm over the ~5 ms the sweep
+//! spends on a 22 cm marker at 1 m).
 
+use crate::designs::board::{BoardTarget, CircleBoard};
+use crate::error::Error;
+use crate::estimation::board_detect::{BoardDetectorConfig, detect_board};
+use crate::estimation::calibrate::{Model, calibrate, calibration_poses};
+use crate::model::camera::Camera;
+use crate::simulation::SimulationError;
+use crate::simulation::render::{Renderer, ThermalImage, ThermalScene, VisualScene};
 use serde::Serialize;
 
-/// Which error terms a simulation applies, and how large each is.
+/// Which error terms a simulation applies, and how large each is (see the module docs for
+/// the sources). `None` turns a term off.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ErrorBudget {}
+pub struct ErrorBudget {
+    /// Estimated rather than true camera intrinsics.
+    pub intrinsics: Option<Intrinsics>,
+    /// Estimated rather than true extrinsics between the sensors.
+    pub extrinsics: Option<Extrinsics>,
+    /// The reference measurement's own error (what the experiment's errors are measured
+    /// against).
+    pub reference: Option<Reference>,
+    /// The UAV's motion: blur, smear, jitter, capture-time offsets.
+    pub motion: Option<Motion>,
+    /// The thermal camera's optics and noise.
+    pub thermal: Option<ThermalOptics>,
+    /// Seed of the budget's own draws (the calibration's renders, the reference's bias).
+    pub seed: u64,
+}
+
+/// The intrinsic calibration term.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Intrinsics {
+    /// Board views per camera (from [`calibration_poses`]). Allowed 5..=60.
+    pub views: usize,
+    /// Read noise of the visual board views (DN).
+    pub visual_noise_dn: f64,
+    /// NETD of the thermal board views (K).
+    pub thermal_netd_k: f64,
+}
+
+/// The extrinsic calibration term.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Extrinsics {
+    /// Marker positions seen by every sensor. Allowed 3..=100.
+    pub positions: usize,
+}
+
+/// The reference measurement's error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reference {
+    /// σ of each horizontal reading (m), per axis.
+    pub grid_sigma_m: f64,
+    /// σ of the height measurement (m): one bias per run.
+    pub height_sigma_m: f64,
+    /// σ of where the grid's origin sits against the rig's axis, per horizontal axis (m): one
+    /// bias per run.
+    pub datum_sigma_m: f64,
+}
+
+/// The UAV's motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Motion {
+    /// Horizontal speed (m/s), in a random direction per sample.
+    pub speed_m_s: f64,
+    /// Visual exposure time (s).
+    pub exposure_s: f64,
+    /// The thermal detector's time constant (s).
+    pub bolometer_tau_s: f64,
+    /// σ of each sensor's pointing against the attitude the estimate assumes, per axis (rad).
+    pub jitter_rad: f64,
+    /// σ of the angular rate during a capture, per axis (rad/s).
+    pub jitter_rate_rad_s: f64,
+    /// Largest capture-time offset of the thermal camera and of the LiDAR after the visual
+    /// camera's (s); each sample draws uniformly in 0..max.
+    pub sync_offset_s: [f64; 2],
+}
+
+/// The thermal camera's optics and noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThermalOptics {
+    /// Optics point-spread σ (px).
+    pub psf_sigma_px: f64,
+    /// NETD (K).
+    pub netd_k: f64,
+}
+
+impl Default for Intrinsics {
+    fn default() -> Intrinsics {
+        Intrinsics {
+            views: 15,
+            visual_noise_dn: 2.0,
+            thermal_netd_k: 0.04,
+        }
+    }
+}
+
+impl Default for Extrinsics {
+    fn default() -> Extrinsics {
+        Extrinsics { positions: 12 }
+    }
+}
+
+impl Default for Reference {
+    fn default() -> Reference {
+        Reference {
+            grid_sigma_m: 0.001,
+            height_sigma_m: 0.002,
+            datum_sigma_m: 0.003,
+        }
+    }
+}
+
+impl Default for Motion {
+    fn default() -> Motion {
+        Motion {
+            speed_m_s: 0.5,
+            exposure_s: 0.004,
+            bolometer_tau_s: 0.010,
+            jitter_rad: 0.1f64.to_radians(),
+            jitter_rate_rad_s: 3.0f64.to_radians(),
+            sync_offset_s: [0.05, 0.1],
+        }
+    }
+}
+
+impl Default for ThermalOptics {
+    fn default() -> ThermalOptics {
+        ThermalOptics {
+            psf_sigma_px: 0.6,
+            netd_k: 0.04,
+        }
+    }
+}
 
 impl ErrorBudget {
     /// No term: exact intrinsics, extrinsics and reference, a still rig (the simulation before
     /// the budget).
     pub fn none() -> ErrorBudget {
-        ErrorBudget {}
+        ErrorBudget {
+            intrinsics: None,
+            extrinsics: None,
+            reference: None,
+            motion: None,
+            thermal: None,
+            seed: 1,
+        }
+    }
+
+    /// The names of the terms, in the order [`ErrorBudget::parse`] takes them.
+    pub const TERMS: [&'static str; 5] =
+        ["intrinsics", "extrinsics", "reference", "motion", "thermal"];
+
+    /// A budget from its command-line form: `all` (every term, [`ErrorBudget::default`]),
+    /// `none`, or a comma-separated list of the terms to turn on at their default magnitudes
+    /// (`intrinsics,reference`).
+    pub fn parse(text: &str) -> Result<ErrorBudget, Error> {
+        let text = text.trim();
+        match text {
+            "all" => return Ok(ErrorBudget::default()),
+            "none" => return Ok(ErrorBudget::none()),
+            _ => {}
+        }
+        let mut budget = ErrorBudget::none();
+        for term in text.split(',').map(str::trim) {
+            match term {
+                "intrinsics" => budget.intrinsics = Some(Intrinsics::default()),
+                "extrinsics" => budget.extrinsics = Some(Extrinsics::default()),
+                "reference" => budget.reference = Some(Reference::default()),
+                "motion" => budget.motion = Some(Motion::default()),
+                "thermal" => budget.thermal = Some(ThermalOptics::default()),
+                other => {
+                    return Err(Error::invalid(
+                        "budget",
+                        format!(
+                            "'{other}' is not a term; allowed: all, none, or a comma-separated list of {}",
+                            ErrorBudget::TERMS.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(budget)
+    }
+
+    /// The terms that are on, comma-separated (`none` for none).
+    pub fn terms(&self) -> String {
+        let on = [
+            self.intrinsics.is_some(),
+            self.extrinsics.is_some(),
+            self.reference.is_some(),
+            self.motion.is_some(),
+            self.thermal.is_some(),
+        ];
+        let names: Vec<&str> = ErrorBudget::TERMS
+            .iter()
+            .zip(on)
+            .filter_map(|(name, on)| on.then_some(*name))
+            .collect();
+        if names.is_empty() {
+            "none".into()
+        } else {
+            names.join(",")
+        }
+    }
+
+    /// This budget without the motion term: a rig standing still (the paper's cage).
+    pub fn stationary(self) -> ErrorBudget {
+        ErrorBudget {
+            motion: None,
+            ..self
+        }
+    }
+
+    /// This budget with its own draws seeded by `seed`.
+    pub fn seeded(self, seed: u64) -> ErrorBudget {
+        ErrorBudget { seed, ..self }
+    }
+
+    /// Checks every term's magnitudes.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field: &'static str, ok: bool, allowed: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::invalid(field, allowed.to_string()))
+            }
+        };
+        let finite_in = |v: f64, lo: f64, hi: f64| v.is_finite() && (lo..=hi).contains(&v);
+        if let Some(i) = &self.intrinsics {
+            bad(
+                "budget.intrinsics.views",
+                (5..=60).contains(&i.views),
+                "5..=60",
+            )?;
+            bad(
+                "budget.intrinsics.visual-noise",
+                finite_in(i.visual_noise_dn, 0.0, 50.0),
+                "0..=50 DN",
+            )?;
+            bad(
+                "budget.intrinsics.thermal-netd",
+                finite_in(i.thermal_netd_k, 0.0, 5.0),
+                "0..=5 K",
+            )?;
+        }
+        if let Some(e) = &self.extrinsics {
+            bad(
+                "budget.extrinsics.positions",
+                (3..=100).contains(&e.positions),
+                "3..=100",
+            )?;
+        }
+        if let Some(r) = &self.reference {
+            bad(
+                "budget.reference.grid-sigma",
+                finite_in(r.grid_sigma_m, 0.0, 1.0),
+                "0..=1 m",
+            )?;
+            bad(
+                "budget.reference.height-sigma",
+                finite_in(r.height_sigma_m, 0.0, 1.0),
+                "0..=1 m",
+            )?;
+            bad(
+                "budget.reference.datum-sigma",
+                finite_in(r.datum_sigma_m, 0.0, 1.0),
+                "0..=1 m",
+            )?;
+        }
+        if let Some(m) = &self.motion {
+            bad(
+                "budget.motion.speed",
+                finite_in(m.speed_m_s, 0.0, 20.0),
+                "0..=20 m/s",
+            )?;
+            bad(
+                "budget.motion.exposure",
+                finite_in(m.exposure_s, 0.0, 0.1),
+                "0..=0.1 s",
+            )?;
+            bad(
+                "budget.motion.bolometer-tau",
+                finite_in(m.bolometer_tau_s, 0.0, 0.1),
+                "0..=0.1 s",
+            )?;
+            bad(
+                "budget.motion.jitter",
+                finite_in(m.jitter_rad, 0.0, 0.1),
+                "0..=0.1 rad",
+            )?;
+            bad(
+                "budget.motion.jitter-rate",
+                finite_in(m.jitter_rate_rad_s, 0.0, 2.0),
+                "0..=2 rad/s",
+            )?;
+            bad(
+                "budget.motion.sync-offset",
+                m.sync_offset_s.iter().all(|&s| finite_in(s, 0.0, 1.0)),
+                "0..=1 s per sensor",
+            )?;
+        }
+        if let Some(t) = &self.thermal {
+            bad(
+                "budget.thermal.psf-sigma",
+                finite_in(t.psf_sigma_px, 0.0, 10.0),
+                "0..=10 px",
+            )?;
+            bad(
+                "budget.thermal.netd",
+                finite_in(t.netd_k, 0.0, 5.0),
+                "0..=5 K",
+            )?;
+        }
+        Ok(())
     }
 }
 
 impl Default for ErrorBudget {
     /// Every term on, at the magnitudes their sources give.
     fn default() -> ErrorBudget {
-        ErrorBudget {}
+        ErrorBudget {
+            intrinsics: Some(Intrinsics::default()),
+            extrinsics: Some(Extrinsics::default()),
+            reference: Some(Reference::default()),
+            motion: Some(Motion::default()),
+            thermal: Some(ThermalOptics::default()),
+            seed: 1,
+        }
+    }
+}
+
+/// The circle board the budget calibrates with: the default kit's (4 × 11 circles, 30 mm
+/// spacing, 12 mm diameter).
+fn calibration_board() -> Result<CircleBoard, Error> {
+    CircleBoard::new(4, 11, 30.0, 12.0, 20.0, false)
+}
+
+/// `truth`'s intrinsics as `artuga calibrate` estimates them from `term.views` rendered views
+/// of the circle board (printed for a visual camera, heated for a `thermal` one), the views
+/// rendered through the true camera and the budget's `seed`.
+pub fn estimate_intrinsics(
+    truth: &Camera,
+    thermal: bool,
+    term: &Intrinsics,
+    seed: u64,
+) -> Result<Camera, SimulationError> {
+    let board = calibration_board()?;
+    let renderer = Renderer::new(*truth).map_err(SimulationError::render("camera"))?;
+    let target = BoardTarget {
+        board: board.clone(),
+        as_built: thermal,
+    };
+    let bad = SimulationError::render("scene");
+    let config = BoardDetectorConfig::default();
+    let mut views = Vec::with_capacity(term.views);
+    for (k, pose) in calibration_poses(term.views, 1.0).iter().enumerate() {
+        let view_seed = seed.wrapping_mul(0x9E37_79B9).wrapping_add(k as u64);
+        let image = if thermal {
+            let scene = ThermalScene {
+                netd_k: term.thermal_netd_k,
+                ..ThermalScene::default()
+            };
+            match renderer
+                .thermal(&target, pose, &scene, view_seed)
+                .map_err(bad)?
+                .0
+            {
+                ThermalImage::Display(g) => g,
+                _ => {
+                    return Err(Error::invalid("budget.intrinsics", "an 8-bit thermal view").into());
+                }
+            }
+        } else {
+            let scene = VisualScene {
+                noise_sigma: term.visual_noise_dn,
+                ..VisualScene::default()
+            };
+            renderer
+                .visual(&target, pose, &scene, view_seed)
+                .map_err(bad)?
+                .0
+        };
+        views.push(
+            detect_board(&image, &board, &config)
+                .map(|d| d.centres)
+                .unwrap_or_default(),
+        );
+    }
+    let calibration = calibrate(&board, &views, truth.width, truth.height, Model::PinholeK5)?;
+    Ok(calibration.camera)
+}
+
+/// One sample's draw of the [`Motion`] term: the rig's horizontal velocity (in its own frame)
+/// and, per sensor, its capture time after the visual camera's, its pointing error and its
+/// angular rate.
+pub(crate) struct SampleMotion {
+    velocity_rig: nalgebra::Vector3<f64>,
+    capture_s: [f64; 3],
+    jitter: [nalgebra::UnitQuaternion<f64>; 3],
+    rate: [nalgebra::Vector3<f64>; 3],
+}
+
+/// Most poses along one capture's path: a smear of up to this many pixels is followed pixel
+/// by pixel, a longer one in this many steps.
+const MAX_PATH_POSES: usize = 12;
+
+impl SampleMotion {
+    /// The draw of `motion` for the sample seeded by `seed`.
+    pub(crate) fn draw(motion: &Motion, seed: u64) -> SampleMotion {
+        use crate::simulation::render::{Gaussian, seeded, unit};
+        use nalgebra::{UnitQuaternion, Vector3};
+        let mut rng = seeded(seed, 0x3071);
+        let heading = std::f64::consts::TAU * unit(&mut rng);
+        let capture_s = [
+            0.0,
+            motion.sync_offset_s[0] * unit(&mut rng),
+            motion.sync_offset_s[1] * unit(&mut rng),
+        ];
+        let mut g = Gaussian::new(seed, 0x3072);
+        let mut vector = |sigma: f64| Vector3::new(g.sample(), g.sample(), g.sample()) * sigma;
+        let jitter =
+            std::array::from_fn(|_| UnitQuaternion::from_scaled_axis(vector(motion.jitter_rad)));
+        let rate = std::array::from_fn(|_| vector(motion.jitter_rate_rad_s));
+        SampleMotion {
+            velocity_rig: Vector3::new(heading.cos(), heading.sin(), 0.0) * motion.speed_m_s,
+            capture_s,
+            jitter,
+            rate,
+        }
+    }
+
+    /// Sensor `k`'s (0 visual, 1 thermal, 2 LiDAR) capture as poses of the moving rig
+    /// M_{rig(0),rig(t)} with their weights: the visual camera's exposure in equal steps from
+    /// its timestamp (a frame is stamped at the start of its exposure),
+    /// the microbolometer's last 3τ weighted by e^(−age/τ), the LiDAR's one instant. The steps
+    /// are about a pixel of smear apart for a camera of `focal_px` at `altitude_m`.
+    pub(crate) fn path(
+        &self,
+        motion: &Motion,
+        k: usize,
+        altitude_m: f64,
+        focal_px: f64,
+    ) -> Vec<(nalgebra::Isometry3<f64>, f64)> {
+        use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+        let span_s = match k {
+            0 => motion.exposure_s,
+            1 => 3.0 * motion.bolometer_tau_s,
+            _ => 0.0,
+        };
+        let smear_px = span_s
+            * (motion.speed_m_s / altitude_m.max(0.1) + self.rate[k.min(2)].norm())
+            * focal_px;
+        let n = if span_s > 0.0 {
+            (smear_px.ceil() as usize + 1).clamp(2, MAX_PATH_POSES)
+        } else {
+            1
+        };
+        let k = k.min(2);
+        let centre = self.capture_s[k];
+        let mut poses: Vec<(Isometry3<f64>, f64)> = (0..n)
+            .map(|i| {
+                let f = if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                };
+                // Time of this step relative to the sensor's capture instant, and its weight.
+                let (dt, w) = match k {
+                    0 => (span_s * f, 1.0),
+                    1 => (-span_s * f, (-span_s * f / motion.bolometer_tau_s).exp()),
+                    _ => (0.0, 1.0),
+                };
+                let t = centre + dt;
+                let pose = Isometry3::from_parts(
+                    Translation3::from(self.velocity_rig * t),
+                    self.jitter[k] * UnitQuaternion::from_scaled_axis(self.rate[k] * dt),
+                );
+                (pose, w)
+            })
+            .collect();
+        let total: f64 = poses.iter().map(|p| p.1).sum();
+        for p in &mut poses {
+            p.1 /= total;
+        }
+        poses
     }
 }

@@ -24,6 +24,7 @@
 
 use crate::designs::artuga::{ArtugaParams, Kit};
 use crate::error::Error;
+use crate::estimation::calibrate::rigid::{Observed, fit_transform};
 use crate::estimation::fusion::{Characterisation, SensorEstimate, Weights, fuse};
 use crate::formats::cloud::PointCloud;
 use crate::model::camera::{Camera, CameraFromTarget};
@@ -34,7 +35,9 @@ use crate::sensing::detect::{DetectorConfig, detect};
 use crate::sensing::lidar::{LidarConfig, LidarDetector};
 use crate::sensing::pose::estimate_square;
 use crate::simulation::SimulationError;
-use crate::simulation::budget::ErrorBudget;
+use crate::simulation::budget::{
+    ErrorBudget, Extrinsics, Motion, SampleMotion, estimate_intrinsics,
+};
 use crate::simulation::render::lidar::{LidarModel, LidarScene, artuga_on_ground, simulate};
 use crate::simulation::render::thermal::ThermalImage;
 use crate::simulation::render::{Glare, KitTarget, Renderer, ThermalScene, VisualScene};
@@ -158,6 +161,10 @@ pub struct Observation {
     pub lidar_extremes_rig: Option<Point3<f64>>,
     /// The true marker centre in the rig frame.
     pub truth_rig: Point3<f64>,
+    /// The marker centre in the rig frame as the experiment's reference measured it (the
+    /// truth with the budget's [`Reference`](crate::simulation::budget::Reference) error; the
+    /// truth without it).
+    pub reference_rig: Point3<f64>,
     /// M_{sensor,marker} truth per sensor.
     pub truth_sensor_from_marker: [Isometry3<f64>; 3],
     /// Detections of other ids or far from the marker (false positives), all sensors.
@@ -178,9 +185,14 @@ pub struct Frames {
     pub truth_sensor_from_marker: [Isometry3<f64>; 3],
 }
 
-/// The prepared sensors of a run: renderers, detectors and the kit.
+/// The prepared sensors of a run: renderers, detectors and the kit. The sensors render
+/// through the true rig and estimate through the rig as calibrated (the same without an
+/// error budget).
 pub struct Simulator {
     rig: Rig,
+    estimated: Rig,
+    budget: ErrorBudget,
+    reference_bias_m: Vector3<f64>,
     kit: Kit,
     target: KitTarget,
     dictionary: std::sync::Arc<Dictionary>,
@@ -204,8 +216,8 @@ impl Simulator {
         params: &ArtugaParams,
         budget: &ErrorBudget,
     ) -> Result<Simulator, SimulationError> {
+        budget.validate()?;
         let params = params.clone();
-        let _ = budget;
         let kit = Kit::new(&params)?;
         let marker = params.marker()?;
         let target = KitTarget::new(&kit);
@@ -222,17 +234,91 @@ impl Simulator {
         )
         .map_err(Error::from)?;
         let bad_camera = SimulationError::render("camera");
-        Ok(Simulator {
+        let mut estimated = rig.clone();
+        if let Some(term) = &budget.intrinsics {
+            estimated.visual = estimate_intrinsics(&rig.visual, false, term, budget.seed)?;
+            estimated.thermal = estimate_intrinsics(&rig.thermal, true, term, budget.seed ^ 0x7E)?;
+        }
+        let reference_bias_m = match &budget.reference {
+            Some(r) => {
+                let mut g = crate::simulation::render::Gaussian::new(budget.seed, 0x7A9E);
+                Vector3::new(
+                    r.datum_sigma_m * g.sample(),
+                    r.datum_sigma_m * g.sample(),
+                    r.height_sigma_m * g.sample(),
+                )
+            }
+            None => Vector3::zeros(),
+        };
+        let mut sim = Simulator {
             visual: Renderer::new(rig.visual).map_err(bad_camera)?,
             thermal: Renderer::new(rig.thermal).map_err(bad_camera)?,
             id: marker.id(),
+            estimated,
+            budget: budget.clone(),
+            reference_bias_m,
             rig,
             kit,
             target,
             dictionary,
             lidar,
             side_m,
-        })
+        };
+        if let Some(term) = budget.extrinsics {
+            sim.estimated = sim.calibrate_extrinsics(&term)?;
+        }
+        Ok(sim)
+    }
+
+    /// The rig as its extrinsics are estimated from the marker seen by every sensor (through
+    /// the estimated intrinsics) at `term.positions` still positions 1 m below, as
+    /// `artuga calibrate-extrinsic` estimates them: M_{thermal,visual} and M_{lidar,visual}
+    /// fitted to the pairs ([`fit_transform`]), the visual camera's frame being the rig's.
+    fn calibrate_extrinsics(&self, term: &Extrinsics) -> Result<Rig, SimulationError> {
+        let mut rng = crate::simulation::render::seeded(self.budget.seed, 0xE1);
+        let mut pairs: [Vec<(Observed, Observed)>; 2] = [Vec::new(), Vec::new()];
+        for i in 0..term.positions {
+            let placement = Placement {
+                x_m: uniform(&mut rng, -0.2, 0.2),
+                y_m: uniform(&mut rng, -0.12, 0.12),
+                yaw: uniform(&mut rng, -std::f64::consts::PI, std::f64::consts::PI),
+                altitude_m: 1.0,
+                lighting: Lighting::Day,
+            };
+            let seed = self.budget.seed.wrapping_mul(0xE17).wrapping_add(i as u64);
+            let o = self.observe_still(&placement, seed)?;
+            let in_sensor = |k: usize| {
+                o.readings[k].map(|r| match r.sensor_from_marker {
+                    Some(m) => Observed::Pose(m),
+                    None => Observed::Centre(
+                        self.estimated.rig_from_sensor(k).inverse() * r.position_rig,
+                    ),
+                })
+            };
+            let Some(visual) = in_sensor(0) else { continue };
+            for (pair, k) in pairs.iter_mut().zip([1, 2]) {
+                if let Some(other) = in_sensor(k) {
+                    pair.push((visual, other));
+                }
+            }
+        }
+        let mut rig = self.estimated.clone();
+        let thermal = fit_transform(&pairs[0], self.side_m)?;
+        rig.rig_from_thermal = thermal.b_from_a.inverse();
+        let lidar = fit_transform(&pairs[1], self.side_m)?;
+        rig.rig_from_lidar = lidar.b_from_a.inverse();
+        Ok(rig)
+    }
+
+    /// The rig the estimates go through: intrinsics and extrinsics as calibrated under the
+    /// budget (the true rig without one).
+    pub fn estimated_rig(&self) -> &Rig {
+        &self.estimated
+    }
+
+    /// The error budget of this simulator.
+    pub fn budget(&self) -> &ErrorBudget {
+        &self.budget
     }
 
     /// The rig.
@@ -241,12 +327,23 @@ impl Simulator {
     }
 
     /// Renders one placement with the sensors asked for (`which`: visual, thermal, LiDAR),
-    /// without detecting: the frames a rig would record, and the truth.
+    /// without detecting: the frames a rig would record (moving as the budget's
+    /// [`Motion`] says), and the truth.
     pub fn render(
         &self,
         p: &Placement,
         seed: u64,
         which: [bool; 3],
+    ) -> Result<Frames, SimulationError> {
+        self.render_with(p, seed, which, self.budget.motion.as_ref())
+    }
+
+    fn render_with(
+        &self,
+        p: &Placement,
+        seed: u64,
+        which: [bool; 3],
+        motion: Option<&Motion>,
     ) -> Result<Frames, SimulationError> {
         let world_from_rig = Rig::world_from_rig(p.altitude_m);
         let world_from_target = Isometry3::from_parts(
@@ -255,29 +352,47 @@ impl Simulator {
         );
         let rig_from_target = world_from_rig.inverse() * world_from_target;
         let sensor_from_target = |k: usize| self.rig.rig_from_sensor(k).inverse() * rig_from_target;
+        // Each sensor's poses during its capture, with their weights: the still pose, or the
+        // path the moving rig takes (see `SensorMotion`).
+        let moving = motion.map(|m| SampleMotion::draw(m, seed));
+        let path = |k: usize, focal_px: f64| -> Vec<(CameraFromTarget, f64)> {
+            match (&moving, motion) {
+                (Some(draw), Some(m)) => draw
+                    .path(m, k, p.altitude_m, focal_px)
+                    .into_iter()
+                    .map(|(rig_from_rig_t, w)| {
+                        let moved = rig_from_rig_t.inverse() * rig_from_target;
+                        (
+                            CameraFromTarget(self.rig.rig_from_sensor(k).inverse() * moved),
+                            w,
+                        )
+                    })
+                    .collect(),
+                _ => vec![(CameraFromTarget(sensor_from_target(k)), 1.0)],
+            }
+        };
         let bad = SimulationError::render("scene");
         let visual = if which[0] {
             let scene = visual_scene(p.lighting, &self.rig.visual, &sensor_from_target(0));
             let (gray, _) = self
                 .visual
-                .visual(
-                    &self.target,
-                    &CameraFromTarget(sensor_from_target(0)),
-                    &scene,
-                    seed,
-                )
+                .visual_exposed(&self.target, &path(0, self.rig.visual.fx), &scene, seed)
                 .map_err(bad)?;
             Some(gray)
         } else {
             None
         };
         let thermal = if which[1] {
-            let scene = ThermalScene::for_kit(&self.target, 20.0);
+            let mut scene = ThermalScene::for_kit(&self.target, 20.0);
+            if let Some(optics) = &self.budget.thermal {
+                scene.blur_sigma_px = optics.psf_sigma_px;
+                scene.netd_k = optics.netd_k;
+            }
             let (image, _) = self
                 .thermal
-                .thermal(
+                .thermal_exposed(
                     &self.target,
-                    &CameraFromTarget(sensor_from_target(1)),
+                    &path(1, self.rig.thermal.fx),
                     &scene,
                     seed ^ 0x7E,
                 )
@@ -303,7 +418,13 @@ impl Simulator {
                 occluders: vec![],
                 ground_albedo: Some(0.3),
             };
-            let world_from_lidar = world_from_rig * self.rig.rig_from_lidar;
+            // The LiDAR at its capture: one pose (its motion within the marker's few columns
+            // is not modelled, see the budget's docs).
+            let rig_from_rig_t = match (&moving, motion) {
+                (Some(draw), Some(m)) => draw.path(m, 2, p.altitude_m, 1.0)[0].0,
+                _ => Isometry3::identity(),
+            };
+            let world_from_lidar = world_from_rig * rig_from_rig_t * self.rig.rig_from_lidar;
             let frame = simulate(
                 &self.rig.lidar,
                 &lidar_scene,
@@ -328,10 +449,25 @@ impl Simulator {
         })
     }
 
-    /// Renders and detects one placement with every sensor.
+    /// Renders and detects one placement with every sensor (moving as the budget says).
     pub fn observe(&self, p: &Placement, seed: u64) -> Result<Observation, SimulationError> {
-        let frames = self.render(p, seed, [true; 3])?;
+        self.observe_with(p, seed, self.budget.motion.as_ref())
+    }
+
+    /// [`Simulator::observe`] with the rig standing still whatever the budget's motion.
+    pub fn observe_still(&self, p: &Placement, seed: u64) -> Result<Observation, SimulationError> {
+        self.observe_with(p, seed, None)
+    }
+
+    fn observe_with(
+        &self,
+        p: &Placement,
+        seed: u64,
+        motion: Option<&Motion>,
+    ) -> Result<Observation, SimulationError> {
+        let frames = self.render_with(p, seed, [true; 3], motion)?;
         let mut false_positives = 0;
+        let rig = &self.estimated;
         let mut camera_reading = |k: usize, gray: &crate::model::image::Gray8, camera: &Camera| {
             let found = detect(gray, &self.dictionary, &DetectorConfig::default());
             false_positives += found.iter().filter(|d| d.id != self.id).count();
@@ -343,8 +479,7 @@ impl Simulator {
                     let m = pose.best.camera_from_marker.0;
                     Reading {
                         id: Some(self.id),
-                        position_rig: self.rig.rig_from_sensor(k)
-                            * Point3::from(m.translation.vector),
+                        position_rig: rig.rig_from_sensor(k) * Point3::from(m.translation.vector),
                         sensor_from_marker: Some(m),
                     }
                 })
@@ -352,18 +487,32 @@ impl Simulator {
         let visual = frames
             .visual
             .as_ref()
-            .and_then(|gray| camera_reading(0, gray, &self.rig.visual));
+            .and_then(|gray| camera_reading(0, gray, &rig.visual));
         let thermal = match &frames.thermal {
-            Some(ThermalImage::Display(gray)) => camera_reading(1, gray, &self.rig.thermal),
+            Some(ThermalImage::Display(gray)) => camera_reading(1, gray, &rig.thermal),
             _ => None,
         };
         let cloud = frames.cloud.as_ref().expect("rendered");
         let (lidar, extremes, fp) = self.lidar_reading(cloud, &frames.truth_sensor_from_marker[2]);
         false_positives += fp;
+        let reference_rig = match &self.budget.reference {
+            Some(r) => {
+                let mut g = crate::simulation::render::Gaussian::new(seed, 0x9E1D);
+                frames.truth_rig
+                    + self.reference_bias_m
+                    + Vector3::new(
+                        r.grid_sigma_m * g.sample(),
+                        r.grid_sigma_m * g.sample(),
+                        0.0,
+                    )
+            }
+            None => frames.truth_rig,
+        };
         Ok(Observation {
             readings: [visual, thermal, lidar],
             lidar_extremes_rig: extremes,
             truth_rig: frames.truth_rig,
+            reference_rig,
             truth_sensor_from_marker: frames.truth_sensor_from_marker,
             false_positives,
         })
@@ -390,7 +539,7 @@ impl Simulator {
         let Some(best) = near.iter().find(|d| d.id.is_none_or(|id| id == self.id)) else {
             return (None, None, far.len() + wrong_id);
         };
-        let to_rig = |p: Point3<f64>| self.rig.rig_from_lidar * p;
+        let to_rig = |p: Point3<f64>| self.estimated.rig_from_lidar * p;
         (
             Some(Reading {
                 id: best.id,
@@ -514,6 +663,8 @@ pub struct CageConfig {
     pub half_extent_m: (f64, f64),
     /// Seed of positions, yaws and noise.
     pub seed: u64,
+    /// The error budget; default every term but motion (the cage is still).
+    pub budget: ErrorBudget,
 }
 
 impl Default for CageConfig {
@@ -523,6 +674,7 @@ impl Default for CageConfig {
             altitude_m: 1.0,
             half_extent_m: (0.2, 0.12),
             seed: 1,
+            budget: ErrorBudget::default().stationary(),
         }
     }
 }
@@ -541,6 +693,11 @@ pub struct CageResult {
     pub detected: [usize; 3],
     /// False positives over the run.
     pub false_positives: usize,
+    /// The error-budget terms that were on ([`ErrorBudget::terms`]).
+    pub budget: String,
+    /// The calibrated focal lengths' relative errors, visual and thermal (fx / true fx − 1;
+    /// 0 without the intrinsics term).
+    pub focal_error: [f64; 2],
 }
 
 fn errors(est: &Point3<f64>, truth: &Point3<f64>) -> (f64, f64) {
@@ -560,7 +717,11 @@ pub fn cage(
     if config.samples == 0 || config.samples > 100_000 {
         return Err(Error::invalid("samples", "1..=100000").into());
     }
-    let sim = Simulator::new(Rig::triops())?;
+    let sim = Simulator::for_kit(
+        Rig::triops(),
+        &ArtugaParams::default(),
+        &config.budget.clone().seeded(config.seed),
+    )?;
     let mut rng = crate::simulation::render::seeded(config.seed, 0xCA6E);
     let side = (config.samples as f64).sqrt().ceil() as usize;
     let mut observations = Vec::with_capacity(config.samples);
@@ -582,15 +743,16 @@ pub fn cage(
         observations.push(sim.observe(&placement, config.seed.wrapping_mul(1_000_003) + i as u64)?);
         progress(i + 1, config.samples);
     }
-    Ok(cage_result(&observations))
+    Ok(cage_result(&observations, &sim))
 }
 
-/// The cage tables from observations.
-pub fn cage_result(observations: &[Observation]) -> CageResult {
+/// The cage tables from observations made by `sim`: errors against the reference (the truth
+/// with the budget's reference error), as the paper measured against its grid.
+pub fn cage_result(observations: &[Observation], sim: &Simulator) -> CageResult {
     let per_sensor = |k: usize| -> Vec<(f64, f64)> {
         observations
             .iter()
-            .filter_map(|o| o.readings[k].map(|r| errors(&r.position_rig, &o.truth_rig)))
+            .filter_map(|o| o.readings[k].map(|r| errors(&r.position_rig, &o.reference_rig)))
             .collect()
     };
     let mut rows: Vec<CageRow> = (0..3)
@@ -600,7 +762,7 @@ pub fn cage_result(observations: &[Observation]) -> CageResult {
         "lidar (paper's centroid of extremes)",
         observations
             .iter()
-            .filter_map(|o| o.lidar_extremes_rig.map(|p| errors(&p, &o.truth_rig)))
+            .filter_map(|o| o.lidar_extremes_rig.map(|p| errors(&p, &o.reference_rig)))
             .collect(),
     ));
     let characterisation: [Characterisation; 3] = std::array::from_fn(|k| Characterisation {
@@ -627,12 +789,17 @@ pub fn cage_result(observations: &[Observation]) -> CageResult {
                 fuse(&estimates, &weights)
                     .ok()
                     .flatten()
-                    .map(|f| errors(&f.position, &o.truth_rig))
+                    .map(|f| errors(&f.position, &o.reference_rig))
             })
             .collect();
         rows.push(CageRow::new(name, fused));
     }
     CageResult {
+        budget: sim.budget().terms(),
+        focal_error: [
+            sim.estimated_rig().visual.fx / sim.rig().visual.fx - 1.0,
+            sim.estimated_rig().thermal.fx / sim.rig().thermal.fx - 1.0,
+        ],
         samples: observations.len(),
         detected: std::array::from_fn(|k| {
             observations
@@ -660,7 +827,8 @@ pub fn cage_markdown(r: &CageResult, config: &CageConfig) -> String {
     let mut s = format!(
         "# TriOPS cage characterisation in simulation (the ArTuga paper's Table 1)\n\n\
          {} marker positions on a {:.2} × {:.2} m floor grid, random yaw, rig at {} m facing down; \
-         errors in the rig frame (xOy: horizontal Euclidean, z: absolute vertical), millimetres.\n\
+         errors in the rig frame (xOy: horizontal Euclidean, z: absolute vertical) against the \
+         reference, millimetres. Error budget: {}.\n\
          Found by visual / thermal / LiDAR: {} / {} / {} of {}; false positives: {}.\n\n\
          | sensor | max xOy | max z | mean xOy | mean z | sd xOy | sd z | samples |\n\
          |---|---|---|---|---|---|---|---|\n",
@@ -668,6 +836,7 @@ pub fn cage_markdown(r: &CageResult, config: &CageConfig) -> String {
         2.0 * config.half_extent_m.0,
         2.0 * config.half_extent_m.1,
         config.altitude_m,
+        r.budget,
         r.detected[0],
         r.detected[1],
         r.detected[2],
@@ -703,11 +872,26 @@ pub fn cage_markdown(r: &CageResult, config: &CageConfig) -> String {
         s.push_str(&format!("{} {:.4} / {:.4}; ", ROWS[k], w.0, w.1));
     }
     s.push_str(
-        "paper: visual 0.6053 / 0.2518; thermal 0.3596 / 0.1702; lidar 0.0351 / 0.5780.\n\n\
-         The simulated cameras have exact intrinsics and a perfectly known reference, so their \
-         errors are far below the paper's (whose ~6 cm camera z error comes from calibration and \
-         measurement); the LiDAR's come from its sparse, noisy returns and retroreflector artefacts.\n",
+        "paper: visual 0.6053 / 0.2518; thermal 0.3596 / 0.1702; lidar 0.0351 / 0.5780.\n\n",
     );
+    s.push_str(&format!(
+        "What the paper's figures would take (at {} m): its camera z errors (66.0 / 60.5 mm, sd \
+         1.3 / 1.7 mm) are a bias of about 6 % of the range, which a focal length 6 % off would \
+         give (this run's calibration: visual {:+.4} %, thermal {:+.4} %), or a marker side 14 mm \
+         off, or a height datum 6 cm off for the cameras alone (the paper's LiDAR z is 24.7 mm \
+         off the other way: its fusion's z error is lower than every sensor's because the \
+         signs differ). Its LiDAR xOy error (69.4 mm, sd 4.7) is a bias too: its extrinsic or \
+         its centroid 7 cm off; the same centroid of extremes here is a few mm off. A camera \
+         xOy error of 5.6 mm with sd 0.4 mm is the size of the reference's datum term (σ {} \
+         mm per axis).\n",
+        config.altitude_m,
+        100.0 * r.focal_error[0],
+        100.0 * r.focal_error[1],
+        config
+            .budget
+            .reference
+            .map_or("0".into(), |x| format!("{}", 1000.0 * x.datum_sigma_m)),
+    ));
     s
 }
 
@@ -727,6 +911,8 @@ pub struct AltitudeConfig {
     pub lighting_samples: usize,
     /// Seed.
     pub seed: u64,
+    /// The error budget; default every term (a UAV in flight).
+    pub budget: ErrorBudget,
 }
 
 impl Default for AltitudeConfig {
@@ -738,6 +924,7 @@ impl Default for AltitudeConfig {
             lighting_altitudes_m: vec![1.0, 1.5, 2.5, 5.5],
             lighting_samples: 10,
             seed: 1,
+            budget: ErrorBudget::default(),
         }
     }
 }
@@ -770,6 +957,8 @@ pub struct AltitudeResult {
     pub rows: Vec<AltitudeRow>,
     /// Dark and sun-glare cases.
     pub lighting: Vec<AltitudeRow>,
+    /// The error-budget terms that were on ([`ErrorBudget::terms`]).
+    pub budget: String,
 }
 
 /// Runs the altitude experiment; `progress(done, total)` after each sample.
@@ -789,7 +978,11 @@ pub fn altitude(
     {
         return Err(Error::invalid("altitudes", "at least one, each 0.1..=100 m").into());
     }
-    let sim = Simulator::new(Rig::triops())?;
+    let sim = Simulator::for_kit(
+        Rig::triops(),
+        &ArtugaParams::default(),
+        &config.budget.clone().seeded(config.seed),
+    )?;
     let mut rng = crate::simulation::render::seeded(config.seed, 0xA171);
     let mut cases: Vec<(f64, Lighting, usize)> = config
         .altitudes_m
@@ -844,6 +1037,7 @@ pub fn altitude(
     Ok(AltitudeResult {
         rows: day,
         lighting: other,
+        budget: sim.budget().terms(),
     })
 }
 
@@ -861,9 +1055,11 @@ pub fn altitude_markdown(r: &AltitudeResult) -> String {
     let samples: usize = r.rows.iter().map(|x| x.samples).sum();
     let mut s = format!(
         "# TriOPS detection rate versus altitude in simulation (the ArTuga paper's Fig. 14)\n\n\
-         22 cm ArTuga, {samples} daylight samples; rates in % (detected / id read).\n\n\
+         22 cm ArTuga, {samples} daylight samples; rates in % (detected / id read). Error \
+         budget: {}.\n\n\
          | altitude (m) | visual | thermal | LiDAR | TriOPS | false positives |\n\
-         |---|---|---|---|---|---|\n"
+         |---|---|---|---|---|---|\n",
+        r.budget
     );
     let cell = |row: &AltitudeRow, k: usize| {
         format!(

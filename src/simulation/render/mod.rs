@@ -421,6 +421,29 @@ pub enum Background<'a> {
     PerPixel(&'a [f64]),
 }
 
+/// The middle pose of an exposure path (the pose its truth is given at).
+pub(crate) fn middle(path: &[(CameraFromTarget, f64)]) -> Result<CameraFromTarget, RenderError> {
+    check_path(path)?;
+    Ok(path[path.len() / 2].0)
+}
+
+/// An exposure path has 1..=64 poses with finite weights ≥ 0 summing to 1 (± 1e-6).
+fn check_path(path: &[(CameraFromTarget, f64)]) -> Result<(), RenderError> {
+    let sum: f64 = path.iter().map(|p| p.1).sum();
+    if path.is_empty()
+        || path.len() > 64
+        || path.iter().any(|p| !(p.1.is_finite() && p.1 >= 0.0))
+        || (sum - 1.0).abs() > 1e-6
+    {
+        return Err(RenderError::Invalid {
+            field: "path",
+            value: path.len() as f64,
+            allowed: "1..=64 poses with weights >= 0 summing to 1",
+        });
+    }
+    Ok(())
+}
+
 /// A camera prepared for rendering: its lens lookup (undistorted normalised coordinates of
 /// every pixel corner, 16 bytes per pixel) computed once, for any number of frames. An ideal
 /// lens needs no lookup.
@@ -464,6 +487,37 @@ impl Renderer {
     /// The camera.
     pub fn camera(&self) -> &Camera {
         &self.camera
+    }
+
+    /// [`Renderer::coverage_image`] integrated over a moving target's `path` (poses with their
+    /// weights, summing to 1). With more than one pose each is sampled at half the
+    /// supersampling (at least 1): the path's own samples stand in for the rest.
+    pub fn exposed_coverage(
+        &self,
+        target: &dyn Target,
+        path: &[(CameraFromTarget, f64)],
+        k: u32,
+        value: &dyn Fn(Surface) -> f64,
+        background: Background<'_>,
+    ) -> Result<Vec<f64>, RenderError> {
+        if let [(pose, _)] = path {
+            return self.coverage_image(target, pose, k, value, background);
+        }
+        check_path(path)?;
+        let k = (k / 2).max(1);
+        let mut sum: Option<Vec<f64>> = None;
+        for (pose, weight) in path {
+            let image = self.coverage_image(target, pose, k, value, background)?;
+            match &mut sum {
+                None => sum = Some(image.iter().map(|v| v * weight).collect()),
+                Some(s) => s.iter_mut().zip(&image).for_each(|(s, v)| *s += v * weight),
+            }
+        }
+        sum.ok_or(RenderError::Invalid {
+            field: "path",
+            value: 0.0,
+            allowed: "at least one pose",
+        })
     }
 
     /// The anti-aliased value image: per pixel, the mean over k × k samples of

@@ -292,12 +292,27 @@ impl Renderer {
         scene: &ThermalScene,
         seed: u64,
     ) -> Result<(ThermalImage, RenderTruth), RenderError> {
+        self.thermal_exposed(target, &[(*pose, 1.0)], scene, seed)
+    }
+
+    /// Renders `target` moving while the detector integrates: the temperatures seen along
+    /// `path` with the weight of each pose (summing to 1; a microbolometer's response to a pose
+    /// seen τ ago falls as e^(−t/τ)), then heat and optics blur, NETD and output as
+    /// [`Renderer::thermal`]. The truth is that of the path's middle pose.
+    pub fn thermal_exposed(
+        &self,
+        target: &dyn Target,
+        path: &[(CameraFromTarget, f64)],
+        scene: &ThermalScene,
+        seed: u64,
+    ) -> Result<(ThermalImage, RenderTruth), RenderError> {
         scene.validate()?;
         let camera = *self.camera();
         let (w, h) = (camera.width as usize, camera.height as usize);
-        let mut values = self.coverage_image(
+        let pose = &super::middle(path)?;
+        let mut values = self.exposed_coverage(
             target,
-            pose,
+            path,
             scene.supersampling,
             &|s| scene.temperature_c(s),
             Background::Constant(scene.ambient_c),

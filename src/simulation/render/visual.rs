@@ -193,6 +193,21 @@ impl Renderer {
         scene: &VisualScene,
         seed: u64,
     ) -> Result<(Gray8, RenderTruth), RenderError> {
+        self.visual_exposed(target, &[(*pose, 1.0)], scene, seed)
+    }
+
+    /// Renders `target` moving during the exposure: the light integrated over `path`, the
+    /// poses it passes through with the share of the exposure each stands for (shares summing
+    /// to 1; a still target is one pose of share 1), then blur, glare, noise and quantisation as
+    /// [`Renderer::visual`]. The truth is that of the path's middle pose. An empty path is
+    /// refused.
+    pub fn visual_exposed(
+        &self,
+        target: &dyn Target,
+        path: &[(CameraFromTarget, f64)],
+        scene: &VisualScene,
+        seed: u64,
+    ) -> Result<(Gray8, RenderTruth), RenderError> {
         scene.validate()?;
         let camera = *self.camera();
         let (w, h) = (camera.width as usize, camera.height as usize);
@@ -201,15 +216,15 @@ impl Renderer {
             Some(b) => Background::PerPixel(b),
             None => Background::Constant(scene.background_reflectance),
         };
-        let values = self.coverage_image(
+        let values = self.exposed_coverage(
             target,
-            pose,
+            path,
             scene.supersampling,
             &|s| scene.reflectance(s),
             background,
         )?;
         let image = self.finish_visual(values, scene, seed);
-        Ok((image, truth(&camera, target, pose)))
+        Ok((image, truth(&camera, target, &super::middle(path)?)))
     }
 
     /// Renders several planar targets, each at its own pose and with its own brightness
