@@ -184,8 +184,11 @@ fn a_corrupted_marker_fails_the_sanity_check_and_is_dropped_by_the_joint_method(
 #[test]
 fn the_array_experiment_meets_its_targets() {
     use artuga::simulation::experiment::{ArrayExperiment, array};
+    // The trackers' own accuracy: without the error budget (whose calibration and reference
+    // errors would add a few mm to every figure, see docs/experiment-array.md).
     let config = ArrayExperiment {
         images: 2,
+        budget: artuga::simulation::budget::ErrorBudget::none(),
         ..ArrayExperiment::default()
     };
     let results = array(&config, &mut |_, _| {}).unwrap();

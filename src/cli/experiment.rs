@@ -20,6 +20,11 @@ pub enum ExperimentCommand {
         /// Noise seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Error terms on: `all` (the camera stands still; of the terms, intrinsics and
+        /// reference apply), `none` (the exact simulation), or a comma-separated list of
+        /// intrinsics, reference.
+        #[arg(long, default_value = "all")]
+        budget: String,
         /// Output folder [default: out/experiment-array].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -152,12 +157,14 @@ pub fn run(command: ExperimentCommand) -> Result<(), Failure> {
             images,
             camera,
             seed,
+            budget,
             out,
             force,
         } => {
             let mut config = ArrayExperiment {
                 images,
                 seed,
+                budget: artuga::simulation::budget::ErrorBudget::parse(&budget)?.stationary(),
                 ..ArrayExperiment::default()
             };
             if let Some(path) = &camera {

@@ -170,6 +170,36 @@ impl Default for Motion {
     }
 }
 
+impl Reference {
+    /// The run's biases (m): the datum's along x and y, the height's along z.
+    pub fn bias(&self, seed: u64) -> nalgebra::Vector3<f64> {
+        let mut g = crate::simulation::render::Gaussian::new(seed, 0x7A9E);
+        nalgebra::Vector3::new(
+            self.datum_sigma_m * g.sample(),
+            self.datum_sigma_m * g.sample(),
+            self.height_sigma_m * g.sample(),
+        )
+    }
+
+    /// `truth` as measured in a run of biases `bias`: plus the bias and a reading error of
+    /// σ `grid_sigma_m` along x and y, seeded by `seed`.
+    pub fn measure(
+        &self,
+        truth: &nalgebra::Point3<f64>,
+        bias: &nalgebra::Vector3<f64>,
+        seed: u64,
+    ) -> nalgebra::Point3<f64> {
+        let mut g = crate::simulation::render::Gaussian::new(seed, 0x9E1D);
+        truth
+            + bias
+            + nalgebra::Vector3::new(
+                self.grid_sigma_m * g.sample(),
+                self.grid_sigma_m * g.sample(),
+                0.0,
+            )
+    }
+}
+
 impl Default for ThermalOptics {
     fn default() -> ThermalOptics {
         ThermalOptics {

@@ -22,6 +22,7 @@ use crate::model::geometry::Point;
 use crate::output::drawing::{Drawing, Item, Role};
 use crate::sensing::detect::{DetectorConfig, detect};
 use crate::simulation::SimulationError;
+use crate::simulation::budget::{ErrorBudget, estimate_intrinsics};
 use crate::simulation::render::{Renderer, VisualScene};
 use nalgebra::Point3;
 
@@ -69,6 +70,9 @@ pub struct ArrayExperiment {
     pub images: usize,
     /// Seed of the noise.
     pub seed: u64,
+    /// The error budget: its intrinsics term (the tracker uses the camera as calibrated) and
+    /// its reference term (each camera position as measured) apply; the camera stands still.
+    pub budget: ErrorBudget,
 }
 
 impl Default for ArrayExperiment {
@@ -77,6 +81,7 @@ impl Default for ArrayExperiment {
             camera: Camera::from_hfov(752, 480, 64.0).expect("a valid camera"),
             images: 100,
             seed: 1,
+            budget: ErrorBudget::default().stationary(),
         }
     }
 }
@@ -156,6 +161,13 @@ pub fn array(
     .0;
     let dictionary = crate::model::dictionary::builtin("4x4_50").expect("built in");
     let renderer = Renderer::new(config.camera).map_err(SimulationError::render("camera"))?;
+    config.budget.validate()?;
+    let budget = config.budget.clone().seeded(config.seed);
+    let calibrated = match &budget.intrinsics {
+        Some(term) => estimate_intrinsics(&config.camera, false, term, budget.seed)?,
+        None => config.camera,
+    };
+    let reference = budget.reference.map(|r| (r, r.bias(budget.seed)));
     let scene = VisualScene {
         white_reflectance: 0.9,
         black_reflectance: 0.045,
@@ -212,6 +224,11 @@ pub fn array(
                 MAX_EXPOSURE
             };
             let planes = array.placed(&c_from_g, &|m, _| exposure * brightness(m));
+            // The position as the experimenter measured it.
+            let measured = match &reference {
+                Some((r, bias)) => r.measure(&position, bias, budget.seed ^ done as u64),
+                None => position,
+            };
             for k in 0..config.images {
                 let seed = config
                     .seed
@@ -234,12 +251,12 @@ pub fn array(
                         method,
                         ..TrackConfig::default()
                     };
-                    match track(&found, &map, &config.camera, &tc) {
+                    match track(&found, &map, &calibrated, &tc) {
                         None => figures.without_estimate += 1,
                         Some(t) if t.failed_sanity => figures.rejected += 1,
                         Some(t) => figures
                             .errors_m
-                            .push((t.camera_position() - position).norm()),
+                            .push((t.camera_position() - measured).norm()),
                     }
                 }
             }
@@ -255,8 +272,12 @@ pub fn array(
 /// The paper's figures beside ours: the table as markdown.
 pub fn markdown(results: &[GroupResult], config: &ArrayExperiment) -> String {
     let mut s = format!(
-        "# The spatial-array experiment in simulation\n\nCamera {}x{} px, fx {:.1} px; {} images per position, 9 azimuths (0-80 deg) per group; darkness, on-camera light (see `src/experiment.rs`).\n\n",
-        config.camera.width, config.camera.height, config.camera.fx, config.images
+        "# The spatial-array experiment in simulation\n\nCamera {}x{} px, fx {:.1} px; {} images per position, 9 azimuths (0-80 deg) per group; darkness, on-camera light (see `src/simulation/experiment/array.rs`). Error budget: {} (errors against each camera position as measured).\n\n",
+        config.camera.width,
+        config.camera.height,
+        config.camera.fx,
+        config.images,
+        config.budget.terms()
     );
     s.push_str("| group | r (m) | elevation | images | markers / image | no marker | joint: mean ± sd (mm) | joint median (mm) | joint no estimate | average: mean ± sd (mm) | average median (mm) | average no estimate | average rejected |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mm = |v: f64| {
@@ -326,6 +347,14 @@ pub fn markdown(results: &[GroupResult], config: &ArrayExperiment) -> String {
         results.iter().find(|g| g.label == "h").map_or(0, |g| g.average.errors_m.len()),
         results.iter().find(|g| g.label == "h").map_or(0, |g| g.joint.errors_m.len()),
     ));
+    s.push_str(
+        "\nWhat the paper's medians would take: they grow about in proportion to the distance \
+         (30 / 100 / 210 mm at 1 / 1.5 / 2.5 m are 1.7°, 3.8° and 4.8° seen from the array), \
+         as an error in orientation does — the array body's pose in the room, or its markers' \
+         tilts as built, a few degrees off their M_{m_i,g} — while the budget's terms here \
+         (the camera as calibrated from board views, each position measured to a few mm) add \
+         a few millimetres at every distance.\n",
+    );
     s
 }
 

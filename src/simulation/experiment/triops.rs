@@ -239,17 +239,9 @@ impl Simulator {
             estimated.visual = estimate_intrinsics(&rig.visual, false, term, budget.seed)?;
             estimated.thermal = estimate_intrinsics(&rig.thermal, true, term, budget.seed ^ 0x7E)?;
         }
-        let reference_bias_m = match &budget.reference {
-            Some(r) => {
-                let mut g = crate::simulation::render::Gaussian::new(budget.seed, 0x7A9E);
-                Vector3::new(
-                    r.datum_sigma_m * g.sample(),
-                    r.datum_sigma_m * g.sample(),
-                    r.height_sigma_m * g.sample(),
-                )
-            }
-            None => Vector3::zeros(),
-        };
+        let reference_bias_m = budget
+            .reference
+            .map_or(Vector3::zeros(), |r| r.bias(budget.seed));
         let mut sim = Simulator {
             visual: Renderer::new(rig.visual).map_err(bad_camera)?,
             thermal: Renderer::new(rig.thermal).map_err(bad_camera)?,
@@ -496,16 +488,7 @@ impl Simulator {
         let (lidar, extremes, fp) = self.lidar_reading(cloud, &frames.truth_sensor_from_marker[2]);
         false_positives += fp;
         let reference_rig = match &self.budget.reference {
-            Some(r) => {
-                let mut g = crate::simulation::render::Gaussian::new(seed, 0x9E1D);
-                frames.truth_rig
-                    + self.reference_bias_m
-                    + Vector3::new(
-                        r.grid_sigma_m * g.sample(),
-                        r.grid_sigma_m * g.sample(),
-                        0.0,
-                    )
-            }
+            Some(r) => r.measure(&frames.truth_rig, &self.reference_bias_m, seed),
             None => frames.truth_rig,
         };
         Ok(Observation {
