@@ -45,12 +45,29 @@ pub enum MakeDesign {
     /// Several markers on 1:1 pages with cut guides.
     Sheet(Flags<SheetParams>),
     /// The ArTuga fabrication kit: aluminium, cork and tape cut files, models, DRC, BOM.
-    Artuga(Flags<ArtugaParams>),
+    Artuga(ArtugaMake),
     /// The calibration boards (asymmetric circles, checkerboard, AprilGrid): print files,
     /// board.json/yaml, Kalibr target, heated multimodal kit.
     Board(Flags<BoardParams>),
     /// The spatial marker array: pose table, body and plate models, film cut files, visibility.
     Array(Flags<ArraySpec>),
+}
+
+/// `artuga make artuga`: the kit's parameters, and whether to add its design envelope.
+#[derive(Debug, Args)]
+pub struct ArtugaMake {
+    /// The kit's parameters.
+    #[command(flatten)]
+    pub params: Flags<ArtugaParams>,
+    /// Also simulate the kit's design envelope (as `artuga envelope`, the paper's sensors,
+    /// 0.5 to 12 m, day, dark and glare, error budget on) and add its short table to the
+    /// kit's PDF and envelope.json beside it. Off by default: make stays fast.
+    #[arg(long)]
+    pub envelope: bool,
+    /// Samples per altitude and lighting of --envelope (small, so that make stays quick:
+    /// 5 samples x 24 altitudes x 3 lightings = 360 simulated views).
+    #[arg(long, default_value_t = 5, requires = "envelope")]
+    pub envelope_samples: usize,
 }
 
 /// The flags of a design whose parameters are `T`: `T`'s arguments with every default and
@@ -185,11 +202,11 @@ fn template(
 }
 
 /// A design's parameters: the template's values (else the serde defaults), then the flags
-/// given; and its files with their default folder.
-fn build<T: Design + Args + FromArgMatches>(
+/// given.
+fn parameters<T: Design + Args + FromArgMatches>(
     args: &MakeArgs,
     flags: Option<&Flags<T>>,
-) -> Result<(Made, PathBuf), Error> {
+) -> Result<T, Error> {
     let mut params: T = match template(args, Some(T::KIND))? {
         Some((path, text, _)) => config::parse(&path, &text)?,
         None => T::default(),
@@ -197,16 +214,59 @@ fn build<T: Design + Args + FromArgMatches>(
     if let Some(flags) = flags {
         flags.apply(&mut params);
     }
+    Ok(params)
+}
+
+/// A design's parameters ([`parameters`]), and its files with their default folder.
+fn build<T: Design + Args + FromArgMatches>(
+    args: &MakeArgs,
+    flags: Option<&Flags<T>>,
+) -> Result<(Made, PathBuf), Error> {
+    let params = parameters(args, flags)?;
     let made = params.make()?;
     let dir = PathBuf::from("out").join(params.folder(&made));
     Ok((made, dir))
 }
 
-pub fn run(args: MakeArgs) -> Result<(), Error> {
-    let (made, default_dir) = match &args.design {
+/// `make artuga --envelope`: the kit's envelope simulated, its short table added to the kit's
+/// PDF and `envelope.json` beside it.
+fn add_envelope(args: &MakeArgs, a: &ArtugaMake, made: &mut Made) -> Result<(), super::Failure> {
+    use artuga::simulation::experiment::envelope::{self as env, EnvelopeConfig, EnvelopeDesign};
+    let params = parameters(args, Some(&a.params))?;
+    let config = EnvelopeConfig {
+        design: EnvelopeDesign::Kit(params),
+        samples: a.envelope_samples,
+        ..EnvelopeConfig::default()
+    };
+    let result = env::envelope(&config, &super::envelope::progress("envelope"))?;
+    let lines = env::summary_lines(&result);
+    if !artuga::designs::artuga::artifacts::append_pdf_pages(
+        &mut made.artifacts,
+        "design envelope",
+        &lines,
+    ) {
+        return Err(Error::invalid(
+            "envelope",
+            "the envelope's table goes into the kit's PDF; allowed: a --format that includes pdf",
+        )
+        .into());
+    }
+    made.artifacts.push(
+        artuga::output::artifact::Artifact::new(
+            "envelope.json",
+            artuga::output::artifact::Content::json(&result),
+            artuga::output::FileRole::Report,
+        )
+        .units("m"),
+    );
+    Ok(())
+}
+
+pub fn run(args: MakeArgs) -> Result<(), super::Failure> {
+    let (mut made, default_dir) = match &args.design {
         Some(MakeDesign::Marker(flags)) => build(&args, Some(flags))?,
         Some(MakeDesign::Sheet(flags)) => build(&args, Some(flags))?,
-        Some(MakeDesign::Artuga(flags)) => build(&args, Some(flags))?,
+        Some(MakeDesign::Artuga(a)) => build(&args, Some(&a.params))?,
         Some(MakeDesign::Board(flags)) => build(&args, Some(flags))?,
         Some(MakeDesign::Array(flags)) => build(&args, Some(flags))?,
         None => match template(&args, None)?.map(|t| t.2) {
@@ -218,8 +278,15 @@ pub fn run(args: MakeArgs) -> Result<(), Error> {
             Some(DesignKind::Kit) | None => (make::default_kit::make()?, PathBuf::from("out")),
         },
     };
-    let files = made.files()?;
     let dir = args.out.clone().unwrap_or(default_dir);
+    if let Some(MakeDesign::Artuga(a)) = &args.design
+        && a.envelope
+    {
+        // The folder is checked before the simulation runs, as it will be written.
+        artuga::output::check_writable(&dir, &made.files()?, args.force).map_err(Error::from)?;
+        add_envelope(&args, a, &mut made)?;
+    }
+    let files = made.files()?;
     artuga::output::write_all(&dir, &files, args.force)?;
     for line in make::artuga::make::summary(&made) {
         eprintln!("{line}");

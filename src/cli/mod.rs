@@ -5,6 +5,7 @@ pub mod board;
 pub mod camera;
 pub mod detect;
 pub mod dict;
+pub mod envelope;
 pub mod experiment;
 pub mod fuse;
 pub mod inputs;
@@ -52,6 +53,9 @@ pub enum Command {
         #[command(subcommand)]
         command: experiment::ExperimentCommand,
     },
+    /// Will this marker work on my drone? Detection, id and position error versus altitude
+    /// per sensor and fused, under day, dark and glare, simulated (envelope.json, envelope.svg).
+    Envelope(Box<envelope::EnvelopeArgs>),
     /// The camera's pose in the spatial array's frame from the markers it sees.
     #[command(after_help = FRAMES_TRACK)]
     Track(track::TrackArgs),
@@ -109,6 +113,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Command::Fuse(args) => fuse::run(args)?,
         Command::Log { command } => log::run(command)?,
         Command::Experiment { command } => experiment::run(command)?,
+        Command::Envelope(args) => envelope::run(*args)?,
         Command::CalibrateExtrinsic(args) => board::calibrate_extrinsic(args)?,
         Command::Render(args) => render::run(*args)?,
         Command::Camera { command } => camera::run(command)?,

@@ -417,6 +417,19 @@ fn bom_lines(kit: &Kit, bom: &serde_json::Value) -> Vec<String> {
     lines
 }
 
+/// Appends text-only pages (`title`, `lines`: see [`text_pages`]) to the end of the kit's PDF
+/// among `artifacts` (`make artuga --envelope`'s table); false when there is no PDF (a kit
+/// made without the `pdf` format).
+pub fn append_pdf_pages(artifacts: &mut [Artifact], title: &str, lines: &[String]) -> bool {
+    for a in artifacts.iter_mut() {
+        if let Content::Pdf { pages, .. } = &mut a.content {
+            pages.extend(text_pages(title, lines));
+            return true;
+        }
+    }
+    false
+}
+
 /// A text-only A4 page (portrait), lines from the top; continues on more pages if needed.
 fn text_pages(title: &str, lines: &[String]) -> Vec<Drawing> {
     let (w, h, margin, pitch, size) = (210.0, 297.0, 15.0, 4.2, 3.0);

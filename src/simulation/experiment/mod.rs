@@ -4,6 +4,7 @@
 //! [`flight`] of that rig recorded as MCAP.
 
 pub mod array;
+pub mod envelope;
 pub mod flight;
 pub mod triops;
 

@@ -1174,3 +1174,14 @@ pub fn cage_plot(r: &CageResult) -> Drawing {
     d.layer("text", Role::Label).items = text;
     d
 }
+
+/// The visual scene of `lighting` for a target at `camera_from_target` (daylight, darkness or
+/// sun glare over the target, as [`Simulator::render`] draws them), for simulations of designs
+/// other than the kit (the envelope's printed marker).
+pub fn lighting_scene(
+    lighting: Lighting,
+    camera: &Camera,
+    camera_from_target: &Isometry3<f64>,
+) -> VisualScene {
+    visual_scene(lighting, camera, camera_from_target)
+}

@@ -1,0 +1,338 @@
+//! `artuga envelope DESIGN`: will this marker work on my drone? Detection, id and position
+//! error versus altitude per sensor and fused, under day, dark and glare, from the simulation
+//! ([`artuga::simulation::experiment::envelope`]); `envelope.json`, `envelope.svg`,
+//! `results.md` and `manifest.json` in the output folder.
+
+use super::Failure;
+use super::inputs::{progress_bar, read_camera, read_text, show_progress};
+use artuga::designs::artuga::ArtugaParams;
+use artuga::designs::template::{self as config, DesignKind};
+use artuga::error::Error;
+use artuga::simulation::budget::ErrorBudget;
+use artuga::simulation::experiment::envelope::{self as env, EnvelopeConfig, EnvelopeDesign};
+use artuga::simulation::experiment::triops::{Lighting, Rig};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// What `envelope` simulates, for the errors that refuse the rest.
+const SUPPORTED: &str = "an ArTuga kit (artuga make artuga, or the default kit's manifest) or a printed marker (artuga make marker)";
+
+/// `artuga envelope DESIGN …`.
+#[derive(Debug, Args)]
+pub struct EnvelopeArgs {
+    /// The design: a manifest.json written by `artuga make` (its ArTuga kit when it holds one,
+    /// else its first design; --kind picks), a template (TOML or JSON, `design = "artuga"` or
+    /// `"marker"`), or `default` (the paper's kit: 4x4_50 id 0, 220 mm).
+    pub design: String,
+    /// Which design of the manifest: artuga or marker.
+    #[arg(long)]
+    pub kind: Option<String>,
+    /// Sensors, comma-separated: visual, thermal, lidar [default: all three for a kit; visual
+    /// for a printed marker].
+    #[arg(long, value_delimiter = ',')]
+    pub sensors: Option<Vec<String>>,
+    /// A camera file (OpenCV or ROS YAML) in place of a preset, as SENSOR=FILE (visual=cam.yaml,
+    /// thermal=th.yaml); repeat for both. The rig's extrinsics stay TriOPS's.
+    #[arg(long, value_name = "SENSOR=FILE")]
+    pub camera: Vec<String>,
+    /// Altitudes of the rig above the ground (m): FROM:TO:STEP, or one altitude.
+    #[arg(long, default_value = "0.5:12:0.5")]
+    pub altitudes: String,
+    /// Lightings, comma-separated: day, dark, glare.
+    #[arg(long, value_delimiter = ',', default_value = "day,dark,glare")]
+    pub lighting: Vec<String>,
+    /// Samples per altitude and lighting (random position within 15 % of the altitude of the
+    /// nadir, random yaw).
+    #[arg(long, default_value_t = 20)]
+    pub samples: usize,
+    /// Seed of positions and noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads [default: every core]; the results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also recommend a marker size for this altitude (m): the smallest tried at which every
+    /// chosen sensor detects in >= 99 % of the samples.
+    #[arg(long, value_name = "A")]
+    pub for_altitude: Option<f64>,
+    /// The simulation's error budget: on (every term, at its sources' magnitudes) or off (an
+    /// exact rig).
+    #[arg(long, default_value = "on")]
+    pub budget: String,
+    /// Output folder [default: out/envelope].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into a folder whatever it holds (without it, only an earlier envelope there,
+    /// known from its manifest.json, is replaced).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Reads `--altitudes`: FROM:TO:STEP (inclusive) or one altitude, each 0.1..=100 m.
+pub fn altitudes(text: &str) -> Result<Vec<f64>, Error> {
+    let bad = || {
+        Error::invalid(
+            "altitudes",
+            format!(
+                "'{text}'; allowed: FROM:TO:STEP in metres with 0.1 <= FROM <= TO <= 100 and STEP > 0, at most 1000 altitudes (e.g. 0.5:12:0.5), or one altitude"
+            ),
+        )
+    };
+    let parts: Vec<f64> = text
+        .split(':')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    let in_range = |a: f64| a.is_finite() && (0.1..=100.0).contains(&a);
+    match parts.as_slice() {
+        [a] if in_range(*a) => Ok(vec![*a]),
+        [from, to, step] if in_range(*from) && in_range(*to) && from <= to && *step > 0.0 => {
+            let n = ((to - from) / step + 1e-9).floor();
+            if !(n.is_finite() && n < 1000.0) {
+                return Err(bad());
+            }
+            Ok((0..=n as usize)
+                .map(|i| ((from + i as f64 * step) * 1e6).round() / 1e6)
+                .collect())
+        }
+        _ => Err(bad()),
+    }
+}
+
+/// Reads `--sensors` into (visual, thermal, LiDAR).
+pub fn sensors(names: &[String]) -> Result<[bool; 3], Error> {
+    let mut on = [false; 3];
+    for name in names {
+        match name.trim() {
+            "visual" => on[0] = true,
+            "thermal" => on[1] = true,
+            "lidar" => on[2] = true,
+            other => {
+                return Err(Error::invalid(
+                    "sensors",
+                    format!("'{other}'; allowed: visual, thermal, lidar"),
+                ));
+            }
+        }
+    }
+    if !on.iter().any(|s| *s) {
+        return Err(Error::invalid(
+            "sensors",
+            "none given; allowed: visual, thermal, lidar",
+        ));
+    }
+    Ok(on)
+}
+
+fn lightings(names: &[String]) -> Result<Vec<Lighting>, Error> {
+    let mut out = Vec::new();
+    for name in names {
+        let l = match name.trim() {
+            "day" => Lighting::Day,
+            "dark" => Lighting::Dark,
+            "glare" => Lighting::SunGlare,
+            other => {
+                return Err(Error::invalid(
+                    "lighting",
+                    format!("'{other}'; allowed: day, dark, glare"),
+                ));
+            }
+        };
+        if !out.contains(&l) {
+            out.push(l);
+        }
+    }
+    Ok(out)
+}
+
+/// The design of `DESIGN` (and `--kind`).
+pub fn design(text_or_path: &str, kind: Option<&str>) -> Result<EnvelopeDesign, Error> {
+    if text_or_path == "default" {
+        if kind.is_some_and(|k| k == "marker") {
+            return Ok(EnvelopeDesign::Printed(ArtugaParams::default()));
+        }
+        return Ok(EnvelopeDesign::Kit(ArtugaParams::default()));
+    }
+    let path = Path::new(text_or_path);
+    let text = read_text(path)?;
+    let name = path.display().to_string();
+    let value: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+    if value.as_ref().is_some_and(|v| v.get("designs").is_some()) {
+        use artuga::designs::manifest::{ManifestDesign, read};
+        let held: Vec<String> = value
+            .as_ref()
+            .and_then(|v| v["designs"].as_array().cloned())
+            .unwrap_or_default()
+            .iter()
+            .filter_map(|d| d["kind"].as_str().map(String::from))
+            .collect();
+        let pick = kind.or_else(|| held.iter().any(|k| k == "artuga").then_some("artuga"));
+        return match read(&name, &text, pick)? {
+            ManifestDesign::Artuga(p) => Ok(EnvelopeDesign::Kit(p)),
+            ManifestDesign::Marker(p) => Ok(EnvelopeDesign::Printed(p)),
+            ManifestDesign::Board(_) | ManifestDesign::GridBoard(_) => {
+                Err(unsupported(&name, "a calibration board"))
+            }
+            ManifestDesign::Array(_) => Err(unsupported(&name, "a spatial array")),
+        };
+    }
+    if let Some(kind) = kind {
+        return Err(Error::invalid(
+            "kind",
+            format!("'{kind}' picks a design of a manifest.json; {name} is a template"),
+        ));
+    }
+    match config::design_of(&name, &text)? {
+        DesignKind::Artuga => Ok(EnvelopeDesign::Kit(config::parse(&name, &text)?)),
+        DesignKind::Kit => Ok(EnvelopeDesign::Kit(ArtugaParams::default())),
+        DesignKind::Marker => {
+            let m: artuga::designs::marker::MarkerParams = config::parse(&name, &text)?;
+            Ok(EnvelopeDesign::Printed(ArtugaParams {
+                dict: m.dict,
+                id: m.id,
+                size: m.size,
+                border: m.border,
+                quiet_zone: m.quiet_zone,
+                ..ArtugaParams::default()
+            }))
+        }
+        DesignKind::Board => Err(unsupported(&name, "a calibration board")),
+        DesignKind::Array => Err(unsupported(&name, "a spatial array")),
+        DesignKind::Sheet => Err(unsupported(&name, "a sheet of markers")),
+    }
+}
+
+fn unsupported(name: &str, what: &str) -> Error {
+    Error::invalid(
+        "design",
+        format!("{name} is {what}, which envelope does not simulate yet; allowed: {SUPPORTED}"),
+    )
+}
+
+/// The rig: TriOPS with the cameras of `--camera` in place of its presets.
+fn rig(cameras: &[String]) -> Result<Rig, Error> {
+    let mut rig = Rig::triops();
+    for c in cameras {
+        let Some((sensor, file)) = c.split_once('=') else {
+            return Err(Error::invalid(
+                "camera",
+                format!(
+                    "'{c}'; allowed: SENSOR=FILE with SENSOR visual or thermal (e.g. visual=cam.yaml)"
+                ),
+            ));
+        };
+        let camera = read_camera("camera", Path::new(file))?;
+        match sensor.trim() {
+            "visual" => rig.visual = camera,
+            "thermal" => rig.thermal = camera,
+            other => {
+                return Err(Error::invalid(
+                    "camera",
+                    format!(
+                        "'{other}={file}'; allowed sensors: visual, thermal (the LiDAR is the OS1-64 model)"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(rig)
+}
+
+/// The library configuration of the flags.
+pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
+    let design = design(&args.design, args.kind.as_deref())?;
+    let printed = matches!(design, EnvelopeDesign::Printed(_));
+    let sensors = match &args.sensors {
+        Some(names) => sensors(names)?,
+        None if printed => [true, false, false],
+        None => [true; 3],
+    };
+    let budget = match args.budget.as_str() {
+        "on" => ErrorBudget::default(),
+        "off" => ErrorBudget::none(),
+        other => {
+            return Err(Error::invalid(
+                "budget",
+                format!("'{other}'; allowed: on, off"),
+            ));
+        }
+    };
+    Ok(EnvelopeConfig {
+        design,
+        rig: rig(&args.camera)?,
+        sensors,
+        altitudes_m: altitudes(&args.altitudes)?,
+        lightings: lightings(&args.lighting)?,
+        samples: args.samples,
+        seed: args.seed,
+        threads: args.threads.unwrap_or(0),
+        for_altitude_m: args.for_altitude,
+        budget,
+    })
+}
+
+/// The envelope's files: `envelope.json`, `envelope.svg`, `results.md` and a `manifest.json`
+/// listing them (kind `envelope`), so that a rerun into the same folder replaces them.
+fn files(md: &str, json: Vec<u8>, svg: String) -> Vec<artuga::output::OutputFile> {
+    use artuga::output::{FileRole, Format, OutputFile};
+    let file = |path: &str, bytes: Vec<u8>, format| OutputFile {
+        path: path.into(),
+        bytes,
+        format,
+        role: FileRole::Report,
+        material: None,
+        units: Some("m".into()),
+    };
+    let mut files = vec![
+        file("envelope.json", json, Format::Json),
+        file("envelope.svg", svg.into_bytes(), Format::Svg),
+        file("results.md", md.as_bytes().to_vec(), Format::Txt),
+    ];
+    let manifest = serde_json::json!({
+        "designs": [{ "kind": "envelope", "folder": "." }],
+        "files": files
+            .iter()
+            .map(|f| serde_json::json!({ "path": f.path, "format": f.format, "role": f.role }))
+            .collect::<Vec<_>>(),
+    });
+    let mut bytes = serde_json::to_vec_pretty(&manifest).expect("JSON");
+    bytes.push(b'\n');
+    files.push(OutputFile {
+        units: None,
+        ..file("manifest.json", bytes, Format::Json)
+    });
+    files
+}
+
+/// A progress bar callable from the worker threads.
+pub fn progress(what: &str) -> impl Fn(usize, usize) + Sync {
+    let bar = progress_bar(what, "samples");
+    move |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        show_progress(&bar);
+        if done >= total {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// `artuga envelope`.
+pub fn run(args: EnvelopeArgs) -> Result<(), Failure> {
+    let config = config(&args)?;
+    let dir = args.out.clone().unwrap_or_else(|| "out/envelope".into());
+    artuga::output::check_writable(&dir, &files("", Vec::new(), String::new()), args.force)
+        .map_err(Error::from)?;
+    let result = env::envelope(&config, &progress("envelope"))?;
+    let md = env::markdown(&result);
+    let mut json = serde_json::to_vec_pretty(&result).expect("JSON");
+    json.push(b'\n');
+    let svg = artuga::output::export::svg::to_svg(&env::plot(&result));
+    artuga::output::write_all(&dir, &files(&md, json, svg), args.force).map_err(Error::from)?;
+    println!("{md}");
+    println!(
+        "wrote envelope.json, envelope.svg, results.md and manifest.json to {}",
+        dir.display()
+    );
+    Ok(())
+}
