@@ -221,10 +221,9 @@ fn rig(cameras: &[String]) -> Result<Rig, Error> {
                 ),
             ));
         };
-        let camera = read_camera("camera", Path::new(file))?;
         match sensor.trim() {
-            "visual" => rig.visual = camera,
-            "thermal" => rig.thermal = camera,
+            "visual" => rig.visual = read_camera("camera", Path::new(file))?,
+            "thermal" => rig.thermal = read_camera("camera", Path::new(file))?,
             other => {
                 return Err(Error::invalid(
                     "camera",

@@ -64,10 +64,10 @@ pub struct ArtugaMake {
     /// kit's PDF and envelope.json beside it. Off by default: make stays fast.
     #[arg(long)]
     pub envelope: bool,
-    /// Samples per altitude and lighting of --envelope (small, so that make stays quick:
-    /// 5 samples x 24 altitudes x 3 lightings = 360 simulated views).
-    #[arg(long, default_value_t = 5, requires = "envelope")]
-    pub envelope_samples: usize,
+    /// Samples per altitude and lighting of --envelope [default: 5, small so that make stays
+    /// quick: 5 samples x 24 altitudes x 3 lightings = 360 simulated views].
+    #[arg(long)]
+    pub envelope_samples: Option<usize>,
 }
 
 /// The flags of a design whose parameters are `T`: `T`'s arguments with every default and
@@ -235,7 +235,7 @@ fn add_envelope(args: &MakeArgs, a: &ArtugaMake, made: &mut Made) -> Result<(), 
     let params = parameters(args, Some(&a.params))?;
     let config = EnvelopeConfig {
         design: EnvelopeDesign::Kit(params),
-        samples: a.envelope_samples,
+        samples: a.envelope_samples.unwrap_or(5),
         ..EnvelopeConfig::default()
     };
     let result = env::envelope(&config, &super::envelope::progress("envelope"))?;
@@ -279,6 +279,16 @@ pub fn run(args: MakeArgs) -> Result<(), super::Failure> {
         },
     };
     let dir = args.out.clone().unwrap_or(default_dir);
+    if let Some(MakeDesign::Artuga(a)) = &args.design
+        && a.envelope_samples.is_some()
+        && !a.envelope
+    {
+        return Err(Error::invalid(
+            "envelope-samples",
+            "applies only with --envelope; allowed: make artuga --envelope --envelope-samples N",
+        )
+        .into());
+    }
     if let Some(MakeDesign::Artuga(a)) = &args.design
         && a.envelope
     {

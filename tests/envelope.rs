@@ -1,0 +1,558 @@
+//! `artuga envelope` (issue #19) through the real binary, with small sample counts: the outputs,
+//! determinism across thread counts, monotonicity with altitude, the paper's Fig. 14 shape
+//! against the altitude experiment, the printed marker, `make artuga --envelope`, and bad
+//! input.
+//!
+//! Which tests depend on the error budget: none asserts a number the budget sets. The
+//! determinism, output and bad-input tests hold for any budget. Monotonicity is physics (a
+//! farther marker is smaller and dimmer) and must hold under any budget, with the sampling
+//! tolerance below. The Fig. 14 comparison runs `--budget off` because the altitude experiment
+//! ([`triops::altitude`]) simulates without a budget; if that experiment takes the budget, the
+//! comparison must run with the same budget.
+
+use artuga::simulation::experiment::envelope::reach_m;
+use artuga::simulation::experiment::triops;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn artuga(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_artuga"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs `args` in `dir`; asserts success.
+fn ok(dir: &Path, args: &[&str]) -> Output {
+    let out = artuga(dir, args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Per lighting name, per sensor name: the detection rates over the rows, and the altitudes.
+fn rates(e: &Value, lighting: &str, sensor: &str) -> (Vec<f64>, Vec<f64>) {
+    let curve = e["lightings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["lighting"] == lighting)
+        .unwrap_or_else(|| panic!("no {lighting} curve"));
+    let rows = curve["rows"].as_array().unwrap();
+    let altitudes = rows.iter().map(|r| r["altitude_m"].as_f64().unwrap());
+    let rate = rows.iter().map(|r| {
+        r["sensors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["sensor"] == sensor)
+            .unwrap_or_else(|| panic!("no {sensor} row"))["detection_rate"]
+            .as_f64()
+            .unwrap()
+    });
+    (altitudes.collect(), rate.collect())
+}
+
+/// Asserts a bad-input failure: exit code 2, one stderr line containing `needle`, and nothing
+/// written in the folder it ran in.
+fn refused(args: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = artuga(dir.path(), args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: one line expected, got {stderr}"
+    );
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: '{needle}' not in {stderr}"
+    );
+    let left: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(left.is_empty(), "{args:?} wrote {left:?}");
+}
+
+const SMALL: &[&str] = &[
+    "envelope",
+    "default",
+    "--altitudes",
+    "2:3:1",
+    "--samples",
+    "2",
+    "--lighting",
+    "day,glare",
+    "--seed",
+    "7",
+];
+
+#[test]
+fn the_same_seed_gives_byte_identical_outputs_with_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    for (threads, out) in [("1", "t1"), ("2", "t2")] {
+        let mut args = SMALL.to_vec();
+        args.extend(["--threads", threads, "--out", out]);
+        ok(dir.path(), &args);
+    }
+    for file in [
+        "envelope.json",
+        "envelope.svg",
+        "results.md",
+        "manifest.json",
+    ] {
+        let a = std::fs::read(dir.path().join("t1").join(file)).unwrap();
+        let b = std::fs::read(dir.path().join("t2").join(file)).unwrap();
+        assert!(a == b, "{file} differs between 1 and 2 threads");
+    }
+    // And a different seed gives a different envelope (the seed is used).
+    let mut args: Vec<&str> = SMALL
+        .iter()
+        .map(|a| if *a == "7" { "8" } else { a })
+        .collect();
+    args.extend(["--out", "t3"]);
+    ok(dir.path(), &args);
+    assert_ne!(
+        std::fs::read(dir.path().join("t1/envelope.json")).unwrap(),
+        std::fs::read(dir.path().join("t3/envelope.json")).unwrap()
+    );
+}
+
+#[test]
+fn the_outputs_exist_and_parse() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = SMALL.to_vec();
+    args.extend(["--out", "e"]);
+    let out = ok(dir.path(), &args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("wrote envelope.json, envelope.svg, results.md and manifest.json"));
+    let e = json(&dir.path().join("e/envelope.json"));
+    assert_eq!(e["design"], "artuga kit");
+    assert_eq!(
+        e["sensors"],
+        serde_json::json!(["visual", "thermal", "lidar"])
+    );
+    let curves = e["lightings"].as_array().unwrap();
+    assert_eq!(curves.len(), 2);
+    assert_eq!(
+        (
+            curves[0]["lighting"].as_str(),
+            curves[1]["lighting"].as_str()
+        ),
+        (Some("day"), Some("sun-glare"))
+    );
+    for c in curves {
+        let rows = c["rows"].as_array().unwrap();
+        let alts: Vec<f64> = rows
+            .iter()
+            .map(|r| r["altitude_m"].as_f64().unwrap())
+            .collect();
+        assert_eq!(alts, [2.0, 3.0]);
+        for r in rows {
+            assert_eq!(r["samples"], 2);
+            let names: Vec<&str> = r["sensors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| s["sensor"].as_str().unwrap())
+                .collect();
+            assert_eq!(names, ["visual", "thermal", "lidar", "fused"]);
+            for s in r["sensors"].as_array().unwrap() {
+                let (det, id) = (
+                    s["detected"].as_u64().unwrap(),
+                    s["id_read"].as_u64().unwrap(),
+                );
+                assert!(id <= det && det <= 2, "{s}");
+                // An error is given exactly when the sensor gave a position; p95 >= median.
+                let xy = &s["xy"];
+                assert_eq!(xy["median_m"].is_null(), det == 0, "{s}");
+                if det > 0 {
+                    assert!(xy["p95_m"].as_f64().unwrap() >= xy["median_m"].as_f64().unwrap());
+                }
+            }
+            // Fused detection is "any chosen sensor".
+            let s = r["sensors"].as_array().unwrap();
+            let any = s[..3]
+                .iter()
+                .map(|x| x["detected"].as_u64().unwrap())
+                .max()
+                .unwrap();
+            assert!(s[3]["detected"].as_u64().unwrap() >= any);
+        }
+        assert_eq!(c["reach_m"].as_array().unwrap().len(), 4);
+    }
+    let svg = std::fs::read_to_string(dir.path().join("e/envelope.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("detection rate vs altitude"));
+    assert!(svg.contains("xOy position error") && svg.contains("z position error"));
+    let md = std::fs::read_to_string(dir.path().join("e/results.md")).unwrap();
+    assert!(
+        md.contains("| lighting | visual | thermal | lidar | fused |"),
+        "{md}"
+    );
+    let manifest = json(&dir.path().join("e/manifest.json"));
+    let files: Vec<&str> = manifest["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["path"].as_str().unwrap())
+        .collect();
+    // The manifest lists the outputs (not itself, as every experiment's).
+    assert_eq!(files, ["envelope.json", "envelope.svg", "results.md"]);
+    // A rerun into the same folder replaces its own files; another command's folder is refused.
+    ok(dir.path(), &args);
+    std::fs::create_dir(dir.path().join("other")).unwrap();
+    std::fs::write(dir.path().join("other/x.txt"), "mine").unwrap();
+    let mut into_other = SMALL.to_vec();
+    into_other.extend(["--out", "other"]);
+    let out = artuga(dir.path(), &into_other);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!dir.path().join("other/envelope.json").exists());
+}
+
+/// Altitude (m) above which the marker, anywhere the samples put it (within 15 % of the
+/// altitude of the nadir along x and y) is inside `camera`'s view: (half-diagonal) /
+/// (tan(half vertical field of view) - 0.15), with the narrower (vertical) field.
+fn field_of_view_limit_m(camera: &artuga::model::camera::Camera, side_m: f64) -> f64 {
+    let tan_half = (camera.height as f64 / 2.0) / camera.fy;
+    (side_m * std::f64::consts::FRAC_1_SQRT_2) / (tan_half - 0.15)
+}
+
+/// Detection must not rise with altitude beyond each camera's close-range field-of-view limit
+/// (the LiDAR everywhere), up to the sampling error: between two altitudes with n samples each,
+/// a rise is allowed up to 3 standard deviations of the difference of two binomial rates with
+/// the pair's mean rate p, 3·sqrt(2·p·(1 − p)/n), plus one sample (1/n) for the counts'
+/// granularity (p = 0 or 1 leaves no variance, but a single sample may still flip).
+#[test]
+fn detection_does_not_rise_with_altitude_beyond_the_field_of_view_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 5;
+    ok(
+        dir.path(),
+        &[
+            "envelope",
+            "default",
+            "--altitudes",
+            "1:8:1",
+            "--samples",
+            "5",
+            "--lighting",
+            "day",
+            "--out",
+            "m",
+        ],
+    );
+    let e = json(&dir.path().join("m/envelope.json"));
+    let side = e["size_mm"].as_f64().unwrap() / 1000.0;
+    let limits = [
+        (
+            "visual",
+            field_of_view_limit_m(&artuga::model::camera::Camera::visual_preset(), side),
+        ),
+        (
+            "thermal",
+            field_of_view_limit_m(&artuga::model::camera::Camera::thermal_preset(), side),
+        ),
+        ("lidar", 0.0),
+    ];
+    for (sensor, limit) in limits {
+        assert!(limit < 1.5, "{sensor}: limit {limit}");
+        let (alts, r) = rates(&e, "day", sensor);
+        for i in 0..alts.len() - 1 {
+            if alts[i] < limit {
+                continue;
+            }
+            let p = (r[i] + r[i + 1]) / 2.0;
+            let tol = 3.0 * (2.0 * p * (1.0 - p) / n as f64).sqrt() + 1.0 / n as f64;
+            assert!(
+                r[i + 1] <= r[i] + tol + 1e-12,
+                "{sensor}: {} at {} m, {} at {} m (tolerance {tol})",
+                r[i],
+                alts[i],
+                r[i + 1],
+                alts[i + 1]
+            );
+        }
+    }
+    // The LiDAR is lost within the range (the paper: detected at 5.5 m, lost above): the test
+    // above is not vacuous for it.
+    let (_, lidar) = rates(&e, "day", "lidar");
+    assert!(
+        lidar[0] >= 0.99 && *lidar.last().unwrap() < 0.99,
+        "{lidar:?}"
+    );
+}
+
+/// Fig. 14's shape: the largest altitude at which each sensor detects in >= 99 % of the
+/// samples agrees within ±1 m between `envelope` and the altitude experiment on the same kit
+/// (different seeds, so the agreement is not by construction). ±1 m: two steps of the 0.5 m
+/// grid, since with 5 samples a rate of 99 % means no miss, and an altitude near a sensor's
+/// limit can miss once in either run.
+#[test]
+fn the_reach_of_each_sensor_agrees_with_the_altitude_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    let samples = 5;
+    let altitudes: Vec<f64> = (6..=16).map(|k| 0.5 * k as f64).collect();
+    ok(
+        dir.path(),
+        &[
+            "envelope",
+            "default",
+            "--altitudes",
+            "3:8:0.5",
+            "--samples",
+            "5",
+            "--lighting",
+            "day",
+            "--budget",
+            "off",
+            "--out",
+            "f",
+        ],
+    );
+    let e = json(&dir.path().join("f/envelope.json"));
+    let config = triops::AltitudeConfig {
+        altitudes_m: altitudes.clone(),
+        samples_per_altitude: samples,
+        lighting_altitudes_m: Vec::new(),
+        lighting_samples: 0,
+        seed: 3,
+        ..triops::AltitudeConfig::default()
+    };
+    let measured = triops::altitude(&config, &mut |_, _| {}).unwrap();
+    for (k, sensor) in triops::ROWS.iter().enumerate() {
+        let (alts, env_rates) = rates(&e, "day", sensor);
+        assert_eq!(alts, altitudes);
+        let exp_rates: Vec<f64> = measured
+            .rows
+            .iter()
+            .map(|r| r.detected[k] as f64 / r.samples as f64)
+            .collect();
+        // None (never reliable) counts as 0 m.
+        let a = reach_m(&alts, &env_rates).unwrap_or(0.0);
+        let b = reach_m(&altitudes, &exp_rates).unwrap_or(0.0);
+        assert!(
+            (a - b).abs() <= 1.0 + 1e-9,
+            "{sensor}: envelope {a} m, experiment {b} m ({env_rates:?} vs {exp_rates:?})"
+        );
+    }
+    // The shape itself: the LiDAR is lost inside the grid, the cameras reach past it.
+    let (_, lidar) = rates(&e, "day", "lidar");
+    let lidar_reach = reach_m(&altitudes, &lidar).unwrap_or(0.0);
+    assert!(
+        (4.0..=7.0).contains(&lidar_reach),
+        "LiDAR reach {lidar_reach}"
+    );
+}
+
+#[test]
+fn a_printed_marker_is_visual_only_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(dir.path(), &["make", "marker", "--out", "m"]);
+    ok(
+        dir.path(),
+        &[
+            "envelope",
+            "m/manifest.json",
+            "--altitudes",
+            "2",
+            "--samples",
+            "2",
+            "--lighting",
+            "day,dark",
+            "--out",
+            "e",
+        ],
+    );
+    let e = json(&dir.path().join("e/envelope.json"));
+    assert_eq!(e["design"], "printed marker");
+    assert_eq!(e["sensors"], serde_json::json!(["visual"]));
+    let notes = e["notes"].to_string();
+    assert!(notes.contains("no thermal contrast"), "{notes}");
+    // In daylight at 2 m the 220 mm print is read; in the dark it is not.
+    assert_eq!(rates(&e, "day", "visual").1, [1.0]);
+    assert_eq!(rates(&e, "dark", "visual").1, [0.0]);
+    refused(
+        &[
+            "envelope",
+            "default",
+            "--kind",
+            "marker",
+            "--sensors",
+            "visual,thermal",
+        ],
+        "no thermal contrast",
+    );
+}
+
+#[test]
+fn the_recommended_size_is_the_smallest_tried_that_every_sensor_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(
+        dir.path(),
+        &[
+            "envelope",
+            "default",
+            "--altitudes",
+            "3",
+            "--samples",
+            "3",
+            "--lighting",
+            "day",
+            "--sensors",
+            "visual,lidar",
+            "--for-altitude",
+            "3",
+            "--out",
+            "r",
+        ],
+    );
+    let e = json(&dir.path().join("r/envelope.json"));
+    let r = &e["recommendation"];
+    let trials = r["trials"].as_array().unwrap();
+    let per_sensor = r["per_sensor_mm"].as_array().unwrap();
+    assert_eq!(per_sensor.len(), 2);
+    let best = r["recommended_mm"]
+        .as_f64()
+        .expect("a size reaches 99 % at 3 m");
+    // Every sensor reaches it at the recommended size, and at no smaller size tried all do.
+    for t in trials {
+        let size = t["size_mm"].as_f64().unwrap();
+        let all = t["detection_rate"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x[0] != "fused")
+            .all(|x| x[1].as_f64().unwrap() >= 0.99);
+        if size == best {
+            assert!(all, "{t}");
+        }
+        if size < best {
+            assert!(!all || t["skipped"].is_string(), "{t}");
+        }
+    }
+    // The per-sensor sizes are the smallest each reached at; the recommendation their largest.
+    let largest = per_sensor
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(best, largest);
+    let md = std::fs::read_to_string(dir.path().join("r/results.md")).unwrap();
+    assert!(
+        md.contains(&format!("Recommended size for 3 m\n\n{best} mm.")),
+        "{md}"
+    );
+}
+
+#[test]
+fn make_artuga_envelope_adds_the_table_to_the_kits_pdf() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(dir.path(), &["make", "artuga", "--out", "plain"]);
+    ok(
+        dir.path(),
+        &[
+            "make",
+            "artuga",
+            "--envelope",
+            "--envelope-samples",
+            "1",
+            "--out",
+            "env",
+        ],
+    );
+    assert!(!dir.path().join("plain/envelope.json").exists());
+    let e = json(&dir.path().join("env/envelope.json"));
+    assert_eq!(e["samples"], 1);
+    assert_eq!(e["lightings"].as_array().unwrap().len(), 3);
+    let pdf = |d: &str| std::fs::read(dir.path().join(d).join("artuga-kit.pdf")).unwrap();
+    let (plain, env) = (pdf("plain"), pdf("env"));
+    // One more page (the envelope's table), the rest as before.
+    let pages = |b: &[u8]| lopdf::Document::load_mem(b).unwrap().get_pages().len();
+    assert_eq!(pages(&env), pages(&plain) + 1);
+    let manifest = json(&dir.path().join("env/manifest.json"));
+    assert!(
+        manifest["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f["path"] == "envelope.json")
+    );
+    refused(
+        &["make", "artuga", "--envelope-samples", "2"],
+        "envelope-samples: applies only with --envelope",
+    );
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_code_2() {
+    let e = |extra: &[&str]| -> Vec<String> {
+        let mut a = vec!["envelope".to_string(), "default".to_string()];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--sensors", "visual,sonar"],
+            "sensors: 'sonar'; allowed: visual, thermal, lidar",
+        ),
+        (
+            &["--altitudes", "5:1:1"],
+            "altitudes: '5:1:1'; allowed: FROM:TO:STEP",
+        ),
+        (&["--altitudes", "0:3:1"], "altitudes: '0:3:1'"),
+        (&["--altitudes", "1:3:0"], "altitudes: '1:3:0'"),
+        (&["--altitudes", "one"], "altitudes: 'one'"),
+        (&["--samples", "0"], "samples: 0; allowed: 1..=100000"),
+        (&["--camera", "visual=missing.yaml"], "missing.yaml"),
+        (
+            &["--camera", "visual"],
+            "camera: 'visual'; allowed: SENSOR=FILE",
+        ),
+        (
+            &["--camera", "lidar=x.yaml"],
+            "allowed sensors: visual, thermal",
+        ),
+        (
+            &["--lighting", "night"],
+            "lighting: 'night'; allowed: day, dark, glare",
+        ),
+        (&["--budget", "maybe"], "budget: 'maybe'; allowed: on, off"),
+        (
+            &["--for-altitude", "0"],
+            "for-altitude: 0 m; allowed: 0.1..=100 m",
+        ),
+    ];
+    for (extra, needle) in cases {
+        let args = e(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&args, needle);
+    }
+    // An unreadable camera file (not YAML a camera reads).
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.yaml");
+    std::fs::write(&bad, "this: is not a camera\n").unwrap();
+    let camera = format!("thermal={}", bad.display());
+    refused(&["envelope", "default", "--camera", &camera], "camera");
+    // Designs envelope does not simulate are named, with what it does.
+    refused(&["envelope", "missing.json"], "missing.json");
+    let board = format!("{}/templates", env!("CARGO_MANIFEST_DIR"));
+    let template = std::fs::read_dir(&board)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| std::fs::read_to_string(p).is_ok_and(|t| t.contains("design = \"board\"")))
+        .expect("a board template");
+    refused(
+        &["envelope", template.to_str().unwrap()],
+        "which envelope does not simulate yet; allowed: an ArTuga kit",
+    );
+}
