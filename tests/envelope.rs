@@ -556,3 +556,40 @@ fn bad_input_is_one_line_and_exit_code_2() {
         "which envelope does not simulate yet; allowed: an ArTuga kit",
     );
 }
+
+#[test]
+fn a_camera_file_replaces_the_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(
+        dir.path(),
+        &["camera", "preset", "thermal", "--out", "th.yaml"],
+    );
+    let run = |out: &str, camera: Option<&str>| {
+        let mut args = vec![
+            "envelope",
+            "default",
+            "--sensors",
+            "visual",
+            "--altitudes",
+            "2",
+            "--samples",
+            "2",
+            "--lighting",
+            "day",
+            "--out",
+            out,
+        ];
+        if let Some(c) = camera {
+            args.extend(["--camera", c]);
+        }
+        ok(dir.path(), &args);
+        json(&dir.path().join(out).join("envelope.json"))
+    };
+    let preset = run("p", None);
+    let other = run("c", Some("visual=th.yaml"));
+    assert_eq!(other["sensors"], serde_json::json!(["visual"]));
+    // The 640 x 512 camera in the visual's place sees the marker with fewer pixels: the
+    // visual errors change (same seed, same placements).
+    let err = |e: &Value| e["lightings"][0]["rows"][0]["sensors"][0]["xy"].clone();
+    assert_ne!(err(&preset), err(&other));
+}

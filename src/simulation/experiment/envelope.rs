@@ -25,7 +25,8 @@
 //! **Reach.** The largest altitude of the grid whose detection rate is ≥ 99 % ([`reach_m`]).
 //!
 //! **Recommended size** (`for_altitude_m`). By measurement, not by a formula: the kit is made at
-//! each of [`CANDIDATE_SIZES_MM`] in turn (the other parameters unchanged) and simulated at the
+//! each of [`CANDIDATE_SIZES_MM`] in turn (the other parameters unchanged, but for a heated bed
+//! and stock sheet scaled with a marker larger than the design's) and simulated at the
 //! target altitude in daylight with the same sample count; per sensor the smallest size with
 //! ≥ 99 % detection, and the recommendation is the smallest size at which every chosen sensor
 //! reaches it (the largest of theirs). Sizes whose kit cannot be made, and sensors that reach it
@@ -68,6 +69,10 @@ pub const CANDIDATE_SIZES_MM: [f64; 10] = [
     100.0, 150.0, 220.0, 300.0, 400.0, 500.0, 600.0, 800.0, 1000.0, 1200.0,
 ];
 
+/// Most simulated views of one run (altitudes × lightings × samples, plus the size search):
+/// about a day on 2 cores, and the bound that keeps the run's bookkeeping in memory.
+pub const MAX_TOTAL_SAMPLES: usize = 1_000_000;
+
 /// Height of a printed marker's face above the ground (m): a sheet lying there.
 pub const PRINTED_FACE_HEIGHT_M: f64 = 0.001;
 
@@ -92,11 +97,27 @@ impl EnvelopeDesign {
         }
     }
 
+    /// The same design with a marker side of `size_mm`; a kit larger than the design's gets its
+    /// heated bed and stock sheet scaled by the same factor (a bigger marker needs a bigger bed,
+    /// and the sheet only nests the pieces), so that the size search measures the marker and
+    /// not the stock.
     fn with_size(&self, size_mm: f64) -> EnvelopeDesign {
+        use crate::model::units::{parse_length_mm, parse_size_mm};
         let mut d = self.clone();
-        match &mut d {
-            EnvelopeDesign::Kit(p) | EnvelopeDesign::Printed(p) => p.size = format!("{size_mm}mm"),
+        let p = match &mut d {
+            EnvelopeDesign::Kit(p) | EnvelopeDesign::Printed(p) => p,
+        };
+        let factor = parse_length_mm("size", &p.size).map_or(1.0, |old| (size_mm / old).max(1.0));
+        let scaled = |text: &str| {
+            parse_size_mm("size", text)
+                .ok()
+                .map(|(w, h)| format!("{}x{}mm", w * factor, h * factor))
+        };
+        if let (Some(bed), Some(sheet)) = (scaled(&p.bed), scaled(&p.sheet)) {
+            p.bed = bed;
+            p.sheet = sheet;
         }
+        p.size = format!("{size_mm}mm");
         d
     }
 }
@@ -540,6 +561,18 @@ fn validate(config: &EnvelopeConfig) -> Result<(), Error> {
             "none chosen; allowed: day, dark, glare",
         ));
     }
+    let runs = config.altitudes_m.len() * config.lightings.len().max(1)
+        + usize::from(config.for_altitude_m.is_some()) * CANDIDATE_SIZES_MM.len();
+    if runs.saturating_mul(config.samples) > MAX_TOTAL_SAMPLES {
+        return Err(Error::invalid(
+            "samples",
+            format!(
+                "{} per altitude and lighting make {} simulated views in all; allowed: at most {MAX_TOTAL_SAMPLES}",
+                config.samples,
+                runs.saturating_mul(config.samples)
+            ),
+        ));
+    }
     if config.threads > 1024 {
         return Err(Error::invalid(
             "threads",
@@ -645,6 +678,8 @@ pub fn envelope(
         Some(a) => Some(recommend(&pool, config, a, &done, total, progress)?),
         None => None,
     };
+    // The size search may stop before its last size: the count is complete now.
+    progress(total, total);
     let sensors: Vec<String> = (0..3)
         .filter(|k| config.sensors[*k])
         .map(|k| ROWS[k].to_string())
@@ -754,7 +789,7 @@ fn recommend(
     Ok(SizeRecommendation {
         altitude_m,
         method: format!(
-            "measured: the design made at each of {:?} mm in turn (its other parameters unchanged) and simulated at {altitude_m} m in daylight, {} samples each; per sensor the smallest size with >= 99 % detection; recommended: the smallest at which every chosen sensor reaches it",
+            "measured: the design made at each of {:?} mm in turn (its other parameters unchanged, the bed and stock sheet scaled with a larger marker) and simulated at {altitude_m} m in daylight, {} samples each; per sensor the smallest size with >= 99 % detection; recommended: the smallest at which every chosen sensor reaches it",
             CANDIDATE_SIZES_MM, config.samples
         ),
         per_sensor_mm: chosen
@@ -1161,6 +1196,14 @@ mod tests {
         assert_eq!(
             field(EnvelopeConfig {
                 samples: 0,
+                ..base()
+            }),
+            "samples"
+        );
+        // 24 altitudes x 3 lightings x 20000 samples: 1.44 million views, refused before any.
+        assert_eq!(
+            field(EnvelopeConfig {
+                samples: 20_000,
                 ..base()
             }),
             "samples"
