@@ -55,8 +55,9 @@ pub struct EnvelopeArgs {
     /// chosen sensor detects in >= 99 % of the samples.
     #[arg(long, value_name = "A")]
     pub for_altitude: Option<f64>,
-    /// The simulation's error budget: on (every term, at its sources' magnitudes) or off (an
-    /// exact rig).
+    /// The simulation's error budget: on (every term, at its sources' magnitudes; also
+    /// `all`), off (an exact rig; also `none`), or a comma-separated list of intrinsics,
+    /// extrinsics, reference, motion, thermal.
     #[arg(long, default_value = "on")]
     pub budget: String,
     /// Output folder [default: out/envelope].
@@ -246,16 +247,13 @@ pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
         None if printed => [true, false, false],
         None => [true; 3],
     };
+    // `on` and `off` are kept as the words for every term and none.
     let budget = match args.budget.as_str() {
         "on" => ErrorBudget::default(),
         "off" => ErrorBudget::none(),
-        other => {
-            return Err(Error::invalid(
-                "budget",
-                format!("'{other}'; allowed: on, off"),
-            ));
-        }
-    };
+        other => ErrorBudget::parse(other)?,
+    }
+    .seeded(args.seed);
     Ok(EnvelopeConfig {
         design,
         rig: rig(&args.camera)?,

@@ -278,7 +278,7 @@ pub struct Envelope {
     pub lateral_fraction: f64,
     /// The error budget simulated.
     pub budget: ErrorBudget,
-    /// `on` (the budget's defaults, every term), `off` (no term) or `custom`.
+    /// The terms that were on ([`ErrorBudget::terms`]: `none`, or their names).
     pub budget_name: String,
     /// What the numbers mean and what they do not cover.
     pub notes: Vec<String>,
@@ -694,9 +694,7 @@ pub fn envelope(
         ),
         "lighting changes the visual camera's scene only (dark: no light; glare: sun reflected over the marker); the thermal camera and the LiDAR see the same scene under each".to_string(),
     ];
-    if ErrorBudget::default() == ErrorBudget::none() {
-        notes.push("the error budget has no terms yet in this build: on and off simulate the same exact rig (true intrinsics, extrinsics and reference, a still rig); real errors are larger".to_string());
-    } else if config.budget == ErrorBudget::none() {
+    if config.budget == ErrorBudget::none() {
         notes.push("no error budget (--budget off): exact intrinsics, extrinsics and reference and a still rig; real errors are larger".to_string());
     }
     let design = match &config.design {
@@ -716,14 +714,7 @@ pub fn envelope(
         seed: config.seed,
         lateral_fraction: AltitudeConfig::default().lateral_fraction,
         budget: config.budget.clone(),
-        budget_name: if config.budget == ErrorBudget::default() {
-            "on"
-        } else if config.budget == ErrorBudget::none() {
-            "off"
-        } else {
-            "custom"
-        }
-        .to_string(),
+        budget_name: config.budget.terms(),
         notes,
         lightings: curves,
         recommendation,
@@ -1002,6 +993,7 @@ pub fn as_altitude_result(e: &Envelope) -> super::triops::AltitudeResult {
         .find(|c| c.lighting == Lighting::Day)
         .or(e.lightings.first());
     AltitudeResult {
+        budget: e.budget_name.clone(),
         rows: day.map(rows_of).unwrap_or_default(),
         lighting: e
             .lightings
