@@ -8,6 +8,7 @@
 //! Corners are in OpenCV's order: top-left, top-right, bottom-right, bottom-left of the marker
 //! as printed.
 
+pub mod decimate;
 pub mod decode;
 pub mod quads;
 pub mod radiometric;
@@ -40,6 +41,38 @@ pub struct DetectorConfig {
     pub inverted: bool,
     /// Refine corners to sub-pixel edges. Default true.
     pub refine: bool,
+    /// Search candidates on the image decimated by this factor (each `n × n` block averaged,
+    /// AprilTag 3's `quad_decimate`), then decode and refine them at full resolution; regions
+    /// where a candidate was left unread are searched again at full resolution, so markers
+    /// too small for the decimated image are kept. `None` (the default) decimates by 2 when
+    /// the image's larger side is at least [`AUTO_DECIMATE_PX`], else not at all; `Some(1)`
+    /// never decimates.
+    pub quad_decimate: Option<usize>,
+}
+
+/// A decimated candidate whose cells would be under this many full-resolution pixels, and
+/// that read nothing, has its region searched again at full resolution.
+pub const COARSE_CELL_PX: f64 = 6.0;
+
+/// The image size (larger side, px) from which [`DetectorConfig::quad_decimate`]'s default
+/// decimates by 2.
+pub const AUTO_DECIMATE_PX: u32 = 1280;
+
+impl DetectorConfig {
+    /// The decimation used for a `width × height` image (1: none).
+    pub fn decimation(&self, width: u32, height: u32) -> usize {
+        let factor = match self.quad_decimate {
+            Some(f) => f.max(1),
+            None if width.max(height) >= AUTO_DECIMATE_PX => 2,
+            None => 1,
+        };
+        // The decimated image must still be one the detector searches.
+        if (width.min(height) as usize) / factor < 8 {
+            1
+        } else {
+            factor
+        }
+    }
 }
 
 impl Default for DetectorConfig {
@@ -52,6 +85,7 @@ impl Default for DetectorConfig {
             decode: decode::DecodeSettings::default(),
             inverted: false,
             refine: true,
+            quad_decimate: None,
         }
     }
 }
@@ -92,10 +126,7 @@ impl Detection {
 
     /// Mean side length (px).
     pub fn side_px(&self) -> f64 {
-        (0..4)
-            .map(|k| (self.corners[(k + 1) % 4] - self.corners[k]).norm())
-            .sum::<f64>()
-            / 4.0
+        mean_side(&self.corners)
     }
 }
 
@@ -177,6 +208,154 @@ pub fn box3(image: crate::model::image::GrayRef<'_>) -> Gray8 {
     }
 }
 
+/// Where a search image's pixels lie in the full image: full = origin + factor · p +
+/// (factor − 1) / 2 (a decimated pixel's centre is its block's).
+#[derive(Debug, Clone, Copy)]
+struct Scale {
+    factor: f64,
+    origin: (f64, f64),
+}
+
+impl Scale {
+    fn full(&self, corners: &[Point2<f64>; 4]) -> [Point2<f64>; 4] {
+        let half = (self.factor - 1.0) / 2.0;
+        corners.map(|c| {
+            Point2::new(
+                self.origin.0 + self.factor * c.x + half,
+                self.origin.1 + self.factor * c.y + half,
+            )
+        })
+    }
+
+    /// The candidate limits in the search image's pixels.
+    fn limits(&self, limits: &quads::QuadLimits) -> quads::QuadLimits {
+        quads::QuadLimits {
+            min_side_px: limits.min_side_px / self.factor,
+            min_border_distance_px: limits.min_border_distance_px / self.factor,
+            ..limits.clone()
+        }
+    }
+}
+
+/// The mean side of a quad (px).
+fn mean_side(corners: &[Point2<f64>; 4]) -> f64 {
+    (0..4)
+        .map(|k| (corners[(k + 1) % 4] - corners[k]).norm())
+        .sum::<f64>()
+        / 4.0
+}
+
+/// A quad's bounding box (x0, y0, x1, y1).
+fn bounds(corners: &[Point2<f64>; 4]) -> [f64; 4] {
+    let (xs, ys) = (corners.map(|c| c.x), corners.map(|c| c.y));
+    let lo = |v: [f64; 4]| v.into_iter().fold(f64::INFINITY, f64::min);
+    let hi = |v: [f64; 4]| v.into_iter().fold(f64::NEG_INFINITY, f64::max);
+    [lo(xs), lo(ys), hi(xs), hi(ys)]
+}
+
+/// The candidate search of one image (the frame, its decimation or a region of it): threshold,
+/// components, quads, and what held no marker cut at its pinches; each candidate is read by
+/// `read_at` at full resolution (corners mapped by `scale`) and what it reads appended to
+/// `decoded`. Returns the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
+/// that read nothing with a mean side under `coarse_px` (full-resolution px).
+#[allow(clippy::too_many_arguments)]
+fn search_at(
+    image: crate::model::image::GrayRef<'_>,
+    sigma: f64,
+    scale: Scale,
+    coarse_px: f64,
+    config: &DetectorConfig,
+    read_at: &dyn Fn(&[Point2<f64>; 4]) -> Option<decode::Decoded>,
+    decoded: &mut Vec<decode::Decoded>,
+    trace: &mut Option<&mut Trace>,
+) -> Vec<[f64; 4]> {
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, trace: &mut Option<&mut Trace>| {
+        if let Some(t) = trace.as_deref_mut() {
+            t.stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
+        }
+        clock = Instant::now();
+    };
+    let smoothed;
+    let input = if sigma > config.pre_blur_noise_sigma {
+        smoothed = box3(image);
+        smoothed.view()
+    } else {
+        image
+    };
+    let binary = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
+    lap("threshold", trace);
+    let limits = scale.limits(&config.quads);
+    let min_side = limits.min_side_px;
+    let min_pixels = (4.0 * min_side * 0.5) as usize;
+    let max_len = (limits.max_perimeter_rate * image.width.max(image.height) as f64 * 2.0) as usize;
+    let components = quads::labelled_components(&binary, min_pixels);
+    // Candidates with the component each came from.
+    let mut candidates = Vec::new();
+    for (index, component) in components.list.iter().enumerate() {
+        // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
+        // y: smaller components are not traced.
+        let [x0, y0, x1, y1] = component.bounds;
+        let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
+        if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
+            && let Some(boundary) = quads::trace(
+                &binary,
+                component.start,
+                quads::boundary_limit(component.bounds, max_len),
+            )
+            && let Some(q) = quads::fit_quad(&boundary, &limits, (binary.width, binary.height))
+        {
+            candidates.push((index, q));
+        }
+    }
+    if let Some(t) = trace.as_deref_mut() {
+        t.candidates += candidates.len();
+    }
+    lap("quads", trace);
+    let mut unread = Vec::new();
+    let mut read_one = |q: &quads::Quad| {
+        let corners = scale.full(&q.corners);
+        let d = read_at(&corners);
+        if d.is_none() && mean_side(&corners) < coarse_px {
+            unread.push(bounds(&corners));
+        }
+        d
+    };
+    let mut read = vec![false; components.list.len()];
+    for (index, q) in &candidates {
+        if let Some(d) = read_one(q) {
+            read[*index] = true;
+            decoded.push(d);
+        }
+    }
+    lap("decode", trace);
+    // Components that held no marker may be markers joined to their neighbours at the
+    // corners: cut them at their pinches and read the pieces.
+    let mut pieces = 0;
+    for (component, _) in components.list.iter().zip(&read).filter(|(c, read)| {
+        // Big enough to hold a marker and something joined to it.
+        let [x0, y0, x1, y1] = c.bounds;
+        let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
+        !**read && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
+    }) {
+        let size = (binary.width, binary.height);
+        let mut pinches = quads::Pinches::new(&components, component, &limits, min_pixels, size);
+        for _ in 0..config.quads.max_pinch_px {
+            let quads = pinches.next_level();
+            pieces += quads.len();
+            decoded.extend(quads.iter().filter_map(&mut read_one));
+            if pinches.is_empty() {
+                break;
+            }
+        }
+    }
+    if let Some(t) = trace.as_deref_mut() {
+        t.candidates += pieces;
+    }
+    lap("split", trace);
+    unread
+}
+
 /// Finds the markers of `dictionary` in `image`.
 pub fn detect<'a>(
     image: impl Into<crate::model::image::GrayRef<'a>>,
@@ -214,114 +393,30 @@ pub fn detect_traced(
         } else {
             image
         };
-        let mut clock = Instant::now();
-        let mut lap = |name: &'static str, trace: &mut Option<&mut Trace>| {
-            if let Some(t) = trace.as_deref_mut() {
-                t.stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
-            }
-            clock = Instant::now();
-        };
         let sigma = noise_sigma(view);
-        let smoothed;
-        let input = if sigma > config.pre_blur_noise_sigma {
-            smoothed = box3(view);
-            smoothed.view()
-        } else {
-            view
-        };
-        let binary = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
-        lap("threshold", &mut trace);
-        let min_side = config.quads.min_side_px;
-        let min_pixels = (4.0 * min_side * 0.5) as usize;
-        let max_len =
-            (config.quads.max_perimeter_rate * image.width.max(image.height) as f64 * 2.0) as usize;
-        let components = quads::labelled_components(&binary, min_pixels);
-        // Candidates with the component each came from.
-        let mut candidates = Vec::new();
-        for (index, component) in components.list.iter().enumerate() {
-            // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
-            // y: smaller components are not traced.
-            let [x0, y0, x1, y1] = component.bounds;
-            let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
-            if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
-                && let Some(boundary) = quads::trace(
-                    &binary,
-                    component.start,
-                    quads::boundary_limit(component.bounds, max_len),
-                )
-                && let Some(q) =
-                    quads::fit_quad(&boundary, &config.quads, (binary.width, binary.height))
-            {
-                candidates.push((index, q));
-            }
-        }
-        if let Some(t) = trace.as_deref_mut() {
-            t.candidates += candidates.len();
-        }
-        lap("quads", &mut trace);
         let read_at = |corners: &[nalgebra::Point2<f64>; 4]| {
             decode::decode(view, corners, dictionary, &lookup, &config.decode, sigma)
         };
-        let read_one = |q: &quads::Quad| read_at(&q.corners);
-        let mut decoded = Vec::new();
-        let mut read = vec![false; components.list.len()];
-        for (index, q) in &candidates {
-            if let Some(d) = read_one(q) {
-                read[*index] = true;
-                decoded.push(d);
-            }
-        }
-        lap("decode", &mut trace);
-        // Components that held no marker may be markers joined to their neighbours at the
-        // corners: cut them at their pinches and read the pieces.
-        let mut pieces = 0;
-        for (component, _) in components.list.iter().zip(&read).filter(|(c, read)| {
-            // Big enough to hold a marker and something joined to it.
-            let [x0, y0, x1, y1] = c.bounds;
-            let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
-            !**read && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
-        }) {
-            let size = (binary.width, binary.height);
-            let mut pinches =
-                quads::Pinches::new(&components, component, &config.quads, min_pixels, size);
-            for _ in 0..config.quads.max_pinch_px {
-                let quads = pinches.next_level();
-                pieces += quads.len();
-                decoded.extend(quads.iter().filter_map(read_one));
-                if pinches.is_empty() {
-                    break;
-                }
-            }
-        }
-        if let Some(t) = trace.as_deref_mut() {
-            t.candidates += pieces;
-        }
-        lap("split", &mut trace);
-        for d in decoded {
+        // A reading refined and checked: the detection, or `None` when it is not certain.
+        let accept = |d: decode::Decoded| -> Option<Detection> {
             let (refined, d) = if config.refine {
                 let cells = dictionary.bits() + 2 * d.border_cells;
                 let refined = refine::refine(view, &d.corners, d.levels, cells);
                 // A marker whose sides show no edge to fit is not certain enough to report:
                 // its corners would be the candidate's, pixels off.
-                if refined.edge_residual_px.is_none() {
-                    continue;
-                }
+                refined.edge_residual_px?;
                 // Read again where the refined corners put the cells: the candidate's corners
                 // can be a pixel off, a third of a cell on a small marker. A reading that
                 // changes (another id or turn) is not certain; the second reading's margins
                 // are the ones reported.
-                let again = match read_at(&refined.corners) {
-                    Some(again) if again.id == d.id && again.corners[0] == refined.corners[0] => {
-                        again
-                    }
-                    _ => continue,
-                };
+                let again = read_at(&refined.corners)
+                    .filter(|a| a.id == d.id && a.corners[0] == refined.corners[0])?;
                 // A corner washed out (glare clipping the light around it) has no edges to
                 // place it by: its refined place can be pixels off.
                 if refine::corner_contrast(view, &again.corners, again.levels, cells)
                     < refine::MIN_CORNER_CONTRAST
                 {
-                    continue;
+                    return None;
                 }
                 (refined, again)
             } else {
@@ -331,7 +426,7 @@ pub fn detect_traced(
                 };
                 (unrefined, d)
             };
-            found.push(Detection {
+            Some(Detection {
                 id: d.id,
                 corners: refined.corners,
                 hamming: d.hamming,
@@ -340,9 +435,98 @@ pub fn detect_traced(
                 erasures: d.erasures,
                 edge_residual_px: refined.edge_residual_px,
                 inverted,
-            });
+            })
+        };
+        let lap = |name: &'static str, clock: Instant, trace: &mut Option<&mut Trace>| {
+            if let Some(t) = trace.as_deref_mut() {
+                t.stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
+            }
+        };
+        let factor = config.decimation(view.width, view.height);
+        let mut decoded = Vec::new();
+        if factor > 1 {
+            // The candidates of the decimated image, read, refined and checked at full
+            // resolution; where a candidate too small for the decimated image's corners read
+            // nothing certain, that region searched again at full resolution.
+            let small = decimate::decimated(view, factor);
+            let scale = Scale {
+                factor: factor as f64,
+                origin: (0.0, 0.0),
+            };
+            // The decimated image's own noise decides its pre-blur (averaging lowers it).
+            let small_sigma = noise_sigma(small.view());
+            // A candidate whose cells are under COARSE_CELL_PX at full resolution (with the
+            // wider border the decoder also tries) may be a marker the decimated corners
+            // cannot read.
+            let cells = dictionary.bits() + 2 * (config.decode.border_cells + 1);
+            let coarse_px = COARSE_CELL_PX * cells as f64;
+            let mut unread = search_at(
+                small.view(),
+                small_sigma,
+                scale,
+                coarse_px,
+                config,
+                &read_at,
+                &mut decoded,
+                &mut trace,
+            );
+            let clock = Instant::now();
+            let before = found.len();
+            for d in decoded.drain(..) {
+                let corners = d.corners;
+                match accept(d) {
+                    Some(detection) => found.push(detection),
+                    None if mean_side(&corners) < coarse_px => unread.push(bounds(&corners)),
+                    None => {}
+                }
+            }
+            lap("refine", clock, &mut trace);
+            let clock = Instant::now();
+            // Nothing certain at all (a frame of one small marker, or none): the whole frame
+            // at full resolution.
+            if found.len() == before {
+                unread = vec![[0.0, 0.0, f64::from(view.width), f64::from(view.height)]];
+            }
+            let size = (view.width, view.height);
+            for [x0, y0, x1, y1] in decimate::regions(&unread, size, config.tile_px) {
+                let crop = decimate::cropped(view, [x0, y0, x1, y1]);
+                let here = Scale {
+                    factor: 1.0,
+                    origin: (f64::from(x0), f64::from(y0)),
+                };
+                // The region's pre-blur decision is the whole image's.
+                search_at(
+                    crop.view(),
+                    sigma,
+                    here,
+                    0.0,
+                    config,
+                    &read_at,
+                    &mut decoded,
+                    &mut None,
+                );
+            }
+            found.extend(decoded.into_iter().filter_map(accept));
+            lap("full-resolution regions", clock, &mut trace);
+        } else {
+            let full = Scale {
+                factor: 1.0,
+                origin: (0.0, 0.0),
+            };
+            search_at(
+                view,
+                sigma,
+                full,
+                0.0,
+                config,
+                &read_at,
+                &mut decoded,
+                &mut trace,
+            );
+            let clock = Instant::now();
+            found.extend(decoded.into_iter().filter_map(accept));
+            lap("refine", clock, &mut trace);
         }
-        lap("refine", &mut trace);
     }
     let clock = Instant::now();
     let out = reconcile::reconcile(found);
