@@ -318,6 +318,25 @@ fn read_cells(
     })
 }
 
+/// Whether the middle of the quad `corners` (the inner 60 % of its unit square, 7 × 7 samples)
+/// holds levels at least `min_contrast` apart: a marker's data cells are dark and light, a
+/// filled dark square (an AprilGrid's corner square, a blot) is one level.
+pub fn varies_inside(image: GrayRef<'_>, corners: &[Point2<f64>; 4], min_contrast: f64) -> bool {
+    let Some(h) = square_to_quad(corners) else {
+        return false;
+    };
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for sy in 0..7 {
+        for sx in 0..7 {
+            let p = apply(&h, 0.2 + 0.1 * sx as f64, 0.2 + 0.1 * sy as f64);
+            let v = image.sample(p.x, p.y);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    hi - lo >= min_contrast
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         0.0
@@ -345,6 +364,29 @@ mod tests {
         {
             assert!((apply(&h, x, y) - p).norm() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_filled_square_does_not_vary_inside_and_a_marker_does() {
+        let mut image = crate::model::image::Gray8::filled(40, 40, 200);
+        for y in 10..30 {
+            for x in 10..30 {
+                image.data[y * 40 + x] = 30;
+            }
+        }
+        let q = [
+            Point2::new(10.0, 10.0),
+            Point2::new(29.0, 10.0),
+            Point2::new(29.0, 29.0),
+            Point2::new(10.0, 29.0),
+        ];
+        assert!(!varies_inside(image.view(), &q, 20.0), "one dark level");
+        for y in 16..22 {
+            for x in 16..22 {
+                image.data[y * 40 + x] = 200;
+            }
+        }
+        assert!(varies_inside(image.view(), &q, 20.0), "a light cell inside");
     }
 
     #[test]

@@ -257,13 +257,14 @@ fn bounds(corners: &[Point2<f64>; 4]) -> [f64; 4] {
 /// components, quads, and what held no marker cut at its pinches; each candidate is read by
 /// `read_at` at full resolution (corners mapped by `scale`) and what it reads appended to
 /// `decoded`. Returns the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
-/// that read nothing with a mean side under `coarse_px` (full-resolution px).
+/// that read nothing and that `coarse` (given their full-resolution corners) says may be
+/// markers too coarse for this image to read.
 #[allow(clippy::too_many_arguments)]
 fn search_at(
     image: crate::model::image::GrayRef<'_>,
     sigma: f64,
     scale: Scale,
-    coarse_px: f64,
+    coarse: &dyn Fn(&[Point2<f64>; 4]) -> bool,
     config: &DetectorConfig,
     read_at: &dyn Fn(&[Point2<f64>; 4]) -> Option<decode::Decoded>,
     decoded: &mut Vec<decode::Decoded>,
@@ -316,7 +317,7 @@ fn search_at(
     let mut read_one = |q: &quads::Quad| {
         let corners = scale.full(&q.corners);
         let d = read_at(&corners);
-        if d.is_none() && mean_side(&corners) < coarse_px {
+        if d.is_none() && coarse(&corners) {
             unread.push(bounds(&corners));
         }
         d
@@ -460,11 +461,16 @@ pub fn detect_traced(
             // cannot read.
             let cells = dictionary.bits() + 2 * (config.decode.border_cells + 1);
             let coarse_px = COARSE_CELL_PX * cells as f64;
+            // ... and whose middle is not one level (the corner squares of an AprilGrid).
+            let coarse = |c: &[Point2<f64>; 4]| {
+                mean_side(c) < coarse_px
+                    && decode::varies_inside(view, c, config.decode.min_contrast)
+            };
             let mut unread = search_at(
                 small.view(),
                 small_sigma,
                 scale,
-                coarse_px,
+                &coarse,
                 config,
                 &read_at,
                 &mut decoded,
@@ -472,19 +478,29 @@ pub fn detect_traced(
             );
             let clock = Instant::now();
             let before = found.len();
+            // A reading of coarse cells is left to the full-resolution search of its region:
+            // refined from the decimated corners (half a pixel further inside, a pixel or so
+            // off) small markers' corners land 0.1-0.2 px farther from the truth than from a
+            // full-resolution candidate's (the weak-dictionary renders, measured).
+            let mut deferred = false;
             for d in decoded.drain(..) {
+                if mean_side(&d.corners) < coarse_px {
+                    unread.push(bounds(&d.corners));
+                    deferred = true;
+                    continue;
+                }
                 let corners = d.corners;
                 match accept(d) {
                     Some(detection) => found.push(detection),
-                    None if mean_side(&corners) < coarse_px => unread.push(bounds(&corners)),
+                    None if coarse(&corners) => unread.push(bounds(&corners)),
                     None => {}
                 }
             }
             lap("refine", clock, &mut trace);
             let clock = Instant::now();
-            // Nothing certain at all (a frame of one small marker, or none): the whole frame
-            // at full resolution.
-            if found.len() == before {
+            // Nothing read at all (a frame of one small marker the decimated image shows no
+            // quad of, or none): the whole frame at full resolution.
+            if found.len() == before && !deferred {
                 unread = vec![[0.0, 0.0, f64::from(view.width), f64::from(view.height)]];
             }
             let size = (view.width, view.height);
@@ -499,7 +515,7 @@ pub fn detect_traced(
                     crop.view(),
                     sigma,
                     here,
-                    0.0,
+                    &|_| false,
                     config,
                     &read_at,
                     &mut decoded,
@@ -517,7 +533,7 @@ pub fn detect_traced(
                 view,
                 sigma,
                 full,
-                0.0,
+                &|_| false,
                 config,
                 &read_at,
                 &mut decoded,
