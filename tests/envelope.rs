@@ -6,9 +6,8 @@
 //! Which tests depend on the error budget: none asserts a number the budget sets. The
 //! determinism, output and bad-input tests hold for any budget. Monotonicity is physics (a
 //! farther marker is smaller and dimmer) and must hold under any budget, with the sampling
-//! tolerance below. The Fig. 14 comparison runs `--budget off` because the altitude experiment
-//! ([`triops::altitude`]) simulates without a budget; if that experiment takes the budget, the
-//! comparison must run with the same budget.
+//! tolerance below. The Fig. 14 comparison runs both with every budget term on (the envelope's
+//! and the altitude experiment's default), each with its own seed.
 
 use artuga::simulation::experiment::envelope::reach_m;
 use artuga::simulation::experiment::triops;
@@ -315,7 +314,7 @@ fn the_reach_of_each_sensor_agrees_with_the_altitude_experiment() {
             "--lighting",
             "day",
             "--budget",
-            "off",
+            "on",
             "--out",
             "f",
         ],
@@ -526,7 +525,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
             &["--lighting", "night"],
             "lighting: 'night'; allowed: day, dark, glare",
         ),
-        (&["--budget", "maybe"], "budget: 'maybe'; allowed: on, off"),
+        (&["--budget", "maybe"], "budget: 'maybe' is not a term"),
         (
             &["--for-altitude", "0"],
             "for-altitude: 0 m; allowed: 0.1..=100 m",
