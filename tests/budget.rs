@@ -1,10 +1,11 @@
 //! The error budget's terms each move the simulated error the way their physics says, in
 //! seeded runs (issue #19): more calibration views, a smaller intrinsic error; a longer
 //! exposure at the same speed, a larger visual xOy error; the thermal optics and the motion
-//! lose the thermal camera at altitude; the exact simulation is what it was.
+//! lose the thermal camera at altitude; outdoors, the sun warms the ground around the kit; the
+//! exact simulation is what it was.
 
 use artuga::designs::artuga::ArtugaParams;
-use artuga::simulation::budget::{ErrorBudget, Intrinsics, Motion};
+use artuga::simulation::budget::{ErrorBudget, Intrinsics, Motion, Outdoors};
 use artuga::simulation::experiment::triops::{Lighting, Placement, Rig, Simulator};
 
 fn simulator(budget: &ErrorBudget) -> Simulator {
@@ -175,6 +176,22 @@ fn the_budget_parses_its_terms_and_refuses_others() {
         ErrorBudget::default().stationary().terms(),
         "intrinsics,extrinsics,reference,thermal"
     );
+    assert_eq!(
+        ErrorBudget::parse("motion,outdoors").unwrap().terms(),
+        "motion,outdoors"
+    );
+    let windy = ErrorBudget {
+        outdoors: Some(Outdoors {
+            wind_m_s: 12.0,
+            ..Outdoors::default()
+        }),
+        ..ErrorBudget::none()
+    };
+    let e = Simulator::for_kit(Rig::triops(), &ArtugaParams::default(), &windy)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.starts_with("budget.outdoors.wind"), "{e}");
     let e = ErrorBudget::parse("intrinsics,wind")
         .unwrap_err()
         .to_string();
@@ -191,4 +208,49 @@ fn the_budget_parses_its_terms_and_refuses_others() {
         .unwrap()
         .to_string();
     assert!(e.starts_with("budget.intrinsics.views"), "{e}");
+}
+
+/// The median level of an 8-bit thermal frame (the ground, which fills most of it).
+fn median_level(image: &artuga::simulation::render::ThermalImage) -> u8 {
+    let artuga::simulation::render::ThermalImage::Display(gray) = image else {
+        panic!("the simulator renders 8-bit gray thermal frames");
+    };
+    let mut v = gray.data.clone();
+    v.sort_unstable();
+    v[v.len() / 2]
+}
+
+#[test]
+fn outdoors_the_sun_warms_the_ground_around_the_kit_and_the_dark_does_not() {
+    let at = |lighting| Placement {
+        x_m: 0.1,
+        y_m: -0.05,
+        yaw: 0.3,
+        altitude_m: 2.0,
+        lighting,
+    };
+    let thermal = |budget: &ErrorBudget, lighting| {
+        simulator(budget)
+            .render(&at(lighting), 5, [false, true, false])
+            .unwrap()
+            .thermal
+            .unwrap()
+    };
+    // Without the term the lighting does not reach the thermal frame.
+    let motion = ErrorBudget::parse("motion").unwrap();
+    assert_eq!(
+        thermal(&motion, Lighting::Dark),
+        thermal(&motion, Lighting::SunGlare)
+    );
+    // With it, 900 W/m² puts the ground at 38 °C against 20 °C in the dark: in the frame's
+    // display range (the scene's temperatures) the ground reads 61 rather than 12.
+    let outdoors = ErrorBudget::parse("motion,outdoors").unwrap();
+    let (dark, sun) = (
+        median_level(&thermal(&outdoors, Lighting::Dark)),
+        median_level(&thermal(&outdoors, Lighting::SunGlare)),
+    );
+    assert!(
+        sun > dark + 30,
+        "ground level {sun} in the sun, {dark} in the dark"
+    );
 }

@@ -45,9 +45,9 @@ pub enum ExperimentCommand {
         /// Seed of positions and noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Error terms on: `all` (the cage stands still, so every term but motion), `none` (the
-        /// exact simulation), or a comma-separated list of intrinsics, extrinsics, reference,
-        /// motion, thermal.
+        /// Error terms on: `all` (the cage stands still in a lab, so every term but motion and
+        /// outdoors), `none` (the exact simulation), or a comma-separated list of intrinsics,
+        /// extrinsics, reference, motion, thermal, outdoors.
         #[arg(long, default_value = "all")]
         budget: String,
         /// Output folder [default: out/experiment-cage].
@@ -94,7 +94,7 @@ pub enum ExperimentCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Error terms on: `all`, `none` (the exact simulation), or a comma-separated list of
-        /// intrinsics, extrinsics, reference, motion, thermal.
+        /// intrinsics, extrinsics, reference, motion, thermal, outdoors.
         #[arg(long, default_value = "all")]
         budget: String,
         /// Output folder [default: out/experiment-altitude].

@@ -34,15 +34,34 @@
 //!   up to 50 ms late [est.: a USB frame's transfer and the driver's queue]; the LiDAR's nadir
 //!   column up to one 10 Hz sweep after the sweep's timestamp [checked: Ouster stamps a sweep
 //!   at its start]) at the UAV's speed (0.5 m/s [est.]: a landing approach at hover).
-//! - [`ThermalOptics`]: the thermal camera's point-spread (σ 0.6 px [est.]: an f/1.0 lens at
-//!   10 µm has an Airy radius of 1.22 λ N = 12 µm, one 12 µm pixel [checked: Boson 640 pixel
-//!   pitch], and a Gaussian of σ ≈ 0.42 λ N = 0.35 px, plus the pixel's own aperture of
-//!   σ 0.29 px and defocus of a fixed-focus lens) and its NETD (0.04 K: the Boson 640's
-//!   "< 40 mK" [checked]).
+//! - [`ThermalOptics`]: the thermal camera's point-spread and its NETD. The point-spread is
+//!   σ 1.0 px [measured]: the 25th percentile of the edge widths in real LWIR frames, the
+//!   heated checkerboard of `realdata/vimslab_thermal_checkerboard` (`benches/thermal_edges.py`:
+//!   an error function fitted across each of 329 edges of 6 frames and mapped back through the
+//!   same fit on synthetic boards of known blur; σ 1.05 px at the 25th percentile, 1.0–1.19 per
+//!   frame, 1.72 px at the median). The sharpest quarter is taken because that board's own heat
+//!   spread and uneven heating widen the rest. It is a real camera's lens, focus and processing,
+//!   twice the floor of an ideal f/1.0 lens on the Boson's 12 µm pixels [checked: pixel pitch]:
+//!   diffraction σ ≈ 0.42 λ N = 0.35 px at 10 µm, with the pixel's aperture σ 0.29 px, 0.45 px
+//!   in all. The NETD is 0.04 K: the Boson 640's "< 40 mK" [checked].
 //!
-//! Not in the budget yet (their magnitudes are not modelled, so they are not claimed): the
-//! thermal scene in time (the bed heating from ambient, lateral conduction, wind cooling and
-//! sun loading), LiDAR beam divergence and retroreflector blooming, and the LiDAR's motion
+//! - [`Outdoors`]: the thermal scene outdoors, in flight (the altitude experiment and the
+//!   envelope; the cage is a lab's, in still air and out of the sun), through the heat model's
+//!   [`Conditions`] ([`crate::model::heat::predict_in`]): wind of 2 m/s over the kit [est.: a
+//!   light breeze, Beaufort 2, and the rotors' downwash near the pad], which raises the
+//!   convection from 12 to 19.6 W/m²·K (McAdams' wind term) and cools the cork more than the
+//!   aluminium; sunlight of 300 W/m² by day [est.: an overcast sky's global irradiance] and
+//!   900 W/m² in the sun-glare scene [est.: a clear sky near noon, 1000 W/m² at most], absorbed
+//!   by the black paint (0.95) far more than by the white tape (0.25), so the cork warms from
+//!   37.8 °C to 70.3 °C in the sun-glare scene and the contrast falls from 49 K to 18 K, with
+//!   the ground around the kit sunlit at air + 0.02 K per W/m²; and a bed heated 900 s before
+//!   the flight [est.: switched on before take-off], by which the cork has come within
+//!   e^(−900/τ) ≈ 10⁻⁵ of its steady state (τ = 80 s for 6 mm). Lateral conduction through the
+//!   cork is the thermal scene's own heat spread (σ 0.4 of the cork's thickness on the plate),
+//!   on with or without the budget.
+//!
+//! Not in the budget yet (their magnitudes are not modelled, so they are not claimed):
+//! LiDAR beam divergence and retroreflector blooming, and the LiDAR's motion
 //! distortion within the marker's few columns (at 0.5 m/s, 2 mm over the ~5 ms the sweep
 //! spends on a 22 cm marker at 1 m).
 
@@ -51,6 +70,7 @@ use crate::error::Error;
 use crate::estimation::board_detect::{BoardDetectorConfig, detect_board};
 use crate::estimation::calibrate::{Model, calibrate, calibration_poses};
 use crate::model::camera::Camera;
+use crate::model::heat::Conditions;
 use crate::simulation::SimulationError;
 use crate::simulation::render::{Renderer, ThermalImage, ThermalScene, VisualScene};
 use serde::Serialize;
@@ -70,6 +90,8 @@ pub struct ErrorBudget {
     pub motion: Option<Motion>,
     /// The thermal camera's optics and noise.
     pub thermal: Option<ThermalOptics>,
+    /// The kit outdoors: wind, sun, time since the bed was heated.
+    pub outdoors: Option<Outdoors>,
     /// Seed of the budget's own draws (the calibration's renders, the reference's bias).
     pub seed: u64,
 }
@@ -129,6 +151,41 @@ pub struct ThermalOptics {
     pub psf_sigma_px: f64,
     /// NETD (K).
     pub netd_k: f64,
+}
+
+/// The thermal scene outdoors, in flight (the cage is in a lab: still air, no sun).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Outdoors {
+    /// Wind over the kit (m/s).
+    pub wind_m_s: f64,
+    /// Sunlight on the kit in daylight (W/m²).
+    pub day_sun_w_m2: f64,
+    /// Sunlight on the kit in the sun-glare scene (W/m²); the dark scene has none.
+    pub glare_sun_w_m2: f64,
+    /// Time since the bed reached its set-point (s).
+    pub heated_s: f64,
+}
+
+impl Outdoors {
+    /// The heat model's conditions with `sun_w_m2` of sunlight.
+    pub fn conditions(&self, sun_w_m2: f64) -> Conditions {
+        Conditions {
+            wind_m_s: self.wind_m_s,
+            sun_w_m2,
+            heated_s: Some(self.heated_s),
+        }
+    }
+}
+
+impl Default for Outdoors {
+    fn default() -> Outdoors {
+        Outdoors {
+            wind_m_s: 2.0,
+            day_sun_w_m2: 300.0,
+            glare_sun_w_m2: 900.0,
+            heated_s: 900.0,
+        }
+    }
 }
 
 impl Default for Intrinsics {
@@ -203,7 +260,7 @@ impl Reference {
 impl Default for ThermalOptics {
     fn default() -> ThermalOptics {
         ThermalOptics {
-            psf_sigma_px: 0.6,
+            psf_sigma_px: 1.0,
             netd_k: 0.04,
         }
     }
@@ -219,13 +276,20 @@ impl ErrorBudget {
             reference: None,
             motion: None,
             thermal: None,
+            outdoors: None,
             seed: 1,
         }
     }
 
     /// The names of the terms, in the order [`ErrorBudget::parse`] takes them.
-    pub const TERMS: [&'static str; 5] =
-        ["intrinsics", "extrinsics", "reference", "motion", "thermal"];
+    pub const TERMS: [&'static str; 6] = [
+        "intrinsics",
+        "extrinsics",
+        "reference",
+        "motion",
+        "thermal",
+        "outdoors",
+    ];
 
     /// A budget from its command-line form: `all` (every term, [`ErrorBudget::default`]),
     /// `none`, or a comma-separated list of the terms to turn on at their default magnitudes
@@ -245,6 +309,7 @@ impl ErrorBudget {
                 "reference" => budget.reference = Some(Reference::default()),
                 "motion" => budget.motion = Some(Motion::default()),
                 "thermal" => budget.thermal = Some(ThermalOptics::default()),
+                "outdoors" => budget.outdoors = Some(Outdoors::default()),
                 other => {
                     return Err(Error::invalid(
                         "budget",
@@ -267,6 +332,7 @@ impl ErrorBudget {
             self.reference.is_some(),
             self.motion.is_some(),
             self.thermal.is_some(),
+            self.outdoors.is_some(),
         ];
         let names: Vec<&str> = ErrorBudget::TERMS
             .iter()
@@ -280,10 +346,12 @@ impl ErrorBudget {
         }
     }
 
-    /// This budget without the motion term: a rig standing still (the paper's cage).
+    /// This budget without the motion and outdoors terms: a rig standing still in a lab (the
+    /// paper's cage).
     pub fn stationary(self) -> ErrorBudget {
         ErrorBudget {
             motion: None,
+            outdoors: None,
             ..self
         }
     }
@@ -376,6 +444,25 @@ impl ErrorBudget {
                 "0..=1 s per sensor",
             )?;
         }
+        if let Some(o) = &self.outdoors {
+            bad(
+                "budget.outdoors.wind",
+                finite_in(o.wind_m_s, 0.0, 5.0),
+                "0..=5 m/s (the wind correlation's range)",
+            )?;
+            bad(
+                "budget.outdoors.sun",
+                [o.day_sun_w_m2, o.glare_sun_w_m2]
+                    .iter()
+                    .all(|&s| finite_in(s, 0.0, 1400.0)),
+                "0..=1400 W/m² (the solar constant)",
+            )?;
+            bad(
+                "budget.outdoors.heated",
+                finite_in(o.heated_s, 0.0, 1e6),
+                "0..=1e6 s",
+            )?;
+        }
         if let Some(t) = &self.thermal {
             bad(
                 "budget.thermal.psf-sigma",
@@ -401,6 +488,7 @@ impl Default for ErrorBudget {
             reference: Some(Reference::default()),
             motion: Some(Motion::default()),
             thermal: Some(ThermalOptics::default()),
+            outdoors: Some(Outdoors::default()),
             seed: 1,
         }
     }

@@ -375,7 +375,18 @@ impl Simulator {
             None
         };
         let thermal = if which[1] {
-            let mut scene = ThermalScene::for_kit(&self.target, 20.0);
+            // Outdoors in flight (where the rig moves); the cage is in a lab.
+            let mut scene = match (&self.budget.outdoors, motion) {
+                (Some(o), Some(_)) => {
+                    let sun = match p.lighting {
+                        Lighting::Day => o.day_sun_w_m2,
+                        Lighting::SunGlare => o.glare_sun_w_m2,
+                        Lighting::Dark => 0.0,
+                    };
+                    ThermalScene::for_kit_in(&self.target, 20.0, &o.conditions(sun))
+                }
+                _ => ThermalScene::for_kit(&self.target, 20.0),
+            };
             if let Some(optics) = &self.budget.thermal {
                 scene.blur_sigma_px = optics.psf_sigma_px;
                 scene.netd_k = optics.netd_k;

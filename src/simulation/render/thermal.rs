@@ -45,7 +45,8 @@ use super::{
 };
 use crate::model::camera::{Camera, CameraFromTarget};
 use crate::model::heat::{
-    COUNTS_PER_KELVIN, DEFAULT_ALUMINIUM_TAPE_MM, ThermalPrediction, predict,
+    COUNTS_PER_KELVIN, Conditions, DEFAULT_ALUMINIUM_TAPE_MM, ThermalPrediction, predict,
+    predict_in,
 };
 use crate::model::image::{Gray8, Gray16, Rgb8};
 use crate::model::target::{Sensor, Surface, Target};
@@ -149,17 +150,27 @@ impl ThermalScene {
     /// air ([`predict`] with the aluminium and tape of [`DEFAULT_ALUMINIUM_TAPE_MM`], which a
     /// [`KitTarget`] does not carry; [`ThermalScene::for_stack`] uses the kit's own).
     pub fn for_kit(kit: &KitTarget, ambient_c: f64) -> ThermalScene {
+        ThermalScene::for_kit_in(kit, ambient_c, &Conditions::still())
+    }
+
+    /// [`ThermalScene::for_kit`] outdoors: the kit's temperatures in `conditions`
+    /// ([`predict_in`]) and the ground around it as sunlit ground reads
+    /// ([`Conditions::ground_c`]).
+    pub fn for_kit_in(kit: &KitTarget, ambient_c: f64, conditions: &Conditions) -> ThermalScene {
         let (aluminium_mm, tape_mm) = DEFAULT_ALUMINIUM_TAPE_MM;
-        ThermalScene::for_prediction(
-            &predict(
+        let mut scene = ThermalScene::for_prediction(
+            &predict_in(
                 kit.bed_temperature_c,
                 ambient_c,
                 kit.cork_thickness_m * 1000.0,
                 aluminium_mm,
                 tape_mm,
+                conditions,
             ),
             kit.cork_thickness_m * 1000.0,
-        )
+        );
+        scene.ambient_c = conditions.ground_c(ambient_c);
+        scene
     }
 
     /// The default scene with a kit's bed temperature and cork, aluminium and tape thicknesses
