@@ -16,7 +16,10 @@ A detection counts when its id is the kit's and every corner is within 3 px of t
 benches' "wrong reading" bound). Printed per distance: the cell's width in pixels, each
 detector's rate, and the largest distance each reads at >= 99 % (the envelope's criterion).
 
-    .venv/bin/python benches/thermal_reach.py [--samples 20] [--bin target/release/artuga]
+    .venv/bin/python benches/thermal_reach.py [--samples 20] [--psf 1.0] [--sun 900]
+
+`--sun` puts the kit in sunlight (the budget's outdoors term: the black cork warms far more than
+the white tape, and the ground around the kit warms too).
 
 Motion (the bolometer's smear, jitter) is not in these frames: `artuga render` draws a still
 pose. The simulated altitude experiment has it; the comparison here is of the detectors.
@@ -39,6 +42,7 @@ HALF_FOV_DEG = 25.0  # the thermal preset's horizontal half field of view
 CELLS = 6  # 4x4 bits and a one-cell border
 SIDE_M = 0.22
 PSF = [0.6]  # the point-spread sigma (px) of the renders: --psf
+SCENE = [None]  # a thermal scene TOML for the renders: --scene
 
 
 def render(binary, folder, distance, k, rng):
@@ -52,12 +56,38 @@ def render(binary, folder, distance, k, rng):
         "--roll", f"{rng.uniform(0, 360):.2f}", "--tilt", f"{rng.uniform(-10, 10):.2f}",
         "--blur", f"{PSF[0]}", "--noise", "0.04", "--seed", str(k + 1), "--out", name, "--force",
     ]
+    if SCENE[0]:
+        cmd += ["--scene", SCENE[0]]
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"artuga render failed ({out.returncode}): {out.stderr.strip()}")
     with open(name[:-4] + ".truth.json") as f:
         truth = json.load(f)
     return name, list(zip(truth["ids"], truth["corners_px"]))
+
+
+def sun_scene(sun_w_m2):
+    """A scene TOML of the default kit (90 degC bed, 20 degC air, 6 mm cork and aluminium, 0.2 mm
+    tape) with 2 m/s of wind and `sun_w_m2` of sunlight, by the crate's heat model
+    (`model::heat::predict_in`, the constants of `model/heat.rs`)."""
+    h = 12.0 + 3.8 * 2.0
+
+    def top(layers, absorbed):
+        g = 1.0 / sum(mm / 1000.0 / k for mm, k in layers)
+        return 20.0 + (70.0 * g + absorbed) / (g + h)
+
+    def read(c, e):
+        k = lambda t: (t + 273.15) ** 4
+        return (e * k(c) + (1 - e) * k(20.0)) ** 0.25 - 273.15
+
+    tape = read(top([(6.0, 167.0), (0.2, 0.2)], 0.25 * sun_w_m2), 0.95)
+    cork = read(top([(6.0, 0.04)], 0.95 * sun_w_m2), 0.95)
+    bare = read(top([(6.0, 167.0)], 0.15 * sun_w_m2), 0.05)
+    path = os.path.join(tempfile.gettempdir(), f"artuga-sun-{sun_w_m2:.0f}.toml")
+    with open(path, "w") as f:
+        f.write(f"hot-c = {tape:.3f}\ncold-c = {cork:.3f}\naluminium-c = {bare:.3f}\n"
+                f"ambient-c = {20.0 + 0.02 * sun_w_m2:.3f}\n")
+    return path
 
 
 def good(found, expected):
@@ -74,9 +104,15 @@ def main():
     ap.add_argument("--samples", type=int, default=20, help="frames per distance")
     ap.add_argument("--distances", default="3:11:0.5", help="start:stop:step in metres")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--psf", type=float, default=0.6, help="point-spread sigma (px)")
+    ap.add_argument("--psf", type=float, default=1.0,
+                    help="point-spread sigma (px); 1.0 is the budget's ThermalOptics")
+    ap.add_argument("--sun", type=float, default=0.0,
+                    help="sunlight on the kit (W/m2), with the budget's 2 m/s of wind: the "
+                         "scene's temperatures from the heat model, as `heat::predict_in`")
     args = ap.parse_args()
     PSF[0] = args.psf
+    if args.sun > 0.0:
+        SCENE[0] = sun_scene(args.sun)
     start, stop, step = (float(v) for v in args.distances.split(":"))
     distances = [round(start + i * step, 3) for i in range(int(round((stop - start) / step)) + 1)]
     rng = random.Random(args.seed)
@@ -105,7 +141,8 @@ def main():
             cell = SIDE_M / CELLS * focal / d
             rows.append((d, cell, {n: rates[n] / args.samples for n in names}))
     print(f"machine: {rp.machine()}")
-    print(f"{args.samples} frames per distance, Boson 640 preset, PSF sigma {args.psf} px, NETD 0.04 K")
+    print(f"{args.samples} frames per distance, Boson 640 preset, PSF sigma {args.psf} px, "
+          f"NETD 0.04 K, sun {args.sun:.0f} W/m2")
     print("| distance (m) | cell (px) | " + " | ".join(names) + " |")
     print("|---|---|" + "---|" * len(names))
     for d, cell, r in rows:
