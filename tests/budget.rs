@@ -173,7 +173,7 @@ fn the_budget_parses_its_terms_and_refuses_others() {
     assert_eq!(b.terms(), "intrinsics,reference");
     assert_eq!(
         ErrorBudget::default().stationary().terms(),
-        "intrinsics,extrinsics,reference,thermal"
+        "intrinsics,extrinsics,reference,thermal,lidar"
     );
     let e = ErrorBudget::parse("intrinsics,wind")
         .unwrap_err()

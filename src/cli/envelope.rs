@@ -57,7 +57,7 @@ pub struct EnvelopeArgs {
     pub for_altitude: Option<f64>,
     /// The simulation's error budget: on (every term, at its sources' magnitudes; also
     /// `all`), off (an exact rig; also `none`), or a comma-separated list of intrinsics,
-    /// extrinsics, reference, motion, thermal.
+    /// extrinsics, reference, motion, thermal, lidar.
     #[arg(long, default_value = "on")]
     pub budget: String,
     /// Output folder [default: out/envelope].

@@ -47,7 +47,7 @@ pub enum ExperimentCommand {
         seed: u64,
         /// Error terms on: `all` (the cage stands still, so every term but motion), `none` (the
         /// exact simulation), or a comma-separated list of intrinsics, extrinsics, reference,
-        /// motion, thermal.
+        /// motion, thermal, lidar.
         #[arg(long, default_value = "all")]
         budget: String,
         /// Output folder [default: out/experiment-cage].
@@ -94,7 +94,7 @@ pub enum ExperimentCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Error terms on: `all`, `none` (the exact simulation), or a comma-separated list of
-        /// intrinsics, extrinsics, reference, motion, thermal.
+        /// intrinsics, extrinsics, reference, motion, thermal, lidar.
         #[arg(long, default_value = "all")]
         budget: String,
         /// Output folder [default: out/experiment-altitude].

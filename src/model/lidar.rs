@@ -127,6 +127,35 @@ pub struct LidarModel {
     /// Whether range and intensity noise are drawn (off: exact ranges before bias and
     /// quantisation, noise-free intensities; for geometry checks).
     pub noise: bool,
+    /// The beam's footprint and the receiver's saturation artefacts, which the error budget's
+    /// LiDAR term applies ([`crate::simulation::budget::LidarBeam`]).
+    pub beam: BeamOptics,
+}
+
+/// A beam's footprint and what a saturating return does to the receiver (sources per model in
+/// [`super::lidar_sensors`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeamOptics {
+    /// Full divergence at half maximum (mrad), along the scan (horizontal: about the sensor's
+    /// z axis) and across it (vertical).
+    pub divergence_mrad: [f64; 2],
+    /// Beam diameter (FWHM) at the window (m): the footprint at range r is this plus r × the
+    /// divergence.
+    pub exit_m: f64,
+    /// Share of a saturated return's signal (as it would be without clipping) that reaches the
+    /// angularly adjacent measurement of the same beam, and the adjacent beam (blooming).
+    pub crosstalk: [f64; 2],
+    /// Range walk of a saturated return (m per natural log of its overdrive, the unclipped
+    /// signal over the saturation): it reads short by this much per e-fold.
+    pub walk_m: f64,
+}
+
+impl BeamOptics {
+    /// The footprint's full width at half maximum (rad) along and across the scan at `range_m`.
+    pub fn fwhm_rad(&self, range_m: f64) -> [f64; 2] {
+        let r = range_m.max(0.05);
+        self.divergence_mrad.map(|d| d * 1e-3 + self.exit_m / r)
+    }
 }
 
 impl LidarModel {
@@ -154,6 +183,12 @@ impl LidarModel {
             halo_deg: 0.35,
             halo_probability: 0.5,
             noise: true,
+            beam: BeamOptics {
+                divergence_mrad: [3.1, 3.1],
+                exit_m: 0.01,
+                crosstalk: [0.1, 0.1],
+                walk_m: 0.005,
+            },
         }
     }
 

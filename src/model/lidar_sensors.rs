@@ -47,11 +47,28 @@
 //! figures as quoted from their data sheets and manuals, not re-read here: check them against
 //! the current data sheet before relying on a range or an accuracy.
 //!
+//! **Beams** (the error budget's LiDAR term, [`BeamOptics`]): full divergence at half maximum
+//! along × across the scan. Velodyne 3.0 × 1.5 mrad (read in the VLS-128 manual, F.2.3: "3.0
+//! mrad (0.18 deg) horizontal, 1.5 mrad (0.09 deg) vertical"; the VLP-16's manual quotes the
+//! same figures [est. for the VLP-16, VLP-32C and HDL-32E: the same laser family]), a 11 mm
+//! beam at the window [est.: the VLP-16 manual's 12.7 × 9.5 mm exit spot as quoted]. Ouster
+//! 0.18° = 3.1 mrad both ways [est.: the figure Ouster's data sheets quote, not re-read here],
+//! 10 mm at the window [est.]. Hesai as Velodyne [est.: 905 nm edge emitters of the same
+//! class]. Livox 0.03° × 0.28° = 0.52 × 4.9 mrad (the Avia's and Mid-40's quoted "0.28°
+//! (vertical) × 0.03° (horizontal)" [est. for the Mid-360]), 10 mm [est.]. Blooming (the share
+//! of a saturated return that reaches the adjacent measurement and beam) 0.1 for every model
+//! [est.: no data sheet gives it; chosen so that at close range the neighbours of saturated
+//! film read bright, as the makers' notes on retroreflector blooming describe]; range walk of
+//! saturated returns 5 mm per e-fold of overdrive on Ouster's photon-counting receivers, 2 cm
+//! on the threshold-detecting Velodyne and Hesai receivers, 1 cm on Livox [est.: "a slight
+//! bias on retroreflectors" (Ouster) against the few centimetres reported on retroreflective
+//! signs with analogue receivers].
+//!
 //! The signal model behind every sensor's intensity (tape saturates, cork and ground dim, the
 //! SNR that decides range noise and drop-outs) is the OS1-64's of [`crate::simulation::render::lidar`], scaled to
 //! each model's range noise; only the scale a driver writes differs ([`IntensityScale`]).
 
-use super::lidar::{IntensityScale, LidarModel, ScanPattern, os1_64_azimuths_deg};
+use super::lidar::{BeamOptics, IntensityScale, LidarModel, ScanPattern, os1_64_azimuths_deg};
 
 /// The names `--sensor` takes, in the order of the catalogue.
 pub const NAMES: [&str; 16] = [
@@ -140,9 +157,18 @@ fn spinning(
         rate_modes: vec![10.0],
         beam_origin_m: 0.0,
         lidar_origin_z_m: 0.0,
+        beam: ANALOGUE,
         ..LidarModel::os1_64(1024)
     }
 }
+
+/// The Velodyne and Hesai beams and receivers (module docs).
+const ANALOGUE: BeamOptics = BeamOptics {
+    divergence_mrad: [3.0, 1.5],
+    exit_m: 0.011,
+    crosstalk: [0.1, 0.1],
+    walk_m: 0.02,
+};
 
 /// Velodyne's and Hesai's calibrated 8-bit reflectivity (0–100 diffuse).
 const PERCENT: IntensityScale = IntensityScale::Reflectivity { diffuse_max: 100.0 };
@@ -218,6 +244,12 @@ pub fn sensor(name: &str, columns: usize) -> Option<LidarModel> {
         lidar_origin_z_m: 0.0,
         min_range_m: range.0,
         max_range_m: range.1,
+        beam: BeamOptics {
+            divergence_mrad: [0.52, 4.9],
+            exit_m: 0.01,
+            crosstalk: [0.1, 0.1],
+            walk_m: 0.01,
+        },
         ..LidarModel::os1_64(1024)
     };
     Some(match lower.as_str() {

@@ -39,12 +39,21 @@
 //!   pitch], and a Gaussian of σ ≈ 0.42 λ N = 0.35 px, plus the pixel's own aperture of
 //!   σ 0.29 px and defocus of a fixed-focus lens) and its NETD (0.04 K: the Boson 640's
 //!   "< 40 mK" [checked]).
+//! - [`LidarBeam`]: the LiDAR's beam and receiver, per sensor model
+//!   ([`BeamOptics`](crate::model::lidar::BeamOptics), sources in
+//!   [`lidar_sensors`](crate::model::lidar_sensors): the OS1's 3.1 mrad divergence [est.],
+//!   Velodyne's 3.0 × 1.5 mrad [checked: VLS-128 manual]): each return is the mix of its
+//!   footprint (16 rays per beam), so the tape's bright region widens at its edges by the part
+//!   of a footprint that still carries enough film (mixed range and intensity); saturated film
+//!   blooms (10 % of its unclipped signal into the adjacent measurement and beam [est.]) and
+//!   reads short (range walk, 5 mm per e-fold of overdrive on an Ouster, 2 cm on Velodyne and
+//!   Hesai [est.]); and, with the motion term, the sweep's points are captured over its
+//!   100 ms at 10 Hz (the marker's columns within a few ms of the nadir's) from the moving rig
+//!   and reported without deskew ([`ScanEffects`](crate::simulation::render::lidar::ScanEffects)).
 //!
 //! Not in the budget yet (their magnitudes are not modelled, so they are not claimed): the
 //! thermal scene in time (the bed heating from ambient, lateral conduction, wind cooling and
-//! sun loading), LiDAR beam divergence and retroreflector blooming, and the LiDAR's motion
-//! distortion within the marker's few columns (at 0.5 m/s, 2 mm over the ~5 ms the sweep
-//! spends on a 22 cm marker at 1 m).
+//! sun loading).
 
 use crate::designs::board::{BoardTarget, CircleBoard};
 use crate::error::Error;
@@ -70,6 +79,8 @@ pub struct ErrorBudget {
     pub motion: Option<Motion>,
     /// The thermal camera's optics and noise.
     pub thermal: Option<ThermalOptics>,
+    /// The LiDAR's footprint, blooming and motion within the sweep.
+    pub lidar: Option<LidarBeam>,
     /// Seed of the budget's own draws (the calibration's renders, the reference's bias).
     pub seed: u64,
 }
@@ -129,6 +140,29 @@ pub struct ThermalOptics {
     pub psf_sigma_px: f64,
     /// NETD (K).
     pub netd_k: f64,
+}
+
+/// The LiDAR's beam term: the sensor model's footprint and receiver
+/// ([`BeamOptics`](crate::model::lidar::BeamOptics)) and the sweep's duration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LidarBeam {
+    /// Rays sampling each beam's footprint. Allowed 1..=64.
+    pub footprint_rays: usize,
+    /// Saturated returns bloom into their neighbours and read short.
+    pub blooming: bool,
+    /// Each point captured at its own time in the sweep from the moving rig, no deskew (with
+    /// the motion term only).
+    pub sweep_motion: bool,
+}
+
+impl Default for LidarBeam {
+    fn default() -> LidarBeam {
+        LidarBeam {
+            footprint_rays: 16,
+            blooming: true,
+            sweep_motion: true,
+        }
+    }
 }
 
 impl Default for Intrinsics {
@@ -219,13 +253,20 @@ impl ErrorBudget {
             reference: None,
             motion: None,
             thermal: None,
+            lidar: None,
             seed: 1,
         }
     }
 
     /// The names of the terms, in the order [`ErrorBudget::parse`] takes them.
-    pub const TERMS: [&'static str; 5] =
-        ["intrinsics", "extrinsics", "reference", "motion", "thermal"];
+    pub const TERMS: [&'static str; 6] = [
+        "intrinsics",
+        "extrinsics",
+        "reference",
+        "motion",
+        "thermal",
+        "lidar",
+    ];
 
     /// A budget from its command-line form: `all` (every term, [`ErrorBudget::default`]),
     /// `none`, or a comma-separated list of the terms to turn on at their default magnitudes
@@ -245,6 +286,7 @@ impl ErrorBudget {
                 "reference" => budget.reference = Some(Reference::default()),
                 "motion" => budget.motion = Some(Motion::default()),
                 "thermal" => budget.thermal = Some(ThermalOptics::default()),
+                "lidar" => budget.lidar = Some(LidarBeam::default()),
                 other => {
                     return Err(Error::invalid(
                         "budget",
@@ -267,6 +309,7 @@ impl ErrorBudget {
             self.reference.is_some(),
             self.motion.is_some(),
             self.thermal.is_some(),
+            self.lidar.is_some(),
         ];
         let names: Vec<&str> = ErrorBudget::TERMS
             .iter()
@@ -388,6 +431,13 @@ impl ErrorBudget {
                 "0..=5 K",
             )?;
         }
+        if let Some(l) = &self.lidar {
+            bad(
+                "budget.lidar.footprint-rays",
+                (1..=64).contains(&l.footprint_rays),
+                "1..=64",
+            )?;
+        }
         Ok(())
     }
 }
@@ -401,6 +451,7 @@ impl Default for ErrorBudget {
             reference: Some(Reference::default()),
             motion: Some(Motion::default()),
             thermal: Some(ThermalOptics::default()),
+            lidar: Some(LidarBeam::default()),
             seed: 1,
         }
     }
@@ -518,7 +569,7 @@ impl SampleMotion {
         altitude_m: f64,
         focal_px: f64,
     ) -> Vec<(nalgebra::Isometry3<f64>, f64)> {
-        use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+        use nalgebra::Isometry3;
         let span_s = match k {
             0 => motion.exposure_s,
             1 => 3.0 * motion.bolometer_tau_s,
@@ -533,7 +584,6 @@ impl SampleMotion {
             1
         };
         let k = k.min(2);
-        let centre = self.capture_s[k];
         let mut poses: Vec<(Isometry3<f64>, f64)> = (0..n)
             .map(|i| {
                 let f = if n == 1 {
@@ -547,12 +597,7 @@ impl SampleMotion {
                     1 => (-span_s * f, (-span_s * f / motion.bolometer_tau_s).exp()),
                     _ => (0.0, 1.0),
                 };
-                let t = centre + dt;
-                let pose = Isometry3::from_parts(
-                    Translation3::from(self.velocity_rig * t),
-                    self.jitter[k] * UnitQuaternion::from_scaled_axis(self.rate[k] * dt),
-                );
-                (pose, w)
+                (self.pose_at(k, dt), w)
             })
             .collect();
         let total: f64 = poses.iter().map(|p| p.1).sum();
@@ -560,5 +605,15 @@ impl SampleMotion {
             p.1 /= total;
         }
         poses
+    }
+
+    /// M_{rig(0),rig(t)} of sensor `k` (0 visual, 1 thermal, 2 LiDAR) `dt` seconds after its
+    /// capture instant.
+    pub(crate) fn pose_at(&self, k: usize, dt: f64) -> nalgebra::Isometry3<f64> {
+        use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+        Isometry3::from_parts(
+            Translation3::from(self.velocity_rig * (self.capture_s[k] + dt)),
+            self.jitter[k] * UnitQuaternion::from_scaled_axis(self.rate[k] * dt),
+        )
     }
 }

@@ -38,7 +38,9 @@ use crate::simulation::SimulationError;
 use crate::simulation::budget::{
     ErrorBudget, Extrinsics, Motion, SampleMotion, estimate_intrinsics,
 };
-use crate::simulation::render::lidar::{LidarModel, LidarScene, artuga_on_ground, simulate};
+use crate::simulation::render::lidar::{
+    LidarModel, LidarScene, ScanEffects, artuga_on_ground, simulate_with,
+};
 use crate::simulation::render::thermal::ThermalImage;
 use crate::simulation::render::{Glare, KitTarget, Renderer, ThermalScene, VisualScene};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -410,17 +412,37 @@ impl Simulator {
                 occluders: vec![],
                 ground_albedo: Some(0.3),
             };
-            // The LiDAR at its capture: one pose (its motion within the marker's few columns
-            // is not modelled, see the budget's docs).
+            // The LiDAR at its nadir column's capture, and (with the budget's LiDAR term) each
+            // measurement from where the rig is then within the sweep.
             let rig_from_rig_t = match (&moving, motion) {
                 (Some(draw), Some(m)) => draw.path(m, 2, p.altitude_m, 1.0)[0].0,
                 _ => Isometry3::identity(),
             };
             let world_from_lidar = world_from_rig * rig_from_rig_t * self.rig.rig_from_lidar;
-            let frame = simulate(
+            let lidar_in_rig = self.rig.rig_from_lidar;
+            let in_sweep = |dt: f64| match &moving {
+                Some(draw) => {
+                    lidar_in_rig.inverse()
+                        * rig_from_rig_t.inverse()
+                        * draw.pose_at(2, dt)
+                        * lidar_in_rig
+                }
+                None => Isometry3::identity(),
+            };
+            let effects = match &self.budget.lidar {
+                Some(beam) => ScanEffects {
+                    footprint_rays: beam.footprint_rays,
+                    blooming: beam.blooming,
+                    motion: (beam.sweep_motion && moving.is_some())
+                        .then_some(&in_sweep as &dyn Fn(f64) -> Isometry3<f64>),
+                },
+                None => ScanEffects::default(),
+            };
+            let frame = simulate_with(
                 &self.rig.lidar,
                 &lidar_scene,
                 &world_from_lidar,
+                &effects,
                 seed ^ 0x11,
             )
             .map_err(bad)?;

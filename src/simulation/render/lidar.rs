@@ -600,6 +600,7 @@ pub fn retro_gain(entrance_rad: f64) -> f64 {
     0.0
 }
 
+#[derive(Clone, Copy)]
 struct Hit {
     t: f64,
     /// |cos| of the angle between the beam and the surface normal.
@@ -648,6 +649,28 @@ impl<'s, 'a> Prepared<'s, 'a> {
                 .map(|t| t.world_from_target.inverse())
                 .collect(),
         }
+    }
+
+    /// Whether a target's bounding sphere or any occluder lies within `reach_m` of the ray
+    /// `(origin, dir)` (unit `dir`) at about `range` (a footprint there may touch it).
+    fn near_target(
+        &self,
+        origin: &Point3<f64>,
+        dir: &Vector3<f64>,
+        range: f64,
+        reach_m: f64,
+    ) -> bool {
+        !self.scene.occluders.is_empty()
+            || self.scene.targets.iter().any(|t| {
+                let c = t.world_from_target * Point3::new(0.0, 0.0, -t.depth_m / 2.0);
+                let radius = t.half_extent_m[0]
+                    .hypot(t.half_extent_m[1])
+                    .hypot(t.depth_m / 2.0);
+                let oc = c - origin;
+                let along = oc.dot(dir);
+                let widen = reach_m * along.abs().max(range) / range.max(1e-3);
+                (oc - dir * along).norm() <= radius + widen
+            })
     }
 
     /// The nearest hit of a world-frame ray.
@@ -765,6 +788,64 @@ pub fn simulate(
     world_from_sensor: &Isometry3<f64>,
     seed: u64,
 ) -> Result<LidarFrame, RenderError> {
+    simulate_with(
+        model,
+        scene,
+        world_from_sensor,
+        &ScanEffects::default(),
+        seed,
+    )
+}
+
+/// What the error budget's LiDAR term ([`crate::simulation::budget::LidarBeam`]) adds to a
+/// scan ([`simulate_with`]); the default adds nothing ([`simulate`]'s sensor).
+///
+/// **Footprint** (the beam's [`BeamOptics`]): a Gaussian spot of full width at half maximum
+/// `exit_m + r × divergence` along and across the scan, sampled by `footprint_rays` rays (a
+/// sunflower pattern out to one FWHM, weighted by the profile). The return is their mix: the
+/// signal is the footprint's weighted mean, the range its signal-weighted mean over the
+/// sub-returns within [`PULSE_M`] of the strongest (closer echoes merge into one pulse; a
+/// farther one is a second return the sensor does not report). So a beam half on tape and half
+/// on cork reads bright (the tape's signal dominates) at a mixed range: the tape's bright
+/// region widens by the part of a footprint that still carries enough film to pass the
+/// threshold. The footprint replaces the halo of the module docs (the exact sensor's stand-in
+/// for it).
+///
+/// **Blooming**: a saturated return (its unclipped signal above the saturation) spills
+/// `crosstalk` of that signal into the angularly adjacent measurement of its beam and into the
+/// adjacent beams' measurement in the same direction; where the spill is stronger than that
+/// measurement's own return it reports a ghost at the saturated return's range with the
+/// spill's intensity. Saturated returns also read short by `walk_m` per e-fold of overdrive.
+/// (Not for [`ScanPattern::Band`], whose successive points are not neighbours.)
+///
+/// **Motion within the sweep**: measurement m is captured (m − columns/2) / (columns × rate)
+/// seconds after the frame's middle (a down-looking spinning head's nadir), from the sensor
+/// pose `motion` gives then, and reported in the sensor's frame at that instant, without
+/// deskew.
+#[derive(Clone, Copy, Default)]
+pub struct ScanEffects<'f> {
+    /// Rays sampling each beam's footprint; 0 or 1: the beam's axis alone (and the halo).
+    pub footprint_rays: usize,
+    /// Saturated returns bloom into their neighbours and read short.
+    pub blooming: bool,
+    /// M_{sensor(0),sensor(t)}: the sensor `t` seconds after the frame's middle measurement;
+    /// `None` for a still sensor.
+    pub motion: Option<&'f dyn Fn(f64) -> Isometry3<f64>>,
+}
+
+/// Sub-returns farther apart than this (m) are separate echoes, not one mixed pulse [est.: a
+/// few-nanosecond pulse is about a metre long out and back].
+pub const PULSE_M: f64 = 0.5;
+
+/// [`simulate`] with the error budget's LiDAR effects (see [`ScanEffects`]); with the default
+/// effects the same cloud, byte for byte.
+pub fn simulate_with(
+    model: &LidarModel,
+    scene: &LidarScene,
+    world_from_sensor: &Isometry3<f64>,
+    effects: &ScanEffects,
+    seed: u64,
+) -> Result<LidarFrame, RenderError> {
     model.validate()?;
     if let Some(a) = scene.ground_albedo {
         check("ground-albedo", a, 0.0, 1.0, "0..=1")?;
@@ -786,11 +867,25 @@ pub fn simulate(
     let mut on_target = vec![0usize; scene.targets.len()];
     let n = model.beam_origin_m;
     let tan_halo = model.halo_deg.to_radians().tan();
+    let footprint = (effects.footprint_rays > 0 || effects.blooming)
+        .then(|| Footprint::new(effects.footprint_rays));
+    let frame_s = columns as f64 * model.rate_hz;
+    // Per measurement with blooming: its clipped and unclipped signal and measured range.
+    let mut signals = Vec::new();
     for beam in 0..beams {
         for m in 0..columns {
             let (o_s, d_s) = model.ray(beam, m);
+            let moved;
+            let world_from_sensor = match effects.motion {
+                Some(at) => {
+                    moved = world_from_sensor * at((m as f64 - columns as f64 / 2.0) / frame_s);
+                    &moved
+                }
+                None => world_from_sensor,
+            };
             let origin = world_from_sensor * o_s;
             let dir = world_from_sensor * d_s;
+            let mut cell = (0.0, 0.0, 0.0);
             let none = |range_m| {
                 (
                     CloudPoint::no_return(beam as u16),
@@ -807,15 +902,32 @@ pub fn simulate(
                 None => none(0.0),
                 Some(hit) => {
                     let range = hit.t + n;
-                    let shot = shade(
-                        model,
-                        &prepared,
-                        &hit,
-                        range,
-                        range * tan_halo,
-                        &mut rng,
-                        &mut gauss,
-                    );
+                    let shot = match &footprint {
+                        None => shade(
+                            model,
+                            &prepared,
+                            &hit,
+                            range,
+                            range * tan_halo,
+                            &mut rng,
+                            &mut gauss,
+                        ),
+                        Some(f) => {
+                            let spin = world_from_sensor.rotation * Vector3::z();
+                            let (shot, unclipped) = f.shade(
+                                model,
+                                &prepared,
+                                (&origin, &dir, &spin),
+                                (&hit, range, max_t),
+                                effects.blooming,
+                                &mut gauss,
+                            );
+                            if let Some(s) = &shot {
+                                cell = (unclipped.min(model.saturation), unclipped, s.0);
+                            }
+                            shot
+                        }
+                    };
                     match shot {
                         None => none(range),
                         Some((measured, intensity, reflectivity, retro, halo)) => {
@@ -843,7 +955,13 @@ pub fn simulate(
             };
             points.push(point);
             truths.push(truth);
+            if effects.blooming {
+                signals.push(cell);
+            }
         }
+    }
+    if effects.blooming && !matches!(model.pattern, ScanPattern::Band { .. }) {
+        bloom(model, &signals, &mut points, &mut truths, &mut gauss);
     }
     let mut markers = Vec::new();
     for (i, t) in scene.targets.iter().enumerate() {
@@ -893,19 +1011,12 @@ pub fn simulate(
 
 /// The measured range, intensity, reflectivity, retro and halo flags of a hit, or `None` when
 /// the return is too weak or out of the range window.
-fn shade(
-    model: &LidarModel,
-    prepared: &Prepared,
-    hit: &Hit,
-    range: f64,
-    halo_m: f64,
-    rng: &mut ChaCha8Rng,
-    gauss: &mut super::Gaussian,
-) -> Option<(f64, f64, u16, bool, bool)> {
-    let (resp, near_film) = prepared.response(hit, halo_m);
-    let fall = (NEAR_FIELD_M / range).powi(2).min(1.0);
-    let cos_i = hit.cos_incidence;
-    let (signal, retro, reflectivity) = match resp {
+type Shot = Option<(f64, f64, u16, bool, bool)>;
+
+/// The signal (counts, before clipping), whether it is the film's, and the 8-bit reflectivity
+/// of a surface's response seen at incidence cos θ = `cos_i` with the range fall-off `fall`.
+fn unclipped(resp: Response, cos_i: f64, fall: f64) -> (f64, bool, u16) {
+    match resp {
         Response::Retro => {
             let g = retro_gain(cos_i.clamp(0.0, 1.0).acos());
             (
@@ -919,18 +1030,18 @@ fn shade(
             false,
             (100.0 * rho * cos_i).round() as u16,
         ),
-    };
-    let mut halo = false;
-    let (mut signal, mut bias, mut reflectivity) = (signal, 0.0, reflectivity);
-    if retro {
-        bias = model.retro_range_bias_m;
-    } else if near_film && unit(rng) < model.halo_probability {
-        halo = true;
-        signal = model.saturation * (0.2 + 0.3 * unit(rng));
-        bias = model.retro_range_bias_m;
-        reflectivity = 101;
     }
-    let signal = signal.min(model.saturation);
+}
+
+/// The measured range and the intensity's shot noise of a return of clipped signal `signal`
+/// at true range `range` read `bias` long, or `None` when too weak or out of the range window.
+fn measure(
+    model: &LidarModel,
+    range: f64,
+    bias: f64,
+    signal: f64,
+    gauss: &mut super::Gaussian,
+) -> Option<(f64, f64)> {
     let snr = signal / NOISE_FLOOR;
     if snr < MIN_SNR {
         return None;
@@ -944,7 +1055,34 @@ fn shade(
     if measured < model.min_range_m || measured > model.max_range_m {
         return None;
     }
-    let shot = noise * signal.sqrt() * gauss.sample();
+    Some((measured, noise * signal.sqrt() * gauss.sample()))
+}
+
+fn shade(
+    model: &LidarModel,
+    prepared: &Prepared,
+    hit: &Hit,
+    range: f64,
+    halo_m: f64,
+    rng: &mut ChaCha8Rng,
+    gauss: &mut super::Gaussian,
+) -> Shot {
+    let (resp, near_film) = prepared.response(hit, halo_m);
+    let fall = (NEAR_FIELD_M / range).powi(2).min(1.0);
+    let cos_i = hit.cos_incidence;
+    let (signal, retro, reflectivity) = unclipped(resp, cos_i, fall);
+    let mut halo = false;
+    let (mut signal, mut bias, mut reflectivity) = (signal, 0.0, reflectivity);
+    if retro {
+        bias = model.retro_range_bias_m;
+    } else if near_film && unit(rng) < model.halo_probability {
+        halo = true;
+        signal = model.saturation * (0.2 + 0.3 * unit(rng));
+        bias = model.retro_range_bias_m;
+        reflectivity = 101;
+    }
+    let signal = signal.min(model.saturation);
+    let (measured, shot) = measure(model, range, bias, signal, gauss)?;
     let intensity = match model.intensity {
         IntensityScale::OusterSignal => (signal + shot).clamp(0.0, model.saturation),
         // The calibrated value: the diffuse surface's albedo × cos θ on 0..=diffuse_max, the
@@ -973,4 +1111,223 @@ fn shade(
         retro || halo,
         halo,
     ))
+}
+
+/// The intensity a driver writes and the 8-bit reflectivity of a return of unclipped signal
+/// `signal` (clipped `clipped`, shot noise `shot`) at `range` whatever mixed it: the film's
+/// scale above the signal of a white diffuse surface, the albedo's below.
+fn intensity_of(
+    model: &LidarModel,
+    signal: f64,
+    clipped: f64,
+    shot: f64,
+    range: f64,
+) -> (f64, u16) {
+    let fall = (NEAR_FIELD_M / range).powi(2).min(1.0);
+    let film = signal > DIFFUSE_SIGNAL * fall;
+    let share = if film {
+        (signal / (RETRO_SIGNAL * fall)).clamp(0.0, 1.0)
+    } else {
+        (signal / (DIFFUSE_SIGNAL * fall)).clamp(0.0, 1.0)
+    };
+    let scaled = |top: f64| {
+        if film {
+            top + 1.0 + (254.0 - top) * share
+        } else {
+            top * share
+        }
+    };
+    let intensity = match model.intensity {
+        IntensityScale::OusterSignal => (clipped + shot).clamp(0.0, model.saturation),
+        IntensityScale::Reflectivity { diffuse_max } => {
+            (scaled(diffuse_max) * (1.0 + shot / clipped)).clamp(0.0, 255.0)
+        }
+    };
+    (intensity.round(), scaled(100.0).round() as u16)
+}
+
+/// The sampled footprint of [`ScanEffects`]: offsets (in FWHMs along and across the scan) and
+/// weights (summing to 1).
+struct Footprint {
+    rays: Vec<(f64, f64, f64)>,
+}
+
+impl Footprint {
+    fn new(rays: usize) -> Footprint {
+        let n = rays.max(1);
+        if n == 1 {
+            return Footprint {
+                rays: vec![(0.0, 0.0, 1.0)],
+            };
+        }
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let mut rays: Vec<(f64, f64, f64)> = (0..n)
+            .map(|k| {
+                let r = ((k as f64 + 0.5) / n as f64).sqrt();
+                let a = k as f64 * golden;
+                (
+                    r * a.cos(),
+                    r * a.sin(),
+                    (-4.0 * std::f64::consts::LN_2 * r * r).exp(),
+                )
+            })
+            .collect();
+        let total: f64 = rays.iter().map(|r| r.2).sum();
+        for r in &mut rays {
+            r.2 /= total;
+        }
+        Footprint { rays }
+    }
+
+    /// The footprint's return around the beam `(origin, dir)` (world frame; `spin` the
+    /// sensor's spin axis, across the scan) whose axis gave `central` at `range`: the shot
+    /// and its unclipped signal.
+    fn shade(
+        &self,
+        model: &LidarModel,
+        prepared: &Prepared,
+        (origin, dir, spin): (&Point3<f64>, &Vector3<f64>, &Vector3<f64>),
+        (central, range, max_t): (&Hit, f64, f64),
+        blooming: bool,
+        gauss: &mut super::Gaussian,
+    ) -> (Shot, f64) {
+        let [along, across] = model.beam.fwhm_rad(range);
+        let dir = dir.normalize();
+        let h = spin.cross(&dir);
+        let h = if h.norm() > 1e-9 {
+            h.normalize()
+        } else {
+            dir.cross(&Vector3::x()).normalize()
+        };
+        let v = dir.cross(&h);
+        let reach = along.max(across) * range + 0.01;
+        let central_only = [(0.0, 0.0, 1.0)];
+        let rays: &[(f64, f64, f64)] = if prepared.near_target(origin, &dir, range, reach) {
+            &self.rays
+        } else {
+            // Nothing but the ground within the footprint: its mix is the axis's return.
+            &central_only
+        };
+        let n = model.beam_origin_m;
+        let mut returns: Vec<(f64, f64, f64, bool)> = Vec::with_capacity(rays.len());
+        for &(a, b, w) in rays {
+            let sub = if a == 0.0 && b == 0.0 {
+                Some(*central)
+            } else {
+                prepared.cast(origin, &(dir + h * (a * along) + v * (b * across)), max_t)
+            };
+            let Some(hit) = sub else { continue };
+            let r = hit.t + n;
+            let (resp, _) = prepared.response(&hit, 0.0);
+            let fall = (NEAR_FIELD_M / r).powi(2).min(1.0);
+            let (s, retro, _) = unclipped(resp, hit.cos_incidence, fall);
+            returns.push((w * s, r, w, retro));
+        }
+        let Some(strongest) = returns
+            .iter()
+            .map(|r| (r.0, r.1))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+        else {
+            return (None, 0.0);
+        };
+        let (mut signal, mut weighted, mut film) = (0.0, 0.0, 0.0);
+        for &(s, r, _, retro) in returns
+            .iter()
+            .filter(|r| (r.1 - strongest.1).abs() <= PULSE_M)
+        {
+            signal += s;
+            weighted += s * r;
+            if retro {
+                film += s;
+            }
+        }
+        if signal <= 0.0 {
+            return (None, 0.0);
+        }
+        let mixed_range = weighted / signal;
+        let retro = film >= 0.5 * signal;
+        let mut bias = if retro { model.retro_range_bias_m } else { 0.0 };
+        if blooming && signal > model.saturation {
+            bias -= model.beam.walk_m * (signal / model.saturation).ln();
+        }
+        let clipped = signal.min(model.saturation);
+        let Some((measured, shot)) = measure(model, mixed_range, bias, clipped, gauss) else {
+            return (None, signal);
+        };
+        let (intensity, reflectivity) = intensity_of(model, signal, clipped, shot, mixed_range);
+        let halo = film > 0.0 && !matches!(prepared.response(central, 0.0).0, Response::Retro);
+        (
+            Some((measured, intensity, reflectivity, retro || halo, halo)),
+            signal,
+        )
+    }
+}
+
+/// Blooming ([`ScanEffects`]): every measurement whose neighbour's saturated return spills
+/// more signal into it than its own return has becomes a ghost at that return's range.
+/// `signals` holds per measurement its clipped and unclipped signal and measured range.
+fn bloom(
+    model: &LidarModel,
+    signals: &[(f64, f64, f64)],
+    points: &mut [CloudPoint],
+    truths: &mut [PointTruth],
+    gauss: &mut super::Gaussian,
+) {
+    let (beams, columns) = model.grid();
+    let spinning = model.pattern == ScanPattern::Spinning;
+    let [along, across] = model.beam.crosstalk;
+    let mut ghosts = Vec::new();
+    for b in 0..beams {
+        for m in 0..columns {
+            let mut neighbours = Vec::with_capacity(4);
+            for dm in [-1i64, 1] {
+                let c = m as i64 + dm;
+                if spinning || (0..columns as i64).contains(&c) {
+                    neighbours.push((b, c.rem_euclid(columns as i64) as usize, along));
+                }
+            }
+            if spinning {
+                for nb in [b.wrapping_sub(1), b + 1] {
+                    if nb < beams {
+                        // The adjacent beam's measurement that looks the same way.
+                        let shift = (model.azimuths_deg[nb] - model.azimuths_deg[b])
+                            * columns as f64
+                            / 360.0;
+                        let c = (m as i64 + shift.round() as i64).rem_euclid(columns as i64);
+                        neighbours.push((nb, c as usize, across));
+                    }
+                }
+            }
+            let own = signals[b * columns + m].0;
+            let source = neighbours
+                .iter()
+                .map(|&(nb, c, share)| (signals[nb * columns + c], share))
+                .filter(|(s, _)| s.1 > model.saturation)
+                .map(|(s, share)| (share * s.1, s.2))
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((spill, range)) = source
+                && spill > own
+                && spill / NOISE_FLOOR >= MIN_SNR
+            {
+                ghosts.push((b, m, spill, range));
+            }
+        }
+    }
+    let noise = if model.noise { 1.0 } else { 0.0 };
+    for (b, m, spill, range) in ghosts {
+        let (o, d) = model.ray(b, m);
+        let p = o + (range - model.beam_origin_m) * d;
+        let clipped = spill.min(model.saturation);
+        let shot = noise * clipped.sqrt() * gauss.sample();
+        let (intensity, reflectivity) = intensity_of(model, spill, clipped, shot, range);
+        let j = b * columns + m;
+        points[j] = CloudPoint {
+            position: [p.x as f32, p.y as f32, p.z as f32],
+            intensity: intensity as f32,
+            ring: b as u16,
+            reflectivity,
+        };
+        truths[j].retro = true;
+        truths[j].halo = true;
+    }
 }
