@@ -9,33 +9,21 @@ use artuga::model::dictionary::builtin;
 use artuga::sensing::lidar::{LidarConfig, LidarDetector};
 use artuga::simulation::budget::{ErrorBudget, LidarBeam, Motion};
 use artuga::simulation::experiment::triops::{Lighting, Placement, Rig, Simulator};
-use artuga::simulation::render::KitTarget;
 use artuga::simulation::render::lidar::{
-    KIT_FACE_HEIGHT_M, LidarFrame, LidarModel, LidarScene, ScanEffects, artuga_on_ground,
+    LidarFrame, LidarModel, LidarScene, ScanEffects, kit_scan_down, kit_scan_down_with,
     looking_down, simulate, simulate_with,
 };
 
-/// The default kit lying under an OS1-64 looking down from `altitude` (as `kit_scan_down`),
-/// scanned with `effects`.
+/// The default kit lying under an OS1-64 looking down from `altitude`, scanned with
+/// `effects`.
 fn scan(altitude: f64, effects: &ScanEffects, seed: u64) -> LidarFrame {
     let kit = Kit::new(&ArtugaParams::default()).unwrap();
-    let target = KitTarget::new(&kit);
-    let bed = (kit.stack.bed_mm.0 / 1000.0, kit.stack.bed_mm.1 / 1000.0);
-    let scene = LidarScene {
-        targets: vec![artuga_on_ground(
-            &target,
-            bed,
-            KIT_FACE_HEIGHT_M,
-            0.03,
-            -0.02,
-            0.3,
-        )],
-        occluders: vec![],
-        ground_albedo: Some(0.3),
-    };
-    let pose = looking_down(0.0, 0.0, altitude);
-    simulate_with(&LidarModel::os1_64(1024), &scene, &pose, effects, seed).unwrap()
+    let model = LidarModel::os1_64(1024);
+    kit_scan_down_with(&kit, &model, altitude, PLACED, effects, seed).unwrap()
 }
+
+/// Where the kit lies: (x m, y m, yaw rad).
+const PLACED: (f64, f64, f64) = (0.03, -0.02, 0.3);
 
 /// The term's footprint and blooming, without motion.
 fn beam() -> ScanEffects<'static> {
@@ -74,14 +62,7 @@ fn bits(cloud: &PointCloud) -> Vec<([u32; 3], u32, u16, u16)> {
 #[test]
 fn with_the_term_off_the_cloud_is_the_exact_render() {
     let kit = Kit::new(&ArtugaParams::default()).unwrap();
-    let exact = artuga::simulation::render::lidar::kit_scan_down(
-        &kit,
-        &LidarModel::os1_64(1024),
-        1.5,
-        (0.03, -0.02, 0.3),
-        5,
-    )
-    .unwrap();
+    let exact = kit_scan_down(&kit, &LidarModel::os1_64(1024), 1.5, PLACED, 5).unwrap();
     let off = scan(1.5, &ScanEffects::default(), 5);
     assert_eq!(bits(&off.cloud), bits(&exact.cloud));
     assert_eq!(off.truth, exact.truth);
@@ -139,14 +120,7 @@ fn the_footprint_and_blooming_widen_the_bright_region_more_at_range() {
     let mut shares = Vec::new();
     for altitude in [1.0, 3.0] {
         let kit = Kit::new(&ArtugaParams::default()).unwrap();
-        let sharp = artuga::simulation::render::lidar::kit_scan_down(
-            &kit,
-            &axis,
-            altitude,
-            (0.03, -0.02, 0.3),
-            5,
-        )
-        .unwrap();
+        let sharp = kit_scan_down(&kit, &axis, altitude, PLACED, 5).unwrap();
         let footprint_only = scan(
             altitude,
             &ScanEffects {

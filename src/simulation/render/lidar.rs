@@ -305,7 +305,26 @@ pub fn kit_scan_down(
     kit: &crate::designs::artuga::Kit,
     model: &LidarModel,
     altitude_m: f64,
+    placement: (f64, f64, f64),
+    seed: u64,
+) -> Result<LidarFrame, RenderError> {
+    kit_scan_down_with(
+        kit,
+        model,
+        altitude_m,
+        placement,
+        &ScanEffects::default(),
+        seed,
+    )
+}
+
+/// [`kit_scan_down`] with the error budget's LiDAR `effects` ([`simulate_with`]).
+pub fn kit_scan_down_with(
+    kit: &crate::designs::artuga::Kit,
+    model: &LidarModel,
+    altitude_m: f64,
     (x_m, y_m, yaw): (f64, f64, f64),
+    effects: &ScanEffects,
     seed: u64,
 ) -> Result<LidarFrame, RenderError> {
     let target = super::KitTarget::new(kit);
@@ -322,7 +341,8 @@ pub fn kit_scan_down(
         occluders: vec![],
         ground_albedo: Some(0.3),
     };
-    simulate(model, &scene, &looking_down(0.0, 0.0, altitude_m), seed)
+    let pose = looking_down(0.0, 0.0, altitude_m);
+    simulate_with(model, &scene, &pose, effects, seed)
 }
 
 /// M_{sensor,camera} of a camera mounted with a [`looking_down`] sensor and looking where it
