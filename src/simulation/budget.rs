@@ -44,7 +44,6 @@
 //!   twice the floor of an ideal f/1.0 lens on the Boson's 12 µm pixels [checked: pixel pitch]:
 //!   diffraction σ ≈ 0.42 λ N = 0.35 px at 10 µm, with the pixel's aperture σ 0.29 px, 0.45 px
 //!   in all. The NETD is 0.04 K: the Boson 640's "< 40 mK" [checked].
-//!
 //! - [`Outdoors`]: the thermal scene outdoors, in flight (the altitude experiment and the
 //!   envelope; the cage is a lab's, in still air and out of the sun), through the heat model's
 //!   [`Conditions`] ([`crate::model::heat::predict_in`]): wind of 2 m/s over the kit [est.: a
@@ -59,11 +58,19 @@
 //!   e^(−900/τ) ≈ 10⁻⁵ of its steady state (τ = 80 s for 6 mm). Lateral conduction through the
 //!   cork is the thermal scene's own heat spread (σ 0.4 of the cork's thickness on the plate),
 //!   on with or without the budget.
+//! - [`LidarBeam`]: the LiDAR's beam and receiver, per sensor model
+//!   ([`BeamOptics`](crate::model::lidar::BeamOptics), sources in
+//!   [`lidar_sensors`](crate::model::lidar_sensors): the OS1's 3.1 mrad divergence [est.],
+//!   Velodyne's 3.0 × 1.5 mrad [checked: VLS-128 manual]): each return is the mix of its
+//!   footprint (16 rays per beam), so the tape's bright region widens at its edges by the part
+//!   of a footprint that still carries enough film (mixed range and intensity); saturated film
+//!   blooms (10 % of its unclipped signal into the adjacent measurement and beam [est.]) and
+//!   reads short (range walk, 5 mm per e-fold of overdrive on an Ouster, 2 cm on Velodyne and
+//!   Hesai [est.]); and, with the motion term, the sweep's points are captured over its
+//!   100 ms at 10 Hz (the marker's columns within a few ms of the nadir's) from the moving rig
+//!   and reported without deskew ([`ScanEffects`](crate::simulation::render::lidar::ScanEffects)).
 //!
-//! Not in the budget yet (their magnitudes are not modelled, so they are not claimed):
-//! LiDAR beam divergence and retroreflector blooming, and the LiDAR's motion
-//! distortion within the marker's few columns (at 0.5 m/s, 2 mm over the ~5 ms the sweep
-//! spends on a 22 cm marker at 1 m).
+//! Not in the budget yet (not modelled, so not claimed): the as-built array's tilt errors.
 
 use crate::designs::board::{BoardTarget, CircleBoard};
 use crate::error::Error;
@@ -92,6 +99,8 @@ pub struct ErrorBudget {
     pub thermal: Option<ThermalOptics>,
     /// The kit outdoors: wind, sun, time since the bed was heated.
     pub outdoors: Option<Outdoors>,
+    /// The LiDAR's footprint, blooming and motion within the sweep.
+    pub lidar: Option<LidarBeam>,
     /// Seed of the budget's own draws (the calibration's renders, the reference's bias).
     pub seed: u64,
 }
@@ -188,6 +197,29 @@ impl Default for Outdoors {
     }
 }
 
+/// The LiDAR's beam term: the sensor model's footprint and receiver
+/// ([`BeamOptics`](crate::model::lidar::BeamOptics)) and the sweep's duration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LidarBeam {
+    /// Rays sampling each beam's footprint. Allowed 1..=64.
+    pub footprint_rays: usize,
+    /// Saturated returns bloom into their neighbours and read short.
+    pub blooming: bool,
+    /// Each point captured at its own time in the sweep from the moving rig, no deskew (with
+    /// the motion term only).
+    pub sweep_motion: bool,
+}
+
+impl Default for LidarBeam {
+    fn default() -> LidarBeam {
+        LidarBeam {
+            footprint_rays: 16,
+            blooming: true,
+            sweep_motion: true,
+        }
+    }
+}
+
 impl Default for Intrinsics {
     fn default() -> Intrinsics {
         Intrinsics {
@@ -277,18 +309,20 @@ impl ErrorBudget {
             motion: None,
             thermal: None,
             outdoors: None,
+            lidar: None,
             seed: 1,
         }
     }
 
     /// The names of the terms, in the order [`ErrorBudget::parse`] takes them.
-    pub const TERMS: [&'static str; 6] = [
+    pub const TERMS: [&'static str; 7] = [
         "intrinsics",
         "extrinsics",
         "reference",
         "motion",
         "thermal",
         "outdoors",
+        "lidar",
     ];
 
     /// A budget from its command-line form: `all` (every term, [`ErrorBudget::default`]),
@@ -310,6 +344,7 @@ impl ErrorBudget {
                 "motion" => budget.motion = Some(Motion::default()),
                 "thermal" => budget.thermal = Some(ThermalOptics::default()),
                 "outdoors" => budget.outdoors = Some(Outdoors::default()),
+                "lidar" => budget.lidar = Some(LidarBeam::default()),
                 other => {
                     return Err(Error::invalid(
                         "budget",
@@ -333,6 +368,7 @@ impl ErrorBudget {
             self.motion.is_some(),
             self.thermal.is_some(),
             self.outdoors.is_some(),
+            self.lidar.is_some(),
         ];
         let names: Vec<&str> = ErrorBudget::TERMS
             .iter()
@@ -475,6 +511,13 @@ impl ErrorBudget {
                 "0..=5 K",
             )?;
         }
+        if let Some(l) = &self.lidar {
+            bad(
+                "budget.lidar.footprint-rays",
+                (1..=64).contains(&l.footprint_rays),
+                "1..=64",
+            )?;
+        }
         Ok(())
     }
 }
@@ -489,6 +532,7 @@ impl Default for ErrorBudget {
             motion: Some(Motion::default()),
             thermal: Some(ThermalOptics::default()),
             outdoors: Some(Outdoors::default()),
+            lidar: Some(LidarBeam::default()),
             seed: 1,
         }
     }
@@ -606,7 +650,7 @@ impl SampleMotion {
         altitude_m: f64,
         focal_px: f64,
     ) -> Vec<(nalgebra::Isometry3<f64>, f64)> {
-        use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+        use nalgebra::Isometry3;
         let span_s = match k {
             0 => motion.exposure_s,
             1 => 3.0 * motion.bolometer_tau_s,
@@ -621,7 +665,6 @@ impl SampleMotion {
             1
         };
         let k = k.min(2);
-        let centre = self.capture_s[k];
         let mut poses: Vec<(Isometry3<f64>, f64)> = (0..n)
             .map(|i| {
                 let f = if n == 1 {
@@ -635,12 +678,7 @@ impl SampleMotion {
                     1 => (-span_s * f, (-span_s * f / motion.bolometer_tau_s).exp()),
                     _ => (0.0, 1.0),
                 };
-                let t = centre + dt;
-                let pose = Isometry3::from_parts(
-                    Translation3::from(self.velocity_rig * t),
-                    self.jitter[k] * UnitQuaternion::from_scaled_axis(self.rate[k] * dt),
-                );
-                (pose, w)
+                (self.pose_at(k, dt), w)
             })
             .collect();
         let total: f64 = poses.iter().map(|p| p.1).sum();
@@ -648,5 +686,15 @@ impl SampleMotion {
             p.1 /= total;
         }
         poses
+    }
+
+    /// M_{rig(0),rig(t)} of sensor `k` (0 visual, 1 thermal, 2 LiDAR) `dt` seconds after its
+    /// capture instant.
+    pub(crate) fn pose_at(&self, k: usize, dt: f64) -> nalgebra::Isometry3<f64> {
+        use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+        Isometry3::from_parts(
+            Translation3::from(self.velocity_rig * (self.capture_s[k] + dt)),
+            self.jitter[k] * UnitQuaternion::from_scaled_axis(self.rate[k] * dt),
+        )
     }
 }
