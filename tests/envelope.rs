@@ -544,16 +544,287 @@ fn bad_input_is_one_line_and_exit_code_2() {
     refused(&["envelope", "default", "--camera", &camera], "camera");
     // Designs envelope does not simulate are named, with what it does.
     refused(&["envelope", "missing.json"], "missing.json");
-    let board = format!("{}/templates", env!("CARGO_MANIFEST_DIR"));
-    let template = std::fs::read_dir(&board)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| std::fs::read_to_string(p).is_ok_and(|t| t.contains("design = \"board\"")))
-        .expect("a board template");
-    refused(
-        &["envelope", template.to_str().unwrap()],
-        "which envelope does not simulate yet; allowed: an ArTuga kit",
+    let sheet = format!(
+        "{}/templates/sheet-a4-50mm.toml",
+        env!("CARGO_MANIFEST_DIR")
     );
+    refused(
+        &["envelope", &sheet],
+        "which envelope does not simulate (not one object a sensor sees; run it on one of its markers); allowed: an ArTuga kit",
+    );
+    // What a board or the array is not simulated for is refused, naming the field.
+    let board = ["envelope", "default", "--kind", "board"];
+    let array = ["envelope", "default", "--kind", "array"];
+    let cases: &[(&[&str], &[&str], &str)] = &[
+        (
+            &board,
+            &["--sensors", "visual,lidar"],
+            "sensors: 'lidar' for a board: a flat printed board has no retroreflective tape",
+        ),
+        (
+            &board,
+            &["--for-altitude", "5"],
+            "for-altitude: recommends a marker size for a kit or a printed marker; a board's scale is not searched",
+        ),
+        (
+            &array,
+            &["--lighting", "day"],
+            "lighting: the array is simulated as the paper measured it, in darkness under the camera's own light; allowed: dark",
+        ),
+        (
+            &array,
+            &["--sensors", "thermal"],
+            "sensors: the array is tracked by a visual camera",
+        ),
+        (
+            &array,
+            &["--for-altitude", "2"],
+            "an array's scale is not searched",
+        ),
+        (
+            &["envelope", "default", "--kind", "plate"],
+            &[],
+            "kind: 'plate'; allowed: artuga, marker, board, array",
+        ),
+    ];
+    for (design, extra, needle) in cases {
+        let args: Vec<&str> = design.iter().chain(extra.iter()).copied().collect();
+        refused(&args, needle);
+    }
+}
+
+/// Asserts that `rates` (over increasing altitudes or distances, from `n` samples each) never
+/// rise by more than the sampling tolerance of the existing monotonicity test from one to the
+/// next at or beyond `from_m`.
+fn non_increasing(what: &str, alts: &[f64], rates: &[f64], n: usize, from_m: f64) {
+    for i in 0..alts.len() - 1 {
+        if alts[i] < from_m {
+            continue;
+        }
+        let p = (rates[i] + rates[i + 1]) / 2.0;
+        let tol = 3.0 * (2.0 * p * (1.0 - p) / n as f64).sqrt() + 1.0 / n as f64;
+        assert!(
+            rates[i + 1] <= rates[i] + tol + 1e-12,
+            "{what}: {} at {} m, {} at {} m (tolerance {tol})",
+            rates[i],
+            alts[i],
+            rates[i + 1],
+            alts[i + 1]
+        );
+    }
+}
+
+/// Runs `args` with `--threads 1` and `--threads 2` into `t1` and `t2`; asserts the four
+/// outputs are byte-identical; the envelope.
+fn same_with_one_and_two_threads(dir: &Path, args: &[&str]) -> Value {
+    for (threads, out) in [("1", "t1"), ("2", "t2")] {
+        let mut a = args.to_vec();
+        a.extend(["--threads", threads, "--out", out]);
+        let stdout = String::from_utf8_lossy(&ok(dir, &a).stdout).to_string();
+        assert!(stdout.contains("wrote envelope.json, envelope.svg, results.md and manifest.json"));
+    }
+    for file in [
+        "envelope.json",
+        "envelope.svg",
+        "results.md",
+        "manifest.json",
+    ] {
+        let a = std::fs::read(dir.join("t1").join(file)).unwrap();
+        let b = std::fs::read(dir.join("t2").join(file)).unwrap();
+        assert!(a == b, "{file} differs between 1 and 2 threads");
+    }
+    json(&dir.join("t1/envelope.json"))
+}
+
+#[test]
+fn a_circle_board_writes_its_outputs_identically_with_one_and_two_threads_and_fades_with_altitude()
+{
+    let dir = tempfile::tempdir().unwrap();
+    let n = 3;
+    let e = same_with_one_and_two_threads(
+        dir.path(),
+        &[
+            "envelope",
+            "default",
+            "--kind",
+            "board",
+            "--altitudes",
+            "2:8:3",
+            "--samples",
+            "3",
+            "--lighting",
+            "day",
+            "--budget",
+            "off",
+            "--seed",
+            "3",
+        ],
+    );
+    assert_eq!(e["design"], "asymmetric circle board");
+    // The heated board: visual and thermal; the LiDAR said not to apply, not dropped silently.
+    assert_eq!(e["sensors"], serde_json::json!(["visual", "thermal"]));
+    assert_eq!(e["not_simulated"][0][0], "lidar");
+    let rows = e["lightings"][0]["rows"].as_array().unwrap();
+    for r in rows {
+        for s in r["sensors"].as_array().unwrap() {
+            let (det, found) = (
+                s["detection_rate"].as_f64().unwrap(),
+                s["points_found"].as_f64().unwrap(),
+            );
+            // A circle board is found whole or not at all.
+            assert!((det - found).abs() < 1e-12, "{s}");
+            assert_eq!(s["xy"]["median_m"].is_null(), det == 0.0, "{s}");
+        }
+    }
+    // The board lies within the visual camera's view from 2 m (its half-diagonal, 0.22 m,
+    // plus the 15 % offset is inside the 17° half field): beyond, farther cannot read better.
+    for sensor in ["visual", "thermal"] {
+        let (alts, r) = rates(&e, "day", sensor);
+        non_increasing(sensor, &alts, &r, n, 2.0);
+    }
+    // Not vacuous: the visual camera reads it at 2 m and has lost it by 8 m.
+    let (_, visual) = rates(&e, "day", "visual");
+    assert!(visual[0] >= 0.99 && visual[2] < 0.99, "{visual:?}");
+    let md = std::fs::read_to_string(dir.path().join("t1/results.md")).unwrap();
+    assert!(
+        md.contains("points found (%)") && md.contains("Not simulated: lidar"),
+        "{md}"
+    );
+    let svg = std::fs::read_to_string(dir.path().join("t1/envelope.svg")).unwrap();
+    assert!(svg.contains("detection rate vs altitude") && svg.contains("xOy position error"));
+}
+
+#[test]
+fn a_circle_boards_reach_grows_with_its_scale_as_its_circles_pixels_say() {
+    let dir = tempfile::tempdir().unwrap();
+    // The default board (30 mm spacing, 12 mm circles) and the same board twice as large.
+    std::fs::write(
+        dir.path().join("large.toml"),
+        "design = \"board\"\nspacing = \"60mm\"\ndiameter = \"24mm\"\nmargin = \"40mm\"\n",
+    )
+    .unwrap();
+    let reach = |design: &str, out: &str| {
+        let mut args = vec!["envelope", design];
+        if design == "default" {
+            args.extend(["--kind", "board"]);
+        }
+        args.extend([
+            "--sensors",
+            "visual",
+            "--altitudes",
+            "2:16:2",
+            "--samples",
+            "2",
+            "--lighting",
+            "day",
+            "--budget",
+            "off",
+            "--out",
+            out,
+        ]);
+        ok(dir.path(), &args);
+        let e = json(&dir.path().join(out).join("envelope.json"));
+        let (alts, r) = rates(&e, "day", "visual");
+        reach_m(&alts, &r).expect("read at 2 m")
+    };
+    let small = reach("default", "s");
+    let large = reach("large.toml", "l");
+    println!("circle board reach: 30 mm spacing {small} m, 60 mm spacing {large} m");
+    // The blob detector needs its circles a few pixels across: at the reach the default
+    // board's 12 mm circles are 2 to 8 px wide in the visual camera.
+    let fx = artuga::model::camera::Camera::visual_preset().fx;
+    let px = fx * 0.012 / small;
+    assert!((2.0..=8.0).contains(&px), "{px} px at {small} m");
+    // Twice the circles' size reaches about twice as far (at least 1.5 times, as far as the
+    // 2 m grid can tell).
+    assert!(large >= 1.5 * small, "{small} m, then {large} m");
+}
+
+#[test]
+fn a_grid_boards_kit_is_simulated_in_both_cameras_from_its_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(
+        dir.path(),
+        &[
+            "make",
+            "board",
+            "--pattern",
+            "checkerboard",
+            "--format",
+            "svg,dxf",
+            "--out",
+            "cb",
+        ],
+    );
+    ok(
+        dir.path(),
+        &[
+            "envelope",
+            "cb/manifest.json",
+            "--altitudes",
+            "1.5",
+            "--samples",
+            "2",
+            "--lighting",
+            "day",
+            "--budget",
+            "off",
+            "--out",
+            "e",
+        ],
+    );
+    let e = json(&dir.path().join("e/envelope.json"));
+    assert_eq!(e["design"], "checkerboard");
+    assert_eq!(e["sensors"], serde_json::json!(["visual", "thermal"]));
+    for sensor in ["visual", "thermal"] {
+        let (_, r) = rates(&e, "day", sensor);
+        assert!(r[0] >= 0.99, "{sensor}: {r:?}");
+    }
+}
+
+#[test]
+fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_with_distance() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 3;
+    let e = same_with_one_and_two_threads(
+        dir.path(),
+        &[
+            "envelope",
+            "default",
+            "--kind",
+            "array",
+            "--altitudes",
+            "1:7:3",
+            "--samples",
+            "3",
+            "--seed",
+            "5",
+        ],
+    );
+    assert_eq!(e["design"], "spatial array");
+    assert_eq!(e["sensors"], serde_json::json!(["visual"]));
+    assert!(e["axis"].as_str().unwrap().contains("distance"));
+    let curves = e["lightings"].as_array().unwrap();
+    assert_eq!(curves.len(), 1);
+    assert_eq!(curves[0]["lighting"], "dark");
+    for r in curves[0]["rows"].as_array().unwrap() {
+        let s = r["sensors"].as_array().unwrap();
+        let names: Vec<&str> = s.iter().map(|x| x["sensor"].as_str().unwrap()).collect();
+        assert_eq!(names, ["average", "joint"]);
+        // The paper's 15 % check is counted for its method only.
+        assert!(s[0]["rejected"].is_u64() && s[1].get("rejected").is_none());
+    }
+    // Farther, the markers are smaller and, in darkness under the camera's own light, dimmer
+    // (the return falls with the distance squared; the exposure is capped): neither method
+    // tracks better farther away, and both have lost the array by 7 m (the paper had no
+    // estimate at 2.5 m and 10° elevation).
+    for method in ["average", "joint"] {
+        let (d, r) = rates(&e, "dark", method);
+        non_increasing(method, &d, &r, n, 0.0);
+        assert!(r[0] >= 0.99 && r[2] < 0.99, "{method}: {r:?}");
+    }
+    let md = std::fs::read_to_string(dir.path().join("t1/results.md")).unwrap();
+    assert!(md.contains("| distance (m) | average | joint |"), "{md}");
 }
 
 #[test]

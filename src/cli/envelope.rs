@@ -1,7 +1,9 @@
 //! `artuga envelope DESIGN`: will this marker work on my drone? Detection, id and position
 //! error versus altitude per sensor and fused, under day, dark and glare, from the simulation
-//! ([`artuga::simulation::experiment::envelope`]); `envelope.json`, `envelope.svg`,
-//! `results.md` and `manifest.json` in the output folder.
+//! ([`artuga::simulation::experiment::envelope`]), for a kit, a printed marker, a calibration
+//! board (per camera: detection, points found, board pose error) or the spatial array (per
+//! distance: the tracker's pose rate and error, average and joint); `envelope.json`,
+//! `envelope.svg`, `results.md` and `manifest.json` in the output folder.
 
 use super::Failure;
 use super::inputs::{progress_bar, read_camera, read_text, show_progress};
@@ -9,38 +11,44 @@ use artuga::designs::artuga::ArtugaParams;
 use artuga::designs::template::{self as config, DesignKind};
 use artuga::error::Error;
 use artuga::simulation::budget::ErrorBudget;
+use artuga::simulation::experiment::envelope::board::BoardDesign;
 use artuga::simulation::experiment::envelope::{self as env, EnvelopeConfig, EnvelopeDesign};
 use artuga::simulation::experiment::triops::{Lighting, Rig};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
 /// What `envelope` simulates, for the errors that refuse the rest.
-const SUPPORTED: &str = "an ArTuga kit (artuga make artuga, or the default kit's manifest) or a printed marker (artuga make marker)";
+const SUPPORTED: &str = "an ArTuga kit (artuga make artuga, or the default kit's manifest), a printed marker (artuga make marker), a calibration board (artuga make board) or the spatial array (artuga make array)";
 
 /// `artuga envelope DESIGN …`.
 #[derive(Debug, Args)]
 pub struct EnvelopeArgs {
     /// The design: a manifest.json written by `artuga make` (its ArTuga kit when it holds one,
-    /// else its first design; --kind picks), a template (TOML or JSON, `design = "artuga"` or
-    /// `"marker"`), or `default` (the paper's kit: 4x4_50 id 0, 220 mm).
+    /// else its first design; --kind picks), a template (TOML or JSON, `design = "artuga"`,
+    /// `"marker"`, `"board"` or `"array"`), or `default` (the paper's kit: 4x4_50 id 0, 220 mm;
+    /// with --kind, the default kit's marker, board or array).
     pub design: String,
-    /// Which design of the manifest: artuga or marker.
+    /// Which design of the manifest (or of `default`): artuga, marker, board or array.
     #[arg(long)]
     pub kind: Option<String>,
     /// Sensors, comma-separated: visual, thermal, lidar [default: all three for a kit; visual
-    /// for a printed marker].
+    /// for a printed marker and the array; visual and thermal for a heated board (a board has
+    /// no LiDAR envelope)].
     #[arg(long, value_delimiter = ',')]
     pub sensors: Option<Vec<String>>,
     /// A camera file (OpenCV or ROS YAML) in place of a preset, as SENSOR=FILE (visual=cam.yaml,
-    /// thermal=th.yaml); repeat for both. The rig's extrinsics stay TriOPS's.
+    /// thermal=th.yaml); repeat for both. The rig's extrinsics stay TriOPS's. The array's
+    /// preset is the array paper's camera (752x480 px, 64 deg), as `experiment array`.
     #[arg(long, value_name = "SENSOR=FILE")]
     pub camera: Vec<String>,
-    /// Altitudes of the rig above the ground (m): FROM:TO:STEP, or one altitude.
-    #[arg(long, default_value = "0.5:12:0.5")]
-    pub altitudes: String,
-    /// Lightings, comma-separated: day, dark, glare.
-    #[arg(long, value_delimiter = ',', default_value = "day,dark,glare")]
-    pub lighting: Vec<String>,
+    /// Altitudes of the rig above the ground (m; for the array, the camera's distance from
+    /// it): FROM:TO:STEP, or one altitude [default: 0.5:12:0.5; the array 0.5:4:0.5].
+    #[arg(long)]
+    pub altitudes: Option<String>,
+    /// Lightings, comma-separated: day, dark, glare [default: all three; the array: dark, the
+    /// only one it is simulated in].
+    #[arg(long, value_delimiter = ',')]
+    pub lighting: Option<Vec<String>>,
     /// Samples per altitude and lighting (random position within 15 % of the altitude of the
     /// nadir, random yaw).
     #[arg(long, default_value_t = 20)]
@@ -52,7 +60,8 @@ pub struct EnvelopeArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Also recommend a marker size for this altitude (m): the smallest tried at which every
-    /// chosen sensor detects in >= 99 % of the samples.
+    /// chosen sensor detects in >= 99 % of the samples (a kit or a printed marker; refused for
+    /// a board or the array, whose scale is not searched).
     #[arg(long, value_name = "A")]
     pub for_altitude: Option<f64>,
     /// The simulation's error budget: on (every term, at its sources' magnitudes; also
@@ -149,10 +158,18 @@ fn lightings(names: &[String]) -> Result<Vec<Lighting>, Error> {
 /// The design of `DESIGN` (and `--kind`).
 pub fn design(text_or_path: &str, kind: Option<&str>) -> Result<EnvelopeDesign, Error> {
     if text_or_path == "default" {
-        if kind.is_some_and(|k| k == "marker") {
-            return Ok(EnvelopeDesign::Printed(ArtugaParams::default()));
-        }
-        return Ok(EnvelopeDesign::Kit(ArtugaParams::default()));
+        return match kind {
+            Some("marker") => Ok(EnvelopeDesign::Printed(ArtugaParams::default())),
+            Some("board") => Ok(EnvelopeDesign::Board(Box::new(BoardDesign::circles(
+                artuga::designs::board::make::BoardParams::default().board()?,
+            )))),
+            Some("array") => Ok(EnvelopeDesign::Array(Box::default())),
+            Some("artuga") | None => Ok(EnvelopeDesign::Kit(ArtugaParams::default())),
+            Some(other) => Err(Error::invalid(
+                "kind",
+                format!("'{other}'; allowed: artuga, marker, board, array"),
+            )),
+        };
     }
     let path = Path::new(text_or_path);
     let text = read_text(path)?;
@@ -171,10 +188,14 @@ pub fn design(text_or_path: &str, kind: Option<&str>) -> Result<EnvelopeDesign, 
         return match read(&name, &text, pick)? {
             ManifestDesign::Artuga(p) => Ok(EnvelopeDesign::Kit(p)),
             ManifestDesign::Marker(p) => Ok(EnvelopeDesign::Printed(p)),
-            ManifestDesign::Board(_) | ManifestDesign::GridBoard(_) => {
-                Err(unsupported(&name, "a calibration board"))
+            ManifestDesign::Board(b) => {
+                Ok(EnvelopeDesign::Board(Box::new(BoardDesign::circles(b))))
             }
-            ManifestDesign::Array(_) => Err(unsupported(&name, "a spatial array")),
+            // A grid board's kit was made when its manifest holds the kit's numbers.
+            ManifestDesign::GridBoard(p) => Ok(EnvelopeDesign::Board(Box::new(
+                BoardDesign::of_params(&p, p.bed.is_some())?,
+            ))),
+            ManifestDesign::Array(spec) => Ok(EnvelopeDesign::Array(Box::new(spec))),
         };
     }
     if let Some(kind) = kind {
@@ -197,8 +218,22 @@ pub fn design(text_or_path: &str, kind: Option<&str>) -> Result<EnvelopeDesign, 
                 ..ArtugaParams::default()
             }))
         }
-        DesignKind::Board => Err(unsupported(&name, "a calibration board")),
-        DesignKind::Array => Err(unsupported(&name, "a spatial array")),
+        DesignKind::Board => {
+            let p: artuga::designs::board::make::BoardParams = config::parse(&name, &text)?;
+            // Its kit is made with the cutting files (dxf) or the models (stl).
+            let heated = p
+                .format
+                .resolve(&artuga::designs::board::make::BOARD_FORMATS)
+                .map_err(|e| Error::invalid("format", e.to_string()))?
+                .iter()
+                .any(|f| f == "dxf" || f == "stl");
+            Ok(EnvelopeDesign::Board(Box::new(BoardDesign::of_params(
+                &p, heated,
+            )?)))
+        }
+        DesignKind::Array => Ok(EnvelopeDesign::Array(Box::new(config::parse(
+            &name, &text,
+        )?))),
         DesignKind::Sheet => Err(unsupported(&name, "a sheet of markers")),
     }
 }
@@ -206,7 +241,9 @@ pub fn design(text_or_path: &str, kind: Option<&str>) -> Result<EnvelopeDesign, 
 fn unsupported(name: &str, what: &str) -> Error {
     Error::invalid(
         "design",
-        format!("{name} is {what}, which envelope does not simulate yet; allowed: {SUPPORTED}"),
+        format!(
+            "{name} is {what}, which envelope does not simulate (not one object a sensor sees; run it on one of its markers); allowed: {SUPPORTED}"
+        ),
     )
 }
 
@@ -241,11 +278,22 @@ fn rig(cameras: &[String]) -> Result<Rig, Error> {
 /// The library configuration of the flags.
 pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
     let design = design(&args.design, args.kind.as_deref())?;
-    let printed = matches!(design, EnvelopeDesign::Printed(_));
-    let sensors = match &args.sensors {
-        Some(names) => sensors(names)?,
-        None if printed => [true, false, false],
-        None => [true; 3],
+    let array = matches!(design, EnvelopeDesign::Array(_));
+    let sensors = match (&args.sensors, &design) {
+        (Some(names), _) => sensors(names)?,
+        (None, EnvelopeDesign::Printed(_) | EnvelopeDesign::Array(_)) => [true, false, false],
+        (None, EnvelopeDesign::Board(b)) => [true, b.heated(), false],
+        (None, EnvelopeDesign::Kit(_)) => [true; 3],
+    };
+    let lighting = match &args.lighting {
+        Some(names) => names.clone(),
+        None if array => vec!["dark".into()],
+        None => ["day", "dark", "glare"].map(String::from).to_vec(),
+    };
+    let altitudes_text = match &args.altitudes {
+        Some(a) => a.as_str(),
+        None if array => "0.5:4:0.5",
+        None => "0.5:12:0.5",
     };
     // `on` and `off` are kept as the words for every term and none.
     let budget = match args.budget.as_str() {
@@ -254,12 +302,22 @@ pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
         other => ErrorBudget::parse(other)?,
     }
     .seeded(args.seed);
+    let mut rig = rig(&args.camera)?;
+    // The array is seen by the array paper's camera unless a visual camera file is given.
+    if array
+        && !args
+            .camera
+            .iter()
+            .any(|c| c.trim_start().starts_with("visual="))
+    {
+        rig.visual = artuga::simulation::experiment::array::ArrayExperiment::default().camera;
+    }
     Ok(EnvelopeConfig {
         design,
-        rig: rig(&args.camera)?,
+        rig,
         sensors,
-        altitudes_m: altitudes(&args.altitudes)?,
-        lightings: lightings(&args.lighting)?,
+        altitudes_m: altitudes(altitudes_text)?,
+        lightings: lightings(&lighting)?,
         samples: args.samples,
         seed: args.seed,
         threads: args.threads.unwrap_or(0),

@@ -86,6 +86,16 @@ impl Board {
             Board::Charuco(b) => b.inner(),
         }
     }
+    /// The pose of the render (target) frame — the board's centre, x right, y up as printed,
+    /// z out of the face — in the board frame: X_board = T · X_target.
+    pub fn board_from_target(&self) -> Isometry3<f64> {
+        match self {
+            Board::Circles(b) => b.board_from_target(),
+            Board::Checker(b) => b.board_from_target(),
+            Board::AprilGrid(b) => b.board_from_target(),
+            Board::Charuco(b) => b.board_from_target(),
+        }
+    }
     /// The points' spacing (mm): the circle spacing, the square side (checkerboard, ChArUco),
     /// or the tag size.
     pub fn spacing_mm(&self) -> f64 {

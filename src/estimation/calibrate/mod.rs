@@ -414,22 +414,7 @@ pub fn views_of(
             }
             _ => {}
         }
-        let found = match board {
-            Board::Circles(b) => {
-                crate::estimation::board_detect::detect_board(&gray, b, &config).map(|f| f.centres)
-            }
-            Board::Checker(b) => {
-                crate::estimation::checker_detect::detect_checkerboard(&gray, b).map(|f| f.corners)
-            }
-            Board::AprilGrid(b) => {
-                crate::estimation::aprilgrid_detect::detect_aprilgrid(&gray, b).map(|f| f.points(b))
-            }
-            Board::Charuco(b) => {
-                let f = crate::estimation::charuco_detect::detect_charuco(&gray, b);
-                f.is_view(b).then(|| f.points(b))
-            }
-        };
-        match found {
+        match board_points(board, &gray, &config) {
             Some(points) => views.push(points),
             None => {
                 warn(format!(
@@ -450,6 +435,32 @@ pub fn views_of(
         ));
     }
     Ok((views, size))
+}
+
+/// The points of `board` in one image, in the board's order, as `detect-board` and
+/// `calibrate` find them: a circle board's centres (all of them or none), a checkerboard's
+/// inner corners, or an AprilGrid's or ChArUco board's points with NaN where a point was not
+/// seen; `None` when the board is not found.
+pub fn board_points(
+    board: &Board,
+    gray: &crate::model::image::Gray8,
+    config: &crate::estimation::board_detect::BoardDetectorConfig,
+) -> Option<Vec<Point2<f64>>> {
+    match board {
+        Board::Circles(b) => {
+            crate::estimation::board_detect::detect_board(gray, b, config).map(|f| f.centres)
+        }
+        Board::Checker(b) => {
+            crate::estimation::checker_detect::detect_checkerboard(gray, b).map(|f| f.corners)
+        }
+        Board::AprilGrid(b) => {
+            crate::estimation::aprilgrid_detect::detect_aprilgrid(gray, b).map(|f| f.points(b))
+        }
+        Board::Charuco(b) => {
+            let f = crate::estimation::charuco_detect::detect_charuco(gray, b);
+            f.is_view(b).then(|| f.points(b))
+        }
+    }
 }
 
 /// Calibrates a camera of `width × height` px from `views` of `board` (each the board's

@@ -138,6 +138,167 @@ pub struct GroupResult {
     pub average: MethodFigures,
 }
 
+/// What one tracking method made of one image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    /// The tracker gave no pose (no marker of the map, or none usable).
+    NoEstimate,
+    /// The average method's 15 % check rejected the pose.
+    Rejected,
+    /// The camera's position in g (m).
+    Position(Point3<f64>),
+}
+
+/// One image's result: the markers detected and what each method made of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageResult {
+    /// Markers detected.
+    pub markers: usize,
+    /// The joint fit.
+    pub joint: Outcome,
+    /// The paper's average with its 15 % check.
+    pub average: Outcome,
+}
+
+/// One camera position: the array's planes lit by the on-camera light under auto exposure,
+/// and the position as the experimenter measured it.
+pub struct ArrayPosition<'a> {
+    planes: Vec<crate::model::target::Placed<'a>>,
+    /// The camera's position in g as measured (the truth when the budget has no reference
+    /// term).
+    pub measured: Point3<f64>,
+}
+
+/// The experiment's world — an array in darkness, a camera with an on-camera light, the
+/// tracker on the camera as calibrated — shared by [`array`] and the array's design envelope
+/// ([`super::envelope`]) so that both render and track the same way.
+pub struct ArrayScene {
+    array: MarkerArray,
+    map: Vec<crate::designs::array::pose_table::MapMarker>,
+    dictionary: std::sync::Arc<crate::model::dictionary::Dictionary>,
+    renderer: Renderer,
+    calibrated: Camera,
+    reference: Option<(crate::simulation::budget::Reference, nalgebra::Vector3<f64>)>,
+    budget_seed: u64,
+    scene: VisualScene,
+}
+
+impl ArrayScene {
+    /// The array of `spec` seen by `camera` under `budget` (its intrinsics and reference terms;
+    /// its draws seeded by the budget's seed).
+    pub fn new(
+        spec: &ArraySpec,
+        camera: &Camera,
+        budget: &ErrorBudget,
+    ) -> Result<ArrayScene, SimulationError> {
+        let array = MarkerArray::new(spec)?;
+        let map = files::parse_map(
+            "array.json",
+            &String::from_utf8(files::to_json(&array)).expect("UTF-8"),
+        )?
+        .0;
+        let dictionary = match array.markers.first() {
+            Some(m) => m.marker.dictionary().clone(),
+            None => {
+                return Err(Error::invalid(
+                    "array",
+                    "it has no marker; allowed: an array with at least one",
+                )
+                .into());
+            }
+        };
+        let renderer = Renderer::new(*camera).map_err(SimulationError::render("camera"))?;
+        budget.validate()?;
+        let calibrated = match &budget.intrinsics {
+            Some(term) => estimate_intrinsics(camera, false, term, budget.seed)?,
+            None => *camera,
+        };
+        let reference = budget.reference.map(|r| (r, r.bias(budget.seed)));
+        let scene = VisualScene {
+            white_reflectance: 0.9,
+            black_reflectance: 0.045,
+            background_reflectance: 0.01,
+            illumination: 1.0,
+            blur_sigma_px: 0.5,
+            noise_sigma: 2.0,
+            shot_noise: 0.5,
+            ..VisualScene::default()
+        };
+        Ok(ArrayScene {
+            array,
+            map,
+            dictionary,
+            renderer,
+            calibrated,
+            reference,
+            budget_seed: budget.seed,
+            scene,
+        })
+    }
+
+    /// The camera at `position` (g, m) looking at g's origin; `measure_seed` seeds the reading
+    /// of its position.
+    pub fn position(&self, position: &Point3<f64>, measure_seed: u64) -> ArrayPosition<'_> {
+        let c_from_g = look_at(position, &Point3::origin());
+        // Auto exposure on the brightest facing marker.
+        let brightness = |m: &crate::designs::array::ArrayMarker| {
+            let to_camera = position - m.centre();
+            let d = to_camera.norm();
+            let cos = (to_camera / d).dot(&m.normal());
+            if cos <= 0.0 {
+                0.0
+            } else {
+                retroreflection(cos.acos().to_degrees()) / (d * d)
+            }
+        };
+        let brightest = self
+            .array
+            .markers
+            .iter()
+            .map(brightness)
+            .fold(0.0, f64::max);
+        let exposure = if brightest > 0.0 {
+            (220.0 / 255.0 / 0.9 / brightest).min(MAX_EXPOSURE)
+        } else {
+            MAX_EXPOSURE
+        };
+        let planes = self
+            .array
+            .placed(&c_from_g, &|m, _| exposure * brightness(m));
+        // The position as the experimenter measured it.
+        let measured = match &self.reference {
+            Some((r, bias)) => r.measure(position, bias, self.budget_seed ^ measure_seed),
+            None => *position,
+        };
+        ArrayPosition { planes, measured }
+    }
+
+    /// One image at `at`, its noise seeded by `seed`: detected, then tracked by both methods.
+    pub fn image(&self, at: &ArrayPosition, seed: u64) -> Result<ImageResult, SimulationError> {
+        let (image, _) = self
+            .renderer
+            .visual_planes(&at.planes, &self.scene, seed)
+            .map_err(SimulationError::render("camera"))?;
+        let found = detect(&image, &self.dictionary, &DetectorConfig::default());
+        let outcome = |method| {
+            let tc = TrackConfig {
+                method,
+                ..TrackConfig::default()
+            };
+            match track(&found, &self.map, &self.calibrated, &tc) {
+                None => Outcome::NoEstimate,
+                Some(t) if t.failed_sanity => Outcome::Rejected,
+                Some(t) => Outcome::Position(t.camera_position()),
+            }
+        };
+        Ok(ImageResult {
+            markers: found.len(),
+            joint: outcome(Method::Joint),
+            average: outcome(Method::Average),
+        })
+    }
+}
+
 /// Runs the experiment; `progress` is called after each position.
 pub fn array(
     config: &ArrayExperiment,
@@ -153,35 +314,16 @@ pub fn array(
         )
         .into());
     }
-    let array = MarkerArray::new(&ArraySpec::default())?;
-    let map = files::parse_map(
-        "array.json",
-        &String::from_utf8(files::to_json(&array)).expect("UTF-8"),
-    )?
-    .0;
-    let dictionary = crate::model::dictionary::builtin("4x4_50").expect("built in");
-    let renderer = Renderer::new(config.camera).map_err(SimulationError::render("camera"))?;
-    config.budget.validate()?;
     let budget = config.budget.clone().seeded(config.seed);
-    let calibrated = match &budget.intrinsics {
-        Some(term) => estimate_intrinsics(&config.camera, false, term, budget.seed)?,
-        None => config.camera,
-    };
-    let reference = budget.reference.map(|r| (r, r.bias(budget.seed)));
-    let scene = VisualScene {
-        white_reflectance: 0.9,
-        black_reflectance: 0.045,
-        background_reflectance: 0.01,
-        illumination: 1.0,
-        blur_sigma_px: 0.5,
-        noise_sigma: 2.0,
-        shot_noise: 0.5,
-        ..VisualScene::default()
-    };
-    let origin = Point3::origin();
+    let world = ArrayScene::new(&ArraySpec::default(), &config.camera, &budget)?;
     let total = GROUPS.len() * 9;
     let mut done = 0;
     let mut out = Vec::new();
+    let empty = || MethodFigures {
+        errors_m: Vec::new(),
+        without_estimate: 0,
+        rejected: 0,
+    };
     for (label, r, elevation) in GROUPS {
         let mut g = GroupResult {
             label: label.to_string(),
@@ -190,73 +332,31 @@ pub fn array(
             images: 0,
             markers_per_image: 0.0,
             no_marker: 0,
-            joint: MethodFigures {
-                errors_m: Vec::new(),
-                without_estimate: 0,
-                rejected: 0,
-            },
-            average: MethodFigures {
-                errors_m: Vec::new(),
-                without_estimate: 0,
-                rejected: 0,
-            },
+            joint: empty(),
+            average: empty(),
         };
         let mut markers = 0usize;
         for a in 0..9 {
             let azimuth = 10.0 * a as f64;
-            let position = viewpoint(r, elevation, azimuth);
-            let c_from_g = look_at(&position, &origin);
-            // Auto exposure on the brightest facing marker.
-            let brightness = |m: &crate::designs::array::ArrayMarker| {
-                let to_camera = position - m.centre();
-                let d = to_camera.norm();
-                let cos = (to_camera / d).dot(&m.normal());
-                if cos <= 0.0 {
-                    0.0
-                } else {
-                    retroreflection(cos.acos().to_degrees()) / (d * d)
-                }
-            };
-            let brightest = array.markers.iter().map(brightness).fold(0.0, f64::max);
-            let exposure = if brightest > 0.0 {
-                (220.0 / 255.0 / 0.9 / brightest).min(MAX_EXPOSURE)
-            } else {
-                MAX_EXPOSURE
-            };
-            let planes = array.placed(&c_from_g, &|m, _| exposure * brightness(m));
-            // The position as the experimenter measured it.
-            let measured = match &reference {
-                Some((r, bias)) => r.measure(&position, bias, budget.seed ^ done as u64),
-                None => position,
-            };
+            let at = world.position(&viewpoint(r, elevation, azimuth), done as u64);
             for k in 0..config.images {
                 let seed = config
                     .seed
                     .wrapping_mul(1_000_003)
                     .wrapping_add((done * config.images + k) as u64);
-                let (image, _) = renderer
-                    .visual_planes(&planes, &scene, seed)
-                    .map_err(SimulationError::render("camera"))?;
-                let found = detect(&image, &dictionary, &DetectorConfig::default());
+                let image = world.image(&at, seed)?;
                 g.images += 1;
-                markers += found.len();
-                if found.is_empty() {
+                markers += image.markers;
+                if image.markers == 0 {
                     g.no_marker += 1;
                 }
-                for (method, figures) in [
-                    (Method::Joint, &mut g.joint),
-                    (Method::Average, &mut g.average),
-                ] {
-                    let tc = TrackConfig {
-                        method,
-                        ..TrackConfig::default()
-                    };
-                    match track(&found, &map, &calibrated, &tc) {
-                        None => figures.without_estimate += 1,
-                        Some(t) if t.failed_sanity => figures.rejected += 1,
-                        Some(t) => figures
-                            .errors_m
-                            .push((t.camera_position() - measured).norm()),
+                for (outcome, figures) in
+                    [(image.joint, &mut g.joint), (image.average, &mut g.average)]
+                {
+                    match outcome {
+                        Outcome::NoEstimate => figures.without_estimate += 1,
+                        Outcome::Rejected => figures.rejected += 1,
+                        Outcome::Position(p) => figures.errors_m.push((p - at.measured).norm()),
                     }
                 }
             }

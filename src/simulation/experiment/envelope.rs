@@ -42,6 +42,10 @@
 //! the paper), so only `visual` may be chosen and the result says so. It is rendered as the
 //! printed [`crate::model::marker::Marker`] lying 1 mm above the ground, under the same lighting
 //! scenes as the kit ([`super::triops::lighting_scene`]).
+//!
+//! **Boards and arrays.** A calibration board ([`board`]) and the spatial array ([`array`]) have
+//! their own simulations, written into the same [`Envelope`] (their rows name the board's
+//! cameras, or the array tracker's methods, in place of the kit's sensors).
 
 use crate::designs::artuga::ArtugaParams;
 use crate::error::Error;
@@ -60,6 +64,9 @@ use crate::simulation::render::Renderer;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub mod array;
+pub mod board;
 
 /// Detection rate at or above which a sensor is said to work (99 %).
 pub const RELIABLE: f64 = 0.99;
@@ -88,15 +95,13 @@ pub enum EnvelopeDesign {
     Kit(ArtugaParams),
     /// The printed marker of these parameters (visual only).
     Printed(ArtugaParams),
+    /// A calibration board (visual; thermal when heated).
+    Board(Box<board::BoardDesign>),
+    /// The spatial array of these parameters (the visual camera's tracker).
+    Array(Box<crate::designs::array::ArraySpec>),
 }
 
 impl EnvelopeDesign {
-    fn params(&self) -> &ArtugaParams {
-        match self {
-            EnvelopeDesign::Kit(p) | EnvelopeDesign::Printed(p) => p,
-        }
-    }
-
     /// The same design with a marker side of `size_mm`; a kit larger than the design's gets its
     /// heated bed and stock sheet scaled by the same factor (a bigger marker needs a bigger bed,
     /// and the sheet only nests the pieces), so that the size search measures the marker and
@@ -106,6 +111,7 @@ impl EnvelopeDesign {
         let mut d = self.clone();
         let p = match &mut d {
             EnvelopeDesign::Kit(p) | EnvelopeDesign::Printed(p) => p,
+            EnvelopeDesign::Board(_) | EnvelopeDesign::Array(_) => return d,
         };
         let factor = parse_length_mm("size", &p.size).map_or(1.0, |old| (size_mm / old).max(1.0));
         let scaled = |text: &str| {
@@ -203,6 +209,12 @@ pub struct SensorRow {
     pub xy: Spread,
     /// Vertical (z) position error in the rig frame.
     pub z: Spread,
+    /// A board: the mean fraction of its points found per sample (0 where it was not found).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points_found: Option<f64>,
+    /// An array's average method: samples whose pose its 15 % check rejected.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<usize>,
 }
 
 /// One altitude of one lighting.
@@ -260,22 +272,39 @@ pub struct SizeRecommendation {
 /// The envelope of a design.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Envelope {
-    /// `artuga kit` or `printed marker`.
+    /// `artuga kit`, `printed marker`, a board's pattern (`asymmetric circle board`,
+    /// `checkerboard`, `aprilgrid`, `charuco board`) or `spatial array`.
     pub design: String,
-    /// Dictionary, id and side of the marker.
-    pub dictionary: String,
-    /// Marker id.
-    pub id: usize,
-    /// Outer edge of the black border (mm).
-    pub size_mm: f64,
+    /// A board or an array: its geometry in words.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<String>,
+    /// What the rows' `altitude_m` is, when not the rig's altitude (an array: the camera's
+    /// distance from the array's origin).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axis: Option<String>,
+    /// The marker's dictionary (a kit or a printed marker).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dictionary: Option<String>,
+    /// Marker id (a kit or a printed marker).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub id: Option<usize>,
+    /// Outer edge of the black border (mm; a kit or a printed marker).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size_mm: Option<f64>,
     /// The chosen sensors.
     pub sensors: Vec<String>,
+    /// Sensors this design is not simulated for, and why (a board's LiDAR, an array's thermal
+    /// camera).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_simulated: Vec<(String, String)>,
     /// Samples per altitude and lighting.
     pub samples: usize,
     /// Seed.
     pub seed: u64,
-    /// The largest horizontal offset of the marker from the nadir, as a fraction of altitude.
-    pub lateral_fraction: f64,
+    /// The largest horizontal offset of the marker from the nadir, as a fraction of altitude
+    /// (not for an array, seen from around it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_fraction: Option<f64>,
     /// The error budget simulated.
     pub budget: ErrorBudget,
     /// The terms that were on ([`ErrorBudget::terms`]: `none`, or their names).
@@ -409,6 +438,13 @@ impl Sim {
             EnvelopeDesign::Kit(p) => {
                 Sim::Kit(Box::new(Simulator::for_kit(rig.clone(), p, budget)?))
             }
+            EnvelopeDesign::Board(_) | EnvelopeDesign::Array(_) => {
+                return Err(Error::invalid(
+                    "design",
+                    "a board or an array has its own simulation (envelope::board, envelope::array)",
+                )
+                .into());
+            }
             EnvelopeDesign::Printed(p) => {
                 let marker = p.marker()?;
                 Sim::Printed(Box::new(PrintedSim {
@@ -451,7 +487,12 @@ impl Sim {
 }
 
 /// The placement of one sample, from its seed alone (the altitude experiment's distribution).
-fn placement(seed: u64, altitude_m: f64, lighting: Lighting, lateral_fraction: f64) -> Placement {
+pub(crate) fn placement(
+    seed: u64,
+    altitude_m: f64,
+    lighting: Lighting,
+    lateral_fraction: f64,
+) -> Placement {
     let mut rng = crate::simulation::render::seeded(seed, 0xE7E1);
     let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * crate::simulation::render::unit(&mut rng);
     let reach = lateral_fraction * altitude_m;
@@ -469,24 +510,30 @@ fn errors(est: &Point3<f64>, truth: &Point3<f64>) -> (f64, f64) {
     (d.x.hypot(d.y), d.z.abs())
 }
 
+/// One sensor's row over `n` samples from its hits: per sample that gave a position, whether
+/// it read the id and its (xOy, z) errors (m).
+pub(crate) fn sensor_row(name: &str, n: usize, hits: &[(bool, (f64, f64))]) -> SensorRow {
+    let rate = |k: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
+    let (xy, z): (Vec<f64>, Vec<f64>) = hits.iter().map(|h| h.1).unzip();
+    let detected = hits.len();
+    let id_read = hits.iter().filter(|h| h.0).count();
+    SensorRow {
+        sensor: name.to_string(),
+        detected,
+        id_read,
+        detection_rate: rate(detected),
+        id_rate: rate(id_read),
+        xy: Spread::of(&xy),
+        z: Spread::of(&z),
+        points_found: None,
+        rejected: None,
+    }
+}
+
 /// The rows of one (altitude, lighting) from its samples.
 fn row(altitude_m: f64, samples: &[Sample], sensors: [bool; 3]) -> Result<EnvelopeRow, Error> {
     let n = samples.len();
-    let rate = |k: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
-    let stats = |name: &str, hits: Vec<(bool, (f64, f64))>| {
-        let (xy, z): (Vec<f64>, Vec<f64>) = hits.iter().map(|h| h.1).unzip();
-        let detected = hits.len();
-        let id_read = hits.iter().filter(|h| h.0).count();
-        SensorRow {
-            sensor: name.to_string(),
-            detected,
-            id_read,
-            detection_rate: rate(detected),
-            id_rate: rate(id_read),
-            xy: Spread::of(&xy),
-            z: Spread::of(&z),
-        }
-    };
+    let stats = |name: &str, hits: Vec<(bool, (f64, f64))>| sensor_row(name, n, &hits);
     let mut rows = Vec::new();
     for k in (0..3).filter(|k| sensors[*k]) {
         rows.push(stats(
@@ -519,7 +566,7 @@ fn row(altitude_m: f64, samples: &[Sample], sensors: [bool; 3]) -> Result<Envelo
 }
 
 /// Checks a configuration; the error names the field and what is allowed.
-fn validate(config: &EnvelopeConfig) -> Result<(), Error> {
+pub(crate) fn validate(config: &EnvelopeConfig) -> Result<(), Error> {
     if config.samples == 0 || config.samples > 100_000 {
         return Err(Error::invalid(
             "samples",
@@ -561,6 +608,25 @@ fn validate(config: &EnvelopeConfig) -> Result<(), Error> {
             "none chosen; allowed: day, dark, glare",
         ));
     }
+    let kind = match &config.design {
+        EnvelopeDesign::Board(b) => {
+            board::check_sensors(b, config.sensors)?;
+            Some("a board's")
+        }
+        EnvelopeDesign::Array(_) => {
+            array::check(config)?;
+            Some("an array's")
+        }
+        _ => None,
+    };
+    if let (Some(kind), Some(_)) = (kind, config.for_altitude_m) {
+        return Err(Error::invalid(
+            "for-altitude",
+            format!(
+                "recommends a marker size for a kit or a printed marker; {kind} scale is not searched (make it larger and run envelope again); allowed: omit it"
+            ),
+        ));
+    }
     let runs = config.altitudes_m.len() * config.lightings.len().max(1)
         + usize::from(config.for_altitude_m.is_some()) * CANDIDATE_SIZES_MM.len();
     if runs.saturating_mul(config.samples) > MAX_TOTAL_SAMPLES {
@@ -590,55 +656,12 @@ fn validate(config: &EnvelopeConfig) -> Result<(), Error> {
     Ok(())
 }
 
-/// Runs `jobs` (size index, altitude index, altitude, lighting, sample index) on `pool`, in
-/// order; `progress` after each.
-#[allow(clippy::too_many_arguments)]
-fn run_samples(
-    pool: &rayon::ThreadPool,
-    sim: &Sim,
-    config: &EnvelopeConfig,
-    jobs: &[(usize, usize, f64, Lighting, usize)],
-    done: &AtomicUsize,
-    total: usize,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<Sample>, SimulationError> {
-    use rayon::prelude::*;
-    let lateral = AltitudeConfig::default().lateral_fraction;
-    pool.install(|| {
-        jobs.par_iter()
-            .map(|&(size, a, altitude_m, lighting, i)| {
-                let seed = sample_seed(config.seed, size, a, lighting, i);
-                let p = placement(seed, altitude_m, lighting, lateral);
-                let s = sim.observe(&p, seed, config.sensors);
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                s
-            })
-            .collect()
-    })
-}
+/// One sample to simulate: size index, altitude index, altitude (m), lighting, sample index.
+pub(crate) type Job = (usize, usize, f64, Lighting, usize);
 
-/// Runs the envelope; `progress(done, total)` after each sample (from any thread).
-pub fn envelope(
-    config: &EnvelopeConfig,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Envelope, SimulationError> {
-    validate(config)?;
-    let params = config.design.params();
-    let marker = params.marker()?;
-    let sim = Sim::new(&config.design, &config.rig, &config.budget)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| Error::invalid("threads", format!("no thread pool: {e}")))?;
-    let mut lightings = config.lightings.clone();
-    lightings.dedup();
-    let per_run = config.altitudes_m.len() * lightings.len() * config.samples;
-    let total = per_run
-        + config
-            .for_altitude_m
-            .map_or(0, |_| CANDIDATE_SIZES_MM.len() * config.samples);
-    let done = AtomicUsize::new(0);
-    let jobs: Vec<_> = lightings
+/// The jobs of the curves: per lighting, per altitude, `samples` samples (size index 0).
+pub(crate) fn curve_jobs(config: &EnvelopeConfig, lightings: &[Lighting]) -> Vec<Job> {
+    lightings
         .iter()
         .flat_map(|&l| {
             config
@@ -647,7 +670,108 @@ pub fn envelope(
                 .enumerate()
                 .flat_map(move |(a, &alt)| (0..config.samples).map(move |i| (0usize, a, alt, l, i)))
         })
+        .collect()
+}
+
+/// Runs `observe(job, seed)` for every job on `pool`, in parallel, collected in order, with the
+/// job's seed ([`sample_seed`]); `progress` after each.
+pub(crate) fn par_samples<T: Send>(
+    pool: &rayon::ThreadPool,
+    seed: u64,
+    jobs: &[Job],
+    observe: &(dyn Fn(&Job, u64) -> Result<T, SimulationError> + Sync),
+    done: &AtomicUsize,
+    total: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<T>, SimulationError> {
+    use rayon::prelude::*;
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                let &(size, a, _, lighting, i) = job;
+                let s = observe(job, sample_seed(seed, size, a, lighting, i));
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                s
+            })
+            .collect()
+    })
+}
+
+/// The local pool of `threads` workers (0: every core).
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::invalid("threads", format!("no thread pool: {e}")))
+}
+
+/// One lighting's curve from its rows (one per altitude of `altitudes_m`), with each row
+/// name's reach.
+pub(crate) fn curve(
+    lighting: Lighting,
+    altitudes_m: &[f64],
+    rows: Vec<EnvelopeRow>,
+) -> LightingCurve {
+    let names: Vec<String> = rows
+        .first()
+        .map(|r| r.sensors.iter().map(|s| s.sensor.clone()).collect())
+        .unwrap_or_default();
+    let reach = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let rates: Vec<f64> = rows.iter().map(|r| r.sensors[k].detection_rate).collect();
+            (name.clone(), reach_m(altitudes_m, &rates))
+        })
         .collect();
+    LightingCurve {
+        lighting,
+        rows,
+        reach_m: reach,
+    }
+}
+
+/// Runs `jobs` of the marker's simulator on `pool`, in order; `progress` after each.
+fn run_samples(
+    pool: &rayon::ThreadPool,
+    sim: &Sim,
+    config: &EnvelopeConfig,
+    jobs: &[Job],
+    done: &AtomicUsize,
+    total: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Sample>, SimulationError> {
+    let lateral = AltitudeConfig::default().lateral_fraction;
+    let observe = |&(_, _, altitude_m, lighting, _): &Job, seed: u64| {
+        let p = placement(seed, altitude_m, lighting, lateral);
+        sim.observe(&p, seed, config.sensors)
+    };
+    par_samples(pool, config.seed, jobs, &observe, done, total, progress)
+}
+
+/// Runs the envelope; `progress(done, total)` after each sample (from any thread).
+pub fn envelope(
+    config: &EnvelopeConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Envelope, SimulationError> {
+    validate(config)?;
+    let params = match &config.design {
+        EnvelopeDesign::Board(b) => return board::envelope(config, b, progress),
+        EnvelopeDesign::Array(a) => return array::envelope(config, a, progress),
+        EnvelopeDesign::Kit(p) | EnvelopeDesign::Printed(p) => p,
+    };
+    let marker = params.marker()?;
+    let sim = Sim::new(&config.design, &config.rig, &config.budget)?;
+    let pool = pool(config.threads)?;
+    let mut lightings = config.lightings.clone();
+    lightings.dedup();
+    let per_run = config.altitudes_m.len() * lightings.len() * config.samples;
+    let total = per_run
+        + config
+            .for_altitude_m
+            .map_or(0, |_| CANDIDATE_SIZES_MM.len() * config.samples);
+    let done = AtomicUsize::new(0);
+    let jobs = curve_jobs(config, &lightings);
     let samples = run_samples(&pool, &sim, config, &jobs, &done, total, progress)?;
     let mut chunks = samples.chunks(config.samples);
     let mut curves = Vec::new();
@@ -656,23 +780,7 @@ pub fn envelope(
         for &alt in &config.altitudes_m {
             rows.push(row(alt, chunks.next().unwrap_or(&[]), config.sensors)?);
         }
-        let names: Vec<String> = rows
-            .first()
-            .map(|r| r.sensors.iter().map(|s| s.sensor.clone()).collect())
-            .unwrap_or_default();
-        let reach = names
-            .iter()
-            .enumerate()
-            .map(|(k, name)| {
-                let rates: Vec<f64> = rows.iter().map(|r| r.sensors[k].detection_rate).collect();
-                (name.clone(), reach_m(&config.altitudes_m, &rates))
-            })
-            .collect();
-        curves.push(LightingCurve {
-            lighting,
-            rows,
-            reach_m: reach,
-        });
+        curves.push(curve(lighting, &config.altitudes_m, rows));
     }
     let recommendation = match config.for_altitude_m {
         Some(a) => Some(recommend(&pool, config, a, &done, total, progress)?),
@@ -698,21 +806,24 @@ pub fn envelope(
         notes.push("no error budget (--budget off): exact intrinsics, extrinsics and reference and a still rig; real errors are larger".to_string());
     }
     let design = match &config.design {
-        EnvelopeDesign::Kit(_) => "artuga kit",
         EnvelopeDesign::Printed(_) => {
             notes.push("printed marker: visual only - paper has no thermal contrast (no heated bed) and no retroreflective tape for the LiDAR".to_string());
             "printed marker"
         }
+        _ => "artuga kit",
     };
     Ok(Envelope {
         design: design.into(),
-        dictionary: params.dict.clone(),
-        id: marker.id(),
-        size_mm: marker.side_mm(),
+        geometry: None,
+        axis: None,
+        dictionary: Some(params.dict.clone()),
+        id: Some(marker.id()),
+        size_mm: Some(marker.side_mm()),
         sensors,
+        not_simulated: Vec::new(),
         samples: config.samples,
         seed: config.seed,
-        lateral_fraction: AltitudeConfig::default().lateral_fraction,
+        lateral_fraction: Some(AltitudeConfig::default().lateral_fraction),
         budget: config.budget.clone(),
         budget_name: config.budget.terms(),
         notes,
@@ -803,22 +914,40 @@ fn mm(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{:.1}", v * 1000.0))
 }
 
+/// The design in words: a marker's dictionary, id and side, or a board's or array's geometry.
+fn title(e: &Envelope) -> String {
+    match (&e.dictionary, e.id, e.size_mm) {
+        (Some(d), Some(id), Some(size)) => format!("{} {d} id {id}, {size} mm", e.design),
+        _ => match &e.geometry {
+            Some(g) => format!("{} ({g})", e.design),
+            None => e.design.clone(),
+        },
+    }
+}
+
 /// The envelope as a short markdown table: per lighting and chosen sensor (and fused) the reach,
 /// then, in daylight, per altitude the detection / id rates and the median / p95 errors.
 pub fn markdown(e: &Envelope) -> String {
+    let axis = if e.axis.is_some() {
+        "distance"
+    } else {
+        "altitude"
+    };
     let mut s = format!(
-        "# Design envelope: {} {} id {}, {} mm\n\n\
-         Sensors: {}; {} samples per altitude and lighting, seed {}, error budget {}.\n\n\
-         ## Largest altitude with >= 99 % detection (m)\n\n| lighting |",
-        e.design,
-        e.dictionary,
-        e.id,
-        e.size_mm,
+        "# Design envelope: {}\n\n\
+         Sensors: {}; {} samples per {axis} and lighting, seed {}, error budget {}.\n\n",
+        title(e),
         e.sensors.join(", "),
         e.samples,
         e.seed,
         e.budget_name
     );
+    for (sensor, why) in &e.not_simulated {
+        s.push_str(&format!("Not simulated: {sensor} - {why}.\n\n"));
+    }
+    s.push_str(&format!(
+        "## Largest {axis} with >= 99 % detection (m)\n\n| lighting |"
+    ));
     let names: Vec<String> = e
         .lightings
         .first()
@@ -840,9 +969,19 @@ pub fn markdown(e: &Envelope) -> String {
         }
         s.push('\n');
     }
+    let first = e
+        .lightings
+        .first()
+        .and_then(|c| c.rows.first())
+        .and_then(|r| r.sensors.first());
+    let second = match first {
+        Some(x) if x.points_found.is_some() => "points found (%)",
+        Some(x) if x.rejected.is_some() => "rejected by the 15 % check (samples)",
+        _ => "id (%)",
+    };
     for c in &e.lightings {
         s.push_str(&format!(
-            "\n## {}: detection / id (%), xOy median / p95, z median / p95 (mm)\n\n| altitude (m) |",
+            "\n## {}: detection (%) / {second}; xOy median / p95; z median / p95 (mm)\n\n| {axis} (m) |",
             lighting_name(c.lighting)
         ));
         for n in &names {
@@ -854,10 +993,16 @@ pub fn markdown(e: &Envelope) -> String {
         for r in &c.rows {
             s.push_str(&format!("| {} |", r.altitude_m));
             for x in &r.sensors {
+                let second = match (x.points_found, x.rejected) {
+                    (Some(f), _) => pct(f),
+                    (_, Some(n)) => n.to_string(),
+                    // An array's joint fit has no check to reject by.
+                    _ if second.starts_with("rejected") => "-".into(),
+                    _ => pct(x.id_rate),
+                };
                 s.push_str(&format!(
-                    " {} / {}; {} / {}; {} / {} |",
+                    " {} / {second}; {} / {}; {} / {} |",
                     pct(x.detection_rate),
-                    pct(x.id_rate),
                     mm(x.xy.median_m),
                     mm(x.xy.p95_m),
                     mm(x.z.median_m),
@@ -898,11 +1043,8 @@ pub fn markdown(e: &Envelope) -> String {
 pub fn summary_lines(e: &Envelope) -> Vec<String> {
     let mut lines = vec![
         format!(
-            "Design envelope (simulated): {} {} id {}, {} mm; sensors {}.",
-            e.design,
-            e.dictionary,
-            e.id,
-            e.size_mm,
+            "Design envelope (simulated): {}; sensors {}.",
+            title(e),
             e.sensors.join(", "),
         ),
         format!(
@@ -1004,37 +1146,61 @@ pub fn as_altitude_result(e: &Envelope) -> super::triops::AltitudeResult {
     }
 }
 
-/// The envelope's figure: on top, detection rate versus altitude per sensor and fused (the
-/// altitude experiment's plot, [`super::triops::altitude_plot`], the paper's Fig. 14 style,
-/// daylight); below it two panels of position error versus altitude per sensor and fused,
-/// xOy then z, median (solid) and 95th percentile (dashed), log scale 0.1 mm … 1 m.
+/// The envelope's figure: on top, detection rate versus altitude per sensor and fused (for a
+/// kit or a printed marker the altitude experiment's plot, [`super::triops::altitude_plot`], the
+/// paper's Fig. 14 style; for a board or an array, per camera or method, with the fraction of
+/// a board's points found dashed), daylight (or the first lighting); below it two panels of
+/// position error versus altitude, xOy then z, median (solid) and 95th percentile (dashed),
+/// log scale 0.1 mm … 1 m.
 pub fn plot(e: &Envelope) -> crate::output::drawing::Drawing {
     use crate::output::drawing::Drawing;
-    let top = super::triops::altitude_plot(&as_altitude_result(e));
     let day = e
         .lightings
         .iter()
         .find(|c| c.lighting == Lighting::Day)
         .or(e.lightings.first());
-    let xy = day.map(|c| error_panel(c, "xOy", |r| r.xy));
-    let z = day.map(|c| error_panel(c, "z", |r| r.z));
+    let marker = e.dictionary.is_some();
+    let axis = if e.axis.is_some() {
+        "distance"
+    } else {
+        "altitude"
+    };
+    let top = if marker {
+        super::triops::altitude_plot(&as_altitude_result(e))
+    } else {
+        let empty = LightingCurve {
+            lighting: Lighting::Day,
+            rows: Vec::new(),
+            reach_m: Vec::new(),
+        };
+        rate_panel(day.unwrap_or(&empty), axis)
+    };
+    let xy = day.map(|c| error_panel(c, "xOy", axis, |r| r.xy));
+    let z = day.map(|c| error_panel(c, "z", axis, |r| r.z));
     let panel_h = xy.as_ref().map_or(0.0, |p| p.height_mm);
     let mut d = Drawing::new(
         top.width_mm,
         top.height_mm + 2.0 * panel_h,
         "Design envelope",
     );
-    d.description = format!(
-        "Top: daylight detection rate (%) versus altitude (m) per sensor and fused (TriOPS = any chosen sensor{}). Below: xOy, then z, position error in the rig frame, median (solid) and 95th percentile (dashed) per sensor and fused, log scale 0.1 mm to 1 m.",
-        if e.sensors.len() == 3 {
-            String::new()
-        } else {
-            format!(
-                "; sensors not chosen are drawn at 0 %; chosen: {}",
-                e.sensors.join(", ")
-            )
-        }
-    );
+    d.description = if marker {
+        format!(
+            "Top: daylight detection rate (%) versus altitude (m) per sensor and fused (TriOPS = any chosen sensor{}). Below: xOy, then z, position error in the rig frame, median (solid) and 95th percentile (dashed) per sensor and fused, log scale 0.1 mm to 1 m.",
+            if e.sensors.len() == 3 {
+                String::new()
+            } else {
+                format!(
+                    "; sensors not chosen are drawn at 0 %; chosen: {}",
+                    e.sensors.join(", ")
+                )
+            }
+        )
+    } else {
+        format!(
+            "{}: top, detection rate (%) versus {axis} (m), solid, and points found (%), dashed, per row; below, xOy then z position error, median (solid) and 95th percentile (dashed), log scale 0.1 mm to 1 m.",
+            title(e)
+        )
+    };
     d.place(&top, 0.0, 2.0 * panel_h);
     if let (Some(xy), Some(z)) = (xy, z) {
         d.place(&xy, 0.0, panel_h);
@@ -1043,28 +1209,77 @@ pub fn plot(e: &Envelope) -> crate::output::drawing::Drawing {
     d
 }
 
-/// One panel of position error versus altitude (`axis` names it, `spread` picks it).
+/// One panel of position error versus altitude (`axis` names the error, `along` the
+/// abscissa, `spread` picks the error).
 fn error_panel(
     c: &LightingCurve,
     axis: &str,
+    along: &str,
     spread: impl Fn(&SensorRow) -> Spread,
 ) -> crate::output::drawing::Drawing {
-    use crate::model::geometry::Point;
-    use crate::output::drawing::{Drawing, Item, Role};
-    let (left, bottom, width, height) = (20.0, 16.0, 150.0, 60.0);
-    let mut d = Drawing::new(left + width + 40.0, bottom + height + 12.0, axis);
-    let max_alt = c.rows.iter().map(|r| r.altitude_m).fold(1.0, f64::max);
-    let x_of = |a: f64| left + width * a / max_alt;
-    let y_of = |m: f64| bottom + height * ((m.max(1e-4).log10() + 4.0) / 4.0).clamp(0.0, 1.0);
-    let mut lines = Vec::new();
-    let mut text = Vec::new();
-    for (m, label) in [
+    let ticks = [
         (1e-4, "0.1 mm"),
         (1e-3, "1 mm"),
         (1e-2, "10 mm"),
         (1e-1, "100 mm"),
         (1.0, "1 m"),
-    ] {
+    ];
+    let fraction = |m: f64| ((m.max(1e-4).log10() + 4.0) / 4.0).clamp(0.0, 1.0);
+    let series = |r: &SensorRow| {
+        let s = spread(r);
+        [s.median_m, s.p95_m]
+    };
+    panel(
+        axis,
+        c,
+        &ticks,
+        &fraction,
+        &series,
+        &format!(
+            "{axis} position error vs {along} ({}): solid median, dashed 95th percentile",
+            lighting_name(c.lighting)
+        ),
+    )
+}
+
+/// The detection rate (solid) and, for a board, the fraction of its points found (dashed)
+/// versus altitude per row name.
+fn rate_panel(c: &LightingCurve, along: &str) -> crate::output::drawing::Drawing {
+    let ticks = [(0.0, "0 %"), (0.5, "50 %"), (0.99, "99 %")];
+    let series = |r: &SensorRow| [Some(r.detection_rate), r.points_found];
+    panel(
+        "detection",
+        c,
+        &ticks,
+        &|v: f64| v.clamp(0.0, 1.0),
+        &series,
+        &format!(
+            "detection rate vs {along} ({}): solid detection, dashed points found",
+            lighting_name(c.lighting)
+        ),
+    )
+}
+
+/// A panel of two series per row name (solid, dashed) versus altitude: `ticks` (value, label)
+/// on the vertical axis, `fraction` maps a value to 0..=1 of its height.
+fn panel(
+    name: &str,
+    c: &LightingCurve,
+    ticks: &[(f64, &str)],
+    fraction: &dyn Fn(f64) -> f64,
+    series: &dyn Fn(&SensorRow) -> [Option<f64>; 2],
+    caption: &str,
+) -> crate::output::drawing::Drawing {
+    use crate::model::geometry::Point;
+    use crate::output::drawing::{Drawing, Item, Role};
+    let (left, bottom, width, height) = (20.0, 16.0, 150.0, 60.0);
+    let mut d = Drawing::new(left + width + 40.0, bottom + height + 12.0, name);
+    let max_alt = c.rows.iter().map(|r| r.altitude_m).fold(1.0, f64::max);
+    let x_of = |a: f64| left + width * a / max_alt;
+    let y_of = |v: f64| bottom + height * fraction(v);
+    let mut lines = Vec::new();
+    let mut text = Vec::new();
+    for &(m, label) in ticks {
         let y = y_of(m);
         lines.push(Item::Line {
             points: vec![Point::new(left, y), Point::new(left + width, y)],
@@ -1085,7 +1300,8 @@ fn error_panel(
             text: format!("{a} m"),
         });
     }
-    // The altitude plot's line widths: visual, thermal, LiDAR, then the fusion.
+    // The altitude plot's line widths: visual, thermal, LiDAR, then the fusion (and any other
+    // row: an array's methods).
     let widths = [0.25, 0.4, 0.55, 0.9];
     let names: Vec<String> = c
         .rows
@@ -1093,17 +1309,20 @@ fn error_panel(
         .map(|r| r.sensors.iter().map(|s| s.sensor.clone()).collect())
         .unwrap_or_default();
     for (j, name) in names.iter().enumerate() {
-        let w = ROWS
-            .iter()
-            .position(|n| n == name)
-            .map_or(widths[3], |k| widths[k]);
-        for (dash, p95) in [(None, false), (Some(1.5), true)] {
+        let w = ROWS.iter().position(|n| n == name).map_or(
+            if name == "fused" {
+                widths[3]
+            } else {
+                widths[(2 * j).min(3)]
+            },
+            |k| widths[k],
+        );
+        for (dash, second) in [(None, false), (Some(1.5), true)] {
             let points: Vec<Point> = c
                 .rows
                 .iter()
                 .filter_map(|r| {
-                    let s = spread(&r.sensors[j]);
-                    let v = if p95 { s.p95_m } else { s.median_m }?;
+                    let v = series(&r.sensors[j])[usize::from(second)]?;
                     Some(Point::new(x_of(r.altitude_m), y_of(v)))
                 })
                 .collect();
@@ -1135,10 +1354,7 @@ fn error_panel(
     text.push(Item::Text {
         at: Point::new(left, bottom + height + 6.0),
         size_mm: 3.0,
-        text: format!(
-            "{axis} position error vs altitude ({}): solid median, dashed 95th percentile",
-            lighting_name(c.lighting)
-        ),
+        text: caption.to_string(),
     });
     d.layer("errors", Role::Label).items = lines;
     d.layer("errors-text", Role::Label).items = text;
