@@ -100,21 +100,7 @@ const SMALL: &[&str] = &[
 #[test]
 fn the_same_seed_gives_byte_identical_outputs_with_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
-    for (threads, out) in [("1", "t1"), ("2", "t2")] {
-        let mut args = SMALL.to_vec();
-        args.extend(["--threads", threads, "--out", out]);
-        ok(dir.path(), &args);
-    }
-    for file in [
-        "envelope.json",
-        "envelope.svg",
-        "results.md",
-        "manifest.json",
-    ] {
-        let a = std::fs::read(dir.path().join("t1").join(file)).unwrap();
-        let b = std::fs::read(dir.path().join("t2").join(file)).unwrap();
-        assert!(a == b, "{file} differs between 1 and 2 threads");
-    }
+    same_with_one_and_two_threads(dir.path(), SMALL);
     // And a different seed gives a different envelope (the seed is used).
     let mut args: Vec<&str> = SMALL
         .iter()
@@ -267,21 +253,7 @@ fn detection_does_not_rise_with_altitude_beyond_the_field_of_view_limit() {
     for (sensor, limit) in limits {
         assert!(limit < 1.5, "{sensor}: limit {limit}");
         let (alts, r) = rates(&e, "day", sensor);
-        for i in 0..alts.len() - 1 {
-            if alts[i] < limit {
-                continue;
-            }
-            let p = (r[i] + r[i + 1]) / 2.0;
-            let tol = 3.0 * (2.0 * p * (1.0 - p) / n as f64).sqrt() + 1.0 / n as f64;
-            assert!(
-                r[i + 1] <= r[i] + tol + 1e-12,
-                "{sensor}: {} at {} m, {} at {} m (tolerance {tol})",
-                r[i],
-                alts[i],
-                r[i + 1],
-                alts[i + 1]
-            );
-        }
+        non_increasing(sensor, &alts, &r, n, limit);
     }
     // The LiDAR is lost within the range (the paper: detected at 5.5 m, lost above): the test
     // above is not vacuous for it.
@@ -614,6 +586,11 @@ fn non_increasing(what: &str, alts: &[f64], rates: &[f64], n: usize, from_m: f64
     }
 }
 
+/// The words of `line` (arguments without spaces).
+fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
 /// Runs `args` with `--threads 1` and `--threads 2` into `t1` and `t2`; asserts the four
 /// outputs are byte-identical; the envelope.
 fn same_with_one_and_two_threads(dir: &Path, args: &[&str]) -> Value {
@@ -643,22 +620,9 @@ fn a_circle_board_writes_its_outputs_identically_with_one_and_two_threads_and_fa
     let n = 3;
     let e = same_with_one_and_two_threads(
         dir.path(),
-        &[
-            "envelope",
-            "default",
-            "--kind",
-            "board",
-            "--altitudes",
-            "2:8:3",
-            "--samples",
-            "3",
-            "--lighting",
-            "day",
-            "--budget",
-            "off",
-            "--seed",
-            "3",
-        ],
+        &words(
+            "envelope default --kind board --altitudes 2:8:3 --samples 3 --lighting day --budget off --seed 3",
+        ),
     );
     assert_eq!(e["design"], "asymmetric circle board");
     // The heated board: visual and thermal; the LiDAR said not to apply, not dropped silently.
@@ -708,20 +672,10 @@ fn a_circle_boards_reach_grows_with_its_scale_as_its_circles_pixels_say() {
         if design == "default" {
             args.extend(["--kind", "board"]);
         }
-        args.extend([
-            "--sensors",
-            "visual",
-            "--altitudes",
-            "2:16:2",
-            "--samples",
-            "2",
-            "--lighting",
-            "day",
-            "--budget",
-            "off",
-            "--out",
-            out,
-        ]);
+        args.extend(words(
+            "--sensors visual --altitudes 2:16:2 --samples 2 --lighting day --budget off",
+        ));
+        args.extend(["--out", out]);
         ok(dir.path(), &args);
         let e = json(&dir.path().join(out).join("envelope.json"));
         let (alts, r) = rates(&e, "day", "visual");
@@ -745,33 +699,13 @@ fn a_grid_boards_kit_is_simulated_in_both_cameras_from_its_manifest() {
     let dir = tempfile::tempdir().unwrap();
     ok(
         dir.path(),
-        &[
-            "make",
-            "board",
-            "--pattern",
-            "checkerboard",
-            "--format",
-            "svg,dxf",
-            "--out",
-            "cb",
-        ],
+        &words("make board --pattern checkerboard --format svg,dxf --out cb"),
     );
     ok(
         dir.path(),
-        &[
-            "envelope",
-            "cb/manifest.json",
-            "--altitudes",
-            "1.5",
-            "--samples",
-            "2",
-            "--lighting",
-            "day",
-            "--budget",
-            "off",
-            "--out",
-            "e",
-        ],
+        &words(
+            "envelope cb/manifest.json --altitudes 1.5 --samples 2 --lighting day --budget off --out e",
+        ),
     );
     let e = json(&dir.path().join("e/envelope.json"));
     assert_eq!(e["design"], "checkerboard");
@@ -788,18 +722,7 @@ fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_w
     let n = 3;
     let e = same_with_one_and_two_threads(
         dir.path(),
-        &[
-            "envelope",
-            "default",
-            "--kind",
-            "array",
-            "--altitudes",
-            "1:7:3",
-            "--samples",
-            "3",
-            "--seed",
-            "5",
-        ],
+        &words("envelope default --kind array --altitudes 1:7:3 --samples 3 --seed 5"),
     );
     assert_eq!(e["design"], "spatial array");
     assert_eq!(e["sensors"], serde_json::json!(["visual"]));
@@ -830,10 +753,7 @@ fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_w
 #[test]
 fn a_camera_file_replaces_the_preset() {
     let dir = tempfile::tempdir().unwrap();
-    ok(
-        dir.path(),
-        &["camera", "preset", "thermal", "--out", "th.yaml"],
-    );
+    ok(dir.path(), &words("camera preset thermal --out th.yaml"));
     let run = |out: &str, camera: Option<&str>| {
         let mut args = vec![
             "envelope",

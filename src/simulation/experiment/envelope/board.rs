@@ -177,9 +177,11 @@ impl BoardCamera {
             {
                 ThermalImage::Display(g) => g,
                 _ => {
-                    return Err(
-                        Error::invalid("scene", "an 8-bit thermal display image is needed").into(),
-                    );
+                    return Err(Error::invalid(
+                        "scene",
+                        "an 8-bit thermal display image is needed",
+                    )
+                    .into());
                 }
             },
             None => {
@@ -234,19 +236,23 @@ fn cameras(
         Some(term) => estimate_intrinsics(camera, thermal, term, budget.seed),
         None => Ok(*camera),
     };
+    let camera = |camera: &Camera,
+                  rig_from_camera: Isometry3<f64>,
+                  target: Box<dyn Target + Send + Sync>,
+                  thermal: Option<ThermalScene>|
+     -> Result<BoardCamera, SimulationError> {
+        Ok(BoardCamera {
+            renderer: Renderer::new(*camera).map_err(SimulationError::render("camera"))?,
+            calibrated: calibrated(camera, thermal.is_some())?,
+            rig_from_camera,
+            target,
+            thermal,
+        })
+    };
     let mut out = Vec::new();
     if config.sensors[0] {
-        out.push((
-            "visual",
-            BoardCamera {
-                renderer: Renderer::new(config.rig.visual)
-                    .map_err(SimulationError::render("camera"))?,
-                calibrated: calibrated(&config.rig.visual, false)?,
-                rig_from_camera: Isometry3::identity(),
-                target: printed,
-                thermal: None,
-            },
-        ));
+        let visual = camera(&config.rig.visual, Isometry3::identity(), printed, None)?;
+        out.push(("visual", visual));
     }
     if config.sensors[1] {
         let (target, scene): (Box<dyn Target + Send + Sync>, ThermalScene) = match &design.heating {
@@ -272,17 +278,9 @@ fn cameras(
                 }
             },
         };
-        out.push((
-            "thermal",
-            BoardCamera {
-                renderer: Renderer::new(config.rig.thermal)
-                    .map_err(SimulationError::render("camera"))?,
-                calibrated: calibrated(&config.rig.thermal, true)?,
-                rig_from_camera: config.rig.rig_from_thermal,
-                target,
-                thermal: Some(scene),
-            },
-        ));
+        let rig = &config.rig;
+        let thermal = camera(&rig.thermal, rig.rig_from_thermal, target, Some(scene))?;
+        out.push(("thermal", thermal));
     }
     Ok(out)
 }
