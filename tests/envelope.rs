@@ -1,7 +1,9 @@
 //! `artuga envelope` (issue #19) through the real binary, with small sample counts: the outputs,
 //! determinism across thread counts, monotonicity with altitude, the paper's Fig. 14 shape
-//! against the altitude experiment, the printed marker, `make artuga --envelope`, and bad
-//! input.
+//! against the altitude experiment, the printed marker, `make artuga --envelope`, boards (the
+//! circle board's outputs, determinism, fading with altitude and a reach that grows with its
+//! scale as its circles' pixels say; a checkerboard's kit in both cameras), the array (outputs,
+//! determinism, fading with distance, both methods), and bad input.
 //!
 //! Which tests depend on the error budget: none asserts a number the budget sets. The
 //! determinism, output and bad-input tests hold for any budget. Monotonicity is physics (a

@@ -1197,8 +1197,13 @@ pub fn plot(e: &Envelope) -> crate::output::drawing::Drawing {
         )
     } else {
         format!(
-            "{}: top, detection rate (%) versus {axis} (m), solid, and points found (%), dashed, per row; below, xOy then z position error, median (solid) and 95th percentile (dashed), log scale 0.1 mm to 1 m.",
-            title(e)
+            "{}: top, detection rate (%) versus {axis} (m) per row{}; below, xOy then z position error, median (solid) and 95th percentile (dashed), log scale 0.1 mm to 1 m.",
+            title(e),
+            if day.is_some_and(has_points) {
+                ", solid, and points found (%), dashed"
+            } else {
+                ""
+            }
         )
     };
     d.place(&top, 0.0, 2.0 * panel_h);
@@ -1254,10 +1259,23 @@ fn rate_panel(c: &LightingCurve, along: &str) -> crate::output::drawing::Drawing
         &|v: f64| v.clamp(0.0, 1.0),
         &series,
         &format!(
-            "detection rate vs {along} ({}): solid detection, dashed points found",
-            lighting_name(c.lighting)
+            "detection rate vs {along} ({}){}",
+            lighting_name(c.lighting),
+            if has_points(c) {
+                ": solid detection, dashed points found"
+            } else {
+                ""
+            }
         ),
     )
+}
+
+/// Whether the rows count a board's points found.
+fn has_points(c: &LightingCurve) -> bool {
+    c.rows
+        .iter()
+        .flat_map(|r| &r.sensors)
+        .any(|s| s.points_found.is_some())
 }
 
 /// A panel of two series per row name (solid, dashed) versus altitude: `ticks` (value, label)
