@@ -122,6 +122,28 @@ def synthetic(true_sigma, square_px=24.3):
     return img, corners.reshape(-1, 2)
 
 
+def measure(root):
+    """The estimator's curve [(true, fitted sigma)], and per frame (name, square width px,
+    corrected sigmas) of the real frames under `root` (the set's folder)."""
+    curve = []
+    for true_sigma in [0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5]:
+        img, corners = synthetic(true_sigma)
+        curve.append((true_sigma, float(np.median(edge_sigmas(img, corners)[1]))))
+    fitted = [m for _, m in curve]
+    truth = [t for t, _ in curve]
+    with open(os.path.join(root, "peer_ref_opencv_chessboard.json")) as f:
+        frames = json.load(f)
+    per_frame = []
+    for name, entry in sorted(frames.items()):
+        if entry is None:
+            continue
+        img = cv2.imread(os.path.join(root, name), cv2.IMREAD_UNCHANGED).astype(float)
+        widths, sigmas = edge_sigmas(img, entry["corners"])
+        corrected = [float(np.interp(s, fitted, truth, left=0.0)) for s in sigmas]
+        per_frame.append((name, float(np.median(widths)), corrected))
+    return curve, per_frame
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     here = os.path.dirname(os.path.abspath(__file__))
@@ -132,32 +154,15 @@ def main():
     ref = os.path.join(root, "peer_ref_opencv_chessboard.json")
     if not os.path.isfile(ref):
         sys.exit(f"REAL DATA ABSENT: {ref} (set ARTUGA_REALDATA or --realdata)")
-    # The estimator's curve: true sigma -> median fitted sigma on a board of known blur.
-    curve = []
-    for true_sigma in [0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5]:
-        img, corners = synthetic(true_sigma)
-        curve.append((true_sigma, float(np.median(edge_sigmas(img, corners)[1]))))
+    curve, per_frame = measure(root)
     print("estimator on synthetic boards (true -> fitted sigma, px): "
           + ", ".join(f"{t:.2f} -> {m:.2f}" for t, m in curve))
-    fitted = [m for _, m in curve]
-    truth = [t for t, _ in curve]
-
-    def corrected(s):
-        return float(np.interp(s, fitted, truth, left=0.0))
-
-    with open(ref) as f:
-        frames = json.load(f)
     everything = []
     print("| frame | square (px) | edges | sigma p25 (px) | sigma median (px) |")
     print("|---|---|---|---|---|")
-    for name, entry in sorted(frames.items()):
-        if entry is None:
-            continue
-        img = cv2.imread(os.path.join(root, name), cv2.IMREAD_UNCHANGED).astype(float)
-        widths, sigmas = edge_sigmas(img, entry["corners"])
-        sigmas = [corrected(s) for s in sigmas]
+    for name, width, sigmas in per_frame:
         everything.extend(sigmas)
-        print(f"| {name} | {np.median(widths):.1f} | {len(sigmas)} | "
+        print(f"| {name} | {width:.1f} | {len(sigmas)} | "
               f"{np.percentile(sigmas, 25):.2f} | {np.median(sigmas):.2f} |")
     print(f"all frames: {len(everything)} edges, corrected sigma p25 "
           f"{np.percentile(everything, 25):.2f} px, median {np.median(everything):.2f} px, "

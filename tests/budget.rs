@@ -180,33 +180,32 @@ fn the_budget_parses_its_terms_and_refuses_others() {
         ErrorBudget::parse("motion,outdoors").unwrap().terms(),
         "motion,outdoors"
     );
-    let windy = ErrorBudget {
+    let e = ErrorBudget::parse("intrinsics,wind")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("budget: 'wind' is not a term"), "{e}");
+    // Out-of-range magnitudes: the simulator refuses the budget, naming the field.
+    let refusal = |budget: ErrorBudget| {
+        Simulator::for_kit(Rig::triops(), &ArtugaParams::default(), &budget)
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    let e = refusal(ErrorBudget {
         outdoors: Some(Outdoors {
             wind_m_s: 12.0,
             ..Outdoors::default()
         }),
         ..ErrorBudget::none()
-    };
-    let e = Simulator::for_kit(Rig::triops(), &ArtugaParams::default(), &windy)
-        .err()
-        .unwrap()
-        .to_string();
+    });
     assert!(e.starts_with("budget.outdoors.wind"), "{e}");
-    let e = ErrorBudget::parse("intrinsics,wind")
-        .unwrap_err()
-        .to_string();
-    assert!(e.starts_with("budget: 'wind' is not a term"), "{e}");
-    let bad = ErrorBudget {
+    let e = refusal(ErrorBudget {
         intrinsics: Some(Intrinsics {
             views: 2,
             ..Intrinsics::default()
         }),
         ..ErrorBudget::none()
-    };
-    let e = Simulator::for_kit(Rig::triops(), &ArtugaParams::default(), &bad)
-        .err()
-        .unwrap()
-        .to_string();
+    });
     assert!(e.starts_with("budget.intrinsics.views"), "{e}");
 }
 

@@ -88,3 +88,30 @@ def test_raw_thermal_frames_give_opencvs_preprocessed_corners(tmp_path):
     # The issue asks every corner within 0.5 px where OpenCV finds the board; measured 313 of
     # 324 (see the module doc for the 11), so at least 95 % must hold.
     assert near >= 0.95 * total, f"{near}/{total}"
+
+
+def test_the_budgets_thermal_point_spread_is_the_one_measured_on_these_frames(tmp_path):
+    """The error budget's thermal point spread (`ThermalOptics::default()`, which the simulated
+    altitude experiment's thermal fall above 6 m rests on) is measured on these frames by
+    `benches/thermal_edges.py`: the 25th percentile of the edges' Gaussian sigma, fitted across
+    every edge and mapped back through the same fit on synthetic boards of known blur.
+    Measured (2026-12-24): 329 edges of 6 frames, 1.05 px at the 25th percentile (1.00-1.19 per
+    frame), 1.72 px at the median."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benches"))
+    import thermal_edges
+
+    _, per_frame = thermal_edges.measure(str(FRAMES.parent))
+    sigmas = [s for _, _, frame in per_frame for s in frame]
+    p25, median = np.percentile(sigmas, 25), np.median(sigmas)
+    print(f"{len(sigmas)} edges: sigma p25 {p25:.2f} px, median {median:.2f} px")
+    # Six frames with the board found by OpenCV's reference, ~55 edges each.
+    assert len(per_frame) == 6 and len(sigmas) >= 300
+    run_artuga("experiment", "cage", "--samples", "1", "--budget", "thermal",
+               "--out", tmp_path / "cage")
+    budget = json.loads((tmp_path / "cage" / "results.json").read_text())["budget_magnitudes"]
+    psf = budget["thermal"]["psf_sigma_px"]
+    # The budget rounds the measured 25th percentile to 0.1 px.
+    assert abs(psf - p25) <= 0.05 + 1e-9, f"budget {psf} px, measured p25 {p25:.3f} px"
+    assert psf < median

@@ -1136,6 +1136,7 @@ pub fn as_altitude_result(e: &Envelope) -> super::triops::AltitudeResult {
         .or(e.lightings.first());
     AltitudeResult {
         budget: e.budget_name.clone(),
+        budget_magnitudes: None,
         rows: day.map(rows_of).unwrap_or_default(),
         lighting: e
             .lightings

@@ -711,6 +711,10 @@ pub struct CageResult {
     pub false_positives: usize,
     /// The error-budget terms that were on ([`ErrorBudget::terms`]).
     pub budget: String,
+    /// The budget's magnitudes, every term (`null` where off); always written by
+    /// [`cage_result`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget_magnitudes: Option<ErrorBudget>,
     /// The calibrated focal lengths' relative errors, visual and thermal (fx / true fx − 1;
     /// 0 without the intrinsics term).
     pub focal_error: [f64; 2],
@@ -812,6 +816,7 @@ pub fn cage_result(observations: &[Observation], sim: &Simulator) -> CageResult 
     }
     CageResult {
         budget: sim.budget().terms(),
+        budget_magnitudes: Some(sim.budget().clone()),
         focal_error: [
             sim.estimated_rig().visual.fx / sim.rig().visual.fx - 1.0,
             sim.estimated_rig().thermal.fx / sim.rig().thermal.fx - 1.0,
@@ -975,6 +980,10 @@ pub struct AltitudeResult {
     pub lighting: Vec<AltitudeRow>,
     /// The error-budget terms that were on ([`ErrorBudget::terms`]).
     pub budget: String,
+    /// The budget's magnitudes, every term (`null` where off); `None` where the rows come
+    /// from elsewhere (the envelope's plot).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget_magnitudes: Option<ErrorBudget>,
 }
 
 /// Runs the altitude experiment; `progress(done, total)` after each sample.
@@ -1054,6 +1063,7 @@ pub fn altitude(
         rows: day,
         lighting: other,
         budget: sim.budget().terms(),
+        budget_magnitudes: Some(sim.budget().clone()),
     })
 }
 
