@@ -800,8 +800,17 @@ pub fn envelope(
             config.samples,
             if config.samples < 100 { "" } else { " but 1 in 100" }
         ),
-        "lighting changes the visual camera's scene only (dark: no light; glare: sun reflected over the marker); the thermal camera and the LiDAR see the same scene under each".to_string(),
+        match &config.budget.outdoors {
+            Some(o) => format!(
+                "lighting changes the visual camera's scene (dark: no light; glare: sun reflected over the marker) and, with the budget's outdoors term, the sunlight on the kit the thermal camera sees ({:.0} W/m2 by day, {:.0} in glare, none in the dark); the LiDAR sees the same scene under each",
+                o.day_sun_w_m2, o.glare_sun_w_m2
+            ),
+            None => "lighting changes the visual camera's scene only (dark: no light; glare: sun reflected over the marker); the thermal camera and the LiDAR see the same scene under each".to_string(),
+        },
     ];
+    if config.sensors[2] {
+        notes.push(format!("LiDAR: the {} model", config.rig.lidar.name));
+    }
     if config.budget == ErrorBudget::none() {
         notes.push("no error budget (--budget off): exact intrinsics, extrinsics and reference and a still rig; real errors are larger".to_string());
     }
