@@ -215,34 +215,42 @@ def test_threads_give_the_same_results(renders):
 def test_the_gil_is_released_while_detecting(renders):
     """While one thread detects, another Python thread runs: it stamps the time as it counts,
     and stamps fall inside the middle 80 % of the detection (with the GIL held it could run
-    only at the edges, where the interpreter hands the GIL over every 5 ms).
+    only at the edges, where the interpreter hands the GIL over every switch interval).
 
-    The frame grows (3x3, 6x6, 12x12 tiles of a render) until one detection lasts at least
-    100 ms, twenty switch intervals, so the window means the same on a fast machine as on a
-    slow one; no speed is asserted."""
+    The switch interval is set to 1 ms for the test, and the frame grows (3x3, 6x6, 8x8 tiles
+    of a 1440x1080 render; 8x8 is 99.5 Mpx, under the detector's 100 Mpx limit) until one
+    detection lasts at least twenty switch intervals, so the window means the same on a fast
+    machine as on a slow one; no speed is asserted."""
+    import sys
     import time
     tile = cv2.imread(str(renders[2]), cv2.IMREAD_UNCHANGED)
     detector = artuga.Detector("6x6_250")
-    for reps in (3, 6, 12):
-        big = np.tile(tile, (reps, reps))
-        stamps, done = [], threading.Event()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.001)
+    try:
+        least = 20 * sys.getswitchinterval()
+        for reps in (3, 6, 8):
+            big = np.tile(tile, (reps, reps))
+            stamps, done = [], threading.Event()
 
-        def counter():
-            while not done.is_set():
-                stamps.append(time.perf_counter())
-                time.sleep(0)
+            def counter():
+                while not done.is_set():
+                    stamps.append(time.perf_counter())
+                    time.sleep(0)
 
-        thread = threading.Thread(target=counter)
-        thread.start()
-        time.sleep(0.05)
-        t0 = time.perf_counter()
-        detector.detect(big)
-        t1 = time.perf_counter()
-        done.set()
-        thread.join()
-        if t1 - t0 >= 0.1:
-            break
-    assert t1 - t0 >= 0.1, f"even a {reps}x{reps} tiling detects in {1e3 * (t1 - t0):.0f} ms"
+            thread = threading.Thread(target=counter)
+            thread.start()
+            time.sleep(0.05)
+            t0 = time.perf_counter()
+            detector.detect(big)
+            t1 = time.perf_counter()
+            done.set()
+            thread.join()
+            if t1 - t0 >= least:
+                break
+    finally:
+        sys.setswitchinterval(interval)
+    assert t1 - t0 >= least, f"even a {reps}x{reps} tiling detects in {1e3 * (t1 - t0):.0f} ms"
     inside = [t for t in stamps if t0 + 0.1 * (t1 - t0) < t < t1 - 0.1 * (t1 - t0)]
     assert inside, f"no stamp inside the {1e3 * (t1 - t0):.0f} ms detection"
 
