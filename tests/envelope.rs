@@ -500,6 +500,19 @@ fn bad_input_is_one_line_and_exit_code_2() {
             "lighting: 'night'; allowed: day, dark, glare",
         ),
         (&["--budget", "maybe"], "budget: 'maybe' is not a term"),
+        (&["--lidar", "vlp-17"], "lidar: 'vlp-17'; allowed: os0-32,"),
+        (
+            &["--lidar", "vlp-16", "--lidar-columns", "512"],
+            "lidar-columns: 512; allowed: 512, 1024 or 2048, with an Ouster (--lidar os0-*",
+        ),
+        (
+            &["--lidar-columns", "512"],
+            "lidar-columns: 512; allowed: only with an Ouster --lidar",
+        ),
+        (
+            &["--lidar", "vlp-16", "--sensors", "visual"],
+            "lidar: 'vlp-16' given, but the LiDAR is not among the sensors",
+        ),
         (
             &["--for-altitude", "0"],
             "for-altitude: 0 m; allowed: 0.1..=100 m",
@@ -784,4 +797,51 @@ fn a_camera_file_replaces_the_preset() {
     // visual errors change (same seed, same placements).
     let err = |e: &Value| e["lightings"][0]["rows"][0]["sensors"][0]["xy"].clone();
     assert_ne!(err(&preset), err(&other));
+}
+
+/// `--lidar NAME` puts that model in TriOPS's place, and the envelope follows its beams: the
+/// VLP-16's 16 beams 2 degrees apart put rows 3.5 cm apart at 1 m and 10.5 cm at 3 m on the
+/// 22 cm kit, where the OS1-64's 0.66 degrees put them 1.2 cm and 3.5 cm apart; a kit crossed by one
+/// or two rows cannot be found. So the VLP-16 finds the kit at 1 m (six rows) and has lost it
+/// by 3 m, where the OS1-64 still finds it (the README's sensor table: VLP-16 88 % at 2 m,
+/// 0 from 3 m; OS1-64 to 7 m). The budget's LiDAR term is on: the VLP-16's lasers fire one
+/// after the other, so its saturated film does not bloom into the next row (the model's
+/// docs), which at 2 degrees would cover the black border and hide the kit at 1 m too.
+#[test]
+fn a_lidar_model_replaces_the_os1_64_and_a_sparser_one_loses_the_kit_nearer() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |out: &str, lidar: Option<&str>| {
+        let mut args = vec![
+            "envelope",
+            "default",
+            "--sensors",
+            "lidar",
+            "--altitudes",
+            "1:3:2",
+            "--samples",
+            "4",
+            "--lighting",
+            "day",
+            "--budget",
+            "lidar",
+            "--out",
+            out,
+        ];
+        if let Some(l) = lidar {
+            args.extend(["--lidar", l]);
+        }
+        ok(dir.path(), &args);
+        json(&dir.path().join(out).join("envelope.json"))
+    };
+    let os1 = run("os1", None);
+    let vlp = run("vlp", Some("vlp-16"));
+    let notes = |e: &Value| e["notes"].to_string();
+    assert!(notes(&vlp).contains("Velodyne VLP-16"), "{}", notes(&vlp));
+    assert!(notes(&os1).contains("OS1-64"), "{}", notes(&os1));
+    let (altitudes, os1_rate) = rates(&os1, "day", "lidar");
+    let (_, vlp_rate) = rates(&vlp, "day", "lidar");
+    assert_eq!(altitudes, [1.0, 3.0]);
+    // 4 samples each: every one found where the rows cross the kit, none where one row does.
+    assert_eq!(os1_rate, [1.0, 1.0], "OS1-64");
+    assert_eq!(vlp_rate, [1.0, 0.0], "VLP-16");
 }

@@ -41,6 +41,16 @@ pub struct EnvelopeArgs {
     /// preset is the array paper's camera (752x480 px, 64 deg), as `experiment array`.
     #[arg(long, value_name = "SENSOR=FILE")]
     pub camera: Vec<String>,
+    /// The LiDAR model in place of TriOPS's OS1-64, from `render lidar`'s catalogue: os0-32,
+    /// os0-64, os0-128, os1-32, os1-64, os1-128, os2-32, os2-64, os2-128, vlp-16, vlp-32c,
+    /// hdl-32e, pandar-xt32, pandar-qt64, avia, mid-360; mounted where TriOPS's is (a kit's
+    /// envelope only: the other designs have no LiDAR envelope).
+    #[arg(long, value_name = "NAME")]
+    pub lidar: Option<String>,
+    /// Measurements per rotation of an Ouster --lidar (512, 1024, 2048) [default: 1024]; the
+    /// other models have one mode.
+    #[arg(long, value_name = "N")]
+    pub lidar_columns: Option<usize>,
     /// Altitudes of the rig above the ground (m; for the array, the camera's distance from
     /// it): FROM:TO:STEP, or one altitude [default: 0.5:12:0.5; the array 0.5:4:0.5].
     #[arg(long)]
@@ -247,9 +257,15 @@ fn unsupported(name: &str, what: &str) -> Error {
     )
 }
 
-/// The rig: TriOPS with the cameras of `--camera` in place of its presets.
-fn rig(cameras: &[String]) -> Result<Rig, Error> {
+/// The rig: TriOPS with the cameras of `--camera` and the LiDAR of `--lidar` in place of its
+/// presets.
+fn rig(cameras: &[String], lidar: Option<&str>, columns: Option<usize>) -> Result<Rig, Error> {
     let mut rig = Rig::triops();
+    let chosen = artuga::model::lidar_sensors::chosen(lidar, columns, ("lidar", "lidar-columns"))
+        .map_err(|(field, why)| Error::invalid(field, why))?;
+    if let Some(model) = chosen {
+        rig.lidar = model;
+    }
     for c in cameras {
         let Some((sensor, file)) = c.split_once('=') else {
             return Err(Error::invalid(
@@ -266,7 +282,7 @@ fn rig(cameras: &[String]) -> Result<Rig, Error> {
                 return Err(Error::invalid(
                     "camera",
                     format!(
-                        "'{other}={file}'; allowed sensors: visual, thermal (the LiDAR is the OS1-64 model)"
+                        "'{other}={file}'; allowed sensors: visual, thermal (the LiDAR is a model: --lidar NAME)"
                     ),
                 ));
             }
@@ -285,6 +301,16 @@ pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
         (None, EnvelopeDesign::Board(b)) => [true, b.heated(), false],
         (None, EnvelopeDesign::Kit(_)) => [true; 3],
     };
+    if let Some(name) = &args.lidar
+        && !sensors[2]
+    {
+        return Err(Error::invalid(
+            "lidar",
+            format!(
+                "'{name}' given, but the LiDAR is not among the sensors; allowed: --lidar with a kit and the LiDAR in --sensors (the default for a kit)"
+            ),
+        ));
+    }
     let lighting = match &args.lighting {
         Some(names) => names.clone(),
         None if array => vec!["dark".into()],
@@ -302,7 +328,7 @@ pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
         other => ErrorBudget::parse(other)?,
     }
     .seeded(args.seed);
-    let mut rig = rig(&args.camera)?;
+    let mut rig = rig(&args.camera, args.lidar.as_deref(), args.lidar_columns)?;
     // The array is seen by the array paper's camera unless a visual camera file is given.
     if array
         && !args

@@ -77,7 +77,7 @@ pub struct LidarDetectArgs {
 /// `artuga lidar detect`.
 pub fn run(args: LidarDetectArgs) -> Result<(), Error> {
     let dictionary = artuga::model::dictionary::resolve(&args.dict)?;
-    let sensor = lidar_sensors::chosen(args.sensor.as_deref(), args.columns)
+    let sensor = lidar_sensors::chosen(args.sensor.as_deref(), args.columns, ("sensor", "columns"))
         .map_err(|(field, message)| Error::invalid(field, message))?;
     let config = LidarConfig {
         side_m: length_m(&args.length)?,

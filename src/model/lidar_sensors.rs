@@ -56,9 +56,16 @@
 //! 10 mm at the window [est.]. Hesai as Velodyne [est.: 905 nm edge emitters of the same
 //! class]. Livox 0.03° × 0.28° = 0.52 × 4.9 mrad (the Avia's and Mid-40's quoted "0.28°
 //! (vertical) × 0.03° (horizontal)" [est. for the Mid-360]), 10 mm [est.]. Blooming (the share
-//! of a saturated return that reaches the adjacent measurement and beam) 0.1 for every model
-//! [est.: no data sheet gives it; chosen so that at close range the neighbours of saturated
-//! film read bright, as the makers' notes on retroreflector blooming describe]; range walk of
+//! of a saturated return that reaches the adjacent measurement of the same beam, and the
+//! adjacent beam's) 0.1 along the scan for every model [est.: no data sheet gives it; chosen so
+//! that at close range the neighbours of saturated film read bright, as the makers' notes on
+//! retroreflector blooming describe]. Across the scan 0.1 on Ouster's, whose beams are one
+//! detector array read at once, so a saturated pixel spills into the pixels beside it, and 0 on
+//! the Velodyne and Hesai heads, whose lasers fire one after the other (the VLP-16 manual's
+//! firing sequence: 16 firings 2.304 µs apart, each into its own detector [est. for the other
+//! heads]): the adjacent laser measures after the saturated return has passed, and at the
+//! VLP-16's 2° a ghost one row over would widen the film by 3.5 cm at 1 m and cover the
+//! ArTuga's 37 mm black border, hiding the marker at every range. Range walk of
 //! saturated returns 5 mm per e-fold of overdrive on Ouster's photon-counting receivers, 2 cm
 //! on the threshold-detecting Velodyne and Hesai receivers, 1 cm on Livox [est.: "a slight
 //! bias on retroreflectors" (Ouster) against the few centimetres reported on retroreflective
@@ -166,7 +173,7 @@ fn spinning(
 const ANALOGUE: BeamOptics = BeamOptics {
     divergence_mrad: [3.0, 1.5],
     exit_m: 0.011,
-    crosstalk: [0.1, 0.1],
+    crosstalk: [0.1, 0.0],
     walk_m: 0.02,
 };
 
@@ -175,31 +182,34 @@ const PERCENT: IntensityScale = IntensityScale::Reflectivity { diffuse_max: 100.
 /// Livox's reflectivity (0–150 diffuse).
 const LIVOX: IntensityScale = IntensityScale::Reflectivity { diffuse_max: 150.0 };
 
-/// The sensor `lidar detect --sensor NAME [--columns N]` names: `None` without a name; the
-/// field (`sensor` or `columns`) and why otherwise, when the name is unknown or the column
+/// The sensor a command's flags name (`lidar detect --sensor NAME [--columns N]`, `envelope
+/// --lidar NAME [--lidar-columns N]`; `flags` gives the two flags' names, without dashes):
+/// `None` without a name; the flag and why otherwise, when the name is unknown or the column
 /// count is not one of the named Ouster's modes (the other sensors have one mode).
 pub fn chosen(
     name: Option<&str>,
     columns: Option<usize>,
+    flags: (&'static str, &'static str),
 ) -> Result<Option<LidarModel>, (&'static str, String)> {
+    let (sensor_flag, columns_flag) = flags;
     let Some(name) = name else {
         return match columns {
             Some(c) => Err((
-                "columns",
-                format!("{c}; allowed: only with an Ouster --sensor (os0-*, os1-*, os2-*)"),
+                columns_flag,
+                format!("{c}; allowed: only with an Ouster --{sensor_flag} (os0-*, os1-*, os2-*)"),
             )),
             None => Ok(None),
         };
     };
     let model = sensor(name, columns.unwrap_or(1024))
-        .ok_or_else(|| ("sensor", format!("'{name}'; allowed: {NAMES_LINE}")))?;
+        .ok_or_else(|| (sensor_flag, format!("'{name}'; allowed: {NAMES_LINE}")))?;
     if let Some(c) = columns
         && !(model.intensity == IntensityScale::OusterSignal && model.column_modes.contains(&c))
     {
         return Err((
-            "columns",
+            columns_flag,
             format!(
-                "{c}; allowed: 512, 1024 or 2048, with an Ouster (--sensor os0-*, os1-*, os2-*); {} has one mode",
+                "{c}; allowed: 512, 1024 or 2048, with an Ouster (--{sensor_flag} os0-*, os1-*, os2-*); {} has one mode",
                 model.name
             ),
         ));
