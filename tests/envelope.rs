@@ -602,6 +602,16 @@ fn non_increasing(what: &str, alts: &[f64], rates: &[f64], n: usize, from_m: f64
 }
 
 /// The words of `line` (arguments without spaces).
+/// Runs `args`, then the `extra` flag and value when given, with `--out out` in `dir`; asserts
+/// success and returns the `envelope.json` written.
+fn envelope_into(dir: &Path, out: &str, args: &[&str], extra: Option<[&str; 2]>) -> Value {
+    let mut all = args.to_vec();
+    all.extend(["--out", out]);
+    all.extend(extra.iter().flatten());
+    ok(dir, &all);
+    json(&dir.join(out).join("envelope.json"))
+}
+
 fn words(line: &str) -> Vec<&str> {
     line.split_whitespace().collect()
 }
@@ -770,25 +780,13 @@ fn a_camera_file_replaces_the_preset() {
     let dir = tempfile::tempdir().unwrap();
     ok(dir.path(), &words("camera preset thermal --out th.yaml"));
     let run = |out: &str, camera: Option<&str>| {
-        let mut args = vec![
-            "envelope",
-            "default",
-            "--sensors",
-            "visual",
-            "--altitudes",
-            "2",
-            "--samples",
-            "2",
-            "--lighting",
-            "day",
-            "--out",
+        let base = "envelope default --sensors visual --altitudes 2 --samples 2 --lighting day";
+        envelope_into(
+            dir.path(),
             out,
-        ];
-        if let Some(c) = camera {
-            args.extend(["--camera", c]);
-        }
-        ok(dir.path(), &args);
-        json(&dir.path().join(out).join("envelope.json"))
+            &words(base),
+            camera.map(|c| ["--camera", c]),
+        )
     };
     let preset = run("p", None);
     let other = run("c", Some("visual=th.yaml"));
@@ -811,27 +809,8 @@ fn a_camera_file_replaces_the_preset() {
 fn a_lidar_model_replaces_the_os1_64_and_a_sparser_one_loses_the_kit_nearer() {
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &str, lidar: Option<&str>| {
-        let mut args = vec![
-            "envelope",
-            "default",
-            "--sensors",
-            "lidar",
-            "--altitudes",
-            "1:3:2",
-            "--samples",
-            "4",
-            "--lighting",
-            "day",
-            "--budget",
-            "lidar",
-            "--out",
-            out,
-        ];
-        if let Some(l) = lidar {
-            args.extend(["--lidar", l]);
-        }
-        ok(dir.path(), &args);
-        json(&dir.path().join(out).join("envelope.json"))
+        let base = "envelope default --sensors lidar --altitudes 1:3:2 --samples 4 --lighting day --budget lidar";
+        envelope_into(dir.path(), out, &words(base), lidar.map(|l| ["--lidar", l]))
     };
     let os1 = run("os1", None);
     let vlp = run("vlp", Some("vlp-16"));
