@@ -555,11 +555,6 @@ fn bad_input_is_one_line_and_exit_code_2() {
         ),
         (
             &array,
-            &["--lighting", "day"],
-            "lighting: the array is simulated as the paper measured it, in darkness under the camera's own light; allowed: dark",
-        ),
-        (
-            &array,
             &["--sensors", "thermal"],
             "sensors: the array is tracked by a visual camera",
         ),
@@ -747,7 +742,9 @@ fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_w
     let n = 3;
     let e = same_with_one_and_two_threads(
         dir.path(),
-        &words("envelope default --kind array --altitudes 1:7:3 --samples 3 --seed 5"),
+        &words(
+            "envelope default --kind array --altitudes 1:7:3 --samples 3 --seed 5 --lighting dark",
+        ),
     );
     assert_eq!(e["design"], "spatial array");
     assert_eq!(e["sensors"], serde_json::json!(["visual"]));
@@ -773,6 +770,36 @@ fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_w
     }
     let md = std::fs::read_to_string(dir.path().join("t1/results.md")).unwrap();
     assert!(md.contains("| distance (m) | average | joint |"), "{md}");
+}
+
+/// The array by day and under sun glare. By day the sky lights every marker facing the camera
+/// (its plane's sky-view factor), so the markers do not dim with distance as under the camera's
+/// own light: both methods track at 1 m and neither better farther away. Under glare the sun's
+/// reflection over the array blinds the visual camera, as it does over the kit (the paper's
+/// section 4.3.2: the visual camera fails under intense sun reflection).
+#[test]
+fn the_array_is_tracked_by_day_and_lost_under_sun_glare() {
+    let dir = tempfile::tempdir().unwrap();
+    let args =
+        "envelope default --kind array --altitudes 1:7:3 --samples 3 --seed 5 --lighting day,glare";
+    let e = envelope_into(dir.path(), "a", &words(args), None);
+    let lightings: Vec<&str> = e["lightings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["lighting"].as_str().unwrap())
+        .collect();
+    assert_eq!(lightings, ["day", "sun-glare"]);
+    for method in ["average", "joint"] {
+        let (d, day) = rates(&e, "day", method);
+        non_increasing(method, &d, &day, 3, 0.0);
+        assert!(day[0] >= 0.99, "{method} by day: {day:?}");
+        let (_, glare) = rates(&e, "sun-glare", method);
+        assert!(
+            glare.iter().all(|r| *r == 0.0),
+            "{method} in glare: {glare:?}"
+        );
+    }
 }
 
 #[test]

@@ -55,8 +55,7 @@ pub struct EnvelopeArgs {
     /// it): FROM:TO:STEP, or one altitude [default: 0.5:12:0.5; the array 0.5:4:0.5].
     #[arg(long)]
     pub altitudes: Option<String>,
-    /// Lightings, comma-separated: day, dark, glare [default: all three; the array: dark, the
-    /// only one it is simulated in].
+    /// Lightings, comma-separated: day, dark, glare [default: all three].
     #[arg(long, value_delimiter = ',')]
     pub lighting: Option<Vec<String>>,
     /// Samples per altitude and lighting (random position within 15 % of the altitude of the
@@ -313,7 +312,6 @@ pub fn config(args: &EnvelopeArgs) -> Result<EnvelopeConfig, Error> {
     }
     let lighting = match &args.lighting {
         Some(names) => names.clone(),
-        None if array => vec!["dark".into()],
         None => ["day", "dark", "glare"].map(String::from).to_vec(),
     };
     let altitudes_text = match &args.altitudes {

@@ -289,6 +289,14 @@ impl Reference {
     }
 }
 
+impl ThermalOptics {
+    /// `scene` seen through these optics: its point spread and NETD replaced by this term's.
+    pub fn apply(&self, scene: &mut ThermalScene) {
+        scene.blur_sigma_px = self.psf_sigma_px;
+        scene.netd_k = self.netd_k;
+    }
+}
+
 impl Default for ThermalOptics {
     fn default() -> ThermalOptics {
         ThermalOptics {

@@ -23,6 +23,7 @@ use crate::output::drawing::{Drawing, Item, Role};
 use crate::sensing::detect::{DetectorConfig, detect};
 use crate::simulation::SimulationError;
 use crate::simulation::budget::{ErrorBudget, estimate_intrinsics};
+use crate::simulation::experiment::triops::{Lighting, lighting_scene};
 use crate::simulation::render::{Renderer, VisualScene};
 use nalgebra::Point3;
 
@@ -160,10 +161,11 @@ pub struct ImageResult {
     pub average: Outcome,
 }
 
-/// One camera position: the array's planes lit by the on-camera light under auto exposure,
-/// and the position as the experimenter measured it.
+/// One camera position: the array's planes lit as the lighting lights them (in darkness by
+/// the on-camera light under auto exposure), and the position as the experimenter measured it.
 pub struct ArrayPosition<'a> {
     planes: Vec<crate::model::target::Placed<'a>>,
+    scene: VisualScene,
     /// The camera's position in g as measured (the truth when the budget has no reference
     /// term).
     pub measured: Point3<f64>,
@@ -236,10 +238,45 @@ impl ArrayScene {
         })
     }
 
-    /// The camera at `position` (g, m) looking at g's origin; `measure_seed` seeds the reading
-    /// of its position.
+    /// The camera at `position` (g, m) looking at g's origin in darkness, as the paper measured;
+    /// `measure_seed` seeds the reading of its position.
     pub fn position(&self, position: &Point3<f64>, measure_seed: u64) -> ArrayPosition<'_> {
+        self.position_in(position, measure_seed, Lighting::Dark)
+    }
+
+    /// [`ArrayScene::position`] under `lighting`. Darkness is the paper's scene (module docs).
+    /// By day the markers are lit by an overcast sky, each plane by its sky-view factor
+    /// (1 + cos θ) / 2 of an isotropic sky, θ its normal's angle from g's z (up), and the film
+    /// and the print reflect it diffusely (0.9 and 0.045); the background is a mid grey (0.5),
+    /// as the kit's day scene. Under sun glare the day scene gets the kit's glare blob
+    /// ([`lighting_scene`]) over the array's origin.
+    pub fn position_in(
+        &self,
+        position: &Point3<f64>,
+        measure_seed: u64,
+        lighting: Lighting,
+    ) -> ArrayPosition<'_> {
         let c_from_g = look_at(position, &Point3::origin());
+        if lighting != Lighting::Dark {
+            let sky = |m: &crate::designs::array::ArrayMarker, _: &_| {
+                let facing = (position - m.centre()).dot(&m.normal()) > 0.0;
+                if facing {
+                    (1.0 + m.normal().z) / 2.0
+                } else {
+                    0.0
+                }
+            };
+            let scene = VisualScene {
+                background_reflectance: 0.5,
+                glare: lighting_scene(lighting, self.renderer.camera(), &c_from_g).glare,
+                ..self.scene.clone()
+            };
+            return ArrayPosition {
+                planes: self.array.placed(&c_from_g, &sky),
+                scene,
+                measured: self.measured(position, measure_seed),
+            };
+        }
         // Auto exposure on the brightest facing marker.
         let brightness = |m: &crate::designs::array::ArrayMarker| {
             let to_camera = position - m.centre();
@@ -265,19 +302,26 @@ impl ArrayScene {
         let planes = self
             .array
             .placed(&c_from_g, &|m, _| exposure * brightness(m));
-        // The position as the experimenter measured it.
-        let measured = match &self.reference {
+        ArrayPosition {
+            planes,
+            scene: self.scene.clone(),
+            measured: self.measured(position, measure_seed),
+        }
+    }
+
+    /// The position as the experimenter measured it.
+    fn measured(&self, position: &Point3<f64>, measure_seed: u64) -> Point3<f64> {
+        match &self.reference {
             Some((r, bias)) => r.measure(position, bias, self.budget_seed ^ measure_seed),
             None => *position,
-        };
-        ArrayPosition { planes, measured }
+        }
     }
 
     /// One image at `at`, its noise seeded by `seed`: detected, then tracked by both methods.
     pub fn image(&self, at: &ArrayPosition, seed: u64) -> Result<ImageResult, SimulationError> {
         let (image, _) = self
             .renderer
-            .visual_planes(&at.planes, &self.scene, seed)
+            .visual_planes(&at.planes, &at.scene, seed)
             .map_err(SimulationError::render("camera"))?;
         let found = detect(&image, &self.dictionary, &DetectorConfig::default());
         let outcome = |method| {

@@ -731,6 +731,37 @@ pub(crate) fn curve(
     }
 }
 
+/// The row of a sensor that reads no id apart from its pose (a board's camera, an array's
+/// method): every sample of `chunk` whose `error` is `Some((xOy, z))` detected it.
+pub(crate) fn posed_row<S>(
+    name: &str,
+    chunk: &[S],
+    error: impl Fn(&S) -> Option<(f64, f64)>,
+) -> SensorRow {
+    let hits: Vec<(bool, (f64, f64))> = chunk.iter().filter_map(error).map(|e| (true, e)).collect();
+    sensor_row(name, chunk.len(), &hits)
+}
+
+/// The curves of `samples` (in [`curve_jobs`]' order: per lighting, per altitude,
+/// `config.samples` each), one row per altitude from `row(altitude, its samples)`.
+pub(crate) fn curves<S, E>(
+    samples: &[S],
+    config: &EnvelopeConfig,
+    lightings: &[Lighting],
+    row: impl Fn(f64, &[S]) -> Result<EnvelopeRow, E>,
+) -> Result<Vec<LightingCurve>, E> {
+    let mut chunks = samples.chunks(config.samples.max(1));
+    let mut out = Vec::new();
+    for &lighting in lightings {
+        let mut rows = Vec::new();
+        for &alt in &config.altitudes_m {
+            rows.push(row(alt, chunks.next().unwrap_or(&[]))?);
+        }
+        out.push(curve(lighting, &config.altitudes_m, rows));
+    }
+    Ok(out)
+}
+
 /// Runs `jobs` of the marker's simulator on `pool`, in order; `progress` after each.
 fn run_samples(
     pool: &rayon::ThreadPool,
@@ -773,15 +804,9 @@ pub fn envelope(
     let done = AtomicUsize::new(0);
     let jobs = curve_jobs(config, &lightings);
     let samples = run_samples(&pool, &sim, config, &jobs, &done, total, progress)?;
-    let mut chunks = samples.chunks(config.samples);
-    let mut curves = Vec::new();
-    for &lighting in &lightings {
-        let mut rows = Vec::new();
-        for &alt in &config.altitudes_m {
-            rows.push(row(alt, chunks.next().unwrap_or(&[]), config.sensors)?);
-        }
-        curves.push(curve(lighting, &config.altitudes_m, rows));
-    }
+    let curves = curves(&samples, config, &lightings, |alt, chunk| {
+        row(alt, chunk, config.sensors)
+    })?;
     let recommendation = match config.for_altitude_m {
         Some(a) => Some(recommend(&pool, config, a, &done, total, progress)?),
         None => None,

@@ -390,8 +390,7 @@ impl Simulator {
                 _ => ThermalScene::for_kit(&self.target, 20.0),
             };
             if let Some(optics) = &self.budget.thermal {
-                scene.blur_sigma_px = optics.psf_sigma_px;
-                scene.netd_k = optics.netd_k;
+                optics.apply(&mut scene);
             }
             let (image, _) = self
                 .thermal

@@ -6,26 +6,25 @@
 //! **Method.** Each sample puts the camera at the distance asked from the array's origin, at an
 //! elevation uniform in 10°…70° and an azimuth uniform in 0°…80° (the paper's measurement grid,
 //! [`crate::simulation::experiment::array::GROUPS`], as ranges), looking at the origin; the
-//! scene is the array experiment's (darkness, an on-camera light, auto exposure on the
-//! brightest marker), the noise seeded per sample. A method *detects* when it gives a pose
+//! scene is the array experiment's (in darkness an on-camera light, auto exposure on the
+//! brightest marker; see *Lighting* for day and glare), the noise seeded per sample. A method *detects* when it gives a pose
 //! that passes its check; the error is the camera's position against the position as measured
 //! (the budget's reference term), in the array's frame g (z up): xOy horizontal Euclidean,
 //! z vertical. The budget's intrinsics and reference terms apply, as in the experiment; the
 //! camera stands still.
 //!
-//! **Lighting.** Only `dark`: the array is seen by its retroreflective film under the camera's
-//! own light, as the paper measured it; daylight and glare scenes of the array are not
-//! modelled. The thermal camera (the array is not heated) and the LiDAR are not simulated.
+//! **Lighting.** `dark` is the paper's scene: the array seen by its retroreflective film under
+//! the camera's own light. `day` lights it by an overcast sky (each marker by its plane's
+//! sky-view factor, the film and print reflecting diffusely) and `glare` adds the kit's sun
+//! glare over the array's origin ([`ArrayScene::position_in`]). The thermal camera (the array
+//! is not heated) and the LiDAR are not simulated.
 
-use super::{
-    Envelope, EnvelopeConfig, EnvelopeRow, Job, curve, curve_jobs, par_samples, pool, sensor_row,
-};
+use super::{Envelope, EnvelopeConfig, EnvelopeRow, Job, curve_jobs, par_samples, pool, posed_row};
 use crate::designs::array::ArraySpec;
 use crate::designs::array::visibility::viewpoint;
 use crate::error::Error;
 use crate::simulation::SimulationError;
 use crate::simulation::experiment::array::{ArrayScene, Outcome};
-use crate::simulation::experiment::triops::Lighting;
 use std::sync::atomic::AtomicUsize;
 
 /// The elevations (degrees) a sample's camera is drawn from: the paper's grid's range.
@@ -34,18 +33,12 @@ pub const ELEVATION_DEG: (f64, f64) = (10.0, 70.0);
 /// The azimuths (degrees) a sample's camera is drawn from: the paper's grid's range.
 pub const AZIMUTH_DEG: (f64, f64) = (0.0, 80.0);
 
-/// Refuses the sensors and lightings the array is not simulated for.
+/// Refuses the sensors the array is not simulated for.
 pub fn check(config: &EnvelopeConfig) -> Result<(), Error> {
     if config.sensors[1] || config.sensors[2] {
         return Err(Error::invalid(
             "sensors",
             "the array is tracked by a visual camera (it is not heated, and its LiDAR returns are not simulated); allowed: visual",
-        ));
-    }
-    if config.lightings.iter().any(|l| *l != Lighting::Dark) {
-        return Err(Error::invalid(
-            "lighting",
-            "the array is simulated as the paper measured it, in darkness under the camera's own light; allowed: dark",
         ));
     }
     Ok(())
@@ -61,16 +54,17 @@ pub fn envelope(
     let world = ArrayScene::new(spec, &config.rig.visual, &budget)?;
     let markers = crate::designs::array::MarkerArray::new(spec)?.markers.len();
     let pool = pool(config.threads)?;
-    let lightings = [Lighting::Dark];
+    let mut lightings = config.lightings.clone();
+    lightings.dedup();
     let jobs = curve_jobs(config, &lightings);
     let total = jobs.len();
-    let observe = |&(_, _, distance_m, _, _): &Job, seed: u64| {
+    let observe = |&(_, _, distance_m, lighting, _): &Job, seed: u64| {
         let mut rng = crate::simulation::render::seeded(seed, 0xA77A);
         let mut uniform =
             |(lo, hi): (f64, f64)| lo + (hi - lo) * crate::simulation::render::unit(&mut rng);
         let elevation = uniform(ELEVATION_DEG);
         let azimuth = uniform(AZIMUTH_DEG);
-        let at = world.position(&viewpoint(distance_m, elevation, azimuth), seed);
+        let at = world.position_in(&viewpoint(distance_m, elevation, azimuth), seed, lighting);
         let image = world.image(&at, seed)?;
         let error = |o: Outcome| match o {
             Outcome::Position(p) => {
@@ -84,35 +78,26 @@ pub fn envelope(
     let done = AtomicUsize::new(0);
     let samples = par_samples(&pool, config.seed, &jobs, &observe, &done, total, progress)?;
     progress(total, total);
-    let mut chunks = samples.chunks(config.samples);
-    let mut rows = Vec::new();
-    for &distance_m in &config.altitudes_m {
-        let chunk = chunks.next().unwrap_or(&[]);
+    let curves = super::curves(&samples, config, &lightings, |distance_m, chunk| {
         let n = chunk.len();
         let sensors = ["average", "joint"]
             .iter()
             .enumerate()
             .map(|(k, name)| {
-                let hits: Vec<(bool, (f64, f64))> = chunk
-                    .iter()
-                    .filter_map(|s| s[k].ok())
-                    .map(|e| (true, e))
-                    .collect();
                 let rejected = chunk.iter().filter(|s| s[k] == Err(true)).count();
                 super::SensorRow {
                     rejected: (k == 0).then_some(rejected),
-                    ..sensor_row(name, n, &hits)
+                    ..posed_row(name, chunk, |s| s[k].ok())
                 }
             })
             .collect();
-        rows.push(EnvelopeRow {
+        Ok::<_, SimulationError>(EnvelopeRow {
             altitude_m: distance_m,
             samples: n,
             sensors,
             false_positives: 0,
-        });
-    }
-    let curves = vec![curve(Lighting::Dark, &config.altitudes_m, rows)];
+        })
+    })?;
     let notes = vec![
         "rows: the visual camera's tracker by method - average (the paper's: the markers' poses averaged, rejected by its 15 % check) and joint (one fit over every marker's corners); the same images for both, rendered and tracked as artuga experiment array does".to_string(),
         format!(

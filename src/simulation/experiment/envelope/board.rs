@@ -19,12 +19,13 @@
 //! **Not simulated.** A flat board gives the LiDAR nothing to tell apart (no retroreflective
 //! tape, no relief above the plate), so `lidar` is refused and listed in the result's
 //! `not_simulated`; so is the thermal camera for a grid board made without its heated kit. Of
-//! the budget only the intrinsics term applies (the board is still and its truth exact); the
-//! result's notes say so.
+//! the budget the intrinsics term applies, and the thermal term to the thermal camera (its
+//! measured point spread and NETD); the board is still and its truth exact, so the motion,
+//! extrinsics and reference terms do not; the result's notes say so.
 
 use super::{
-    Envelope, EnvelopeConfig, EnvelopeRow, Job, PRINTED_FACE_HEIGHT_M, curve, curve_jobs,
-    par_samples, placement, pool, sensor_row,
+    Envelope, EnvelopeConfig, EnvelopeRow, Job, PRINTED_FACE_HEIGHT_M, curve_jobs, par_samples,
+    placement, pool, posed_row,
 };
 use crate::designs::board::make::BoardParams;
 use crate::designs::board::{Board, BoardTarget, CircleBoard};
@@ -278,6 +279,10 @@ fn cameras(
                 }
             },
         };
+        let mut scene = scene;
+        if let Some(optics) = &budget.thermal {
+            optics.apply(&mut scene);
+        }
         let rig = &config.rig;
         let thermal = camera(&rig.thermal, rig.rig_from_thermal, target, Some(scene))?;
         out.push(("thermal", thermal));
@@ -321,38 +326,26 @@ pub fn envelope(
     let samples = par_samples(&pool, config.seed, &jobs, &observe, &done, total, progress)?;
     progress(total, total);
     let points = design.board.object_points_m().len().max(1);
-    let mut chunks = samples.chunks(config.samples);
-    let mut curves = Vec::new();
-    for &lighting in &lightings {
-        let mut rows = Vec::new();
-        for &altitude_m in &config.altitudes_m {
-            let chunk = chunks.next().unwrap_or(&[]);
-            let n = chunk.len();
-            let sensors = cameras
-                .iter()
-                .enumerate()
-                .map(|(k, (name, _))| {
-                    let hits: Vec<(bool, (f64, f64))> = chunk
-                        .iter()
-                        .filter_map(|s| s[k].1)
-                        .map(|e| (true, e))
-                        .collect();
-                    let found: usize = chunk.iter().map(|s| s[k].0).sum();
-                    super::SensorRow {
-                        points_found: Some(found as f64 / (points * n.max(1)) as f64),
-                        ..sensor_row(name, n, &hits)
-                    }
-                })
-                .collect();
-            rows.push(EnvelopeRow {
-                altitude_m,
-                samples: n,
-                sensors,
-                false_positives: 0,
-            });
-        }
-        curves.push(curve(lighting, &config.altitudes_m, rows));
-    }
+    let curves = super::curves(&samples, config, &lightings, |altitude_m, chunk| {
+        let n = chunk.len();
+        let sensors = cameras
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| {
+                let found: usize = chunk.iter().map(|s| s[k].0).sum();
+                super::SensorRow {
+                    points_found: Some(found as f64 / (points * n.max(1)) as f64),
+                    ..posed_row(name, chunk, |s| s[k].1)
+                }
+            })
+            .collect();
+        Ok::<_, SimulationError>(EnvelopeRow {
+            altitude_m,
+            samples: n,
+            sensors,
+            false_positives: 0,
+        })
+    })?;
     let mut not_simulated = vec![("lidar".to_string(), NO_LIDAR.to_string())];
     if !design.heated() {
         not_simulated.push((
@@ -369,7 +362,7 @@ pub fn envelope(
             if config.samples < 100 { "" } else { " but 1 in 100" }
         ),
         "lighting changes the visual camera's scene only; the thermal camera sees the heated board in the renderer's steady state under each".to_string(),
-        "of the error budget only the intrinsics term applies to a board (still, its truth exact); motion, extrinsics, reference and the thermal scene's terms are not simulated here".to_string(),
+        "of the error budget the intrinsics term applies to a board, and the thermal term (point spread, NETD) to its thermal camera; the board is still and its truth exact, so motion, extrinsics, reference and outdoors are not simulated here".to_string(),
     ];
     Ok(Envelope {
         design: design.name().into(),
