@@ -253,3 +253,41 @@ fn outdoors_the_sun_warms_the_ground_around_the_kit_and_the_dark_does_not() {
         "ground level {sun} in the sun, {dark} in the dark"
     );
 }
+
+/// The array experiment's reference (the array paper's 10 mm per measured position and the
+/// array turned by hand to each azimuth, σ 0.5°): its error is the measurement's at the
+/// array's origin and grows with the camera's horizontal distance from g's z axis as a turn
+/// does, r σ_ψ. Over 4 000 seeded positions the RMS error is the model's within 5 % (the RMS
+/// of 4 000 draws scatters by about 1 / sqrt(2 × 4000), 1.1 %, per component).
+#[test]
+fn the_array_reference_errs_by_its_measurement_and_by_the_turn_at_the_cameras_distance() {
+    use artuga::simulation::budget::ArrayReference;
+    use nalgebra::Point3;
+    let r = ArrayReference::default();
+    let rms = |truth: Point3<f64>| {
+        let n = 4000;
+        let sum: f64 = (0..n)
+            .map(|k| (r.measure(&truth, k) - truth).norm_squared())
+            .sum();
+        (sum / n as f64).sqrt()
+    };
+    let s = r.position_sigma_m;
+    let expect =
+        |horizontal_m: f64| (3.0 * s * s + (horizontal_m * r.azimuth_sigma_rad).powi(2)).sqrt();
+    // Above the origin (a turn about z moves nothing), 1 m and 2.5 m out.
+    for (truth, horizontal) in [
+        (Point3::new(0.0, 0.0, 1.0), 0.0),
+        (Point3::new(0.6, 0.8, 0.5), 1.0),
+        (Point3::new(0.0, 2.5, 1.0), 2.5),
+    ] {
+        let (got, want) = (rms(truth), expect(horizontal));
+        assert!(
+            (got / want - 1.0).abs() < 0.05,
+            "at {truth:?}: RMS {:.2} mm, the model's {:.2} mm",
+            got * 1e3,
+            want * 1e3
+        );
+    }
+    // 10 mm RMS where the turn moves nothing: the paper's figure.
+    assert!((expect(0.0) - 0.010).abs() < 1e-9);
+}

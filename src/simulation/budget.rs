@@ -21,6 +21,12 @@
 //!   the rest is the datum — where on the rig and the plate the tape sits), and where the
 //!   grid's origin lies against the rig's axis (one bias per run, σ 3 mm per axis [est.]: a
 //!   plumb line dropped 1 m from the rig onto the grid by hand).
+//!   The array experiment has its own reference, from the array paper (§4.1), applied by the
+//!   same term ([`ArrayReference`]): each camera position "measured externally with an
+//!   accuracy of roughly 10 mm" [checked: the paper], read here as 10 mm RMS in 3D (σ 5.8 mm
+//!   per axis, one draw per position), and the array's azimuth, which the paper varied "by
+//!   rotating the array", set by hand to its 10° marks (σ 0.5° per setting [est.: a mark read
+//!   by eye at the array's 0.35 m rim is ±3 mm]).
 //! - [`Motion`]: the UAV moves. Exposure blur for the visual camera (the DFM 37UX273 is a
 //!   global shutter [checked], so no rolling shutter; exposure 4 ms [est.]: daylight at f/2.8
 //!   and the 5 Hz rate), its frame stamped at the exposure's start [est.: a hardware-triggered
@@ -133,6 +139,41 @@ pub struct Reference {
     /// σ of where the grid's origin sits against the rig's axis, per horizontal axis (m): one
     /// bias per run.
     pub datum_sigma_m: f64,
+}
+
+/// The array experiment's reference (module docs): each camera position as measured, and the
+/// array turned by hand to each azimuth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ArrayReference {
+    /// σ of each measured position, per axis (m); one draw per camera position.
+    pub position_sigma_m: f64,
+    /// σ of each azimuth setting of the array (rad); one draw per camera position.
+    pub azimuth_sigma_rad: f64,
+}
+
+impl Default for ArrayReference {
+    fn default() -> ArrayReference {
+        ArrayReference {
+            position_sigma_m: 0.010 / 3f64.sqrt(),
+            azimuth_sigma_rad: 0.5f64.to_radians(),
+        }
+    }
+}
+
+impl ArrayReference {
+    /// The camera at `truth` (in the array's frame g, z up) as the experimenter recorded it,
+    /// seeded by `seed`: the array stood turned by an azimuth error about g's z axis from the
+    /// setting recorded, so the recorded position is the true one turned back by it, plus the
+    /// measurement's own error.
+    pub fn measure(&self, truth: &nalgebra::Point3<f64>, seed: u64) -> nalgebra::Point3<f64> {
+        let mut g = crate::simulation::render::Gaussian::new(seed, 0xA22A);
+        let turn = nalgebra::Rotation3::from_axis_angle(
+            &nalgebra::Vector3::z_axis(),
+            self.azimuth_sigma_rad * g.sample(),
+        );
+        let s = self.position_sigma_m;
+        turn * truth + nalgebra::Vector3::new(s * g.sample(), s * g.sample(), s * g.sample())
+    }
 }
 
 /// The UAV's motion.

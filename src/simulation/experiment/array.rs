@@ -180,7 +180,7 @@ pub struct ArrayScene {
     dictionary: std::sync::Arc<crate::model::dictionary::Dictionary>,
     renderer: Renderer,
     calibrated: Camera,
-    reference: Option<(crate::simulation::budget::Reference, nalgebra::Vector3<f64>)>,
+    reference: Option<crate::simulation::budget::ArrayReference>,
     budget_seed: u64,
     scene: VisualScene,
 }
@@ -215,7 +215,10 @@ impl ArrayScene {
             Some(term) => estimate_intrinsics(camera, false, term, budget.seed)?,
             None => *camera,
         };
-        let reference = budget.reference.map(|r| (r, r.bias(budget.seed)));
+        // The budget's reference term, at the array paper's own magnitudes.
+        let reference = budget
+            .reference
+            .map(|_| crate::simulation::budget::ArrayReference::default());
         let scene = VisualScene {
             white_reflectance: 0.9,
             black_reflectance: 0.045,
@@ -312,7 +315,7 @@ impl ArrayScene {
     /// The position as the experimenter measured it.
     fn measured(&self, position: &Point3<f64>, measure_seed: u64) -> Point3<f64> {
         match &self.reference {
-            Some((r, bias)) => r.measure(position, bias, self.budget_seed ^ measure_seed),
+            Some(r) => r.measure(position, self.budget_seed ^ measure_seed),
             None => *position,
         }
     }
@@ -496,8 +499,9 @@ pub fn markdown(results: &[GroupResult], config: &ArrayExperiment) -> String {
          (30 / 100 / 210 mm at 1 / 1.5 / 2.5 m are 1.7°, 3.8° and 4.8° seen from the array), \
          as an error in orientation does — the array body's pose in the room, or its markers' \
          tilts as built, a few degrees off their M_{m_i,g} — while the budget's terms here \
-         (the camera as calibrated from board views, each position measured to a few mm) add \
-         a few millimetres at every distance.\n",
+         (the camera as calibrated from board views; each position measured to the paper's \
+         10 mm and the array turned to its azimuth within 0.5°, about 9 mm at 1 m) add about \
+         10 mm at 1 m and less than the distance's share beyond.\n",
     );
     s
 }
