@@ -2,11 +2,12 @@
 """The thermal camera's reach with our detector and with OpenCV's, on the same frames.
 
 The ArTuga paper's Fig. 14 has the thermal camera's detection rate falling above 6 m with a 22 cm
-kit; our simulated altitude experiment (our detector) holds it to about 8 m. This script renders
-the default kit (22 cm, 4x4_50) through the Boson 640 preset (640 x 512, 50 deg) with the error
-budget's thermal optics (point-spread sigma 0.6 px, NETD 0.04 K: `ThermalOptics::default()`),
-looking down from each distance with a random offset within the middle of the frame, a random
-turn about the marker's normal and up to 10 deg of tilt, and runs on every frame, in one go:
+kit; our simulated altitude experiment held it to about 8 m before the point spread was measured
+on real frames (`thermal_edges.py`). This script renders the default kit (22 cm, 4x4_50) through
+the Boson 640 preset (640 x 512, 50 deg) with the error budget's thermal optics (point-spread
+sigma 1.0 px, NETD 0.04 K: `ThermalOptics::default()`), looking down from each distance with a
+random offset within the middle of the frame, a random turn about the marker's normal and up to
+10 deg of tilt, and runs on every frame, in one go:
 
 - artuga (`detect --dict 4x4_50 --json`, one call per distance);
 - OpenCV 5 ArUco, default parameters + SUBPIX (what the paper's system ran: OpenCV's ArUco);
@@ -42,7 +43,7 @@ HALF_FOV_DEG = 25.0  # the thermal preset's horizontal half field of view
 CELLS = 6  # 4x4 bits and a one-cell border
 SIDE_M = 0.22
 PSF = [0.6]  # the point-spread sigma (px) of the renders: --psf
-SCENE = [None]  # a thermal scene TOML for the renders: --scene
+SUN = [0.0]  # sunlight on the kit (W/m2) of the renders, with 2 m/s of wind: --sun
 
 
 def render(binary, folder, distance, k, rng):
@@ -56,38 +57,16 @@ def render(binary, folder, distance, k, rng):
         "--roll", f"{rng.uniform(0, 360):.2f}", "--tilt", f"{rng.uniform(-10, 10):.2f}",
         "--blur", f"{PSF[0]}", "--noise", "0.04", "--seed", str(k + 1), "--out", name, "--force",
     ]
-    if SCENE[0]:
-        cmd += ["--scene", SCENE[0]]
+    if SUN[0] > 0.0:
+        # The kit outdoors as the budget's outdoors term puts it (`artuga render --sun --wind`,
+        # the crate's heat model).
+        cmd += ["--sun", f"{SUN[0]}", "--wind", "2"]
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"artuga render failed ({out.returncode}): {out.stderr.strip()}")
     with open(name[:-4] + ".truth.json") as f:
         truth = json.load(f)
     return name, list(zip(truth["ids"], truth["corners_px"]))
-
-
-def sun_scene(sun_w_m2):
-    """A scene TOML of the default kit (90 degC bed, 20 degC air, 6 mm cork and aluminium, 0.2 mm
-    tape) with 2 m/s of wind and `sun_w_m2` of sunlight, by the crate's heat model
-    (`model::heat::predict_in`, the constants of `model/heat.rs`)."""
-    h = 12.0 + 3.8 * 2.0
-
-    def top(layers, absorbed):
-        g = 1.0 / sum(mm / 1000.0 / k for mm, k in layers)
-        return 20.0 + (70.0 * g + absorbed) / (g + h)
-
-    def read(c, e):
-        k = lambda t: (t + 273.15) ** 4
-        return (e * k(c) + (1 - e) * k(20.0)) ** 0.25 - 273.15
-
-    tape = read(top([(6.0, 167.0), (0.2, 0.2)], 0.25 * sun_w_m2), 0.95)
-    cork = read(top([(6.0, 0.04)], 0.95 * sun_w_m2), 0.95)
-    bare = read(top([(6.0, 167.0)], 0.15 * sun_w_m2), 0.05)
-    path = os.path.join(tempfile.gettempdir(), f"artuga-sun-{sun_w_m2:.0f}.toml")
-    with open(path, "w") as f:
-        f.write(f"hot-c = {tape:.3f}\ncold-c = {cork:.3f}\naluminium-c = {bare:.3f}\n"
-                f"ambient-c = {20.0 + 0.02 * sun_w_m2:.3f}\n")
-    return path
 
 
 def good(found, expected):
@@ -108,11 +87,10 @@ def main():
                     help="point-spread sigma (px); 1.0 is the budget's ThermalOptics")
     ap.add_argument("--sun", type=float, default=0.0,
                     help="sunlight on the kit (W/m2), with the budget's 2 m/s of wind: the "
-                         "scene's temperatures from the heat model, as `heat::predict_in`")
+                         "scene's temperatures from the crate's heat model (render --sun --wind)")
     args = ap.parse_args()
     PSF[0] = args.psf
-    if args.sun > 0.0:
-        SCENE[0] = sun_scene(args.sun)
+    SUN[0] = args.sun
     start, stop, step = (float(v) for v in args.distances.split(":"))
     distances = [round(start + i * step, 3) for i in range(int(round((stop - start) / step)) + 1)]
     rng = random.Random(args.seed)

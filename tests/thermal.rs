@@ -581,3 +581,78 @@ fn make_artuga_reports_the_thermal_findings_and_the_prediction() {
         assert!(e.contains(&format!("{field}: ")), "{e}");
     }
 }
+
+/// `artuga render thermal --kit --sun W --wind V` renders the kit outdoors by the heat model
+/// (`model::heat::predict_in`, the error budget's outdoors term): the sun warms the ground
+/// around the kit (air + 0.02 K per W/m2: 20 -> 38 °C at 900 W/m2) and the black cork far more
+/// than the white tape, so the frame's median (the ground) rises and the marker, its contrast
+/// lower, is still read at 3 m. The flags are refused, one line each, where they do not apply.
+#[test]
+fn a_kit_rendered_in_the_sun_reads_the_warmer_ground_and_is_still_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    // `render thermal --kit --distance 3 --out NAME EXTRA…`: its exit and stderr, and the path.
+    let run = |name: &str, extra: &[&str]| {
+        let path = out(name);
+        let mut args = vec![
+            "render",
+            "thermal",
+            "--kit",
+            "--distance",
+            "3",
+            "--out",
+            &path,
+        ];
+        args.extend_from_slice(extra);
+        (artuga(&args), path)
+    };
+    let render = |name: &str, extra: &[&str]| {
+        let (o, path) = run(name, extra);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        path
+    };
+    let median = |path: &str| {
+        let g = artuga::formats::image::read_gray(Path::new(path)).unwrap();
+        let mut v: Vec<u8> = g.data.clone();
+        v.sort_unstable();
+        v[v.len() / 2]
+    };
+    let lab = render("lab.png", &[]);
+    let sun = render("sun.png", &["--sun", "900", "--wind", "2"]);
+    assert!(
+        median(&sun) > median(&lab) + 20,
+        "ground level {} in the sun against {} in the lab",
+        median(&sun),
+        median(&lab)
+    );
+    for path in [&lab, &sun] {
+        let found = detect_json(Path::new(path), &[]);
+        assert!(found.iter().any(|d| d["id"] == 0), "{path}: {found:?}");
+    }
+    for (extra, needle) in [
+        (&["--sun", "2000"][..], "sun: 2000; allowed: 0..=1400 W/m2"),
+        (&["--wind=-1"][..], "wind: -1; allowed: 0..=40 m/s"),
+    ] {
+        let (o, path) = run("bad.png", extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        assert!(e.contains(needle), "{e}");
+        assert!(!Path::new(&path).exists());
+    }
+    // Where they do not apply: a visual render, a printed marker's thermal render.
+    let path = out("bad.png");
+    for (line, needle) in [
+        (
+            "render visual --kit",
+            "sun: does not apply to render visual",
+        ),
+        ("render thermal", "sun: applies to a kit's thermal render"),
+    ] {
+        let mut args: Vec<&str> = line.split(' ').collect();
+        args.extend(["--distance", "3", "--sun", "900", "--out", &path]);
+        let e = error_line(&args);
+        assert!(e.contains(needle), "{e}");
+    }
+    assert!(!Path::new(&path).exists());
+}

@@ -116,6 +116,14 @@ pub struct RenderArgs {
     /// Random background shapes (visual).
     #[arg(long)]
     pub clutter: Option<u32>,
+    /// Thermal, a kit: sunlight on it (W/m2, 0..=1400), absorbed by each face's paint, tape or
+    /// bare metal, and warming the ground around it (the heat model's outdoors conditions, as
+    /// the error budget's outdoors term) [default: 0, a lab].
+    #[arg(long, value_name = "W_M2")]
+    pub sun: Option<f64>,
+    /// Thermal, a kit: wind over it (m/s, 0..=40), cooling its faces [default: 0, still air].
+    #[arg(long, value_name = "M_S")]
+    pub wind: Option<f64>,
     /// Seed of the noise and clutter.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -209,15 +217,24 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Box::new(params.marker()?)
     };
     let (png, truth) = if thermal {
+        if (args.sun.is_some() || args.wind.is_some()) && (!kit || args.scene.is_some()) {
+            return Err(Error::invalid(
+                if args.sun.is_some() { "sun" } else { "wind" },
+                "applies to a kit's thermal render without --scene (a scene file sets the temperatures itself; a printed marker has no heated bed); allowed: --kit or an artuga design",
+            )
+            .into());
+        }
         let mut scene = match (&args.scene, kit) {
             (Some(path), _) => {
                 let path = path.display().to_string();
                 config::parse::<ThermalScene>(&path, &config::read(&path)?)?
             }
-            // The kit's own stack and ambient (from its manifest, or the defaults).
-            (None, true) => ThermalScene::for_stack(
+            // The kit's own stack and ambient (from its manifest, or the defaults), in the sun
+            // and wind asked for.
+            (None, true) => ThermalScene::for_stack_in(
                 &artuga::designs::artuga::Stack::new(&params)?,
                 params.ambient_temperature,
+                &outdoors(&args)?,
             ),
             (None, false) => ThermalScene::default(),
         };
@@ -238,6 +255,22 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         (image.to_png(), truth)
     };
     write_render(&args, &png, &truth.to_json())
+}
+
+/// The heat model's conditions of `--sun` and `--wind` (still air and no sun without them).
+fn outdoors(args: &RenderArgs) -> Result<artuga::model::heat::Conditions, Error> {
+    let check = |field: &'static str, v: Option<f64>, max: f64, unit: &str| match v {
+        Some(v) if !(v.is_finite() && (0.0..=max).contains(&v)) => Err(Error::invalid(
+            field,
+            format!("{v}; allowed: 0..={max} {unit}"),
+        )),
+        v => Ok(v.unwrap_or(0.0)),
+    };
+    Ok(artuga::model::heat::Conditions {
+        sun_w_m2: check("sun", args.sun, 1400.0, "W/m2")?,
+        wind_m_s: check("wind", args.wind, 40.0, "m/s")?,
+        ..artuga::model::heat::Conditions::still()
+    })
 }
 
 /// Height (m) of a printed marker's face above the ground when its sheet lies there.
@@ -540,6 +573,18 @@ fn refuse_flags_of_other_modalities(args: &RenderArgs, modality: &str) -> Result
             .find(|(_, given)| *given)
             .map(|(flag, _)| (*flag, "render lidar's cloud files")),
     };
+    let heat_flags = [("sun", args.sun.is_some()), ("wind", args.wind.is_some())];
+    let refused = refused.or_else(|| {
+        (modality != "thermal")
+            .then(|| heat_flags.iter().find(|(_, given)| *given))
+            .flatten()
+            .map(|(flag, _)| {
+                (
+                    *flag,
+                    "thermal renders of a kit (the heat model's outdoors conditions)",
+                )
+            })
+    });
     match refused {
         Some((flag, allowed)) => Err(Error::invalid(
             flag,

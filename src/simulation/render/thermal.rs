@@ -177,16 +177,30 @@ impl ThermalScene {
     /// in `ambient_c` air ([`predict`]): hot = the tape as read, cold = the painted cork as read,
     /// bare aluminium as read; the heat blur from the cork thickness.
     pub fn for_stack(stack: &crate::designs::artuga::Stack, ambient_c: f64) -> ThermalScene {
-        ThermalScene::for_prediction(
-            &predict(
+        ThermalScene::for_stack_in(stack, ambient_c, &Conditions::still())
+    }
+
+    /// [`ThermalScene::for_stack`] outdoors: the stack's temperatures in `conditions`
+    /// ([`predict_in`]) and the ground around it as sunlit ground reads
+    /// ([`Conditions::ground_c`]).
+    pub fn for_stack_in(
+        stack: &crate::designs::artuga::Stack,
+        ambient_c: f64,
+        conditions: &Conditions,
+    ) -> ThermalScene {
+        let mut scene = ThermalScene::for_prediction(
+            &predict_in(
                 stack.bed_temperature_c,
                 ambient_c,
                 stack.cork_thickness_mm,
                 stack.aluminium_thickness_mm,
                 stack.tape_thickness_mm,
+                conditions,
             ),
             stack.cork_thickness_mm,
-        )
+        );
+        scene.ambient_c = conditions.ground_c(ambient_c);
+        scene
     }
 
     fn for_prediction(p: &ThermalPrediction, cork_thickness_mm: f64) -> ThermalScene {
