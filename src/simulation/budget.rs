@@ -70,7 +70,9 @@
 //!   Velodyne's 3.0 × 1.5 mrad [checked: VLS-128 manual]): each return is the mix of its
 //!   footprint (16 rays per beam), so the tape's bright region widens at its edges by the part
 //!   of a footprint that still carries enough film (mixed range and intensity); saturated film
-//!   blooms (10 % of its unclipped signal into the adjacent measurement and beam [est.]) and
+//!   blooms (10 % of its unclipped signal into the adjacent measurement [est.], and into the
+//!   adjacent beam on an Ouster, whose beams are one detector array read at once; the Velodyne
+//!   and Hesai lasers fire one after the other and do not spill across rows) and
 //!   reads short (range walk, 5 mm per e-fold of overdrive on an Ouster, 2 cm on Velodyne and
 //!   Hesai [est.]); and, with the motion term, the sweep's points are captured over its
 //!   100 ms at 10 Hz (the marker's columns within a few ms of the nadir's) from the moving rig
