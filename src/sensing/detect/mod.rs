@@ -3,6 +3,11 @@
 //! One spine, one file per stage, as AprilTag's and OpenCV's detectors are built:
 //! [`threshold`] → [`quads`] → [`decode`] (→ what held no marker cut at its pinches, [`quads::Pinches`], and decoded) → [`refine`] → [`reconcile`]. [`detect`] runs them in
 //! that order; a [`Trace`] records each stage's time (no second copy of the pipeline).
+//! A frame that reads nothing is searched once more by the same stages against its local mean
+//! ([`threshold::threshold_local_mean`]: a grey border between darker ground and a lighter
+//! ring, as a sunlit thermal kit shows), on the image decimated by [`RESCUE_DECIMATE`], only
+//! its components the tiles class light in part ([`RESCUE_LIGHT_PART`]), with the regions of
+//! its small unread candidates at full resolution.
 //!
 //! **Conventions.** Pixel coordinates are OpenCV's (integer = pixel centre, x right, y down).
 //! Corners are in OpenCV's order: top-left, top-right, bottom-right, bottom-left of the marker
@@ -57,6 +62,25 @@ pub const COARSE_CELL_PX: f64 = 6.0;
 /// The image size (larger side, px) from which [`DetectorConfig::quad_decimate`]'s default
 /// decimates by 2.
 pub const AUTO_DECIMATE_PX: u32 = 1280;
+
+/// The window (px) of the local-mean threshold a frame that read nothing is searched again
+/// with: OpenCV's middle adaptive-threshold window (3 to 23 in steps of 10).
+pub const RESCUE_WINDOW_PX: usize = 13;
+
+/// How far below its local mean a pixel must lie to be dark in that search (gray levels):
+/// OpenCV's `adaptiveThreshConstant`.
+pub const RESCUE_OFFSET: u8 = 7;
+
+/// The decimation of that search (its candidates' regions are searched again at full
+/// resolution, as [`DetectorConfig::quad_decimate`]'s): a quarter of the pixels to threshold
+/// and label on the frames without a marker, which are the ones it runs on.
+pub const RESCUE_DECIMATE: usize = 2;
+
+/// That search traces (and cuts at pinches) only the decimated image's dark components of
+/// which at least one pixel in this many is light to the tiles' threshold: the others were
+/// searched already. Measured on `benches/thermal_reach.py`: 4, 8 and 16 gave the same sunlit
+/// reach; 4 lost two lab frames at 7–7.5 m that 8, 16 and 64 read; 8 traces the fewest of those.
+pub const RESCUE_LIGHT_PART: usize = 8;
 
 impl DetectorConfig {
     /// The decimation used for a `width × height` image (1: none).
@@ -256,13 +280,15 @@ fn bounds(corners: &[Point2<f64>; 4]) -> [f64; 4] {
 /// The candidate search of one image (the frame, its decimation or a region of it): threshold,
 /// components, quads, and what held no marker cut at its pinches; each candidate is read by
 /// `read_at` at full resolution (corners mapped by `scale`) and what it reads appended to
-/// `decoded`. Returns the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
+/// `decoded`; `local_mean` (a window in px) thresholds against the local mean instead of the
+/// tiles. Returns the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
 /// that read nothing and that `coarse` (given their full-resolution corners) says may be
 /// markers too coarse for this image to read.
 #[allow(clippy::too_many_arguments)]
 fn search_at(
     image: crate::model::image::GrayRef<'_>,
     sigma: f64,
+    local_mean: Option<usize>,
     scale: Scale,
     coarse: &dyn Fn(&[Point2<f64>; 4]) -> bool,
     config: &DetectorConfig,
@@ -284,16 +310,57 @@ fn search_at(
     } else {
         image
     };
-    let binary = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
+    let binary = if let Some(window) = local_mean {
+        threshold::threshold_local_mean(
+            input,
+            window,
+            RESCUE_OFFSET,
+            config.tile_px,
+            config.min_threshold_contrast,
+        )
+    } else {
+        threshold::threshold(input, config.tile_px, config.min_threshold_contrast)
+    };
     lap("threshold", trace);
     let limits = scale.limits(&config.quads);
     let min_side = limits.min_side_px;
     let min_pixels = (4.0 * min_side * 0.5) as usize;
     let max_len = (limits.max_perimeter_rate * image.width.max(image.height) as f64 * 2.0) as usize;
     let components = quads::labelled_components(&binary, min_pixels);
+    // Against the local mean on a decimated image, only the components the tiles class light
+    // in part are new: one the tiles class dark throughout was searched already (and the
+    // clutter of a frame without a marker is mostly such), so it is neither traced nor cut
+    // again. Regions at full resolution are searched whole: they are few and small, and there
+    // a marker's border is light to the tiles in a smaller part (measured: the sunlit kit's
+    // reach fell from 5 m to 3.5 m with the filter there too).
+    let new = match local_mean {
+        Some(_) if scale.factor > 1.0 => {
+            let tiles = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
+            components
+                .list
+                .iter()
+                .map(|c| {
+                    let light: usize = components
+                        .runs(c)
+                        .iter()
+                        .map(|&(y, x0, x1)| {
+                            let row = y as usize * tiles.width;
+                            let dark = &tiles.data[row + x0 as usize..row + x1 as usize];
+                            dark.len() - dark.iter().map(|&v| usize::from(v)).sum::<usize>()
+                        })
+                        .sum();
+                    light * RESCUE_LIGHT_PART >= c.pixels
+                })
+                .collect()
+        }
+        _ => vec![true; components.list.len()],
+    };
     // Candidates with the component each came from.
     let mut candidates = Vec::new();
     for (index, component) in components.list.iter().enumerate() {
+        if !new[index] {
+            continue;
+        }
         // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
         // y: smaller components are not traced.
         let [x0, y0, x1, y1] = component.bounds;
@@ -333,12 +400,22 @@ fn search_at(
     // Components that held no marker may be markers joined to their neighbours at the
     // corners: cut them at their pinches and read the pieces.
     let mut pieces = 0;
-    for (component, _) in components.list.iter().zip(&read).filter(|(c, read)| {
-        // Big enough to hold a marker and something joined to it.
-        let [x0, y0, x1, y1] = c.bounds;
-        let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
-        !**read && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
-    }) {
+    for ((component, _), _) in
+        components
+            .list
+            .iter()
+            .zip(&read)
+            .zip(&new)
+            .filter(|((c, read), new)| {
+                // Big enough to hold a marker and something joined to it.
+                let [x0, y0, x1, y1] = c.bounds;
+                let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
+                **new
+                    && !**read
+                    && c.pixels >= 2 * min_pixels
+                    && f64::from(extent) >= 2.0 * min_side
+            })
+    {
         let size = (binary.width, binary.height);
         let mut pinches = quads::Pinches::new(&components, component, &limits, min_pixels, size);
         for _ in 0..config.quads.max_pinch_px {
@@ -443,105 +520,153 @@ pub fn detect_traced(
                 t.stages.push((name, clock.elapsed().as_secs_f64() * 1e3));
             }
         };
-        let factor = config.decimation(view.width, view.height);
-        let mut decoded = Vec::new();
-        if factor > 1 {
-            // The candidates of the decimated image, read, refined and checked at full
-            // resolution; where a candidate too small for the decimated image's corners read
-            // nothing certain, that region searched again at full resolution.
-            let small = decimate::decimated(view, factor);
-            let scale = Scale {
-                factor: factor as f64,
-                origin: (0.0, 0.0),
-            };
-            // The decimated image's own noise decides its pre-blur (averaging lowers it).
-            let small_sigma = noise_sigma(small.view());
-            // A candidate whose cells are under COARSE_CELL_PX at full resolution (with the
-            // wider border the decoder also tries) may be a marker the decimated corners
-            // cannot read.
-            let cells = dictionary.bits() + 2 * (config.decode.border_cells + 1);
-            let coarse_px = COARSE_CELL_PX * cells as f64;
-            // ... and whose middle is not one level (the corner squares of an AprilGrid).
-            let coarse = |c: &[Point2<f64>; 4]| {
-                mean_side(c) < coarse_px
-                    && decode::varies_inside(view, c, config.decode.min_contrast)
-            };
-            let mut unread = search_at(
-                small.view(),
-                small_sigma,
-                scale,
-                &coarse,
-                config,
-                &read_at,
-                &mut decoded,
-                &mut trace,
-            );
-            let clock = Instant::now();
-            let before = found.len();
-            // A reading of coarse cells is left to the full-resolution search of its region:
-            // refined from the decimated corners (half a pixel further inside, a pixel or so
-            // off) small markers' corners land 0.1-0.2 px farther from the truth than from a
-            // full-resolution candidate's (the weak-dictionary renders, measured).
-            let mut deferred = false;
-            for d in decoded.drain(..) {
-                if mean_side(&d.corners) < coarse_px {
-                    unread.push(bounds(&d.corners));
-                    deferred = true;
-                    continue;
-                }
-                let corners = d.corners;
-                match accept(d) {
-                    Some(detection) => found.push(detection),
-                    None if coarse(&corners) => unread.push(bounds(&corners)),
-                    None => {}
-                }
-            }
-            lap("refine", clock, &mut trace);
-            let clock = Instant::now();
-            // Nothing read at all (a frame of one small marker the decimated image shows no
-            // quad of, or none): the whole frame at full resolution.
-            if found.len() == before && !deferred {
-                unread = vec![[0.0, 0.0, f64::from(view.width), f64::from(view.height)]];
-            }
-            let size = (view.width, view.height);
-            for [x0, y0, x1, y1] in decimate::regions(&unread, size, config.tile_px) {
-                let crop = decimate::cropped(view, [x0, y0, x1, y1]);
-                let here = Scale {
-                    factor: 1.0,
-                    origin: (f64::from(x0), f64::from(y0)),
+        // The candidate search of the frame: decimated by `factor` (then the regions of its
+        // unread small candidates at full resolution) or at full resolution, thresholded by
+        // tiles or, with `local_mean`, against the local mean (the rescue below).
+        // `small`: the frame decimated by `factor` and its noise σ (None when `factor` is 1).
+        let search = |factor: usize,
+                      small: Option<&(Gray8, f64)>,
+                      local_mean: bool,
+                      found: &mut Vec<Detection>,
+                      trace: &mut Option<&mut Trace>| {
+            // The local mean's window in the search image's pixels (odd).
+            let window = |f: usize| local_mean.then_some((RESCUE_WINDOW_PX / f) | 1);
+            let mut decoded = Vec::new();
+            if let Some((small, small_sigma)) = small {
+                // The candidates of the decimated image, read, refined and checked at full
+                // resolution; where a candidate too small for the decimated image's corners
+                // read nothing certain, that region searched again at full resolution.
+                let scale = Scale {
+                    factor: factor as f64,
+                    origin: (0.0, 0.0),
                 };
-                // The region's pre-blur decision is the whole image's.
+                // A candidate whose cells are under COARSE_CELL_PX at full resolution (with
+                // the wider border the decoder also tries) may be a marker the decimated
+                // corners cannot read.
+                let cells = dictionary.bits() + 2 * (config.decode.border_cells + 1);
+                let coarse_px = COARSE_CELL_PX * cells as f64;
+                // ... and whose middle is not one level (the corner squares of an AprilGrid).
+                let coarse = |c: &[Point2<f64>; 4]| {
+                    mean_side(c) < coarse_px
+                        && decode::varies_inside(view, c, config.decode.min_contrast)
+                };
+                let mut unread = search_at(
+                    small.view(),
+                    *small_sigma,
+                    window(factor),
+                    scale,
+                    &coarse,
+                    config,
+                    &read_at,
+                    &mut decoded,
+                    trace,
+                );
+                let clock = Instant::now();
+                let before = found.len();
+                // A reading of coarse cells is left to the full-resolution search of its
+                // region: refined from the decimated corners (half a pixel further inside, a
+                // pixel or so off) small markers' corners land 0.1-0.2 px farther from the
+                // truth than from a full-resolution candidate's (the weak-dictionary renders,
+                // measured).
+                let mut deferred = false;
+                for d in decoded.drain(..) {
+                    if mean_side(&d.corners) < coarse_px {
+                        unread.push(bounds(&d.corners));
+                        deferred = true;
+                        continue;
+                    }
+                    let corners = d.corners;
+                    match accept(d) {
+                        Some(detection) => found.push(detection),
+                        None if coarse(&corners) => unread.push(bounds(&corners)),
+                        None => {}
+                    }
+                }
+                lap("refine", clock, trace);
+                let clock = Instant::now();
+                // Nothing read at all (a frame of one small marker the decimated image shows
+                // no quad of, or none): the whole frame at full resolution. Not in the
+                // rescue, which would cost a full-resolution local mean on every frame
+                // without a marker.
+                if found.len() == before && !deferred && !local_mean {
+                    unread = vec![[0.0, 0.0, f64::from(view.width), f64::from(view.height)]];
+                }
+                let size = (view.width, view.height);
+                for [x0, y0, x1, y1] in decimate::regions(&unread, size, config.tile_px) {
+                    let crop = decimate::cropped(view, [x0, y0, x1, y1]);
+                    let here = Scale {
+                        factor: 1.0,
+                        origin: (f64::from(x0), f64::from(y0)),
+                    };
+                    // The region's pre-blur decision is the whole image's.
+                    search_at(
+                        crop.view(),
+                        sigma,
+                        window(1),
+                        here,
+                        &|_| false,
+                        config,
+                        &read_at,
+                        &mut decoded,
+                        &mut None,
+                    );
+                }
+                found.extend(decoded.into_iter().filter_map(accept));
+                lap("full-resolution regions", clock, trace);
+            } else {
+                let full = Scale {
+                    factor: 1.0,
+                    origin: (0.0, 0.0),
+                };
                 search_at(
-                    crop.view(),
+                    view,
                     sigma,
-                    here,
+                    window(1),
+                    full,
                     &|_| false,
                     config,
                     &read_at,
                     &mut decoded,
-                    &mut None,
+                    trace,
                 );
+                let clock = Instant::now();
+                found.extend(decoded.into_iter().filter_map(accept));
+                lap("refine", clock, trace);
             }
-            found.extend(decoded.into_iter().filter_map(accept));
-            lap("full-resolution regions", clock, &mut trace);
-        } else {
-            let full = Scale {
-                factor: 1.0,
-                origin: (0.0, 0.0),
+        };
+        // The frame decimated by `factor` and its noise σ: the decimated image's own noise
+        // decides its pre-blur (averaging lowers it).
+        let decimated = |factor: usize| {
+            (factor > 1).then(|| {
+                let small = decimate::decimated(view, factor);
+                let small_sigma = noise_sigma(small.view());
+                (small, small_sigma)
+            })
+        };
+        let factor = config.decimation(view.width, view.height);
+        let small = decimated(factor);
+        search(factor, small.as_ref(), false, &mut found, &mut trace);
+        // Nothing read yet (in this pass or an earlier one): the frame again against its local
+        // mean (a grey border between darker ground and a lighter ring, as a sunlit thermal
+        // kit shows, which the tiles' extremes class light); decimated by RESCUE_DECIMATE,
+        // with the regions of its small unread candidates at full resolution.
+        if found.is_empty() {
+            let rescue = if (view.width.min(view.height) as usize) / RESCUE_DECIMATE < 8 {
+                1
+            } else {
+                RESCUE_DECIMATE
             };
-            search_at(
-                view,
-                sigma,
-                full,
-                &|_| false,
-                config,
-                &read_at,
-                &mut decoded,
-                &mut trace,
-            );
             let clock = Instant::now();
-            found.extend(decoded.into_iter().filter_map(accept));
-            lap("refine", clock, &mut trace);
+            // The first search's decimation when it is the same (a large frame's).
+            let own;
+            let small = if rescue == factor {
+                small.as_ref()
+            } else {
+                own = decimated(rescue);
+                own.as_ref()
+            };
+            search(rescue, small, true, &mut found, &mut trace);
+            lap("local-mean rescue", clock, &mut trace);
         }
     }
     let clock = Instant::now();

@@ -36,13 +36,8 @@ pub struct TileExtrema {
 /// Thresholds `image` with tiles of `tile` pixels and a minimum local contrast.
 pub fn threshold(image: crate::model::image::GrayRef<'_>, tile: usize, min_contrast: u8) -> Binary {
     let (w, h) = (image.width as usize, image.height as usize);
-    let TileExtrema {
-        tile,
-        tiles_x: tw,
-        min: dmin,
-        max: dmax,
-        ..
-    } = tile_extrema(image, tile);
+    let extrema = tile_extrema(image, tile);
+    let tile = extrema.tile;
     // Expand each tile row's thresholds to one value per column, with a mask that is 0 where
     // the contrast is too low (so that no pixel passes), then compare whole rows in u8: a loop
     // the compiler vectorises 16 pixels at a time.
@@ -52,12 +47,10 @@ pub fn threshold(image: crate::model::image::GrayRef<'_>, tile: usize, min_contr
     let mut masks = vec![0u8; w];
     for (y, row) in image.data.chunks_exact(w).enumerate() {
         if y % tile == 0 {
-            let ty = y / tile;
-            let (lows, highs) = (&dmin[ty * tw..(ty + 1) * tw], &dmax[ty * tw..(ty + 1) * tw]);
+            let (lows, highs) = extrema.row(y / tile);
             let limit = |(&lo, &hi): (&u8, &u8)| ((u16::from(lo) + u16::from(hi)) / 2) as u8;
-            let mask = |(&lo, &hi): (&u8, &u8)| u8::from(hi - lo >= min_contrast);
             expand(&mut limits, tile, lows.iter().zip(highs).map(limit));
-            expand(&mut masks, tile, lows.iter().zip(highs).map(mask));
+            extrema.expand_mask(&mut masks, y / tile, min_contrast);
         }
         data.extend(
             row.iter()
@@ -70,6 +63,116 @@ pub fn threshold(image: crate::model::image::GrayRef<'_>, tile: usize, min_contr
         width: w,
         height: h,
         data,
+    }
+}
+
+/// Thresholds `image` against its local mean, as OpenCV's ArUco does: a pixel is dark when it
+/// lies more than `offset` below the mean of the `window × window` square around it (clipped
+/// at the image's edges) and its tiles (`tile` px, as [`threshold`]'s) span at least
+/// `min_contrast`. Noisier than [`threshold`] on flat areas, but a pixel that lies between a
+/// darker and a lighter neighbour (a grey border between cold ground and a hot ring) is
+/// judged against what is around it, not against the extremes of its tiles.
+///
+/// Separable box sums, whole-row loops that vectorise: a running sum of each column over the
+/// window's rows (u16: at most 255 · 255 rows), then per row a prefix sum and the difference
+/// of its ends; a pixel is dark when (v + offset) · count < sum, with count the clipped
+/// window's pixels.
+pub fn threshold_local_mean(
+    image: crate::model::image::GrayRef<'_>,
+    window: usize,
+    offset: u8,
+    tile: usize,
+    min_contrast: u8,
+) -> Binary {
+    let (w, h) = (image.width as usize, image.height as usize);
+    // As in [`threshold`], pixels whose tiles show too little contrast stay unclassified: flat
+    // noisy areas give no components.
+    let extrema = tile_extrema(image, tile);
+    let tile = extrema.tile;
+    // The window's half side; at most 127 so that a column's sum fits u16.
+    let r = (window.max(1) / 2).min(127);
+    let row = |y: usize| &image.data[y * w..(y + 1) * w];
+    // Column sums over rows [y - r, y + r] clipped, updated row by row.
+    let mut columns = vec![0u16; w];
+    for y in 0..(r + 1).min(h) {
+        for (c, &v) in columns.iter_mut().zip(row(y)) {
+            *c += u16::from(v);
+        }
+    }
+    // The clipped window's width at each column.
+    let widths: Vec<u32> = (0..w)
+        .map(|x| ((x + r + 1).min(w) - x.saturating_sub(r)) as u32)
+        .collect();
+    let mut prefix = vec![0u32; w + 1];
+    let mut sums = vec![0u32; w];
+    let mut masks = vec![0u8; w];
+    let mut data = Vec::with_capacity(w * h);
+    for y in 0..h {
+        if y > 0 {
+            if y + r < h {
+                for (c, &v) in columns.iter_mut().zip(row(y + r)) {
+                    *c += u16::from(v);
+                }
+            }
+            if y > r {
+                for (c, &v) in columns.iter_mut().zip(row(y - r - 1)) {
+                    *c -= u16::from(v);
+                }
+            }
+        }
+        let mut acc = 0u32;
+        for (p, &c) in prefix[1..].iter_mut().zip(&columns) {
+            acc += u32::from(c);
+            *p = acc;
+        }
+        // Window sums: the prefix at the window's right end minus at its left; the middle
+        // columns as one slice difference.
+        for (x, s) in sums.iter_mut().enumerate().take(r.min(w)) {
+            *s = prefix[(x + r + 1).min(w)] - prefix[0];
+        }
+        if w > 2 * r {
+            for ((s, &hi), &lo) in sums[r..w - r]
+                .iter_mut()
+                .zip(&prefix[2 * r + 1..])
+                .zip(&prefix[..w - 2 * r])
+            {
+                *s = hi - lo;
+            }
+        }
+        for (x, s) in sums.iter_mut().enumerate().skip(r.max(w.saturating_sub(r))) {
+            *s = prefix[w] - prefix[x - r];
+        }
+        if y % tile == 0 {
+            extrema.expand_mask(&mut masks, y / tile, min_contrast);
+        }
+        let rows = ((y + r + 1).min(h) - y.saturating_sub(r)) as u32;
+        let offset = u32::from(offset);
+        data.extend(row(y).iter().zip(&sums).zip(&widths).zip(&masks).map(
+            |(((&v, &sum), &width), &mask)| {
+                u8::from((u32::from(v) + offset) * rows * width < sum) & mask
+            },
+        ));
+    }
+    Binary {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+impl TileExtrema {
+    /// The dilated minima and maxima of tile row `ty`.
+    fn row(&self, ty: usize) -> (&[u8], &[u8]) {
+        let span = ty * self.tiles_x..(ty + 1) * self.tiles_x;
+        (&self.min[span.clone()], &self.max[span])
+    }
+
+    /// Writes into `masks` (one value per pixel column) 1 where tile row `ty`'s dilated
+    /// extrema span at least `min_contrast`, else 0.
+    fn expand_mask(&self, masks: &mut [u8], ty: usize, min_contrast: u8) {
+        let (lows, highs) = self.row(ty);
+        let mask = |(&lo, &hi): (&u8, &u8)| u8::from(hi - lo >= min_contrast);
+        expand(masks, self.tile, lows.iter().zip(highs).map(mask));
     }
 }
 
@@ -208,5 +311,72 @@ mod tests {
         assert_eq!(b.data[5 * 40 + 5], 0);
         let flat = threshold(Gray8::filled(16, 16, 10).view(), 4, 20);
         assert!(flat.data.iter().all(|&v| v == 0));
+    }
+
+    #[test]
+    fn the_local_mean_is_the_clipped_windows_mean() {
+        // Against a direct sum over each pixel's clipped window, on seeded noise with a
+        // gradient, for windows narrower and wider than the image.
+        let mut state = 12345u32;
+        for (w, h) in [(37usize, 23usize), (5, 9), (64, 4)] {
+            let data: Vec<u8> = (0..w * h)
+                .map(|i| {
+                    state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    ((state >> 24) as usize / 2 + (i % w) * 3) as u8
+                })
+                .collect();
+            let img = Gray8 {
+                width: w as u32,
+                height: h as u32,
+                data,
+            };
+            for window in [1, 3, 13, 41] {
+                let got = threshold_local_mean(img.view(), window, 7, 4, 0);
+                let r = window / 2;
+                for y in 0..h {
+                    for x in 0..w {
+                        let (y0, y1) = (y.saturating_sub(r), (y + r + 1).min(h));
+                        let (x0, x1) = (x.saturating_sub(r), (x + r + 1).min(w));
+                        let mut total = 0u64;
+                        for yy in y0..y1 {
+                            for xx in x0..x1 {
+                                total += u64::from(img.data[yy * w + xx]);
+                            }
+                        }
+                        let count = ((y1 - y0) * (x1 - x0)) as u64;
+                        let dark = (u64::from(img.data[y * w + x]) + 7) * count < total;
+                        assert_eq!(
+                            got.data[y * w + x],
+                            u8::from(dark),
+                            "{w}x{h} {window} ({x}, {y})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_local_mean_keeps_a_grey_ring_between_dark_and_light_dark() {
+        // Dark ground (60), a 3 px light band (240) and inside it a 3 px grey ring (170) around
+        // a light middle: the tile threshold's mean of the extremes (150) calls the grey light;
+        // the local mean (196 over 13 × 13) keeps it darker than what is around it.
+        let mut img = Gray8::filled(60, 60, 60);
+        for y in 10..50 {
+            for x in 10..50 {
+                let edge = (x - 10).min(49 - x).min(y - 10).min(49 - y);
+                img.data[y * 60 + x] = match edge {
+                    0..=2 => 240,
+                    3..=5 => 170,
+                    _ => 240,
+                };
+            }
+        }
+        let grey = 14 * 60 + 30; // inside the grey ring, on its middle row
+        assert_eq!(threshold(img.view(), 4, 20).data[grey], 0);
+        let local = threshold_local_mean(img.view(), 13, 7, 4, 20);
+        assert_eq!(local.data[grey], 1);
+        assert_eq!(local.data[30 * 60 + 30], 0, "the light middle");
+        assert_eq!(local.data[2 * 60 + 2], 0, "flat ground is not dark");
     }
 }
