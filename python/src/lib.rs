@@ -670,7 +670,7 @@ fn lidar_detect<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     use artuga::sensing::lidar::{LidarConfig, LidarDetector, report::LidarDetectionReport};
     let dictionary = artuga::model::dictionary::resolve(dictionary).map_err(|e| raise(e.into()))?;
-    let sensor = artuga::model::lidar_sensors::chosen(sensor, columns)
+    let sensor = artuga::model::lidar_sensors::chosen(sensor, columns, ("sensor", "columns"))
         .map_err(|(field, message)| invalid(field, message))?;
     let config = LidarConfig {
         side_m: length_m,
