@@ -87,6 +87,29 @@ pub struct Dictionary {
     min_distance: u32,
     id_distance: u32,
     max_correction_bits: Option<u32>,
+    lookup: LookupCache,
+}
+
+/// A dictionary's [`Lookup`], built on its first use and kept: building it costs up to half a
+/// millisecond (7x7_1000's 4 000 turned codes), more than a small frame's detection. It is
+/// derived from the codes alone, so equality and `Debug` leave it out.
+#[derive(Clone, Default)]
+struct LookupCache(std::sync::OnceLock<Lookup>);
+
+impl PartialEq for LookupCache {
+    fn eq(&self, _: &LookupCache) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for LookupCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.get().is_some() {
+            "built"
+        } else {
+            "not built"
+        })
+    }
 }
 
 /// The most codes a dictionary holds: twice AprilTag's largest family (tagStandard52h13, 48 714
@@ -138,6 +161,7 @@ impl Dictionary {
             min_distance,
             id_distance,
             max_correction_bits: None,
+            lookup: LookupCache::default(),
         })
     }
 
@@ -200,9 +224,11 @@ impl Dictionary {
         self.max_correction_bits
     }
 
-    /// A lookup that decodes observed codes back to ids (all rotations, error correction).
-    pub fn lookup(&self) -> Lookup {
-        Lookup::new(self)
+    /// A lookup that decodes observed codes back to ids (all rotations, error correction),
+    /// built on the first call and shared by every later one (and by the threads that share
+    /// the dictionary).
+    pub fn lookup(&self) -> &Lookup {
+        self.lookup.0.get_or_init(|| Lookup::new(self))
     }
 }
 
@@ -518,6 +544,27 @@ fn pairwise_scan(rotations: &[[u64; 4]], codes: &[u64]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_lookup_is_built_once_and_left_out_of_equality_and_debug() {
+        let d = builtin("4x4_50").unwrap();
+        let fresh = format!("{d:?}");
+        let first: *const Lookup = d.lookup();
+        assert!(
+            std::ptr::eq(first, d.lookup()),
+            "a second call rebuilt the lookup"
+        );
+        // A clone made before the lookup was built equals one made after, and the lookup's
+        // thousands of entries never reach a dictionary's Debug text.
+        let built = format!("{d:?}");
+        assert_eq!(fresh.replace("not built", "built"), built);
+        let cloned = (*d).clone();
+        assert_eq!(cloned, *d);
+        assert_eq!(
+            cloned.lookup().decode(d.code(7).unwrap(), 0).map(|m| m.id),
+            Some(7)
+        );
+    }
 
     #[test]
     fn the_neighbourhood_search_gives_the_pairwise_distances() {

@@ -473,7 +473,7 @@ pub fn detect_traced(
         };
         let sigma = noise_sigma(view);
         let read_at = |corners: &[nalgebra::Point2<f64>; 4]| {
-            decode::decode(view, corners, dictionary, &lookup, &config.decode, sigma)
+            decode::decode(view, corners, dictionary, lookup, &config.decode, sigma)
         };
         // A reading refined and checked: the detection, or `None` when it is not certain.
         let accept = |d: decode::Decoded| -> Option<Detection> {

@@ -659,7 +659,7 @@ fn verify(
     if rows_resolve_cells
         && let Some(cells) = square::read_cells(planar, layout, &sq, threshold)
         && let Some((found, errors, printed)) =
-            square::decode(&cells, &detector.lookup, max_errors, &sq)
+            square::decode(&cells, detector.dictionary.lookup(), max_errors, &sq)
     {
         let c = detector.dictionary.code(found)?;
         let known = Template::new(*layout, Some(c));

@@ -105,7 +105,7 @@ mod sampling;
 mod square;
 
 use crate::formats::cloud::{CloudError, PointCloud};
-use crate::model::dictionary::{Dictionary, Lookup};
+use crate::model::dictionary::Dictionary;
 use crate::model::lidar::{LidarModel, ScanPattern};
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use thiserror::Error;
@@ -285,7 +285,6 @@ pub const ID_MAX_ROW_CELLS: f64 = 1.2;
 #[derive(Debug, Clone)]
 pub struct LidarDetector {
     dictionary: Dictionary,
-    lookup: Lookup,
     config: LidarConfig,
     /// The fewest black and the fewest white data cells of any code of the dictionary.
     cell_extremes: (usize, usize),
@@ -365,7 +364,6 @@ impl LidarDetector {
         }
         Ok(LidarDetector {
             dictionary: dictionary.clone(),
-            lookup: dictionary.lookup(),
             config,
             cell_extremes: (black, white),
         })
