@@ -36,6 +36,12 @@ fn ok(dir: &Path, args: &[&str]) -> Output {
     out
 }
 
+/// The string `key` of every object of the JSON array `list`.
+fn strings<'a>(list: &'a Value, key: &str) -> Vec<&'a str> {
+    let items = list.as_array().unwrap();
+    items.iter().map(|x| x[key].as_str().unwrap()).collect()
+}
+
 fn json(path: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
@@ -148,12 +154,7 @@ fn the_outputs_exist_and_parse() {
         assert_eq!(alts, [2.0, 3.0]);
         for r in rows {
             assert_eq!(r["samples"], 2);
-            let names: Vec<&str> = r["sensors"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|s| s["sensor"].as_str().unwrap())
-                .collect();
+            let names = strings(&r["sensors"], "sensor");
             assert_eq!(names, ["visual", "thermal", "lidar", "fused"]);
             for s in r["sensors"].as_array().unwrap() {
                 let (det, id) = (
@@ -188,12 +189,7 @@ fn the_outputs_exist_and_parse() {
         "{md}"
     );
     let manifest = json(&dir.path().join("e/manifest.json"));
-    let files: Vec<&str> = manifest["files"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| f["path"].as_str().unwrap())
-        .collect();
+    let files = strings(&manifest["files"], "path");
     // The manifest lists the outputs (not itself, as every experiment's).
     assert_eq!(files, ["envelope.json", "envelope.svg", "results.md"]);
     // A rerun into the same folder replaces its own files; another command's folder is refused.
@@ -754,7 +750,7 @@ fn the_array_writes_its_outputs_identically_with_one_and_two_threads_and_fades_w
     assert_eq!(curves[0]["lighting"], "dark");
     for r in curves[0]["rows"].as_array().unwrap() {
         let s = r["sensors"].as_array().unwrap();
-        let names: Vec<&str> = s.iter().map(|x| x["sensor"].as_str().unwrap()).collect();
+        let names = strings(&r["sensors"], "sensor");
         assert_eq!(names, ["average", "joint"]);
         // The paper's 15 % check is counted for its method only.
         assert!(s[0]["rejected"].is_u64() && s[1].get("rejected").is_none());
@@ -783,12 +779,7 @@ fn the_array_is_tracked_by_day_and_lost_under_sun_glare() {
     let args =
         "envelope default --kind array --altitudes 1:7:3 --samples 3 --seed 5 --lighting day,glare";
     let e = envelope_into(dir.path(), "a", &words(args), None);
-    let lightings: Vec<&str> = e["lightings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["lighting"].as_str().unwrap())
-        .collect();
+    let lightings = strings(&e["lightings"], "lighting");
     assert_eq!(lightings, ["day", "sun-glare"]);
     for method in ["average", "joint"] {
         let (d, day) = rates(&e, "day", method);

@@ -310,16 +310,13 @@ fn search_at(
     } else {
         image
     };
-    let binary = if let Some(window) = local_mean {
-        threshold::threshold_local_mean(
-            input,
-            window,
-            RESCUE_OFFSET,
-            config.tile_px,
-            config.min_threshold_contrast,
-        )
-    } else {
-        threshold::threshold(input, config.tile_px, config.min_threshold_contrast)
+    let contrast = config.min_threshold_contrast;
+    let extrema = threshold::tile_extrema(input, config.tile_px);
+    let binary = match local_mean {
+        Some(window) => {
+            threshold::threshold_local_mean_by(input, &extrema, window, RESCUE_OFFSET, contrast)
+        }
+        None => threshold::threshold_by(input, &extrema, contrast),
     };
     lap("threshold", trace);
     let limits = scale.limits(&config.quads);
@@ -335,7 +332,7 @@ fn search_at(
     // reach fell from 5 m to 3.5 m with the filter there too).
     let new = match local_mean {
         Some(_) if scale.factor > 1.0 => {
-            let tiles = threshold::threshold(input, config.tile_px, config.min_threshold_contrast);
+            let tiles = threshold::threshold_by(input, &extrema, contrast);
             components
                 .list
                 .iter()
@@ -400,22 +397,12 @@ fn search_at(
     // Components that held no marker may be markers joined to their neighbours at the
     // corners: cut them at their pinches and read the pieces.
     let mut pieces = 0;
-    for ((component, _), _) in
-        components
-            .list
-            .iter()
-            .zip(&read)
-            .zip(&new)
-            .filter(|((c, read), new)| {
-                // Big enough to hold a marker and something joined to it.
-                let [x0, y0, x1, y1] = c.bounds;
-                let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
-                **new
-                    && !**read
-                    && c.pixels >= 2 * min_pixels
-                    && f64::from(extent) >= 2.0 * min_side
-            })
-    {
+    for (_, component) in components.list.iter().enumerate().filter(|&(i, c)| {
+        // Big enough to hold a marker and something joined to it.
+        let [x0, y0, x1, y1] = c.bounds;
+        let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
+        new[i] && !read[i] && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
+    }) {
         let size = (binary.width, binary.height);
         let mut pinches = quads::Pinches::new(&components, component, &limits, min_pixels, size);
         for _ in 0..config.quads.max_pinch_px {

@@ -35,8 +35,17 @@ pub struct TileExtrema {
 
 /// Thresholds `image` with tiles of `tile` pixels and a minimum local contrast.
 pub fn threshold(image: crate::model::image::GrayRef<'_>, tile: usize, min_contrast: u8) -> Binary {
+    threshold_by(image, &tile_extrema(image, tile), min_contrast)
+}
+
+/// [`threshold`] by tile extrema already computed for `image` (a search that thresholds the
+/// same image both ways computes them once).
+pub fn threshold_by(
+    image: crate::model::image::GrayRef<'_>,
+    extrema: &TileExtrema,
+    min_contrast: u8,
+) -> Binary {
     let (w, h) = (image.width as usize, image.height as usize);
-    let extrema = tile_extrema(image, tile);
     let tile = extrema.tile;
     // Expand each tile row's thresholds to one value per column, with a mask that is 0 where
     // the contrast is too low (so that no pixel passes), then compare whole rows in u8: a loop
@@ -84,10 +93,26 @@ pub fn threshold_local_mean(
     tile: usize,
     min_contrast: u8,
 ) -> Binary {
+    threshold_local_mean_by(
+        image,
+        &tile_extrema(image, tile),
+        window,
+        offset,
+        min_contrast,
+    )
+}
+
+/// [`threshold_local_mean`] by tile extrema already computed for `image`.
+pub fn threshold_local_mean_by(
+    image: crate::model::image::GrayRef<'_>,
+    extrema: &TileExtrema,
+    window: usize,
+    offset: u8,
+    min_contrast: u8,
+) -> Binary {
     let (w, h) = (image.width as usize, image.height as usize);
     // As in [`threshold`], pixels whose tiles show too little contrast stay unclassified: flat
     // noisy areas give no components.
-    let extrema = tile_extrema(image, tile);
     let tile = extrema.tile;
     // The window's half side; at most 127 so that a column's sum fits u16.
     let r = (window.max(1) / 2).min(127);

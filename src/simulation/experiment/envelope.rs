@@ -170,6 +170,19 @@ impl Default for EnvelopeConfig {
     }
 }
 
+impl EnvelopeConfig {
+    /// [`EnvelopeConfig::lightings`], each once, in the order given: the curves' lightings.
+    pub fn lightings_once(&self) -> Vec<Lighting> {
+        let mut once = Vec::new();
+        for &l in &self.lightings {
+            if !once.contains(&l) {
+                once.push(l);
+            }
+        }
+        once
+    }
+}
+
 /// Median and 95th percentile of a set of errors (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spread {
@@ -794,8 +807,7 @@ pub fn envelope(
     let marker = params.marker()?;
     let sim = Sim::new(&config.design, &config.rig, &config.budget)?;
     let pool = pool(config.threads)?;
-    let mut lightings = config.lightings.clone();
-    lightings.dedup();
+    let lightings = config.lightings_once();
     let per_run = config.altitudes_m.len() * lightings.len() * config.samples;
     let total = per_run
         + config

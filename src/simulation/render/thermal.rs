@@ -26,7 +26,7 @@
 //!    σ_px = σ · fx / z, z the depth of the target's centre: exact for frontal views, isotropic
 //!    (ignoring foreshortening) for tilted ones. Combined with the optics' `blur-sigma-px` in
 //!    quadrature, capped at 50 px.
-//! 3. *Time to steady state* ([`ThermalPrediction::settle_s`]): cork's diffusivity
+//! 3. *Time to steady state* ([`crate::model::heat::ThermalPrediction::settle_s`]): cork's diffusivity
 //!    ([`CORK_DIFFUSIVITY`](crate::model::heat::CORK_DIFFUSIVITY)) makes L²/α ≈ 400 s for 6 mm (SENSORS.md); the slowest mode of a
 //!    slab held at the bed below and cooled by h above decays with τ = L² / (α λ₁²),
 //!    λ₁ cot λ₁ = −Bi, Bi = hL/k, and the surface is within 5 % of steady state after 3 τ
@@ -45,8 +45,7 @@ use super::{
 };
 use crate::model::camera::{Camera, CameraFromTarget};
 use crate::model::heat::{
-    COUNTS_PER_KELVIN, Conditions, DEFAULT_ALUMINIUM_TAPE_MM, ThermalPrediction, predict,
-    predict_in,
+    COUNTS_PER_KELVIN, Conditions, DEFAULT_ALUMINIUM_TAPE_MM, predict, predict_in,
 };
 use crate::model::image::{Gray8, Gray16, Rgb8};
 use crate::model::target::{Sensor, Surface, Target};
@@ -158,19 +157,8 @@ impl ThermalScene {
     /// ([`Conditions::ground_c`]).
     pub fn for_kit_in(kit: &KitTarget, ambient_c: f64, conditions: &Conditions) -> ThermalScene {
         let (aluminium_mm, tape_mm) = DEFAULT_ALUMINIUM_TAPE_MM;
-        let mut scene = ThermalScene::for_prediction(
-            &predict_in(
-                kit.bed_temperature_c,
-                ambient_c,
-                kit.cork_thickness_m * 1000.0,
-                aluminium_mm,
-                tape_mm,
-                conditions,
-            ),
-            kit.cork_thickness_m * 1000.0,
-        );
-        scene.ambient_c = conditions.ground_c(ambient_c);
-        scene
+        let layers_mm = [kit.cork_thickness_m * 1000.0, aluminium_mm, tape_mm];
+        ThermalScene::outdoors(kit.bed_temperature_c, layers_mm, ambient_c, conditions)
     }
 
     /// The default scene with a kit's bed temperature and cork, aluminium and tape thicknesses
@@ -188,28 +176,30 @@ impl ThermalScene {
         ambient_c: f64,
         conditions: &Conditions,
     ) -> ThermalScene {
-        let mut scene = ThermalScene::for_prediction(
-            &predict_in(
-                stack.bed_temperature_c,
-                ambient_c,
-                stack.cork_thickness_mm,
-                stack.aluminium_thickness_mm,
-                stack.tape_thickness_mm,
-                conditions,
-            ),
+        let layers_mm = [
             stack.cork_thickness_mm,
-        );
-        scene.ambient_c = conditions.ground_c(ambient_c);
-        scene
+            stack.aluminium_thickness_mm,
+            stack.tape_thickness_mm,
+        ];
+        ThermalScene::outdoors(stack.bed_temperature_c, layers_mm, ambient_c, conditions)
     }
 
-    fn for_prediction(p: &ThermalPrediction, cork_thickness_mm: f64) -> ThermalScene {
+    /// A bed at `bed_c` under cork, aluminium and tape of `[cork, aluminium, tape]` mm, in
+    /// `ambient_c` air and `conditions` ([`predict_in`]), on ground as sunlit ground reads
+    /// ([`Conditions::ground_c`]).
+    fn outdoors(
+        bed_c: f64,
+        [cork_mm, aluminium_mm, tape_mm]: [f64; 3],
+        ambient_c: f64,
+        conditions: &Conditions,
+    ) -> ThermalScene {
+        let p = predict_in(bed_c, ambient_c, cork_mm, aluminium_mm, tape_mm, conditions);
         ThermalScene {
             hot_c: p.tape_apparent_c,
             cold_c: p.cork_apparent_c,
             aluminium_c: p.bare_aluminium_apparent_c,
-            ambient_c: p.ambient_c,
-            cork_thickness_mm,
+            ambient_c: conditions.ground_c(ambient_c),
+            cork_thickness_mm: cork_mm,
             ..ThermalScene::default()
         }
     }

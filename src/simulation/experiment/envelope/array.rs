@@ -54,8 +54,7 @@ pub fn envelope(
     let world = ArrayScene::new(spec, &config.rig.visual, &budget)?;
     let markers = crate::designs::array::MarkerArray::new(spec)?.markers.len();
     let pool = pool(config.threads)?;
-    let mut lightings = config.lightings.clone();
-    lightings.dedup();
+    let lightings = config.lightings_once();
     let jobs = curve_jobs(config, &lightings);
     let total = jobs.len();
     let observe = |&(_, _, distance_m, lighting, _): &Job, seed: u64| {

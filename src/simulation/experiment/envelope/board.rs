@@ -298,8 +298,7 @@ pub fn envelope(
 ) -> Result<Envelope, SimulationError> {
     let cameras = cameras(design, config)?;
     let pool = pool(config.threads)?;
-    let mut lightings = config.lightings.clone();
-    lightings.dedup();
+    let lightings = config.lightings_once();
     let jobs = curve_jobs(config, &lightings);
     let total = jobs.len();
     let lateral = AltitudeConfig::default().lateral_fraction;
