@@ -21,6 +21,8 @@ Scoring (truth.json of the scene set):
 - detected: a detection with the scene's id whose corners are within half a side of the truth
   (mean corner distance); any other detection is a false positive (wrong id, misplaced, or any
   detection on a no-marker scene);
+- wrong corners: detected, but with a corner more than 3 px from the truth (the issue's other
+  wrong reading), listed by scene after the table;
 - corner RMS: sqrt(mean squared corner distance) over the 4 corners of every scene both peers
   detect;
 - time: median per image over all scenes (marker and empty) of each resolution;
@@ -104,6 +106,10 @@ def run_opencv(detector, gray):
         for c, i in zip(corners, ids.ravel()):
             found.append({"id": int(i), "corners": c.reshape(4, 2).astype(float).tolist()})
     return found, ms
+
+
+# The wrong reading: a wrong id, or a corner farther than this from the truth (px).
+WRONG_CORNER_PX = 3.0
 
 
 def corner_distances(found, truth):
@@ -255,6 +261,11 @@ def main():
         s["rate_big"] = sum(e["file"] in matched[name] for e in big) / len(big)
         s["fp"] = len(fp_list[name])
         s["fp_scenes"] = len({e["file"] for e, _ in fp_list[name]})
+        # The other wrong reading: the right id with a corner more than 3 px off.
+        s["wrong_corners"] = sorted(
+            e["file"] for e in marker_scenes if e["file"] in matched[name]
+            and max(corner_distances(matched[name][e["file"]]["corners"], e["corners_px"])) > WRONG_CORNER_PX
+        )
         s["rms"] = scene_rms(matched[name], both)
         s["rate_big_unsat"] = sum(e["file"] in matched[name] for e in big_unsat) / len(big_unsat)
         for w, h_ in ((1440, 1080), (640, 512)):
@@ -311,6 +322,8 @@ def main():
          f"{(a['rate_big_unsat'] - o['rate_big_unsat']) * 100:+.1f} pts", "", ""),
         (f"false positives (detections; on {n_empty} empty + marker scenes)", f"{a['fp']} ({a['fp_scenes']} scenes)",
          f"{o['fp']} ({o['fp_scenes']} scenes)", "", "0", yes(a["fp"] == 0)),
+        (f"wrong corners: detections of the right id with a corner > {WRONG_CORNER_PX:g} px from the truth",
+         f"{len(a['wrong_corners'])}", f"{len(o['wrong_corners'])}", "", "0", yes(not a["wrong_corners"])),
         (f"corner RMS error (px), {len(both)} scenes both detect", f"{a['rms']:.3f}", f"{o['rms']:.3f}",
          f"{ratio(a['rms'], o['rms']):.2f}", "<= 0.3 and <= 0.8 x OpenCV",
          yes(a["rms"] <= 0.3 and a["rms"] <= 0.8 * o["rms"])),
@@ -393,6 +406,13 @@ def main():
                   f"({p['illumination']:.2f}) glare {fmt_glare(e)} "
                   f"blur {p['blur_sigma_px']:.2f} noise {p['noise_sigma']:.1f} clutter {p['clutter']}")
     print()
+    for n in peers:
+        print(f"{n}: {len(stats[n]['wrong_corners'])} wrong corners (> {WRONG_CORNER_PX:g} px):")
+        for f in stats[n]["wrong_corners"]:
+            e = next(x for x in truth if x["file"] == f)
+            worst = max(corner_distances(matched[n][f]["corners"], e["corners_px"]))
+            print(f"  {f} {e['camera']} {e['dict']} side {e['side_px']:.0f} px: worst corner {worst:.2f} px; "
+                  f"glare {fmt_glare(e)} blur {e['params']['blur_sigma_px']:.2f}")
     for n in peers:
         print(f"{n}: {len(fp_list[n])} false positives:")
         for e, d in fp_list[n]:

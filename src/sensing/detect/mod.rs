@@ -468,8 +468,15 @@ pub fn detect_traced(
                 let cells = dictionary.bits() + 2 * d.border_cells;
                 let refined = refine::refine(view, &d.corners, d.levels, cells);
                 // A marker whose sides show no edge to fit is not certain enough to report:
-                // its corners would be the candidate's, pixels off.
+                // its corners would be the candidate's, pixels off. Nor is one with a side
+                // that glare clipped, where the candidate's side stood in: on the bench's
+                // renders those 6 of 1 323 readings had corners 1.2-3.6 px from the truth
+                // (two past 3 px), where the other readings' median is 0.05 px; no reading of
+                // the real photos needed one.
                 refined.edge_residual_px?;
+                if refined.sides_fitted < 4 {
+                    return None;
+                }
                 // Read again where the refined corners put the cells: the candidate's corners
                 // can be a pixel off, a third of a cell on a small marker. A reading that
                 // changes (another id or turn) is not certain; the second reading's margins
@@ -488,6 +495,7 @@ pub fn detect_traced(
                 let unrefined = refine::Refined {
                     corners: d.corners,
                     edge_residual_px: None,
+                    sides_fitted: 0,
                 };
                 (unrefined, d)
             };

@@ -111,6 +111,9 @@ pub struct Refined {
     /// when the corners were not refined. A straight, sharp edge gives a few hundredths of a
     /// pixel; a curved side (lens distortion), an occluder or a wrong candidate more.
     pub edge_residual_px: Option<f64>,
+    /// The sides whose edges were fitted: 4, or fewer where glare clipped a side and the
+    /// candidate's own side stood in (its corners are then only as good as the candidate's).
+    pub sides_fitted: usize,
 }
 
 /// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
@@ -124,6 +127,7 @@ pub fn refine(
     let unrefined = Refined {
         corners: *corners,
         edge_residual_px: None,
+        sides_fitted: 0,
     };
     let mut squared = 0.0;
     let mut crossings = 0usize;
@@ -249,6 +253,7 @@ pub fn refine(
     Refined {
         corners: out,
         edge_residual_px: (crossings > 0).then(|| (squared / crossings as f64).sqrt()),
+        sides_fitted: 4 - unfitted,
     }
 }
 
@@ -377,13 +382,16 @@ mod tests {
         // being the bound of an unblurred edge's bilinear profile): lifting it (peak 90 on a
         // white of 150) around its middle; saturating its top third; saturating most of it, when
         // the candidate's side stands in and only the left corners are checked.
-        for (centre, sigma, peak, checked) in [
-            ([150.0, 100.0], 20.0, 90.0, &[0, 1, 2, 3][..]),
-            ([150.0, 55.0], 12.0, 400.0, &[0, 1, 2, 3][..]),
-            ([150.0, 80.0], 20.0, 400.0, &[0, 3][..]),
+        for (centre, sigma, peak, checked, sides) in [
+            ([150.0, 100.0], 20.0, 90.0, &[0, 1, 2, 3][..], 4),
+            ([150.0, 55.0], 12.0, 400.0, &[0, 1, 2, 3][..], 4),
+            ([150.0, 80.0], 20.0, 400.0, &[0, 3][..], 3),
         ] {
             let image = square_with_glare(square, levels, (centre, sigma, peak));
-            let found = refine(image.view(), &start, levels, 6).corners;
+            let refined = refine(image.view(), &start, levels, 6);
+            // Only the side that glare saturates over most of its length is not fitted.
+            assert_eq!(refined.sides_fitted, sides, "glare at {centre:?}");
+            let found = refined.corners;
             for &k in checked {
                 let err = (found[k] - truth[k]).norm();
                 assert!(
