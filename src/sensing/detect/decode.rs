@@ -6,7 +6,8 @@
 //! by Otsu's threshold (Otsu, "A threshold selection method from gray-level histograms", IEEE
 //! SMC 1979), so the threshold is the marker's own, whatever the light. The border must be dark
 //! (up to `max_border_errors` of its cells); the data cells are looked up in the dictionary in
-//! all four rotations with error correction.
+//! all four rotations with error correction. A candidate whose middle is one level (a filled
+//! square) is refused first, by 49 samples ([`varies_inside`]).
 
 use crate::model::dictionary::{Code, Dictionary, Lookup};
 use crate::model::image::GrayRef;
@@ -158,6 +159,12 @@ pub fn decode(
     settings: &DecodeSettings,
     noise_sigma: f64,
 ) -> Option<Decoded> {
+    // A candidate whose middle is one level (a filled square: a chessboard's, an AprilGrid's
+    // corner square, a blot) holds no code: 49 samples refuse it before the hundreds of its
+    // cells in both border widths.
+    if !varies_inside(image, corners, settings.min_contrast) {
+        return None;
+    }
     // A marker's black border may be wider than asked (Kalibr prints its AprilGrid tags with
     // two cells): read with the asked border, then with one cell more, where every border cell
     // must then read dark (a marker of the asked border read that way would need a whole ring
