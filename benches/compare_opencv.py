@@ -261,11 +261,11 @@ def main():
         s["rate_big"] = sum(e["file"] in matched[name] for e in big) / len(big)
         s["fp"] = len(fp_list[name])
         s["fp_scenes"] = len({e["file"] for e, _ in fp_list[name]})
-        # The other wrong reading: the right id with a corner more than 3 px off.
-        s["wrong_corners"] = sorted(
-            e["file"] for e in marker_scenes if e["file"] in matched[name]
-            and max(corner_distances(matched[name][e["file"]]["corners"], e["corners_px"])) > WRONG_CORNER_PX
-        )
+        # (scene, worst corner distance) of the detections with a corner past WRONG_CORNER_PX.
+        worst = {e["file"]: (e, max(corner_distances(matched[name][e["file"]]["corners"], e["corners_px"])))
+                 for e in marker_scenes if e["file"] in matched[name]}
+        s["wrong_corners"] = sorted((w for w in worst.values() if w[1] > WRONG_CORNER_PX),
+                                    key=lambda w: w[0]["file"])
         s["rms"] = scene_rms(matched[name], both)
         s["rate_big_unsat"] = sum(e["file"] in matched[name] for e in big_unsat) / len(big_unsat)
         for w, h_ in ((1440, 1080), (640, 512)):
@@ -408,10 +408,8 @@ def main():
     print()
     for n in peers:
         print(f"{n}: {len(stats[n]['wrong_corners'])} wrong corners (> {WRONG_CORNER_PX:g} px):")
-        for f in stats[n]["wrong_corners"]:
-            e = next(x for x in truth if x["file"] == f)
-            worst = max(corner_distances(matched[n][f]["corners"], e["corners_px"]))
-            print(f"  {f} {e['camera']} {e['dict']} side {e['side_px']:.0f} px: worst corner {worst:.2f} px; "
+        for e, worst in stats[n]["wrong_corners"]:
+            print(f"  {e['file']} {e['camera']} {e['dict']} side {e['side_px']:.0f} px: worst corner {worst:.2f} px; "
                   f"glare {fmt_glare(e)} blur {e['params']['blur_sigma_px']:.2f}")
     for n in peers:
         print(f"{n}: {len(fp_list[n])} false positives:")

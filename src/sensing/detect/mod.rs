@@ -467,13 +467,12 @@ pub fn detect_traced(
             let (refined, d) = if config.refine {
                 let cells = dictionary.bits() + 2 * d.border_cells;
                 let refined = refine::refine(view, &d.corners, d.levels, cells);
-                // A marker whose sides show no edge to fit is not certain enough to report:
-                // its corners would be the candidate's, pixels off. Nor is one with a side
-                // that glare clipped, where the candidate's side stood in: on the bench's
-                // renders those 6 of 1 323 readings had corners 1.2-3.6 px from the truth
-                // (two past 3 px), where the other readings' median is 0.05 px; no reading of
-                // the real photos needed one.
-                refined.edge_residual_px?;
+                // Only a marker whose four sides were fitted is certain enough to report (a
+                // refinement that fits them also gives the edge residual). Where a side shows
+                // no edge, or glare clipped it and the candidate's side stood in, the corners
+                // are the candidate's, pixels off: on the bench's renders those 6 of 1 323
+                // readings had corners 1.2-3.6 px from the truth (two past 3 px), where the
+                // other readings' median is 0.05 px; no reading of the real photos needed one.
                 if refined.sides_fitted < 4 {
                     return None;
                 }
