@@ -50,6 +50,11 @@ impl Lookup {
         }
     }
 
+    /// Every code in every rotation: code `i` turned `k` quarter turns is at `4 * i + k`.
+    pub fn rotated_codes(&self) -> &[u64] {
+        &self.rotated
+    }
+
     /// The closest code within `max_errors` bits, in any rotation; `None` if none is that close.
     ///
     /// For `max_errors` up to the dictionary's [`Dictionary::correctable_bits`] the answer is

@@ -150,7 +150,7 @@ impl Detection {
 
     /// Mean side length (px).
     pub fn side_px(&self) -> f64 {
-        mean_side(&self.corners)
+        decode::mean_side(&self.corners)
     }
 }
 
@@ -259,14 +259,6 @@ impl Scale {
             ..limits.clone()
         }
     }
-}
-
-/// The mean side of a quad (px).
-fn mean_side(corners: &[Point2<f64>; 4]) -> f64 {
-    (0..4)
-        .map(|k| (corners[(k + 1) % 4] - corners[k]).norm())
-        .sum::<f64>()
-        / 4.0
 }
 
 /// A quad's bounding box (x0, y0, x1, y1).
@@ -483,9 +475,16 @@ pub fn detect_traced(
                 let again = read_at(&refined.corners)
                     .filter(|a| a.id == d.id && a.corners[0] == refined.corners[0])?;
                 // A corner washed out (glare clipping the light around it) has no edges to
-                // place it by: its refined place can be pixels off.
-                if refine::corner_contrast(view, &again.corners, again.levels, cells)
-                    < refine::MIN_CORNER_CONTRAST
+                // place it by: its refined place can be pixels off. A reading through the blur
+                // has been checked on every cell of its border and quiet zone by its fit, and
+                // there the blur itself (and an AprilGrid's corner squares half a cell away)
+                // takes this test's contrast down: on the bench's blurred AprilGrids a clean
+                // corner kept 0.1-0.4 of it. (The second reading, at the refined corners, may
+                // read the cells' own levels where the first needed the blur.)
+                if d.blur_px == 0.0
+                    && again.blur_px == 0.0
+                    && refine::corner_contrast(view, &again.corners, again.levels, cells)
+                        < refine::MIN_CORNER_CONTRAST
                 {
                     return None;
                 }
@@ -541,7 +540,7 @@ pub fn detect_traced(
                 let coarse_px = COARSE_CELL_PX * cells as f64;
                 // ... and whose middle is not one level (the corner squares of an AprilGrid).
                 let coarse = |c: &[Point2<f64>; 4]| {
-                    mean_side(c) < coarse_px
+                    decode::mean_side(c) < coarse_px
                         && decode::varies_inside(view, c, config.decode.min_contrast)
                 };
                 let mut unread = search_at(
@@ -564,7 +563,7 @@ pub fn detect_traced(
                 // measured).
                 let mut deferred = false;
                 for d in decoded.drain(..) {
-                    if mean_side(&d.corners) < coarse_px {
+                    if decode::mean_side(&d.corners) < coarse_px {
                         unread.push(bounds(&d.corners));
                         deferred = true;
                         continue;

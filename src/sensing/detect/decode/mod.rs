@@ -7,7 +7,11 @@
 //! SMC 1979), so the threshold is the marker's own, whatever the light. The border must be dark
 //! (up to `max_border_errors` of its cells); the data cells are looked up in the dictionary in
 //! all four rotations with error correction. A candidate whose middle is one level (a filled
-//! square) is refused first, by 49 samples ([`varies_inside`]).
+//! square) is refused first, by 49 samples ([`varies_inside`]). Where the cells' own levels
+//! read nothing and the cells are small (a blurred lens over 2–6 px cells), every code is
+//! fitted to the cells through a blur model instead ([`deblur`]).
+
+pub mod deblur;
 
 use crate::model::dictionary::{Code, Dictionary, Lookup};
 use crate::model::image::GrayRef;
@@ -92,6 +96,25 @@ pub fn otsu(values: &[f64]) -> f64 {
     best.1
 }
 
+/// The mean length of a quad's four sides (px).
+pub fn mean_side(corners: &[Point2<f64>; 4]) -> f64 {
+    (0..4)
+        .map(|k| (corners[(k + 1) % 4] - corners[k]).norm())
+        .sum::<f64>()
+        / 4.0
+}
+
+/// `corners` turned to start at corner `k`: a code read `k` quarter turns from the printed
+/// marker has the printed top-left corner at our corner `k`.
+fn turned(corners: &[Point2<f64>; 4], k: usize) -> [Point2<f64>; 4] {
+    [
+        corners[k % 4],
+        corners[(k + 1) % 4],
+        corners[(k + 2) % 4],
+        corners[(k + 3) % 4],
+    ]
+}
+
 /// A decoded candidate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decoded {
@@ -113,6 +136,9 @@ pub struct Decoded {
     pub border_cells: usize,
     /// Data cells read too close to the threshold to count, treated as erasures.
     pub erasures: u32,
+    /// The blur σ (px) the reading was made through ([`deblur`]); 0 for a reading of
+    /// the cells' own levels.
+    pub blur_px: f64,
 }
 
 /// Settings of the decoder.
@@ -130,6 +156,16 @@ pub struct DecodeSettings {
     /// (also one closer than three times its noise: the image's noise σ over the 3 of the 9
     /// samples that are independent).
     pub min_cell_margin: f64,
+    /// Largest cell (px) read through its blur when its own levels read nothing
+    /// ([`deblur`]).
+    pub blur_max_cell_px: f64,
+    /// A reading through the blur: the largest residual of the best code above the free fit's,
+    /// in noise variances per data cell (the free fit's χ² has about one per cell).
+    pub blur_max_misfit: f64,
+    /// A reading through the blur: the least margin (noise variances of residual) by which every
+    /// other code must fit worse; half of it is the log-likelihood ratio of the reading to the
+    /// runner-up.
+    pub blur_min_separation: f64,
 }
 
 impl Default for DecodeSettings {
@@ -140,6 +176,9 @@ impl Default for DecodeSettings {
             error_correction_rate: 0.6,
             min_contrast: 15.0,
             min_cell_margin: 0.1,
+            blur_max_cell_px: 6.0,
+            blur_max_misfit: 3.0,
+            blur_min_separation: 60.0,
         }
     }
 }
@@ -189,6 +228,55 @@ pub fn decode(
             noise_sigma,
             (b + 1, 0.0),
         )
+    })
+    .or_else(|| read_blurred(image, corners, dictionary, lookup, settings, b))
+}
+
+/// The reading of a small candidate through its blur ([`deblur`]), tried when the cells'
+/// own levels read nothing: only for cells of at most [`DecodeSettings::blur_max_cell_px`],
+/// and accepted only when the best code explains the cells within
+/// [`DecodeSettings::blur_max_misfit`] noise variances per data cell of the free fit and every
+/// other code of the dictionary, in any turn, fits worse by at least
+/// [`DecodeSettings::blur_min_separation`] noise variances.
+fn read_blurred(
+    image: GrayRef<'_>,
+    corners: &[Point2<f64>; 4],
+    dictionary: &Dictionary,
+    lookup: &Lookup,
+    settings: &DecodeSettings,
+    b: usize,
+) -> Option<Decoded> {
+    let bits = dictionary.bits();
+    if mean_side(corners) / (bits + 2 * b) as f64 > settings.blur_max_cell_px {
+        return None;
+    }
+    let r = deblur::read(
+        image,
+        corners,
+        bits,
+        b,
+        settings.min_contrast,
+        lookup.rotated_codes(),
+    )?;
+    if r.misfit > settings.blur_max_misfit * (bits * bits) as f64
+        || r.separation < settings.blur_min_separation
+    {
+        return None;
+    }
+    // No cell is read on its own, so none is corrected or erased; the margin is half the
+    // share of its own light a lone cell keeps through the blur (0.5 without blur, as a sharp
+    // cell's margin), so that a reading through a heavy blur weighs less downstream.
+    let margin = 0.5 * r.lone_cell_share;
+    Some(Decoded {
+        id: r.index / 4,
+        corners: turned(corners, r.index % 4),
+        hamming: 0,
+        confidence: (2.0 * margin).clamp(0.0, 1.0),
+        levels: r.levels,
+        margin,
+        border_cells: b,
+        erasures: 0,
+        blur_px: r.sigma_px,
     })
 }
 
@@ -304,24 +392,16 @@ fn read_cells(
         Code::from_cells(&erased),
         max_errors,
     )?;
-    // The code reads as the printed marker turned `k` quarter turns clockwise, so the printed
-    // top-left corner is at our corner k.
-    let k = found.quarter_turns;
-    let ordered = [
-        corners[k % 4],
-        corners[(k + 1) % 4],
-        corners[(k + 2) % 4],
-        corners[(k + 3) % 4],
-    ];
     Some(Decoded {
         id: found.id,
-        corners: ordered,
+        corners: turned(corners, found.quarter_turns),
         hamming: found.hamming,
         confidence: (2.0 * weakest).clamp(0.0, 1.0),
         levels: (dark, light),
         margin: weakest,
         border_cells: b,
         erasures,
+        blur_px: 0.0,
     })
 }
 

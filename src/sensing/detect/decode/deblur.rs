@@ -1,0 +1,665 @@
+//! Reading a small, blurred marker: every code of the dictionary fitted to its cells through a
+//! blur model.
+//!
+//! Where a cell is only 2–4 px wide and the lens blurs by a σ of 1–2 px, a cell's own samples
+//! carry more of its neighbours' light than its own: a light cell between dark ones reads half
+//! way, a checker of cells nearly flat, and one threshold over the cell means misreads them. The
+//! blur is linear, though, and the marker's layout is known around its data: the border cells
+//! are dark, a ring of quiet zone outside is light. So every sampled cell (border, data and the
+//! ring) is modelled as the dark level plus the light amplitude of each cell around it weighted
+//! by the share of that cell a Gaussian blur carries to it (a box cell through a Gaussian, one
+//! factor per axis).
+//!
+//! The blur σ is not known. With the data cells free (any level, a small ridge pulling each
+//! towards the middle), each σ of a short ladder is solved by least squares and the one whose
+//! model leaves the smallest residual is kept; that free fit's residual is also the noise
+//! every code's fit is measured against. Then every code of the dictionary, in each of its four
+//! turns, is fitted with its cells fixed at dark or light (the dark level, the light amplitude
+//! and the ring's four corners free: an AprilGrid has its corner squares there), and the
+//! closest is the reading when
+//! - its residual is within what the noise allows of the free fit's (a pattern that is no code
+//!   of the dictionary fits no code well), and
+//! - every other code's residual is larger by a wide margin, in units of the noise (the
+//!   likelihood ratio of the best against the runner-up).
+//!
+//! This is maximum-likelihood decoding of a linear blur channel: the whole pattern is weighed at
+//! once, so a code 11 bits from every other is told apart even where single cells are not.
+
+use crate::model::image::GrayRef;
+use nalgebra::{DMatrix, DVector, Point2, SMatrix, SVector};
+
+use super::{Homography, apply, mean_side, square_to_quad};
+
+/// The blur σ ladder tried, in pixels of the image.
+const SIGMAS_PX: [f64; 9] = [0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.2];
+
+/// The coarser ladder of the free fits, which only shortlist the codes (the code's own fit
+/// then picks σ from [`SIGMAS_PX`]).
+const FREE_SIGMAS_PX: [f64; 1] = [1.0];
+
+/// The least standard deviation of the data cells' readings, as a share of the frame's
+/// contrast, for a grid to be read (see [`Grid::framed`]).
+const MIN_DATA_SPREAD: f64 = 0.15;
+
+/// The ridge pulling each free amplitude towards half the light amplitude (in the units of
+/// one observation).
+const RIDGE: f64 = 0.02;
+
+/// The mean of the 3 × 3 bilinear samples over the middle half of cell (`r`, `c`) of an
+/// `n`-cell grid (rows and columns may lie outside `0..n`, for the ring around the marker);
+/// `None` when a sample leaves the image.
+pub fn cell_mean(image: GrayRef<'_>, h: &Homography, n: usize, r: i64, c: i64) -> Option<f64> {
+    let cell = 1.0 / n as f64;
+    let mut sum = 0.0;
+    for sy in 0..3 {
+        for sx in 0..3 {
+            let u = (c as f64 + 0.25 + 0.25 * f64::from(sx)) * cell;
+            let v = (r as f64 + 0.25 + 0.25 * f64::from(sy)) * cell;
+            let p = apply(h, u, v);
+            if p.x < 0.0
+                || p.y < 0.0
+                || p.x > f64::from(image.width) - 1.0
+                || p.y > f64::from(image.height) - 1.0
+            {
+                return None;
+            }
+            sum += image.sample(p.x, p.y);
+        }
+    }
+    Some(sum / 9.0)
+}
+
+/// The standard normal distribution function.
+fn phi(x: f64) -> f64 {
+    0.5 * (1.0 + erf(x / std::f64::consts::SQRT_2))
+}
+
+/// The error function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7).
+fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let y = 1.0
+        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
+            + 0.254_829_592)
+            * t
+            * (-x * x).exp();
+    if x >= 0.0 { y } else { -y }
+}
+
+/// The share of a cell `d` cells away (d = −2..=2) that a blur of σ `sigma` cells carries to a
+/// cell's reading (the mean of its samples at −¼, 0 and ¼ of a cell from its middle).
+fn shares(sigma: f64) -> [f64; 5] {
+    let mut w = [0.0; 5];
+    for (k, w) in w.iter_mut().enumerate() {
+        let d = k as f64 - 2.0;
+        *w = [-0.25, 0.0, 0.25]
+            .iter()
+            .map(|t| phi((d + 0.5 - t) / sigma) - phi((d - 0.5 - t) / sigma))
+            .sum::<f64>()
+            / 3.0;
+    }
+    w
+}
+
+/// One sampled cell's equation: its reading = dark + light amplitude × (`light` + the shares
+/// of the light data cells) + the ring corners' amplitudes × `corners`.
+struct Row {
+    /// The reading (gray levels).
+    y: f64,
+    /// The share of the quiet zone (known light) in it.
+    light: f64,
+    /// The data cells (row-major index) whose light reaches it, with their shares: the first
+    /// `count` of 25.
+    data: [(usize, f64); 25],
+    /// How many of `data` are set.
+    count: usize,
+    /// The shares of the ring's four corners (top-left, top-right, bottom-left, bottom-right).
+    corners: [f64; 4],
+}
+
+/// A candidate's cells sampled: the grid of `n` = bits + 2 × border cells with one ring outside.
+struct Grid {
+    bits: usize,
+    border: usize,
+    /// The mean cell size (px).
+    cell_px: f64,
+    /// Readings of the (n + 2)² cells, row-major from (−1, −1).
+    readings: Vec<f64>,
+}
+
+impl Grid {
+    fn sample(
+        image: GrayRef<'_>,
+        corners: &[Point2<f64>; 4],
+        bits: usize,
+        border: usize,
+    ) -> Option<Grid> {
+        let h = square_to_quad(corners)?;
+        let n = bits + 2 * border;
+        let side = mean_side(corners);
+        let mut readings = Vec::with_capacity((n + 2) * (n + 2));
+        for r in -1..=n as i64 {
+            for c in -1..=n as i64 {
+                readings.push(cell_mean(image, &h, n, r, c)?);
+            }
+        }
+        let grid = Grid {
+            bits,
+            border,
+            cell_px: side / n as f64,
+            readings,
+        };
+        grid.framed().then_some(grid)
+    }
+
+    /// Whether the grid looks like a marker's frame around a code: every cell of the border's
+    /// outer ring darker than midway between that ring's mean and the quiet zone's (the ring
+    /// outside, its corners left out), the quiet zone lighter, and the data cells' readings
+    /// spread by at least [`MIN_DATA_SPREAD`] of that contrast. Blur spares the outer ring most
+    /// (it has the dark border on one side and the light quiet zone on the other, whatever the
+    /// data), so a blurred marker passes where most clutter does not.
+    fn framed(&self) -> bool {
+        let n = (self.bits + 2 * self.border) as i64;
+        let at = |r: i64, c: i64| self.readings[((r + 1) * (n + 2) + c + 1) as usize];
+        let (mut outer, mut ring) = (Vec::new(), Vec::new());
+        for k in 0..n {
+            outer.extend([at(0, k), at(n - 1, k)]);
+            if k > 0 && k < n - 1 {
+                outer.extend([at(k, 0), at(k, n - 1)]);
+            }
+            ring.extend([at(-1, k), at(n, k), at(k, -1), at(k, n)]);
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (dark, light) = (mean(&outer), mean(&ring));
+        let mid = 0.5 * (dark + light);
+        // The data cells' spread: a blurred code still varies (on the bench's AprilGrids
+        // through a blur of 0.75 cells, a standard deviation of 0.27-0.55 of the frame's
+        // contrast), a dark blob with noise does not (0.02-0.14 there).
+        let b = self.border as i64;
+        let inside: Vec<f64> = (b..n - b)
+            .flat_map(|r| (b..n - b).map(move |c| (r, c)))
+            .map(|(r, c)| at(r, c))
+            .collect();
+        let m = mean(&inside);
+        let spread =
+            (inside.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / inside.len() as f64).sqrt();
+        light - dark > 0.0
+            && outer.iter().all(|&v| v < mid)
+            && spread >= MIN_DATA_SPREAD * (light - dark)
+    }
+
+    /// The blur σ in cells of a σ of `sigma_px` pixels (with the bilinear sampling's own
+    /// spread, a variance of 1/6 px²).
+    fn sigma_cells(&self, sigma_px: f64) -> f64 {
+        ((sigma_px * sigma_px + 1.0 / 6.0) / (self.cell_px * self.cell_px)).sqrt()
+    }
+
+    /// The equations of every sampled cell but the ring's corners, at a blur of `sigma_px`.
+    fn rows(&self, sigma_px: f64) -> Vec<Row> {
+        let n = (self.bits + 2 * self.border) as i64;
+        let b = self.border as i64;
+        let w = shares(self.sigma_cells(sigma_px));
+        let is_corner = |r: i64, c: i64| (r == -1 || r == n) && (c == -1 || c == n);
+        let mut rows = Vec::with_capacity(self.readings.len());
+        for r in -1..=n {
+            for c in -1..=n {
+                if is_corner(r, c) {
+                    continue;
+                }
+                let mut row = Row {
+                    y: self.readings[((r + 1) * (n + 2) + c + 1) as usize],
+                    light: 0.0,
+                    data: [(0, 0.0); 25],
+                    count: 0,
+                    corners: [0.0; 4],
+                };
+                for dr in -2..=2i64 {
+                    for dc in -2..=2i64 {
+                        let share = w[(dr + 2) as usize] * w[(dc + 2) as usize];
+                        let (rr, cc) = (r + dr, c + dc);
+                        if is_corner(rr, cc) {
+                            row.corners[usize::from(rr == n) * 2 + usize::from(cc == n)] += share;
+                        } else if rr < 0 || cc < 0 || rr >= n || cc >= n {
+                            row.light += share;
+                        } else if rr >= b && cc >= b && rr < n - b && cc < n - b {
+                            let j = (rr - b) as usize * self.bits + (cc - b) as usize;
+                            row.data[row.count] = (j, share);
+                            row.count += 1;
+                        }
+                    }
+                }
+                rows.push(row);
+            }
+        }
+        rows
+    }
+}
+
+/// The free fit at one blur: its residual, its solution and its normal equations.
+struct FreeFit {
+    rss: f64,
+    /// The dark level, the light amplitude, the data cells' amplitudes, the ring's corners.
+    theta: DVector<f64>,
+    /// AᵀA and Aᵀy (the ridge included in AᵀA).
+    ata: DMatrix<f64>,
+    aty: DVector<f64>,
+}
+
+/// The fit with the data cells free (each towards half the light amplitude by the ridge).
+fn fit_free(rows: &[Row], data: usize) -> Option<FreeFit> {
+    // Unknowns: the dark level, the light amplitude, the data cells, the ring's corners.
+    let unknowns = 2 + data + 4;
+    let mut ata = DMatrix::<f64>::zeros(unknowns, unknowns);
+    let mut aty = DVector::<f64>::zeros(unknowns);
+    let mut yy = 0.0;
+    let mut entries: Vec<(usize, f64)> = Vec::with_capacity(40);
+    for row in rows {
+        entries.clear();
+        entries.push((0, 1.0));
+        entries.push((1, row.light));
+        entries.extend(row.data[..row.count].iter().map(|&(j, s)| (2 + j, s)));
+        entries.extend(
+            row.corners
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| **s != 0.0)
+                .map(|(k, &s)| (2 + data + k, s)),
+        );
+        for &(i, a) in &entries {
+            aty[i] += a * row.y;
+            for &(j, b) in &entries {
+                ata[(i, j)] += a * b;
+            }
+        }
+        yy += row.y * row.y;
+    }
+    for j in 2..unknowns {
+        ata[(j, j)] += RIDGE;
+        ata[(j, 1)] -= 0.5 * RIDGE;
+        ata[(1, j)] -= 0.5 * RIDGE;
+        ata[(1, 1)] += 0.25 * RIDGE;
+    }
+    let theta = ata.clone().cholesky()?.solve(&aty);
+    let rss = (yy - 2.0 * theta.dot(&aty) + theta.dot(&(&ata * &theta))).max(0.0);
+    Some(FreeFit {
+        rss,
+        theta,
+        ata,
+        aty,
+    })
+}
+
+/// How many codes, the closest by the quick score, are fitted exactly.
+const SHORTLIST: usize = 16;
+
+/// The codes of `rotated` closest to the free fit, by a quick score: the residual with the
+/// dark level, the light amplitude and the ring's corners held at the free fit's values,
+/// C² xᵀQx − 2C gᵀx for the code's light cells x, where g comes from the free fit's normal
+/// equations and Q = A_dᵀA_d is taken as separable, G ⊗ G with G the one-dimensional blur's
+/// Gram matrix over the grid (exact but for the ring's four corner cells, left out of the
+/// readings, whose shares of the data are ≤ w(2)²). With one code row's bits as a 6-bit
+/// pattern, xᵀQx = Σ_ab G_ab · (x_aᵀ G x_b), so a table of pᵀGq over pairs of row patterns makes
+/// each code's score a few dozen look-ups. The `SHORTLIST` best, by index.
+fn shortlist(free: &FreeFit, grid: &Grid, sigma_px: f64, rotated: &[u64]) -> Vec<usize> {
+    let bits = grid.bits;
+    let data = bits * bits;
+    let c = free.theta[1];
+    let w = shares(grid.sigma_cells(sigma_px));
+    let n = (bits + 2 * grid.border) as i64;
+    let b = grid.border as i64;
+    // G over the data positions: Σ over the grid's rows k (ring included) of w(k − a) w(k − b).
+    let mut gram = vec![0.0; bits * bits];
+    for i in 0..bits {
+        for j in 0..bits {
+            let (pi, pj) = (i as i64 + b, j as i64 + b);
+            gram[i * bits + j] = (-1..=n)
+                .map(|k| {
+                    let (di, dj) = (k - pi, k - pj);
+                    if di.abs() > 2 || dj.abs() > 2 {
+                        0.0
+                    } else {
+                        w[(di + 2) as usize] * w[(dj + 2) as usize]
+                    }
+                })
+                .sum();
+        }
+    }
+    // pᵀGq over the row patterns (bit `bits − 1 − j` of a pattern = column j).
+    let patterns = 1usize << bits;
+    // Built pattern by pattern from the one without its lowest bit.
+    let low = |p: usize| bits - 1 - p.trailing_zeros() as usize;
+    let mut gq = vec![0.0; patterns * bits];
+    for q in 1..patterns {
+        let (j, rest) = (low(q), q & (q - 1));
+        for i in 0..bits {
+            gq[q * bits + i] = gq[rest * bits + i] + gram[i * bits + j];
+        }
+    }
+    let mut table = vec![0.0; patterns * patterns];
+    for p in 1..patterns {
+        let (i, rest) = (low(p), p & (p - 1));
+        for q in 0..patterns {
+            table[p * patterns + q] = table[rest * patterns + q] + gq[q * bits + i];
+        }
+    }
+    // The linear term per row pattern: −2C Σ g over its light cells.
+    let nuisance = [0, 1, 2 + data, 3 + data, 4 + data, 5 + data];
+    let g: Vec<f64> = (0..data)
+        .map(|i| {
+            free.aty[2 + i]
+                - nuisance
+                    .iter()
+                    .map(|&q| free.ata[(2 + i, q)] * free.theta[q])
+                    .sum::<f64>()
+        })
+        .collect();
+    let mut linear = vec![0.0; bits * patterns];
+    for r in 0..bits {
+        for p in 1..patterns {
+            let (j, rest) = (low(p), p & (p - 1));
+            linear[r * patterns + p] = linear[r * patterns + rest] - 2.0 * c * g[r * bits + j];
+        }
+    }
+    let mask = (patterns - 1) as u64;
+    let mut scored: Vec<(f64, usize)> = Vec::with_capacity(rotated.len());
+    let mut rows = [0usize; 8];
+    for (index, &code) in rotated.iter().enumerate() {
+        for (r, row) in rows.iter_mut().enumerate().take(bits) {
+            *row = ((code >> ((bits - 1 - r) * bits)) & mask) as usize;
+        }
+        let mut quadratic = 0.0;
+        let mut lin = 0.0;
+        for a in 0..bits {
+            lin += linear[a * patterns + rows[a]];
+            quadratic += gram[a * bits + a] * table[rows[a] * patterns + rows[a]];
+            for bb in a + 1..bits {
+                quadratic += 2.0 * gram[a * bits + bb] * table[rows[a] * patterns + rows[bb]];
+            }
+        }
+        scored.push((c * c * quadratic + lin, index));
+    }
+    let k = SHORTLIST.min(scored.len());
+    if k == 0 {
+        return Vec::new();
+    }
+    scored.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
+    scored.truncate(k);
+    scored.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The fit of one code (bit `bits² − 1 − j` = data cell `j`, 1 = light): the residual sum of
+/// squares, the dark level and the light amplitude.
+fn fit_code(rows: &[Row], code: u64, data: usize) -> Option<(f64, f64, f64)> {
+    let mut ata = SMatrix::<f64, 6, 6>::zeros();
+    let mut aty = SVector::<f64, 6>::zeros();
+    let mut yy = 0.0;
+    for row in rows {
+        let mut s = row.light;
+        for &(j, share) in &row.data[..row.count] {
+            if code >> (data - 1 - j) & 1 == 1 {
+                s += share;
+            }
+        }
+        let c = &row.corners;
+        let a = SVector::<f64, 6>::from([1.0, s, c[0], c[1], c[2], c[3]]);
+        ata += a * a.transpose();
+        aty += a * row.y;
+        yy += row.y * row.y;
+    }
+    for q in 2..6 {
+        ata[(q, q)] += RIDGE;
+        ata[(q, 1)] -= 0.5 * RIDGE;
+        ata[(1, q)] -= 0.5 * RIDGE;
+        ata[(1, 1)] += 0.25 * RIDGE;
+    }
+    let theta = ata.cholesky()?.solve(&aty);
+    let rss = yy - 2.0 * theta.dot(&aty) + theta.dot(&(ata * theta));
+    Some((rss.max(0.0), theta[0], theta[1]))
+}
+
+/// The maximum-likelihood reading of a candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// Index into the rotated codes (code `i` turned `k` times at `4 i + k`).
+    pub index: usize,
+    /// The best code's residual above the free fit's, in noise variances.
+    pub misfit: f64,
+    /// The runner-up's residual above the best's, in noise variances.
+    pub separation: f64,
+    /// The dark level and the light level (gray levels).
+    pub levels: (f64, f64),
+    /// The blur σ kept (px).
+    pub sigma_px: f64,
+    /// The share of its own light a lone light cell among dark ones keeps through that blur
+    /// (1 without blur).
+    pub lone_cell_share: f64,
+}
+
+/// Fits every code of `rotated` (row-major data cells, the first cell the highest bit) to the
+/// candidate `corners` of a marker of `bits` × `bits` data cells in a border of `border`
+/// cells; `None` when the grid leaves the image, the quad is degenerate, or the light
+/// amplitude is under `min_contrast`.
+pub fn read(
+    image: GrayRef<'_>,
+    corners: &[Point2<f64>; 4],
+    bits: usize,
+    border: usize,
+    min_contrast: f64,
+    rotated: &[u64],
+) -> Option<Reading> {
+    let grid = Grid::sample(image, corners, bits, border)?;
+    let data = bits * bits;
+    // The blur: the free fit with the smallest residual.
+    let mut best: Option<(f64, FreeFit)> = None;
+    for &sigma_px in &FREE_SIGMAS_PX {
+        let Some(fit) = fit_free(&grid.rows(sigma_px), data) else {
+            continue;
+        };
+        if best.as_ref().is_none_or(|b| fit.rss < b.1.rss) {
+            best = Some((sigma_px, fit));
+        }
+    }
+    let (sigma_free, free) = best?;
+    let list = shortlist(&free, &grid, sigma_free, rotated);
+    let rows = grid.rows(sigma_free);
+    let (first, _, _) = rank(&rows, rotated, &list, data)?;
+    // The blur again, by the best code's own fit (its cells fixed, σ is well determined where
+    // the free fit trades blur for swinging cells), and the shortlist fitted again through it.
+    let mut sigma_px = sigma_free;
+    let mut least = f64::MAX;
+    for &s in &SIGMAS_PX {
+        if let Some((rss, _, _)) = fit_code(&grid.rows(s), rotated[first], data)
+            && rss < least
+        {
+            least = rss;
+            sigma_px = s;
+        }
+    }
+    let rows = grid.rows(sigma_px);
+    let free_rss = fit_free(&rows, data)?.rss;
+    let (index, (rss, dark, amplitude), runner_up) = rank(&rows, rotated, &list, data)?;
+    if amplitude < min_contrast {
+        return None;
+    }
+    let dof = rows.len().saturating_sub(2 + data + 4).max(1) as f64;
+    // The noise variance of a reading; a floor of 0.25 gray levels² keeps a flawless render
+    // from making every difference infinite.
+    let noise = (free_rss / dof).max(0.25);
+    Some(Reading {
+        index,
+        misfit: (rss - free_rss) / noise,
+        separation: (runner_up - rss) / noise,
+        levels: (dark, dark + amplitude),
+        sigma_px,
+        lone_cell_share: shares(grid.sigma_cells(sigma_px))[2].powi(2),
+    })
+}
+
+/// The codes of `list` fitted: the best one's index and (rss, dark, amplitude), and the
+/// runner-up's rss.
+fn rank(
+    rows: &[Row],
+    rotated: &[u64],
+    list: &[usize],
+    data: usize,
+) -> Option<(usize, (f64, f64, f64), f64)> {
+    let mut best: Option<(usize, (f64, f64, f64))> = None;
+    let mut runner_up = f64::MAX;
+    for &index in list {
+        let Some(fit) = fit_code(rows, rotated[index], data) else {
+            continue;
+        };
+        match best {
+            Some((_, b)) if fit.0 >= b.0 => runner_up = runner_up.min(fit.0),
+            _ => {
+                if let Some((_, b)) = best {
+                    runner_up = b.0;
+                }
+                best = Some((index, fit));
+            }
+        }
+    }
+    best.map(|(i, f)| (i, f, runner_up))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::dictionary::{Code, builtin};
+    use crate::model::image::Gray8;
+    use crate::sensing::detect::decode::{DecodeSettings, decode};
+
+    /// A marker of `bits` × `bits` cells `code` (row-major, first cell the highest bit, 1 =
+    /// light) in a border of `border` cells on a light ground, `cell_px` per cell from (20, 20),
+    /// 8 × 8 samples per pixel, blurred by σ `sigma_px`, dark 40 and light 200: the image and its
+    /// corners.
+    fn render(
+        code: u64,
+        bits: usize,
+        border: usize,
+        cell_px: f64,
+        sigma_px: f64,
+    ) -> (Gray8, [Point2<f64>; 4]) {
+        let n = bits + 2 * border;
+        let size = (40.0 + n as f64 * cell_px).ceil() as usize;
+        let light_at = |x: f64, y: f64| {
+            let (c, r) = ((x - 20.0) / cell_px, (y - 20.0) / cell_px);
+            if c < 0.0 || r < 0.0 || c >= n as f64 || r >= n as f64 {
+                return true;
+            }
+            let (r, c) = (r as usize, c as usize);
+            if r < border || c < border || r >= n - border || c >= n - border {
+                return false;
+            }
+            let j = (r - border) * bits + (c - border);
+            code >> (bits * bits - 1 - j) & 1 == 1
+        };
+        let mut values = vec![0.0; size * size];
+        for y in 0..size {
+            for x in 0..size {
+                let mut light = 0;
+                for sy in 0..8 {
+                    for sx in 0..8 {
+                        // Pixel (x, y) covers x − ½ .. x + ½.
+                        let px = x as f64 - 0.5 + (sx as f64 + 0.5) / 8.0;
+                        let py = y as f64 - 0.5 + (sy as f64 + 0.5) / 8.0;
+                        light += usize::from(light_at(px, py));
+                    }
+                }
+                values[y * size + x] = 40.0 + 160.0 * light as f64 / 64.0;
+            }
+        }
+        crate::model::image::gaussian_blur(&mut values, size, size, sigma_px, 4.0);
+        let mut image = Gray8::filled(size as u32, size as u32, 0);
+        for (p, v) in image.data.iter_mut().zip(&values) {
+            *p = v.round().clamp(0.0, 255.0) as u8;
+        }
+        let side = n as f64 * cell_px;
+        // The corners of the marker's outer edge (pixel (x, y) is centred on x, y).
+        let (a, b) = (20.0, 20.0 + side);
+        let corners = [
+            Point2::new(a, a),
+            Point2::new(b, a),
+            Point2::new(b, b),
+            Point2::new(a, b),
+        ];
+        (image, corners)
+    }
+
+    #[test]
+    fn a_code_too_blurred_for_its_cells_levels_is_read_through_the_blur() {
+        let dict = builtin("apriltag_36h11").unwrap();
+        let settings = DecodeSettings {
+            border_cells: 2,
+            ..DecodeSettings::default()
+        };
+        let plain = DecodeSettings {
+            blur_max_cell_px: 0.0,
+            ..settings.clone()
+        };
+        let code = dict.code(7).unwrap().0;
+        let (image, corners) = render(code, 6, 2, 2.7, 1.9);
+        let view = image.view();
+        assert!(
+            decode(view, &corners, &dict, dict.lookup(), &plain, 0.0).is_none(),
+            "the cells' own levels read it: the render does not test the blur reading"
+        );
+        let d = decode(view, &corners, &dict, dict.lookup(), &settings, 0.0).expect("read");
+        assert_eq!(d.id, 7);
+        assert_eq!(d.corners[0], corners[0], "read unturned");
+        // The blur kept is the ladder's step nearest the render's σ (0.4 px apart).
+        assert!((d.blur_px - 1.9).abs() <= 0.4, "blur {}", d.blur_px);
+        assert!(d.confidence > 0.0 && d.confidence < 0.5, "{}", d.confidence);
+    }
+
+    #[test]
+    fn a_pattern_that_is_no_code_is_not_read_through_the_blur() {
+        let dict = builtin("apriltag_36h11").unwrap();
+        let settings = DecodeSettings {
+            border_cells: 2,
+            ..DecodeSettings::default()
+        };
+        // Patterns at least 5 bits from every code in every turn: the nearest code then
+        // misfits 5 or more of the cells.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut tried = 0;
+        while tried < 20 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let pattern = state & ((1u64 << 36) - 1);
+            let nearest = dict
+                .lookup()
+                .rotated_codes()
+                .iter()
+                .map(|&c| Code(c).hamming(Code(pattern)))
+                .min()
+                .unwrap();
+            if nearest < 5 {
+                continue;
+            }
+            tried += 1;
+            let (image, corners) = render(pattern, 6, 2, 2.7, 1.9);
+            // The fit runs (the frame and its contrast are a marker's) and its rule refuses it.
+            let r = read(
+                image.view(),
+                &corners,
+                6,
+                2,
+                settings.min_contrast,
+                dict.lookup().rotated_codes(),
+            )
+            .expect("a marker's frame");
+            assert!(
+                r.misfit > settings.blur_max_misfit * 36.0
+                    || r.separation < settings.blur_min_separation,
+                "pattern {pattern:036b}: {r:?}"
+            );
+            let d = decode(image.view(), &corners, &dict, dict.lookup(), &settings, 0.0);
+            assert!(
+                d.is_none(),
+                "pattern {pattern:036b} read as {:?}",
+                d.map(|d| d.id)
+            );
+        }
+    }
+}
