@@ -38,7 +38,7 @@ const SIGMAS_PX: [f64; 9] = [0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.2];
 const FREE_SIGMAS_PX: [f64; 1] = [1.0];
 
 /// The least standard deviation of the data cells' readings, as a share of the frame's
-/// contrast, for a grid to be read (see [`Grid::framed`]).
+/// contrast, for a grid to be read (see [`Grid::spread`]).
 const MIN_DATA_SPREAD: f64 = 0.15;
 
 /// The ridge pulling each free amplitude towards half the light amplitude (in the units of
@@ -67,6 +67,15 @@ pub fn cell_mean(image: GrayRef<'_>, h: &Homography, n: usize, r: i64, c: i64) -
         }
     }
     Some(sum / 9.0)
+}
+
+/// The mean of `v` (0 when empty).
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
 }
 
 /// The standard normal distribution function.
@@ -136,28 +145,47 @@ impl Grid {
         let h = square_to_quad(corners)?;
         let n = bits + 2 * border;
         let side = mean_side(corners);
-        let mut readings = Vec::with_capacity((n + 2) * (n + 2));
-        for r in -1..=n as i64 {
-            for c in -1..=n as i64 {
-                readings.push(cell_mean(image, &h, n, r, c)?);
-            }
-        }
-        let grid = Grid {
+        let mut grid = Grid {
             bits,
             border,
             cell_px: side / n as f64,
-            readings,
+            readings: vec![0.0; (n + 2) * (n + 2)],
         };
-        grid.framed().then_some(grid)
+        // The ring and the border's outer ring first: most clutter fails the frame there,
+        // before the rest of its cells are sampled.
+        let nn = n as i64;
+        let frame = |r: i64, c: i64| r <= 0 || c <= 0 || r >= nn - 1 || c >= nn - 1;
+        for first in [true, false] {
+            for r in -1..=nn {
+                for c in -1..=nn {
+                    if frame(r, c) == first {
+                        grid.readings[((r + 1) * (nn + 2) + c + 1) as usize] =
+                            cell_mean(image, &h, n, r, c)?;
+                    }
+                }
+            }
+            if first && !grid.framed() {
+                return None;
+            }
+        }
+        grid.spread().then_some(grid)
     }
 
-    /// Whether the grid looks like a marker's frame around a code: every cell of the border's
-    /// outer ring darker than midway between that ring's mean and the quiet zone's (the ring
-    /// outside, its corners left out), the quiet zone lighter, and the data cells' readings
-    /// spread by at least [`MIN_DATA_SPREAD`] of that contrast. Blur spares the outer ring most
-    /// (it has the dark border on one side and the light quiet zone on the other, whatever the
-    /// data), so a blurred marker passes where most clutter does not.
+    /// Whether the grid looks like a marker's frame: every cell of the border's outer ring
+    /// darker than midway between that ring's mean and the quiet zone's (the ring outside, its
+    /// corners left out), the quiet zone lighter. Blur spares the outer ring most (it has the
+    /// dark border on one side and the light quiet zone on the other, whatever the data), so a
+    /// blurred marker passes where most clutter does not; [`Grid::spread`] then asks for a code
+    /// inside.
     fn framed(&self) -> bool {
+        let (outer, dark, light) = self.frame();
+        let mid = 0.5 * (dark + light);
+        light - dark > 0.0 && outer.iter().all(|&v| v < mid)
+    }
+
+    /// The readings of the border's outer ring, their mean and the quiet zone's (the ring
+    /// outside, its corners left out).
+    fn frame(&self) -> (Vec<f64>, f64, f64) {
         let n = (self.bits + 2 * self.border) as i64;
         let at = |r: i64, c: i64| self.readings[((r + 1) * (n + 2) + c + 1) as usize];
         let (mut outer, mut ring) = (Vec::new(), Vec::new());
@@ -168,9 +196,15 @@ impl Grid {
             }
             ring.extend([at(-1, k), at(n, k), at(k, -1), at(k, n)]);
         }
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         let (dark, light) = (mean(&outer), mean(&ring));
-        let mid = 0.5 * (dark + light);
+        (outer, dark, light)
+    }
+
+    /// Whether the data cells' readings spread by at least [`MIN_DATA_SPREAD`] of the frame's
+    /// contrast.
+    fn spread(&self) -> bool {
+        let n = (self.bits + 2 * self.border) as i64;
+        let at = |r: i64, c: i64| self.readings[((r + 1) * (n + 2) + c + 1) as usize];
         // The data cells' spread: a blurred code still varies (on the bench's AprilGrids
         // through a blur of 0.75 cells, a standard deviation of 0.27-0.55 of the frame's
         // contrast), a dark blob with noise does not (0.02-0.14 there).
@@ -182,9 +216,8 @@ impl Grid {
         let m = mean(&inside);
         let spread =
             (inside.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / inside.len() as f64).sqrt();
-        light - dark > 0.0
-            && outer.iter().all(|&v| v < mid)
-            && spread >= MIN_DATA_SPREAD * (light - dark)
+        let (_, dark, light) = self.frame();
+        spread >= MIN_DATA_SPREAD * (light - dark)
     }
 
     /// The blur σ in cells of a σ of `sigma_px` pixels (with the bilinear sampling's own
