@@ -159,6 +159,10 @@ pub struct DecodeSettings {
     /// Largest cell (px) read through its blur when its own levels read nothing
     /// ([`deblur`]).
     pub blur_max_cell_px: f64,
+    /// Smallest cell (px) read through its blur: under it a quad is clutter or a marker's
+    /// piece (on the real AprilGrid photos, four of the six fits were of 1.5-1.9 px cells and
+    /// none read), and the issue asks for 2.5 px.
+    pub blur_min_cell_px: f64,
     /// A reading through the blur: the largest residual of the best code above the free fit's,
     /// in noise variances per data cell (the free fit's χ² has about one per cell).
     pub blur_max_misfit: f64,
@@ -177,6 +181,7 @@ impl Default for DecodeSettings {
             min_contrast: 15.0,
             min_cell_margin: 0.1,
             blur_max_cell_px: 6.0,
+            blur_min_cell_px: 2.0,
             blur_max_misfit: 3.0,
             blur_min_separation: 60.0,
         }
@@ -233,7 +238,8 @@ pub fn decode(
 }
 
 /// The reading of a small candidate through its blur ([`deblur`]), tried when the cells'
-/// own levels read nothing: only for cells of at most [`DecodeSettings::blur_max_cell_px`],
+/// own levels read nothing: only for cells of [`DecodeSettings::blur_min_cell_px`] to
+/// [`DecodeSettings::blur_max_cell_px`],
 /// and accepted only when the best code explains the cells within
 /// [`DecodeSettings::blur_max_misfit`] noise variances per data cell of the free fit and every
 /// other code of the dictionary, in any turn, fits worse by at least
@@ -247,7 +253,8 @@ fn read_blurred(
     b: usize,
 ) -> Option<Decoded> {
     let bits = dictionary.bits();
-    if mean_side(corners) / (bits + 2 * b) as f64 > settings.blur_max_cell_px {
+    let cell_px = mean_side(corners) / (bits + 2 * b) as f64;
+    if cell_px > settings.blur_max_cell_px || cell_px < settings.blur_min_cell_px {
         return None;
     }
     let r = deblur::read(
