@@ -10,13 +10,13 @@
 //! by the share of that cell a Gaussian blur carries to it (a box cell through a Gaussian, one
 //! factor per axis).
 //!
-//! The blur σ is not known. With the data cells free (any level, a small ridge pulling each
-//! towards the middle), each σ of a short ladder is solved by least squares and the one whose
-//! model leaves the smallest residual is kept; that free fit's residual is also the noise
-//! every code's fit is measured against. Then every code of the dictionary, in each of its four
-//! turns, is fitted with its cells fixed at dark or light (the dark level, the light amplitude
-//! and the ring's four corners free: an AprilGrid has its corner squares there), and the
-//! closest is the reading when
+//! The blur σ is not known. A free fit (the data cells at any level, a small ridge pulling each
+//! towards the middle) at a middling blur shortlists the codes of the dictionary, in each of
+//! their four turns, by a quick score; the shortlist's best code picks σ from a ladder by its
+//! own fit; at that σ the free fit's residual is the noise every code's fit is measured against,
+//! and each shortlisted code is fitted with its cells fixed at dark or light (the dark level, the
+//! light amplitude and the ring's four corners free: an AprilGrid has its corner squares there).
+//! The closest is the reading when
 //! - its residual is within what the noise allows of the free fit's (a pattern that is no code
 //!   of the dictionary fits no code well), and
 //! - every other code's residual is larger by a wide margin, in units of the noise (the
@@ -33,9 +33,10 @@ use super::{Homography, apply, mean_side, square_to_quad};
 /// The blur σ ladder tried, in pixels of the image.
 const SIGMAS_PX: [f64; 9] = [0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.2];
 
-/// The coarser ladder of the free fits, which only shortlist the codes (the code's own fit
-/// then picks σ from [`SIGMAS_PX`]).
-const FREE_SIGMAS_PX: [f64; 1] = [1.0];
+/// The blur of the free fit that shortlists the codes (the shortlist's best code then picks σ
+/// from [`SIGMAS_PX`] by its own fit). A ladder of five free fits from 0 to 3 px gave the same
+/// detections on the bench.
+const FREE_SIGMA_PX: f64 = 1.0;
 
 /// The least standard deviation of the data cells' readings, as a share of the frame's
 /// contrast, for a grid to be read (see [`Grid::spread`]).
@@ -481,17 +482,9 @@ pub fn read(
 ) -> Option<Reading> {
     let grid = Grid::sample(image, corners, bits, border)?;
     let data = bits * bits;
-    // The blur: the free fit with the smallest residual.
-    let mut best: Option<(f64, FreeFit)> = None;
-    for &sigma_px in &FREE_SIGMAS_PX {
-        let Some(fit) = fit_free(&grid.rows(sigma_px), data) else {
-            continue;
-        };
-        if best.as_ref().is_none_or(|b| fit.rss < b.1.rss) {
-            best = Some((sigma_px, fit));
-        }
-    }
-    let (sigma_free, free) = best?;
+    // The shortlist, from the free fit at a middling blur.
+    let sigma_free = FREE_SIGMA_PX;
+    let free = fit_free(&grid.rows(sigma_free), data)?;
     let list = shortlist(&free, &grid, sigma_free, rotated);
     let rows = grid.rows(sigma_free);
     let (first, _, _) = rank(&rows, rotated, &list, data)?;
