@@ -103,7 +103,13 @@ pub fn detect_charuco_with<'a>(
     config: &CharucoConfig,
 ) -> CharucoDetection {
     let image = image.into();
-    let found = detect(image, board.dictionary(), &DetectorConfig::default());
+    // The board's corners are placed from its markers' corners, so only markers read by their
+    // cells' own levels are used: with the markers read through their blur too (small thermal
+    // markers), the thermal ChArUco calibration of the interop tests put cx 1.21 px off, past
+    // its 1 px bound.
+    let mut detector = DetectorConfig::default();
+    detector.decode.blur_max_cell_px = 0.0;
+    let found = detect(image, board.dictionary(), &detector);
     let mut markers: Vec<CharucoMarker> = found
         .iter()
         .filter(|m| m.id < board.marker_count())
