@@ -241,7 +241,12 @@ impl<'a> Pinches<'a> {
             let Some(boundary) = trace(&local, start, boundary_limit(piece_bounds, max_len)) else {
                 continue;
             };
-            let Some(q) = fit_quad(&boundary, &relaxed, (local.width, local.height)) else {
+            // A piece still joined to the corners of other squares through necks wider than
+            // the erosion is fitted by its sides.
+            let size = (local.width, local.height);
+            let Some(q) = fit_quad(&boundary, &relaxed, size)
+                .or_else(|| fit_sides(&boundary, &relaxed, size))
+            else {
                 continue;
             };
             let shifted = q
@@ -549,16 +554,10 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
     }
 }
 
-/// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
-pub fn fit_quad(
-    boundary: &[(i64, i64)],
-    limits: &QuadLimits,
-    image_size: (usize, usize),
-) -> Option<Quad> {
+/// A closed boundary's points, the point farthest from their centroid and the point farthest
+/// from that (both vertices of a convex outline).
+fn outline(boundary: &[(i64, i64)]) -> (Vec<Point2<f64>>, usize, usize) {
     let n = boundary.len();
-    if n < 8 {
-        return None;
-    }
     let pts: Vec<Point2<f64>> = boundary
         .iter()
         .map(|&(x, y)| Point2::new(x as f64, y as f64))
@@ -566,57 +565,76 @@ pub fn fit_quad(
     let centroid = pts
         .iter()
         .fold(Point2::origin(), |acc, p| acc + p.coords / n as f64);
-    // The boundary point farthest from `from` (the last of equals, as `Iterator::max_by`).
-    let far = |from: Point2<f64>| -> usize {
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (i, p) in pts.iter().enumerate() {
-            let d = (p.x - from.x) * (p.x - from.x) + (p.y - from.y) * (p.y - from.y);
-            if d >= best.0 {
+    let i0 = farthest_point(&pts, centroid);
+    let i2 = farthest_point(&pts, pts[i0]);
+    (pts, i0, i2)
+}
+
+/// The index of the boundary point farthest from `from` (the last of equals, as
+/// `Iterator::max_by`).
+fn farthest_point(pts: &[Point2<f64>], from: Point2<f64>) -> usize {
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (i, p) in pts.iter().enumerate() {
+        let d = (p.x - from.x) * (p.x - from.x) + (p.y - from.y) * (p.y - from.y);
+        if d >= best.0 {
+            best = (d, i);
+        }
+    }
+    best.1
+}
+
+/// The farthest point from the chord `from`–`to` on the closed boundary `pts` walked from `from`
+/// to `to` (exclusive), and its distance: the largest |cross product| with the chord, divided by
+/// its length once; the walk is two plain ranges, without a wrap test per point. `(-1, from)`
+/// when the walk is empty.
+fn farthest_from_chord(pts: &[Point2<f64>], from: usize, to: usize) -> (f64, usize) {
+    let n = pts.len();
+    let (a, b) = (pts[from], pts[to]);
+    let ab = b - a;
+    let len = ab.norm();
+    let first = if from + 1 == n { 0 } else { from + 1 };
+    let (head, tail) = if first <= to {
+        (first..to, 0..0)
+    } else {
+        (first..n, 0..to)
+    };
+    let mut best = (-1.0, from);
+    if len < 1e-12 {
+        for i in head.chain(tail) {
+            let d = (pts[i] - a).norm();
+            if d > best.0 {
                 best = (d, i);
             }
         }
-        best.1
-    };
-    // The farthest point from the chord `from`–`to` on the boundary walked from `from` to `to`
-    // (exclusive): the largest |cross product| with the chord, divided by its length once; the
-    // walk is two plain ranges, without a wrap test per point.
-    let farthest = |from: usize, to: usize| -> (f64, usize) {
-        let (a, b) = (pts[from], pts[to]);
-        let ab = b - a;
-        let len = ab.norm();
-        let first = if from + 1 == n { 0 } else { from + 1 };
-        let (head, tail) = if first <= to {
-            (first..to, 0..0)
-        } else {
-            (first..n, 0..to)
-        };
-        let mut best = (-1.0, from);
-        if len < 1e-12 {
-            for i in head.chain(tail) {
-                let d = (pts[i] - a).norm();
-                if d > best.0 {
-                    best = (d, i);
-                }
-            }
-            return best;
+        return best;
+    }
+    for i in head.chain(tail) {
+        let p = pts[i];
+        let c = ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs();
+        if c > best.0 {
+            best = (c, i);
         }
-        for i in head.chain(tail) {
-            let p = pts[i];
-            let c = ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs();
-            if c > best.0 {
-                best = (c, i);
-            }
-        }
-        if best.1 != from {
-            best.0 /= len;
-        }
-        best
-    };
+    }
+    if best.1 != from {
+        best.0 /= len;
+    }
+    best
+}
+
+/// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
+pub fn fit_quad(
+    boundary: &[(i64, i64)],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    if boundary.len() < 8 {
+        return None;
+    }
     // Two corners: the point farthest from the centroid, and the point farthest from it (both
     // are vertices of a convex outline). Seen head-on they span a diagonal, and the other two
     // corners are the farthest points on each side of it.
-    let i0 = far(centroid);
-    let i2 = far(pts[i0]);
+    let (pts, i0, i2) = outline(boundary);
+    let farthest = |from: usize, to: usize| farthest_from_chord(&pts, from, to);
     let ((d1, i1), (d3, i3)) = (farthest(i0, i2), farthest(i2, i0));
     let diagonal = [i0, i1, i2, i3];
     if let Some(quad) = quad_at(diagonal, &pts, limits, image_size) {
@@ -677,6 +695,151 @@ pub fn fit_quad(
     quad_at(idx, &pts, limits, image_size)
 }
 
+/// The tolerance (px) of the polygon [`fit_sides`] draws through an outline: a ragged edge of
+/// noise stays one side, an ear at a corner is cut off.
+const SIDES_TOLERANCE_PX: f64 = 2.0;
+
+/// The most vertices that polygon may have (measured: the AprilGrid tags it fits have 8–18, and
+/// most clutter far more or under 8).
+const SIDES_MAX_VERTICES: usize = 24;
+
+/// Consecutive stretches of that polygon whose chords turn by less than this (degrees) are one
+/// side.
+const SIDES_MERGE_DEG: f64 = 20.0;
+
+/// A side's stretch may end this far (as a share of the side) from the corner its line meets
+/// the next side's at: the ear another dark square makes there.
+const SIDES_MAX_GAP: f64 = 0.3;
+
+/// Fits a quad to an outline whose corners carry ears (the corners of other dark squares that
+/// touch the marker's, as an AprilGrid's corner squares do, joined through necks too wide to
+/// cut), or `None`. The outline is drawn as a polygon (Douglas–Peucker, [`SIDES_TOLERANCE_PX`]),
+/// its nearly collinear stretches joined, and its four longest stretches taken as the sides:
+/// the quad's corners are where the lines fitted to them meet. Each stretch must hug its line as
+/// [`fit_quad`]'s sides do, and end within [`SIDES_MAX_GAP`] of its corners.
+pub fn fit_sides(
+    boundary: &[(i64, i64)],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    let n = boundary.len();
+    if n < 16 {
+        return None;
+    }
+    let (pts, i0, i2) = outline(boundary);
+    // Douglas–Peucker on the two arcs between them; an outline that needs more than
+    // [`SIDES_MAX_VERTICES`] vertices is clutter, not four sides and their ears.
+    let mut vertices = vec![i0];
+    let mut stack = vec![(i2, i0), (i0, i2)];
+    while let Some((a, b)) = stack.pop() {
+        let (d, at) = farthest_from_chord(&pts, a, b);
+        if d > SIDES_TOLERANCE_PX {
+            if vertices.len() + stack.len() >= SIDES_MAX_VERTICES {
+                return None;
+            }
+            stack.push((at, b));
+            stack.push((a, at));
+        } else if b != i0 {
+            vertices.push(b);
+        }
+    }
+    // Stretches (start, end) in boundary order, nearly collinear neighbours joined.
+    let direction = |a: usize, b: usize| (pts[b] - pts[a]).normalize();
+    let mut stretches: Vec<(usize, usize)> = (0..vertices.len())
+        .map(|k| (vertices[k], vertices[(k + 1) % vertices.len()]))
+        .collect();
+    let max_cos = SIDES_MERGE_DEG.to_radians().cos();
+    let mut k = 0;
+    while stretches.len() > 4 && k < stretches.len() {
+        let next = (k + 1) % stretches.len();
+        let (a, b) = (stretches[k], stretches[next]);
+        if direction(a.0, a.1).dot(&direction(b.0, b.1)) > max_cos {
+            stretches[k] = (a.0, b.1);
+            stretches.remove(next);
+            if next < k {
+                k -= 1;
+            }
+        } else {
+            k += 1;
+        }
+    }
+    if stretches.len() < 4 {
+        return None;
+    }
+    let span = |(a, b): (usize, usize)| if b > a { b - a } else { b + n - a };
+    let chord = |(a, b): (usize, usize)| (pts[b] - pts[a]).norm();
+    let mut order: Vec<usize> = (0..stretches.len()).collect();
+    order.sort_by(|&x, &y| chord(stretches[y]).total_cmp(&chord(stretches[x])));
+    let mut chosen = [order[0], order[1], order[2], order[3]];
+    chosen.sort_unstable();
+    let sides = chosen.map(|k| stretches[k]);
+    let mut side = Vec::new();
+    let mut lines = Vec::with_capacity(4);
+    for &(a, b) in &sides {
+        let len = span((a, b));
+        let skip = (len as f64 * 0.15).ceil() as usize;
+        side.clear();
+        side.extend((skip..len.saturating_sub(skip)).map(|t| pts[(a + t) % n]));
+        lines.push(super::refine::fit_line(&side)?);
+    }
+    let mut corners = [Point2::origin(); 4];
+    for (k, corner) in corners.iter_mut().enumerate() {
+        *corner = super::refine::intersect(&lines[(k + 3) % 4], &lines[k])?;
+    }
+    let mut perimeter = 0.0;
+    for k in 0..4 {
+        let (c0, c1) = (corners[k], corners[(k + 1) % 4]);
+        let len = (c1 - c0).norm();
+        perimeter += len;
+        if !len.is_finite() || len < limits.min_side_px {
+            return None;
+        }
+        // The stretch ends near the corners of its side, and hugs the line between them.
+        let (a, b) = sides[k];
+        if (pts[a] - c0).norm() > SIDES_MAX_GAP * len || (pts[b] - c1).norm() > SIDES_MAX_GAP * len
+        {
+            return None;
+        }
+        let allowed = (limits.max_side_deviation * len + 1.5) * len;
+        let d = c1 - c0;
+        for t in 0..=span((a, b)) {
+            let p = pts[(a + t) % n];
+            if ((p.x - c0.x) * d.y - (p.y - c0.y) * d.x).abs() > allowed {
+                return None;
+            }
+        }
+    }
+    let (w, h) = image_size;
+    if perimeter > limits.max_perimeter_rate * w.max(h) as f64 {
+        return None;
+    }
+    let corners = in_perspective(corners, limits, image_size)?;
+    Some(Quad { corners, perimeter })
+}
+
+/// `corners` clockwise on screen, or `None` when they are not those of a square seen in
+/// perspective (convex, and as [`shape_holds`] asks).
+fn in_perspective(
+    corners: [Point2<f64>; 4],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<[Point2<f64>; 4]> {
+    let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        (a - o).x * (b - o).y - (a - o).y * (b - o).x
+    };
+    let signs: Vec<f64> = (0..4)
+        .map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]))
+        .collect();
+    let corners = if signs.iter().all(|&s| s > 0.0) {
+        corners
+    } else if signs.iter().all(|&s| s < 0.0) {
+        [corners[0], corners[3], corners[2], corners[1]]
+    } else {
+        return None;
+    };
+    shape_holds(&corners, limits, image_size).then_some(corners)
+}
+
 /// The quad with corners at boundary points `idx` (in boundary order), or `None` when it is not
 /// a square seen in perspective.
 fn quad_at(
@@ -732,6 +895,23 @@ fn quad_at(
     } else {
         return None;
     };
+    if !shape_holds(&corners, limits, image_size) {
+        return None;
+    }
+    Some(Quad {
+        corners: fitted,
+        perimeter,
+    })
+}
+
+/// Whether clockwise `corners` are those of a square seen in perspective: its sides in
+/// proportion, no interior angle under the limit, every corner away from the image's edge.
+fn shape_holds(
+    corners: &[Point2<f64>; 4],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> bool {
+    let (w, h) = image_size;
     let sides: Vec<f64> = (0..4)
         .map(|k| (corners[(k + 1) % 4] - corners[k]).norm())
         .collect();
@@ -739,7 +919,7 @@ fn quad_at(
         .iter()
         .fold((f64::MAX, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
     if lo / hi < limits.min_side_ratio {
-        return None;
+        return false;
     }
     // cos θ of each interior angle, θ between the sides leaving the corner.
     let min_cos = limits.min_corner_angle_deg.to_radians().cos();
@@ -750,19 +930,12 @@ fn quad_at(
         );
         prev.dot(&next) > min_cos * prev.norm() * next.norm()
     }) {
-        return None;
+        return false;
     }
     let m = limits.min_border_distance_px;
-    if corners
+    corners
         .iter()
-        .any(|c| c.x < m || c.y < m || c.x > w as f64 - 1.0 - m || c.y > h as f64 - 1.0 - m)
-    {
-        return None;
-    }
-    Some(Quad {
-        corners: fitted,
-        perimeter,
-    })
+        .all(|c| c.x >= m && c.y >= m && c.x <= w as f64 - 1.0 - m && c.y <= h as f64 - 1.0 - m)
 }
 
 /// The quad's corners where the lines fitted to its sides meet, in place of the boundary points
@@ -835,6 +1008,87 @@ mod tests {
         );
         let cross = (q.corners[1] - q.corners[0]).perp(&(q.corners[2] - q.corners[1]));
         assert!(cross > 0.0, "clockwise on screen");
+    }
+
+    /// A 30 px square with a 9 px square overlapping each corner by 3 px in x and y: an
+    /// AprilGrid tag whose corner squares are joined to it by necks 3 px wide.
+    fn eared_square() -> Binary {
+        let (w, h) = (80usize, 80usize);
+        let mut data = vec![0u8; w * h];
+        let mut fill = |x0: usize, y0: usize, side: usize| {
+            for y in y0..y0 + side {
+                for x in x0..x0 + side {
+                    data[y * w + x] = 1;
+                }
+            }
+        };
+        fill(20, 20, 30);
+        for (x, y) in [(14, 14), (47, 14), (47, 47), (14, 47)] {
+            fill(x, y, 9);
+        }
+        Binary {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn a_square_with_ears_at_its_corners_is_fitted_by_its_sides() {
+        let b = eared_square();
+        let start = components(&b, 10)[0];
+        let boundary = trace(&b, start, 10_000).unwrap();
+        let limits = QuadLimits::default();
+        assert!(
+            fit_quad(&boundary, &limits, (80, 80)).is_none(),
+            "the ears bend the outline away from the corners' chords"
+        );
+        let q = fit_sides(&boundary, &limits, (80, 80)).expect("four sides");
+        // The square's corner pixels; the sides' lines run through the boundary pixels' centres,
+        // so only the pixelisation of the stretches' ends is left (under 0.5 px).
+        let truth = [(20.0, 20.0), (49.0, 20.0), (49.0, 49.0), (20.0, 49.0)];
+        for (x, y) in truth {
+            let nearest = q
+                .corners
+                .iter()
+                .map(|c| (c - Point2::new(x, y)).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < 0.5,
+                "corner ({x}, {y}) missed by {nearest:.2} px: {q:?}"
+            );
+        }
+        let cross = (q.corners[1] - q.corners[0]).perp(&(q.corners[2] - q.corners[1]));
+        assert!(cross > 0.0, "clockwise on screen");
+    }
+
+    #[test]
+    fn shapes_that_are_not_a_square_with_ears_are_not_fitted_by_their_sides() {
+        let limits = QuadLimits::default();
+        // A plus sign (its arms are long straight stretches, but end far from where their lines
+        // meet) and an L.
+        let shape = |inside: &dyn Fn(usize, usize) -> bool| {
+            let (w, h) = (80usize, 80usize);
+            let data = (0..w * h).map(|i| u8::from(inside(i % w, i / w))).collect();
+            let b = Binary {
+                width: w,
+                height: h,
+                data,
+            };
+            let start = components(&b, 10)[0];
+            let boundary = trace(&b, start, 10_000).unwrap();
+            fit_sides(&boundary, &limits, (w, h))
+        };
+        let plus = |x: usize, y: usize| {
+            ((30..50).contains(&x) && (10..70).contains(&y))
+                || ((10..70).contains(&x) && (30..50).contains(&y))
+        };
+        let l = |x: usize, y: usize| {
+            ((10..30).contains(&x) && (10..70).contains(&y))
+                || ((10..70).contains(&x) && (50..70).contains(&y))
+        };
+        assert!(shape(&plus).is_none(), "plus: {:?}", shape(&plus));
+        assert!(shape(&l).is_none(), "L: {:?}", shape(&l));
     }
 
     #[test]
