@@ -458,7 +458,7 @@ pub fn detect_traced(
         let accept = |d: decode::Decoded| -> Option<Detection> {
             let (refined, d) = if config.refine {
                 let cells = dictionary.bits() + 2 * d.border_cells;
-                let refined = refine::refine(view, &d.corners, d.levels, cells);
+                let refined = refine::refine(view, &d.corners, d.levels, cells, d.shaded);
                 // Only a marker whose four sides were fitted is certain enough to report (a
                 // refinement that fits them also gives the edge residual). Where a side shows
                 // no edge, or glare clipped it and the candidate's side stood in, the corners
@@ -474,6 +474,12 @@ pub fn detect_traced(
                 // are the ones reported.
                 let again = read_at(&refined.corners)
                     .filter(|a| a.id == d.id && a.corners[0] == refined.corners[0])?;
+                // A reading against levels fitted across the marker must read as cleanly
+                // again (measured: on the rescue's seeded clutter without a marker, a piece
+                // read so was read again by one threshold with two cells erased and mismatched).
+                if d.shaded && (again.erasures > 0 || again.hamming > 0) {
+                    return None;
+                }
                 // A corner washed out (glare clipping the light around it) has no edges to
                 // place it by: its refined place can be pixels off. A reading through the blur
                 // has been checked on every cell of its border and quiet zone by its fit, and

@@ -117,12 +117,15 @@ pub struct Refined {
 }
 
 /// Refines corners (clockwise on screen, any start) of a dark square on a light surround with
-/// dark/light `levels`; returns the input corners where a side cannot be fitted.
+/// dark/light `levels`; returns the input corners where a side cannot be fitted. With `shaded`
+/// (levels that vary across the marker, read at its middle), a profile whose two ends both lie
+/// below the levels by [`LIFT`] is searched at its own midway level too, as a lifted one is.
 pub fn refine(
     image: crate::model::image::GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     levels: (f64, f64),
     cells_per_side: usize,
+    shaded: bool,
 ) -> Refined {
     let unrefined = Refined {
         corners: *corners,
@@ -169,7 +172,9 @@ pub fn refine(
             let (up_in, up_out) = (inner - levels.0, outer - levels.1);
             let lift = if up_in > CLIPPED_LIFT * contrast && outer >= CLIPPED {
                 f64::NAN
-            } else if up_in.min(up_out) > LIFT * contrast {
+            } else if up_in.min(up_out) > LIFT * contrast
+                || (shaded && up_in.max(up_out) < -LIFT * contrast)
+            {
                 0.5 * (up_in + up_out)
             } else {
                 0.0
@@ -388,7 +393,7 @@ mod tests {
             ([150.0, 80.0], 20.0, 400.0, &[0, 3][..], 3),
         ] {
             let image = square_with_glare(square, levels, (centre, sigma, peak));
-            let refined = refine(image.view(), &start, levels, 6);
+            let refined = refine(image.view(), &start, levels, 6, false);
             // Only the side that glare saturates over most of its length is not fitted.
             assert_eq!(refined.sides_fitted, sides, "glare at {centre:?}");
             let found = refined.corners;

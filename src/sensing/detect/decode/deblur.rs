@@ -550,66 +550,9 @@ fn rank(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::dictionary::{Code, builtin};
-    use crate::model::image::Gray8;
+    use crate::model::dictionary::builtin;
+    use crate::sensing::detect::decode::tests::{no_code_patterns, render};
     use crate::sensing::detect::decode::{DecodeSettings, decode};
-
-    /// A marker of `bits` × `bits` cells `code` (row-major, first cell the highest bit, 1 =
-    /// light) in a border of `border` cells on a light ground, `cell_px` per cell from (20, 20),
-    /// 8 × 8 samples per pixel, blurred by σ `sigma_px`, dark 40 and light 200: the image and its
-    /// corners.
-    fn render(
-        code: u64,
-        bits: usize,
-        border: usize,
-        cell_px: f64,
-        sigma_px: f64,
-    ) -> (Gray8, [Point2<f64>; 4]) {
-        let n = bits + 2 * border;
-        let size = (40.0 + n as f64 * cell_px).ceil() as usize;
-        let light_at = |x: f64, y: f64| {
-            let (c, r) = ((x - 20.0) / cell_px, (y - 20.0) / cell_px);
-            if c < 0.0 || r < 0.0 || c >= n as f64 || r >= n as f64 {
-                return true;
-            }
-            let (r, c) = (r as usize, c as usize);
-            if r < border || c < border || r >= n - border || c >= n - border {
-                return false;
-            }
-            let j = (r - border) * bits + (c - border);
-            code >> (bits * bits - 1 - j) & 1 == 1
-        };
-        let mut values = vec![0.0; size * size];
-        for y in 0..size {
-            for x in 0..size {
-                let mut light = 0;
-                for sy in 0..8 {
-                    for sx in 0..8 {
-                        // Pixel (x, y) covers x − ½ .. x + ½.
-                        let px = x as f64 - 0.5 + (sx as f64 + 0.5) / 8.0;
-                        let py = y as f64 - 0.5 + (sy as f64 + 0.5) / 8.0;
-                        light += usize::from(light_at(px, py));
-                    }
-                }
-                values[y * size + x] = 40.0 + 160.0 * light as f64 / 64.0;
-            }
-        }
-        crate::model::image::gaussian_blur(&mut values, size, size, sigma_px, 4.0);
-        let mut image = Gray8::filled(size as u32, size as u32, 0);
-        for (p, v) in image.data.iter_mut().zip(&values) {
-            *p = v.round().clamp(0.0, 255.0) as u8;
-        }
-        let side = n as f64 * cell_px;
-        // The corners of the marker's outer edge (pixel (x, y) is centred on x, y).
-        let (a, b) = (20.0, 20.0 + side);
-        let corners = [
-            Point2::new(a, a),
-            Point2::new(b, a),
-            Point2::new(b, b),
-            Point2::new(a, b),
-        ];
-        (image, corners)
-    }
 
     #[test]
     fn a_code_too_blurred_for_its_cells_levels_is_read_through_the_blur() {
@@ -646,24 +589,7 @@ mod tests {
         };
         // Patterns at least 5 bits from every code in every turn: the nearest code then
         // misfits 5 or more of the cells.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut tried = 0;
-        while tried < 20 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let pattern = state & ((1u64 << 36) - 1);
-            let nearest = dict
-                .lookup()
-                .rotated_codes()
-                .iter()
-                .map(|&c| Code(c).hamming(Code(pattern)))
-                .min()
-                .unwrap();
-            if nearest < 5 {
-                continue;
-            }
-            tried += 1;
+        for pattern in no_code_patterns(&dict, 36, 5, 20) {
             let (image, corners) = render(pattern, 6, 2, 2.7, 1.9);
             // The fit runs (the frame and its contrast are a marker's) and its rule refuses it.
             let r = read(

@@ -7,9 +7,11 @@
 //! SMC 1979), so the threshold is the marker's own, whatever the light. The border must be dark
 //! (up to `max_border_errors` of its cells); the data cells are looked up in the dictionary in
 //! all four rotations with error correction. A candidate whose middle is one level (a filled
-//! square) is refused first, by 49 samples ([`varies_inside`]). Where the cells' own levels
-//! read nothing and the cells are small (a blurred lens over 2–6 px cells), every code is
-//! fitted to the cells through a blur model instead ([`deblur`]).
+//! square) is refused first, by 49 samples ([`varies_inside`]). Where one threshold reads
+//! nothing (with the border as given, and one cell wider), the cells are read against dark and
+//! light levels fitted across the marker (glare or a lamp low on one side), and where that
+//! reads nothing either and the cells are small (a blurred lens over 2–6 px cells), every code
+//! is fitted to the cells through a blur model ([`deblur`]).
 
 pub mod deblur;
 
@@ -139,6 +141,10 @@ pub struct Decoded {
     /// The blur σ (px) the reading was made through ([`deblur`]); 0 for a reading of
     /// the cells' own levels.
     pub blur_px: f64,
+    /// Whether the cells were read against dark and light levels fitted across the marker
+    /// (glare or a steep gradient of light, [`decode`]'s third reading); `levels` are then
+    /// those at its middle.
+    pub shaded: bool,
 }
 
 /// Settings of the decoder.
@@ -214,27 +220,26 @@ pub fn decode(
     // must then read dark (a marker of the asked border read that way would need a whole ring
     // of its data cells dark, and a weak dictionary's codes can otherwise meet another code).
     let b = settings.border_cells;
-    read_cells(
-        image,
+    let bits = dictionary.bits();
+    let reading = |max_border_error_rate| Reading {
         corners,
         dictionary,
         lookup,
         settings,
         noise_sigma,
-        (b, settings.max_border_error_rate),
-    )
-    .or_else(|| {
-        read_cells(
-            image,
-            corners,
-            dictionary,
-            lookup,
-            settings,
-            noise_sigma,
-            (b + 1, 0.0),
-        )
-    })
-    .or_else(|| read_blurred(image, corners, dictionary, lookup, settings, b))
+        max_border_error_rate,
+    };
+    let rate = settings.max_border_error_rate;
+    let first = sample(image, corners, bits, b, settings.min_contrast);
+    first
+        .as_ref()
+        .and_then(|s| reading(rate).by_threshold(s))
+        .or_else(|| {
+            let wider = sample(image, corners, bits, b + 1, settings.min_contrast)?;
+            reading(0.0).by_threshold(&wider)
+        })
+        .or_else(|| first.as_ref().and_then(|s| reading(rate).shaded(s)))
+        .or_else(|| read_blurred(image, corners, dictionary, lookup, settings, b))
 }
 
 /// The reading of a small candidate through its blur ([`deblur`]), tried when the cells'
@@ -284,22 +289,53 @@ fn read_blurred(
         border_cells: b,
         erasures: 0,
         blur_px: r.sigma_px,
+        shaded: false,
     })
 }
 
-/// [`decode`] with a border of exactly `b` cells, of which at most `max_border_error_rate`
-/// may read light.
-fn read_cells(
+/// A candidate's cells sampled for a border of `b` cells: every cell's value (row by row, `n`
+/// cells a side) and the quiet zone's samples, each with where it lies (`u`, `v` across the
+/// marker from −1 to 1).
+struct Sampled {
+    n: usize,
+    b: usize,
+    values: Vec<f64>,
+    outside: Vec<(f64, f64, f64)>,
+}
+
+impl Sampled {
+    /// Where the middle of cell (`r`, `c`) lies, −1 to 1 across the marker.
+    fn at(&self, r: usize, c: usize) -> (f64, f64) {
+        let half = self.n as f64 / 2.0;
+        (
+            (c as f64 + 0.5 - half) / half,
+            (r as f64 + 0.5 - half) / half,
+        )
+    }
+
+    fn is_border(&self, r: usize, c: usize) -> bool {
+        let (n, b) = (self.n, self.b);
+        r < b || c < b || r >= n - b || c >= n - b
+    }
+
+    /// The border cells' values.
+    fn border(&self) -> impl Iterator<Item = ((usize, usize), f64)> + '_ {
+        (0..self.n * self.n)
+            .map(|i| ((i / self.n, i % self.n), self.values[i]))
+            .filter(|&((r, c), _)| self.is_border(r, c))
+    }
+}
+
+/// Samples a candidate for a border of `b` cells, or `None` when its quiet zone is not lighter
+/// than its border by `min_contrast` (its data cells are then not sampled).
+fn sample(
     image: GrayRef<'_>,
     corners: &[Point2<f64>; 4],
-    dictionary: &Dictionary,
-    lookup: &Lookup,
-    settings: &DecodeSettings,
-    noise_sigma: f64,
-    (b, max_border_error_rate): (usize, f64),
-) -> Option<Decoded> {
+    bits: usize,
+    b: usize,
+    min_contrast: f64,
+) -> Option<Sampled> {
     let h = square_to_quad(corners)?;
-    let bits = dictionary.bits();
     let n = bits + 2 * b;
     let cell = 1.0 / n as f64;
     // A cell's value: the mean of 3 × 3 samples spread over its middle.
@@ -315,22 +351,22 @@ fn read_cells(
         }
         sum / 9.0
     };
-    let is_border = |r: usize, c: usize| r < b || c < b || r >= n - b || c >= n - b;
+    let mut sampled = Sampled {
+        n,
+        b,
+        values: vec![0.0; n * n],
+        outside: Vec::with_capacity(4 * n),
+    };
     // The border cells first (row by row), then the quiet zone: with them the contrast test
     // can refuse a candidate before its data cells are sampled.
-    let mut values = vec![0.0; n * n];
-    let mut border = Vec::with_capacity(4 * b * n);
     for r in 0..n {
         for c in 0..n {
-            if is_border(r, c) {
-                let v = cell_value(r, c);
-                values[r * n + c] = v;
-                border.push(v);
+            if sampled.is_border(r, c) {
+                sampled.values[r * n + c] = cell_value(r, c);
             }
         }
     }
     // Quiet zone: a ring half a cell outside the border.
-    let mut outside = Vec::with_capacity(4 * n);
     for k in 0..n {
         let t = (k as f64 + 0.5) * cell;
         for (u, v) in [
@@ -345,71 +381,200 @@ fn read_cells(
                 && p.x <= image.width as f64 - 1.0
                 && p.y <= image.height as f64 - 1.0
             {
-                outside.push(image.sample(p.x, p.y));
+                sampled
+                    .outside
+                    .push((2.0 * u - 1.0, 2.0 * v - 1.0, image.sample(p.x, p.y)));
             }
         }
     }
-    let dark = mean(&border);
-    if !outside.is_empty() && mean(&outside) - dark < settings.min_contrast {
+    let dark = mean(&sampled.border().map(|(_, v)| v).collect::<Vec<_>>());
+    let outside: Vec<f64> = sampled.outside.iter().map(|o| o.2).collect();
+    if !outside.is_empty() && mean(&outside) - dark < min_contrast {
         return None;
     }
     for r in b..n - b {
         for c in b..n - b {
-            values[r * n + c] = cell_value(r, c);
+            sampled.values[r * n + c] = cell_value(r, c);
         }
     }
-    let mut all = values.clone();
-    all.extend_from_slice(&outside);
-    let threshold = otsu(&all);
-    let light = if outside.is_empty() {
-        let inner: Vec<f64> = values.iter().copied().filter(|&v| v > threshold).collect();
-        if inner.is_empty() {
+    Some(sampled)
+}
+
+/// What a reading of sampled cells needs besides the samples: a border of which at most
+/// `max_border_error_rate` may read light.
+struct Reading<'a> {
+    corners: &'a [Point2<f64>; 4],
+    dictionary: &'a Dictionary,
+    lookup: &'a Lookup,
+    settings: &'a DecodeSettings,
+    noise_sigma: f64,
+    max_border_error_rate: f64,
+}
+
+impl Reading<'_> {
+    /// One threshold (Otsu's, over the cells and the quiet zone) for the whole marker.
+    fn by_threshold(&self, s: &Sampled) -> Option<Decoded> {
+        let (n, b) = (s.n, s.b);
+        let border: Vec<f64> = s.border().map(|(_, v)| v).collect();
+        let outside: Vec<f64> = s.outside.iter().map(|o| o.2).collect();
+        let dark = mean(&border);
+        let mut all = s.values.clone();
+        all.extend_from_slice(&outside);
+        let threshold = otsu(&all);
+        let light = if outside.is_empty() {
+            let inner: Vec<f64> = s
+                .values
+                .iter()
+                .copied()
+                .filter(|&v| v > threshold)
+                .collect();
+            if inner.is_empty() {
+                return None;
+            }
+            mean(&inner)
+        } else {
+            mean(&outside)
+        };
+        if light - dark < self.settings.min_contrast {
             return None;
         }
-        mean(&inner)
-    } else {
-        mean(&outside)
-    };
-    if light - dark < settings.min_contrast {
-        return None;
+        let border_errors = border.iter().filter(|&&v| v > threshold).count();
+        if border_errors as f64 > self.max_border_error_rate * border.len() as f64 {
+            return None;
+        }
+        let contrast = light - dark;
+        let bits = self.dictionary.bits();
+        let cells: Vec<(f64, f64)> = (b..b + bits)
+            .flat_map(|r| (b..b + bits).map(move |c| (r, c)))
+            .map(|(r, c)| ((s.values[r * n + c] - threshold) / contrast, contrast))
+            .collect();
+        self.looked_up(&cells, b, (dark, light), false)
     }
-    let border_errors = border.iter().filter(|&&v| v > threshold).count();
-    if border_errors as f64 > max_border_error_rate * border.len() as f64 {
-        return None;
+
+    /// The light and dark levels fitted across the marker (a quadratic in its plane each: the
+    /// dark to the border cells, the light to the quiet zone), for a marker under glare or a
+    /// steep gradient of light, where no one threshold splits its cells; each cell is read
+    /// against the middle of the two levels where it lies. A cell where they are closer than
+    /// the smallest contrast is erased. The fits must hold: the border cells within a quarter
+    /// of the contrast of theirs, and no cell may be erased.
+    fn shaded(&self, s: &Sampled) -> Option<Decoded> {
+        let (n, b) = (s.n, s.b);
+        let border: Vec<((f64, f64), f64)> =
+            s.border().map(|((r, c), v)| (s.at(r, c), v)).collect();
+        let outside: Vec<((f64, f64), f64)> = s
+            .outside
+            .iter()
+            .map(|&(u, v, value)| ((u, v), value))
+            .collect();
+        let dark = fit_quadratic(&border)?;
+        let light = fit_quadratic(&outside)?;
+        let level = |q: &[f64; 6], (u, v): (f64, f64)| {
+            q[0] + q[1] * u + q[2] * v + q[3] * u * u + q[4] * u * v + q[5] * v * v
+        };
+        let min_contrast = self.settings.min_contrast;
+        let mut border_errors = 0;
+        let mut spread = 0.0;
+        for &(at, value) in &border {
+            let (d, l) = (level(&dark, at), level(&light, at));
+            if value > 0.5 * (d + l) {
+                border_errors += 1;
+            }
+            spread += (value - d) * (value - d);
+        }
+        if border_errors as f64 > self.max_border_error_rate * border.len() as f64 {
+            return None;
+        }
+        let bits = self.dictionary.bits();
+        let mut contrasts = Vec::with_capacity(bits * bits);
+        let cells: Vec<(f64, f64)> = (b..b + bits)
+            .flat_map(|r| (b..b + bits).map(move |c| (r, c)))
+            .map(|(r, c)| {
+                let at = s.at(r, c);
+                let (d, l) = (level(&dark, at), level(&light, at));
+                let contrast = l - d;
+                contrasts.push(contrast);
+                if contrast < min_contrast {
+                    (0.0, min_contrast)
+                } else {
+                    ((s.values[r * n + c] - 0.5 * (d + l)) / contrast, contrast)
+                }
+            })
+            .collect();
+        contrasts.sort_by(f64::total_cmp);
+        let typical = contrasts[contrasts.len() / 2];
+        if typical < min_contrast || (spread / border.len() as f64).sqrt() > 0.25 * typical {
+            return None;
+        }
+        let at_middle = |q: &[f64; 6]| q[0];
+        // Levels fitted across the marker fit more than a marker: every cell must clear its
+        // threshold by the margin (no erasure). Measured: with erasures allowed, a frame of the
+        // rescue's seeded clutter without a marker read a 4x4_50 id, its two erased cells
+        // mismatched.
+        self.looked_up(&cells, b, (at_middle(&dark), at_middle(&light)), true)
+            .filter(|d| d.erasures == 0)
     }
-    let contrast = light - dark;
-    let uncertain = settings.min_cell_margin.max(noise_sigma / contrast);
-    let mut cells = Vec::with_capacity(bits * bits);
-    let mut erased = Vec::with_capacity(bits * bits);
-    let mut weakest = f64::MAX;
-    for r in b..b + bits {
-        for c in b..b + bits {
-            let v = values[r * n + c];
-            let margin = (v - threshold).abs() / contrast;
-            cells.push(v > threshold);
+
+    /// The dictionary's reading of the data cells, each given as its offset from its threshold
+    /// relative to its contrast, and that contrast: cells nearer their threshold than the
+    /// margin (or than the noise) are erasures, and the id is the unique code within the
+    /// correctable distance with them counted. `levels` and `shaded` are reported.
+    fn looked_up(
+        &self,
+        cells: &[(f64, f64)],
+        b: usize,
+        levels: (f64, f64),
+        shaded: bool,
+    ) -> Option<Decoded> {
+        let settings = self.settings;
+        let mut bits = Vec::with_capacity(cells.len());
+        let mut erased = Vec::with_capacity(cells.len());
+        let mut weakest = f64::MAX;
+        for &(offset, contrast) in cells {
+            let uncertain = settings.min_cell_margin.max(self.noise_sigma / contrast);
+            let margin = offset.abs();
+            bits.push(offset > 0.0);
             erased.push(margin < uncertain);
             weakest = weakest.min(margin);
         }
+        let max_errors = (f64::from(self.dictionary.correctable_bits())
+            * settings.error_correction_rate)
+            .floor() as u32;
+        let erasures = erased.iter().filter(|&&e| e).count() as u32;
+        let found = self.lookup.decode_with_erasures(
+            Code::from_cells(&bits),
+            Code::from_cells(&erased),
+            max_errors,
+        )?;
+        Some(Decoded {
+            id: found.id,
+            corners: turned(self.corners, found.quarter_turns),
+            hamming: found.hamming,
+            confidence: (2.0 * weakest).clamp(0.0, 1.0),
+            levels,
+            margin: weakest,
+            border_cells: b,
+            erasures,
+            blur_px: 0.0,
+            shaded,
+        })
     }
-    let max_errors =
-        (f64::from(dictionary.correctable_bits()) * settings.error_correction_rate).floor() as u32;
-    let erasures = erased.iter().filter(|&&e| e).count() as u32;
-    let found = lookup.decode_with_erasures(
-        Code::from_cells(&cells),
-        Code::from_cells(&erased),
-        max_errors,
-    )?;
-    Some(Decoded {
-        id: found.id,
-        corners: turned(corners, found.quarter_turns),
-        hamming: found.hamming,
-        confidence: (2.0 * weakest).clamp(0.0, 1.0),
-        levels: (dark, light),
-        margin: weakest,
-        border_cells: b,
-        erasures,
-        blur_px: 0.0,
-    })
+}
+
+/// The least-squares quadratic `q₀ + q₁u + q₂v + q₃u² + q₄uv + q₅v²` through `points`
+/// ((u, v), value), or `None` when they do not fix one (fewer than 12, or degenerate).
+fn fit_quadratic(points: &[((f64, f64), f64)]) -> Option<[f64; 6]> {
+    if points.len() < 12 {
+        return None;
+    }
+    let mut normal = SMatrix::<f64, 6, 6>::zeros();
+    let mut rhs = SVector::<f64, 6>::zeros();
+    for &((u, v), value) in points {
+        let phi = SVector::<f64, 6>::from([1.0, u, v, u * u, u * v, v * v]);
+        normal += phi * phi.transpose();
+        rhs += phi * value;
+    }
+    let q = normal.cholesky()?.solve(&rhs);
+    Some([q[0], q[1], q[2], q[3], q[4], q[5]])
 }
 
 /// Whether the middle of the quad `corners` (the inner 60 % of its unit square, 7 × 7 samples)
@@ -442,6 +607,144 @@ fn mean(v: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::dictionary::{Code, builtin};
+    use crate::model::image::Gray8;
+
+    /// A marker of `bits` × `bits` cells `code` (row-major, first cell the highest bit, 1 =
+    /// light) in a border of `border` cells on a light ground, `cell_px` per cell from (20, 20),
+    /// 8 × 8 samples per pixel, blurred by σ `sigma_px`, dark 40 and light 200: the image and its
+    /// corners.
+    pub(super) fn render(
+        code: u64,
+        bits: usize,
+        border: usize,
+        cell_px: f64,
+        sigma_px: f64,
+    ) -> (Gray8, [Point2<f64>; 4]) {
+        let n = bits + 2 * border;
+        let size = (40.0 + n as f64 * cell_px).ceil() as usize;
+        let light_at = |x: f64, y: f64| {
+            let (c, r) = ((x - 20.0) / cell_px, (y - 20.0) / cell_px);
+            if c < 0.0 || r < 0.0 || c >= n as f64 || r >= n as f64 {
+                return true;
+            }
+            let (r, c) = (r as usize, c as usize);
+            if r < border || c < border || r >= n - border || c >= n - border {
+                return false;
+            }
+            let j = (r - border) * bits + (c - border);
+            code >> (bits * bits - 1 - j) & 1 == 1
+        };
+        let mut values = vec![0.0; size * size];
+        for y in 0..size {
+            for x in 0..size {
+                let mut light = 0;
+                for sy in 0..8 {
+                    for sx in 0..8 {
+                        // Pixel (x, y) covers x − ½ .. x + ½.
+                        let px = x as f64 - 0.5 + (sx as f64 + 0.5) / 8.0;
+                        let py = y as f64 - 0.5 + (sy as f64 + 0.5) / 8.0;
+                        light += usize::from(light_at(px, py));
+                    }
+                }
+                values[y * size + x] = 40.0 + 160.0 * light as f64 / 64.0;
+            }
+        }
+        crate::model::image::gaussian_blur(&mut values, size, size, sigma_px, 4.0);
+        let mut image = Gray8::filled(size as u32, size as u32, 0);
+        for (p, v) in image.data.iter_mut().zip(&values) {
+            *p = v.round().clamp(0.0, 255.0) as u8;
+        }
+        let side = n as f64 * cell_px;
+        // The corners of the marker's outer edge (pixel (x, y) is centred on x, y).
+        let (a, b) = (20.0, 20.0 + side);
+        let corners = [
+            Point2::new(a, a),
+            Point2::new(b, a),
+            Point2::new(b, b),
+            Point2::new(a, b),
+        ];
+        (image, corners)
+    }
+
+    /// `image` lit unevenly: each pixel scaled by a light falling from 1 at x = 20 to 0.2 at
+    /// x = 92 (the 6 × 6 markers of 12 px below span 20-92), as a lamp low on one side lights
+    /// a marker.
+    fn lit_from_the_left(mut image: Gray8) -> Gray8 {
+        let w = image.width as usize;
+        for (i, p) in image.data.iter_mut().enumerate() {
+            let t = (((i % w) as f64 - 20.0) / 72.0).clamp(0.0, 1.0);
+            *p = (f64::from(*p) * (1.0 - 0.8 * t)).round() as u8;
+        }
+        image
+    }
+
+    /// `count` patterns of `bits` cells (a fixed xorshift sequence) at least `distance` bits from
+    /// every code of `dict` in every turn.
+    pub(super) fn no_code_patterns(
+        dict: &Dictionary,
+        bits: u32,
+        distance: u32,
+        count: usize,
+    ) -> Vec<u64> {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut out = Vec::with_capacity(count);
+        while out.len() < count {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let pattern = state & ((1u64 << bits) - 1);
+            let nearest = dict
+                .lookup()
+                .rotated_codes()
+                .iter()
+                .map(|&c| Code(c).hamming(Code(pattern)))
+                .min()
+                .unwrap_or(0);
+            if nearest >= distance {
+                out.push(pattern);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_marker_lit_steeply_from_one_side_is_read_against_levels_fitted_across_it() {
+        let dict = builtin("4x4_50").unwrap();
+        let settings = DecodeSettings::default();
+        let code = dict.code(7).unwrap().0;
+        // 6 × 6 cells of 12 px from (20, 20), dark 40 and light 200 lit from 1 down to 0.2:
+        // the light cells on the dim side (40-60) read darker than the dark ones on the bright
+        // side (30-40 and up).
+        let (image, corners) = render(code, 4, 1, 12.0, 0.8);
+        let image = lit_from_the_left(image);
+        let d = decode(image.view(), &corners, &dict, dict.lookup(), &settings, 1.0).expect("read");
+        assert_eq!(d.id, 7);
+        assert_eq!(d.corners[0], corners[0], "read unturned");
+        assert!(
+            d.shaded,
+            "read by one threshold: the glare does not test the fitted levels"
+        );
+        assert_eq!((d.hamming, d.erasures), (0, 0));
+    }
+
+    #[test]
+    fn a_pattern_that_is_no_code_is_not_read_when_lit_steeply_from_one_side() {
+        let dict = builtin("4x4_50").unwrap();
+        let settings = DecodeSettings::default();
+        // Patterns at least 3 bits from every code in every turn (the reading corrects at most
+        // 60 % of the dictionary's correctable bits, with erasures counted).
+        for pattern in no_code_patterns(&dict, 16, 3, 20) {
+            let (image, corners) = render(pattern, 4, 1, 12.0, 0.8);
+            let image = lit_from_the_left(image);
+            let d = decode(image.view(), &corners, &dict, dict.lookup(), &settings, 1.0);
+            assert!(
+                d.is_none(),
+                "pattern {pattern:016b} read as {:?}",
+                d.map(|d| d.id)
+            );
+        }
+    }
 
     #[test]
     fn the_homography_maps_the_unit_square_onto_the_quad() {
