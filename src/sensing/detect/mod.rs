@@ -393,7 +393,12 @@ fn search_at(
         // Big enough to hold a marker and something joined to it.
         let [x0, y0, x1, y1] = c.bounds;
         let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
-        new[i] && !read[i] && c.pixels >= 2 * min_pixels && f64::from(extent) >= 2.0 * min_side
+        new[i]
+            && !read[i]
+            && c.pixels >= 2 * min_pixels
+            && f64::from(extent) >= 2.0 * min_side
+            // A component without a hole holds no marker (`quads::holes`).
+            && quads::holes(components.runs(c)) > 0
     }) {
         let size = (binary.width, binary.height);
         let mut pinches = quads::Pinches::new(&components, component, &limits, min_pixels, size);

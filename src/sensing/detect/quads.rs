@@ -159,6 +159,17 @@ fn grouped(runs: &[Run], roots: &[u32], min_pixels: usize) -> Components {
     Components { list, flat }
 }
 
+/// The holes (enclosed light regions) of one 8-connected component given by its runs in raster
+/// order: the independent cycles of the graph whose nodes are its runs and whose edges join the
+/// runs of consecutive rows that overlap or touch diagonally (edges − runs + 1). A dark
+/// component without one holds no marker, whose border encloses its light cells, and no marker
+/// joined to others at their corners either, whose light gaps the joins enclose.
+pub fn holes(runs: &[Run]) -> usize {
+    let mut edges = 0usize;
+    for_each_join(runs, |_, _| edges += 1);
+    (edges + 1).saturating_sub(runs.len())
+}
+
 /// A component cut at its pinches, one erosion at a time.
 ///
 /// Markers whose corners touch other dark squares (a Kalibr AprilGrid's corner squares, an
@@ -430,6 +441,27 @@ pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
 /// diagonally.
 pub fn connect(runs: &[Run]) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    // The run being joined and its root, kept as the unions go (no search for it).
+    let mut current = (usize::MAX, 0u32);
+    for_each_join(runs, |k, i| {
+        if current.0 != i {
+            current = (i, i as u32);
+        }
+        let a = find(&mut parent, k as u32);
+        if a != current.1 {
+            let (lo, hi) = (a.min(current.1), a.max(current.1));
+            parent[hi as usize] = lo;
+            current.1 = lo;
+        }
+    });
+    (0..runs.len() as u32)
+        .map(|i| find(&mut parent, i))
+        .collect()
+}
+
+/// Calls `join(k, i)` for every run `k` of the row above run `i` that overlaps it or touches it
+/// diagonally (runs in raster order), for each `i` in order and its `k`s left to right.
+fn for_each_join(runs: &[Run], mut join: impl FnMut(usize, usize)) {
     let mut previous = 0..0; // runs of the row above
     let mut current_start = 0;
     for index in 0..runs.len() {
@@ -449,21 +481,11 @@ pub fn connect(runs: &[Run]) -> Vec<u32> {
         }
         // The first candidate for the next run of this row starts here too.
         previous.start = k;
-        // This run's root, kept as the unions go (no search for it).
-        let mut mine = index as u32;
         while k < previous.end && runs[k].1 <= x1 {
-            let a = find(&mut parent, k as u32);
-            if a != mine {
-                let (lo, hi) = (a.min(mine), a.max(mine));
-                parent[hi as usize] = lo;
-                mine = lo;
-            }
+            join(k, index);
             k += 1;
         }
     }
-    (0..runs.len() as u32)
-        .map(|i| find(&mut parent, i))
-        .collect()
 }
 
 /// The 8 neighbour offsets, clockwise on screen starting east.
@@ -1062,6 +1084,15 @@ mod tests {
         assert!(cross > 0.0, "clockwise on screen");
     }
 
+    /// A `w` × `h` binary image, dark where `inside`.
+    fn binary_of(w: usize, h: usize, inside: &dyn Fn(usize, usize) -> bool) -> Binary {
+        Binary {
+            width: w,
+            height: h,
+            data: (0..w * h).map(|i| u8::from(inside(i % w, i / w))).collect(),
+        }
+    }
+
     #[test]
     fn shapes_that_are_not_a_square_with_ears_are_not_fitted_by_their_sides() {
         let limits = QuadLimits::default();
@@ -1069,12 +1100,7 @@ mod tests {
         // meet) and an L.
         let shape = |inside: &dyn Fn(usize, usize) -> bool| {
             let (w, h) = (80usize, 80usize);
-            let data = (0..w * h).map(|i| u8::from(inside(i % w, i / w))).collect();
-            let b = Binary {
-                width: w,
-                height: h,
-                data,
-            };
+            let b = binary_of(w, h, inside);
             let start = components(&b, 10)[0];
             let boundary = trace(&b, start, 10_000).unwrap();
             fit_sides(&boundary, &limits, (w, h))
@@ -1089,6 +1115,37 @@ mod tests {
         };
         assert!(shape(&plus).is_none(), "plus: {:?}", shape(&plus));
         assert!(shape(&l).is_none(), "L: {:?}", shape(&l));
+    }
+
+    #[test]
+    fn the_holes_of_a_component_are_counted_from_its_runs() {
+        let count = |inside: &dyn Fn(usize, usize) -> bool| {
+            let b = binary_of(40, 40, inside);
+            let comps = labelled_components(&b, 1);
+            assert_eq!(comps.list.len(), 1);
+            holes(comps.runs(&comps.list[0]))
+        };
+        let square = |x: usize, y: usize| (5..30).contains(&x) && (5..30).contains(&y);
+        assert_eq!(count(&square), 0);
+        // A frame around one light cell, and around four (a marker's border and cells).
+        let frame =
+            |x: usize, y: usize| square(x, y) && !((10..25).contains(&x) && (10..25).contains(&y));
+        assert_eq!(count(&frame), 1);
+        let marker = |x: usize, y: usize| {
+            square(x, y)
+                && !(((10..15).contains(&x) || (20..25).contains(&x))
+                    && ((10..15).contains(&y) || (20..25).contains(&y)))
+        };
+        assert_eq!(count(&marker), 4);
+        // Two squares meeting diagonally at one corner pixel enclose nothing; a diagonal
+        // ring of pixels encloses its middle (8-connected dark, 4-connected light).
+        let corners = |x: usize, y: usize| {
+            ((5..15).contains(&x) && (5..15).contains(&y))
+                || ((15..25).contains(&x) && (15..25).contains(&y))
+        };
+        assert_eq!(count(&corners), 0);
+        let diamond = |x: usize, y: usize| x.abs_diff(20) + y.abs_diff(20) == 5;
+        assert_eq!(count(&diamond), 1);
     }
 
     #[test]
