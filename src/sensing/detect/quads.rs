@@ -846,20 +846,33 @@ fn in_perspective(
     limits: &QuadLimits,
     image_size: (usize, usize),
 ) -> Option<[Point2<f64>; 4]> {
+    let corners = turned(corners, reversed(&corners)?);
+    shape_holds(&corners, limits, image_size).then_some(corners)
+}
+
+/// Whether convex `corners` run anticlockwise on screen (y down: negative cross products), so
+/// that [`turned`] must reverse them; `None` when they are not convex.
+fn reversed(corners: &[Point2<f64>; 4]) -> Option<bool> {
     let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
         (a - o).x * (b - o).y - (a - o).y * (b - o).x
     };
-    let signs: Vec<f64> = (0..4)
-        .map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]))
-        .collect();
-    let corners = if signs.iter().all(|&s| s > 0.0) {
-        corners
+    let signs = [0, 1, 2, 3].map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]));
+    if signs.iter().all(|&s| s > 0.0) {
+        Some(false)
     } else if signs.iter().all(|&s| s < 0.0) {
+        Some(true)
+    } else {
+        None
+    }
+}
+
+/// `corners` in the opposite order from the same first corner when `reverse`.
+fn turned(corners: [Point2<f64>; 4], reverse: bool) -> [Point2<f64>; 4] {
+    if reverse {
         [corners[0], corners[3], corners[2], corners[1]]
     } else {
-        return None;
-    };
-    shape_holds(&corners, limits, image_size).then_some(corners)
+        corners
+    }
 }
 
 /// The quad with corners at boundary points `idx` (in boundary order), or `None` when it is not
@@ -900,26 +913,13 @@ fn quad_at(
     if perimeter > limits.max_perimeter_rate * w.max(h) as f64 {
         return None;
     }
-    // Convex, clockwise on screen (y down: positive cross products), sides in proportion.
-    let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
-        (a - o).x * (b - o).y - (a - o).y * (b - o).x
-    };
-    let signs: Vec<f64> = (0..4)
-        .map(|k| cross(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4]))
-        .collect();
-    // The tests below judge the boundary's own points; the quad reported has the fitted corners.
-    let fitted = fitted_corners(idx, pts, corners);
-    let clockwise = |c: [Point2<f64>; 4]| [c[0], c[3], c[2], c[1]];
-    let (corners, fitted) = if signs.iter().all(|&s| s > 0.0) {
-        (corners, fitted)
-    } else if signs.iter().all(|&s| s < 0.0) {
-        (clockwise(corners), clockwise(fitted))
-    } else {
-        return None;
-    };
-    if !shape_holds(&corners, limits, image_size) {
+    // Convex, clockwise on screen, sides in proportion. The tests judge the boundary's own
+    // points; the quad reported has the fitted corners.
+    let reverse = reversed(&corners)?;
+    if !shape_holds(&turned(corners, reverse), limits, image_size) {
         return None;
     }
+    let fitted = turned(fitted_corners(idx, pts, corners), reverse);
     Some(Quad {
         corners: fitted,
         perimeter,

@@ -294,12 +294,14 @@ fn read_blurred(
 }
 
 /// A candidate's cells sampled for a border of `b` cells: every cell's value (row by row, `n`
-/// cells a side) and the quiet zone's samples, each with where it lies (`u`, `v` across the
-/// marker from −1 to 1).
+/// cells a side), the border cells again as (row, column, value), gathered once for the
+/// readings that use them, and the quiet zone's samples, each with where it lies (`u`, `v`
+/// across the marker from −1 to 1).
 struct Sampled {
     n: usize,
     b: usize,
     values: Vec<f64>,
+    border: Vec<(usize, usize, f64)>,
     outside: Vec<(f64, f64, f64)>,
 }
 
@@ -319,10 +321,8 @@ impl Sampled {
     }
 
     /// The border cells' values.
-    fn border(&self) -> impl Iterator<Item = ((usize, usize), f64)> + '_ {
-        (0..self.n * self.n)
-            .map(|i| ((i / self.n, i % self.n), self.values[i]))
-            .filter(|&((r, c), _)| self.is_border(r, c))
+    fn border_values(&self) -> Vec<f64> {
+        self.border.iter().map(|&(_, _, v)| v).collect()
     }
 }
 
@@ -355,6 +355,7 @@ fn sample(
         n,
         b,
         values: vec![0.0; n * n],
+        border: Vec::with_capacity(4 * b * (n - b)),
         outside: Vec::with_capacity(4 * n),
     };
     // The border cells first (row by row), then the quiet zone: with them the contrast test
@@ -362,7 +363,9 @@ fn sample(
     for r in 0..n {
         for c in 0..n {
             if sampled.is_border(r, c) {
-                sampled.values[r * n + c] = cell_value(r, c);
+                let value = cell_value(r, c);
+                sampled.values[r * n + c] = value;
+                sampled.border.push((r, c, value));
             }
         }
     }
@@ -387,7 +390,7 @@ fn sample(
             }
         }
     }
-    let dark = mean(&sampled.border().map(|(_, v)| v).collect::<Vec<_>>());
+    let dark = mean(&sampled.border_values());
     let outside: Vec<f64> = sampled.outside.iter().map(|o| o.2).collect();
     if !outside.is_empty() && mean(&outside) - dark < min_contrast {
         return None;
@@ -415,7 +418,7 @@ impl Reading<'_> {
     /// One threshold (Otsu's, over the cells and the quiet zone) for the whole marker.
     fn by_threshold(&self, s: &Sampled) -> Option<Decoded> {
         let (n, b) = (s.n, s.b);
-        let border: Vec<f64> = s.border().map(|(_, v)| v).collect();
+        let border = s.border_values();
         let outside: Vec<f64> = s.outside.iter().map(|o| o.2).collect();
         let dark = mean(&border);
         let mut all = s.values.clone();
@@ -460,7 +463,7 @@ impl Reading<'_> {
     fn shaded(&self, s: &Sampled) -> Option<Decoded> {
         let (n, b) = (s.n, s.b);
         let border: Vec<((f64, f64), f64)> =
-            s.border().map(|((r, c), v)| (s.at(r, c), v)).collect();
+            s.border.iter().map(|&(r, c, v)| (s.at(r, c), v)).collect();
         let outside: Vec<((f64, f64), f64)> = s
             .outside
             .iter()
