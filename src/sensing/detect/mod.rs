@@ -20,6 +20,7 @@ pub mod radiometric;
 pub mod reconcile;
 pub mod refine;
 pub mod report;
+pub mod stats;
 pub mod threshold;
 
 use crate::model::dictionary::Dictionary;

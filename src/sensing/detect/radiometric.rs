@@ -8,6 +8,7 @@
 
 use super::Detection;
 use super::decode::{apply, square_to_quad};
+use super::stats::median;
 use crate::formats::radiometric::RadiometricScale;
 use crate::model::dictionary::Dictionary;
 use crate::model::image::Gray16;
@@ -26,19 +27,6 @@ pub struct MarkerTemperatures {
     pub hot_cells: usize,
     /// Cells read of the colder colour.
     pub cold_cells: usize,
-}
-
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 fn bilinear(img: &Gray16, x: f64, y: f64) -> f64 {
@@ -103,7 +91,7 @@ pub fn marker_temperatures(
         }
     }
     let (nw, nb) = (white.len(), black.len());
-    let (w, b) = (median(white)?, median(black)?);
+    let (w, b) = (median(&mut white)?, median(&mut black)?);
     let ((hot_c, hot_cells), (cold_c, cold_cells)) = if w >= b {
         ((w, nw), (b, nb))
     } else {

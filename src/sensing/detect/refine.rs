@@ -14,10 +14,14 @@
 //! the contrast), the level searched is the marker's plus the lift (the median over the
 //! profile and its [`LIFT_WINDOW`] neighbours on each side, as glare varies smoothly); where the
 //! inner end is lifted and the outer one clipped at full scale the lift cannot be measured and
-//! the profile is dropped. A side left with too few crossings because of clipped profiles is
-//! replaced by the candidate's own side, so the corners away from the glare are still refined.
+//! the profile is dropped. A side clipped in part is fitted to the crossings left when they are
+//! a stretch long enough to extrapolate ([`MIN_CLIPPED_SIDE_PART`]); a side left with fewer is
+//! replaced by the candidate's own side, so the corners away from the glare are still refined
+//! (such a reading is not reported: its corners are only the candidate's).
 
 use nalgebra::{Matrix2, Point2, Vector2};
+
+use super::stats::{CLIPPED, median};
 
 /// A line through `point` with unit `direction`.
 #[derive(Debug, Clone, Copy)]
@@ -79,9 +83,6 @@ fn crossing(profile: &[f64], reach: f64, level: f64) -> Option<f64> {
 /// Profile sampling step (px).
 const STEP: f64 = 0.25;
 
-/// A profile end this bright (mean gray level) is taken as clipped at full scale.
-pub const CLIPPED: f64 = 250.0;
-
 /// Both profile ends brighter than the marker's levels by this fraction of its contrast: glare.
 pub const LIFT: f64 = 0.05;
 
@@ -92,15 +93,15 @@ pub const CLIPPED_LIFT: f64 = 0.2;
 /// Profiles on each side whose lifts are pooled (by their median).
 pub const LIFT_WINDOW: usize = 2;
 
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
-}
+/// A side partly clipped by glare is fitted to the crossings of its other profiles when they
+/// are at least this part of its profiles (1/N), and at least [`MIN_SIDE_CROSSINGS`]. Measured
+/// on the bench's glare scenes: stretches of 0.20–0.33 of a side (19 to 51 crossings) fitted
+/// lines that put every corner within 1.5 px of the truth; a stretch of 0.12 (8 crossings)
+/// put one 3.4 px off, so a part of 1/8 is refused. Unclipped sides need a third.
+pub const MIN_CLIPPED_SIDE_PART: usize = 5;
+
+/// The fewest crossings a side is fitted to.
+pub const MIN_SIDE_CROSSINGS: usize = 6;
 
 /// Refined corners and how well the edges fitted them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,7 +199,7 @@ pub fn refine(
             let lift = if near.is_empty() {
                 0.0
             } else {
-                median(&mut near)
+                median(&mut near).unwrap_or(0.0)
             };
             let level = mid + lift;
             let profile = &profiles[s * (steps + 1)..(s + 1) * (steps + 1)];
@@ -206,7 +207,15 @@ pub fn refine(
                 points.push(starts[s] + outward * u);
             }
         }
-        let fitted = if points.len() < samples / 3 {
+        // Where glare clipped part of the side, the crossings left (a stretch of it) fit it
+        // when they are a fifth of its profiles; elsewhere a third.
+        let clipped = lifts.iter().filter(|v| v.is_nan()).count();
+        let needed = if clipped > 0 {
+            (samples / MIN_CLIPPED_SIDE_PART).max(MIN_SIDE_CROSSINGS)
+        } else {
+            samples / 3
+        };
+        let fitted = if points.len() < needed {
             None
         } else {
             // One round of outlier rejection: drop crossings more than 1 px off the first fit.
@@ -229,7 +238,7 @@ pub fn refine(
         };
         match fitted {
             Some(line) => lines.push(line),
-            None if lifts.iter().filter(|v| v.is_nan()).count() < samples / 3 => return unrefined,
+            None if clipped < samples / 3 => return unrefined,
             // Glare clips the side: the candidate's own side stands in, so that the other
             // corners are still refined.
             None => {
@@ -385,12 +394,15 @@ mod tests {
         let levels = (30.0, 150.0);
         // Over the right side (its clean corners must come out as if there were no glare, 0.15 px
         // being the bound of an unblurred edge's bilinear profile): lifting it (peak 90 on a
-        // white of 150) around its middle; saturating its top third; saturating most of it, when
-        // the candidate's side stands in and only the left corners are checked.
+        // white of 150) around its middle; saturating its top third; saturating its top two
+        // thirds, when the line fitted to the bottom third places the top-right corner; and
+        // saturating more of it, when the candidate's side stands in and only the left corners
+        // are checked.
         for (centre, sigma, peak, checked, sides) in [
             ([150.0, 100.0], 20.0, 90.0, &[0, 1, 2, 3][..], 4),
             ([150.0, 55.0], 12.0, 400.0, &[0, 1, 2, 3][..], 4),
-            ([150.0, 80.0], 20.0, 400.0, &[0, 3][..], 3),
+            ([150.0, 80.0], 20.0, 400.0, &[0, 2, 3][..], 4),
+            ([150.0, 100.0], 30.0, 400.0, &[0, 3][..], 3),
         ] {
             let image = square_with_glare(square, levels, (centre, sigma, peak));
             let refined = refine(image.view(), &start, levels, 6, false);
@@ -405,6 +417,12 @@ mod tests {
                     truth[k],
                     found[k]
                 );
+            }
+            // The corner placed by a third of its side, extrapolated over the other two: the
+            // 0.15 px of its crossings' line times about two (measured: 0.30 px).
+            if centre == [150.0, 80.0] {
+                let err = (found[1] - truth[1]).norm();
+                assert!(err < 0.4, "the top-right corner found {err} px off");
             }
         }
     }

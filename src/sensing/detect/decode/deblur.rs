@@ -29,6 +29,7 @@ use crate::model::image::GrayRef;
 use nalgebra::{DMatrix, DVector, Point2, SMatrix, SVector};
 
 use super::{Homography, apply, mean_side, square_to_quad};
+use crate::sensing::detect::stats::mean;
 
 /// The blur σ ladder tried, in pixels of the image.
 const SIGMAS_PX: [f64; 9] = [0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.2];
@@ -68,15 +69,6 @@ pub fn cell_mean(image: GrayRef<'_>, h: &Homography, n: usize, r: i64, c: i64) -
         }
     }
     Some(sum / 9.0)
-}
-
-/// The mean of `v` (0 when empty).
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        0.0
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
 }
 
 /// The standard normal distribution function.

@@ -19,6 +19,8 @@ use crate::model::dictionary::{Code, Dictionary, Lookup};
 use crate::model::image::GrayRef;
 use nalgebra::{Matrix3, Point2, SMatrix, SVector};
 
+use super::stats::{CLIPPED, mean, median};
+
 /// A homography (3 × 3, image = H · unit square point).
 pub type Homography = Matrix3<f64>;
 
@@ -129,7 +131,8 @@ pub struct Decoded {
     pub hamming: u32,
     /// 0..1: the weakest cell's distance from the threshold, relative to the marker's contrast.
     pub confidence: f64,
-    /// Mean dark (border) and light (quiet zone) levels, for edge refinement.
+    /// Dark (border) and light (quiet zone) levels, for edge refinement: their means, or
+    /// their medians where glare skews them ([`SKEWED_LEVEL`]).
     pub levels: (f64, f64),
     /// The weakest data cell's distance from the threshold, as a fraction of the contrast
     /// (light − dark); about 0.5 for a sharp, clean marker.
@@ -293,6 +296,13 @@ fn read_blurred(
     })
 }
 
+/// Where glare clips a part of a marker's quiet zone, a dark or light level whose median lies
+/// farther than this fraction of the marker's contrast from its mean is skewed by it: its
+/// median is reported as the level the corners are refined against. Measured on the bench:
+/// with 0.1 and 0.2 three markers under glare were read and no other detection moved; with 0.3
+/// `scene_0201` was read with a corner 3.6 px off.
+pub const SKEWED_LEVEL: f64 = 0.1;
+
 /// A candidate's cells sampled for a border of `b` cells: every cell's value (row by row, `n`
 /// cells a side), the border cells again as (row, column, value), gathered once for the
 /// readings that use them, and the quiet zone's samples, each with where it lies (`u`, `v`
@@ -451,7 +461,24 @@ impl Reading<'_> {
             .flat_map(|r| (b..b + bits).map(move |c| (r, c)))
             .map(|(r, c)| ((s.values[r * n + c] - threshold) / contrast, contrast))
             .collect();
-        self.looked_up(&cells, b, (dark, light), false)
+        // The levels the corners are refined against. Where glare clips a part of the quiet
+        // zone, a level whose median lies far from its mean is skewed by the glare, and the
+        // median is the level of the rest (measured: on `scene_0201` glare on one corner lifted
+        // the border's mean from about 25 to 75, and the sides away from it were placed 2 px
+        // outwards). Without glare the mean is kept: on a sunlit thermal kit's border (22
+        // levels of contrast, no clipped sample) the median lay 0.19 of it below the mean, and
+        // refined against it the corners landed up to 1.2 px off, against 0.1 px.
+        let glare = outside.iter().any(|&v| v >= CLIPPED);
+        let robust = |values: &[f64], mean: f64| {
+            let median = median(&mut values.to_vec()).unwrap_or(mean);
+            if glare && (median - mean).abs() > SKEWED_LEVEL * contrast {
+                median
+            } else {
+                mean
+            }
+        };
+        let levels = (robust(&border, dark), robust(&outside, light));
+        self.looked_up(&cells, b, levels, false)
     }
 
     /// The light and dark levels fitted across the marker (a quadratic in its plane each: the
@@ -599,14 +626,6 @@ pub fn varies_inside(image: GrayRef<'_>, corners: &[Point2<f64>; 4], min_contras
     hi - lo >= min_contrast
 }
 
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        0.0
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -729,6 +748,32 @@ mod tests {
             "read by one threshold: the glare does not test the fitted levels"
         );
         assert_eq!((d.hamming, d.erasures), (0, 0));
+    }
+
+    #[test]
+    fn glare_on_one_corner_does_not_move_the_levels_the_corners_are_refined_against() {
+        let dict = builtin("4x4_50").unwrap();
+        let settings = DecodeSettings::default();
+        let code = dict.code(7).unwrap().0;
+        // Dark 40, light 200, the 6 × 6 cells of 12 px from (20, 20); glare of 200 levels
+        // (σ 15 px) on the top-left corner lifts the border cells there and clips the quiet
+        // zone around it.
+        let (mut image, corners) = render(code, 4, 1, 12.0, 0.8);
+        let w = image.width as usize;
+        for (i, p) in image.data.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as f64 - 20.0, (i / w) as f64 - 20.0);
+            let glare = 200.0 * (-(x * x + y * y) / (2.0 * 15.0 * 15.0)).exp();
+            *p = (f64::from(*p) + glare).round().min(255.0) as u8;
+        }
+        let d = decode(image.view(), &corners, &dict, dict.lookup(), &settings, 1.0).expect("read");
+        assert_eq!((d.id, d.shaded), (7, false));
+        // Within a tenth of the contrast of the marker's own levels (the border's mean is lifted
+        // by an eighth of it: measured 60.3 against 40, which fails this).
+        let (dark, light) = d.levels;
+        assert!(
+            (dark - 40.0).abs() < 16.0 && (light - 200.0).abs() < 16.0,
+            "levels {dark:.1} and {light:.1}"
+        );
     }
 
     #[test]
