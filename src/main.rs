@@ -6,6 +6,13 @@ mod cli;
 use clap::Parser;
 use std::process::ExitCode;
 
+/// The program's allocator: mimalloc keeps the pages it frees for the next allocation, where
+/// glibc's returns a frame's large buffers (threshold, labels, runs) to the kernel and faults
+/// fresh zeroed pages in for the next frame. Measured with `artuga detect` on the bench's 210
+/// frames of 640 × 512 (median of 5 interleaved runs per frame): 1.63 → 1.37 ms.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     // A closed pipe (`artuga detect … --json | head`) ends the program quietly, as for other
     // command-line tools, instead of a panic in `println!`: restore SIGPIPE's default action,
