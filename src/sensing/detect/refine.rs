@@ -95,8 +95,8 @@ pub const LIFT_WINDOW: usize = 2;
 
 /// A side partly clipped by glare is fitted to the crossings of its other profiles when they
 /// are at least this part of its profiles (1/N), and at least [`MIN_SIDE_CROSSINGS`]. Measured
-/// on the bench's glare scenes: stretches of 0.20–0.33 of a side (19 to 51 crossings) fitted
-/// lines that put every corner within 1.5 px of the truth; a stretch of 0.12 (8 crossings)
+/// on the bench's glare scenes: stretches of 0.20–0.33 of a side (10 to 51 crossings) fitted
+/// lines that put every corner within 1.8 px of the truth; a stretch of 0.12 (8 crossings)
 /// put one 3.4 px off, so a part of 1/8 is refused. Unclipped sides need a third.
 pub const MIN_CLIPPED_SIDE_PART: usize = 5;
 

@@ -471,13 +471,17 @@ impl Reading<'_> {
         let glare = outside.iter().any(|&v| v >= CLIPPED);
         let robust = |values: &[f64], mean: f64| {
             let median = median(&mut values.to_vec()).unwrap_or(mean);
-            if glare && (median - mean).abs() > SKEWED_LEVEL * contrast {
+            if (median - mean).abs() > SKEWED_LEVEL * contrast {
                 median
             } else {
                 mean
             }
         };
-        let levels = (robust(&border, dark), robust(&outside, light));
+        let levels = if glare {
+            (robust(&border, dark), robust(&outside, light))
+        } else {
+            (dark, light)
+        };
         self.looked_up(&cells, b, levels, false)
     }
 
