@@ -4,20 +4,17 @@
 //! errors-and-erasures bound must refuse those readings, so no scene gives a wrong id. And a
 //! marker under glare is reported with its corners within the 3 px, or not at all.
 
+mod common;
+
 use artuga::model::camera::{Camera, CameraFromTarget};
 use artuga::model::dictionary::builtin;
 use artuga::model::marker::Marker;
 use artuga::sensing::detect::{DetectorConfig, detect};
 use artuga::simulation::render::{Renderer, VisualScene};
+use common::{seeded_pose, uniform};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
-
-/// A uniform draw in `lo..hi`.
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    use rand_core::Rng as _;
-    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-}
 
 /// Scenes per dictionary.
 const SCENES: usize = 1500;
@@ -38,18 +35,7 @@ fn sweep(dict_name: &str, seed: u64) -> (usize, usize, Vec<String>) {
         let marker = Marker::new(dict.clone(), id, side_m * 1000.0, 1, 1).unwrap();
         let cell_px = uniform(&mut rng, 3.0, 5.0);
         let z = focal * side_m / (cells as f64 * cell_px);
-        let tilt = uniform(&mut rng, 0.0, 40.0).to_radians();
-        let azimuth = uniform(&mut rng, 0.0, std::f64::consts::TAU);
-        let spin = uniform(&mut rng, 0.0, std::f64::consts::TAU);
-        let axis = Vector3::new(azimuth.cos(), azimuth.sin(), 0.0);
-        let rotation = UnitQuaternion::from_scaled_axis(axis * tilt)
-            * UnitQuaternion::from_scaled_axis(Vector3::z() * spin);
-        let pose = CameraFromTarget::frontal(
-            uniform(&mut rng, -0.1, 0.1) * z,
-            uniform(&mut rng, -0.1, 0.1) * z,
-            z,
-        )
-        .rotated_in_target(rotation);
+        let pose = seeded_pose(&mut rng, z, 40.0, 0.1);
         let scene = VisualScene {
             blur_sigma_px: uniform(&mut rng, 0.5, 1.5),
             noise_sigma: uniform(&mut rng, 1.0, 6.0),

@@ -5,6 +5,8 @@
 //! (the quiet zone's shape, another side) and a person in a hi-vis vest. The marker must be
 //! found and read, and no distractor reported, over a seeded sweep of 1 000 scenes.
 
+mod common;
+
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::dictionary::builtin;
 use artuga::model::target::{Surface, Target};
@@ -14,6 +16,7 @@ use artuga::simulation::render::lidar::{
     KIT_FACE_HEIGHT_M, LidarModel, LidarScene, LidarTarget, artuga_on_ground, looking_down,
     simulate,
 };
+use common::uniform;
 use nalgebra::{Isometry3, Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -99,10 +102,6 @@ impl Target for Distractor {
     fn corners_m(&self) -> Vec<[Point2<f64>; 4]> {
         Vec::new()
     }
-}
-
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// A side factor away from the marker's: 0.4–0.75 or 1.35–2.5 of it.

@@ -8,6 +8,8 @@
 //! propped kit is found in every scene and never read as a wrong id; and the old, sunk scene
 //! (a marker cut by the ground, a partial occlusion) never gives a wrong id either.
 
+mod common;
+
 use artuga::designs::artuga::{ArtugaParams, Kit};
 use artuga::model::camera::CameraFromTarget;
 use artuga::model::dictionary::builtin;
@@ -17,13 +19,10 @@ use artuga::simulation::render::lidar::{
     KIT_FACE_HEIGHT_M, LidarModel, LidarScene, LidarTarget, looking_down, scan_resting,
     sensor_from_camera, simulate,
 };
+use common::uniform;
 use nalgebra::{Isometry3, Point3, UnitQuaternion};
 use rand_chacha::ChaCha8Rng;
-use rand_core::{Rng, SeedableRng};
-
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-}
+use rand_core::SeedableRng;
 
 fn kit(id: usize) -> Kit {
     Kit::new(&ArtugaParams {

@@ -7,7 +7,9 @@
 //! ([`threshold::threshold_local_mean`]: a grey border between darker ground and a lighter
 //! ring, as a sunlit thermal kit shows), on the image decimated by [`RESCUE_DECIMATE`], only
 //! its components the tiles class light in part ([`RESCUE_LIGHT_PART`]), with the regions of
-//! its small unread candidates at full resolution.
+//! its small unread candidates at full resolution. Before that, a frame blurred for its
+//! threshold (a noisy one) that read nothing has its small components searched on the sharp
+//! image ([`DetectorConfig::sharp_cell_px`]).
 //!
 //! **Conventions.** Pixel coordinates are OpenCV's (integer = pixel centre, x right, y down).
 //! Corners are in OpenCV's order: top-left, top-right, bottom-right, bottom-left of the marker
@@ -39,6 +41,12 @@ pub struct DetectorConfig {
     /// estimate) exceeds this many gray levels; small markers need the sharp image, noisy ones
     /// the smoothed. Default 3.5.
     pub pre_blur_noise_sigma: f64,
+    /// A frame blurred for its threshold (see `pre_blur_noise_sigma`) that read nothing is
+    /// searched again on its sharp image for markers whose cells are at most this many pixels,
+    /// which the blur smears into each other or into clutter beside them; only components such
+    /// a marker could make are traced, and none is cut at its pinches. 0 never searches
+    /// again. Default 4.
+    pub sharp_cell_px: f64,
     /// Candidate limits.
     pub quads: quads::QuadLimits,
     /// Decoder settings.
@@ -59,6 +67,13 @@ pub struct DetectorConfig {
 /// A decimated candidate whose cells would be under this many full-resolution pixels, and
 /// that read nothing, has its region searched again at full resolution.
 pub const COARSE_CELL_PX: f64 = 6.0;
+
+/// The search of [`DetectorConfig::sharp_cell_px`] classifies only pixels whose tiles span
+/// this many noise σ, so flat areas stay unclassified: the noise of a 12 × 12 tile window (144
+/// pixels) spans about 5σ. At the usual contrast the sharp threshold of a noisy frame is mostly
+/// noise: labelling it took 3–6 ms on the bench's 640 × 512 frames at σ 3.7–7.9, against
+/// 0.03–0.4 ms at 8σ, which read the same markers as 6σ and 10σ.
+pub const SHARP_CONTRAST_SIGMAS: f64 = 8.0;
 
 /// The image size (larger side, px) from which [`DetectorConfig::quad_decimate`]'s default
 /// decimates by 2.
@@ -106,6 +121,7 @@ impl Default for DetectorConfig {
             tile_px: 4,
             min_threshold_contrast: 20,
             pre_blur_noise_sigma: 3.5,
+            sharp_cell_px: 4.0,
             quads: quads::QuadLimits::default(),
             decode: decode::DecodeSettings::default(),
             inverted: false,
@@ -270,18 +286,42 @@ fn bounds(corners: &[Point2<f64>; 4]) -> [f64; 4] {
     [lo(xs), lo(ys), hi(xs), hi(ys)]
 }
 
+/// Which threshold a candidate search of the frame uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Search {
+    /// The tiles' (blurred first on a noisy image).
+    Tiles,
+    /// Against the local mean: the rescue of a frame that read nothing.
+    LocalMean,
+    /// The tiles' on the sharp image of a noisy frame that read nothing, for its small
+    /// components only ([`DetectorConfig::sharp_cell_px`]).
+    Sharp,
+}
+
+/// How one candidate search thresholds its image and which components it searches.
+#[derive(Debug, Clone, Copy)]
+struct Pass {
+    /// Blur the threshold's input with [`box3`] (a noisy image's).
+    pre_blur: bool,
+    /// Threshold against the local mean of this window (px) instead of the tiles.
+    local_mean: Option<usize>,
+    /// Trace only the components of at most this extent (px), and cut none at its pinches.
+    max_extent_px: Option<f64>,
+    /// The smallest local contrast for a pixel to be classified (gray levels).
+    min_contrast: u8,
+}
+
 /// The candidate search of one image (the frame, its decimation or a region of it): threshold,
 /// components, quads, and what held no marker cut at its pinches; each candidate is read by
 /// `read_at` at full resolution (corners mapped by `scale`) and what it reads appended to
-/// `decoded`; `local_mean` (a window in px) thresholds against the local mean instead of the
-/// tiles. Returns the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
+/// `decoded`; `pass` says how it thresholds and which components it traces and cuts. Returns
+/// the full-resolution bounding boxes (x0, y0, x1, y1) of the candidates
 /// that read nothing and that `coarse` (given their full-resolution corners) says may be
 /// markers too coarse for this image to read.
 #[allow(clippy::too_many_arguments)]
 fn search_at(
     image: crate::model::image::GrayRef<'_>,
-    sigma: f64,
-    local_mean: Option<usize>,
+    pass: Pass,
     scale: Scale,
     coarse: &dyn Fn(&[Point2<f64>; 4]) -> bool,
     config: &DetectorConfig,
@@ -297,15 +337,15 @@ fn search_at(
         clock = Instant::now();
     };
     let smoothed;
-    let input = if sigma > config.pre_blur_noise_sigma {
+    let input = if pass.pre_blur {
         smoothed = box3(image);
         smoothed.view()
     } else {
         image
     };
-    let contrast = config.min_threshold_contrast;
+    let contrast = pass.min_contrast;
     let extrema = threshold::tile_extrema(input, config.tile_px);
-    let binary = match local_mean {
+    let binary = match pass.local_mean {
         Some(window) => {
             threshold::threshold_local_mean_by(input, &extrema, window, RESCUE_OFFSET, contrast)
         }
@@ -323,7 +363,7 @@ fn search_at(
     // again. Regions at full resolution are searched whole: they are few and small, and there
     // a marker's border is light to the tiles in a smaller part (measured: the sunlit kit's
     // reach fell from 5 m to 3.5 m with the filter there too).
-    let new = match local_mean {
+    let new = match pass.local_mean {
         Some(_) if scale.factor > 1.0 => {
             let tiles = threshold::threshold_by(input, &extrema, contrast);
             components
@@ -352,10 +392,12 @@ fn search_at(
             continue;
         }
         // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
-        // y: smaller components are not traced.
+        // y: smaller components are not traced, nor those without a hole (`quads::holes`).
         let [x0, y0, x1, y1] = component.bounds;
         let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
         if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
+            && pass.max_extent_px.is_none_or(|m| extent <= m)
+            && quads::holes(components.runs(component)) > 0
             && let Some(boundary) = quads::trace(
                 &binary,
                 component.start,
@@ -394,7 +436,8 @@ fn search_at(
         // Big enough to hold a marker and something joined to it.
         let [x0, y0, x1, y1] = c.bounds;
         let extent = (x1 - x0 + 1).max(y1 - y0 + 1);
-        new[i]
+        pass.max_extent_px.is_none()
+            && new[i]
             && !read[i]
             && c.pixels >= 2 * min_pixels
             && f64::from(extent) >= 2.0 * min_side
@@ -526,16 +569,37 @@ pub fn detect_traced(
             }
         };
         // The candidate search of the frame: decimated by `factor` (then the regions of its
-        // unread small candidates at full resolution) or at full resolution, thresholded by
-        // tiles or, with `local_mean`, against the local mean (the rescue below).
-        // `small`: the frame decimated by `factor` and its noise σ (None when `factor` is 1).
+        // unread small candidates at full resolution) or at full resolution, by the threshold
+        // `kind` says. `small`: the frame decimated by `factor` and its noise σ (None when
+        // `factor` is 1).
         let search = |factor: usize,
                       small: Option<&(Gray8, f64)>,
-                      local_mean: bool,
+                      kind: Search,
                       found: &mut Vec<Detection>,
                       trace: &mut Option<&mut Trace>| {
-            // The local mean's window in the search image's pixels (odd).
-            let window = |f: usize| local_mean.then_some((RESCUE_WINDOW_PX / f) | 1);
+            // The pass over an image of noise σ decimated by `f`.
+            let pass = |image_sigma: f64, f: usize| match kind {
+                Search::Tiles | Search::LocalMean => Pass {
+                    pre_blur: image_sigma > config.pre_blur_noise_sigma,
+                    // The local mean's window in the image's pixels (odd).
+                    local_mean: (kind == Search::LocalMean).then_some((RESCUE_WINDOW_PX / f) | 1),
+                    max_extent_px: None,
+                    min_contrast: config.min_threshold_contrast,
+                },
+                Search::Sharp => {
+                    let cells = dictionary.bits() + 2 * (config.decode.border_cells + 1);
+                    Pass {
+                        pre_blur: false,
+                        local_mean: None,
+                        max_extent_px: Some(
+                            config.sharp_cell_px * cells as f64 * std::f64::consts::SQRT_2,
+                        ),
+                        min_contrast: (SHARP_CONTRAST_SIGMAS * image_sigma)
+                            .clamp(f64::from(config.min_threshold_contrast), 255.0)
+                            as u8,
+                    }
+                }
+            };
             let mut decoded = Vec::new();
             if let Some((small, small_sigma)) = small {
                 // The candidates of the decimated image, read, refined and checked at full
@@ -557,8 +621,7 @@ pub fn detect_traced(
                 };
                 let mut unread = search_at(
                     small.view(),
-                    *small_sigma,
-                    window(factor),
+                    pass(*small_sigma, factor),
                     scale,
                     &coarse,
                     config,
@@ -593,7 +656,7 @@ pub fn detect_traced(
                 // no quad of, or none): the whole frame at full resolution. Not in the
                 // rescue, which would cost a full-resolution local mean on every frame
                 // without a marker.
-                if found.len() == before && !deferred && !local_mean {
+                if found.len() == before && !deferred && kind != Search::LocalMean {
                     unread = vec![[0.0, 0.0, f64::from(view.width), f64::from(view.height)]];
                 }
                 let size = (view.width, view.height);
@@ -606,8 +669,7 @@ pub fn detect_traced(
                     // The region's pre-blur decision is the whole image's.
                     search_at(
                         crop.view(),
-                        sigma,
-                        window(1),
+                        pass(sigma, 1),
                         here,
                         &|_| false,
                         config,
@@ -625,8 +687,7 @@ pub fn detect_traced(
                 };
                 search_at(
                     view,
-                    sigma,
-                    window(1),
+                    pass(sigma, 1),
                     full,
                     &|_| false,
                     config,
@@ -650,7 +711,22 @@ pub fn detect_traced(
         };
         let factor = config.decimation(view.width, view.height);
         let small = decimated(factor);
-        search(factor, small.as_ref(), false, &mut found, &mut trace);
+        search(
+            factor,
+            small.as_ref(),
+            Search::Tiles,
+            &mut found,
+            &mut trace,
+        );
+        // A noisy frame (blurred for the threshold) that read nothing: its small components
+        // searched again on the sharp image (`DetectorConfig::sharp_cell_px`). On the sharp
+        // threshold of a noisy frame the large ragged components are many and hold nothing,
+        // so they are neither traced nor cut.
+        if found.is_empty() && sigma > config.pre_blur_noise_sigma && config.sharp_cell_px > 0.0 {
+            let clock = Instant::now();
+            search(1, None, Search::Sharp, &mut found, &mut None);
+            lap("sharp retry", clock, &mut trace);
+        }
         // Nothing read yet (in this pass or an earlier one): the frame again against its local
         // mean (a grey border between darker ground and a lighter ring, as a sunlit thermal
         // kit shows, which the tiles' extremes class light); decimated by RESCUE_DECIMATE,
@@ -670,7 +746,7 @@ pub fn detect_traced(
                 own = decimated(rescue);
                 own.as_ref()
             };
-            search(rescue, small, true, &mut found, &mut trace);
+            search(rescue, small, Search::LocalMean, &mut found, &mut trace);
             lap("local-mean rescue", clock, &mut trace);
         }
     }
