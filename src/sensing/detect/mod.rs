@@ -392,12 +392,11 @@ fn search_at(
             continue;
         }
         // A quad with sides of at least `min_side` spans at least min_side / √2 along x or
-        // y: smaller components are not traced, nor those without a hole (`quads::holes`).
+        // y: smaller components are not traced.
         let [x0, y0, x1, y1] = component.bounds;
         let extent = f64::from((x1 - x0 + 1).max(y1 - y0 + 1));
         if extent >= min_side * std::f64::consts::FRAC_1_SQRT_2
             && pass.max_extent_px.is_none_or(|m| extent <= m)
-            && quads::holes(components.runs(component)) > 0
             && let Some(boundary) = quads::trace(
                 &binary,
                 component.start,

@@ -244,11 +244,6 @@ impl<'a> Pinches<'a> {
             }
             let piece_bounds = piece.bounds;
             let piece = pieces.runs(piece);
-            // A piece without a hole holds no marker (see [`holes`]): not traced (measured:
-            // the same readings on the benches and the real photos).
-            if holes(piece) == 0 {
-                continue;
-            }
             let (local, (ox, oy)) = rasterised(piece);
             let start = (
                 (piece[0].1 as i64 - ox) as usize,
