@@ -234,15 +234,35 @@ pub fn decode(
     };
     let rate = settings.max_border_error_rate;
     let first = sample(image, corners, bits, b, settings.min_contrast);
-    first
+    let by_levels = first
         .as_ref()
         .and_then(|s| reading(rate).by_threshold(s))
         .or_else(|| {
             let wider = sample(image, corners, bits, b + 1, settings.min_contrast)?;
             reading(0.0).by_threshold(&wider)
         })
-        .or_else(|| first.as_ref().and_then(|s| reading(rate).shaded(s)))
-        .or_else(|| read_blurred(image, corners, dictionary, lookup, settings, b))
+        .or_else(|| first.as_ref().and_then(|s| reading(rate).shaded(s)));
+    match by_levels {
+        // A reading of small cells that needed corrections (bits corrected or cells erased):
+        // where the reading through the blur is certain and reads another code, that reading
+        // is the one kept. A cell of 2-6 px under a blur of about a cell carries its
+        // neighbours' light, and one threshold over such cells can meet another code within
+        // the correctable distance (measured: 4x4_50 markers of 2.5-3.5 px cells under blur σ
+        // 1.4-2 px, `tests/blurred_reread.rs`: 9 such wrong readings in 2 000 scenes, 3 with
+        // this check; one of them read through the blur as its own id with a separation of
+        // 79 noise variances). Where the two agree the levels' reading is kept, whose levels
+        // place the edges (through the blur's levels three corners moved by up to 0.9 px).
+        Some(d) if d.hamming > 0 || d.erasures > 0 => {
+            match read_blurred(image, corners, dictionary, lookup, settings, d.border_cells) {
+                Some(blurred) if blurred.id != d.id || blurred.corners[0] != d.corners[0] => {
+                    Some(blurred)
+                }
+                _ => Some(d),
+            }
+        }
+        Some(d) => Some(d),
+        None => read_blurred(image, corners, dictionary, lookup, settings, b),
+    }
 }
 
 /// The reading of a small candidate through its blur ([`deblur`]), tried when the cells'
@@ -251,8 +271,8 @@ pub fn decode(
 /// and accepted only when the best code explains the cells within
 /// [`DecodeSettings::blur_max_misfit`] noise variances per data cell of the free fit and every
 /// other code of the dictionary, in any turn, fits worse by at least
-/// [`DecodeSettings::blur_min_separation`] noise variances.
-fn read_blurred(
+/// [`DecodeSettings::blur_min_separation`] noise variances. `b`: the border's cells.
+pub fn read_blurred(
     image: GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
