@@ -14,10 +14,9 @@ mod common;
 
 use artuga::model::camera::Camera;
 use artuga::model::dictionary::builtin;
-use artuga::model::marker::Marker;
 use artuga::sensing::detect::{DetectorConfig, detect};
 use artuga::simulation::render::{Renderer, VisualScene};
-use common::{seeded_pose, uniform};
+use common::{SeededMarker, seeded_marker, uniform};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
@@ -30,18 +29,13 @@ fn small_blurred_markers_read_with_corrections_are_checked_through_their_blur() 
     let camera = Camera::thermal_preset();
     let focal = camera.fx;
     let renderer = Renderer::new(camera).unwrap();
-    let cells = dict.bits() + 2;
-    let side_m = 0.1;
     let config = DetectorConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(91);
     let (mut found, mut wrong, mut worst) = (0, Vec::new(), 0.0f64);
     for scene_index in 0..SCENES {
-        use rand_core::Rng as _;
-        let id = (rng.next_u64() % dict.len() as u64) as usize;
-        let marker = Marker::new(dict.clone(), id, side_m * 1000.0, 1, 1).unwrap();
-        let cell_px = uniform(&mut rng, 2.5, 3.5);
-        let z = focal * side_m / (cells as f64 * cell_px);
-        let pose = seeded_pose(&mut rng, z, 40.0, 0.3);
+        let SeededMarker {
+            id, marker, pose, ..
+        } = seeded_marker(&mut rng, &dict, focal, (2.5, 3.5), 0.3);
         let scene = VisualScene {
             blur_sigma_px: uniform(&mut rng, 1.4, 2.0),
             noise_sigma: uniform(&mut rng, 1.0, 3.0),

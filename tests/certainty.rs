@@ -11,7 +11,7 @@ use artuga::model::dictionary::builtin;
 use artuga::model::marker::Marker;
 use artuga::sensing::detect::{DetectorConfig, detect};
 use artuga::simulation::render::{Renderer, VisualScene};
-use common::{seeded_pose, uniform};
+use common::{SeededMarker, seeded_marker, uniform};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
@@ -24,18 +24,16 @@ fn sweep(dict_name: &str, seed: u64) -> (usize, usize, Vec<String>) {
     let camera = Camera::from_hfov(128, 128, 40.0).unwrap();
     let focal = camera.fx;
     let renderer = Renderer::new(camera).unwrap();
-    let cells = dict.bits() + 2;
-    let side_m = 0.1;
     let config = DetectorConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut found, mut wrong) = (0, Vec::new());
     for scene_index in 0..SCENES {
-        use rand_core::Rng as _;
-        let id = (rng.next_u64() % dict.len() as u64) as usize;
-        let marker = Marker::new(dict.clone(), id, side_m * 1000.0, 1, 1).unwrap();
-        let cell_px = uniform(&mut rng, 3.0, 5.0);
-        let z = focal * side_m / (cells as f64 * cell_px);
-        let pose = seeded_pose(&mut rng, z, 40.0, 0.1);
+        let SeededMarker {
+            id,
+            marker,
+            cell_px,
+            pose,
+        } = seeded_marker(&mut rng, &dict, focal, (3.0, 5.0), 0.1);
         let scene = VisualScene {
             blur_sigma_px: uniform(&mut rng, 0.5, 1.5),
             noise_sigma: uniform(&mut rng, 1.0, 6.0),

@@ -35,3 +35,41 @@ pub fn seeded_pose(
     )
     .rotated_in_target(rotation)
 }
+
+/// A seeded marker of a sweep: its id, the marker (100 mm, border one cell), the size of its
+/// cells in the image and its pose.
+pub struct SeededMarker {
+    /// Its id in the dictionary.
+    pub id: usize,
+    /// The marker.
+    pub marker: artuga::model::marker::Marker,
+    /// Its cells' size (px).
+    pub cell_px: f64,
+    /// Its pose.
+    pub pose: CameraFromTarget,
+}
+
+/// A marker of `dict` with an id drawn at random, seen by a camera of focal length `focal_px`
+/// with cells of `cell_px` (drawn in that range), tilted by up to 40° and moved across the view
+/// by up to `shift` · z ([`seeded_pose`]); the draws in that order.
+pub fn seeded_marker(
+    rng: &mut ChaCha8Rng,
+    dict: &std::sync::Arc<artuga::model::dictionary::Dictionary>,
+    focal_px: f64,
+    cell_px: (f64, f64),
+    shift: f64,
+) -> SeededMarker {
+    let side_m = 0.1;
+    let id = (rng.next_u64() % dict.len() as u64) as usize;
+    let marker =
+        artuga::model::marker::Marker::new(dict.clone(), id, side_m * 1000.0, 1, 1).unwrap();
+    let cell_px = uniform(rng, cell_px.0, cell_px.1);
+    let z = focal_px * side_m / ((dict.bits() + 2) as f64 * cell_px);
+    let pose = seeded_pose(rng, z, 40.0, shift);
+    SeededMarker {
+        id,
+        marker,
+        cell_px,
+        pose,
+    }
+}
