@@ -272,7 +272,7 @@ pub fn decode(
 /// [`DecodeSettings::blur_max_misfit`] noise variances per data cell of the free fit and every
 /// other code of the dictionary, in any turn, fits worse by at least
 /// [`DecodeSettings::blur_min_separation`] noise variances. `b`: the border's cells.
-pub fn read_blurred(
+fn read_blurred(
     image: GrayRef<'_>,
     corners: &[Point2<f64>; 4],
     dictionary: &Dictionary,
