@@ -534,13 +534,31 @@ pub fn detect_traced(
                 // there the blur itself (and an AprilGrid's corner squares half a cell away)
                 // takes this test's contrast down: on the bench's blurred AprilGrids a clean
                 // corner kept 0.1-0.4 of it. (The second reading, at the refined corners, may
-                // read the cells' own levels where the first needed the blur.)
+                // read the cells' own levels where the first needed the blur.) A corner of
+                // lower contrast is still kept where the cells' own edges place every corner within
+                // refine::MAX_INNER_EDGE_CORNER_ERROR_PX of where it was fitted.
                 if d.blur_px == 0.0
                     && again.blur_px == 0.0
                     && refine::corner_contrast(view, &again.corners, again.levels, cells)
                         < refine::MIN_CORNER_CONTRAST
                 {
-                    return None;
+                    let errors = dictionary.code(d.id).map(|code| {
+                        refine::inner_edge_corner_errors(
+                            view,
+                            &again.corners,
+                            code,
+                            dictionary.bits(),
+                            again.border_cells,
+                            again.levels.1 - again.levels.0,
+                        )
+                    });
+                    let placed = errors.is_some_and(|o| {
+                        o.iter()
+                            .all(|o| o.is_some_and(|o| o <= refine::MAX_INNER_EDGE_CORNER_ERROR_PX))
+                    });
+                    if !placed {
+                        return None;
+                    }
                 }
                 (refined, again)
             } else {

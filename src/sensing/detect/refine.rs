@@ -158,6 +158,9 @@ pub fn refine(
         let mut starts = Vec::with_capacity(samples);
         // Per profile: how far glare lifts it (0 where it does not, NaN where it is clipped).
         let mut lifts = Vec::with_capacity(samples);
+        // ... and for a clipped profile, its inner end's lift where the marker's midway level
+        // lifted by it still lies below full scale (NaN where it does not).
+        let mut inner_lifts = Vec::with_capacity(samples);
         for s in 0..samples {
             // Stay off the corners, where the two edges' blur overlaps.
             let t = 0.12 + 0.76 * (s as f64 + 0.5) / samples as f64;
@@ -171,7 +174,8 @@ pub fn refine(
             let inner = profile[..end].iter().sum::<f64>() / end as f64;
             let outer = profile[steps + 1 - end..].iter().sum::<f64>() / end as f64;
             let (up_in, up_out) = (inner - levels.0, outer - levels.1);
-            let lift = if up_in > CLIPPED_LIFT * contrast && outer >= CLIPPED {
+            let clipped = up_in > CLIPPED_LIFT * contrast && outer >= CLIPPED;
+            let lift = if clipped {
                 f64::NAN
             } else if up_in.min(up_out) > LIFT * contrast
                 || (shaded && up_in.max(up_out) < -LIFT * contrast)
@@ -182,60 +186,84 @@ pub fn refine(
             };
             starts.push(start);
             lifts.push(lift);
+            inner_lifts.push(if !clipped {
+                lift
+            } else if mid + up_in < CLIPPED {
+                up_in
+            } else {
+                f64::NAN
+            });
         }
         let mut points = Vec::with_capacity(samples);
         let mut near = Vec::with_capacity(2 * LIFT_WINDOW + 1);
-        for s in 0..samples {
-            if lifts[s].is_nan() {
-                continue;
+        // The side's line through the crossings of its profiles at the marker's midway level
+        // lifted by `lifts` (NaN: a profile not searched), with the squared residuals and the
+        // number of crossings kept; `None` when too few cross.
+        let mut fit_side = |lifts: &[f64]| -> Option<(Line, f64, usize)> {
+            points.clear();
+            for s in 0..samples {
+                if lifts[s].is_nan() {
+                    continue;
+                }
+                near.clear();
+                near.extend(
+                    lifts[s.saturating_sub(LIFT_WINDOW)..(s + LIFT_WINDOW + 1).min(samples)]
+                        .iter()
+                        .copied()
+                        .filter(|v| !v.is_nan()),
+                );
+                let lift = if near.is_empty() {
+                    0.0
+                } else {
+                    median(&mut near).unwrap_or(0.0)
+                };
+                let level = mid + lift;
+                let profile = &profiles[s * (steps + 1)..(s + 1) * (steps + 1)];
+                if let Some(u) = crossing(profile, reach, level) {
+                    points.push(starts[s] + outward * u);
+                }
             }
-            near.clear();
-            near.extend(
-                lifts[s.saturating_sub(LIFT_WINDOW)..(s + LIFT_WINDOW + 1).min(samples)]
-                    .iter()
-                    .copied()
-                    .filter(|v| !v.is_nan()),
-            );
-            let lift = if near.is_empty() {
-                0.0
+            // Where glare clipped part of the side, the crossings left (a stretch of it) fit
+            // it when they are a fifth of its profiles; elsewhere a third.
+            let clipped = lifts.iter().filter(|v| v.is_nan()).count();
+            let needed = if clipped > 0 {
+                (samples / MIN_CLIPPED_SIDE_PART).max(MIN_SIDE_CROSSINGS)
             } else {
-                median(&mut near).unwrap_or(0.0)
+                samples / 3
             };
-            let level = mid + lift;
-            let profile = &profiles[s * (steps + 1)..(s + 1) * (steps + 1)];
-            if let Some(u) = crossing(profile, reach, level) {
-                points.push(starts[s] + outward * u);
+            if points.len() < needed {
+                return None;
             }
-        }
-        // Where glare clipped part of the side, the crossings left (a stretch of it) fit it
-        // when they are a fifth of its profiles; elsewhere a third.
-        let clipped = lifts.iter().filter(|v| v.is_nan()).count();
-        let needed = if clipped > 0 {
-            (samples / MIN_CLIPPED_SIDE_PART).max(MIN_SIDE_CROSSINGS)
-        } else {
-            samples / 3
-        };
-        let fitted = if points.len() < needed {
-            None
-        } else {
             // One round of outlier rejection: drop crossings more than 1 px off the first fit.
-            fit_line(&points).and_then(|first| {
-                let normal = Vector2::new(-first.direction.y, first.direction.x);
-                let kept: Vec<Point2<f64>> = points
-                    .iter()
-                    .copied()
-                    .filter(|p| (p - first.point).dot(&normal).abs() < 1.0)
-                    .collect();
-                let line = fit_line(&kept)?;
-                let normal = Vector2::new(-line.direction.y, line.direction.x);
-                squared += kept
-                    .iter()
-                    .map(|p| (p - line.point).dot(&normal).powi(2))
-                    .sum::<f64>();
-                crossings += kept.len();
-                Some(line)
-            })
+            let first = fit_line(&points)?;
+            let normal = Vector2::new(-first.direction.y, first.direction.x);
+            let kept: Vec<Point2<f64>> = points
+                .iter()
+                .copied()
+                .filter(|p| (p - first.point).dot(&normal).abs() < 1.0)
+                .collect();
+            let line = fit_line(&kept)?;
+            let normal = Vector2::new(-line.direction.y, line.direction.x);
+            let squared = kept
+                .iter()
+                .map(|p| (p - line.point).dot(&normal).powi(2))
+                .sum::<f64>();
+            Some((line, squared, kept.len()))
         };
+        let clipped = lifts.iter().filter(|v| v.is_nan()).count();
+        // A side that glare clips too much to fit from its unclipped profiles: its clipped
+        // profiles searched too, at the level their inner end's lift gives (glare adds the
+        // same light to both sides of an edge).
+        let fitted = fit_side(&lifts).or_else(|| {
+            (clipped >= samples / 3)
+                .then(|| fit_side(&inner_lifts))
+                .flatten()
+        });
+        let fitted = fitted.map(|(line, sq, n)| {
+            squared += sq;
+            crossings += n;
+            line
+        });
         match fitted {
             Some(line) => lines.push(line),
             None if clipped < samples / 3 => return unrefined,
@@ -318,6 +346,144 @@ pub fn corner_contrast(
         .fold(f64::INFINITY, f64::min)
 }
 
+/// How far each corner lies from where the marker's inner edges put it (px): for each
+/// boundary between two cells of different colour inside the marker (its code's cells and its
+/// border ring), the crossing of the level midway between the two cells' levels across the
+/// middle of that boundary and its signed distance from where `corners` predict it; then the
+/// corner displacements that explain those distances best (least squares, each boundary's
+/// point moving with the corners' bilinear weights at it). `None` for every corner where the
+/// boundaries read (contrast enough: glare washes cells out) do not pin each corner down.
+///
+/// A corner whose place is only extrapolated from far along its sides (glare washing it out)
+/// can be pixels off; the cell edges near it then are too, while a well placed corner's lie
+/// within a fraction of a pixel of their predicted places.
+///
+/// `corners` in the decoder's order (the printed top-left first, clockwise); `code` the
+/// marker's code as printed, of `bits × bits` cells, inside a border of `border` cells;
+/// `contrast` the marker's (light − dark).
+pub fn inner_edge_corner_errors(
+    image: crate::model::image::GrayRef<'_>,
+    corners: &[Point2<f64>; 4],
+    code: crate::model::dictionary::Code,
+    bits: usize,
+    border: usize,
+    contrast: f64,
+) -> [Option<f64>; 4] {
+    let Some(h) = super::decode::square_to_quad(corners) else {
+        return [None; 4];
+    };
+    let n = bits + 2 * border;
+    let white = |r: usize, c: usize| {
+        r >= border
+            && c >= border
+            && r < border + bits
+            && c < border + bits
+            && code.cell(bits, r - border, c - border)
+    };
+    let cell = 1.0 / n as f64;
+    // Normal equations of the corner displacements (x then y of each corner, clockwise from
+    // the top-left) given each boundary's signed offset along its profile.
+    let mut normal = nalgebra::SMatrix::<f64, 8, 8>::zeros();
+    let mut rhs = nalgebra::SVector::<f64, 8>::zeros();
+    let mut profile = Vec::new();
+    // Boundary between cells `a` and `b` (row, col), `b` to the right of or below `a`.
+    let mut measure = |(ar, ac): (usize, usize), (br, bc): (usize, usize)| {
+        let (wa, wb) = (white(ar, ac), white(br, bc));
+        if wa == wb {
+            return;
+        }
+        // The boundary's middle, and the centres of the two cells, in the unit square.
+        let (u, v) = if br == ar {
+            (bc as f64 * cell, (ar as f64 + 0.5) * cell)
+        } else {
+            ((ac as f64 + 0.5) * cell, br as f64 * cell)
+        };
+        let (du, dv) = if br == ar {
+            (0.5 * cell, 0.0)
+        } else {
+            (0.0, 0.5 * cell)
+        };
+        // From the dark cell towards the light one.
+        let sign = if wb { 1.0 } else { -1.0 };
+        let middle = super::decode::apply(&h, u, v);
+        let towards = super::decode::apply(&h, u + sign * du, v + sign * dv) - middle;
+        let half = towards.norm();
+        if half < 2.0 {
+            return;
+        }
+        let dir = towards / half;
+        // Within 0.9 of the half cell, so a neighbouring boundary stays out of the profile.
+        let steps = (1.8 * half / STEP) as usize;
+        let reach = 0.5 * steps as f64 * STEP;
+        profile.clear();
+        profile.extend((0..=steps).map(|k| {
+            let t = -reach + k as f64 * STEP;
+            image.sample(middle.x + dir.x * t, middle.y + dir.y * t)
+        }));
+        let end = (steps / 6).max(1);
+        let dark = profile[..end].iter().sum::<f64>() / end as f64;
+        let light = profile[steps + 1 - end..].iter().sum::<f64>() / end as f64;
+        if light - dark < MIN_INNER_EDGE_CONTRAST * contrast {
+            return;
+        }
+        if let Some(t) = crossing(&profile, reach, 0.5 * (dark + light)) {
+            // The boundary point moves by Σ w_k δ_k when corner k moves by δ_k; the profile
+            // sees the part of that along its direction.
+            let weights = [(1.0 - u) * (1.0 - v), u * (1.0 - v), u * v, (1.0 - u) * v];
+            let mut row = nalgebra::SVector::<f64, 8>::zeros();
+            for (k, w) in weights.iter().enumerate() {
+                row[2 * k] = w * dir.x;
+                row[2 * k + 1] = w * dir.y;
+            }
+            normal += row * row.transpose();
+            rhs += row * t;
+        }
+    };
+    for r in 0..n {
+        for c in 0..n {
+            if c + 1 < n {
+                measure((r, c), (r, c + 1));
+            }
+            if r + 1 < n {
+                measure((r, c), (r + 1, c));
+            }
+        }
+    }
+    // The corners are pinned down when no combination of their moves is left to fewer than
+    // the equivalent of 1/100 of a boundary read at a corner (the normal matrix's least
+    // eigenvalue): otherwise too few boundaries were read (glare washing a quarter of the
+    // marker out), or too many along one line, to place them by.
+    let eigen = normal.symmetric_eigen();
+    let least = eigen.eigenvalues.min();
+    if least.is_nan() || least < MIN_INNER_EDGE_EIGENVALUE {
+        return [None; 4];
+    }
+    let moved = eigen.eigenvectors
+        * eigen
+            .eigenvalues
+            .map(|l| 1.0 / l)
+            .component_mul(&(eigen.eigenvectors.transpose() * rhs));
+    std::array::from_fn(|k| Some(Vector2::new(moved[2 * k], moved[2 * k + 1]).norm()))
+}
+
+/// The least eigenvalue of [`inner_edge_corner_errors`]' normal matrix it places corners by.
+/// Measured: the readings it placed on the benches had 0.056-0.43 (a 4x4 marker of id 3 read
+/// whole, 0.040); the two whose glare washed a quarter out, 1e-16.
+const MIN_INNER_EDGE_EIGENVALUE: f64 = 0.01;
+
+/// The least contrast (a fraction of the marker's) across an inner edge that
+/// [`inner_edge_corner_errors`] reads it by.
+pub const MIN_INNER_EDGE_CONTRAST: f64 = 0.25;
+
+/// A reading whose corner contrast is under [`MIN_CORNER_CONTRAST`] is still reported when
+/// every corner's [`inner_edge_corner_errors`] is measured and at most this (px): the benches'
+/// wrong-corner bound (3 px) less the most an estimate ran under the truth there. Measured on
+/// the bench's rendered scenes and boards, the 9 readings under that contrast it placed: 7
+/// with every corner within 2.7 px of the truth, estimated 0.4 px under to 1.8 px over the
+/// truth (corner by corner); the two with a corner 9.2 and 50.8 px off, estimated 13.9 and
+/// 53.3 px.
+pub const MAX_INNER_EDGE_CORNER_ERROR_PX: f64 = 2.5;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -375,23 +541,131 @@ mod tests {
         assert!(washed < MIN_CORNER_CONTRAST, "washed out {washed}");
     }
 
-    #[test]
-    fn glare_over_a_side_neither_shifts_nor_tilts_its_line() {
-        let square = (50.3, 150.6, 49.8, 150.2);
+    /// The square the glare tests refine: its extent `(x0, x1, y0, y1)`, its true corners, the
+    /// candidate's corners a pixel or so off (as the quad stage gives them), and its levels.
+    #[allow(clippy::type_complexity)]
+    fn glare_square() -> (
+        (f64, f64, f64, f64),
+        [Point2<f64>; 4],
+        [Point2<f64>; 4],
+        (f64, f64),
+    ) {
+        let (x0, x1, y0, y1) = (50.3, 150.6, 49.8, 150.2);
         let truth = [
-            Point2::new(50.3, 49.8),
-            Point2::new(150.6, 49.8),
-            Point2::new(150.6, 150.2),
-            Point2::new(50.3, 150.2),
+            Point2::new(x0, y0),
+            Point2::new(x1, y0),
+            Point2::new(x1, y1),
+            Point2::new(x0, y1),
         ];
-        // The candidate's corners, a pixel or so off (as the quad stage gives them).
         let start = [
             Point2::new(51.0, 51.0),
             Point2::new(150.0, 50.0),
             Point2::new(149.0, 149.0),
             Point2::new(51.0, 150.0),
         ];
-        let levels = (30.0, 150.0);
+        ((x0, x1, y0, y1), truth, start, (30.0, 150.0))
+    }
+
+    #[test]
+    fn a_side_whose_light_glare_clips_is_fitted_by_its_dark_sides_lift() {
+        let (square, truth, start, levels) = glare_square();
+        // Glare of 150 centred on the right side: the light beside it clips at full scale over
+        // its middle 70 px (most of its profiles), the dark stays under it (at most 180).
+        let image = square_with_glare(square, levels, ([150.6, 100.0], 40.0, 150.0));
+        let refined = refine(image.view(), &start, levels, 6, false);
+        assert_eq!(refined.sides_fitted, 4);
+        // The bound of an unblurred edge's bilinear profile (0.15 px, above) doubled for the
+        // glare's slope across each profile.
+        for (k, (found, truth)) in refined.corners.iter().zip(truth).enumerate() {
+            let err = (found - truth).norm();
+            assert!(err < 0.3, "corner {k} found {err} px off");
+        }
+    }
+
+    /// A 4x4_50 marker (id 3, a one-cell border, 20 px cells) with its top-left corner at
+    /// (40.3, 39.8), on a light surround.
+    fn marker_image(
+        dark: f64,
+        light: f64,
+    ) -> (Gray8, [Point2<f64>; 4], crate::model::dictionary::Code) {
+        let dictionary = crate::model::dictionary::builtin("4x4_50").unwrap();
+        let code = dictionary.code(3).unwrap();
+        let (x0, y0, cell) = (40.3, 39.8, 20.0);
+        let (w, h) = (200u32, 200u32);
+        let overlap = |lo: f64, hi: f64, c: f64| (hi.min(c + 0.5) - lo.max(c - 0.5)).max(0.0);
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = (f64::from(i % w), f64::from(i / w));
+                let mut ink = 0.0;
+                for r in 0..6 {
+                    for c in 0..6 {
+                        let inside = (1..5).contains(&r) && (1..5).contains(&c);
+                        if inside && code.cell(4, r - 1, c - 1) {
+                            continue;
+                        }
+                        let (cx, cy) = (x0 + c as f64 * cell, y0 + r as f64 * cell);
+                        ink += overlap(cx, cx + cell, x) * overlap(cy, cy + cell, y);
+                    }
+                }
+                (light + (dark - light) * ink).round() as u8
+            })
+            .collect();
+        let side = 6.0 * cell;
+        let corners = [
+            Point2::new(x0, y0),
+            Point2::new(x0 + side, y0),
+            Point2::new(x0 + side, y0 + side),
+            Point2::new(x0, y0 + side),
+        ];
+        (
+            Gray8 {
+                width: w,
+                height: h,
+                data,
+            },
+            corners,
+            code,
+        )
+    }
+
+    #[test]
+    fn inner_edges_place_true_corners_on_themselves_and_tell_a_moved_corner_by_its_move() {
+        let (image, corners, code) = marker_image(30.0, 200.0);
+        let errors = |corners: &[Point2<f64>; 4]| {
+            inner_edge_corner_errors(image.view(), corners, code, 4, 1, 170.0)
+        };
+        // At the true corners every corner is placed within the bilinear profile's error.
+        for (k, o) in errors(&corners).iter().enumerate() {
+            let o = o.expect("id 3's inner edges pin every corner down");
+            assert!(o < 0.15, "corner {k}: estimated {o} px off");
+        }
+        // The bottom-right corner moved along the diagonal: the estimate for it follows the
+        // move (measured 0.71-0.77 of it: the displacement is modelled by bilinear weights, the
+        // corners place the cells by a homography), and the others take at most a quarter of it.
+        for d in [2.0, 3.5, 5.0] {
+            let mut moved = corners;
+            moved[2] += Vector2::new(d, d);
+            let o = errors(&moved).map(|o| o.expect("placed"));
+            let off = d * std::f64::consts::SQRT_2;
+            assert!((0.7 * off..off).contains(&o[2]), "moved {off} px: {o:?}");
+            for k in [0, 1, 3] {
+                assert!(o[k] < 0.25 * off, "moved {off} px: {o:?}");
+            }
+        }
+        // 3.5 px along each axis is flagged.
+        assert!(
+            errors(&{
+                let mut moved = corners;
+                moved[2] += Vector2::new(3.5, 3.5);
+                moved
+            })[2]
+                .is_some_and(|o| o > MAX_INNER_EDGE_CORNER_ERROR_PX)
+        );
+    }
+
+    #[test]
+    fn glare_over_a_side_neither_shifts_nor_tilts_its_line() {
+        let (square, truth, start, levels) = glare_square();
         // Over the right side (its clean corners must come out as if there were no glare, 0.15 px
         // being the bound of an unblurred edge's bilinear profile): lifting it (peak 90 on a
         // white of 150) around its middle; saturating its top third; saturating its top two
