@@ -349,10 +349,12 @@ pub fn corner_contrast(
 /// How far each corner lies from where the marker's inner edges put it (px): for each
 /// boundary between two cells of different colour inside the marker (its code's cells and its
 /// border ring), the crossing of the level midway between the two cells' levels across the
-/// middle of that boundary and its signed distance from where `corners` predict it; then the
+/// middle of that boundary (under glare that clips it, the dark cell's level lifted by half
+/// the marker's contrast) and its signed distance from where `corners` predict it; then the
 /// corner displacements that explain those distances best (least squares, each boundary's
-/// point moving with the corners' bilinear weights at it). `None` for every corner where the
-/// boundaries read (contrast enough: glare washes cells out) do not pin each corner down.
+/// point moving with the corners through the homography they make). `None` for every corner
+/// where the boundaries read (contrast enough: glare washes cells out) do not pin each corner
+/// down.
 ///
 /// A corner whose place is only extrapolated from far along its sides (glare washing it out)
 /// can be pixels off; the cell edges near it then are too, while a well placed corner's lie
@@ -381,6 +383,19 @@ pub fn inner_edge_corner_errors(
             && code.cell(bits, r - border, c - border)
     };
     let cell = 1.0 / n as f64;
+    // The homographies with one corner coordinate moved by `NUDGE` px (x then y of each corner,
+    // clockwise from the top-left): how a point of the marker moves with each corner.
+    const NUDGE: f64 = 0.01;
+    let nudged: Option<Vec<_>> = (0..8)
+        .map(|j| {
+            let mut moved = *corners;
+            moved[j / 2][j % 2] += NUDGE;
+            super::decode::square_to_quad(&moved)
+        })
+        .collect();
+    let Some(nudged) = nudged else {
+        return [None; 4];
+    };
     // Normal equations of the corner displacements (x then y of each corner, clockwise from
     // the top-left) given each boundary's signed offset along its profile.
     let mut normal = nalgebra::SMatrix::<f64, 8, 8>::zeros();
@@ -426,15 +441,23 @@ pub fn inner_edge_corner_errors(
         if light - dark < MIN_INNER_EDGE_CONTRAST * contrast {
             return;
         }
-        if let Some(t) = crossing(&profile, reach, 0.5 * (dark + light)) {
-            // The boundary point moves by Σ w_k δ_k when corner k moves by δ_k; the profile
-            // sees the part of that along its direction.
-            let weights = [(1.0 - u) * (1.0 - v), u * (1.0 - v), u * v, (1.0 - u) * v];
-            let mut row = nalgebra::SVector::<f64, 8>::zeros();
-            for (k, w) in weights.iter().enumerate() {
-                row[2 * k] = w * dir.x;
-                row[2 * k + 1] = w * dir.y;
-            }
+        // Where glare clips the profile its light end's level is the sensor's, not the cell's:
+        // the midway level is the dark end's lifted by half the marker's contrast (glare adds
+        // the same light to both cells), when that lies under full scale.
+        let level = if profile.iter().any(|&p| p >= CLIPPED) {
+            dark + 0.5 * contrast
+        } else {
+            0.5 * (dark + light)
+        };
+        if level >= CLIPPED {
+            return;
+        }
+        if let Some(t) = crossing(&profile, reach, level) {
+            // How the boundary point moves with each corner coordinate, seen along the
+            // profile's direction.
+            let row = nalgebra::SVector::<f64, 8>::from_fn(|j, _| {
+                (super::decode::apply(&nudged[j], u, v) - middle).dot(&dir) / NUDGE
+            });
             normal += row * row.transpose();
             rhs += row * t;
         }
@@ -467,8 +490,8 @@ pub fn inner_edge_corner_errors(
 }
 
 /// The least eigenvalue of [`inner_edge_corner_errors`]' normal matrix it places corners by.
-/// Measured: the readings it placed on the benches had 0.056-0.43 (a 4x4 marker of id 3 read
-/// whole, 0.040); the two whose glare washed a quarter out, 1e-16.
+/// Measured: the readings it placed on the benches had 0.038-0.25 (a 4x4 marker of id 3 read
+/// whole, 0.059); the two whose glare washed a quarter out, 1e-16.
 const MIN_INNER_EDGE_EIGENVALUE: f64 = 0.01;
 
 /// The least contrast (a fraction of the marker's) across an inner edge that
@@ -477,11 +500,11 @@ pub const MIN_INNER_EDGE_CONTRAST: f64 = 0.25;
 
 /// A reading whose corner contrast is under [`MIN_CORNER_CONTRAST`] is still reported when
 /// every corner's [`inner_edge_corner_errors`] is measured and at most this (px): the benches'
-/// wrong-corner bound (3 px) less the most an estimate ran under the truth there. Measured on
-/// the bench's rendered scenes and boards, the 9 readings under that contrast it placed: 7
-/// with every corner within 2.7 px of the truth, estimated 0.4 px under to 1.8 px over the
-/// truth (corner by corner); the two with a corner 9.2 and 50.8 px off, estimated 13.9 and
-/// 53.3 px.
+/// wrong-corner bound (3 px) less the most an estimate of a corner within it ran under the
+/// truth there (0.51 px). Measured on the bench's rendered scenes and boards, the 9 readings
+/// under that contrast it placed: 7 with every corner within 2.7 px of the truth, estimated
+/// 0.51 px under to 0.84 px over it (corner by corner); the two with a corner 9.23 and 50.8 px
+/// off, estimated 9.20 and 49.2 px.
 pub const MAX_INNER_EDGE_CORNER_ERROR_PX: f64 = 2.5;
 
 #[cfg(test)]
@@ -639,17 +662,17 @@ mod tests {
             let o = o.expect("id 3's inner edges pin every corner down");
             assert!(o < 0.15, "corner {k}: estimated {o} px off");
         }
-        // The bottom-right corner moved along the diagonal: the estimate for it follows the
-        // move (measured 0.71-0.77 of it: the displacement is modelled by bilinear weights, the
-        // corners place the cells by a homography), and the others take at most a quarter of it.
+        // The bottom-right corner moved along the diagonal: the estimate for it is the move,
+        // and the others stay where they were, each within 0.2 px (the bound above, plus the
+        // profile's error over a cell's edge displaced by the move).
         for d in [2.0, 3.5, 5.0] {
             let mut moved = corners;
             moved[2] += Vector2::new(d, d);
             let o = errors(&moved).map(|o| o.expect("placed"));
             let off = d * std::f64::consts::SQRT_2;
-            assert!((0.7 * off..off).contains(&o[2]), "moved {off} px: {o:?}");
+            assert!((o[2] - off).abs() < 0.2, "moved {off} px: {o:?}");
             for k in [0, 1, 3] {
-                assert!(o[k] < 0.25 * off, "moved {off} px: {o:?}");
+                assert!(o[k] < 0.2, "moved {off} px: {o:?}");
             }
         }
         // 3.5 px along each axis is flagged.
@@ -661,6 +684,38 @@ mod tests {
             })[2]
                 .is_some_and(|o| o > MAX_INNER_EDGE_CORNER_ERROR_PX)
         );
+    }
+
+    #[test]
+    fn glare_clipping_the_light_cells_does_not_move_the_corners_their_edges_place() {
+        let (mut image, corners, code) = marker_image(30.0, 200.0);
+        // Blurred (a 5 × 5 box, about σ 1.4 px), then glare of 120 (σ 40 px) on the top-right
+        // corner: the light cells near it clip at full scale, the dark ones stay under it (at
+        // most 150).
+        let sharp = image.data.clone();
+        let (cx, cy) = (corners[1].x, corners[1].y);
+        for (i, p) in image.data.iter_mut().enumerate() {
+            let (x, y) = ((i % 200) as i64, (i / 200) as i64);
+            let mut sum = 0.0;
+            for dy in -2..=2 {
+                for dx in -2..=2 {
+                    let (sx, sy) = ((x + dx).clamp(0, 199), (y + dy).clamp(0, 199));
+                    sum += f64::from(sharp[(sy * 200 + sx) as usize]);
+                }
+            }
+            let (gx, gy) = (x as f64 - cx, y as f64 - cy);
+            let glare = 120.0 * (-(gx * gx + gy * gy) / (2.0 * 40.0 * 40.0)).exp();
+            *p = (sum / 25.0 + glare).min(255.0).round() as u8;
+        }
+        let errors = inner_edge_corner_errors(image.view(), &corners, code, 4, 1, 170.0);
+        // Under 0.5 px: the glare's slope (up to 1.8 DN/px) lifts the edge's true midway level
+        // by up to 9 DN over the half cell between its dark end and the edge, about 0.2 px of
+        // the blurred edge, and the corners are extrapolated from the edges. Measured 0.44 px;
+        // with the midway level of the clipped profiles' ends, 0.78 px.
+        for (k, o) in errors.iter().enumerate() {
+            let o = o.expect("placed");
+            assert!(o < 0.5, "corner {k}: estimated {o} px off: {errors:?}");
+        }
     }
 
     #[test]
