@@ -132,6 +132,13 @@ def score(entry, detections):
     return match, fps
 
 
+def gained_5_pts(ours, theirs, scenes):
+    """Whether `ours` scenes found is at least 5 percentage points of `scenes` above `theirs`:
+    compared in whole scenes (100 x gain >= 5 x scenes), since in floating point 319 / 360 -
+    301 / 360, exactly 0.05, compares below 0.05."""
+    return 100 * (ours - theirs) >= 5 * scenes
+
+
 def glare_on_marker(entry):
     """The largest black level (fraction of full scale: 0.1 x illumination + the glare blob) at
     the marker's corners and centre, or None without glare: >= 1 means the glare saturates part
@@ -257,7 +264,8 @@ def main():
     both = [e for e in marker_scenes if e["file"] in matched["artuga"] and e["file"] in matched["OpenCV"]]
     for name, results in peers.items():
         s = {}
-        s["rate"] = sum(e["file"] in matched[name] for e in marker_scenes) / len(marker_scenes)
+        s["found"] = sum(e["file"] in matched[name] for e in marker_scenes)
+        s["rate"] = s["found"] / len(marker_scenes)
         s["rate_big"] = sum(e["file"] in matched[name] for e in big) / len(big)
         s["fp"] = len(fp_list[name])
         s["fp_scenes"] = len({e["file"] for e, _ in fp_list[name]})
@@ -314,7 +322,7 @@ def main():
     n_th = len(truth) - n_vis
     rows = [
         (f"detection rate, all {len(marker_scenes)} marker scenes", f"{a['rate']:.3f}", f"{o['rate']:.3f}",
-         f"{(a['rate'] - o['rate']) * 100:+.1f} pts", ">= OpenCV + 5 pts", yes(a["rate"] >= o["rate"] + 0.05)),
+         f"{(a['rate'] - o['rate']) * 100:+.1f} pts", ">= OpenCV + 5 pts", yes(gained_5_pts(a["found"], o["found"], len(marker_scenes)))),
         (f"detection rate, {len(big)} scenes with side >= 25 px", f"{a['rate_big']:.3f}", f"{o['rate_big']:.3f}",
          f"{(a['rate_big'] - o['rate_big']) * 100:+.1f} pts", ">= 0.95", yes(a["rate_big"] >= 0.95)),
         (f"(info) detection rate, {len(big_unsat)} scenes with side >= 25 px and no glare saturating the marker",
