@@ -158,11 +158,8 @@ impl Marker {
     /// Whether cell (row, col) of the black square is white (row 0 at the top; the border is
     /// black; `row, col < cells_per_side()`).
     pub fn is_white(&self, row: usize, col: usize) -> bool {
-        let b = self.border_cells;
-        let bits = self.dictionary.bits();
-        (b..b + bits).contains(&row)
-            && (b..b + bits).contains(&col)
-            && self.code.cell(bits, row - b, col - b)
+        self.code
+            .square_cell(self.dictionary.bits(), self.border_cells, row, col)
     }
 
     /// The four corners of cell (row, col) in the marker frame (mm): top-left, top-right,

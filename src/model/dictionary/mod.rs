@@ -42,6 +42,13 @@ impl Code {
         (self.0 >> (bits * bits - 1 - index)) & 1 == 1
     }
 
+    /// The value of cell (`row`, `col`) of the marker's black square: this `bits × bits` code
+    /// inside a black border of `border` cells (`row, col < bits + 2 · border`): `true` = white.
+    pub fn square_cell(self, bits: usize, border: usize, row: usize, col: usize) -> bool {
+        let inside = |k: usize| (border..border + bits).contains(&k);
+        inside(row) && inside(col) && self.cell(bits, row - border, col - border)
+    }
+
     /// The cells as a row-major bit string, top row first, `'1'` = white.
     pub fn to_bit_string(self, bits: usize) -> String {
         (0..bits * bits)

@@ -552,9 +552,10 @@ pub fn detect_traced(
                             again.levels.1 - again.levels.0,
                         )
                     });
-                    let placed = errors.is_some_and(|o| {
-                        o.iter()
-                            .all(|o| o.is_some_and(|o| o <= refine::MAX_INNER_EDGE_CORNER_ERROR_PX))
+                    let placed = errors.is_some_and(|corners| {
+                        corners.iter().all(|error| {
+                            error.is_some_and(|e| e <= refine::MAX_INNER_EDGE_CORNER_ERROR_PX)
+                        })
                     });
                     if !placed {
                         return None;

@@ -79,11 +79,7 @@ pub fn marker_temperatures(
                 }
             }
             let celsius = scale.celsius(sum / 9.0);
-            let inside = |k: usize| k >= border_cells && k < border_cells + bits;
-            let is_white = inside(row)
-                && inside(col)
-                && code.cell(bits, row - border_cells, col - border_cells);
-            if is_white {
+            if code.square_cell(bits, border_cells, row, col) {
                 white.push(celsius);
             } else {
                 black.push(celsius);

@@ -375,13 +375,7 @@ pub fn inner_edge_corner_errors(
         return [None; 4];
     };
     let n = bits + 2 * border;
-    let white = |r: usize, c: usize| {
-        r >= border
-            && c >= border
-            && r < border + bits
-            && c < border + bits
-            && code.cell(bits, r - border, c - border)
-    };
+    let white = |r: usize, c: usize| code.square_cell(bits, border, r, c);
     let cell = 1.0 / n as f64;
     // The homographies with one corner coordinate moved by `NUDGE` px (x then y of each corner,
     // clockwise from the top-left): how a point of the marker moves with each corner.
