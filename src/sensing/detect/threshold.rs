@@ -212,6 +212,7 @@ pub fn tile_extrema(image: crate::model::image::GrayRef<'_>, tile: usize) -> Til
     // one reduction per tile.
     let mut col_min = vec![255u8; w];
     let mut col_max = vec![0u8; w];
+    let mut scratch = Vec::with_capacity(w);
     for ty in 0..th {
         let rows = &image.data[ty * tile * w..((ty + 1) * tile).min(h) * w];
         let mut rows = rows.chunks_exact(w);
@@ -229,8 +230,8 @@ pub fn tile_extrema(image: crate::model::image::GrayRef<'_>, tile: usize) -> Til
             &mut tmin[ty * tw..(ty + 1) * tw],
             &mut tmax[ty * tw..(ty + 1) * tw],
         );
-        reduce_tiles(&col_min, tile, mins, u8::min);
-        reduce_tiles(&col_max, tile, maxs, u8::max);
+        reduce_tiles(&col_min, tile, mins, u8::min, &mut scratch);
+        reduce_tiles(&col_max, tile, maxs, u8::max, &mut scratch);
     }
     // Dilate over the 3 × 3 tile neighbourhood so that edges on tile borders see both sides:
     // separably, along rows then along columns.
@@ -293,18 +294,36 @@ fn expand(out: &mut [u8], tile: usize, values: impl Iterator<Item = u8>) {
     }
 }
 
-/// Combines each `tile` consecutive values of `columns` into one of `out` (the last tile may be
-/// partial); the common tile of 4 gets a fixed-width loop the compiler unrolls.
-fn reduce_tiles(columns: &[u8], tile: usize, out: &mut [u8], combine: fn(u8, u8) -> u8) {
-    if tile == 4 {
-        let mut chunks = columns.chunks_exact(4);
-        for (o, c) in out.iter_mut().zip(&mut chunks) {
-            *o = combine(combine(c[0], c[1]), combine(c[2], c[3]));
+/// Reduces each run of `tile` consecutive `columns` into one entry of `out` with `combine`
+/// (the last run may be partial). The common tile of 4 in three whole-row passes that
+/// vectorise: each entry combined with its right neighbour (`scratch`), those pairs with the
+/// pairs two along (every window of four), then every fourth window picked.
+fn reduce_tiles(
+    columns: &[u8],
+    tile: usize,
+    out: &mut [u8],
+    combine: impl Fn(u8, u8) -> u8 + Copy,
+    scratch: &mut Vec<u8>,
+) {
+    let n = columns.len();
+    if tile == 4 && n >= 4 {
+        scratch.clear();
+        scratch.extend(
+            columns[..n - 1]
+                .iter()
+                .zip(&columns[1..])
+                .map(|(&a, &b)| combine(a, b)),
+        );
+        let pairs = scratch.len();
+        for i in 0..pairs - 2 {
+            scratch[i] = combine(scratch[i], scratch[i + 2]);
         }
-        if let (Some(o), Some(&first)) =
-            (out.get_mut(columns.len() / 4), chunks.remainder().first())
-        {
-            *o = chunks.remainder().iter().copied().fold(first, combine);
+        let whole = n / 4;
+        for (t, o) in out.iter_mut().enumerate().take(whole) {
+            *o = scratch[4 * t];
+        }
+        if let (Some(o), Some(&first)) = (out.get_mut(whole), columns.get(4 * whole)) {
+            *o = columns[4 * whole..].iter().copied().fold(first, combine);
         }
     } else {
         for (o, c) in out.iter_mut().zip(columns.chunks(tile)) {

@@ -220,7 +220,7 @@ impl Grid {
     }
 
     /// The equations of every sampled cell but the ring's corners, at a blur of `sigma_px`.
-    fn rows(&self, sigma_px: f64) -> Vec<Row> {
+    fn rows(&self, sigma_px: f64) -> Equations {
         let n = (self.bits + 2 * self.border) as i64;
         let b = self.border as i64;
         let w = shares(self.sigma_cells(sigma_px));
@@ -256,7 +256,56 @@ impl Grid {
                 rows.push(row);
             }
         }
-        rows
+        Equations::new(rows, sigma_px)
+    }
+}
+
+/// The sampled cells' equations at one blur, with the sums over them that no code changes
+/// (the dark level's and the ring corners' columns and the readings), so that a code's fit
+/// ([`fit_code`]) sums only the light amplitude's column, which the code sets.
+struct Equations {
+    /// The blur σ (px) they are written for.
+    sigma_px: f64,
+    rows: Vec<Row>,
+    /// Σ 1 (the number of rows), Σ cₖ, Σ cₖ cₗ over the ring corners' shares cₖ.
+    count: f64,
+    corners: [f64; 4],
+    corners_corners: [[f64; 4]; 4],
+    /// Σ y, Σ cₖ y, Σ y² over the readings y.
+    y: f64,
+    corners_y: [f64; 4],
+    yy: f64,
+}
+
+impl Equations {
+    /// The constant sums, each accumulated row by row in order (as a fit summing every
+    /// product row by row would: the same floating-point result).
+    fn new(rows: Vec<Row>, sigma_px: f64) -> Equations {
+        let mut e = Equations {
+            sigma_px,
+            rows: Vec::new(),
+            count: 0.0,
+            corners: [0.0; 4],
+            corners_corners: [[0.0; 4]; 4],
+            y: 0.0,
+            corners_y: [0.0; 4],
+            yy: 0.0,
+        };
+        for row in &rows {
+            let c = &row.corners;
+            e.count += 1.0;
+            e.y += row.y;
+            e.yy += row.y * row.y;
+            for k in 0..4 {
+                e.corners[k] += c[k];
+                e.corners_y[k] += c[k] * row.y;
+                for l in 0..4 {
+                    e.corners_corners[k][l] += c[k] * c[l];
+                }
+            }
+        }
+        e.rows = rows;
+        e
     }
 }
 
@@ -413,24 +462,49 @@ fn shortlist(free: &FreeFit, grid: &Grid, sigma_px: f64, rotated: &[u64]) -> Vec
 }
 
 /// The fit of one code (bit `bits² − 1 − j` = data cell `j`, 1 = light): the residual sum of
-/// squares, the dark level and the light amplitude.
-fn fit_code(rows: &[Row], code: u64, data: usize) -> Option<(f64, f64, f64)> {
-    let mut ata = SMatrix::<f64, 6, 6>::zeros();
-    let mut aty = SVector::<f64, 6>::zeros();
-    let mut yy = 0.0;
-    for row in rows {
+/// squares, the dark level and the light amplitude. Unknowns: the dark level, the light
+/// amplitude and the ring's four corners; only the light amplitude's column depends on the
+/// code, so only its sums are taken here ([`Equations`] holds the others).
+fn fit_code(equations: &Equations, code: u64, data: usize) -> Option<(f64, f64, f64)> {
+    let (mut s_sum, mut ss, mut sy) = (0.0, 0.0, 0.0);
+    let mut sc = [0.0; 4];
+    for row in &equations.rows {
         let mut s = row.light;
         for &(j, share) in &row.data[..row.count] {
             if code >> (data - 1 - j) & 1 == 1 {
                 s += share;
             }
         }
-        let c = &row.corners;
-        let a = SVector::<f64, 6>::from([1.0, s, c[0], c[1], c[2], c[3]]);
-        ata += a * a.transpose();
-        aty += a * row.y;
-        yy += row.y * row.y;
+        s_sum += s;
+        ss += s * s;
+        sy += s * row.y;
+        for (acc, &c) in sc.iter_mut().zip(&row.corners) {
+            *acc += s * c;
+        }
     }
+    let e = equations;
+    let mut ata = SMatrix::<f64, 6, 6>::zeros();
+    ata[(0, 0)] = e.count;
+    ata[(0, 1)] = s_sum;
+    ata[(1, 0)] = s_sum;
+    ata[(1, 1)] = ss;
+    for k in 0..4 {
+        ata[(0, 2 + k)] = e.corners[k];
+        ata[(2 + k, 0)] = e.corners[k];
+        ata[(1, 2 + k)] = sc[k];
+        ata[(2 + k, 1)] = sc[k];
+        for l in 0..4 {
+            ata[(2 + k, 2 + l)] = e.corners_corners[k][l];
+        }
+    }
+    let aty = SVector::<f64, 6>::from([
+        e.y,
+        sy,
+        e.corners_y[0],
+        e.corners_y[1],
+        e.corners_y[2],
+        e.corners_y[3],
+    ]);
     for q in 2..6 {
         ata[(q, q)] += RIDGE;
         ata[(q, 1)] -= 0.5 * RIDGE;
@@ -438,7 +512,7 @@ fn fit_code(rows: &[Row], code: u64, data: usize) -> Option<(f64, f64, f64)> {
         ata[(1, 1)] += 0.25 * RIDGE;
     }
     let theta = ata.cholesky()?.solve(&aty);
-    let rss = yy - 2.0 * theta.dot(&aty) + theta.dot(&(ata * theta));
+    let rss = e.yy - 2.0 * theta.dot(&aty) + theta.dot(&(ata * theta));
     Some((rss.max(0.0), theta[0], theta[1]))
 }
 
@@ -476,29 +550,31 @@ pub fn read(
     let data = bits * bits;
     // The shortlist, from the free fit at a middling blur.
     let sigma_free = FREE_SIGMA_PX;
-    let free = fit_free(&grid.rows(sigma_free), data)?;
-    let list = shortlist(&free, &grid, sigma_free, rotated);
     let rows = grid.rows(sigma_free);
+    let free = fit_free(&rows.rows, data)?;
+    let list = shortlist(&free, &grid, sigma_free, rotated);
     let (first, _, _) = rank(&rows, rotated, &list, data)?;
     // The blur again, by the best code's own fit (its cells fixed, σ is well determined where
     // the free fit trades blur for swinging cells), and the shortlist fitted again through it.
-    let mut sigma_px = sigma_free;
-    let mut least = f64::MAX;
+    let mut best: Option<(f64, Equations)> = None;
     for &s in &SIGMAS_PX {
-        if let Some((rss, _, _)) = fit_code(&grid.rows(s), rotated[first], data)
-            && rss < least
+        let rows = grid.rows(s);
+        if let Some((rss, _, _)) = fit_code(&rows, rotated[first], data)
+            && best.as_ref().is_none_or(|b| rss < b.0)
         {
-            least = rss;
-            sigma_px = s;
+            best = Some((rss, rows));
         }
     }
-    let rows = grid.rows(sigma_px);
-    let free_rss = fit_free(&rows, data)?.rss;
+    let (sigma_px, rows) = match best {
+        Some((_, rows)) => (rows.sigma_px, rows),
+        None => (sigma_free, grid.rows(sigma_free)),
+    };
+    let free_rss = fit_free(&rows.rows, data)?.rss;
     let (index, (rss, dark, amplitude), runner_up) = rank(&rows, rotated, &list, data)?;
     if amplitude < min_contrast {
         return None;
     }
-    let dof = rows.len().saturating_sub(2 + data + 4).max(1) as f64;
+    let dof = rows.rows.len().saturating_sub(2 + data + 4).max(1) as f64;
     // The noise variance of a reading; a floor of 0.25 gray levels² keeps a flawless render
     // from making every difference infinite.
     let noise = (free_rss / dof).max(0.25);
@@ -515,7 +591,7 @@ pub fn read(
 /// The codes of `list` fitted: the best one's index and (rss, dark, amplitude), and the
 /// runner-up's rss.
 fn rank(
-    rows: &[Row],
+    rows: &Equations,
     rotated: &[u64],
     list: &[usize],
     data: usize,
