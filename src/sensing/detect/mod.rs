@@ -189,25 +189,30 @@ pub fn noise_sigma(image: crate::model::image::GrayRef<'_>) -> f64 {
     }
     let mut sum = 0u64;
     let mut count = 0u64;
+    // The Laplacian difference at every 2nd pixel (x = 1, 3, …): each row's second difference
+    // along x first (|v| ≤ 4 · 255 and the combination ≤ 16 · 255 fit i16), then the three
+    // rows combined and the odd pixels weighted 0 by a mask: loops over whole rows without
+    // index arithmetic, which vectorise.
+    let n = w - 2;
+    let mask: Vec<u16> = (0..n)
+        .map(|k| if k % 2 == 0 { u16::MAX } else { 0 })
+        .collect();
+    let mut across = [vec![0i16; n], vec![0i16; n], vec![0i16; n]];
     for y in (1..h - 1).step_by(8) {
-        let rows = &image.data[(y - 1) * w..(y + 2) * w];
-        let (up, rest) = rows.split_at(w);
-        let (mid, down) = rest.split_at(w);
-        // The Laplacian difference at every 2nd pixel (x = 1, 3, …): computed at every pixel
-        // of the row with the odd ones weighted 0, a loop without gathers that vectorises.
-        let n = w - 2;
-        let (a0, a1, a2) = (&up[..n], &up[1..n + 1], &up[2..n + 2]);
-        let (b0, b1, b2) = (&mid[..n], &mid[1..n + 1], &mid[2..n + 2]);
-        let (c0, c1, c2) = (&down[..n], &down[1..n + 1], &down[2..n + 2]);
-        // |v| ≤ 16 · 255 fits i16, so eight lanes at a time.
-        let mut row_sum = 0u32;
-        for k in 0..n {
-            let p = |r: &[u8]| i16::from(r[k]);
-            let v = p(a0) - 2 * p(a1) + p(a2) - 2 * p(b0) + 4 * p(b1) - 2 * p(b2) + p(c0)
-                - 2 * p(c1)
-                + p(c2);
-            row_sum += u32::from(v.unsigned_abs() * u16::from(k % 2 == 0));
+        for (r, out) in across.iter_mut().enumerate() {
+            let row = &image.data[(y - 1 + r) * w..(y + r) * w];
+            for (((o, &a), &b), &c) in out.iter_mut().zip(row).zip(&row[1..]).zip(&row[2..]) {
+                *o = i16::from(a) - 2 * i16::from(b) + i16::from(c);
+            }
         }
+        let [up, mid, down] = &across;
+        let row_sum: u32 = up
+            .iter()
+            .zip(mid)
+            .zip(down)
+            .zip(&mask)
+            .map(|(((&u, &m), &d), &keep)| u32::from((u - 2 * m + d).unsigned_abs() & keep))
+            .sum();
         sum += u64::from(row_sum);
         count += (w - 2).div_ceil(2) as u64;
     }
@@ -775,4 +780,71 @@ pub fn detect_traced(
             .push(("reconcile", clock.elapsed().as_secs_f64() * 1e3));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Immerkær's estimate written out pixel by pixel, as its paper gives it.
+    fn noise_sigma_by_pixel(image: &Gray8) -> f64 {
+        let (w, h) = (image.width as usize, image.height as usize);
+        let p = |x: usize, y: usize| i64::from(image.data[y * w + x]);
+        let (mut sum, mut count) = (0i64, 0i64);
+        for y in (1..h - 1).step_by(8) {
+            for x in (1..w - 1).step_by(2) {
+                let v = p(x - 1, y - 1) - 2 * p(x, y - 1) + p(x + 1, y - 1) - 2 * p(x - 1, y)
+                    + 4 * p(x, y)
+                    - 2 * p(x + 1, y)
+                    + p(x - 1, y + 1)
+                    - 2 * p(x, y + 1)
+                    + p(x + 1, y + 1);
+                sum += v.abs();
+                count += 1;
+            }
+        }
+        (std::f64::consts::FRAC_PI_2).sqrt() * sum as f64 / (6.0 * count as f64)
+    }
+
+    #[test]
+    fn the_noise_estimate_is_immerkaers_and_finds_a_known_sigma() {
+        let mut state = 99u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        for (w, h, sigma) in [
+            (640u32, 512u32, 3.0),
+            (37, 29, 6.0),
+            (3, 3, 1.0),
+            (1440, 9, 2.0),
+        ] {
+            let data = (0..w * h)
+                .map(|_| {
+                    // Box-Muller, about a mid-grey level that the noise never clips.
+                    let g = (-2.0 * uniform().ln()).sqrt()
+                        * (2.0 * std::f64::consts::PI * uniform()).cos();
+                    (128.0 + sigma * g).round().clamp(0.0, 255.0) as u8
+                })
+                .collect();
+            let image = Gray8 {
+                width: w,
+                height: h,
+                data,
+            };
+            let estimate = noise_sigma(image.view());
+            assert_eq!(estimate, noise_sigma_by_pixel(&image), "{w} x {h}");
+            if w * h > 100_000 {
+                // 20 000 samples of |v|: the estimate's relative standard error is about 0.5 %
+                // (|v|'s spread is 0.75 of its mean), so 3 % is six standard errors; rounding
+                // to whole grey levels adds 1/12 level² to σ² = 9, under 0.5 % of σ.
+                assert!(
+                    (estimate / sigma - 1.0).abs() < 0.03,
+                    "{estimate} for {sigma}"
+                );
+            }
+        }
+    }
 }

@@ -431,9 +431,8 @@ pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     // unclassified) costs a fraction of an instruction per pixel.
     for (y, row) in binary.data.chunks_exact(w.max(1)).take(h).enumerate() {
         let mut x = 0;
-        while let Some(offset) = memchr::memchr(1, &row[x..]) {
-            let x0 = x + offset;
-            x = memchr::memchr(0, &row[x0..]).map_or(w, |end| x0 + end);
+        while let Some(x0) = next_byte(row, x, 1) {
+            x = next_byte(row, x0, 0).unwrap_or(w);
             runs.push((y as u32, x0 as u32, x as u32));
             if x >= w {
                 break;
@@ -442,6 +441,23 @@ pub fn label_runs(binary: &Binary) -> (Vec<Run>, Vec<u32>) {
     }
     let roots = connect(&runs);
     (runs, roots)
+}
+
+/// Where the first byte `value` of `row` at or after `from` lies. The next eight bytes are
+/// looked at as one word first (a zero-byte test, exact for the lowest byte it flags): a short
+/// run or gap, the common case in a textured frame, ends there without a call to memchr, whose
+/// setup costs more than eight bytes; a long one goes on with memchr's vectorised search.
+fn next_byte(row: &[u8], from: usize, value: u8) -> Option<usize> {
+    let rest = row.get(from..)?;
+    if let Some(word) = rest.first_chunk::<8>() {
+        const ONES: u64 = 0x0101_0101_0101_0101;
+        let w = u64::from_le_bytes(*word) ^ (ONES * u64::from(value));
+        let zero = w.wrapping_sub(ONES) & !w & (ONES << 7);
+        if zero != 0 {
+            return Some(from + (zero.trailing_zeros() / 8) as usize);
+        }
+    }
+    memchr::memchr(value, rest).map(|offset| from + offset)
 }
 
 /// Per run (raster order), its 8-connected component's root: the index of the component's
@@ -1179,6 +1195,38 @@ mod tests {
         for c in quads[0].corners {
             let near = |v: f64| (v - 10.0).abs().min((v - 39.0).abs());
             assert!(near(c.x) < 0.6 && near(c.y) < 0.6, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn the_next_byte_of_a_value_is_found_as_a_plain_search_finds_it() {
+        // Rows of every length around the word's eight bytes, with runs and gaps of 1-20
+        // bytes, and bytes other than 0 and 1 (which the zero-byte test must not confuse).
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize
+        };
+        for len in 0..40 {
+            for _ in 0..50 {
+                let mut row = Vec::with_capacity(len);
+                while row.len() < len {
+                    let value = [0u8, 1, 1, 0, 2, 255][next() % 6];
+                    let run = 1 + next() % 20;
+                    row.extend(std::iter::repeat_n(value, run.min(len - row.len())));
+                }
+                for from in 0..=len + 1 {
+                    for value in [0u8, 1] {
+                        let plain = row
+                            .get(from..)
+                            .and_then(|rest| rest.iter().position(|&v| v == value))
+                            .map(|k| from + k);
+                        assert_eq!(next_byte(&row, from, value), plain, "{row:?} from {from}");
+                    }
+                }
+            }
         }
     }
 
