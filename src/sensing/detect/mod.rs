@@ -808,26 +808,16 @@ mod tests {
 
     #[test]
     fn the_noise_estimate_is_immerkaers_and_finds_a_known_sigma() {
-        let mut state = 99u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
+        let mut noise = crate::simulation::render::Gaussian::new(99, 0);
         for (w, h, sigma) in [
             (640u32, 512u32, 3.0),
             (37, 29, 6.0),
             (3, 3, 1.0),
             (1440, 9, 2.0),
         ] {
+            // About a mid-grey level that the noise never clips.
             let data = (0..w * h)
-                .map(|_| {
-                    // Box-Muller, about a mid-grey level that the noise never clips.
-                    let g = (-2.0 * uniform().ln()).sqrt()
-                        * (2.0 * std::f64::consts::PI * uniform()).cos();
-                    (128.0 + sigma * g).round().clamp(0.0, 255.0) as u8
-                })
+                .map(|_| (128.0 + sigma * noise.sample()).round().clamp(0.0, 255.0) as u8)
                 .collect();
             let image = Gray8 {
                 width: w,

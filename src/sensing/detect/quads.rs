@@ -1202,13 +1202,9 @@ mod tests {
     fn the_next_byte_of_a_value_is_found_as_a_plain_search_finds_it() {
         // Rows of every length around the word's eight bytes, with runs and gaps of 1-20
         // bytes, and bytes other than 0 and 1 (which the zero-byte test must not confuse).
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as usize
-        };
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12345);
+        let mut next = || rng.next_u64() as usize;
         for len in 0..40 {
             for _ in 0..50 {
                 let mut row = Vec::with_capacity(len);
