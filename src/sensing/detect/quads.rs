@@ -244,14 +244,6 @@ impl<'a> Pinches<'a> {
             }
             let piece_bounds = piece.bounds;
             let piece = pieces.runs(piece);
-            // A piece without a hole holds no marker (the component's own test, [`holes`]):
-            // the light cells a marker's border encloses are holes of its piece too. Measured
-            // on the bench's 640 × 512 low-noise frames: of 1 337 pieces traced, most were
-            // clutter without a hole; leaving them untraced read the same 1 451 bench markers
-            // and the same real photos, with 7.7 % fewer instructions per frame.
-            if holes(piece) == 0 {
-                continue;
-            }
             let (local, (ox, oy)) = rasterised(piece);
             let start = (
                 (piece[0].1 as i64 - ox) as usize,
@@ -1170,32 +1162,6 @@ mod tests {
         assert_eq!(count(&corners), 0);
         let diamond = |x: usize, y: usize| x.abs_diff(20) + y.abs_diff(20) == 5;
         assert_eq!(count(&diamond), 1);
-    }
-
-    #[test]
-    fn of_the_pieces_a_cut_leaves_only_those_with_a_hole_are_fitted() {
-        // A frame (a marker's border around its light cells) joined by a neck one pixel thick
-        // to a filled square (clutter): one erosion cuts the neck; the filled square's piece
-        // encloses nothing and holds no marker, so only the frame's quad comes back.
-        let frame = |x: usize, y: usize| {
-            (10..40).contains(&x)
-                && (10..40).contains(&y)
-                && !((16..34).contains(&x) && (16..34).contains(&y))
-        };
-        let filled = |x: usize, y: usize| (42..72).contains(&x) && (10..40).contains(&y);
-        let neck = |x: usize, y: usize| (40..42).contains(&x) && y == 25;
-        let b = binary_of(90, 60, &|x, y| frame(x, y) || filled(x, y) || neck(x, y));
-        let comps = labelled_components(&b, 10);
-        assert_eq!(comps.list.len(), 1, "one component through the neck");
-        let limits = QuadLimits::default();
-        let mut pinches = Pinches::new(&comps, &comps.list[0], &limits, 10, (90, 60));
-        let quads = pinches.next_level();
-        assert_eq!(quads.len(), 1, "{quads:?}");
-        // Grown back by the erosion, the quad lies on the frame's corner pixels.
-        for c in quads[0].corners {
-            let near = |v: f64| (v - 10.0).abs().min((v - 39.0).abs());
-            assert!(near(c.x) < 0.6 && near(c.y) < 0.6, "{c:?}");
-        }
     }
 
     #[test]
