@@ -104,15 +104,32 @@ impl GrayRef<'_> {
         // Inside the image (the common case): four neighbours that all exist, no clamping.
         let (wf, hf) = (f64::from(self.width), f64::from(self.height));
         if x >= 0.0 && y >= 0.0 && x < wf - 1.0 && y < hf - 1.0 {
-            let (ix, iy) = (x as usize, y as usize);
-            let (ax, ay) = (x - ix as f64, y - iy as f64);
+            // Through u32, which holds any coordinate here: a float converts to and from it
+            // in one instruction each, where usize needs the unsigned 64-bit sequences.
+            let (ix, iy) = (x as u32, y as u32);
+            let (ax, ay) = (x - f64::from(ix), y - f64::from(iy));
             let w = self.width as usize;
-            let at = iy * w + ix;
-            let p = |i: usize| f64::from(self.data[i]);
-            let top = p(at) * (1.0 - ax) + p(at + 1) * ax;
-            let bottom = p(at + w) * (1.0 - ax) + p(at + w + 1) * ax;
+            let at = iy as usize * w + ix as usize;
+            // The two rows' pairs as fixed-size arrays: two bounds checks, not four.
+            let pair = |i: usize| -> (f64, f64) {
+                match self.data.get(i..i + 2) {
+                    Some(&[a, b]) => (f64::from(a), f64::from(b)),
+                    _ => (0.0, 0.0),
+                }
+            };
+            let ((p00, p01), (p10, p11)) = (pair(at), pair(at + w));
+            let top = p00 * (1.0 - ax) + p01 * ax;
+            let bottom = p10 * (1.0 - ax) + p11 * ax;
             return top * (1.0 - ay) + bottom * ay;
         }
+        self.sample_clamped(x, y)
+    }
+
+    /// [`GrayRef::sample`] where a neighbour lies outside the image (kept out of line, so that
+    /// the common case inlines into the sampling loops).
+    #[cold]
+    #[inline(never)]
+    fn sample_clamped(&self, x: f64, y: f64) -> f64 {
         let (w, h) = (self.width as i64, self.height as i64);
         // floor by truncation and a correction below zero: `f64::floor` is a libm call on the
         // baseline x86-64 target, and this is the detector's innermost sampling.

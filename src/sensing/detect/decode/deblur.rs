@@ -28,7 +28,7 @@
 use crate::model::image::GrayRef;
 use nalgebra::{DMatrix, DVector, Point2, SMatrix, SVector};
 
-use super::{Homography, apply, mean_side, square_to_quad};
+use super::{CellSamples, mean_side, square_to_quad};
 use crate::sensing::detect::stats::mean;
 
 /// The blur σ ladder tried, in pixels of the image.
@@ -46,30 +46,6 @@ const MIN_DATA_SPREAD: f64 = 0.15;
 /// The ridge pulling each free amplitude towards half the light amplitude (in the units of
 /// one observation).
 const RIDGE: f64 = 0.02;
-
-/// The mean of the 3 × 3 bilinear samples over the middle half of cell (`r`, `c`) of an
-/// `n`-cell grid (rows and columns may lie outside `0..n`, for the ring around the marker);
-/// `None` when a sample leaves the image.
-pub fn cell_mean(image: GrayRef<'_>, h: &Homography, n: usize, r: i64, c: i64) -> Option<f64> {
-    let cell = 1.0 / n as f64;
-    let mut sum = 0.0;
-    for sy in 0..3 {
-        for sx in 0..3 {
-            let u = (c as f64 + 0.25 + 0.25 * f64::from(sx)) * cell;
-            let v = (r as f64 + 0.25 + 0.25 * f64::from(sy)) * cell;
-            let p = apply(h, u, v);
-            if p.x < 0.0
-                || p.y < 0.0
-                || p.x > f64::from(image.width) - 1.0
-                || p.y > f64::from(image.height) - 1.0
-            {
-                return None;
-            }
-            sum += image.sample(p.x, p.y);
-        }
-    }
-    Some(sum / 9.0)
-}
 
 /// The standard normal distribution function.
 fn phi(x: f64) -> f64 {
@@ -137,6 +113,9 @@ impl Grid {
     ) -> Option<Grid> {
         let h = square_to_quad(corners)?;
         let n = bits + 2 * border;
+        // The 3 × 3 samples over the middle half of each cell; a grid with one leaving the
+        // image is not read.
+        let samples = CellSamples::new(&h, n);
         let side = mean_side(corners);
         let mut grid = Grid {
             bits,
@@ -153,7 +132,7 @@ impl Grid {
                 for c in -1..=nn {
                     if frame(r, c) == first {
                         grid.readings[((r + 1) * (nn + 2) + c + 1) as usize] =
-                            cell_mean(image, &h, n, r, c)?;
+                            samples.mean_within(image, r, c)?;
                     }
                 }
             }

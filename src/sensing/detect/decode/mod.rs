@@ -77,6 +77,86 @@ pub fn apply(h: &Homography, x: f64, y: f64) -> Point2<f64> {
     )
 }
 
+/// The 3 × 3 bilinear samples over the middle half of each cell of an `n`-cell grid on a
+/// candidate (rows and columns from −1 to `n`, the ring around the marker included).
+///
+/// A sample's point is [`apply`]'s, summed from the homography's term of its column and the
+/// term of its row, each taken once per grid instead of once per sample (the same products
+/// added in the same order: the same point to the bit).
+pub(super) struct CellSamples {
+    /// Per sample column (3 per cell, from column −1): h₀₀u, h₁₀u, h₂₀u.
+    columns: Vec<[f64; 3]>,
+    /// Per sample row (3 per cell, from row −1): h₀₁v, h₁₁v, h₂₁v.
+    rows: Vec<[f64; 3]>,
+    /// The homography's constant terms h₀₂, h₁₂, h₂₂.
+    constant: [f64; 3],
+}
+
+impl CellSamples {
+    /// The samples of an `n`-cell grid under `h` (the unit square onto the candidate).
+    pub(super) fn new(h: &Homography, n: usize) -> CellSamples {
+        let cell = 1.0 / n as f64;
+        // Sample k (0, 1, 2) of cell t lies at (t + 0.25 + 0.25 k) / n across the marker.
+        let at = |i: usize| ((i / 3) as f64 - 1.0 + 0.25 + 0.25 * (i % 3) as f64) * cell;
+        let terms = |j: usize| -> Vec<[f64; 3]> {
+            (0..3 * (n + 2))
+                .map(|i| {
+                    let t = at(i);
+                    [h[(0, j)] * t, h[(1, j)] * t, h[(2, j)] * t]
+                })
+                .collect()
+        };
+        CellSamples {
+            columns: terms(0),
+            rows: terms(1),
+            constant: [h[(0, 2)], h[(1, 2)], h[(2, 2)]],
+        }
+    }
+
+    /// Sample (`sy`, `sx`) of cell (`r`, `c`): its point in the image.
+    #[inline]
+    fn point(&self, r: i64, c: i64, sy: usize, sx: usize) -> (f64, f64) {
+        let u = &self.columns[(3 * (c + 1)) as usize + sx];
+        let v = &self.rows[(3 * (r + 1)) as usize + sy];
+        let w = u[2] + v[2] + self.constant[2];
+        (
+            (u[0] + v[0] + self.constant[0]) / w,
+            (u[1] + v[1] + self.constant[1]) / w,
+        )
+    }
+
+    /// The mean of cell (`r`, `c`)'s samples (clamped to the image's border where they leave
+    /// it).
+    #[inline]
+    pub(super) fn mean(&self, image: GrayRef<'_>, r: i64, c: i64) -> f64 {
+        let mut sum = 0.0;
+        for sy in 0..3 {
+            for sx in 0..3 {
+                let (x, y) = self.point(r, c, sy, sx);
+                sum += image.sample(x, y);
+            }
+        }
+        sum / 9.0
+    }
+
+    /// The mean of cell (`r`, `c`)'s samples, or `None` when one leaves the image.
+    #[inline]
+    pub(super) fn mean_within(&self, image: GrayRef<'_>, r: i64, c: i64) -> Option<f64> {
+        let (wf, hf) = (f64::from(image.width) - 1.0, f64::from(image.height) - 1.0);
+        let mut sum = 0.0;
+        for sy in 0..3 {
+            for sx in 0..3 {
+                let (x, y) = self.point(r, c, sy, sx);
+                if x < 0.0 || y < 0.0 || x > wf || y > hf {
+                    return None;
+                }
+                sum += image.sample(x, y);
+            }
+        }
+        Some(sum / 9.0)
+    }
+}
+
 /// Otsu's threshold of a set of values (between the two classes' means).
 pub fn otsu(values: &[f64]) -> f64 {
     let mut sorted: Vec<f64> = values.to_vec();
@@ -369,18 +449,8 @@ fn sample(
     let n = bits + 2 * b;
     let cell = 1.0 / n as f64;
     // A cell's value: the mean of 3 × 3 samples spread over its middle.
-    let cell_value = |r: usize, c: usize| {
-        let mut sum = 0.0;
-        for sy in 0..3 {
-            for sx in 0..3 {
-                let u = (c as f64 + 0.25 + 0.25 * sx as f64) * cell;
-                let v = (r as f64 + 0.25 + 0.25 * sy as f64) * cell;
-                let p = apply(&h, u, v);
-                sum += image.sample(p.x, p.y);
-            }
-        }
-        sum / 9.0
-    };
+    let samples = CellSamples::new(&h, n);
+    let cell_value = |r: usize, c: usize| samples.mean(image, r as i64, c as i64);
     let mut sampled = Sampled {
         n,
         b,
@@ -833,6 +903,54 @@ mod tests {
         {
             assert!((apply(&h, x, y) - p).norm() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_cells_samples_lie_where_the_homography_puts_them_to_the_bit() {
+        // A perspective quad (all eight terms of the homography non-zero), a 10-cell grid.
+        let q = [
+            Point2::new(13.3, 11.7),
+            Point2::new(61.9, 17.2),
+            Point2::new(55.4, 70.1),
+            Point2::new(9.8, 58.6),
+        ];
+        let h = square_to_quad(&q).unwrap();
+        let n = 10;
+        let samples = CellSamples::new(&h, n);
+        let cell = 1.0 / n as f64;
+        for r in -1..=n as i64 {
+            for c in -1..=n as i64 {
+                for sy in 0..3 {
+                    for sx in 0..3 {
+                        let u = (c as f64 + 0.25 + 0.25 * sx as f64) * cell;
+                        let v = (r as f64 + 0.25 + 0.25 * sy as f64) * cell;
+                        let p = apply(&h, u, v);
+                        assert_eq!(samples.point(r, c, sy, sx), (p.x, p.y), "cell {r}, {c}");
+                    }
+                }
+            }
+        }
+        // The means: of samples inside the image, and none for a cell that leaves it.
+        let mut image = crate::model::image::Gray8::filled(64, 64, 0);
+        for (i, v) in image.data.iter_mut().enumerate() {
+            *v = (i * 37 % 251) as u8;
+        }
+        let view = image.view();
+        let by_hand = |r: i64, c: i64| {
+            let mut sum = 0.0;
+            for sy in 0..3 {
+                for sx in 0..3 {
+                    let (x, y) = samples.point(r, c, sy, sx);
+                    sum += view.sample(x, y);
+                }
+            }
+            sum / 9.0
+        };
+        assert_eq!(samples.mean(view, 4, 5), by_hand(4, 5));
+        assert_eq!(samples.mean_within(view, 4, 5), Some(by_hand(4, 5)));
+        // Cell (10, 10), the ring's corner past the quad's corner at (55.4, 70.1), lies below
+        // the image's last row (y = 63).
+        assert_eq!(samples.mean_within(view, 10, 10), None);
     }
 
     #[test]
