@@ -255,9 +255,7 @@ impl<'a> Pinches<'a> {
             // A piece still joined to the corners of other squares through necks wider than
             // the erosion is fitted by its sides.
             let size = (local.width, local.height);
-            let Some(q) = fit_quad(&boundary, &relaxed, size)
-                .or_else(|| fit_sides(&boundary, &relaxed, size))
-            else {
+            let Some(q) = fit_quad_or_sides(&boundary, &relaxed, size) else {
                 continue;
             };
             let shifted = q
@@ -592,20 +590,29 @@ pub fn trace(binary: &Binary, start: (usize, usize), max_len: usize) -> Option<V
     }
 }
 
-/// A closed boundary's points, the point farthest from their centroid and the point farthest
-/// from that (both vertices of a convex outline).
-fn outline(boundary: &[(i64, i64)]) -> (Vec<Point2<f64>>, usize, usize) {
-    let n = boundary.len();
-    let pts: Vec<Point2<f64>> = boundary
-        .iter()
-        .map(|&(x, y)| Point2::new(x as f64, y as f64))
-        .collect();
-    let centroid = pts
-        .iter()
-        .fold(Point2::origin(), |acc, p| acc + p.coords / n as f64);
-    let i0 = farthest_point(&pts, centroid);
-    let i2 = farthest_point(&pts, pts[i0]);
-    (pts, i0, i2)
+/// A closed boundary's points, the point farthest from their centroid (`i0`) and the point
+/// farthest from that (`i2`): both vertices of a convex outline, where [`fit_quad`] and
+/// [`fit_sides`] start.
+struct Outline {
+    pts: Vec<Point2<f64>>,
+    i0: usize,
+    i2: usize,
+}
+
+impl Outline {
+    fn of(boundary: &[(i64, i64)]) -> Outline {
+        let n = boundary.len();
+        let pts: Vec<Point2<f64>> = boundary
+            .iter()
+            .map(|&(x, y)| Point2::new(x as f64, y as f64))
+            .collect();
+        let centroid = pts
+            .iter()
+            .fold(Point2::origin(), |acc, p| acc + p.coords / n as f64);
+        let i0 = farthest_point(&pts, centroid);
+        let i2 = farthest_point(&pts, pts[i0]);
+        Outline { pts, i0, i2 }
+    }
 }
 
 /// The index of the boundary point farthest from `from` (the last of equals, as
@@ -638,7 +645,7 @@ fn farthest_from_chord(pts: &[Point2<f64>], from: usize, to: usize) -> (f64, usi
     };
     let mut best = (-1.0, from);
     if len < 1e-12 {
-        for i in head.chain(tail) {
+        for i in head.clone().chain(tail.clone()) {
             let d = (pts[i] - a).norm();
             if d > best.0 {
                 best = (d, i);
@@ -646,17 +653,36 @@ fn farthest_from_chord(pts: &[Point2<f64>], from: usize, to: usize) -> (f64, usi
         }
         return best;
     }
-    for i in head.chain(tail) {
-        let p = pts[i];
-        let c = ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs();
-        if c > best.0 {
-            best = (c, i);
+    // Two passes: the largest |cross product| in four independent lanes (which the compiler
+    // vectorises), then the first point that reaches it. The boundary's coordinates are whole
+    // pixels, so every product and difference is an exact integer in f64 and the value found
+    // is the same whatever the order.
+    let cross = |p: &Point2<f64>| ((p.x - a.x) * ab.y - (p.y - a.y) * ab.x).abs();
+    let largest = |s: &[Point2<f64>]| {
+        let mut lanes = [-1.0f64; 4];
+        let chunks = s.chunks_exact(4);
+        for p in chunks.remainder() {
+            lanes[0] = lanes[0].max(cross(p));
         }
+        for chunk in chunks {
+            for (lane, p) in lanes.iter_mut().zip(chunk) {
+                let c = cross(p);
+                *lane = if c > *lane { c } else { *lane };
+            }
+        }
+        lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]))
+    };
+    // The head runs from `first`, the tail from 0.
+    let (head, tail) = (&pts[head], &pts[tail]);
+    let most = largest(head).max(largest(tail));
+    if most < 0.0 {
+        return best;
     }
-    if best.1 != from {
-        best.0 /= len;
-    }
-    best
+    let at = match head.iter().position(|p| cross(p) == most) {
+        Some(k) => first + k,
+        None => tail.iter().position(|p| cross(p) == most).unwrap_or(0),
+    };
+    (most / len, at)
 }
 
 /// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
@@ -668,14 +694,37 @@ pub fn fit_quad(
     if boundary.len() < 8 {
         return None;
     }
+    quad_of(&Outline::of(boundary), limits, image_size)
+}
+
+/// [`fit_quad`], and where it finds none [`fit_sides`], on one outline of the boundary.
+pub fn fit_quad_or_sides(
+    boundary: &[(i64, i64)],
+    limits: &QuadLimits,
+    image_size: (usize, usize),
+) -> Option<Quad> {
+    if boundary.len() < 8 {
+        return None;
+    }
+    let outline = Outline::of(boundary);
+    quad_of(&outline, limits, image_size).or_else(|| {
+        (boundary.len() >= SIDES_MIN_POINTS)
+            .then(|| sides_of(&outline, limits, image_size))
+            .flatten()
+    })
+}
+
+/// [`fit_quad`] on the boundary's outline.
+fn quad_of(outline: &Outline, limits: &QuadLimits, image_size: (usize, usize)) -> Option<Quad> {
     // Two corners: the point farthest from the centroid, and the point farthest from it (both
     // are vertices of a convex outline). Seen head-on they span a diagonal, and the other two
     // corners are the farthest points on each side of it.
-    let (pts, i0, i2) = outline(boundary);
-    let farthest = |from: usize, to: usize| farthest_from_chord(&pts, from, to);
+    let Outline { pts, i0, i2 } = outline;
+    let (pts, i0, i2) = (pts.as_slice(), *i0, *i2);
+    let farthest = |from: usize, to: usize| farthest_from_chord(pts, from, to);
     let ((d1, i1), (d3, i3)) = (farthest(i0, i2), farthest(i2, i0));
     let diagonal = [i0, i1, i2, i3];
-    if let Some(quad) = quad_at(diagonal, &pts, limits, image_size) {
+    if let Some(quad) = quad_at(diagonal, pts, limits, image_size) {
         return Some(quad);
     }
     // Under strong perspective the longest side can be longer than the diagonals, and i0, i2
@@ -730,7 +779,7 @@ pub fn fit_quad(
     if idx == diagonal {
         return None;
     }
-    quad_at(idx, &pts, limits, image_size)
+    quad_at(idx, pts, limits, image_size)
 }
 
 /// The tolerance (px) of the polygon [`fit_sides`] draws through an outline: a ragged edge of
@@ -760,17 +809,26 @@ pub fn fit_sides(
     limits: &QuadLimits,
     image_size: (usize, usize),
 ) -> Option<Quad> {
-    let n = boundary.len();
-    if n < 16 {
+    if boundary.len() < SIDES_MIN_POINTS {
         return None;
     }
-    let (pts, i0, i2) = outline(boundary);
+    sides_of(&Outline::of(boundary), limits, image_size)
+}
+
+/// The fewest boundary points [`fit_sides`] fits.
+const SIDES_MIN_POINTS: usize = 16;
+
+/// [`fit_sides`] on the boundary's outline.
+fn sides_of(outline: &Outline, limits: &QuadLimits, image_size: (usize, usize)) -> Option<Quad> {
+    let Outline { pts, i0, i2 } = outline;
+    let (pts, i0, i2) = (pts.as_slice(), *i0, *i2);
+    let n = pts.len();
     // Douglas–Peucker on the two arcs between them; an outline that needs more than
     // [`SIDES_MAX_VERTICES`] vertices is clutter, not four sides and their ears.
     let mut vertices = vec![i0];
     let mut stack = vec![(i2, i0), (i0, i2)];
     while let Some((a, b)) = stack.pop() {
-        let (d, at) = farthest_from_chord(&pts, a, b);
+        let (d, at) = farthest_from_chord(pts, a, b);
         if d > SIDES_TOLERANCE_PX {
             if vertices.len() + stack.len() >= SIDES_MAX_VERTICES {
                 return None;
@@ -1186,6 +1244,48 @@ mod tests {
                             .and_then(|rest| rest.iter().position(|&v| v == value))
                             .map(|k| from + k);
                         assert_eq!(next_byte(&row, from, value), plain, "{row:?} from {from}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_farthest_point_from_a_chord_is_the_first_a_plain_walk_finds() {
+        // Closed "boundaries" of whole-pixel points (with many equal distances, so that which
+        // of equals is returned is tested), every chord of them: the lanes and the second pass
+        // must give the point and the distance of one walk that keeps the first maximum.
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(777);
+        for n in 2..30 {
+            for _ in 0..20 {
+                let pts: Vec<Point2<f64>> = (0..n)
+                    .map(|_| {
+                        let v = rng.next_u64();
+                        Point2::new((v % 9) as f64, ((v >> 8) % 9) as f64)
+                    })
+                    .collect();
+                for from in 0..n {
+                    for to in 0..n {
+                        let (a, b) = (pts[from], pts[to]);
+                        let len = (b - a).norm();
+                        let mut plain = (-1.0, from);
+                        let mut i = (from + 1) % n;
+                        while i != to {
+                            let p = pts[i];
+                            let d = if len < 1e-12 {
+                                (p - a).norm()
+                            } else {
+                                ((p.x - a.x) * (b.y - a.y) - (p.y - a.y) * (b.x - a.x)).abs() / len
+                            };
+                            if d > plain.0 {
+                                plain = (d, i);
+                            }
+                            i = (i + 1) % n;
+                        }
+                        let got = farthest_from_chord(&pts, from, to);
+                        // The same products of whole numbers and one division: equal to the bit.
+                        assert_eq!(got, plain, "{pts:?} {from} -> {to}");
                     }
                 }
             }
