@@ -166,10 +166,12 @@ pub fn refine(
             let t = 0.12 + 0.76 * (s as f64 + 0.5) / samples as f64;
             let start = a + along * t;
             let first = profiles.len();
-            profiles.extend((0..=steps).map(|k| {
+            // A plain loop (an `extend` over a map called the sampling once per element,
+            // out of line, reloading the image's size each time).
+            for k in 0..=steps {
                 let u = -reach + k as f64 * STEP;
-                image.sample(start.x + outward.x * u, start.y + outward.y * u)
-            }));
+                profiles.push(image.sample(start.x + outward.x * u, start.y + outward.y * u));
+            }
             let profile = &profiles[first..];
             let inner = profile[..end].iter().sum::<f64>() / end as f64;
             let outer = profile[steps + 1 - end..].iter().sum::<f64>() / end as f64;
