@@ -307,6 +307,8 @@ fn reduce_tiles(
 ) {
     let n = columns.len();
     if tile == 4 && n >= 4 {
+        // Pairs of neighbours, then pairs of pairs two apart (each a whole-row pass the
+        // compiler vectorises), so that entry 4t holds the min or max of columns 4t..4t + 4.
         scratch.clear();
         scratch.extend(
             columns[..n - 1]
@@ -315,12 +317,14 @@ fn reduce_tiles(
                 .map(|(&a, &b)| combine(a, b)),
         );
         let pairs = scratch.len();
-        for i in 0..pairs - 2 {
-            scratch[i] = combine(scratch[i], scratch[i + 2]);
+        scratch.extend_from_within(..pairs - 2);
+        let (pairs_of, fours) = scratch.split_at_mut(pairs);
+        for (f, (&p, &q)) in fours.iter_mut().zip(pairs_of.iter().zip(&pairs_of[2..])) {
+            *f = combine(p, q);
         }
         let whole = n / 4;
-        for (t, o) in out.iter_mut().enumerate().take(whole) {
-            *o = scratch[4 * t];
+        for (o, &f) in out.iter_mut().zip(fours.iter().step_by(4)).take(whole) {
+            *o = f;
         }
         if let (Some(o), Some(&first)) = (out.get_mut(whole), columns.get(4 * whole)) {
             *o = columns[4 * whole..].iter().copied().fold(first, combine);

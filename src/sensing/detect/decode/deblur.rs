@@ -544,11 +544,14 @@ pub fn read(
             best = Some((rss, rows));
         }
     }
-    let (sigma_px, rows) = match best {
-        Some((_, rows)) => (rows.sigma_px, rows),
-        None => (sigma_free, grid.rows(sigma_free)),
+    // Where no code fits at any σ of the ladder, the free blur's rows and fit stand.
+    let (sigma_px, rows, free_rss) = match best {
+        Some((_, rows)) => {
+            let free_rss = fit_free(&rows.rows, data)?.rss;
+            (rows.sigma_px, rows, free_rss)
+        }
+        None => (sigma_free, rows, free.rss),
     };
-    let free_rss = fit_free(&rows.rows, data)?.rss;
     let (index, (rss, dark, amplitude), runner_up) = rank(&rows, rotated, &list, data)?;
     if amplitude < min_contrast {
         return None;
