@@ -685,13 +685,16 @@ fn farthest_from_chord(pts: &[Point2<f64>], from: usize, to: usize) -> (f64, usi
     (most / len, at)
 }
 
+/// The fewest boundary points [`fit_quad`] fits.
+const QUAD_MIN_POINTS: usize = 8;
+
 /// Fits a quad to a closed boundary, or `None` when it is not a square seen in perspective.
 pub fn fit_quad(
     boundary: &[(i64, i64)],
     limits: &QuadLimits,
     image_size: (usize, usize),
 ) -> Option<Quad> {
-    if boundary.len() < 8 {
+    if boundary.len() < QUAD_MIN_POINTS {
         return None;
     }
     quad_of(&Outline::of(boundary), limits, image_size)
@@ -703,7 +706,7 @@ pub fn fit_quad_or_sides(
     limits: &QuadLimits,
     image_size: (usize, usize),
 ) -> Option<Quad> {
-    if boundary.len() < 8 {
+    if boundary.len() < QUAD_MIN_POINTS {
         return None;
     }
     let outline = Outline::of(boundary);
