@@ -317,7 +317,7 @@ fn reduce_tiles(
                 .map(|(&a, &b)| combine(a, b)),
         );
         let pairs = scratch.len();
-        scratch.extend_from_within(..pairs - 2);
+        scratch.resize(2 * pairs - 2, 0);
         let (pairs_of, fours) = scratch.split_at_mut(pairs);
         for (f, (&p, &q)) in fours.iter_mut().zip(pairs_of.iter().zip(&pairs_of[2..])) {
             *f = combine(p, q);

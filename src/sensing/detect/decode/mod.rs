@@ -125,35 +125,44 @@ impl CellSamples {
         )
     }
 
-    /// The mean of cell (`r`, `c`)'s samples (clamped to the image's border where they leave
-    /// it).
+    /// The mean of cell (`r`, `c`)'s samples, or `None` when `keep` refuses one of their
+    /// points.
     #[inline]
-    pub(super) fn mean(&self, image: GrayRef<'_>, r: i64, c: i64) -> f64 {
+    fn mean_if(
+        &self,
+        image: GrayRef<'_>,
+        r: i64,
+        c: i64,
+        keep: impl Fn(f64, f64) -> bool,
+    ) -> Option<f64> {
         let mut sum = 0.0;
         for sy in 0..3 {
             for sx in 0..3 {
                 let (x, y) = self.point(r, c, sy, sx);
-                sum += image.sample(x, y);
-            }
-        }
-        sum / 9.0
-    }
-
-    /// The mean of cell (`r`, `c`)'s samples, or `None` when one leaves the image.
-    #[inline]
-    pub(super) fn mean_within(&self, image: GrayRef<'_>, r: i64, c: i64) -> Option<f64> {
-        let (wf, hf) = (f64::from(image.width) - 1.0, f64::from(image.height) - 1.0);
-        let mut sum = 0.0;
-        for sy in 0..3 {
-            for sx in 0..3 {
-                let (x, y) = self.point(r, c, sy, sx);
-                if x < 0.0 || y < 0.0 || x > wf || y > hf {
+                if !keep(x, y) {
                     return None;
                 }
                 sum += image.sample(x, y);
             }
         }
         Some(sum / 9.0)
+    }
+
+    /// The mean of cell (`r`, `c`)'s samples (clamped to the image's border where they leave
+    /// it).
+    #[inline]
+    pub(super) fn mean(&self, image: GrayRef<'_>, r: i64, c: i64) -> f64 {
+        // Every point is kept, so there is always a mean.
+        self.mean_if(image, r, c, |_, _| true).unwrap_or(0.0)
+    }
+
+    /// The mean of cell (`r`, `c`)'s samples, or `None` when one leaves the image.
+    #[inline]
+    pub(super) fn mean_within(&self, image: GrayRef<'_>, r: i64, c: i64) -> Option<f64> {
+        let (wf, hf) = (f64::from(image.width) - 1.0, f64::from(image.height) - 1.0);
+        self.mean_if(image, r, c, |x, y| {
+            !(x < 0.0 || y < 0.0 || x > wf || y > hf)
+        })
     }
 }
 
